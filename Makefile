@@ -1,0 +1,27 @@
+# Everything runs inside the project's own virtual environment (.venv):
+# another PyPI project is also called `diagrams`.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: all test report bench clean
+
+all: test
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[test]"
+	touch $(STAMP)
+
+test: $(STAMP)
+	MPLBACKEND=Agg $(PY) -m pytest
+
+report: $(STAMP)
+	MPLBACKEND=Agg $(VENV)/bin/indindo report --out reports
+
+bench: $(STAMP)
+	$(VENV)/bin/indindo bench
+
+clean:
+	rm -rf $(VENV) .pytest_cache
