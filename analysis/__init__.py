@@ -1,0 +1,1 @@
+"""Analyses built on the model: metrics, campaign, symbolic, frequency, report."""

@@ -1,0 +1,113 @@
+"""Exogenous inputs of the loops: wind velocity (S4) and IMU noise (S5), seeded per S11.
+
+Realisation ``r`` of case ``c`` draws from three independent streams
+``numpy.random.default_rng([seed, c, r, j])``: j = 0 wind, 1 accelerometer, 2 gyro.
+Each stream yields three ``standard_normal`` numbers per step, in step order, and is
+drawn even when its variance is zero. Drawing in chunks gives the same numbers as
+drawing the whole horizon at once, so any run can be reproduced alone and the fast
+engine can stream the inputs instead of storing them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._jit import kernel
+from .parameters import SensorQuality, WindModel
+
+WIND_STREAM, ACC_STREAM, GYRO_STREAM = 0, 1, 2
+
+
+def stream(seed: int, case_index: int, rep: int, j: int) -> np.random.Generator:
+    """The generator of stream j for realisation ``rep`` of case ``case_index`` (S11)."""
+    for name, value in (("seed", seed), ("case_index", case_index), ("rep", rep), ("stream", j)):
+        if int(value) != value or value < 0:
+            raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+    return np.random.default_rng([int(seed), int(case_index), int(rep), int(j)])
+
+
+def wind_cholesky(wind: WindModel) -> np.ndarray:
+    """``L`` with ``L L^T = Sigma`` (S4): Cholesky when positive definite, 0 for Sigma = 0.
+
+    A singular but non-zero positive semi-definite Sigma (not in SPEC) uses the
+    symmetric square root from its eigen-decomposition.
+    """
+    cov = np.asarray(wind.covariance, dtype=float)
+    if not np.any(cov):
+        return np.zeros((3, 3))
+    try:
+        return np.linalg.cholesky(cov)
+    except np.linalg.LinAlgError:
+        vals, vecs = np.linalg.eigh(cov)
+        return vecs @ np.diag(np.sqrt(np.clip(vals, 0.0, None))) @ vecs.T
+
+
+def wind_pole(wind: WindModel, sample_time: float) -> float:
+    """``phi_w = exp(-Ts / tau_w)`` for "ou", 0 for "white" and "constant"."""
+    return math.exp(-sample_time / wind.correlation_time) if wind.process == "ou" else 0.0
+
+
+@kernel
+def gauss_markov(xi, mean, chol, phi, v_prev, has_prev, out):
+    """Wind velocity samples of a first-order Gauss-Markov process (S4).
+
+    ``v_0 = mu + L xi_0``; ``v_k = mu + phi (v_k-1 - mu) + sqrt(1 - phi^2) L xi_k``.
+    ``xi`` : (n, 3) standard normals; ``v_prev`` : (3,) last sample of the previous chunk
+    (used when ``has_prev``); ``out`` : (n, 3).
+    """
+    gain = math.sqrt(1.0 - phi * phi)
+    for k in range(xi.shape[0]):
+        for i in range(3):
+            noise = chol[i, 0] * xi[k, 0] + chol[i, 1] * xi[k, 1] + chol[i, 2] * xi[k, 2]
+            if k == 0 and not has_prev:
+                out[k, i] = mean[i] + noise
+            else:
+                last = out[k - 1, i] if k > 0 else v_prev[i]
+                out[k, i] = mean[i] + phi * (last - mean[i]) + gain * noise
+
+
+@dataclass
+class ExogenousSource:
+    """Streams the wind and noise of one realisation, chunk by chunk.
+
+    ``take(n)`` returns the next n samples of ``(v_wind, n_acc, n_gyro)``, each (n, 3):
+    ``v_wind`` in m/s, the noise in physical units (already scaled by sqrt(var)).
+    """
+
+    wind: WindModel
+    sensor: SensorQuality
+    sample_time: float
+    seed: int
+    case_index: int
+    rep: int
+
+    def __post_init__(self):
+        self._rngs = [stream(self.seed, self.case_index, self.rep, j) for j in range(3)]
+        self._mean = np.asarray(self.wind.mean, dtype=float)
+        self._chol = wind_cholesky(self.wind)
+        self._phi = wind_pole(self.wind, self.sample_time)
+        self._sd_acc = math.sqrt(self.sensor.var_acc)
+        self._sd_gyro = math.sqrt(self.sensor.var_gyro)
+        self._last = np.zeros(3)
+        self._started = False
+
+    def take(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        xi = self._rngs[WIND_STREAM].standard_normal((n, 3))
+        v_wind = np.empty((n, 3))
+        gauss_markov(xi, self._mean, self._chol, self._phi, self._last, self._started, v_wind)
+        if n:
+            self._last = v_wind[-1].copy()
+            self._started = True
+        n_acc = self._sd_acc * self._rngs[ACC_STREAM].standard_normal((n, 3))
+        n_gyro = self._sd_gyro * self._rngs[GYRO_STREAM].standard_normal((n, 3))
+        return v_wind, n_acc, n_gyro
+
+
+def exogenous_sequences(wind: WindModel, sensor: SensorQuality, sample_time: float,
+                        n_steps: int, *, seed: int = 0, case_index: int = 0,
+                        rep: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The whole horizon of ``(v_wind, n_acc, n_gyro)``, each (n_steps, 3)."""
+    return ExogenousSource(wind, sensor, sample_time, seed, case_index, rep).take(n_steps)

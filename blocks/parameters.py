@@ -1,0 +1,363 @@
+"""Parameters of the model as frozen dataclasses, with the paper's values as presets.
+
+Every default of ``SPEC.md`` is a field here (section numbers in the comments).
+Each dataclass validates itself on construction: a bad value raises
+``ValueError`` naming the parameter and the value.
+
+Presets
+-------
+``PLATFORM`` (Table I), ``GAINS`` (Sec. IV-B), ``FILTERS`` / ``OBSERVER`` (S6, S9),
+``WIND_MODELS`` (Table II), ``SENSOR_QUALITIES`` (Table III), ``PAPER_CASES``
+(Table IV), ``OBSERVER_MATCHED`` (observer bandwidth equal to the filter cut-off).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+Vec3 = tuple[float, float, float]
+Mat3 = tuple[Vec3, Vec3, Vec3]
+
+
+# --------------------------------------------------------------------------- checks
+def _finite(where: str, name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{where}.{name} must be finite, got {value!r}")
+    return arr
+
+
+def _positive(where: str, name: str, value) -> None:
+    arr = _finite(where, name, value)
+    if np.any(arr <= 0):
+        raise ValueError(f"{where}.{name} must be positive, got {value!r}")
+
+
+def _nonnegative(where: str, name: str, value) -> None:
+    arr = _finite(where, name, value)
+    if np.any(arr < 0):
+        raise ValueError(f"{where}.{name} must be non-negative, got {value!r}")
+
+
+def _shape(where: str, name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    arr = _finite(where, name, value)
+    if arr.shape != shape:
+        raise ValueError(f"{where}.{name} must have shape {shape}, got {value!r}")
+    return arr
+
+
+def as_vec3(value) -> Vec3:
+    """Convert a length-3 sequence to a tuple of floats (hashable, for frozen fields)."""
+    return tuple(float(v) for v in np.asarray(value, dtype=float).reshape(3))
+
+
+def as_mat3(value) -> Mat3:
+    """Convert a 3x3 array-like to a nested tuple of floats."""
+    arr = np.asarray(value, dtype=float).reshape(3, 3)
+    return tuple(tuple(float(v) for v in row) for row in arr)
+
+
+# ------------------------------------------------------------------ S2 platform
+@dataclass(frozen=True)
+class Platform:
+    """Tilted-rotor hexarotor (paper Table I, SPEC S2)."""
+
+    mass: float = 0.935                          # m_n [kg]
+    inertia: Vec3 = (1.49e-3, 1.71e-3, 2.77e-3)  # diag(J_n) [kg m^2]
+    n_rotors: int = 6                            # N
+    arm_length: float = 0.155                    # l [m]
+    thrust_coefficient: float = 6.7e-5           # c_f [N / (rad/s)^2]
+    torque_coefficient: float = 1.0e-6           # c_t [N m / (rad/s)^2]
+    radial_tilt_deg: float = 26.0                # alpha, alternating sign per rotor
+    tangential_tilt_deg: float = 14.0            # beta
+    gravity: float = 9.81                        # g [m/s^2] (S1)
+
+    def __post_init__(self):
+        w = "Platform"
+        _positive(w, "mass", self.mass)
+        _shape(w, "inertia", self.inertia, (3,))
+        _positive(w, "inertia", self.inertia)
+        if int(self.n_rotors) != self.n_rotors or self.n_rotors < 1:
+            raise ValueError(f"{w}.n_rotors must be a positive integer, got {self.n_rotors!r}")
+        _positive(w, "arm_length", self.arm_length)
+        _positive(w, "thrust_coefficient", self.thrust_coefficient)
+        _nonnegative(w, "torque_coefficient", self.torque_coefficient)
+        _finite(w, "radial_tilt_deg", self.radial_tilt_deg)
+        _finite(w, "tangential_tilt_deg", self.tangential_tilt_deg)
+        _positive(w, "gravity", self.gravity)
+
+    @property
+    def inertia_matrix(self) -> np.ndarray:
+        """J_n as a (3, 3) array [kg m^2]."""
+        return np.diag(np.asarray(self.inertia, dtype=float))
+
+    @property
+    def hover_wrench(self) -> np.ndarray:
+        """w_hover = [0, 0, m_n g, 0, 0, 0] (S10)."""
+        return np.array([0.0, 0.0, self.mass * self.gravity, 0.0, 0.0, 0.0])
+
+
+# --------------------------------------------------------------- S7 outer loop
+@dataclass(frozen=True)
+class TrackingGains:
+    """Diagonal outer-loop gains (paper Sec. IV-B, SPEC S7)."""
+
+    position: Vec3 = (15.5, 35.0, 16.7)      # K_p [1/s^2]
+    velocity: Vec3 = (9.5, 38.0, 13.5)       # K_v [1/s]
+    attitude: Vec3 = (3.2, 3.5, 6.6)         # K_R [1/s^2]
+    angular_rate: Vec3 = (14.0, 15.0, 26.0)  # K_Omega [1/s]
+
+    def __post_init__(self):
+        for name in ("position", "velocity", "attitude", "angular_rate"):
+            _shape("TrackingGains", name, getattr(self, name), (3,))
+            _positive("TrackingGains", name, getattr(self, name))
+
+
+@dataclass(frozen=True)
+class Lissajous:
+    """Planar Lissajous reference (paper Sec. IV-A, SPEC S7); R_r = I, Omega_r = 0."""
+
+    amplitude_x: float = 1.0           # A_x [m]
+    amplitude_y: float = 0.7           # A_y [m]
+    frequency_x: float = 1.0           # a_x [rad/s]
+    frequency_y: float = 2.0           # a_y [rad/s]
+    phase_x: float = math.pi / 3       # delta_x [rad]
+    altitude: float = 0.8              # z_0 [m]
+
+    def __post_init__(self):
+        for name in ("amplitude_x", "amplitude_y", "frequency_x", "frequency_y",
+                     "phase_x", "altitude"):
+            _finite("Lissajous", name, getattr(self, name))
+
+
+# ------------------------------------------------------ S6 filters, S9 observer
+@dataclass(frozen=True)
+class FilterSettings:
+    """First-order low-pass cut-offs of INDI (SPEC S6)."""
+
+    translational_cutoff_hz: float = 30.0  # f_c of the accelerometer / force path [Hz]
+    rotational_cutoff_hz: float = 60.0     # f_c of the gyro / torque path [Hz]
+
+    def __post_init__(self):
+        _positive("FilterSettings", "translational_cutoff_hz", self.translational_cutoff_hz)
+        _positive("FilterSettings", "rotational_cutoff_hz", self.rotational_cutoff_hz)
+
+
+@dataclass(frozen=True)
+class ObserverGains:
+    """First-order disturbance-observer bandwidths (SPEC S9)."""
+
+    force_bandwidth: float = 30.0   # lambda_F [rad/s]
+    torque_bandwidth: float = 60.0  # lambda_tau [rad/s]
+
+    def __post_init__(self):
+        _positive("ObserverGains", "force_bandwidth", self.force_bandwidth)
+        _positive("ObserverGains", "torque_bandwidth", self.torque_bandwidth)
+
+    @classmethod
+    def matched_to(cls, filters: FilterSettings) -> "ObserverGains":
+        """Observer poles at the filter cut-offs: lambda = 2 pi f_c [rad/s]."""
+        return cls(force_bandwidth=2 * math.pi * filters.translational_cutoff_hz,
+                   torque_bandwidth=2 * math.pi * filters.rotational_cutoff_hz)
+
+
+# -------------------------------------------------------------------- S4 wind
+WIND_PROCESSES = ("ou", "white", "constant")
+
+
+@dataclass(frozen=True)
+class WindModel:
+    """Stochastic wind and drag (paper Table II, SPEC S4).
+
+    The stationary law of the wind velocity is N(mean, covariance); the drag
+    force is ``d_F = -drag (v - v_wind)`` (world frame).
+    """
+
+    name: str = "no_wind"
+    mean: Vec3 = (0.0, 0.0, 0.0)                 # mu [m/s]
+    covariance: Mat3 = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))  # Sigma [(m/s)^2]
+    drag: float = 0.0                            # d, D = d I3 [N s/m]
+    process: str = "ou"                          # "ou" | "white" | "constant"
+    correlation_time: float = 0.5                # tau_w [s] (for "ou")
+
+    def __post_init__(self):
+        w = f"WindModel({self.name!r})"
+        _shape(w, "mean", self.mean, (3,))
+        cov = _shape(w, "covariance", self.covariance, (3, 3))
+        if not np.allclose(cov, cov.T, rtol=0, atol=1e-12):
+            raise ValueError(f"{w}.covariance must be symmetric, got {self.covariance!r}")
+        if np.linalg.eigvalsh(cov).min() < -1e-12:
+            raise ValueError(
+                f"{w}.covariance must be positive semi-definite, got {self.covariance!r}")
+        _nonnegative(w, "drag", self.drag)
+        if self.process not in WIND_PROCESSES:
+            raise ValueError(f"{w}.process must be one of {WIND_PROCESSES}, got {self.process!r}")
+        _positive(w, "correlation_time", self.correlation_time)
+
+    @property
+    def is_random(self) -> bool:
+        """True when the wind velocity has a non-zero covariance."""
+        return bool(np.any(np.asarray(self.covariance) != 0.0)) and self.process != "constant"
+
+
+WIND_MODELS: dict[str, WindModel] = {
+    "no_wind": WindModel(),
+    "light_breeze": WindModel(
+        name="light_breeze", mean=(0.5, 0.3, 0.1),
+        covariance=((0.15**2, 0, 0), (0, 0.10**2, 0), (0, 0, 0.05**2)), drag=2.0),
+    "strong_gusty": WindModel(
+        name="strong_gusty", mean=(3.0, 2.0, 0.5),
+        covariance=((4.0, 0.5, 0.1), (0.5, 2.0, 0.0), (0.1, 0.0, 0.5)), drag=2.0),
+    "extreme": WindModel(
+        name="extreme", mean=(14.0, 9.0, 3.0),
+        covariance=((6.0, 0.7, 0.2), (0.7, 3.0, 0.0), (0.2, 0.0, 0.7)), drag=3.0),
+}
+
+
+# ------------------------------------------------------------------ S5 sensors
+@dataclass(frozen=True)
+class SensorQuality:
+    """IMU bias and white-noise variance, equal on the three axes (Table III, SPEC S5)."""
+
+    name: str = "ideal"
+    bias_acc: float = 0.0   # b_a [m/s^2]
+    var_acc: float = 0.0    # var_a [(m/s^2)^2]
+    bias_gyro: float = 0.0  # b_g [rad/s]
+    var_gyro: float = 0.0   # var_g [(rad/s)^2]
+
+    def __post_init__(self):
+        w = f"SensorQuality({self.name!r})"
+        _finite(w, "bias_acc", self.bias_acc)
+        _finite(w, "bias_gyro", self.bias_gyro)
+        _nonnegative(w, "var_acc", self.var_acc)
+        _nonnegative(w, "var_gyro", self.var_gyro)
+
+    @property
+    def is_random(self) -> bool:
+        """True when either noise variance is non-zero."""
+        return self.var_acc > 0 or self.var_gyro > 0
+
+
+SENSOR_QUALITIES: dict[str, SensorQuality] = {
+    "ideal": SensorQuality(),
+    "high_quality": SensorQuality("high_quality", 0.01, 0.001, 0.001, 0.001),
+    "low_quality": SensorQuality("low_quality", 1.0, 0.005, 0.05, 0.005),
+}
+
+
+# -------------------------------------------------------------------- S11 cases
+@dataclass(frozen=True)
+class Case:
+    """One operating scenario (paper Table IV, SPEC S11)."""
+
+    name: str
+    mass_variation: float = 0.0       # dm: m = m_n (1 + dm)
+    inertia_variation: float = 0.0    # dJ: J = J_n (1 + dJ)
+    wind: WindModel = field(default_factory=WindModel)
+    sensor: SensorQuality = field(default_factory=SensorQuality)
+    reps: int = 20                    # Monte Carlo realisations (stochastic cases)
+    seed: int | None = None           # overrides the campaign seed when set
+
+    def __post_init__(self):
+        w = f"Case({self.name!r})"
+        if not self.name:
+            raise ValueError("Case.name must be a non-empty string")
+        _finite(w, "mass_variation", self.mass_variation)
+        _finite(w, "inertia_variation", self.inertia_variation)
+        if self.mass_variation <= -1:
+            raise ValueError(f"{w}.mass_variation must be > -1 (positive mass), "
+                             f"got {self.mass_variation!r}")
+        if self.inertia_variation <= -1:
+            raise ValueError(f"{w}.inertia_variation must be > -1 (positive inertia), "
+                             f"got {self.inertia_variation!r}")
+        if int(self.reps) != self.reps or self.reps < 1:
+            raise ValueError(f"{w}.reps must be an integer >= 1, got {self.reps!r}")
+        if self.seed is not None and (int(self.seed) != self.seed or self.seed < 0):
+            raise ValueError(f"{w}.seed must be a non-negative integer, got {self.seed!r}")
+
+    @property
+    def is_deterministic(self) -> bool:
+        """No wind covariance and no sensor noise: one realisation suffices (S11)."""
+        return not (self.wind.is_random or self.sensor.is_random)
+
+    @property
+    def n_realisations(self) -> int:
+        return 1 if self.is_deterministic else int(self.reps)
+
+
+def _case(name, dm, dj, wind, sensor):
+    return Case(name, dm, dj, WIND_MODELS[wind], SENSOR_QUALITIES[sensor])
+
+
+PAPER_CASES: tuple[Case, ...] = (
+    _case("nominal", 0.0, 0.0, "no_wind", "ideal"),
+    _case("light_model", -0.2, -0.2, "light_breeze", "high_quality"),
+    _case("heavy_model", 0.2, 0.2, "light_breeze", "high_quality"),
+    _case("bad_sensors", 0.0, 0.0, "light_breeze", "low_quality"),
+    _case("extreme_wind", 0.0, 0.0, "extreme", "high_quality"),
+    _case("combined_stress", 0.2, 0.2, "strong_gusty", "low_quality"),
+)
+CASES: dict[str, Case] = {c.name: c for c in PAPER_CASES}
+
+
+# ------------------------------------------------------- everything else (S3, S10)
+@dataclass(frozen=True)
+class ModelOptions:
+    """Modelling choices the paper leaves open (SPEC S3, S5, S8)."""
+
+    synchronize: bool = True               # S8: filter the applied wrench like the measurement
+    noisy_state_feedback: bool = False     # S5: feed Omega_meas to S7 and the model terms
+    center_of_pressure: Vec3 = (0.0, 0.0, 0.02)  # r_cp, body frame [m] (S3)
+
+    def __post_init__(self):
+        _shape("ModelOptions", "center_of_pressure", self.center_of_pressure, (3,))
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything that is the same for both controllers and every case."""
+
+    platform: Platform = field(default_factory=Platform)
+    gains: TrackingGains = field(default_factory=TrackingGains)
+    reference: Lissajous = field(default_factory=Lissajous)
+    filters: FilterSettings = field(default_factory=FilterSettings)
+    observer: ObserverGains = field(default_factory=ObserverGains)
+    options: ModelOptions = field(default_factory=ModelOptions)
+    sample_time: float = 1e-4                     # Ts [s] (S1)
+    duration: float = 10.0                        # T [s] (S1)
+    steady_state_start: float = 2.5               # t_ss [s] (S12)
+    initial_position: Vec3 = (1.0, 0.2, 0.1)      # p0 [m] (S3); v0 = 0, R0 = I, Omega0 = 0
+
+    def __post_init__(self):
+        w = "Settings"
+        _positive(w, "sample_time", self.sample_time)
+        _positive(w, "duration", self.duration)
+        _nonnegative(w, "steady_state_start", self.steady_state_start)
+        _shape(w, "initial_position", self.initial_position, (3,))
+        nyquist = 1.0 / (2.0 * self.sample_time)
+        for name in ("translational_cutoff_hz", "rotational_cutoff_hz"):
+            fc = getattr(self.filters, name)
+            if fc >= nyquist:
+                raise ValueError(
+                    f"FilterSettings.{name} = {fc!r} Hz must be below the Nyquist frequency "
+                    f"1/(2 Ts) = {nyquist!r} Hz")
+
+    @property
+    def n_steps(self) -> int:
+        """N = T / Ts control steps (S1)."""
+        return int(round(self.duration / self.sample_time))
+
+    def with_options(self, **changes) -> "Settings":
+        """A copy with some ``ModelOptions`` fields changed."""
+        return replace(self, options=replace(self.options, **changes))
+
+
+PLATFORM = Platform()
+GAINS = TrackingGains()
+FILTERS = FilterSettings()
+OBSERVER = ObserverGains()
+OBSERVER_MATCHED = ObserverGains.matched_to(FILTERS)
+DEFAULT_SETTINGS = Settings()

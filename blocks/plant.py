@@ -1,0 +1,214 @@
+"""The hexarotor: rigid-body dynamics with drag wind force, RK4 + SO(3) step (SPEC S3).
+
+State ``x = (p, v, R, Omega)``: 18 numbers, ``R`` row-major (body to world).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+from ._jit import kernel
+from .allocation import allocation_matrix, matvec
+from .parameters import Case, ModelOptions, Platform, Vec3, _finite, _nonnegative, _positive
+from .signals import signals, vec
+
+N_STATE = 18
+P, V, R, OMEGA = slice(0, 3), slice(3, 6), slice(6, 15), slice(15, 18)
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """True physical parameters of the plant (S3)."""
+
+    mass: float                               # m [kg]
+    inertia: Vec3                             # diag(J) [kg m^2]
+    drag: float = 0.0                         # d, D = d I3 [N s/m]
+    center_of_pressure: Vec3 = (0.0, 0.0, 0.02)  # r_cp, body frame [m]
+    gravity: float = 9.81                     # g [m/s^2]
+
+    def __post_init__(self):
+        _positive("RigidBody", "mass", self.mass)
+        _positive("RigidBody", "inertia", self.inertia)
+        _nonnegative("RigidBody", "drag", self.drag)
+        _finite("RigidBody", "center_of_pressure", self.center_of_pressure)
+        _positive("RigidBody", "gravity", self.gravity)
+
+    @classmethod
+    def from_case(cls, platform: Platform, case: Case,
+                  options: ModelOptions | None = None) -> "RigidBody":
+        """``m = m_n (1 + dm)``, ``J = J_n (1 + dJ)``, drag of the case's wind."""
+        options = options or ModelOptions()
+        return cls(mass=platform.mass * (1.0 + case.mass_variation),
+                   inertia=tuple(j * (1.0 + case.inertia_variation) for j in platform.inertia),
+                   drag=case.wind.drag,
+                   center_of_pressure=options.center_of_pressure,
+                   gravity=platform.gravity)
+
+    def arrays(self):
+        """``(mass, J, J^-1, drag, r_cp, g)`` as the kernels take them."""
+        J = np.diag(np.asarray(self.inertia, dtype=float))
+        return (float(self.mass), J, np.linalg.inv(J), float(self.drag),
+                np.asarray(self.center_of_pressure, dtype=float), float(self.gravity))
+
+
+def initial_state(position=(1.0, 0.2, 0.1)) -> np.ndarray:
+    """``x0 = (p0, 0, I, 0)`` (S3)."""
+    x = np.zeros(N_STATE)
+    x[P] = position
+    x[R] = np.eye(3).ravel()
+    return x
+
+
+# ------------------------------------------------------------------ kernels
+@kernel
+def translational_acceleration(x, force_b, v_wind, mass, drag, gravity, out):
+    """World-frame acceleration ``v_dot = -g e3 + (R F_b + d_F) / m`` (S3).
+
+    ``d_F = -drag (v - v_wind)``. ``out`` : (3,) [m/s^2].
+    """
+    for i in range(3):
+        thrust = x[6 + 3 * i] * force_b[0] + x[7 + 3 * i] * force_b[1] + x[8 + 3 * i] * force_b[2]
+        out[i] = (thrust - drag * (x[3 + i] - v_wind[i])) / mass
+    out[2] -= gravity
+
+
+@kernel
+def rigid_body_derivative(x, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
+                          r_cp, gravity, dx):
+    """Newton-Euler equations of S3, ``dx = f(x, w, v_wind)`` (all 18 numbers).
+
+    p_dot = v;  v_dot = -g e3 + (R F_b + d_F)/m;  R_dot = R hat(Omega);
+    Omega_dot = J^-1 (-Omega x J Omega + tau_b + r_cp x (R^T d_F)).
+    """
+    for i in range(3):
+        dx[i] = x[3 + i]
+    translational_acceleration(x, force_b, v_wind, mass, drag, gravity, dx[3:6])
+    w0, w1, w2 = x[15], x[16], x[17]
+    # row i of R hat(Omega) is (row i of R) x Omega
+    for i in range(3):
+        r0, r1, r2 = x[6 + 3 * i], x[7 + 3 * i], x[8 + 3 * i]
+        dx[6 + 3 * i] = r1 * w2 - r2 * w1
+        dx[7 + 3 * i] = r2 * w0 - r0 * w2
+        dx[8 + 3 * i] = r0 * w1 - r1 * w0
+    # drag moment: d_F expressed in body, applied at r_cp
+    f0 = -drag * (x[3] - v_wind[0])
+    f1 = -drag * (x[4] - v_wind[1])
+    f2 = -drag * (x[5] - v_wind[2])
+    b0 = x[6] * f0 + x[9] * f1 + x[12] * f2
+    b1 = x[7] * f0 + x[10] * f1 + x[13] * f2
+    b2 = x[8] * f0 + x[11] * f1 + x[14] * f2
+    # angular momentum J Omega and the total torque
+    h0 = inertia[0, 0] * w0 + inertia[0, 1] * w1 + inertia[0, 2] * w2
+    h1 = inertia[1, 0] * w0 + inertia[1, 1] * w1 + inertia[1, 2] * w2
+    h2 = inertia[2, 0] * w0 + inertia[2, 1] * w1 + inertia[2, 2] * w2
+    t0 = -(w1 * h2 - w2 * h1) + torque_b[0] + (r_cp[1] * b2 - r_cp[2] * b1)
+    t1 = -(w2 * h0 - w0 * h2) + torque_b[1] + (r_cp[2] * b0 - r_cp[0] * b2)
+    t2 = -(w0 * h1 - w1 * h0) + torque_b[2] + (r_cp[0] * b1 - r_cp[1] * b0)
+    for i in range(3):
+        dx[15 + i] = inertia_inv[i, 0] * t0 + inertia_inv[i, 1] * t1 + inertia_inv[i, 2] * t2
+
+
+@kernel
+def project_to_so3(x):
+    """One Newton step back onto SO(3): ``R <- 1.5 R - 0.5 R R^T R`` (S3), in place on x[6:15]."""
+    # M = R R^T (symmetric), then R <- 1.5 R - 0.5 M R
+    m00 = x[6] * x[6] + x[7] * x[7] + x[8] * x[8]
+    m11 = x[9] * x[9] + x[10] * x[10] + x[11] * x[11]
+    m22 = x[12] * x[12] + x[13] * x[13] + x[14] * x[14]
+    m01 = x[6] * x[9] + x[7] * x[10] + x[8] * x[11]
+    m02 = x[6] * x[12] + x[7] * x[13] + x[8] * x[14]
+    m12 = x[9] * x[12] + x[10] * x[13] + x[11] * x[14]
+    for j in range(3):
+        a, b, c = x[6 + j], x[9 + j], x[12 + j]
+        x[6 + j] = 1.5 * a - 0.5 * (m00 * a + m01 * b + m02 * c)
+        x[9 + j] = 1.5 * b - 0.5 * (m01 * a + m11 * b + m12 * c)
+        x[12 + j] = 1.5 * c - 0.5 * (m02 * a + m12 * b + m22 * c)
+
+
+@kernel
+def plant_step(x, wrench, v_wind, mass, inertia, inertia_inv, drag, r_cp, gravity, dt,
+               work, x_next):
+    """One classical RK4 step of length ``dt`` with the wrench and wind held (S3).
+
+    Parameters
+    ----------
+    x : (18,) state at t_k.   wrench : (6,) applied body wrench [N, N m].
+    v_wind : (3,) wind velocity [m/s].   work : (5, 18) scratch.   x_next : (18,) result.
+    """
+    force_b = wrench[0:3]
+    torque_b = wrench[3:6]
+    k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
+    rigid_body_derivative(x, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
+                          r_cp, gravity, k1)
+    for i in range(N_STATE):
+        xt[i] = x[i] + 0.5 * dt * k1[i]
+    rigid_body_derivative(xt, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
+                          r_cp, gravity, k2)
+    for i in range(N_STATE):
+        xt[i] = x[i] + 0.5 * dt * k2[i]
+    rigid_body_derivative(xt, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
+                          r_cp, gravity, k3)
+    for i in range(N_STATE):
+        xt[i] = x[i] + dt * k3[i]
+    rigid_body_derivative(xt, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
+                          r_cp, gravity, k4)
+    for i in range(N_STATE):
+        x_next[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    project_to_so3(x_next)
+
+
+# ------------------------------------------------------------------ the block
+PLANT_STATES = signals(("p", 3), ("v", 3), ("R", 9), ("Omega", 3),
+                       ("w_held", 6), ("v_wind_held", 3))
+PLANT_OUTPUTS = signals(("p", 3), ("v", 3), ("R", 9), ("Omega", 3),
+                        ("acc", 3), ("w_applied", 6))
+
+
+def plant(platform: Platform, body: RigidBody, sample_time: float, *,
+          name: str = "plant") -> ct.NonlinearIOSystem:
+    """The vehicle as a discrete-time python-control system (S3, S10 step 5).
+
+    Inputs
+        ``u[0..N-1]`` rotor inputs (signed squared speeds), ``v_wind[0..2]`` [m/s].
+    States
+        ``p, v, R (row-major), Omega`` (18), plus ``w_held`` (6) and ``v_wind_held`` (3):
+        the wrench ``F u_{k-1}`` and the wind ``v_wind,k-1`` held over the last step.
+    Outputs
+        ``p, v, R, Omega`` of the state; ``acc`` the true world-frame acceleration
+        ``v_dot(x_k, w_{k-1}, v_wind,k-1)`` (what an ideal accelerometer reads, S5);
+        ``w_applied`` the wrench ``F u_{k-1}`` acting over the last step.
+    """
+    F = allocation_matrix(platform)
+    n_u = F.shape[1]
+    mass, J, J_inv, drag, r_cp, g = body.arrays()
+
+    def update(t, xs, inp, params):
+        u, v_wind = inp[:n_u], inp[n_u:n_u + 3]
+        out = np.empty(N_STATE + 9)
+        wrench = out[N_STATE:N_STATE + 6]
+        matvec(F, u, wrench)
+        plant_step(xs[:N_STATE], wrench, v_wind, mass, J, J_inv, drag, r_cp, g, sample_time,
+                   np.empty((5, N_STATE)), out[:N_STATE])
+        out[N_STATE + 6:] = v_wind
+        return out
+
+    def output(t, xs, inp, params):
+        y = np.empty(N_STATE + 9)
+        y[:N_STATE] = xs[:N_STATE]
+        translational_acceleration(xs, xs[N_STATE:N_STATE + 3], xs[N_STATE + 6:N_STATE + 9],
+                                   mass, drag, g, y[N_STATE:N_STATE + 3])
+        y[N_STATE + 3:] = xs[N_STATE:N_STATE + 6]
+        return y
+
+    return ct.nlsys(update, output, name=name, dt=sample_time,
+                    inputs=vec("u", n_u) + vec("v_wind", 3),
+                    states=PLANT_STATES, outputs=PLANT_OUTPUTS)
+
+
+def plant_initial_state(x0: np.ndarray, hover_wrench: np.ndarray,
+                        v_wind_0: np.ndarray) -> np.ndarray:
+    """Initial block state: ``x0``, ``w_-1 = w_hover``, ``v_wind,-1 = v_wind,0`` (S10)."""
+    return np.concatenate([x0, hover_wrench, v_wind_0])

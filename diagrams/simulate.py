@@ -1,0 +1,91 @@
+"""The ``control`` engine: run a loop with ``ct.input_output_response``.
+
+This is the slow reference (a Python loop inside python-control that evaluates
+every block's output several times per step); the fast engine must agree with it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control as ct
+import numpy as np
+
+from blocks.exogenous import exogenous_sequences
+from blocks.parameters import Case, Settings
+
+from .loops import make_loop, loop_initial_state
+
+DIVERGENCE_RADIUS = 100.0  # |p| beyond this [m] marks a run as diverged (S12)
+
+
+@dataclass
+class Run:
+    """One simulated run: time, named signals and an exit status.
+
+    ``signals[name]`` is an (n_steps, n) array sampled at ``t_k = k Ts``, e.g.
+    ``signals["w"]`` the commanded wrench and ``signals["p"]`` the position.
+    """
+
+    controller: str
+    case: str
+    rep: int
+    t: np.ndarray
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
+    status: str = "completed"
+    diverged_at: float | None = None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+
+def split_signals(labels: list[str], data: np.ndarray) -> dict[str, np.ndarray]:
+    """Group rows labelled ``base[i]`` of ``data`` (n_labels, n_steps) by base name."""
+    groups: dict[str, list[int]] = {}
+    for row, label in enumerate(labels):
+        base = label.split("[", 1)[0]
+        groups.setdefault(base, []).append(row)
+    return {base: data[rows].T.copy() for base, rows in groups.items()}
+
+
+def divergence_time(t: np.ndarray, position: np.ndarray, *other: np.ndarray) -> float | None:
+    """First time a state is non-finite or ``|p| > 100 m``, or None (S12)."""
+    bad = ~np.isfinite(position).all(axis=1) | (np.linalg.norm(
+        np.nan_to_num(position, nan=np.inf), axis=1) > DIVERGENCE_RADIUS)
+    for arr in other:
+        bad |= ~np.isfinite(arr).all(axis=1)
+    idx = np.flatnonzero(bad)
+    return float(t[idx[0]]) if idx.size else None
+
+
+def simulate_control(controller: str, case: Case, settings: Settings, *, seed: int = 0,
+                     case_index: int = 0, rep: int = 0,
+                     n_steps: int | None = None) -> Run:
+    """Simulate one realisation of a case with python-control (the reference engine).
+
+    Parameters
+    ----------
+    controller : "indi" or "ndi_ndo".
+    case : the scenario (true parameters, wind, sensors).
+    settings : the shared model settings.
+    seed, case_index, rep : identify the realisation's random streams (S11).
+    n_steps : number of control steps (default ``settings.n_steps``).
+    """
+    n = settings.n_steps if n_steps is None else int(n_steps)
+    if n < 1:
+        raise ValueError(f"n_steps must be >= 1, got {n_steps!r}")
+    Ts = settings.sample_time
+    loop = make_loop(controller, settings, case)
+    v_wind, n_acc, n_gyro = exogenous_sequences(case.wind, case.sensor, Ts, n, seed=seed,
+                                                case_index=case_index, rep=rep)
+    x0 = loop_initial_state(loop, settings, case, v_wind[0], n_acc[0], n_gyro[0])
+    t = np.arange(n) * Ts
+    U = np.hstack([v_wind, n_acc, n_gyro]).T
+    with np.errstate(all="ignore"):
+        resp = ct.input_output_response(loop, t, U, X0=x0)
+    sig = split_signals(list(loop.output_labels), np.atleast_2d(resp.outputs))
+    run = Run(controller, case.name, rep, t, sig)
+    t_div = divergence_time(t, sig["p"], sig["w"])
+    if t_div is not None:
+        run.status, run.diverged_at = f"diverged at t={t_div:.4g} s", t_div
+    return run
