@@ -64,28 +64,30 @@ def initial_state(position=(1.0, 0.2, 0.1)) -> np.ndarray:
 
 # ------------------------------------------------------------------ kernels
 @kernel
-def translational_acceleration(x, force_b, v_wind, mass, drag, gravity, out):
-    """World-frame acceleration ``v_dot = -g e3 + (R F_b + d_F) / m`` (S3).
+def translational_acceleration(x, force_b, v_wind, d_ext, mass, drag, gravity, out):
+    """World-frame acceleration ``v_dot = -g e3 + (R F_b + d_F + d_ext,F) / m`` (S3).
 
-    ``d_F = -drag (v - v_wind)``. ``out`` : (3,) [m/s^2].
+    ``d_F = -drag (v - v_wind)``; ``d_ext`` (6,) is an optional external wrench
+    [force (world) N; torque (body) N m] at the centre of mass (0 in the paper's cases).
+    ``out`` : (3,) [m/s^2].
     """
     for i in range(3):
         thrust = x[6 + 3 * i] * force_b[0] + x[7 + 3 * i] * force_b[1] + x[8 + 3 * i] * force_b[2]
-        out[i] = (thrust - drag * (x[3 + i] - v_wind[i])) / mass
+        out[i] = (thrust - drag * (x[3 + i] - v_wind[i]) + d_ext[i]) / mass
     out[2] -= gravity
 
 
 @kernel
-def rigid_body_derivative(x, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
-                          r_cp, gravity, dx):
-    """Newton-Euler equations of S3, ``dx = f(x, w, v_wind)`` (all 18 numbers).
+def rigid_body_derivative(x, force_b, torque_b, v_wind, d_ext, mass, inertia, inertia_inv,
+                          drag, r_cp, gravity, dx):
+    """Newton-Euler equations of S3, ``dx = f(x, w, v_wind, d_ext)`` (all 18 numbers).
 
-    p_dot = v;  v_dot = -g e3 + (R F_b + d_F)/m;  R_dot = R hat(Omega);
-    Omega_dot = J^-1 (-Omega x J Omega + tau_b + r_cp x (R^T d_F)).
+    p_dot = v;  v_dot = -g e3 + (R F_b + d_F + d_ext,F)/m;  R_dot = R hat(Omega);
+    Omega_dot = J^-1 (-Omega x J Omega + tau_b + r_cp x (R^T d_F) + d_ext,tau).
     """
     for i in range(3):
         dx[i] = x[3 + i]
-    translational_acceleration(x, force_b, v_wind, mass, drag, gravity, dx[3:6])
+    translational_acceleration(x, force_b, v_wind, d_ext, mass, drag, gravity, dx[3:6])
     w0, w1, w2 = x[15], x[16], x[17]
     # row i of R hat(Omega) is (row i of R) x Omega
     for i in range(3):
@@ -104,9 +106,9 @@ def rigid_body_derivative(x, force_b, torque_b, v_wind, mass, inertia, inertia_i
     h0 = inertia[0, 0] * w0 + inertia[0, 1] * w1 + inertia[0, 2] * w2
     h1 = inertia[1, 0] * w0 + inertia[1, 1] * w1 + inertia[1, 2] * w2
     h2 = inertia[2, 0] * w0 + inertia[2, 1] * w1 + inertia[2, 2] * w2
-    t0 = -(w1 * h2 - w2 * h1) + torque_b[0] + (r_cp[1] * b2 - r_cp[2] * b1)
-    t1 = -(w2 * h0 - w0 * h2) + torque_b[1] + (r_cp[2] * b0 - r_cp[0] * b2)
-    t2 = -(w0 * h1 - w1 * h0) + torque_b[2] + (r_cp[0] * b1 - r_cp[1] * b0)
+    t0 = -(w1 * h2 - w2 * h1) + torque_b[0] + (r_cp[1] * b2 - r_cp[2] * b1) + d_ext[3]
+    t1 = -(w2 * h0 - w0 * h2) + torque_b[1] + (r_cp[2] * b0 - r_cp[0] * b2) + d_ext[4]
+    t2 = -(w0 * h1 - w1 * h0) + torque_b[2] + (r_cp[0] * b1 - r_cp[1] * b0) + d_ext[5]
     for i in range(3):
         dx[15 + i] = inertia_inv[i, 0] * t0 + inertia_inv[i, 1] * t1 + inertia_inv[i, 2] * t2
 
@@ -129,31 +131,32 @@ def project_to_so3(x):
 
 
 @kernel
-def plant_step(x, wrench, v_wind, mass, inertia, inertia_inv, drag, r_cp, gravity, dt,
+def plant_step(x, wrench, v_wind, d_ext, mass, inertia, inertia_inv, drag, r_cp, gravity, dt,
                work, x_next):
-    """One classical RK4 step of length ``dt`` with the wrench and wind held (S3).
+    """One classical RK4 step of length ``dt`` with wrench, wind and d_ext held (S3).
 
     Parameters
     ----------
     x : (18,) state at t_k.   wrench : (6,) applied body wrench [N, N m].
-    v_wind : (3,) wind velocity [m/s].   work : (5, 18) scratch.   x_next : (18,) result.
+    v_wind : (3,) wind velocity [m/s].   d_ext : (6,) external wrench (see
+    ``translational_acceleration``).   work : (5, 18) scratch.   x_next : (18,) result.
     """
     force_b = wrench[0:3]
     torque_b = wrench[3:6]
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
-    rigid_body_derivative(x, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
+    rigid_body_derivative(x, force_b, torque_b, v_wind, d_ext, mass, inertia, inertia_inv, drag,
                           r_cp, gravity, k1)
     for i in range(N_STATE):
         xt[i] = x[i] + 0.5 * dt * k1[i]
-    rigid_body_derivative(xt, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
+    rigid_body_derivative(xt, force_b, torque_b, v_wind, d_ext, mass, inertia, inertia_inv, drag,
                           r_cp, gravity, k2)
     for i in range(N_STATE):
         xt[i] = x[i] + 0.5 * dt * k2[i]
-    rigid_body_derivative(xt, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
+    rigid_body_derivative(xt, force_b, torque_b, v_wind, d_ext, mass, inertia, inertia_inv, drag,
                           r_cp, gravity, k3)
     for i in range(N_STATE):
         xt[i] = x[i] + dt * k3[i]
-    rigid_body_derivative(xt, force_b, torque_b, v_wind, mass, inertia, inertia_inv, drag,
+    rigid_body_derivative(xt, force_b, torque_b, v_wind, d_ext, mass, inertia, inertia_inv, drag,
                           r_cp, gravity, k4)
     for i in range(N_STATE):
         x_next[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -162,7 +165,8 @@ def plant_step(x, wrench, v_wind, mass, inertia, inertia_inv, drag, r_cp, gravit
 
 # ------------------------------------------------------------------ the block
 PLANT_STATES = signals(("p", 3), ("v", 3), ("R", 9), ("Omega", 3),
-                       ("w_held", 6), ("v_wind_held", 3))
+                       ("w_held", 6), ("v_wind_held", 3), ("d_ext_held", 6))
+N_HELD = 15  # w_held, v_wind_held, d_ext_held
 PLANT_OUTPUTS = signals(("p", 3), ("v", 3), ("R", 9), ("Omega", 3),
                         ("acc", 3), ("w_applied", 6))
 
@@ -172,10 +176,12 @@ def plant(platform: Platform, body: RigidBody, sample_time: float, *,
     """The vehicle as a discrete-time python-control system (S3, S10 step 5).
 
     Inputs
-        ``u[0..N-1]`` rotor inputs (signed squared speeds), ``v_wind[0..2]`` [m/s].
+        ``u[0..N-1]`` rotor inputs (signed squared speeds), ``v_wind[0..2]`` [m/s],
+        ``d_ext[0..5]`` external wrench [force (world) N; torque (body) N m].
     States
-        ``p, v, R (row-major), Omega`` (18), plus ``w_held`` (6) and ``v_wind_held`` (3):
-        the wrench ``F u_{k-1}`` and the wind ``v_wind,k-1`` held over the last step.
+        ``p, v, R (row-major), Omega`` (18), plus ``w_held`` (6), ``v_wind_held`` (3) and
+        ``d_ext_held`` (6): the wrench ``F u_{k-1}``, the wind and the external wrench
+        held over the last step.
     Outputs
         ``p, v, R, Omega`` of the state; ``acc`` the true world-frame acceleration
         ``v_dot(x_k, w_{k-1}, v_wind,k-1)`` (what an ideal accelerometer reads, S5);
@@ -186,29 +192,32 @@ def plant(platform: Platform, body: RigidBody, sample_time: float, *,
     mass, J, J_inv, drag, r_cp, g = body.arrays()
 
     def update(t, xs, inp, params):
-        u, v_wind = inp[:n_u], inp[n_u:n_u + 3]
-        out = np.empty(N_STATE + 9)
+        u, v_wind, d_ext = inp[:n_u], inp[n_u:n_u + 3], inp[n_u + 3:n_u + 9]
+        out = np.empty(N_STATE + N_HELD)
         wrench = out[N_STATE:N_STATE + 6]
         matvec(F, u, wrench)
-        plant_step(xs[:N_STATE], wrench, v_wind, mass, J, J_inv, drag, r_cp, g, sample_time,
-                   np.empty((5, N_STATE)), out[:N_STATE])
-        out[N_STATE + 6:] = v_wind
+        plant_step(xs[:N_STATE], wrench, v_wind, d_ext, mass, J, J_inv, drag, r_cp, g,
+                   sample_time, np.empty((5, N_STATE)), out[:N_STATE])
+        out[N_STATE + 6:N_STATE + 9] = v_wind
+        out[N_STATE + 9:] = d_ext
         return out
 
     def output(t, xs, inp, params):
         y = np.empty(N_STATE + 9)
         y[:N_STATE] = xs[:N_STATE]
-        translational_acceleration(xs, xs[N_STATE:N_STATE + 3], xs[N_STATE + 6:N_STATE + 9],
-                                   mass, drag, g, y[N_STATE:N_STATE + 3])
-        y[N_STATE + 3:] = xs[N_STATE:N_STATE + 6]
+        held = xs[N_STATE:]
+        translational_acceleration(xs, held[0:3], held[6:9], held[9:15], mass, drag, g,
+                                   y[N_STATE:N_STATE + 3])
+        y[N_STATE + 3:] = held[0:6]
         return y
 
     return ct.nlsys(update, output, name=name, dt=sample_time,
-                    inputs=vec("u", n_u) + vec("v_wind", 3),
+                    inputs=vec("u", n_u) + vec("v_wind", 3) + vec("d_ext", 6),
                     states=PLANT_STATES, outputs=PLANT_OUTPUTS)
 
 
-def plant_initial_state(x0: np.ndarray, hover_wrench: np.ndarray,
-                        v_wind_0: np.ndarray) -> np.ndarray:
+def plant_initial_state(x0: np.ndarray, hover_wrench: np.ndarray, v_wind_0: np.ndarray,
+                        d_ext_0: np.ndarray | None = None) -> np.ndarray:
     """Initial block state: ``x0``, ``w_-1 = w_hover``, ``v_wind,-1 = v_wind,0`` (S10)."""
-    return np.concatenate([x0, hover_wrench, v_wind_0])
+    d0 = np.zeros(6) if d_ext_0 is None else np.asarray(d_ext_0, dtype=float)
+    return np.concatenate([x0, hover_wrench, v_wind_0, d0])

@@ -9,7 +9,9 @@ only in how the virtual acceleration ``nu`` becomes a wrench::
 
     NDI+NDO  acc_meas, Omega_meas -> z^-1 diff, w_applied -> ndo -> d_hat -> ndi -> w -> ...
 
-Exogenous inputs: ``v_wind`` (3) [m/s], ``n_acc`` (3) [m/s^2], ``n_gyro`` (3) [rad/s].
+Exogenous inputs: ``v_wind`` (3) [m/s], ``d_ext`` (6) external wrench at the centre of
+mass [force (world) N; torque (body) N m] (zero in the paper's cases; for disturbance
+responses), ``n_acc`` (3) [m/s^2], ``n_gyro`` (3) [rad/s].
 """
 
 from __future__ import annotations
@@ -22,14 +24,15 @@ from blocks.filters import differentiator, filter_pole, low_pass, low_pass_step
 from blocks.indi import indi
 from blocks.ndo import disturbance_observer, ndi
 from blocks.parameters import Case, Settings
-from blocks.plant import RigidBody, initial_state, plant, translational_acceleration
+from blocks.plant import (RigidBody, initial_state, plant, plant_initial_state,
+                          translational_acceleration)
 from blocks.reference import reference
 from blocks.sensors import imu
 from blocks.signals import signals, vec
 from blocks.tracking import tracking
 
 CONTROLLERS = ("indi", "ndi_ndo")
-EXOGENOUS_INPUTS = signals(("v_wind", 3), ("n_acc", 3), ("n_gyro", 3))
+EXOGENOUS_INPUTS = signals(("v_wind", 3), ("d_ext", 6), ("n_acc", 3), ("n_gyro", 3))
 COMMON_OUTPUTS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("e_p", 3), ("e_R", 3),
                   ("nu", 6), ("w", 6), ("u", 6), ("w_applied", 6), ("acc_meas", 3),
                   ("Omega_meas", 3))
@@ -64,7 +67,7 @@ def _shared_connections(settings: Settings) -> list[list[str]]:
     ]
 
 
-_SHARED_INPUTS = ["plant.v_wind", "imu.n_acc", "imu.n_gyro"]
+_SHARED_INPUTS = ["plant.v_wind", "plant.d_ext", "imu.n_acc", "imu.n_gyro"]
 
 
 def _outlist(spec: dict, outputs) -> tuple[list[str], list[str]]:
@@ -168,7 +171,8 @@ def make_loop(controller: str, settings: Settings, case: Case) -> ct.Interconnec
     raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
 
 
-def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0) -> dict:
+def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
+                  d_ext_0=None) -> dict:
     """Signals at k = 0 that initialise the filter states (S6, S10).
 
     The true acceleration at t_0 is the one under ``w_-1 = w_hover`` and
@@ -178,23 +182,28 @@ def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0) -
     mass, _, _, drag, _, g = body.arrays()
     x0 = initial_state(settings.initial_position)
     w_hover = settings.platform.hover_wrench
+    d_ext_0 = np.zeros(6) if d_ext_0 is None else np.asarray(d_ext_0, dtype=float)
     acc0 = np.empty(3)
-    translational_acceleration(x0, w_hover[:3], np.asarray(v_wind_0, float), mass, drag, g, acc0)
+    translational_acceleration(x0, w_hover[:3], np.asarray(v_wind_0, float), d_ext_0, mass, drag,
+                               g, acc0)
     acc_meas0 = acc0 + case.sensor.bias_acc + np.asarray(n_acc_0, float)
     omega_meas0 = x0[15:18] + case.sensor.bias_gyro + np.asarray(n_gyro_0, float)
     omega_f0 = np.empty(3)
     phi_rot = filter_pole(settings.filters.rotational_cutoff_hz, settings.sample_time)
     low_pass_step(omega_meas0, omega_meas0, phi_rot, omega_f0)
-    return dict(x0=x0, w_hover=w_hover, v_wind0=np.asarray(v_wind_0, float),
+    return dict(x0=x0, w_hover=w_hover, v_wind0=np.asarray(v_wind_0, float), d_ext0=d_ext_0,
                 acc_meas0=acc_meas0, omega_meas0=omega_meas0, omega_f0=omega_f0)
 
 
 def loop_initial_state(loop: ct.InterconnectedSystem, settings: Settings, case: Case,
-                       v_wind_0, n_acc_0, n_gyro_0) -> np.ndarray:
-    """Initial state of a loop built by this module, block by block (S6, S10)."""
-    s = first_samples(settings, case, v_wind_0, n_acc_0, n_gyro_0)
+                       v_wind_0, n_acc_0, n_gyro_0, d_ext_0=None) -> np.ndarray:
+    """Initial state of a loop built by this module, block by block (S6, S10).
+
+    The first samples of the exogenous inputs set the filters' initial states.
+    """
+    s = first_samples(settings, case, v_wind_0, n_acc_0, n_gyro_0, d_ext_0)
     by_block = {
-        "plant": np.concatenate([s["x0"], s["w_hover"], s["v_wind0"]]),
+        "plant": plant_initial_state(s["x0"], s["w_hover"], s["v_wind0"], s["d_ext0"]),
         "acc_filter": s["acc_meas0"],
         "gyro_filter": s["omega_meas0"],
         "force_filter": s["w_hover"][:3],

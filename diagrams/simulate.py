@@ -80,7 +80,7 @@ def simulate_control(controller: str, case: Case, settings: Settings, *, seed: i
                                                 case_index=case_index, rep=rep)
     x0 = loop_initial_state(loop, settings, case, v_wind[0], n_acc[0], n_gyro[0])
     t = np.arange(n) * Ts
-    U = np.hstack([v_wind, n_acc, n_gyro]).T
+    U = np.hstack([v_wind, np.zeros((n, 6)), n_acc, n_gyro]).T
     with np.errstate(all="ignore"):
         resp = ct.input_output_response(loop, t, U, X0=x0)
     sig = split_signals(list(loop.output_labels), np.atleast_2d(resp.outputs))
