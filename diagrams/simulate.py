@@ -41,6 +41,7 @@ class Run:
 
 def split_signals(labels: list[str], data: np.ndarray) -> dict[str, np.ndarray]:
     """Group rows labelled ``base[i]`` of ``data`` (n_labels, n_steps) by base name."""
+    data = np.array(data, dtype=float)  # a plain array, not python-control's NamedSignal
     groups: dict[str, list[int]] = {}
     for row, label in enumerate(labels):
         base = label.split("[", 1)[0]
