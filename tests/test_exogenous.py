@@ -1,0 +1,182 @@
+"""Wind (SPEC S4) and the seeded noise streams (S11)."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from blocks.exogenous import (ExogenousSource, exogenous_sequences, stream, wind_cholesky,
+                              wind_pole)
+from blocks.parameters import CASES, SENSOR_QUALITIES, WIND_MODELS, WindModel
+
+TS = 1e-4
+GUSTY = WIND_MODELS["strong_gusty"]
+MU = np.array(GUSTY.mean)
+SIGMA = np.array(GUSTY.covariance)
+IDEAL = SENSOR_QUALITIES["ideal"]
+
+
+# ------------------------------------------------------------------ statistics
+# At Ts = 1e-4 and tau_w = 0.5 s an OU sequence of 2e6 steps spans only ~400 correlation
+# times, so its sample covariance has few independent samples. The statistics are checked
+# (a) on the i.i.d. "white" process and (b) on the OU process sampled at Ts = tau_w, where
+# the lag-1 correlation is rho = exp(-1) and the effective sample sizes are known.
+N_WHITE = 400_000
+N_OU = 400_000
+
+
+@pytest.fixture(scope="module")
+def white_wind():
+    wind = replace(GUSTY, process="white")
+    return exogenous_sequences(wind, IDEAL, TS, N_WHITE, seed=11)[0]
+
+
+@pytest.fixture(scope="module")
+def ou_wind():
+    # Ts = tau_w: phi_w = exp(-1)
+    return exogenous_sequences(GUSTY, IDEAL, GUSTY.correlation_time, N_OU, seed=12)[0]
+
+
+def _mean_tolerance(n_eff):
+    # 5 standard errors: sqrt(Sigma_ii / n_eff)
+    return 5.0 * np.sqrt(np.diag(SIGMA) / n_eff)
+
+
+def _cov_tolerance(n_eff):
+    # 5 standard errors of a Gaussian sample covariance:
+    # var(S_ij) = (Sigma_ii Sigma_jj + Sigma_ij^2) / n_eff
+    d = np.diag(SIGMA)
+    return 5.0 * np.sqrt((np.outer(d, d) + SIGMA ** 2) / n_eff)
+
+
+def test_white_wind_mean(white_wind):
+    err = np.abs(white_wind.mean(axis=0) - MU)
+    assert np.all(err <= _mean_tolerance(N_WHITE)), err
+
+
+def test_white_wind_covariance(white_wind):
+    err = np.abs(np.cov(white_wind.T) - SIGMA)
+    assert np.all(err <= _cov_tolerance(N_WHITE)), err
+
+
+def test_ou_wind_mean(ou_wind):
+    # AR(1) with rho: the mean has n_eff = n (1 - rho) / (1 + rho)
+    rho = math.exp(-1.0)
+    err = np.abs(ou_wind.mean(axis=0) - MU)
+    assert np.all(err <= _mean_tolerance(N_OU * (1 - rho) / (1 + rho))), err
+
+
+def test_ou_wind_covariance(ou_wind):
+    # AR(1) with rho: the sample covariance has n_eff = n (1 - rho^2) / (1 + rho^2)
+    rho = math.exp(-1.0)
+    err = np.abs(np.cov(ou_wind.T) - SIGMA)
+    assert np.all(err <= _cov_tolerance(N_OU * (1 - rho ** 2) / (1 + rho ** 2))), err
+
+
+def test_ou_wind_lag_one_correlation_is_phi(ou_wind):
+    # standard error of a lag-1 autocorrelation estimate of an AR(1): sqrt((1 - rho^2) / n)
+    rho = math.exp(-1.0)
+    dev = ou_wind - ou_wind.mean(axis=0)
+    lag1 = (dev[1:] * dev[:-1]).mean(axis=0) / dev.var(axis=0)
+    np.testing.assert_allclose(lag1, rho, rtol=0, atol=5.0 * math.sqrt((1 - rho ** 2) / N_OU))
+
+
+# ------------------------------------------------------------------ exact recurrence
+def test_ou_sequence_follows_S4_recurrence_from_stream_zero():
+    n = 5000
+    seed, c, r = 7, 5, 3
+    v = exogenous_sequences(GUSTY, IDEAL, TS, n, seed=seed, case_index=c, rep=r)[0]
+    xi = np.random.default_rng([seed, c, r, 0]).standard_normal((n, 3))
+    L = np.linalg.cholesky(SIGMA)
+    phi = math.exp(-TS / 0.5)
+    expected = np.empty((n, 3))
+    expected[0] = MU + L @ xi[0]
+    for k in range(1, n):
+        expected[k] = MU + phi * (expected[k - 1] - MU) + math.sqrt(1 - phi ** 2) * L @ xi[k]
+    np.testing.assert_allclose(v, expected, rtol=0, atol=1e-12)
+
+
+def test_noise_streams_are_scaled_standard_normals():
+    n = 1000
+    low = SENSOR_QUALITIES["low_quality"]
+    _, n_acc, n_gyro = exogenous_sequences(GUSTY, low, TS, n, seed=3, case_index=1, rep=2)
+    np.testing.assert_allclose(
+        n_acc, math.sqrt(low.var_acc) * np.random.default_rng([3, 1, 2, 1]).standard_normal(
+            (n, 3)), rtol=1e-15, atol=0)
+    np.testing.assert_allclose(
+        n_gyro, math.sqrt(low.var_gyro) * np.random.default_rng([3, 1, 2, 2]).standard_normal(
+            (n, 3)), rtol=1e-15, atol=0)
+
+
+def test_wind_pole_and_cholesky():
+    assert wind_pole(GUSTY, TS) == pytest.approx(math.exp(-TS / 0.5), rel=1e-15, abs=0)
+    L = wind_cholesky(GUSTY)
+    np.testing.assert_allclose(L @ L.T, SIGMA, rtol=0, atol=1e-14)
+
+
+# ------------------------------------------------------------------ degenerate and bad Sigma
+def test_zero_covariance_gives_constant_wind():
+    wind = WindModel(name="steady", mean=(1.0, -2.0, 0.5), drag=2.0)
+    v = exogenous_sequences(wind, IDEAL, TS, 1000, seed=1)[0]
+    np.testing.assert_array_equal(v, np.broadcast_to([1.0, -2.0, 0.5], v.shape))
+
+
+def test_constant_process_gives_constant_wind():
+    v = exogenous_sequences(replace(GUSTY, process="constant", covariance=((0,) * 3,) * 3),
+                            IDEAL, TS, 100, seed=1)[0]
+    np.testing.assert_array_equal(v, np.broadcast_to(MU, v.shape))
+
+
+def test_non_symmetric_covariance_is_rejected():
+    cov = ((1.0, 0.5, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    with pytest.raises(ValueError, match="covariance must be symmetric"):
+        WindModel(name="bad", covariance=cov)
+
+
+def test_indefinite_covariance_is_rejected():
+    cov = ((1.0, 2.0, 0.0), (2.0, 1.0, 0.0), (0.0, 0.0, 1.0))  # eigenvalues 3, -1, 1
+    with pytest.raises(ValueError, match="covariance must be positive semi-definite"):
+        WindModel(name="bad", covariance=cov)
+
+
+def test_negative_variance_in_covariance_is_rejected():
+    with pytest.raises(ValueError, match="covariance"):
+        WindModel(name="bad", covariance=((-0.1, 0, 0), (0, 1.0, 0), (0, 0, 1.0)))
+
+
+# ------------------------------------------------------------------ reproducibility (S11)
+def _source(rep=0, case_index=5, seed=0):
+    case = CASES["combined_stress"]
+    return ExogenousSource(case.wind, case.sensor, TS, seed, case_index, rep)
+
+
+def test_chunked_draws_equal_one_draw():
+    whole = _source().take(300)
+    src = _source()
+    first, second = src.take(100), src.take(200)
+    for a, b, full in zip(first, second, whole):
+        np.testing.assert_array_equal(np.vstack([a, b]), full)
+
+
+def test_same_realisation_is_identical():
+    for a, b in zip(_source(rep=4).take(200), _source(rep=4).take(200)):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("other", [dict(rep=1), dict(case_index=4), dict(seed=1)])
+def test_other_realisation_differs(other):
+    for a, b in zip(_source().take(200), _source(**other).take(200)):
+        assert np.abs(a - b).max() > 1e-3
+
+
+def test_wind_stream_does_not_depend_on_sensor_quality():
+    # streams are independent and drawn even at zero variance
+    a = exogenous_sequences(GUSTY, IDEAL, TS, 500, seed=2)[0]
+    b = exogenous_sequences(GUSTY, SENSOR_QUALITIES["low_quality"], TS, 500, seed=2)[0]
+    np.testing.assert_array_equal(a, b)
+
+
+def test_negative_seed_is_rejected_naming_it():
+    with pytest.raises(ValueError, match=r"seed must be a non-negative integer, got -1"):
+        stream(-1, 0, 0, 0)
