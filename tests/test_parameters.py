@@ -1,0 +1,150 @@
+"""Parameter dataclasses: presets and rejection of bad inputs naming parameter and value."""
+
+import dataclasses
+import math
+import re
+
+import numpy as np
+import pytest
+
+from blocks.parameters import (CASES, DEFAULT_SETTINGS, PAPER_CASES, SENSOR_QUALITIES,
+                               Case, FilterSettings, Lissajous, ModelOptions, ObserverGains,
+                               Platform, SensorQuality, Settings, TrackingGains, WindModel)
+from blocks.plant import RigidBody
+
+
+def _names(param: str, value) -> str:
+    """Regex: the message names the parameter and then its value."""
+    return re.escape(param) + r".*" + re.escape(repr(value))
+
+
+# ------------------------------------------------------------------ bad inputs
+@pytest.mark.parametrize("make, param, value", [
+    (lambda v: SensorQuality(var_acc=v), "var_acc", -0.001),
+    (lambda v: SensorQuality(var_gyro=v), "var_gyro", -1.0),
+    (lambda v: Platform(mass=v), "mass", -0.935),
+    (lambda v: Platform(mass=v), "mass", 0.0),
+    (lambda v: RigidBody(mass=v, inertia=(1e-3, 1e-3, 1e-3)), "mass", -1.0),
+    (lambda v: Case("c", mass_variation=v), "mass_variation", -1.5),
+    (lambda v: Settings(sample_time=v), "sample_time", 0.0),
+    (lambda v: Settings(sample_time=v), "sample_time", -1e-4),
+    (lambda v: WindModel(drag=v), "drag", -2.0),
+    (lambda v: WindModel(correlation_time=v), "correlation_time", 0.0),
+    (lambda v: FilterSettings(translational_cutoff_hz=v), "translational_cutoff_hz", -30.0),
+    (lambda v: ObserverGains(force_bandwidth=v), "force_bandwidth", 0.0),
+    (lambda v: Case("c", reps=v), "reps", 0),
+    (lambda v: Case("c", seed=v), "seed", -3),
+])
+def test_bad_value_is_rejected_naming_parameter_and_value(make, param, value):
+    with pytest.raises(ValueError, match=_names(param, value)):
+        make(value)
+
+
+@pytest.mark.parametrize("make, param, value", [
+    (lambda v: Platform(mass=v), "mass", math.nan),
+    (lambda v: Platform(arm_length=v), "arm_length", math.inf),
+    (lambda v: Platform(radial_tilt_deg=v), "radial_tilt_deg", math.nan),
+    (lambda v: Settings(duration=v), "duration", math.inf),
+    (lambda v: Settings(sample_time=v), "sample_time", math.nan),
+    (lambda v: SensorQuality(bias_acc=v), "bias_acc", math.inf),
+    (lambda v: Case("c", inertia_variation=v), "inertia_variation", math.nan),
+    (lambda v: Lissajous(altitude=v), "altitude", -math.inf),
+])
+def test_non_finite_value_is_rejected_naming_parameter_and_value(make, param, value):
+    with pytest.raises(ValueError, match=_names(param, value)):
+        make(value)
+
+
+def test_non_finite_vector_entry_is_rejected_naming_parameter():
+    with pytest.raises(ValueError, match=r"inertia must be finite, got .*nan"):
+        Platform(inertia=(1e-3, math.nan, 1e-3))
+
+
+def test_non_finite_wind_mean_is_rejected_naming_parameter():
+    with pytest.raises(ValueError, match=r"mean must be finite, got .*inf"):
+        WindModel(mean=(math.inf, 0.0, 0.0))
+
+
+def test_negative_gain_is_rejected_naming_it():
+    with pytest.raises(ValueError, match=r"TrackingGains\.velocity must be positive"):
+        TrackingGains(velocity=(9.5, -38.0, 13.5))
+
+
+def test_wrong_shape_is_rejected_naming_parameter():
+    with pytest.raises(ValueError, match=r"center_of_pressure must have shape \(3,\)"):
+        ModelOptions(center_of_pressure=(0.0, 0.02))
+
+
+def test_unknown_wind_process_is_rejected():
+    with pytest.raises(ValueError, match=r"process must be one of .*'dryden'"):
+        WindModel(process="dryden")
+
+
+def test_parameters_are_frozen():
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        DEFAULT_SETTINGS.sample_time = 1e-3
+
+
+# ------------------------------------------------------------------ presets against SPEC
+def test_default_settings_follow_S1():
+    s = DEFAULT_SETTINGS
+    assert (s.sample_time, s.duration, s.n_steps) == (1e-4, 10.0, 100_000)
+
+
+def test_platform_preset_follows_S2():
+    p = Platform()
+    np.testing.assert_allclose(
+        [p.mass, *p.inertia, p.arm_length, p.thrust_coefficient, p.torque_coefficient,
+         p.radial_tilt_deg, p.tangential_tilt_deg, p.gravity],
+        [0.935, 1.49e-3, 1.71e-3, 2.77e-3, 0.155, 6.7e-5, 1.0e-6, 26.0, 14.0, 9.81],
+        rtol=1e-15, atol=0)
+
+
+def test_hover_wrench_is_weight():
+    np.testing.assert_allclose(Platform().hover_wrench, [0, 0, 0.935 * 9.81, 0, 0, 0],
+                               rtol=1e-15, atol=0)
+
+
+def test_sensor_presets_follow_S5():
+    got = {k: (q.bias_acc, q.var_acc, q.bias_gyro, q.var_gyro)
+           for k, q in SENSOR_QUALITIES.items()}
+    assert got == {"ideal": (0, 0, 0, 0), "high_quality": (0.01, 0.001, 0.001, 0.001),
+                   "low_quality": (1.0, 0.005, 0.05, 0.005)}
+
+
+def test_cases_follow_S11_table():
+    got = [(c.name, c.mass_variation, c.inertia_variation, c.wind.name, c.sensor.name)
+           for c in PAPER_CASES]
+    assert got == [
+        ("nominal", 0.0, 0.0, "no_wind", "ideal"),
+        ("light_model", -0.2, -0.2, "light_breeze", "high_quality"),
+        ("heavy_model", 0.2, 0.2, "light_breeze", "high_quality"),
+        ("bad_sensors", 0.0, 0.0, "light_breeze", "low_quality"),
+        ("extreme_wind", 0.0, 0.0, "extreme", "high_quality"),
+        ("combined_stress", 0.2, 0.2, "strong_gusty", "low_quality"),
+    ]
+
+
+def test_drag_per_wind_follows_S4():
+    assert [c.wind.drag for c in PAPER_CASES] == [0.0, 2.0, 2.0, 2.0, 3.0, 2.0]
+
+
+def test_nominal_case_runs_once():
+    assert CASES["nominal"].n_realisations == 1
+
+
+def test_bias_only_case_is_deterministic():
+    # S11: biases may be non-zero in a deterministic case
+    case = Case("biased", sensor=SensorQuality("b", bias_acc=0.5, bias_gyro=0.01), reps=20)
+    assert case.n_realisations == 1
+
+
+def test_stochastic_case_runs_its_reps():
+    assert CASES["combined_stress"].n_realisations == 20
+
+
+def test_with_options_changes_only_options():
+    s = DEFAULT_SETTINGS.with_options(synchronize=False)
+    assert (s.options.synchronize, s.options.noisy_state_feedback,
+            dataclasses.replace(s, options=ModelOptions()) == DEFAULT_SETTINGS) == \
+        (False, False, True)
