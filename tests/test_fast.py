@@ -1,0 +1,139 @@
+"""The fast engine against the python-control diagrams (the reference engine)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES, Case
+from diagrams.fast import Lane, fast_step, run_lanes, simulate_fast
+from diagrams.loops import loop_initial_state, make_loop
+from diagrams.simulate import simulate_control
+
+N_AGREE = 500  # 0.05 s
+RTOL = 1e-9    # issue 3: relative agreement at every step
+
+
+def _rel_err(a, b):
+    scale = np.maximum(np.abs(a), np.abs(b))
+    return np.max(np.abs(a - b) / np.where(scale > 1e-12, scale, 1.0))
+
+
+@pytest.fixture(scope="module", params=[(i, c) for i, c in enumerate(PAPER_CASES)],
+                ids=[c.name for c in PAPER_CASES])
+def engine_pair(request):
+    index, case = request.param
+    out = {}
+    for controller in ("indi", "ndi_ndo"):
+        out[controller] = (
+            simulate_control(controller, case, DEFAULT_SETTINGS, case_index=index,
+                             n_steps=N_AGREE),
+            simulate_fast(controller, case, DEFAULT_SETTINGS, case_index=index,
+                          n_steps=N_AGREE))
+    return out
+
+
+@pytest.mark.parametrize("controller", ["indi", "ndi_ndo"])
+@pytest.mark.parametrize("signal", ["w", "p", "R"])
+def test_fast_engine_equals_control_engine(engine_pair, controller, signal):
+    control_run, fast_run = engine_pair[controller]
+    assert _rel_err(control_run[signal], fast_run[signal]) <= RTOL
+
+
+def test_fast_step_equals_python_control_update_for_unsynchronised_indi():
+    settings = DEFAULT_SETTINGS.with_options(synchronize=False)
+    case = PAPER_CASES[5]
+    loop = make_loop("indi", settings, case)
+    rng = np.random.default_rng(3)
+    exo = np.concatenate([[3.0, 2.0, 0.5], rng.normal(size=6), rng.normal(size=6) * 0.05])
+    x = loop_initial_state(loop, settings, case, exo[0:3], exo[9:12], exo[12:15])
+    x[3:6] = [0.3, -0.2, 0.1]
+    x[15:18] = [0.2, -0.1, 0.05]
+    expected = loop.dynamics(0.01, x, exo)
+    np.testing.assert_allclose(fast_step("indi", settings, case, x, exo, t=0.01), expected,
+                               rtol=1e-12, atol=1e-12)
+
+
+def test_noisy_state_feedback_agrees_between_engines():
+    settings = DEFAULT_SETTINGS.with_options(noisy_state_feedback=True)
+    case = PAPER_CASES[3]  # bad sensors: a gyro bias
+    a = simulate_control("ndi_ndo", case, settings, case_index=3, n_steps=200)
+    b = simulate_fast("ndi_ndo", case, settings, case_index=3, n_steps=200)
+    assert _rel_err(a["w"], b["w"]) <= RTOL
+
+
+def test_one_realisation_alone_equals_inside_the_batch():
+    case = PAPER_CASES[5]
+    batch = [Lane(c, case, 5, r, seed=4) for r in range(3) for c in ("indi", "ndi_ndo")]
+    full = run_lanes(batch, DEFAULT_SETTINGS, n_steps=3000)
+    alone = run_lanes([Lane("ndi_ndo", case, 5, 2, seed=4)], DEFAULT_SETTINGS, n_steps=3000)
+    assert full.metrics[5] == alone.metrics[0]
+
+
+def test_chunk_size_does_not_change_the_result():
+    lanes = [Lane("indi", PAPER_CASES[4], 4, 0), Lane("ndi_ndo", PAPER_CASES[4], 4, 0)]
+    a = run_lanes(lanes, DEFAULT_SETTINGS, n_steps=2500, chunk=2500)
+    b = run_lanes(lanes, DEFAULT_SETTINGS, n_steps=2500, chunk=333)
+    assert a.metrics == b.metrics and a.pair_rms_dw == b.pair_rms_dw
+
+
+def test_paired_lanes_share_wind_and_noise():
+    case = PAPER_CASES[1]
+    res = run_lanes([Lane("indi", case, 1, 0, record=True), Lane("ndi_ndo", case, 1, 0, record=True)],
+                    DEFAULT_SETTINGS, n_steps=50)
+    # at k = 0 both loops sit in the same state, so equal measurements mean equal noise
+    np.testing.assert_array_equal(res.runs[0]["acc_meas"][0], res.runs[1]["acc_meas"][0])
+
+
+def test_different_seeds_give_different_noise():
+    case = PAPER_CASES[1]
+    a = run_lanes([Lane("indi", case, 1, 0, seed=0)], DEFAULT_SETTINGS, n_steps=500)
+    b = run_lanes([Lane("indi", case, 1, 0, seed=1)], DEFAULT_SETTINGS, n_steps=500)
+    assert a.metrics[0]["rms_R"] != b.metrics[0]["rms_R"]
+
+
+@pytest.fixture(scope="module")
+def diverging_batch():
+    # 99 % lighter and less inertial than the model: INDI's incremental gain is 100x too
+    # high and the loop blows up within milliseconds; NDI+NDO rides it out.
+    unstable = Case("unstable", mass_variation=-0.99, inertia_variation=-0.99)
+    lanes = [Lane("indi", unstable, 0, 0, record=True), Lane("ndi_ndo", unstable, 0, 0),
+             Lane("indi", PAPER_CASES[0], 1, 0)]
+    return run_lanes(lanes, DEFAULT_SETTINGS, n_steps=2000)
+
+
+def test_diverged_lane_is_marked_with_its_time(diverging_batch):
+    t = diverging_batch.diverged_at[0]
+    assert t is not None and 0.0 < t < 0.02
+
+
+def test_diverged_lane_has_nan_metrics(diverging_batch):
+    assert all(math.isnan(v) for v in diverging_batch.metrics[0].values())
+
+
+def test_other_lanes_go_on_after_a_divergence(diverging_batch):
+    assert diverging_batch.diverged_at[1] is None and diverging_batch.diverged_at[2] is None
+
+
+def test_diverged_run_reports_its_status(diverging_batch):
+    assert diverging_batch.runs[0].status.startswith("diverged at t=")
+
+
+def test_pair_with_a_diverged_lane_has_nan_wrench_difference(diverging_batch):
+    assert math.isnan(diverging_batch.pair_rms_dw[(0, 1)])
+
+
+def test_recorded_trajectory_is_decimated():
+    res = run_lanes([Lane("indi", PAPER_CASES[0], 0, 0, record=True)], DEFAULT_SETTINGS,
+                    n_steps=1000, record_every=10)
+    assert res.runs[0]["p"].shape == (100, 3)
+
+
+def test_unknown_controller_is_rejected():
+    with pytest.raises(ValueError, match="controller"):
+        run_lanes([Lane("pid", PAPER_CASES[0])], DEFAULT_SETTINGS, n_steps=10)
+
+
+def test_bad_record_every_is_rejected():
+    with pytest.raises(ValueError, match="record_every"):
+        run_lanes([Lane("indi", PAPER_CASES[0])], DEFAULT_SETTINGS, n_steps=10, record_every=0)
