@@ -1,0 +1,565 @@
+"""Observer vs filter: the two disturbance estimators in the frequency domain (issue 5).
+
+Both controllers estimate the same lumped disturbance from the same raw residual
+``r = [r_F; r_tau]`` (SPEC S9):
+
+* NDI+NDO filters it explicitly with the first-order observer
+  ``G_obs(z) = (1 - e^(-lambda Ts)) / (1 - e^(-lambda Ts) z^-1)`` (S9).
+* INDI never forms ``r``, but its law (S8) equals the NDI law with the implicit estimate
+  ``d_hat_INDI = [m_n (acc_f + g e3) - R F_f ; J_n Omega_dot_f - tau_f]``. Because the
+  measured acceleration and the applied wrench pass through the same low-pass filter
+  (synchronised INDI), this is ``G_lpf(z) r`` with ``G_lpf = (1 - phi)/(1 - phi z^-1)``,
+  ``phi = exp(-2 pi f_c Ts)`` (S6). In the rotational channel INDI differentiates after
+  the filter and the NDO before it; the two orders commute for the linear part
+  (the gyroscopic term vanishes at hover), so only the pole differs.
+
+So the two estimators are the same first-order low-pass with different poles: the
+paper's ``lambda = 30, 60 rad/s`` against cut-offs of ``30, 60 Hz`` (188, 377 rad/s).
+This module computes the transfer functions with python-control (``dt = Ts``), their
+-3 dB (half-power) bandwidths and phase lags, the transfer of the gap between them, and
+the noise paths (accelerometer and gyro white noise to each estimate) with their H2
+variance gains, checked against a simulated noise-only run of the block kernels.
+
+CLI: ``indindo frequency [--json FILE] [--out DIR]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import scipy.linalg
+from matplotlib.figure import Figure
+from numba import njit
+
+from blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream
+from blocks.filters import backward_difference, filter_pole, low_pass_step
+from blocks.indi import indi_law
+from blocks.ndo import ndo_residual, observer_decay, observer_step
+from blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED, SENSOR_QUALITIES,
+                               SensorQuality, Settings)
+
+CHANNELS = ("force", "torque")
+ESTIMATORS = ("indi", "ndo")
+#: frequencies of the Lissajous reference (a_x, a_y) where phase lags are reported [rad/s]
+TRAJECTORY_FREQUENCIES = (1.0, 2.0)
+HALF_POWER = 1.0 / math.sqrt(2.0)  # the "-3 dB" level (exactly -3.0103 dB)
+
+
+# ------------------------------------------------------------------ transfer functions
+def first_order_tf(pole: float, sample_time: float) -> ct.TransferFunction:
+    """``(1 - pole) / (1 - pole z^-1) = (1 - pole) z / (z - pole)``, unit DC gain (S6, S9)."""
+    return ct.tf([1.0 - pole, 0.0], [1.0, -pole], dt=sample_time)
+
+
+def difference_tf(sample_time: float) -> ct.TransferFunction:
+    """Backward difference ``(1 - z^-1)/Ts = (z - 1)/(Ts z)`` (S6)."""
+    return ct.tf([1.0, -1.0], [sample_time, 0.0], dt=sample_time)
+
+
+def estimator_poles(settings: Settings) -> dict[str, float]:
+    """Discrete poles of the four estimators, keyed ``"<estimator>_<channel>"``.
+
+    INDI: ``phi = exp(-2 pi f_c Ts)`` (S6); NDO: ``exp(-lambda Ts)`` (S9). Both come from
+    the functions the blocks use, so the analysis follows the settings.
+    """
+    Ts = settings.sample_time
+    decay = observer_decay(settings.observer, Ts)
+    return {
+        "indi_force": filter_pole(settings.filters.translational_cutoff_hz, Ts),
+        "indi_torque": filter_pole(settings.filters.rotational_cutoff_hz, Ts),
+        "ndo_force": float(decay[0]),
+        "ndo_torque": float(decay[3]),
+    }
+
+
+def estimator_tfs(settings: Settings) -> dict[str, ct.TransferFunction]:
+    """Residual-to-estimate transfer functions, keyed ``"<estimator>_<channel>"``.
+
+    ``indi_*`` is INDI's implicit estimate (synchronised LPF of the residual, S8),
+    ``ndo_*`` the observer of S9. Unit DC gain, one channel (the same on each axis).
+    """
+    Ts = settings.sample_time
+    return {key: first_order_tf(pole, Ts) for key, pole in estimator_poles(settings).items()}
+
+
+def gap_tfs(settings: Settings) -> dict[str, ct.TransferFunction]:
+    """Residual-to-gap ``Delta = d_hat_INDI - d_hat_NDO`` per channel.
+
+    The wrench of NDI+NDO minus INDI's is ``-Delta`` in the NDI law's coordinates, so this
+    is the transfer of the control gap from the residual (zero when the observer is
+    matched, ``lambda = 2 pi f_c``).
+    """
+    tfs = estimator_tfs(settings)
+    return {ch: ct.minreal(tfs[f"indi_{ch}"] - tfs[f"ndo_{ch}"], verbose=False)
+            for ch in CHANNELS}
+
+
+def noise_tfs(settings: Settings) -> dict[str, list[ct.TransferFunction]]:
+    """White sensor noise to each estimate, per axis (3 per key), block order kept.
+
+    * ``"<est>_acc"``: accelerometer noise [m/s^2] to the force estimate [N]: ``m_n G``.
+    * ``"<est>_gyro"``: gyro noise [rad/s] to the torque estimate [N m]. INDI filters,
+      then differentiates (``J_i D G``, S8); the NDO differentiates the raw gyro, then
+      observes (``G J_i D``, S9).
+    """
+    Ts = settings.sample_time
+    tfs = estimator_tfs(settings)
+    D = difference_tf(Ts)
+    m_n = float(settings.platform.mass)
+    J = [float(j) for j in settings.platform.inertia]
+    return {
+        "indi_acc": [m_n * tfs["indi_force"]] * 3,
+        "ndo_acc": [m_n * tfs["ndo_force"]] * 3,
+        "indi_gyro": [J[i] * (D * tfs["indi_torque"]) for i in range(3)],
+        "ndo_gyro": [(tfs["ndo_torque"] * D) * J[i] for i in range(3)],
+    }
+
+
+def frequency_value(sys: ct.LTI, omega) -> np.ndarray:
+    """Complex response ``G(e^{j omega Ts})`` at the angular frequencies ``omega`` [rad/s]."""
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    return np.array([complex(np.squeeze(sys(np.exp(1j * w * sys.dt)))) for w in omega])
+
+
+def first_order_bandwidth(pole: float, sample_time: float) -> float:
+    """Closed-form half-power frequency [rad/s] of ``(1 - pole)/(1 - pole z^-1)``.
+
+    ``|G|^2 = (1-p)^2 / (1 - 2 p cos(theta) + p^2) = 1/2`` gives
+    ``cos(theta) = (4 p - 1 - p^2) / (2 p)``, ``omega = theta / Ts``.
+    """
+    c = (4.0 * pole - 1.0 - pole * pole) / (2.0 * pole)
+    if not -1.0 <= c <= 1.0:
+        raise ValueError(f"pole = {pole!r} has no half-power frequency below Nyquist")
+    return math.acos(c) / sample_time
+
+
+def bandwidth(sys: ct.LTI, *, level: float = HALF_POWER) -> float:
+    """Frequency [rad/s] where ``|G|`` first falls to ``level`` times its DC gain.
+
+    Found by bisection on a log grid up to Nyquist (``pi / Ts``), numerically, so it
+    also applies to composite systems without a closed form.
+    """
+    Ts = sys.dt
+    dc = abs(frequency_value(sys, 1e-9)[0])
+    target = level * dc
+    grid = np.logspace(-3, math.log10(math.pi / Ts), 2000)
+    mag = np.abs(frequency_value(sys, grid))
+    below = np.flatnonzero(mag < target)
+    if below.size == 0:
+        raise ValueError("the gain never falls to the requested level below Nyquist")
+    lo, hi = (grid[below[0] - 1] if below[0] > 0 else 0.0), grid[below[0]]
+    for _ in range(100):  # bisection to machine precision
+        mid = 0.5 * (lo + hi)
+        if abs(frequency_value(sys, mid)[0]) < target:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def phase_lag_deg(sys: ct.LTI, omega: float) -> float:
+    """Phase lag ``-arg G(e^{j omega Ts})`` [deg] (positive = the estimate lags)."""
+    return float(-np.degrees(np.angle(frequency_value(sys, omega)[0])))
+
+
+# ------------------------------------------------------------------ H2 / variance gains
+def h2_squared(sys: ct.LTI) -> float:
+    """Squared H2 norm of a stable discrete SISO system: ``sum_k h_k^2``.
+
+    Output variance per unit input variance for white noise. Solved with the discrete
+    Lyapunov equation ``P = A P A^T + B B^T``, ``|H|^2 = C P C^T + D D^T``.
+    """
+    ss = ct.ss(sys)
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D))
+    if A.size:
+        P = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
+        val = C @ P @ C.T + D @ D.T
+    else:
+        val = D @ D.T
+    return float(np.squeeze(val))
+
+
+def impulse_energy(sys: ct.LTI, n_steps: int) -> float:
+    """``sum_{k<n} h_k^2`` from a simulated unit pulse (``ct.forced_response``)."""
+    T = np.arange(n_steps) * sys.dt
+    u = np.zeros(n_steps)
+    u[0] = 1.0
+    h = np.squeeze(ct.forced_response(sys, T, u).outputs)
+    return float(np.sum(h * h))
+
+
+def first_order_h2_squared(pole: float) -> float:
+    """Closed form ``sum ((1-p) p^k)^2 = (1-p)/(1+p)``."""
+    return (1.0 - pole) / (1.0 + pole)
+
+
+def differentiated_h2_squared(pole: float, sample_time: float) -> float:
+    """Closed form of ``|D G|^2``: ``h = (1-p)/Ts [1, p-1, p(p-1), ...]`` gives
+    ``((1-p)/Ts)^2 * 2/(1+p)``."""
+    return ((1.0 - pole) / sample_time) ** 2 * 2.0 / (1.0 + pole)
+
+
+def noise_variance_gains(settings: Settings) -> dict[str, list[float]]:
+    """H2^2 of every noise path (``noise_tfs``), per axis: [N^2/(m/s^2)^2] or [(N m)^2/(rad/s)^2]."""
+    return {key: [h2_squared(tf) for tf in tfs] for key, tfs in noise_tfs(settings).items()}
+
+
+def predicted_noise_variances(settings: Settings, sensor: SensorQuality) -> dict[str, list[float]]:
+    """Stationary variance of each estimate, per axis, for a sensor quality (S5).
+
+    Keys ``"<est>_force"`` [N^2] (accelerometer path) and ``"<est>_torque"`` [(N m)^2]
+    (gyro path). Biases only shift the mean (the gyro bias is removed by the difference).
+    """
+    gains = noise_variance_gains(settings)
+    out = {}
+    for est in ESTIMATORS:
+        out[f"{est}_force"] = [g * sensor.var_acc for g in gains[f"{est}_acc"]]
+        out[f"{est}_torque"] = [g * sensor.var_gyro for g in gains[f"{est}_gyro"]]
+    return out
+
+
+@njit(cache=True)
+def _noise_only_run(n_acc, n_gyro, bias_acc, bias_gyro, phi_t, phi_r, decay, mass_n,
+                    inertia_n, gravity, sample_time, d_indi, d_ndo):
+    """Both estimators on pure sensor noise, at hover (R = I, no applied wrench).
+
+    Calls the block kernels in the order of one control step (S10): the INDI filters,
+    the backward difference and ``indi_law`` (with ``nu = 0``, ``w_f = 0``, so that
+    ``-w`` is INDI's implicit estimate up to the constant ``m_n g e3``), and
+    ``ndo_residual`` + ``observer_step`` for the NDO. Filters start at their first
+    samples (S6), ``d_hat_-1 = 0`` (S9).
+    """
+    n = n_acc.shape[0]
+    R = np.array([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+    zero6 = np.zeros(6)
+    acc = np.empty(3)
+    om = np.empty(3)
+    acc_f = np.empty(3)
+    om_f = np.empty(3)
+    om_dot_f = np.empty(3)
+    om_dot = np.empty(3)
+    w = np.empty(6)
+    r = np.empty(6)
+    d = np.empty(6)
+    for i in range(3):
+        acc_f[i] = n_acc[0, i] + bias_acc
+        om_f[i] = n_gyro[0, i] + bias_gyro
+    om_f_prev = om_f.copy()
+    om_prev = om_f.copy()
+    d_prev = np.zeros(6)
+    acc_f_prev = acc_f.copy()
+    om_f_state = om_f.copy()
+    for k in range(n):
+        for i in range(3):
+            acc[i] = n_acc[k, i] + bias_acc
+            om[i] = n_gyro[k, i] + bias_gyro
+        # INDI (S8)
+        low_pass_step(acc_f_prev, acc, phi_t, acc_f)
+        low_pass_step(om_f_state, om, phi_r, om_f)
+        backward_difference(om_f_prev, om_f, sample_time, om_dot_f)
+        indi_law(zero6, R, acc_f, om_dot_f, zero6, mass_n, inertia_n, w)
+        for i in range(6):
+            d_indi[k, i] = -w[i]
+        d_indi[k, 2] += mass_n * gravity
+        for i in range(3):
+            acc_f_prev[i] = acc_f[i]
+            om_f_state[i] = om_f[i]
+            om_f_prev[i] = om_f[i]
+        # NDI + NDO (S9)
+        backward_difference(om_prev, om, sample_time, om_dot)
+        ndo_residual(acc, om, om_dot, R, zero6, mass_n, inertia_n, gravity, r)
+        observer_step(d_prev, r, decay, d)
+        for i in range(6):
+            d_ndo[k, i] = d[i]
+            d_prev[i] = d[i]
+        for i in range(3):
+            om_prev[i] = om[i]
+
+
+def simulate_noise_only(settings: Settings, sensor: SensorQuality, n_steps: int, *,
+                        seed: int = 0) -> dict[str, np.ndarray]:
+    """Run both estimators on white sensor noise (streams of S11, case 0, rep 0).
+
+    Returns
+    -------
+    dict with ``"indi"`` and ``"ndo"``: (n_steps, 6) estimates ``[force (N); torque (N m)]``.
+    """
+    Ts = settings.sample_time
+    n_acc = stream(seed, 0, 0, ACC_STREAM).standard_normal((n_steps, 3)) * math.sqrt(
+        sensor.var_acc)
+    n_gyro = stream(seed, 0, 0, GYRO_STREAM).standard_normal((n_steps, 3)) * math.sqrt(
+        sensor.var_gyro)
+    poles = estimator_poles(settings)
+    d_indi = np.empty((n_steps, 6))
+    d_ndo = np.empty((n_steps, 6))
+    _noise_only_run(n_acc, n_gyro, float(sensor.bias_acc), float(sensor.bias_gyro),
+                    poles["indi_force"], poles["indi_torque"],
+                    observer_decay(settings.observer, Ts), float(settings.platform.mass),
+                    settings.platform.inertia_matrix, float(settings.platform.gravity), Ts,
+                    d_indi, d_ndo)
+    return {"indi": d_indi, "ndo": d_ndo}
+
+
+def sample_noise_variances(settings: Settings, sensor: SensorQuality, n_steps: int, *,
+                           seed: int = 0, discard_s: float = 1.0) -> dict[str, list[float]]:
+    """Sample variance per axis of each estimate in a noise-only run.
+
+    The first ``discard_s`` seconds are dropped: the NDO starts from ``d_hat = 0`` while
+    its residual carries ``m_n g``, a transient of ~ ``1/lambda``.
+    """
+    run = simulate_noise_only(settings, sensor, n_steps, seed=seed)
+    k0 = int(round(discard_s / settings.sample_time))
+    out = {}
+    for est in ESTIMATORS:
+        d = run[est][k0:]
+        out[f"{est}_force"] = [float(v) for v in d[:, 0:3].var(axis=0)]
+        out[f"{est}_torque"] = [float(v) for v in d[:, 3:6].var(axis=0)]
+    return out
+
+
+# ------------------------------------------------------------------ summary
+def estimator_summary(settings: Settings) -> dict:
+    """Bandwidths, phase lags and the filter/observer factor (JSON-ready, units in keys)."""
+    tfs = estimator_tfs(settings)
+    out: dict = {}
+    for key, tf in tfs.items():
+        bw = bandwidth(tf)
+        entry = {"bandwidth_rad_s": bw, "bandwidth_hz": bw / (2 * math.pi),
+                 "phase_lag_at_bandwidth_deg": phase_lag_deg(tf, bw)}
+        for w in TRAJECTORY_FREQUENCIES:
+            entry[f"phase_lag_at_{w:g}_rad_s_deg"] = phase_lag_deg(tf, w)
+            entry[f"gain_at_{w:g}_rad_s"] = float(abs(frequency_value(tf, w)[0]))
+        out[key] = entry
+    for ch in CHANNELS:
+        out[f"bandwidth_factor_{ch}"] = (out[f"indi_{ch}"]["bandwidth_rad_s"]
+                                         / out[f"ndo_{ch}"]["bandwidth_rad_s"])
+    gaps = gap_tfs(settings)
+    for ch in CHANNELS:
+        out[f"gap_{ch}"] = {f"gain_at_{w:g}_rad_s": float(abs(frequency_value(gaps[ch], w)[0]))
+                            for w in TRAJECTORY_FREQUENCIES}
+    return out
+
+
+def summary(settings: Settings = DEFAULT_SETTINGS, *, n_noise_steps: int = 1_000_000,
+            seed: int = 0) -> dict:
+    """Every number of the frequency section, computed (JSON-ready)."""
+    matched = replace(settings, observer=OBSERVER_MATCHED)
+    out = {
+        "sample_time_s": settings.sample_time,
+        "trajectory_frequencies_rad_s": list(TRAJECTORY_FREQUENCIES),
+        "filter_cutoff_force_hz": settings.filters.translational_cutoff_hz,
+        "filter_cutoff_torque_hz": settings.filters.rotational_cutoff_hz,
+        "observer_lambda_force_rad_s": settings.observer.force_bandwidth,
+        "observer_lambda_torque_rad_s": settings.observer.torque_bandwidth,
+        "matched_lambda_force_rad_s": OBSERVER_MATCHED.force_bandwidth,
+        "matched_lambda_torque_rad_s": OBSERVER_MATCHED.torque_bandwidth,
+        "estimators": estimator_summary(settings),
+        "matched_estimators": estimator_summary(matched),
+    }
+    gains = noise_variance_gains(settings)
+    out["noise_variance_gains"] = gains
+    noise = {}
+    for name, sensor in SENSOR_QUALITIES.items():
+        pred = predicted_noise_variances(settings, sensor)
+        samp = sample_noise_variances(settings, sensor, n_noise_steps, seed=seed)
+        noise[name] = {
+            "predicted": pred, "sample": samp,
+            "predicted_std": {k: [math.sqrt(v) for v in vals] for k, vals in pred.items()},
+        }
+    out["noise"] = noise
+    return out
+
+
+# ------------------------------------------------------------------ figures
+def bode_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
+    """Bode plot of the four estimators, bandwidths marked, trajectory frequencies shaded."""
+    tfs = estimator_tfs(settings)
+    omega = np.logspace(-1, math.log10(0.5 * math.pi / settings.sample_time), 600)
+    fig = Figure(figsize=(8, 6))
+    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
+    styles = {"indi_force": ("C0", "-"), "indi_torque": ("C0", "--"),
+              "ndo_force": ("C3", "-"), "ndo_torque": ("C3", "--")}
+    labels = {"indi_force": "INDI implicit (LPF), force", "indi_torque": "INDI implicit (LPF), torque",
+              "ndo_force": "NDO, force", "ndo_torque": "NDO, torque"}
+    for key, tf in tfs.items():
+        g = frequency_value(tf, omega)
+        color, ls = styles[key]
+        ax_m.semilogx(omega, 20 * np.log10(np.abs(g)), color=color, ls=ls, label=labels[key])
+        ax_p.semilogx(omega, np.degrees(np.unwrap(np.angle(g))), color=color, ls=ls)
+        bw = bandwidth(tf)
+        ax_m.axvline(bw, color=color, ls=ls, lw=0.6)
+    for w in TRAJECTORY_FREQUENCIES:
+        for ax in (ax_m, ax_p):
+            ax.axvline(w, color="k", lw=0.6, ls=":")
+    ax_m.axhline(20 * math.log10(HALF_POWER), color="gray", lw=0.6)
+    ax_m.set_ylabel("gain [dB]")
+    ax_p.set_ylabel("phase [deg]")
+    ax_p.set_xlabel("frequency [rad/s]")
+    ax_m.set_ylim(-40, 3)
+    ax_m.legend(fontsize=8)
+    ax_m.set_title("Residual to disturbance estimate (dt = Ts)")
+    fig.tight_layout()
+    return fig
+
+
+def gap_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
+    """Gain of the gap transfer ``G_lpf - G_obs`` per channel (residual to control gap)."""
+    gaps = gap_tfs(settings)
+    omega = np.logspace(-1, math.log10(0.5 * math.pi / settings.sample_time), 600)
+    fig = Figure(figsize=(8, 4))
+    ax = fig.subplots()
+    for ch, ls in zip(CHANNELS, ("-", "--")):
+        g = frequency_value(gaps[ch], omega)
+        ax.loglog(omega, np.abs(g), ls=ls, color="C2", label=f"gap, {ch}")
+    for w in TRAJECTORY_FREQUENCIES:
+        ax.axvline(w, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("frequency [rad/s]")
+    ax.set_ylabel("|G_lpf - G_obs| [-]")
+    ax.set_title("Gap between INDI's implicit estimate and the NDO estimate")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+# ------------------------------------------------------------------ report section
+def _fmt(x: float, digits: int = 3) -> str:
+    """Numbers in the text: 3 significant digits, no exponent for moderate values."""
+    if x == 0:
+        return "0"
+    if 1e-3 <= abs(x) < 1e5:
+        return f"{x:.{digits}g}"
+    return f"{x:.{digits - 1}e}"
+
+
+def section_text(s: dict) -> str:
+    """The Markdown of the frequency section; every number comes from ``s`` (``summary``)."""
+    e = s["estimators"]
+    f = _fmt
+    fc_f, fc_t = s["filter_cutoff_force_hz"], s["filter_cutoff_torque_hz"]
+    lam_f, lam_t = s["observer_lambda_force_rad_s"], s["observer_lambda_torque_rad_s"]
+    lines = [
+        "## Observer vs filter",
+        "",
+        "Both controllers estimate the lumped disturbance from the same raw residual. The NDO "
+        "does it with its first-order observer; INDI does it implicitly: with the measured "
+        "acceleration and the applied wrench filtered alike, its law is the NDI law with the "
+        "low-pass-filtered residual as estimate. The two estimators are therefore the same "
+        "first-order low-pass filter with different poles.",
+        "",
+        "| estimator | channel | bandwidth [Hz] | bandwidth [rad/s] | lag at 1 rad/s [deg] "
+        "| lag at 2 rad/s [deg] | lag at bandwidth [deg] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    names = {"indi": "INDI (implicit, LPF)", "ndo": "NDO (observer)"}
+    for est in ESTIMATORS:
+        for ch in CHANNELS:
+            d = e[f"{est}_{ch}"]
+            lines.append(
+                f"| {names[est]} | {ch} | {f(d['bandwidth_hz'])} | {f(d['bandwidth_rad_s'])} | "
+                f"{f(d['phase_lag_at_1_rad_s_deg'])} | {f(d['phase_lag_at_2_rad_s_deg'])} | "
+                f"{f(d['phase_lag_at_bandwidth_deg'])} |")
+    lines += [
+        "",
+        f"The observer gains lambda = {f(lam_f)} and {f(lam_t)} rad/s are rad/s, the filter "
+        f"cut-offs {f(fc_f)} and {f(fc_t)} Hz are Hz: INDI's implicit estimator is faster by a "
+        f"factor {f(e['bandwidth_factor_force'])} (force) and "
+        f"{f(e['bandwidth_factor_torque'])} (torque), i.e. 2 pi up to discretisation. At the "
+        f"trajectory frequencies the NDO estimate lags by "
+        f"{f(e['ndo_force']['phase_lag_at_1_rad_s_deg'])} to "
+        f"{f(e['ndo_force']['phase_lag_at_2_rad_s_deg'])} deg (force) where INDI's lags by "
+        f"{f(e['indi_force']['phase_lag_at_1_rad_s_deg'])} to "
+        f"{f(e['indi_force']['phase_lag_at_2_rad_s_deg'])} deg. The gap between the two "
+        f"estimates passes {f(e['gap_force']['gain_at_1_rad_s'])} and "
+        f"{f(e['gap_force']['gain_at_2_rad_s'])} of the force residual at 1 and 2 rad/s "
+        f"(torque: {f(e['gap_torque']['gain_at_1_rad_s'])}, "
+        f"{f(e['gap_torque']['gain_at_2_rad_s'])}).",
+        "",
+        f"The matched preset (lambda = {f(s['matched_lambda_force_rad_s'])} and "
+        f"{f(s['matched_lambda_torque_rad_s'])} rad/s) gives the observer the same pole as the "
+        f"filter: bandwidth factors {f(s['matched_estimators']['bandwidth_factor_force'])} and "
+        f"{f(s['matched_estimators']['bandwidth_factor_torque'])}, and the gap transfer "
+        f"vanishes (gain {f(s['matched_estimators']['gap_force']['gain_at_1_rad_s'])} at "
+        f"1 rad/s).",
+        "",
+        "### Noise paths",
+        "",
+        "Sensor white noise reaches the estimates (and one to one the wrench) through the "
+        "estimator, and the gyro noise also through the backward difference, which "
+        "amplifies it by the sampling rate. Predicted standard deviation (H2 norm times the noise "
+        "standard deviation) against the sample value of a noise-only run of the block "
+        "kernels, x axis:",
+        "",
+        "| sensor | estimate | predicted std | sample std |",
+        "|---|---|---|---|",
+    ]
+    units = {"force": "N", "torque": "N m"}
+    for q, d in s["noise"].items():
+        if q == "ideal":
+            continue
+        for est in ESTIMATORS:
+            for ch in CHANNELS:
+                key = f"{est}_{ch}"
+                lines.append(f"| {q} | {names[est]} {ch} [{units[ch]}] | "
+                             f"{f(d['predicted_std'][key][0])} | "
+                             f"{f(math.sqrt(d['sample'][key][0]))} |")
+    hq = s["noise"]["high_quality"]["predicted_std"]
+    lines += [
+        "",
+        f"The slower observer filters the noise harder: with the high-quality IMU the torque "
+        f"estimate of INDI has a standard deviation of {f(hq['indi_torque'][0])} N m against "
+        f"{f(hq['ndo_torque'][0])} N m for the NDO.",
+        "",
+        "**What it means for choosing a controller.** With the paper's gains the NDO is not "
+        "a bandwidth-matched twin of INDI: it tracks disturbances several times more slowly "
+        "and with more lag at the trajectory frequencies, so a slowly varying disturbance "
+        "or model error leaks into the tracking error longer; in exchange its estimate, "
+        "and hence its wrench, is much less noisy. Matching lambda to 2 pi f_c removes "
+        "the difference in the linear model; what then remains between the two designs is "
+        "the nonlinear terms and the model mismatch (see the linear section).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_section(out_dir: Path, s: dict | None = None, *,
+                  settings: Settings = DEFAULT_SETTINGS) -> Path:
+    """Write ``out_dir/frequency.md`` (computing the summary unless given); return its path."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    s = summary(settings) if s is None else s
+    path = out_dir / "frequency.md"
+    path.write_text(section_text(s))
+    return path
+
+
+# ------------------------------------------------------------------ CLI
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Options of ``indindo frequency``."""
+    parser.add_argument("--json", type=Path, default=None, help="write the key numbers here")
+    parser.add_argument("--out", type=Path, default=Path("reports"),
+                        help="directory for figures and frequency.md (default: reports)")
+    parser.add_argument("--noise-steps", type=int, default=1_000_000,
+                        help="length of the noise-only runs [steps] (default 1e6)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compute, write figures, the JSON and the Markdown section."""
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    s = summary(DEFAULT_SETTINGS, n_noise_steps=int(args.noise_steps))
+    bode_figure(DEFAULT_SETTINGS).savefig(out / "frequency_bode.png", dpi=120)
+    gap_figure(DEFAULT_SETTINGS).savefig(out / "frequency_gap.png", dpi=120)
+    path = write_section(out, s)
+    if args.json is not None:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(s, indent=2))
+    e = s["estimators"]
+    print(f"bandwidth factor (filter / observer): force {e['bandwidth_factor_force']:.4g}, "
+          f"torque {e['bandwidth_factor_torque']:.4g}; section {path}")
+    return 0

@@ -1,0 +1,222 @@
+"""Tests of analysis.frequency: the estimators as transfer functions, checked against
+closed forms, the python-control blocks and the kernels."""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+from dataclasses import replace
+
+import control as ct
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+
+from analysis import frequency as fq  # noqa: E402
+from blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream  # noqa: E402
+from blocks.filters import filter_pole, low_pass  # noqa: E402
+from blocks.ndo import disturbance_observer  # noqa: E402
+from blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED,  # noqa: E402
+                               SENSOR_QUALITIES)
+
+S = DEFAULT_SETTINGS
+TS = S.sample_time
+
+
+@pytest.fixture(scope="module")
+def summary():
+    # 4e5 noise steps per quality: enough for the 10 % variance check below
+    return fq.summary(S, n_noise_steps=400_000)
+
+
+# ------------------------------------------------------------ -3 dB closed form
+@pytest.mark.parametrize("pole", [filter_pole(30.0, TS), filter_pole(60.0, TS),
+                                  math.exp(-30.0 * TS), math.exp(-60.0 * TS)])
+def test_first_order_bandwidth_equals_closed_form(pole):
+    bw = fq.bandwidth(fq.first_order_tf(pole, TS))
+    assert bw == pytest.approx(fq.first_order_bandwidth(pole, TS), rel=1e-9)
+
+
+def test_gain_at_closed_form_bandwidth_is_half_power():
+    pole = filter_pole(30.0, TS)
+    g = fq.frequency_value(fq.first_order_tf(pole, TS), fq.first_order_bandwidth(pole, TS))
+    assert abs(g[0]) == pytest.approx(1 / math.sqrt(2), rel=1e-12)
+
+
+def test_filter_bandwidth_is_its_cutoff_in_hz():
+    # discretisation moves the -3 dB point of exp(-2 pi f_c Ts) by < 0.01 % at f_c Ts = 3e-3
+    bw = fq.bandwidth(fq.estimator_tfs(S)["indi_force"])
+    assert bw / (2 * math.pi) == pytest.approx(30.0, rel=1e-4)
+
+
+def test_observer_bandwidth_is_lambda_in_rad_s():
+    bw = fq.bandwidth(fq.estimator_tfs(S)["ndo_force"])
+    assert bw == pytest.approx(30.0, rel=1e-5)
+
+
+def test_bandwidth_factor_is_two_pi(summary):
+    # lambda in rad/s against f_c in Hz: 2 pi, up to the discretisation (< 0.1 %)
+    assert summary["estimators"]["bandwidth_factor_force"] == pytest.approx(2 * math.pi, rel=1e-3)
+    assert summary["estimators"]["bandwidth_factor_torque"] == pytest.approx(2 * math.pi,
+                                                                             rel=1e-3)
+
+
+def test_phase_lag_at_bandwidth_is_near_45_deg(summary):
+    # a discrete first-order lag: 45 deg in continuous time, less by ~ omega Ts / 2 rad
+    for key in ("indi_force", "ndo_force"):
+        assert summary["estimators"][key]["phase_lag_at_bandwidth_deg"] == pytest.approx(45.0,
+                                                                                        abs=1.0)
+
+
+def test_phase_lag_at_1_rad_s_equals_closed_form(summary):
+    # arg of (1-p) / (1 - p e^{-j theta}) is -atan(p sin(theta) / (1 - p cos(theta)))
+    p, theta = math.exp(-30.0 * TS), 1.0 * TS
+    expected = math.degrees(math.atan2(p * math.sin(theta), 1 - p * math.cos(theta)))
+    lag = summary["estimators"]["ndo_force"]["phase_lag_at_1_rad_s_deg"]
+    assert lag == pytest.approx(expected, rel=1e-9)
+
+
+# ------------------------------------------------------------ against the blocks
+def test_low_pass_block_linearises_to_the_filter_tf():
+    block = low_pass(30.0, TS, 1, name="lpf")
+    lin = ct.linearize(block, [0.0], [0.0])
+    w = np.array([1.0, 100.0, 1000.0])
+    np.testing.assert_allclose(fq.frequency_value(lin, w),
+                               fq.frequency_value(fq.estimator_tfs(S)["indi_force"], w),
+                               rtol=1e-6)
+
+
+def test_observer_block_linearises_to_m_n_times_the_observer_tf():
+    block = disturbance_observer(S.platform, S.observer, TS)
+    u0 = np.zeros(block.ninputs)
+    u0[9:18] = np.eye(3).ravel()  # R = I
+    lin = ct.linearize(block, np.zeros(6), u0)
+    acc_to_force = lin[0, 0]  # acc_meas[0] -> d_hat[0]
+    w = np.array([1.0, 30.0, 300.0])
+    np.testing.assert_allclose(
+        fq.frequency_value(acc_to_force, w),
+        S.platform.mass * fq.frequency_value(fq.estimator_tfs(S)["ndo_force"], w), rtol=1e-6)
+
+
+@pytest.mark.parametrize("est", ["indi", "ndo"])
+def test_noise_tfs_reproduce_the_kernel_run(est):
+    # the noise-only run of the kernels equals the transfer functions driven by the
+    # same sequence (zero-mean noise, so the filters' first-sample start is 0 too)
+    n = 6000
+    sensor = replace(SENSOR_QUALITIES["high_quality"], bias_acc=0.0, bias_gyro=0.0)
+    run = fq.simulate_noise_only(S, sensor, n)[est]
+    n_acc = stream(0, 0, 0, ACC_STREAM).standard_normal((n, 3)) * math.sqrt(sensor.var_acc)
+    n_gyro = stream(0, 0, 0, GYRO_STREAM).standard_normal((n, 3)) * math.sqrt(sensor.var_gyro)
+    tfs = fq.noise_tfs(S)
+    T = np.arange(n) * TS
+    acc_pred = np.squeeze(ct.forced_response(tfs[f"{est}_acc"][0], T, n_acc[:, 0]).outputs)
+    gyro_pred = np.squeeze(ct.forced_response(tfs[f"{est}_gyro"][1], T, n_gyro[:, 1]).outputs)
+    # the kernels start from the first sample (S6), the tfs from rest: compare after the
+    # slowest start transient (exp(-60 * 0.3) ~ 1e-8) has gone
+    k0 = 3000
+    np.testing.assert_allclose(run[k0:, 0], acc_pred[k0:], rtol=0, atol=1e-6 * np.std(run[:, 0]))
+    # the NDO residual keeps the gyroscopic term Omega x J Omega (~ J var_g, quadratic in
+    # the noise), which the linear path leaves out: 1e-3 of the std covers it
+    np.testing.assert_allclose(run[k0:, 4], gyro_pred[k0:], rtol=0, atol=1e-3 * np.std(run[:, 4]))
+
+
+def test_matched_observer_has_no_gap():
+    gaps = fq.gap_tfs(replace(S, observer=OBSERVER_MATCHED))
+    for ch in fq.CHANNELS:
+        g = fq.frequency_value(gaps[ch], np.array([1.0, 100.0, 1000.0]))
+        np.testing.assert_allclose(np.abs(g), 0.0, atol=1e-12)
+
+
+def test_gap_at_low_frequency_is_omega_times_difference_of_time_constants():
+    # G_lpf - G_obs ~ j omega (1/lambda - 1/(2 pi f_c)) for omega << lambda
+    g = fq.frequency_value(fq.gap_tfs(S)["force"], 0.1)[0]
+    assert abs(g) == pytest.approx(0.1 * (1 / 30.0 - 1 / (2 * math.pi * 30.0)), rel=1e-3)
+
+
+# ------------------------------------------------------------ H2 norms
+@pytest.mark.parametrize("pole", [filter_pole(30.0, TS), math.exp(-60.0 * TS)])
+def test_h2_lyapunov_equals_closed_form(pole):
+    assert fq.h2_squared(fq.first_order_tf(pole, TS)) == pytest.approx(
+        fq.first_order_h2_squared(pole), rel=1e-9)
+
+
+@pytest.mark.parametrize("pole", [filter_pole(60.0, TS), math.exp(-60.0 * TS)])
+def test_h2_of_differentiated_filter_equals_closed_form(pole):
+    tf = fq.difference_tf(TS) * fq.first_order_tf(pole, TS)
+    assert fq.h2_squared(tf) == pytest.approx(fq.differentiated_h2_squared(pole, TS), rel=1e-9)
+
+
+def test_h2_lyapunov_equals_impulse_energy():
+    tf = fq.difference_tf(TS) * fq.first_order_tf(filter_pole(60.0, TS), TS)
+    # 5000 steps: the pole^(2k) tail is below 1e-12 of the sum
+    assert fq.h2_squared(tf) == pytest.approx(fq.impulse_energy(tf, 5000), rel=1e-9)
+
+
+@pytest.mark.parametrize("quality", ["high_quality", "low_quality"])
+def test_predicted_variance_matches_sample_variance(summary, quality):
+    # 10 %: sample variance of correlated noise over 4e5 steps (3 axes) scatters by ~3 %
+    d = summary["noise"][quality]
+    for key, pred in d["predicted"].items():
+        np.testing.assert_allclose(d["sample"][key], pred, rtol=0.10)
+
+
+def test_ideal_sensor_gives_zero_variance(summary):
+    d = summary["noise"]["ideal"]
+    for key in d["predicted"]:
+        assert d["predicted"][key] == [0.0, 0.0, 0.0]
+        np.testing.assert_allclose(d["sample"][key], 0.0, atol=1e-20)
+
+
+# ------------------------------------------------------------ output
+_NUMBER = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def _flatten(x):
+    if isinstance(x, dict):
+        for v in x.values():
+            yield from _flatten(v)
+    elif isinstance(x, (list, tuple)):
+        for v in x:
+            yield from _flatten(v)
+    elif isinstance(x, (int, float)):
+        yield float(x)
+
+
+def test_every_number_in_the_section_is_computed(summary):
+    text = fq.section_text(summary)
+    allowed = set()
+    for v in _flatten(summary):
+        allowed.add(fq._fmt(v))
+        if v >= 0:
+            allowed.add(fq._fmt(math.sqrt(v)))  # standard deviations from variances
+    for tok in _NUMBER.findall(text):
+        assert tok in allowed, f"number {tok!r} in the section is not from the summary"
+
+
+def test_section_factor_is_the_computed_factor(summary):
+    text = fq.section_text(summary)
+    assert f"factor {fq._fmt(summary['estimators']['bandwidth_factor_force'])}" in text
+
+
+def test_figures_render():
+    for fig in (fq.bode_figure(S), fq.gap_figure(S)):
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png")
+        assert buf.tell() > 1000
+
+
+def test_cli_writes_json_section_and_figures(tmp_path):
+    import argparse
+    import json
+    parser = argparse.ArgumentParser()
+    fq.configure(parser)
+    args = parser.parse_args(["--out", str(tmp_path), "--json", str(tmp_path / "f.json"),
+                              "--noise-steps", "50000"])
+    assert fq.run(args) == 0
+    data = json.loads((tmp_path / "f.json").read_text())
+    assert data["estimators"]["indi_force"]["bandwidth_hz"] == pytest.approx(30.0, rel=1e-4)
+    assert (tmp_path / "frequency.md").exists()
+    assert (tmp_path / "frequency_bode.png").exists()
