@@ -38,7 +38,7 @@ from blocks.reference import lissajous, reference_arrays
 from blocks.sensors import imu_measure
 from blocks.tracking import gain_arrays, tracking_law
 
-from .loops import loop_initial_state, make_loop
+from .loops import first_samples
 from .simulate import DIVERGENCE_RADIUS, Run
 
 INDI, NDI_NDO = 0, 1
@@ -362,11 +362,8 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             exo[:, :, 3:9] = d_ext[done:done + n]
         if done == 0:
             for i, ln in enumerate(lanes):
-                loop = _loop_structure(ln.controller, settings, ln.case)
-                e = exo[exo_index[i], 0]
-                x0 = loop_initial_state(loop, settings, ln.case, e[0:3], e[9:12], e[12:15],
-                                        e[3:9])
-                x[i, :x0.size] = x0
+                x[i] = initial_loop_state(ln.controller, settings, ln.case,
+                                          exo[exo_index[i], 0])
         w_hist = np.zeros((n_lanes, n, 6))
         _advance(done, n, x, x_next, y, exo, exo_index, params, c, active, diverged_step,
                  sums, k_ss, w_hist, record_slot, record_every, records, works)
@@ -404,15 +401,27 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
                        time.perf_counter() - t0, n_total)
 
 
-_STRUCTURE_CACHE: dict[tuple, object] = {}
+def initial_loop_state(controller: str, settings: Settings, case: Case,
+                       exo_0: np.ndarray) -> np.ndarray:
+    """(48,) initial lane state from the first exogenous sample (S6, S10).
 
-
-def _loop_structure(controller: str, settings: Settings, case: Case):
-    """The python-control loop (cached): the fast state follows its block order."""
-    key = (controller, settings, case)
-    if key not in _STRUCTURE_CACHE:
-        _STRUCTURE_CACHE[key] = make_loop(controller, settings, case)
-    return _STRUCTURE_CACHE[key]
+    The same values, in the same order, as ``diagrams.loops.loop_initial_state`` gives the
+    python-control loop (the tests check the two engines step for step).
+    """
+    s = first_samples(settings, case, exo_0[0:3], exo_0[9:12], exo_0[12:15], exo_0[3:9])
+    x = np.zeros(N_LOOP_STATE)
+    x[X_BODY:X_BODY + 18] = s["x0"]
+    x[X_W_HELD:X_W_HELD + 6] = s["w_hover"]
+    x[X_WIND_HELD:X_WIND_HELD + 3] = s["v_wind0"]
+    x[X_DEXT_HELD:X_DEXT_HELD + 6] = s["d_ext0"]
+    if controller == "indi":
+        x[X_ACC_F:X_ACC_F + 3] = s["acc_meas0"]
+        x[X_GYRO_F:X_GYRO_F + 3] = s["omega_meas0"]
+        x[X_INDI_DIFF:X_INDI_DIFF + 3] = s["omega_f0"]
+        x[X_FORCE_F:X_FORCE_F + 6] = s["w_hover"]  # unused without synchronisation
+    else:
+        x[X_NDO_DIFF:X_NDO_DIFF + 3] = s["omega_meas0"]
+    return x
 
 
 def simulate_fast(controller: str, case: Case, settings: Settings, *, seed: int = 0,

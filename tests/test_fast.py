@@ -137,3 +137,16 @@ def test_unknown_controller_is_rejected():
 def test_bad_record_every_is_rejected():
     with pytest.raises(ValueError, match="record_every"):
         run_lanes([Lane("indi", PAPER_CASES[0])], DEFAULT_SETTINGS, n_steps=10, record_every=0)
+
+
+@pytest.mark.parametrize("controller, sync", [("indi", True), ("indi", False), ("ndi_ndo", True)])
+def test_initial_lane_state_is_the_python_control_initial_state(controller, sync):
+    from diagrams.fast import initial_loop_state
+
+    settings = DEFAULT_SETTINGS.with_options(synchronize=sync)
+    case = PAPER_CASES[5]
+    exo0 = np.concatenate([[3.0, 2.0, 0.5], np.zeros(6), [0.01, -0.02, 0.03], [0.1, 0.2, 0.3]])
+    loop = make_loop(controller, settings, case)
+    expected = loop_initial_state(loop, settings, case, exo0[0:3], exo0[9:12], exo0[12:15])
+    np.testing.assert_array_equal(initial_loop_state(controller, settings, case, exo0)[:loop.nstates],
+                                  expected)
