@@ -1,0 +1,325 @@
+"""The report's figures (paper Figs. 2, 5-9 and time histories).
+
+Every function builds and returns a ``matplotlib.figure.Figure`` (never ``plt.show()``),
+so the figures render with any backend, Agg included. INDI is blue, NDI+NDO red and the
+reference black throughout, as in the paper. Fig. 1 (the block diagrams) is in
+``analysis.diagram_figure``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from blocks.exogenous import exogenous_sequences
+from blocks.parameters import SENSOR_QUALITIES, Case, Settings, WindModel
+from blocks.plant import RigidBody
+from diagrams.simulate import Run
+
+COLORS = {"indi": "tab:blue", "ndi_ndo": "tab:red", "reference": "black"}
+LABELS = {"indi": "INDI", "ndi_ndo": "NDI+NDO", "reference": "reference"}
+CONTROLLERS = ("indi", "ndi_ndo")
+
+
+def case_label(name: str) -> str:
+    """``combined_stress`` -> ``Combined Stress``."""
+    return name.replace("_", " ").title()
+
+
+def _stride(n: int, max_points: int) -> int:
+    """Step that keeps at most ``max_points`` of ``n`` samples (decimation for plots)."""
+    return max(1, math.ceil(n / max_points))
+
+
+def _summary_values(summary: Sequence[dict], cases: Sequence[str], controller: str,
+                    metric: str) -> tuple[np.ndarray, np.ndarray]:
+    """Means and standard deviations of ``metric`` over the cases (NaN when missing)."""
+    rows = {(r["case"], r["controller"]): r for r in summary}
+    mean = np.array([float(rows.get((c, controller), {}).get(metric, math.nan)) for c in cases])
+    std = np.array([float(rows.get((c, controller), {}).get(f"{metric}_std", 0.0) or 0.0)
+                    for c in cases])
+    return mean, np.nan_to_num(std)
+
+
+# ----------------------------------------------------------------- Fig. 2 wind
+def wind_samples(wind: WindModel, settings: Settings, *, seed: int = 0,
+                 max_points: int = 1500) -> np.ndarray:
+    """Wind velocities of one realisation over the horizon, decimated, (n, 3) [m/s].
+
+    The samples come from the same generator as the campaign (S4, S11 streams with
+    ``case_index = 0``, ``rep = 0``), so the picture shows the process that is simulated.
+    """
+    n = settings.n_steps
+    v_wind, _, _ = exogenous_sequences(wind, SENSOR_QUALITIES["ideal"], settings.sample_time,
+                                       n, seed=seed, case_index=0, rep=0)
+    return v_wind[::_stride(n, max_points)]
+
+
+def fig_wind_scenarios(winds: Mapping[str, WindModel], settings: Settings, *,
+                       seed: int = 0) -> Figure:
+    """Fig. 2: sampled wind velocities (blue points) and the mean (red vector), 3-D.
+
+    Parameters
+    ----------
+    winds : wind models by name (e.g. ``WIND_MODELS``).
+    settings : gives the sampling period and horizon of the sampled process.
+    seed : campaign seed of the sampled streams.
+    """
+    n = len(winds)
+    fig = Figure(figsize=(3.2 * n, 3.6), layout="constrained")
+    for i, (name, wind) in enumerate(winds.items()):
+        ax = fig.add_subplot(1, n, i + 1, projection="3d")
+        v = wind_samples(wind, settings, seed=seed)
+        mu = np.asarray(wind.mean, dtype=float)
+        ax.scatter(v[:, 0], v[:, 1], v[:, 2], s=2, color="tab:blue", alpha=0.35, depthshade=False)
+        ax.quiver(0, 0, 0, *mu, color="tab:red", linewidth=2, arrow_length_ratio=0.12)
+        ax.scatter([0], [0], [0], color="black", s=6)
+        lim = max(1.0, float(np.abs(v).max()), float(np.abs(mu).max())) * 1.05
+        ax.set(xlim=(-lim, lim), ylim=(-lim, lim), zlim=(-lim, lim))
+        ax.set_xlabel("$v_x$ [m/s]", fontsize=7, labelpad=-2)
+        ax.set_ylabel("$v_y$ [m/s]", fontsize=7, labelpad=-2)
+        ax.set_zlabel("$v_z$ [m/s]", fontsize=7, labelpad=-2)
+        ax.tick_params(labelsize=6, pad=0)
+        ax.set_title(f"{case_label(name)}\n$|\\mu|$ = {np.linalg.norm(mu):.3g} m/s, "
+                     f"D = {wind.drag:g} N s/m", fontsize=8)
+    return fig
+
+
+# ------------------------------------------------------------ Fig. 5 3-D paths
+def fig_trajectories(runs: Mapping[tuple[str, str], Run], cases: Sequence[str], *,
+                     max_points: int = 1500) -> Figure:
+    """Fig. 5: 3-D paths of one realisation per case, INDI blue, NDI+NDO red, reference black.
+
+    The reference is recovered from the recorded run as ``p_r = p - e_p``.
+    """
+    cols = 3
+    rows = math.ceil(len(cases) / cols)
+    fig = Figure(figsize=(11, 3.6 * rows), layout="constrained")
+    for i, case in enumerate(cases):
+        ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
+        ref_drawn = False
+        for ctrl in CONTROLLERS:
+            run = runs.get((case, ctrl))
+            if run is None:
+                continue
+            k = _stride(len(run.t), max_points)
+            p = run["p"][::k]
+            if not ref_drawn:
+                pr = (run["p"] - run["e_p"])[::k]
+                ax.plot(pr[:, 0], pr[:, 1], pr[:, 2], color=COLORS["reference"], lw=1.0,
+                        label=LABELS["reference"])
+                ref_drawn = True
+            ax.plot(p[:, 0], p[:, 1], p[:, 2], color=COLORS[ctrl], lw=0.9,
+                    ls="-" if ctrl == "indi" else "--", label=LABELS[ctrl])
+        ax.set_title(case_label(case), fontsize=9)
+        ax.set_xlabel("x [m]", fontsize=7, labelpad=-2)
+        ax.set_ylabel("y [m]", fontsize=7, labelpad=-2)
+        ax.set_zlabel("z [m]", fontsize=7, labelpad=-2)
+        ax.tick_params(labelsize=6, pad=0)
+        if i == 0:
+            ax.legend(fontsize=7, loc="upper left")
+    return fig
+
+
+# ------------------------------------------------------------ Figs. 6-7 RMS bars
+def _grouped_bars(ax, summary, cases, metric, *, log=False, annotate=True):
+    x = np.arange(len(cases))
+    width = 0.38
+    for j, ctrl in enumerate(CONTROLLERS):
+        mean, std = _summary_values(summary, cases, ctrl, metric)
+        pos = x + (j - 0.5) * width
+        ax.bar(pos, mean, width, yerr=std, capsize=2.5, color=COLORS[ctrl], label=LABELS[ctrl],
+               error_kw={"elinewidth": 0.8})
+        if annotate:
+            for xi, m in zip(pos, mean):
+                if math.isfinite(m):
+                    ax.annotate(f"{m:.3g}", (xi, m), xytext=(0, 2), textcoords="offset points",
+                                ha="center", va="bottom", fontsize=5.5, rotation=90)
+    ax.set_xticks(x, [case_label(c) for c in cases], rotation=30, ha="right", fontsize=7)
+    ax.tick_params(axis="y", labelsize=7)
+    if log:
+        ax.set_yscale("log")
+    ax.grid(axis="y", alpha=0.3)
+
+
+def fig_rms_bars(summary: Sequence[dict], cases: Sequence[str], *,
+                 steady_state: bool = False) -> Figure:
+    """Figs. 6 / 7: position and orientation RMS per case, both controllers.
+
+    Bars are means over realisations, error bars one standard deviation over them
+    (none for a deterministic case, which has one realisation).
+
+    Parameters
+    ----------
+    summary : summary rows (``CampaignResult.summary``).
+    cases : case names in plotting order.
+    steady_state : plot ``rms_*_ss`` (Fig. 7) instead of the full horizon (Fig. 6).
+    """
+    suffix = "_ss" if steady_state else ""
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    axes = fig.subplots(1, 2)
+    for ax, (metric, title, unit) in zip(axes, (("rms_p", "position", "m"),
+                                                ("rms_R", "orientation", "-"))):
+        _grouped_bars(ax, summary, cases, metric + suffix)
+        ax.set_ylabel(f"RMS {title} error [{unit}]", fontsize=8)
+        ax.set_title(f"{title.capitalize()} RMS, "
+                     + ("steady state ($t \\geq t_{ss}$)" if steady_state else "full horizon"),
+                     fontsize=9)
+        ymax = ax.get_ylim()[1]
+        ax.set_ylim(0, ymax * 1.15)  # room for the printed values
+    axes[0].legend(fontsize=7)
+    return fig
+
+
+# ------------------------------------------------------------ Fig. 8 RMS_dw
+def fig_wrench_difference(summary: Sequence[dict], cases: Sequence[str]) -> Figure:
+    """Fig. 8: RMS of the INDI - NDI+NDO wrench difference per case (log scale).
+
+    The nominal value (machine precision) is printed on the plot.
+    """
+    mean, std = _summary_values(summary, cases, "indi", "rms_dw")
+    fig = Figure(figsize=(6.5, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    x = np.arange(len(cases))
+    lower = np.minimum(std, mean * 0.999)  # a log axis cannot show a bar below zero
+    ax.bar(x, mean, 0.6, yerr=[lower, std], capsize=3, color="tab:purple")
+    for xi, m in zip(x, mean):
+        if math.isfinite(m) and m > 0:
+            ax.annotate(f"{m:.3g}", (xi, m), xytext=(0, 3), textcoords="offset points",
+                        ha="center", fontsize=7)
+    ax.set_yscale("log")
+    ax.set_xticks(x, [case_label(c) for c in cases], rotation=30, ha="right", fontsize=8)
+    ax.set_ylabel("RMS$_{\\Delta w}$ [N, N m]", fontsize=8)
+    ax.set_title("RMS of the wrench difference INDI - NDI+NDO", fontsize=9)
+    ax.grid(axis="y", alpha=0.3, which="both")
+    return fig
+
+
+# ------------------------------------------------------------ Fig. 9 energy
+def fig_energy(summary: Sequence[dict], cases: Sequence[str]) -> Figure:
+    """Fig. 9: wrench energy ``E_w = Ts sum |w_k|^2`` per case, both controllers (log scale)."""
+    fig = Figure(figsize=(6.5, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    _grouped_bars(ax, summary, cases, "energy", log=True)
+    ax.set_ylabel("$E_w$ [N$^2$ s]", fontsize=8)
+    ax.set_title("Energy of the commanded wrench", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.set_ylim(top=ax.get_ylim()[1] * 3)
+    return fig
+
+
+# ------------------------------------------------------------ time histories
+def true_disturbance(run: Run, case: Case, settings: Settings, v_wind: np.ndarray) -> np.ndarray:
+    """The lumped disturbance the NDO estimates, from the recorded state and wind, (n, 6).
+
+    With the nominal model ``(m_n, J_n)`` the observer's residual (S9) converges to
+
+        d_F   = (m_n / m) (R F_b + f_wind) - R F_b                        (world) [N]
+        d_tau = J_n J^-1 (tau_b + tau_wind - Omega x J Omega)
+                + Omega x J_n Omega - tau_b                               (body) [N m]
+
+    with the drag force ``f_wind = -D (v - v_wind)`` and its moment
+    ``tau_wind = r_cp x R^T f_wind`` (S3): the wind plus the mass / inertia mismatch
+    terms, and without the sensor bias and noise. ``F_b, tau_b`` is the applied wrench
+    recorded at the same sample (the residual uses the previous step's; the difference
+    is one 0.1 ms step).
+
+    Parameters
+    ----------
+    run : recorded run with ``p, v, R, Omega, w_applied`` at times ``run.t``.
+    case : its case (true mass, inertia, drag).
+    settings : nominal platform, centre of pressure, sample time.
+    v_wind : (N, 3) wind of the realisation at every control step [m/s].
+    """
+    k = np.rint(run.t / settings.sample_time).astype(int)
+    body = RigidBody.from_case(settings.platform, case, settings.options)
+    mass, J, J_inv, drag, r_cp, _ = body.arrays()
+    m_n, J_n = settings.platform.mass, settings.platform.inertia_matrix
+    R = run["R"].reshape(-1, 3, 3)
+    v, omega, wa = run["v"], run["Omega"], run["w_applied"]
+    f_wind = -drag * (v - v_wind[k])
+    RF = np.einsum("nij,nj->ni", R, wa[:, :3])
+    d_force = (m_n / mass) * (RF + f_wind) - RF
+    tau_wind = np.cross(r_cp, np.einsum("nji,nj->ni", R, f_wind))
+    gyro = np.cross(omega, omega @ J.T)
+    d_torque = ((wa[:, 3:] + tau_wind - gyro) @ J_inv.T) @ J_n.T \
+        + np.cross(omega, omega @ J_n.T) - wa[:, 3:]
+    return np.hstack([d_force, d_torque])
+
+
+def _history_axes(fig, nrows, ncols):
+    axes = np.atleast_2d(fig.subplots(nrows, ncols, sharex=True))
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]", fontsize=8)
+    return axes
+
+
+def fig_error_histories(runs: Mapping[str, Run], case: str, *, max_points: int = 4000) -> Figure:
+    """Position and attitude error components and norms of both controllers for one case."""
+    fig = Figure(figsize=(11, 6), layout="constrained")
+    axes = _history_axes(fig, 2, 4)
+    for row, (sig, unit) in enumerate((("e_p", "m"), ("e_R", "-"))):
+        for ctrl in CONTROLLERS:
+            run = runs.get(ctrl)
+            if run is None:
+                continue
+            k = _stride(len(run.t), max_points)
+            t, e = run.t[::k], run[sig][::k]
+            for i in range(3):
+                axes[row, i].plot(t, e[:, i], color=COLORS[ctrl], lw=0.7, label=LABELS[ctrl])
+                axes[row, i].set_title(f"${sig[0]}_{{{sig[2]}}}$[{i}] [{unit}]", fontsize=8)
+            axes[row, 3].semilogy(t, np.linalg.norm(e, axis=1), color=COLORS[ctrl], lw=0.7,
+                                  label=LABELS[ctrl])
+            axes[row, 3].set_title(f"$|{sig[0]}_{{{sig[2]}}}|$ [{unit}]", fontsize=8)
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"Tracking errors, {case_label(case)}, realisation 0", fontsize=10)
+    return fig
+
+
+def fig_wrench_histories(runs: Mapping[str, Run], case: str, *,
+                         max_points: int = 4000) -> Figure:
+    """The six commanded wrench components of both controllers for one case."""
+    fig = Figure(figsize=(11, 5.5), layout="constrained")
+    axes = _history_axes(fig, 2, 3)
+    names = ("$F_x$ [N]", "$F_y$ [N]", "$F_z$ [N]",
+             "$\\tau_x$ [N m]", "$\\tau_y$ [N m]", "$\\tau_z$ [N m]")
+    for ctrl in CONTROLLERS:
+        run = runs.get(ctrl)
+        if run is None:
+            continue
+        k = _stride(len(run.t), max_points)
+        for i, ax in enumerate(axes.flat):
+            ax.plot(run.t[::k], run["w"][::k, i], color=COLORS[ctrl], lw=0.6,
+                    alpha=0.85, label=LABELS[ctrl])
+            ax.set_title(names[i], fontsize=8)
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"Commanded body wrench $w_k$, {case_label(case)}, realisation 0",
+                 fontsize=10)
+    return fig
+
+
+def fig_disturbance_estimate(run_ndo: Run, d_true: np.ndarray, case: str, *,
+                             max_points: int = 4000) -> Figure:
+    """NDO estimate ``d_hat`` (red) against the lumped disturbance of ``true_disturbance``."""
+    fig = Figure(figsize=(11, 5.5), layout="constrained")
+    axes = _history_axes(fig, 2, 3)
+    names = ("$d_{F,x}$ [N] (world)", "$d_{F,y}$ [N] (world)", "$d_{F,z}$ [N] (world)",
+             "$d_{\\tau,x}$ [N m] (body)", "$d_{\\tau,y}$ [N m] (body)",
+             "$d_{\\tau,z}$ [N m] (body)")
+    k = _stride(len(run_ndo.t), max_points)
+    t = run_ndo.t[::k]
+    for i, ax in enumerate(axes.flat):
+        ax.plot(t, d_true[::k, i], color="black", lw=0.8, label="true (wind + mismatch)")
+        ax.plot(t, run_ndo["d_hat"][::k, i], color=COLORS["ndi_ndo"], lw=0.6, alpha=0.85,
+                label="NDO estimate $\\hat d$")
+        ax.set_title(names[i], fontsize=8)
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"Disturbance estimate of NDI+NDO, {case_label(case)}, realisation 0",
+                 fontsize=10)
+    return fig
