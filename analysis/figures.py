@@ -134,9 +134,9 @@ def _grouped_bars(ax, summary, cases, metric, *, log=False, annotate=True):
         ax.bar(pos, mean, width, yerr=std, capsize=2.5, color=COLORS[ctrl], label=LABELS[ctrl],
                error_kw={"elinewidth": 0.8})
         if annotate:
-            for xi, m in zip(pos, mean):
+            for xi, m, sd in zip(pos, mean, std):
                 if math.isfinite(m):
-                    ax.annotate(f"{m:.3g}", (xi, m), xytext=(0, 2), textcoords="offset points",
+                    ax.annotate(f"{m:.3g}", (xi, m + sd), xytext=(0, 2), textcoords="offset points",
                                 ha="center", va="bottom", fontsize=5.5, rotation=90)
     ax.set_xticks(x, [case_label(c) for c in cases], rotation=30, ha="right", fontsize=7)
     ax.tick_params(axis="y", labelsize=7)
