@@ -23,7 +23,7 @@ import json
 import math
 import random
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -524,7 +524,6 @@ def gap_study(settings: Settings = DEFAULT_SETTINGS, n_steps: int = 400) -> list
     for label, case, controller, sync, matched in GAP_SCENARIOS:
         st = settings.with_options(synchronize=sync)
         if matched:
-            from dataclasses import replace
             st = replace(st, observer=OBSERVER_MATCHED)
         start = time.perf_counter()
         sr = shadow_run(controller, CASES[case], st, n_steps=n_steps)
