@@ -223,9 +223,12 @@ def true_disturbance(run: Run, case: Case, settings: Settings, v_wind: np.ndarra
 
     with the drag force ``f_wind = -D (v - v_wind)`` and its moment
     ``tau_wind = r_cp x R^T f_wind`` (S3): the wind plus the mass / inertia mismatch
-    terms, and without the sensor bias and noise. ``F_b, tau_b`` is the applied wrench
-    recorded at the same sample (the residual uses the previous step's; the difference
-    is one 0.1 ms step).
+    terms, and without the sensor bias and noise. It is evaluated exactly where the
+    residual of step k is: at ``x_k`` under the wrench and wind held over the previous
+    step (``w_applied`` recorded at sample k is the plant's ``F u_k-1``; the wind is
+    ``v_wind,k-1``, with ``v_wind,-1 = v_wind,0``, S10). With ideal sensors the force
+    channel equals the residual to rounding; the torque channel differs only by the
+    backward difference of the gyro.
 
     Parameters
     ----------
@@ -240,7 +243,7 @@ def true_disturbance(run: Run, case: Case, settings: Settings, v_wind: np.ndarra
     m_n, J_n = settings.platform.mass, settings.platform.inertia_matrix
     R = run["R"].reshape(-1, 3, 3)
     v, omega, wa = run["v"], run["Omega"], run["w_applied"]
-    f_wind = -drag * (v - v_wind[k])
+    f_wind = -drag * (v - v_wind[np.maximum(k - 1, 0)])
     RF = np.einsum("nij,nj->ni", R, wa[:, :3])
     d_force = (m_n / mass) * (RF + f_wind) - RF
     tau_wind = np.cross(r_cp, np.einsum("nji,nj->ni", R, f_wind))

@@ -1,0 +1,87 @@
+"""Fig. 1 (analysis.diagram_figure): boxes and arrows come from the interconnect systems."""
+
+import matplotlib
+import numpy as np
+import pytest
+
+from analysis import diagram_figure as dg
+from blocks.parameters import CASES, DEFAULT_SETTINGS
+from diagrams.loops import make_indi_loop, make_ndi_ndo_loop
+
+matplotlib.use("Agg")
+NOMINAL = CASES["nominal"]
+
+
+@pytest.fixture(scope="module")
+def indi():
+    return make_indi_loop(DEFAULT_SETTINGS, NOMINAL)
+
+
+@pytest.fixture(scope="module")
+def ndo():
+    return make_ndi_ndo_loop(DEFAULT_SETTINGS, NOMINAL)
+
+
+def _edge(loop, src, dst):
+    return next(e for e in dg.block_edges(loop) if (e.src, e.dst) == (src, dst))
+
+
+def test_every_nonzero_interconnection_entry_is_a_connection(indi):
+    n = np.count_nonzero(indi.connect_map) + np.count_nonzero(indi.input_map)
+    assert len(dg.connections(indi)) == n
+
+
+def test_tracking_feeds_nu_to_indi(indi):
+    assert _edge(indi, "tracking", "indi").signals == (("nu", "nu"),)
+
+
+def test_partial_vector_is_shown_with_its_index_range(indi):
+    assert _edge(indi, "plant", "force_filter").signals == (("w_applied[0:3]", "F_applied"),)
+
+
+def test_unsynchronised_indi_takes_w_f_from_the_plant():
+    loop = make_indi_loop(DEFAULT_SETTINGS.with_options(synchronize=False), NOMINAL)
+    assert _edge(loop, "plant", "indi").signals == (("R", "R"), ("w_applied", "w_f"))
+
+
+def test_unsynchronised_indi_has_no_wrench_filters():
+    loop = make_indi_loop(DEFAULT_SETTINGS.with_options(synchronize=False), NOMINAL)
+    assert {"force_filter", "torque_filter"}.isdisjoint(dg.layout(loop))
+
+
+def test_ndo_feeds_d_hat_to_ndi(ndo):
+    assert _edge(ndo, "ndo", "ndi").signals == (("d_hat", "d_hat"),)
+
+
+def test_exogenous_noise_enters_the_imu(ndo):
+    assert _edge(ndo, dg.EXOGENOUS, "imu").signals == (("n_acc", "n_acc"), ("n_gyro", "n_gyro"))
+
+
+def test_layout_places_every_block_once(indi):
+    pos = dg.layout(indi)
+    assert sorted(pos) == sorted(s.name for s in indi.syslist) and \
+        len(set(pos.values())) == len(pos)
+
+
+def test_forward_path_runs_left_to_right(ndo):
+    pos = dg.layout(ndo)
+    xs = [pos[n][0] for n in ("reference", "tracking", "ndi", "allocation", "plant")]
+    assert xs == sorted(xs) and len(set(xs)) == len(xs)
+
+
+def test_figure_has_one_box_per_block(indi, ndo):
+    fig = dg.fig_block_diagrams({"INDI": indi, "NDI+NDO": ndo})
+    fig.canvas.draw()
+    n_boxes = sum(len(ax.patches) for ax in fig.axes)
+    assert n_boxes == len(indi.syslist) + len(ndo.syslist)
+
+
+def test_figure_names_every_block(ndo):
+    fig = dg.fig_block_diagrams({"NDI+NDO": ndo})
+    texts = " ".join(t.get_text() for t in fig.axes[0].texts)
+    assert all(s.name in texts for s in ndo.syslist)
+
+
+def test_connection_table_text_is_python_control_output(indi):
+    text = dg.connection_table_text(indi)
+    assert "signal" in text and "source" in text and "destination" in text

@@ -1,0 +1,150 @@
+"""Report figures (analysis.figures): each builds a Figure with Agg; the true disturbance."""
+
+import dataclasses
+
+import matplotlib
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from analysis import figures as fg
+from blocks.exogenous import exogenous_sequences
+from blocks.ndo import ndo_residual
+from blocks.parameters import CASES, DEFAULT_SETTINGS, SENSOR_QUALITIES, WIND_MODELS
+from diagrams.fast import simulate_fast
+
+matplotlib.use("Agg")
+SETTINGS = dataclasses.replace(DEFAULT_SETTINGS, duration=0.05, steady_state_start=0.01)
+NAMES = ("nominal", "light_model", "extreme_wind")
+
+
+@pytest.fixture(scope="module")
+def runs():
+    out = {}
+    for i, name in enumerate(NAMES):
+        for ctrl in ("indi", "ndi_ndo"):
+            out[(name, ctrl)] = simulate_fast(ctrl, CASES[name], SETTINGS, case_index=i,
+                                              record_every=5)
+    return out
+
+
+@pytest.fixture(scope="module")
+def summary():
+    rows = []
+    for k, name in enumerate(NAMES):
+        for j, ctrl in enumerate(("indi", "ndi_ndo")):
+            row = {"case": name, "controller": ctrl, "n_reps": 1 if k == 0 else 3,
+                   "n_diverged": 0, "rms_p": 0.15 + 0.01 * j, "rms_R": 0.01 * (k + j),
+                   "rms_p_ss": 0.007, "rms_R_ss": 0.005 * (k + j), "energy": 900.0 * (k + 1),
+                   "rms_dw": 10.0 ** (k * 7 - 14)}
+            row.update({f"{m}_std": 0.0 if k == 0 else 0.001 for m in
+                        ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")})
+            rows.append(row)
+    return rows
+
+
+def _renders(fig) -> bool:
+    fig.canvas.draw()  # Agg canvas of a bare Figure
+    return isinstance(fig, Figure) and fig.canvas.get_width_height()[0] > 0
+
+
+def test_wind_figure_renders():
+    assert _renders(fg.fig_wind_scenarios(WIND_MODELS, SETTINGS))
+
+
+def test_trajectory_figure_has_one_panel_per_case(runs):
+    fig = fg.fig_trajectories(runs, NAMES)
+    assert len(fig.axes) == len(NAMES)
+
+
+def test_trajectory_panel_draws_reference_and_both_controllers(runs):
+    ax = fg.fig_trajectories(runs, NAMES).axes[0]
+    assert [line.get_label() for line in ax.get_lines()] == ["reference", "INDI", "NDI+NDO"]
+
+
+def test_rms_bars_render_full_and_steady(summary):
+    assert _renders(fg.fig_rms_bars(summary, NAMES)) and \
+        _renders(fg.fig_rms_bars(summary, NAMES, steady_state=True))
+
+
+def test_rms_bars_heights_are_the_summary_means(summary):
+    ax = fg.fig_rms_bars(summary, NAMES).axes[0]
+    heights = [p.get_height() for p in ax.patches]
+    expected = [0.15] * 3 + [0.16] * 3  # INDI bars first, then NDI+NDO
+    np.testing.assert_allclose(heights, expected, rtol=0, atol=1e-15)
+
+
+def test_wrench_difference_is_log_scale_and_prints_nominal(summary):
+    ax = fg.fig_wrench_difference(summary, NAMES).axes[0]
+    texts = [t.get_text() for t in ax.texts]
+    assert ax.get_yscale() == "log" and "1e-14" in texts
+
+
+def test_energy_figure_renders(summary):
+    assert _renders(fg.fig_energy(summary, NAMES))
+
+
+def test_history_figures_render(runs):
+    pair = {c: runs[("light_model", c)] for c in ("indi", "ndi_ndo")}
+    assert _renders(fg.fig_error_histories(pair, "light_model")) and \
+        _renders(fg.fig_wrench_histories(pair, "light_model"))
+
+
+def test_disturbance_figure_renders(runs):
+    run = runs[("light_model", "ndi_ndo")]
+    assert _renders(fg.fig_disturbance_estimate(run, np.zeros((len(run.t), 6)), "light_model"))
+
+
+def test_wind_samples_of_no_wind_are_zero():
+    v = fg.wind_samples(WIND_MODELS["no_wind"], SETTINGS)
+    assert np.all(v == 0.0)
+
+
+def test_wind_samples_are_decimated_to_at_most_max_points():
+    assert len(fg.wind_samples(WIND_MODELS["extreme"], DEFAULT_SETTINGS, max_points=700)) <= 700
+
+
+def test_true_disturbance_is_zero_in_the_nominal_case(runs):
+    run = runs[("nominal", "ndi_ndo")]
+    v_wind = np.zeros((SETTINGS.n_steps, 3))
+    d = fg.true_disturbance(run, CASES["nominal"], SETTINGS, v_wind)
+    np.testing.assert_allclose(d, 0.0, rtol=0, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def ideal_sensor_run():
+    """Light model in a breeze, ideal sensors, every step recorded."""
+    case = dataclasses.replace(CASES["light_model"], sensor=SENSOR_QUALITIES["ideal"])
+    run = simulate_fast("ndi_ndo", case, SETTINGS, case_index=1)
+    v_wind, _, _ = exogenous_sequences(case.wind, case.sensor, SETTINGS.sample_time,
+                                       SETTINGS.n_steps, seed=0, case_index=1)
+    return case, run, v_wind
+
+
+def _residuals(run):
+    """The NDO's own residual r_k (S9 kernel) from the recorded signals."""
+    p = SETTINGS.platform
+    r = np.zeros((len(run.t), 6))
+    for k in range(len(run.t)):
+        # the recorded w_applied of sample k is F u_k-1, the wrench the residual subtracts
+        ndo_residual(run["acc_meas"][k], run["Omega_meas"][k], run["Omega_dot_meas"][k],
+                     run["R"][k], run["w_applied"][k], p.mass, p.inertia_matrix,
+                     p.gravity, r[k])
+    return r
+
+
+def test_true_force_disturbance_equals_the_ideal_sensor_residual(ideal_sensor_run):
+    case, run, v_wind = ideal_sensor_run
+    d, r = fg.true_disturbance(run, case, SETTINGS, v_wind), _residuals(run)
+    # the accelerometer reads the exact acceleration (S5): agreement to rounding
+    np.testing.assert_allclose(d[:, :3], r[:, :3], rtol=0, atol=1e-9)
+
+
+def test_true_torque_disturbance_matches_the_residual_to_differencing_error(ideal_sensor_run):
+    case, run, v_wind = ideal_sensor_run
+    d, r = fg.true_disturbance(run, case, SETTINGS, v_wind), _residuals(run)
+    # the residual differentiates the gyro backwards (error ~ Ts/2 J Omega_ddot): 5 % of
+    # the largest true torque disturbance (~0.03 N m) bounds it. Sample 0 is left out:
+    # there the difference is 0 by its initialisation (Omega_meas,-1 = Omega_meas,0, S9).
+    scale = np.abs(d[1:, 3:]).max()
+    np.testing.assert_allclose(d[1:, 3:], r[1:, 3:], rtol=0, atol=0.05 * scale)
