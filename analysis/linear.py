@@ -45,6 +45,7 @@ MISMATCH_RANGE = (-0.6, 1.5)    # dm, dJ range of the stability map
 FREQUENCIES = (1.0, 2.0)        # trajectory frequencies a_x, a_y [rad/s]
 MISMATCHES = (-0.2, 0.0, 0.2)   # dm = dJ of the disturbance responses
 NAMES = {"indi": "INDI", "ndi_ndo": "NDI+NDO"}
+CHECK_STEPS = 100               # steps of the time-simulation check of a boundary
 
 
 # ------------------------------------------------------------------ operating point
@@ -354,7 +355,8 @@ def simulated_amplitude(controller: str, settings: Settings, case: Case, kind: s
 
 # ------------------------------------------------------------------ summary
 def _modes_entry(m: Modes, n_slow: int = 6) -> dict:
-    return {"spectral_radius": m.spectral_radius, "n_modes": int(m.z.size),
+    return {"spectral_radius": m.spectral_radius,
+            "one_minus_spectral_radius": 1.0 - m.spectral_radius, "n_modes": int(m.z.size),
             "n_zero_modes": m.n_zero, "slowest": m.slowest(n_slow),
             "fastest_rad_s": float(m.s.real.min())}
 
@@ -379,9 +381,13 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
             entry = _modes_entry(m)
             entry["equilibrium_residual"] = equilibrium_residual(ctrl, hs, case, x)
             if dv == 0.0:
-                mf = modes(fast_jacobian(ctrl, hs, case), Ts)
-                entry["max_eig_difference_vs_fast_jacobian"] = float(
-                    np.max(np.abs(np.sort_complex(mf.z) - np.sort_complex(m.z))))
+                A_fast = fast_jacobian(ctrl, hs, case)
+                mf = modes(A_fast, Ts)
+                slow = m.s[np.abs(m.s) < 100.0]
+                entry["max_slow_mode_difference_vs_fast_jacobian_rad_s"] = float(
+                    np.max(np.min(np.abs(slow[:, None] - mf.s[None, :]), axis=1)))
+                entry["max_matrix_difference_vs_fast_jacobian"] = float(
+                    np.max(np.abs(A_fast - lin.A)))
             out["modes"][f"{ctrl}_dm{dv:+.1f}"] = entry
     # stability map over the range, then boundaries beyond it
     dms = np.linspace(*MISMATCH_RANGE, grid)
@@ -413,9 +419,11 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
             inside, outside = b + 0.1 * (1 + b), b - 0.1 * (1 + b)
             checks[ctrl] = {
                 "stable_side_variation": inside, "unstable_side_variation": outside,
-                "stable_side_growth": perturbation_growth(ctrl, hs, hover_case(inside, 0.0), 400),
+                "stable_side_growth": perturbation_growth(ctrl, hs, hover_case(inside, 0.0),
+                                                          CHECK_STEPS),
                 "unstable_side_growth": perturbation_growth(ctrl, hs, hover_case(outside, 0.0),
-                                                            400),
+                                                            CHECK_STEPS),
+                "steps": CHECK_STEPS,
             }
         out["boundary_checks"] = checks
     # disturbance-to-error responses
@@ -515,7 +523,7 @@ def section_text(s: dict) -> str:
         "map to continuous ones by s = ln(z)/Ts; one-step modes (z = 0: the directions off "
         "the rotation group, the held inputs, delayed copies of states) are counted apart.",
         "",
-        "| loop | dm = dJ | spectral radius | z = 0 modes | slowest modes s [rad/s] (damping) |",
+        "| loop | dm = dJ | 1 - spectral radius | z = 0 modes | slowest modes s [rad/s] (damping) |",
         "|---|---|---|---|---|",
     ]
     for key, e in m0.items():
@@ -523,15 +531,18 @@ def section_text(s: dict) -> str:
         slow = ", ".join(
             f"{f(m['real_rad_s'])}" + (f" +- {f(m['imag_rad_s'])}j" if m["imag_rad_s"] > 0 else "")
             + f" ({f(m['damping'])})" for m in e["slowest"][:4])
-        lines.append(f"| {NAMES[ctrl]} | {f(float(dv))} | {f(e['spectral_radius'])} | "
+        lines.append(f"| {NAMES[ctrl]} | {f(float(dv))} | {f(e['one_minus_spectral_radius'])} | "
                      f"{e['n_zero_modes']} | {slow} |")
-    dif = [e["max_eig_difference_vs_fast_jacobian"] for e in m0.values()
-           if "max_eig_difference_vs_fast_jacobian" in e]
+    dif = [e["max_slow_mode_difference_vs_fast_jacobian_rad_s"] for e in m0.values()
+           if "max_slow_mode_difference_vs_fast_jacobian_rad_s" in e]
+    difA = [e["max_matrix_difference_vs_fast_jacobian"] for e in m0.values()
+            if "max_matrix_difference_vs_fast_jacobian" in e]
     lines += [
         "",
         "The slowest modes are the outer loop's (the gains K_p, K_v, K_R, K_Omega), the same "
-        "for both controllers: the estimators only add fast modes. The eigenvalues agree "
-        f"with a finite-difference Jacobian of the fast engine's step to {f(max(dif))}.",
+        "for both controllers: the estimators only add fast modes. The modes slower than "
+        "100 rad/s agree with those of a central-difference Jacobian of the fast engine's "
+        f"step to {f(max(dif))} rad/s (largest matrix entry difference {f(max(difA))}).",
         "",
         "### Stability under mass and inertia mismatch",
         "",
@@ -556,9 +567,10 @@ def section_text(s: dict) -> str:
         lines.append("")
         for ctrl, c in s["boundary_checks"].items():
             lines.append(
-                f"- Time simulation, {NAMES[ctrl]}: a small perturbation grows by "
-                f"{f(c['unstable_side_growth'])} at dm = {f(100 * c['unstable_side_variation'])} % "
-                f"and shrinks to {f(c['stable_side_growth'])} of itself at "
+                f"- Time simulation over {c['steps']} steps, {NAMES[ctrl]}: a small "
+                f"perturbation grows by a factor {f(c['unstable_side_growth'])} at "
+                f"dm = {f(100 * c['unstable_side_variation'])} % and shrinks to "
+                f"{f(c['stable_side_growth'])} of itself at "
                 f"dm = {f(100 * c['stable_side_variation'])} %.")
     lines += ["", "### Disturbance to tracking error", "",
               "| loop | dm = dJ | force to e_p at 1 rad/s [m/N] | at 2 rad/s | "
@@ -592,8 +604,11 @@ def section_text(s: dict) -> str:
         "the campaign are a matter of performance, not of stability margins. The "
         "difference that matters is the bandwidth: with lambda set in rad/s next to "
         "cut-offs in Hz, NDI+NDO rejects slow disturbances and model errors several "
-        "times worse, which is what the tracking RMS shows; an observer matched to the "
-        "filter (lambda = 2 pi f_c) closes that gap, at the price of INDI's noise level.",
+        "times worse. While tracking, a mass or inertia error acts as such a disturbance "
+        "(the model error times the commanded acceleration, at the trajectory "
+        "frequencies), so this is the mechanism to look for in the campaign's tracking "
+        "RMS. An observer matched to the filter (lambda = 2 pi f_c) closes the gap, at "
+        "the price of INDI's noise level (frequency section).",
         "",
     ]
     return "\n".join(lines)

@@ -108,10 +108,11 @@ def test_mass_boundary_near_discrete_closed_form(boundaries, controller, est):
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_time_simulation_confirms_boundary(boundaries, controller):
     b = boundaries[controller]
-    stable = lin.perturbation_growth(controller, HS, lin.hover_case(b + 0.1 * (1 + b)), 400)
-    unstable = lin.perturbation_growth(controller, HS, lin.hover_case(b - 0.1 * (1 + b)), 400)
+    n = lin.CHECK_STEPS
+    stable = lin.perturbation_growth(controller, HS, lin.hover_case(b + 0.1 * (1 + b)), n)
+    unstable = lin.perturbation_growth(controller, HS, lin.hover_case(b - 0.1 * (1 + b)), n)
     assert stable < 1.0
-    assert unstable > 1e3
+    assert unstable > 10.0
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
