@@ -396,6 +396,8 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
         "variations": [float(v) for v in dms],
         **{f"{ctrl}_max_spectral_radius": float(maps[ctrl].max()) for ctrl in CONTROLLERS},
         **{f"{ctrl}_all_stable": bool(maps[ctrl].max() < 1.0) for ctrl in CONTROLLERS},
+        **{f"{ctrl}_min_one_minus_spectral_radius": float(1.0 - maps[ctrl].max())
+           for ctrl in CONTROLLERS},
     }
     poles = estimator_poles(hs)
     bounds = {}
@@ -549,8 +551,8 @@ def section_text(s: dict) -> str:
     ]
     sm = s["stability_map"]
     for ctrl in CONTROLLERS:
-        lines.append(f"- {NAMES[ctrl]}: largest spectral radius over dm, dJ in "
-                     f"[{f(lo)}, {f(hi)}]: {f(sm[f'{ctrl}_max_spectral_radius'])} "
+        lines.append(f"- {NAMES[ctrl]}: smallest 1 - spectral radius over dm, dJ in "
+                     f"[{f(lo)}, {f(hi)}]: {f(sm[f'{ctrl}_min_one_minus_spectral_radius'])} "
                      f"({'stable everywhere' if sm[f'{ctrl}_all_stable'] else 'unstable somewhere'}).")
     lines.append("")
     b = s["boundaries"]
