@@ -432,7 +432,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         ("seed", seed), ("engine", engine), ("horizon T", f"{_fmt(settings.duration)} s"),
         ("sampling period Ts", f"{_fmt(settings.sample_time)} s"), ("steps per run", n_steps),
         ("steady-state window", f"t >= {_fmt(settings.steady_state_start)} s"),
-        ("realisations per stochastic case", reps if reps is not None else "per case (SPEC: 20)"),
+        ("realisations per stochastic case",
+         reps if reps is not None else
+         ", ".join(str(r) for r in sorted({cc.case.reps for cc in cases})) + " (the cases' own)"),
         ("runs in the base campaign", base.n_lanes),
         ("base campaign wall time", f"{base.wall_time:.1f} s"),
     ]
