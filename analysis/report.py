@@ -19,7 +19,6 @@ realisations) exists for tests.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import importlib
 import inspect
@@ -42,7 +41,7 @@ from diagrams.loops import make_indi_loop, make_ndi_ndo_loop
 
 from .campaign import (CampaignCase, CampaignResult, Progress, add_campaign_arguments,
                        cases_and_settings, run_campaign, write_csv, write_tables)
-from .claims import CLAIMS, HOLDS, ClaimResult, claims_markdown, evaluate_claims
+from .claims import HOLDS, ClaimResult, claims_markdown, evaluate_claims
 
 DPI = 120            # keeps the committed report small (figures ~50-300 kB each)
 RECORD_EVERY = 10    # recorded trajectories keep every 10th step (1 ms)
@@ -546,7 +545,8 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
              "'s.e.' is the difference in units of its unpaired standard error over "
              "realisations (conservative: both controllers see the same wind and noise). "
              "Claim 8 reads the paper as comparing NDI+NDO with itself across cases "
-             f"(see the claim's wording). File: [claims.csv]({claims_csv.relative_to(out).as_posix()}).\n")
+             "(see the claim's wording). "
+             f"File: [claims.csv]({claims_csv.relative_to(out).as_posix()}).\n")
     L.append(claims_markdown(claims))
     L.append("")
 
