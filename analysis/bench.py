@@ -128,7 +128,8 @@ def run(args: argparse.Namespace) -> int:
     info["speed_ratio"] = ratio
     print(f"\n1. speed per lane-step, case {ratio['case']}, {ratio['n_steps']} steps:")
     print(f"   control engine (python-control): {ratio['control_us_per_lane_step']:9.1f} us")
-    print(f"   fast engine, one lane:           {ratio['fast_single_lane_us_per_lane_step']:9.3f} us"
+    single = ratio["fast_single_lane_us_per_lane_step"]
+    print(f"   fast engine, one lane:           {single:9.3f} us"
           f"   ratio {ratio['ratio_single_lane']:8.0f}x")
     print(f"   fast engine, 40 lanes:           {ratio['fast_batch40_us_per_lane_step']:9.3f} us"
           f"   ratio {ratio['ratio_batch40']:8.0f}x   (target >= 1000x)")

@@ -16,7 +16,8 @@ from matplotlib.figure import Figure
 
 from blocks.exogenous import exogenous_sequences
 from blocks.parameters import SENSOR_QUALITIES, Case, Settings, WindModel
-from blocks.plant import RigidBody
+from blocks.ndo import ndo_residual
+from blocks.plant import RigidBody, rigid_body_derivative
 from diagrams.simulate import Run
 
 COLORS = {"indi": "tab:blue", "ndi_ndo": "tab:red", "reference": "black"}
@@ -228,7 +229,8 @@ def true_disturbance(run: Run, case: Case, settings: Settings, v_wind: np.ndarra
     step (``w_applied`` recorded at sample k is the plant's ``F u_k-1``; the wind is
     ``v_wind,k-1``, with ``v_wind,-1 = v_wind,0``, S10). With ideal sensors the force
     channel equals the residual to rounding; the torque channel differs only by the
-    backward difference of the gyro.
+    backward difference of the gyro. Computed as the NDO residual (``ndo_residual``) of the
+    exact accelerations of the plant's own derivative (``rigid_body_derivative``).
 
     Parameters
     ----------
@@ -237,20 +239,24 @@ def true_disturbance(run: Run, case: Case, settings: Settings, v_wind: np.ndarra
     settings : nominal platform, centre of pressure, sample time.
     v_wind : (N, 3) wind of the realisation at every control step [m/s].
     """
+    # the plant's own derivative gives the exact accelerations, the NDO's own residual
+    # turns them into the disturbance: no second copy of either law
     k = np.rint(run.t / settings.sample_time).astype(int)
     body = RigidBody.from_case(settings.platform, case, settings.options)
-    mass, J, J_inv, drag, r_cp, _ = body.arrays()
+    mass, J, J_inv, drag, r_cp, g = body.arrays()
     m_n, J_n = settings.platform.mass, settings.platform.inertia_matrix
-    R = run["R"].reshape(-1, 3, 3)
-    v, omega, wa = run["v"], run["Omega"], run["w_applied"]
-    f_wind = -drag * (v - v_wind[np.maximum(k - 1, 0)])
-    RF = np.einsum("nij,nj->ni", R, wa[:, :3])
-    d_force = (m_n / mass) * (RF + f_wind) - RF
-    tau_wind = np.cross(r_cp, np.einsum("nji,nj->ni", R, f_wind))
-    gyro = np.cross(omega, omega @ J.T)
-    d_torque = ((wa[:, 3:] + tau_wind - gyro) @ J_inv.T) @ J_n.T \
-        + np.cross(omega, omega @ J_n.T) - wa[:, 3:]
-    return np.hstack([d_force, d_torque])
+    wind = np.asarray(v_wind, dtype=float)[np.maximum(k - 1, 0)]
+    state = np.hstack([run["p"], run["v"], run["R"], run["Omega"]])
+    wa = np.ascontiguousarray(run["w_applied"], dtype=float)
+    out = np.empty((len(k), 6))
+    dx = np.empty(18)
+    no_ext = np.zeros(6)
+    for i in range(len(k)):
+        rigid_body_derivative(state[i], wa[i, :3], wa[i, 3:], wind[i], no_ext, mass, J, J_inv,
+                              drag, r_cp, g, dx)
+        ndo_residual(dx[3:6], state[i, 15:18], dx[15:18], state[i, 6:15], wa[i], m_n, J_n,
+                     settings.platform.gravity, out[i])
+    return out
 
 
 def _history_axes(fig, nrows, ncols):

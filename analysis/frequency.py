@@ -206,7 +206,10 @@ def differentiated_h2_squared(pole: float, sample_time: float) -> float:
 
 
 def noise_variance_gains(settings: Settings) -> dict[str, list[float]]:
-    """H2^2 of every noise path (``noise_tfs``), per axis: [N^2/(m/s^2)^2] or [(N m)^2/(rad/s)^2]."""
+    """H2^2 of every noise path (``noise_tfs``), per axis.
+
+    Units: [N^2/(m/s^2)^2] (accelerometer paths) or [(N m)^2/(rad/s)^2] (gyro paths).
+    """
     return {key: [h2_squared(tf) for tf in tfs] for key, tfs in noise_tfs(settings).items()}
 
 
@@ -385,7 +388,8 @@ def bode_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
     ax_m, ax_p = fig.subplots(2, 1, sharex=True)
     styles = {"indi_force": ("C0", "-"), "indi_torque": ("C0", "--"),
               "ndo_force": ("C3", "-"), "ndo_torque": ("C3", "--")}
-    labels = {"indi_force": "INDI implicit (LPF), force", "indi_torque": "INDI implicit (LPF), torque",
+    labels = {"indi_force": "INDI implicit (LPF), force",
+              "indi_torque": "INDI implicit (LPF), torque",
               "ndo_force": "NDO, force", "ndo_torque": "NDO, torque"}
     for key, tf in tfs.items():
         g = frequency_value(tf, omega)

@@ -35,6 +35,7 @@ from numba import njit
 
 from analysis.frequency import estimator_poles
 from blocks.parameters import DEFAULT_SETTINGS, Case, Settings
+from blocks.tracking import attitude_error
 from diagrams import fast
 from diagrams.loops import CONTROLLERS, make_loop
 
@@ -284,9 +285,11 @@ def simulate_from(controller: str, settings: Settings, case: Case, x0: np.ndarra
 
 def attitude_error_from_states(states: np.ndarray) -> np.ndarray:
     """``e_R = 0.5 vee(R - R^T)`` (R_r = I, S7) from loop states (n, >= 15): (n, 3)."""
-    R = states[:, 6:15].reshape(-1, 3, 3)
-    return 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0],
-                           R[:, 1, 0] - R[:, 0, 1]], axis=1)
+    R_r = np.eye(3).ravel()
+    e_R = np.empty((states.shape[0], 3))
+    for k in range(states.shape[0]):
+        attitude_error(np.ascontiguousarray(states[k, 6:15]), R_r, e_R[k])
+    return e_R
 
 
 def perturbation_growth(controller: str, settings: Settings, case: Case, n_steps: int, *,
@@ -491,7 +494,8 @@ def disturbance_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
                 g = [gain_at(ch, w) for w in omega]
                 ax.loglog(omega, g, color=colors[ctrl], ls=styles[dv],
                           label=f"{NAMES[ctrl]}, dm = dJ = {dv:+.0%}")
-    for ax, title, unit in zip(axes, ("force x -> position error x", "torque x -> attitude error x"),
+    titles = ("force x -> position error x", "torque x -> attitude error x")
+    for ax, title, unit in zip(axes, titles,
                                ("m/N", "1/(N m)")):
         for w in FREQUENCIES:
             ax.axvline(w, color="k", lw=0.6, ls=":")
@@ -525,7 +529,8 @@ def section_text(s: dict) -> str:
         "map to continuous ones by s = ln(z)/Ts; one-step modes (z = 0: the directions off "
         "the rotation group, the held inputs, delayed copies of states) are counted apart.",
         "",
-        "| loop | dm = dJ | 1 - spectral radius | z = 0 modes | slowest modes s [rad/s] (damping) |",
+        "| loop | dm = dJ | 1 - spectral radius | z = 0 modes "
+        "| slowest modes s [rad/s] (damping) |",
         "|---|---|---|---|---|",
     ]
     for key, e in m0.items():
@@ -551,9 +556,10 @@ def section_text(s: dict) -> str:
     ]
     sm = s["stability_map"]
     for ctrl in CONTROLLERS:
+        verdict = "stable everywhere" if sm[f"{ctrl}_all_stable"] else "unstable somewhere"
         lines.append(f"- {NAMES[ctrl]}: smallest 1 - spectral radius over dm, dJ in "
                      f"[{f(lo)}, {f(hi)}]: {f(sm[f'{ctrl}_min_one_minus_spectral_radius'])} "
-                     f"({'stable everywhere' if sm[f'{ctrl}_all_stable'] else 'unstable somewhere'}).")
+                     f"({verdict}).")
     lines.append("")
     b = s["boundaries"]
     for ctrl in CONTROLLERS:
@@ -591,8 +597,9 @@ def section_text(s: dict) -> str:
                 cells.append(cell)
         lines.append(f"| {NAMES[ctrl]} | {f(float(dv))} | " + " | ".join(cells) + " |")
     r = s["disturbance_response"]
-    ratio_f = r["ndi_ndo_dm+0.0"]["force_x_gain_at_1_rad_s"] / r["indi_dm+0.0"]["force_x_gain_at_1_rad_s"]
-    ratio_t = r["ndi_ndo_dm+0.0"]["torque_x_gain_at_1_rad_s"] / r["indi_dm+0.0"]["torque_x_gain_at_1_rad_s"]
+    ndo, indi = r["ndi_ndo_dm+0.0"], r["indi_dm+0.0"]
+    ratio_f = ndo["force_x_gain_at_1_rad_s"] / indi["force_x_gain_at_1_rad_s"]
+    ratio_t = ndo["torque_x_gain_at_1_rad_s"] / indi["torque_x_gain_at_1_rad_s"]
     lines += [
         "",
         f"At 1 rad/s a force disturbance leaves {f(ratio_f)} times more position error with "

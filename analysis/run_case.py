@@ -45,7 +45,8 @@ def run(args: argparse.Namespace) -> int:
     for controller, r in runs.items():
         m = run_metrics(r["e_p"], r["e_R"], r["w"], sample_time=settings.sample_time,
                         steady_state_start=settings.steady_state_start)
-        print(f"  {controller:8s} {r.status:10s} " + "  ".join(f"{k}={v:.5g}" for k, v in m.items()))
+        values = "  ".join(f"{k}={v:.5g}" for k, v in m.items())
+        print(f"  {controller:8s} {r.status:10s} {values}")
     if all(r.diverged_at is None for r in runs.values()):
         print(f"  rms_dw = {rms_wrench_difference(runs['indi']['w'], runs['ndi_ndo']['w']):.5g}")
     if args.out:

@@ -9,7 +9,8 @@ Example::
     wind = "strong_gusty"         # a named wind, or an inline table:
     # wind = { mean = [1,0,0], cov = [[0.1,0,0],[0,0.1,0],[0,0,0.1]], drag = 2.0,
     #          process = "ou", tau = 0.5 }
-    sensor = "high_quality"       # a named quality, or { bias_acc=, var_acc=, bias_gyro=, var_gyro= }
+    sensor = "high_quality"       # a named quality, or an inline table:
+    # sensor = { bias_acc = 0.01, var_acc = 0.001, bias_gyro = 0.001, var_gyro = 0.001 }
     reps = 20
     seed = 7
 

@@ -674,7 +674,8 @@ def write_section(out_dir: Path, results: dict | None = None, *,
         rel = ("n/a" if at_rounding else _fmt(r["formula_rel_error"]),
                "n/a" if at_rounding else _fmt(r["parts_rel_error"]))
         L.append(f"| {r['label']} | {r['n_steps']} | {_fmt(r['max_gap'])} | "
-                 f"{_fmt(r['late_max_gap'])} | {_fmt(r['formula_abs_error'])} | {rel[0]} | {rel[1]} | "
+                 f"{_fmt(r['late_max_gap'])} | {_fmt(r['formula_abs_error'])} | "
+                 f"{rel[0]} | {rel[1]} | "
                  + " | ".join(_fmt(pm[n]) for n in ("filter_difference", "rotation",
                                                     "gyro_variation", "gyro_measurement",
                                                     "sync")) + " |")

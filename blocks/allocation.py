@@ -43,7 +43,8 @@ def rotor_geometry(platform: Platform) -> tuple[np.ndarray, np.ndarray, np.ndarr
     Returns
     -------
     positions : (N, 3) ndarray, ``p_i`` in the body frame [m]
-    directions : (N, 3) ndarray, unit thrust directions ``v_i = Rz(theta_i) Ry(beta) Rx(alpha_i) e3``
+    directions : (N, 3) ndarray, unit thrust directions
+        ``v_i = Rz(theta_i) Ry(beta) Rx(alpha_i) e3``
     spins : (N,) ndarray, ``k_i`` in {-1, +1}
     """
     n = int(platform.n_rotors)

@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from blocks.exogenous import exogenous_sequences
 from blocks.filters import differentiator, filter_pole, low_pass, low_pass_step
 from blocks.indi import indi
 from blocks.ndo import disturbance_observer, ndi, ndo_residual, observer_decay, observer_step
@@ -32,7 +31,7 @@ from blocks.signals import vec
 
 from .loops import (CONTROLLERS, EXOGENOUS_INPUTS, INDI_OUTPUTS, NDO_OUTPUTS, first_samples,
                     loop_initial_state, make_loop)
-from .simulate import Run, divergence_time, split_signals
+from .simulate import Run, simulate_diagram
 
 #: the controller evaluated in the shadow of each primary controller
 SHADOW_OF = {"indi": "ndi_ndo", "ndi_ndo": "indi"}
@@ -194,7 +193,10 @@ def _observer_sequence(r: np.ndarray, decay: np.ndarray) -> np.ndarray:
 
 
 def _residuals(acc, omega, omega_dot, R, w, settings: Settings) -> np.ndarray:
-    """``ndo_residual`` row by row: [m_n (acc + g e3) - R F; J_n omega_dot + omega x J_n omega - tau]."""
+    """``ndo_residual`` row by row.
+
+    [m_n (acc + g e3) - R F; J_n omega_dot + omega x J_n omega - tau].
+    """
     p = settings.platform
     m_n, J_n, g = float(p.mass), p.inertia_matrix, float(p.gravity)
     r = np.empty((R.shape[0], 6))
@@ -376,23 +378,10 @@ def shadow_run(controller: str, case: Case, settings: Settings, *, seed: int = 0
     -------
     ShadowRun
     """
-    n = settings.n_steps if n_steps is None else int(n_steps)
-    if n < 1:
-        raise ValueError(f"n_steps must be >= 1, got {n_steps!r}")
-    Ts = settings.sample_time
     diagram = make_shadow_loop(controller, settings, case)
-    v_wind, n_acc, n_gyro = exogenous_sequences(case.wind, case.sensor, Ts, n, seed=seed,
-                                                case_index=case_index, rep=rep)
-    x0 = shadow_initial_state(diagram, settings, case, v_wind[0], n_acc[0], n_gyro[0])
-    t = np.arange(n) * Ts
-    U = np.hstack([v_wind, np.zeros((n, 6)), n_acc, n_gyro]).T
-    with np.errstate(all="ignore"):
-        resp = ct.input_output_response(diagram, t, U, X0=x0)
-    sig = split_signals(list(diagram.output_labels), np.atleast_2d(resp.outputs))
-    run = Run(controller, case.name, rep, t, sig)
-    t_div = divergence_time(t, sig["p"], sig["w"])
-    if t_div is not None:
-        run.status, run.diverged_at = f"diverged at t={t_div:.4g} s", t_div
+    run = simulate_diagram(diagram, shadow_initial_state, controller, case, settings, seed=seed,
+                           case_index=case_index, rep=rep, n_steps=n_steps)
+    sig = run.signals
     w_indi = sig["w"] if controller == "indi" else sig[PREFIX + "w"]
     w_ndo = sig["w"] if controller == "ndi_ndo" else sig[PREFIX + "w"]
     terms = gap_terms(_side_signals(controller, sig), settings)

@@ -7,6 +7,7 @@ every block's output several times per step); the fast engine must agree with it
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import control as ct
 import numpy as np
@@ -72,19 +73,31 @@ def simulate_control(controller: str, case: Case, settings: Settings, *, seed: i
     seed, case_index, rep : identify the realisation's random streams (S11).
     n_steps : number of control steps (default ``settings.n_steps``).
     """
+    loop = make_loop(controller, settings, case)
+    return simulate_diagram(loop, loop_initial_state, controller, case, settings, seed=seed,
+                            case_index=case_index, rep=rep, n_steps=n_steps)
+
+
+def simulate_diagram(diagram: ct.InterconnectedSystem, initial_state: Callable, controller: str,
+                     case: Case, settings: Settings, *, seed: int = 0, case_index: int = 0,
+                     rep: int = 0, n_steps: int | None = None) -> Run:
+    """Run any diagram with the loops' exogenous inputs through ``ct.input_output_response``.
+
+    ``initial_state(diagram, settings, case, v_wind_0, n_acc_0, n_gyro_0)`` gives X0
+    (e.g. ``loop_initial_state``); the outputs are grouped by base name into a ``Run``.
+    """
     n = settings.n_steps if n_steps is None else int(n_steps)
     if n < 1:
         raise ValueError(f"n_steps must be >= 1, got {n_steps!r}")
     Ts = settings.sample_time
-    loop = make_loop(controller, settings, case)
     v_wind, n_acc, n_gyro = exogenous_sequences(case.wind, case.sensor, Ts, n, seed=seed,
                                                 case_index=case_index, rep=rep)
-    x0 = loop_initial_state(loop, settings, case, v_wind[0], n_acc[0], n_gyro[0])
+    x0 = initial_state(diagram, settings, case, v_wind[0], n_acc[0], n_gyro[0])
     t = np.arange(n) * Ts
     U = np.hstack([v_wind, np.zeros((n, 6)), n_acc, n_gyro]).T
     with np.errstate(all="ignore"):
-        resp = ct.input_output_response(loop, t, U, X0=x0)
-    sig = split_signals(list(loop.output_labels), np.atleast_2d(resp.outputs))
+        resp = ct.input_output_response(diagram, t, U, X0=x0)
+    sig = split_signals(list(diagram.output_labels), np.atleast_2d(resp.outputs))
     run = Run(controller, case.name, rep, t, sig)
     t_div = divergence_time(t, sig["p"], sig["w"])
     if t_div is not None:

@@ -87,7 +87,8 @@ def test_unknown_case_name_is_rejected():
 
 def test_cli_writes_both_tables(tmp_path, capsys):
     code = main(["campaign", "--cases", "nominal", "--duration", "0.01", "--out", str(tmp_path)])
-    assert code == 0 and (tmp_path / "summary.csv").is_file() and (tmp_path / "metrics.csv").is_file()
+    written = all((tmp_path / name).is_file() for name in ("summary.csv", "metrics.csv"))
+    assert code == 0 and written
 
 
 def test_cli_reports_bad_input_without_traceback(tmp_path, capsys):

@@ -79,8 +79,8 @@ def test_chunk_size_does_not_change_the_result():
 
 def test_paired_lanes_share_wind_and_noise():
     case = PAPER_CASES[1]
-    res = run_lanes([Lane("indi", case, 1, 0, record=True), Lane("ndi_ndo", case, 1, 0, record=True)],
-                    DEFAULT_SETTINGS, n_steps=50)
+    lanes = [Lane("indi", case, 1, 0, record=True), Lane("ndi_ndo", case, 1, 0, record=True)]
+    res = run_lanes(lanes, DEFAULT_SETTINGS, n_steps=50)
     # at k = 0 both loops sit in the same state, so equal measurements mean equal noise
     np.testing.assert_array_equal(res.runs[0]["acc_meas"][0], res.runs[1]["acc_meas"][0])
 
@@ -148,5 +148,5 @@ def test_initial_lane_state_is_the_python_control_initial_state(controller, sync
     exo0 = np.concatenate([[3.0, 2.0, 0.5], np.zeros(6), [0.01, -0.02, 0.03], [0.1, 0.2, 0.3]])
     loop = make_loop(controller, settings, case)
     expected = loop_initial_state(loop, settings, case, exo0[0:3], exo0[9:12], exo0[12:15])
-    np.testing.assert_array_equal(initial_loop_state(controller, settings, case, exo0)[:loop.nstates],
-                                  expected)
+    lane_state = initial_loop_state(controller, settings, case, exo0)
+    np.testing.assert_array_equal(lane_state[:loop.nstates], expected)

@@ -170,7 +170,7 @@ def test_projection_pulls_perturbed_R_back():
 
 # ------------------------------------------------------------ derivative vs numpy
 def _numpy_derivative(x, w, v_wind, d_ext, mass, inertia, drag, r_cp):
-    p, v, R, om = x[0:3], x[3:6], x[6:15].reshape(3, 3), x[15:18]
+    v, R, om = x[3:6], x[6:15].reshape(3, 3), x[15:18]
     d_F = -drag * (v - v_wind)
     v_dot = -G * E3 + (R @ w[:3] + d_F + d_ext[:3]) / mass
     R_dot = R @ _hat(om)
