@@ -13,4 +13,4 @@ from numba import njit
 #: ``kernel(f)`` compiles ``f`` in numba's nopython mode and caches the machine
 #: code next to the source. No ``fastmath``: results stay IEEE-exact, so the
 #: python-control diagram and the fast engine agree to the last bit.
-kernel = njit(cache=True, nogil=True)
+kernel = njit(cache=True, nogil=True, error_model="numpy")

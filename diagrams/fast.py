@@ -26,7 +26,6 @@ import numpy as np
 from numba import njit, prange
 
 from analysis.metrics import N_SUMS, accumulate_step, metrics_from_sums, wrench_difference_sq
-from blocks._jit import kernel
 from blocks.allocation import allocation_inverse, allocation_matrix, matvec
 from blocks.exogenous import ExogenousSource
 from blocks.filters import backward_difference, filter_pole, low_pass_step
@@ -114,7 +113,7 @@ def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
     return lanes
 
 
-@kernel
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def loop_step(controller, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyro,
               c, work, x_next, y):
     """One control step of either loop (SPEC S10), from state ``x`` to ``x_next``.
@@ -203,7 +202,7 @@ def loop_step(controller, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc,
         y[Y_WA + i] = w_held[i]
 
 
-@njit(cache=True, nogil=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _advance(k0, n, x, x_next, y, exo, exo_index, lanes, c, active, diverged_step, sums,
              k_ss, w_hist, record_slot, record_every, records, works):
     """Step every active lane through ``n`` steps starting at step ``k0`` (lanes in parallel)."""

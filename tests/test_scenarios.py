@@ -17,8 +17,8 @@ seed = 7
 
 [[case]]
 name = "custom"
-wind = { mean = [1,0,0], cov = [[0.1,0,0],[0,0.1,0],[0,0,0.1]], drag = 2.0, process = "ou",
-         tau = 0.5 }
+wind = { mean = [1,0,0], cov = [[0.1,0,0],[0,0.1,0],[0,0,0.1]], drag = 2.0, """ \
+    """process = "ou", tau = 0.5 }
 sensor = { bias_acc = 0.1, var_acc = 0.01, bias_gyro = 0.0, var_gyro = 0.0 }
 """
 
