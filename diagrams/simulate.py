@@ -95,11 +95,69 @@ def simulate_diagram(diagram: ct.InterconnectedSystem, initial_state: Callable, 
     x0 = initial_state(diagram, settings, case, v_wind[0], n_acc[0], n_gyro[0])
     t = np.arange(n) * Ts
     U = np.hstack([v_wind, np.zeros((n, 6)), n_acc, n_gyro]).T
-    with np.errstate(all="ignore"):
-        resp = ct.input_output_response(diagram, t, U, X0=x0)
-    sig = split_signals(list(diagram.output_labels), np.atleast_2d(resp.outputs))
-    run = Run(controller, case.name, rep, t, sig)
-    t_div = divergence_time(t, sig["p"], sig["w"])
+    outputs, t_div = respond_until_divergence(diagram, t, U, x0)
+    sig = split_signals(list(diagram.output_labels), outputs)
+    run = Run(controller, case.name, rep, t[:outputs.shape[1]], sig)
     if t_div is not None:
         run.status, run.diverged_at = f"diverged at t={t_div:.4g} s", t_div
     return run
+
+
+def _segment(diagram, t, U, x):
+    """Outputs and states of ``len(t)`` consecutive steps from state ``x``."""
+    if t.size == 1:  # input_output_response needs two time points
+        y = np.asarray(diagram.output(t[0], x, U[:, 0]), dtype=float).reshape(-1, 1)
+        return y, np.asarray(x, dtype=float).reshape(-1, 1)
+    resp = ct.input_output_response(diagram, t, U, X0=x, return_x=True)
+    m = t.size
+    return (np.array(resp.outputs, dtype=float).reshape(-1, m),
+            np.array(resp.states, dtype=float).reshape(-1, m))
+
+
+def respond_until_divergence(diagram: ct.InterconnectedSystem, t: np.ndarray, U: np.ndarray,
+                             x0: np.ndarray, *,
+                             chunk: int = 2000) -> tuple[np.ndarray, float | None]:
+    """``ct.input_output_response`` in segments, stopping at a divergence (S12).
+
+    The segments continue exactly where the previous one ended (the next state comes
+    from ``diagram.dynamics``), so the samples equal one long response. A diverging run
+    is cut at its first non-finite or out-of-box sample; when python-control cannot
+    even evaluate the outputs (non-finite signals never settle: "algebraic loop
+    detected"), the segment is halved down to the step that fails.
+
+    Returns
+    -------
+    outputs : (n_outputs, n_done) ndarray, the samples up to the divergence (inclusive).
+    t_div : time of the divergence, or None.
+    """
+    n, pieces, k, x = t.size, [], 0, np.asarray(x0, dtype=float)
+    step = chunk
+    t_div = None
+    with np.errstate(all="ignore"):
+        while k < n:
+            m = min(step, n - k)
+            try:
+                y, xs = _segment(diagram, t[k:k + m], U[:, k:k + m], x)
+            except RuntimeError:  # signals no longer finite
+                if m > 1:
+                    step = max(1, m // 2)
+                    continue
+                t_div = float(t[k])
+                break
+            p = y[[diagram.output_labels.index(f"p[{i}]") for i in range(3)]].T
+            bad = divergence_time(t[k:k + m], p, y.T)
+            if bad is not None:
+                keep = int(np.searchsorted(t[k:k + m], bad)) + 1
+                pieces.append(y[:, :keep])
+                t_div = bad
+                break
+            pieces.append(y)
+            k += m
+            if k < n:
+                x = np.asarray(diagram.dynamics(t[k - 1], xs[:, -1], U[:, k - 1]), dtype=float)
+                if not np.all(np.isfinite(x)):
+                    t_div = float(t[k])
+                    break
+            step = chunk
+    outputs = np.hstack(pieces) if pieces else np.empty((diagram.noutputs, 0))
+    return outputs, t_div
