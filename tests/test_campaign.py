@@ -94,3 +94,22 @@ def test_cli_writes_both_tables(tmp_path, capsys):
 def test_cli_reports_bad_input_without_traceback(tmp_path, capsys):
     code = main(["campaign", "--cases", "nominal", "--reps", "0", "--out", str(tmp_path)])
     assert code == 2 and "reps" in capsys.readouterr().err
+
+
+def test_cli_runs_a_scenario_file(tmp_path):
+    scenarios = tmp_path / "cases.toml"
+    scenarios.write_text('[[case]]\nname = "gusty"\nwind = "strong_gusty"\n'
+                         'sensor = "high_quality"\nreps = 2\n')
+    code = main(["campaign", "--scenarios", str(scenarios), "--duration", "0.01",
+                 "--out", str(tmp_path)])
+    with (tmp_path / "metrics.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert code == 0 and [(r["case"], r["rep"]) for r in rows] == [
+        ("gusty", "0"), ("gusty", "0"), ("gusty", "1"), ("gusty", "1")]
+
+
+def test_cli_names_the_bad_key_of_a_scenario_file(tmp_path, capsys):
+    scenarios = tmp_path / "cases.toml"
+    scenarios.write_text('[[case]]\nname = "x"\ntfinal = 3\n')
+    code = main(["campaign", "--scenarios", str(scenarios), "--out", str(tmp_path)])
+    assert code == 2 and "'tfinal'" in capsys.readouterr().err
