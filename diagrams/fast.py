@@ -285,7 +285,8 @@ def _exogenous_key(lane: Lane) -> tuple:
 
 
 def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None = None,
-              record_every: int = 1, chunk: int = 2000, d_ext: np.ndarray | None = None,
+              record_every: int = 1, chunk: int | None = None,
+              d_ext: np.ndarray | None = None,
               progress: Callable[[int, int], None] | None = None) -> BatchResult:
     """Simulate many lanes with the fast engine.
 
@@ -296,7 +297,8 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     settings : shared model settings.
     n_steps : horizon in steps (default ``settings.n_steps``).
     record_every : keep every m-th step of the recorded lanes' signals.
-    chunk : steps per chunk of streamed wind / noise.
+    chunk : steps per chunk of streamed wind / noise (default 2000; the results do not
+        depend on it).
     d_ext : optional (n_steps, 6) external wrench applied to every lane.
     progress : called as ``progress(steps_done, n_steps)`` after each chunk.
     """
@@ -350,20 +352,24 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     records = np.zeros((len(recorded), n_records, N_SIGNALS))
     k_ss = int(round(settings.steady_state_start / Ts))
 
+    chunk = min(2000 if chunk is None else int(chunk), n_total)
+    if chunk < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk!r}")
+    # buffers reused by every chunk; the kernels read the first n steps of them
+    exo = np.zeros((len(sources), chunk, N_EXO))
+    w_hist = np.zeros((n_lanes, chunk, 6))
     done = 0
     while done < n_total:
         n = min(chunk, n_total - done)
-        exo = np.zeros((len(sources), n, N_EXO))
         for s, src in enumerate(sources):
             v_wind, n_acc, n_gyro = src.take(n)
-            exo[s, :, 0:3], exo[s, :, 9:12], exo[s, :, 12:15] = v_wind, n_acc, n_gyro
+            exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15] = v_wind, n_acc, n_gyro
         if d_ext is not None:
-            exo[:, :, 3:9] = d_ext[done:done + n]
+            exo[:, :n, 3:9] = d_ext[done:done + n]
         if done == 0:
             for i, ln in enumerate(lanes):
                 x[i] = initial_loop_state(ln.controller, settings, ln.case,
                                           exo[exo_index[i], 0])
-        w_hist = np.zeros((n_lanes, n, 6))
         _advance(done, n, x, x_next, y, exo, exo_index, params, c, active, diverged_step,
                  sums, k_ss, w_hist, record_slot, record_every, records, works)
         _accumulate_pairs(n, pairs, w_hist, pair_sums)
