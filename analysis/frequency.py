@@ -26,7 +26,6 @@ CLI: ``indindo frequency [--json FILE] [--out DIR]``.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -37,6 +36,7 @@ import scipy.linalg
 from matplotlib.figure import Figure
 from numba import njit
 
+from analysis.sections import add_output_options, write_json, write_markdown
 from blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream
 from blocks.filters import backward_difference, filter_pole, low_pass_step
 from blocks.indi import indi_law
@@ -534,20 +534,14 @@ def section_text(s: dict) -> str:
 def write_section(out_dir: Path, s: dict | None = None, *,
                   settings: Settings = DEFAULT_SETTINGS) -> Path:
     """Write ``out_dir/frequency.md`` (computing the summary unless given); return its path."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     s = summary(settings) if s is None else s
-    path = out_dir / "frequency.md"
-    path.write_text(section_text(s))
-    return path
+    return write_markdown(out_dir, "frequency", section_text(s))
 
 
 # ------------------------------------------------------------------ CLI
 def configure(parser: argparse.ArgumentParser) -> None:
     """Options of ``indindo frequency``."""
-    parser.add_argument("--json", type=Path, default=None, help="write the key numbers here")
-    parser.add_argument("--out", type=Path, default=Path("reports"),
-                        help="directory for figures and frequency.md (default: reports)")
+    add_output_options(parser, "frequency")
     parser.add_argument("--noise-steps", type=int, default=1_000_000,
                         help="length of the noise-only runs [steps] (default 1e6)")
 
@@ -560,9 +554,7 @@ def run(args: argparse.Namespace) -> int:
     bode_figure(DEFAULT_SETTINGS).savefig(out / "frequency_bode.png", dpi=120)
     gap_figure(DEFAULT_SETTINGS).savefig(out / "frequency_gap.png", dpi=120)
     path = write_section(out, s)
-    if args.json is not None:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(s, indent=2))
+    write_json(args.json, s)
     e = s["estimators"]
     print(f"bandwidth factor (filter / observer): force {e['bandwidth_factor_force']:.4g}, "
           f"torque {e['bandwidth_factor_torque']:.4g}; section {path}")

@@ -23,7 +23,6 @@ CLI: ``indindo linear [--json FILE] [--out DIR]``.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -34,6 +33,7 @@ from matplotlib.figure import Figure
 from numba import njit
 
 from analysis.frequency import estimator_poles
+from analysis.sections import add_output_options, write_json, write_markdown
 from blocks.parameters import DEFAULT_SETTINGS, Case, Settings
 from blocks.tracking import attitude_error
 from diagrams import fast
@@ -626,20 +626,14 @@ def section_text(s: dict) -> str:
 def write_section(out_dir: Path, s: dict | None = None, *,
                   settings: Settings = DEFAULT_SETTINGS) -> Path:
     """Write ``out_dir/linear.md`` (computing the summary unless given); return its path."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     s = summary(settings) if s is None else s
-    path = out_dir / "linear.md"
-    path.write_text(section_text(s))
-    return path
+    return write_markdown(out_dir, "linear", section_text(s))
 
 
 # ------------------------------------------------------------------ CLI
 def configure(parser: argparse.ArgumentParser) -> None:
     """Options of ``indindo linear``."""
-    parser.add_argument("--json", type=Path, default=None, help="write the key numbers here")
-    parser.add_argument("--out", type=Path, default=Path("reports"),
-                        help="directory for figures and linear.md (default: reports)")
+    add_output_options(parser, "linear")
     parser.add_argument("--grid", type=int, default=22,
                         help="points per axis of the stability map (default 22)")
     parser.add_argument("--no-simulate", action="store_true",
@@ -654,10 +648,8 @@ def run(args: argparse.Namespace) -> int:
     stability_map_figure(s).savefig(out / "linear_stability_map.png", dpi=120)
     disturbance_figure(DEFAULT_SETTINGS).savefig(out / "linear_disturbance.png", dpi=120)
     path = write_section(out, s)
-    if args.json is not None:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        data = {k: v for k, v in s.items() if k != "_maps"}
-        data["stability_map"] = dict(s["stability_map"], spectral_radius=s["_maps"])
-        Path(args.json).write_text(json.dumps(data, indent=2))
+    data = {k: v for k, v in s.items() if k != "_maps"}
+    data["stability_map"] = dict(s["stability_map"], spectral_radius=s["_maps"])
+    write_json(args.json, data)
     print(f"linear: section {path}")
     return 0
