@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import io
 import math
-import re
 from dataclasses import replace
 
 import control as ct
@@ -171,28 +170,14 @@ def test_ideal_sensor_gives_zero_variance(summary):
 
 
 # ------------------------------------------------------------ output
-_NUMBER = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
-
-
-def _flatten(x):
-    if isinstance(x, dict):
-        for v in x.values():
-            yield from _flatten(v)
-    elif isinstance(x, (list, tuple)):
-        for v in x:
-            yield from _flatten(v)
-    elif isinstance(x, (int, float)):
-        yield float(x)
-
-
-def test_every_number_in_the_section_is_computed(summary):
+def test_every_number_in_the_section_is_computed(summary, printed_numbers, summary_values):
     text = fq.section_text(summary)
     allowed = set()
-    for v in _flatten(summary):
+    for v in summary_values(summary):
         allowed.add(fq._fmt(v))
         if v >= 0:
             allowed.add(fq._fmt(math.sqrt(v)))  # standard deviations from variances
-    for tok in _NUMBER.findall(text):
+    for tok in printed_numbers(text):
         assert tok in allowed, f"number {tok!r} in the section is not from the summary"
 
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import io
 import math
-import re
 
 import matplotlib
 import numpy as np
@@ -146,31 +145,18 @@ def small_summary():
     return lin.summary(DEFAULT_SETTINGS, grid=3, simulate=False, boundary_tol=1e-4)
 
 
-_NUMBER = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
-
-
-def _flatten(x):
-    if isinstance(x, dict):
-        for v in x.values():
-            yield from _flatten(v)
-    elif isinstance(x, (list, tuple)):
-        for v in x:
-            yield from _flatten(v)
-    elif isinstance(x, (int, float)) and x is not None:
-        yield float(x)
-
-
-def test_every_number_in_the_section_is_computed(small_summary):
+def test_every_number_in_the_section_is_computed(small_summary, printed_numbers,
+                                                  summary_values):
     s = small_summary
     text = lin.section_text(s)
-    allowed = {lin._fmt(v) for v in _flatten(s)}
-    allowed |= {lin._fmt(100 * v) for v in _flatten(s)}  # percentages
+    allowed = {lin._fmt(v) for v in summary_values(s)}
+    allowed |= {lin._fmt(100 * v) for v in summary_values(s)}  # percentages
     r = s["disturbance_response"]
     for kind in ("force", "torque"):  # the two ratios quoted in the text
         allowed.add(lin._fmt(r["ndi_ndo_dm+0.0"][f"{kind}_x_gain_at_1_rad_s"]
                              / r["indi_dm+0.0"][f"{kind}_x_gain_at_1_rad_s"]))
     allowed |= {"1", "2"}  # the trajectory frequencies named in column headers
-    for tok in _NUMBER.findall(text):
+    for tok in printed_numbers(text):
         assert tok in allowed, f"number {tok!r} in the section is not from the summary"
 
 
