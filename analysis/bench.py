@@ -19,15 +19,15 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 
 # the child process: the full default campaign, timed, printing JSON
 _CHILD = """
 import json, resource, sys, time
 from dataclasses import replace
 t0 = time.perf_counter()
-from analysis.campaign import paper_cases, run_campaign
-from blocks.parameters import DEFAULT_SETTINGS
+from indindo.analysis.campaign import paper_cases, run_campaign
+from indindo.blocks.parameters import DEFAULT_SETTINGS
 t1 = time.perf_counter()
 tiny = len(sys.argv) > 1 and sys.argv[1] == "tiny"
 settings = replace(DEFAULT_SETTINGS, duration=0.01) if tiny else DEFAULT_SETTINGS
@@ -47,8 +47,8 @@ def _child_campaign(env_extra: dict | None = None, tiny: bool = False) -> dict:
 
 def speed_ratio(case_name: str = "combined_stress", n_steps: int = 10000) -> dict:
     """Seconds per lane-step of the two engines on the same case and horizon."""
-    from diagrams.fast import Lane, run_lanes, simulate_fast
-    from diagrams.simulate import simulate_control
+    from indindo.diagrams.fast import Lane, run_lanes, simulate_fast
+    from indindo.diagrams.simulate import simulate_control
 
     case = CASES[case_name]
     index = [c.name for c in PAPER_CASES].index(case_name)
@@ -76,7 +76,7 @@ def speed_ratio(case_name: str = "combined_stress", n_steps: int = 10000) -> dic
 
 def lane_scaling(counts=(1, 10, 100, 1000), duration: float = 1.0) -> list[dict]:
     """Wall time of the fast engine against the number of lanes (1 s horizon)."""
-    from diagrams.fast import Lane, run_lanes
+    from indindo.diagrams.fast import Lane, run_lanes
 
     settings = replace(DEFAULT_SETTINGS, duration=duration)
     stochastic = [(i, c) for i, c in enumerate(PAPER_CASES) if not c.is_deterministic]

@@ -1,4 +1,4 @@
-"""The Monte Carlo campaign (SPEC S11, S12, S14) and the ``indindo campaign`` command.
+"""The Monte Carlo campaign (MODEL.md S11, S12, S14) and the ``indindo campaign`` command.
 
 Each case runs ``n_realisations`` realisations (1 when deterministic), each with both
 controllers on the same wind and noise (common random numbers, seeded per
@@ -19,11 +19,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case, Settings
-from diagrams.loops import CONTROLLERS
-from diagrams.simulate import Run, simulate_control
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case, Settings
+from indindo.diagrams.loops import CONTROLLERS
+from indindo.diagrams.simulate import Run, simulate_control
 
-from .metrics import METRICS, rms_wrench_difference, run_metrics
+from indindo.diagrams.metrics import METRICS, rms_wrench_difference, run_metrics
 
 METRIC_COLUMNS = ("case", "controller", "rep", "rms_p", "rms_R", "rms_p_ss", "rms_R_ss",
                   "energy", "rms_dw", "diverged")
@@ -142,7 +142,7 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
     pair_dw: dict[tuple[str, int], float] = {}
     runs: dict[tuple[str, str], Run] = {}
     if engine == "fast":
-        from diagrams.fast import Lane, run_lanes  # numba compile only when used
+        from indindo.diagrams.fast import Lane, run_lanes  # numba compile only when used
 
         lanes = [Lane(ctrl, cc.case, cc.index, r, s, record=(r == 0 and cc.case.name in want))
                  for cc, r, s, ctrl in plan]
@@ -247,13 +247,13 @@ def format_summary(summary: Sequence[dict]) -> str:
 def add_campaign_arguments(parser: argparse.ArgumentParser) -> None:
     """Options shared by ``campaign`` and ``report``."""
     parser.add_argument("--cases", help="comma-separated paper case names (default: all six)")
-    parser.add_argument("--scenarios", type=Path, help="a TOML scenario file (SPEC S13)")
+    parser.add_argument("--scenarios", type=Path, help="a TOML scenario file (MODEL.md S13)")
     parser.add_argument("--reps", type=int, help="realisations per stochastic case (default 20)")
     parser.add_argument("--duration", type=float, help="horizon T [s] (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     parser.add_argument("--engine", choices=("fast", "control"), default="fast")
     parser.add_argument("--no-sync", action="store_true",
-                        help="INDI with w_f = w_k-1 (SPEC S8 option synchronize = false)")
+                        help="INDI with w_f = w_k-1 (MODEL.md S8 option synchronize = false)")
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

@@ -1,4 +1,4 @@
-"""The paper's claims, checked against a campaign summary (SPEC S14 rows).
+"""The paper's claims, checked against a campaign summary (MODEL.md S14 rows).
 
 Each claim is a pure function of the summary rows (the mean, standard deviation and
 number of realisations per case and controller), so a test can feed a summary in which

@@ -13,15 +13,16 @@ import sys
 
 #: sub-command -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
-    "simulate": ("analysis.run_case", "simulate one case with either engine and print its metrics"),
-    "campaign": ("analysis.campaign",
+    "simulate": ("indindo.analysis.run_case",
+                 "simulate one case with either engine and print its metrics"),
+    "campaign": ("indindo.analysis.campaign",
                  "run the Monte Carlo campaign and write metrics.csv, summary.csv"),
-    "equivalence": ("analysis.symbolic",
+    "equivalence": ("indindo.analysis.symbolic",
                     "derive and check the INDI / NDI+NDO equivalence gap (sympy)"),
-    "frequency": ("analysis.frequency", "observer vs filter in the frequency domain"),
-    "linear": ("analysis.linear", "closed-loop linearisation and mismatch stability map"),
-    "report": ("analysis.report", "run everything and write the report"),
-    "bench": ("analysis.bench", "measure engine speed, campaign wall time and memory"),
+    "frequency": ("indindo.analysis.frequency", "observer vs filter in the frequency domain"),
+    "linear": ("indindo.analysis.linear", "closed-loop linearisation and mismatch stability map"),
+    "report": ("indindo.analysis.report", "run everything and write the report"),
+    "bench": ("indindo.analysis.bench", "measure engine speed, campaign wall time and memory"),
 }
 
 

@@ -14,11 +14,11 @@ from typing import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from blocks.exogenous import exogenous_sequences
-from blocks.parameters import SENSOR_QUALITIES, Case, Settings, WindModel
-from blocks.ndo import ndo_residual
-from blocks.plant import RigidBody, rigid_body_derivative
-from diagrams.simulate import Run
+from indindo.blocks.exogenous import exogenous_sequences
+from indindo.blocks.parameters import SENSOR_QUALITIES, Case, Settings, WindModel
+from indindo.blocks.ndo import ndo_residual
+from indindo.blocks.plant import RigidBody, rigid_body_derivative
+from indindo.diagrams.simulate import Run
 
 COLORS = {"indi": "tab:blue", "ndi_ndo": "tab:red", "reference": "black"}
 LABELS = {"indi": "INDI", "ndi_ndo": "NDI+NDO", "reference": "reference"}

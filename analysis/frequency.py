@@ -1,7 +1,7 @@
-"""Observer vs filter: the two disturbance estimators in the frequency domain (issue 5).
+"""Observer vs filter: the two disturbance estimators in the frequency domain.
 
 Both controllers estimate the same lumped disturbance from the same raw residual
-``r = [r_F; r_tau]`` (SPEC S9):
+``r = [r_F; r_tau]`` (MODEL.md S9):
 
 * NDI+NDO filters it explicitly with the first-order observer
   ``G_obs(z) = (1 - e^(-lambda Ts)) / (1 - e^(-lambda Ts) z^-1)`` (S9).
@@ -36,12 +36,12 @@ import scipy.linalg
 from matplotlib.figure import Figure
 from numba import njit
 
-from analysis.sections import add_output_options, write_json, write_markdown
-from blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream
-from blocks.filters import backward_difference, filter_pole, low_pass_step
-from blocks.indi import indi_law
-from blocks.ndo import ndo_residual, observer_decay, observer_step
-from blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED, SENSOR_QUALITIES,
+from indindo.analysis.sections import add_output_options, write_json, write_markdown
+from indindo.blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream
+from indindo.blocks.filters import backward_difference, filter_pole, low_pass_step
+from indindo.blocks.indi import indi_law
+from indindo.blocks.ndo import ndo_residual, observer_decay, observer_step
+from indindo.blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED, SENSOR_QUALITIES,
                                SensorQuality, Settings)
 
 CHANNELS = ("force", "torque")

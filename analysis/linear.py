@@ -32,12 +32,12 @@ import numpy as np
 from matplotlib.figure import Figure
 from numba import njit
 
-from analysis.frequency import estimator_poles
-from analysis.sections import add_output_options, write_json, write_markdown
-from blocks.parameters import DEFAULT_SETTINGS, Case, Settings
-from blocks.tracking import attitude_error
-from diagrams import fast
-from diagrams.loops import CONTROLLERS, make_loop
+from indindo.analysis.frequency import estimator_poles
+from indindo.analysis.sections import add_output_options, write_json, write_markdown
+from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, Settings
+from indindo.blocks.tracking import attitude_error
+from indindo.diagrams import fast
+from indindo.diagrams.loops import CONTROLLERS, make_loop
 
 N_EXO = 15
 D_EXT = slice(3, 9)             # d_ext in the exogenous vector [v_wind, d_ext, n_acc, n_gyro]

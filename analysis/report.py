@@ -35,9 +35,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from blocks.exogenous import exogenous_sequences
-from blocks.parameters import DEFAULT_SETTINGS, WIND_MODELS, ObserverGains, Settings
-from diagrams.loops import make_indi_loop, make_ndi_ndo_loop
+from indindo.blocks.exogenous import exogenous_sequences
+from indindo.blocks.parameters import DEFAULT_SETTINGS, WIND_MODELS, ObserverGains, Settings
+from indindo.diagrams.loops import make_indi_loop, make_ndi_ndo_loop
 
 from .campaign import (CampaignCase, CampaignResult, Progress, add_campaign_arguments,
                        cases_and_settings, run_campaign, write_csv, write_tables)
@@ -70,12 +70,12 @@ VARIANTS: tuple[Variant, ...] = (
             lambda s: s.with_options(noisy_state_feedback=True)),
 )
 
-#: (module, file it writes, title, issue) of the other analyses included when present
+#: (module, title, file it writes) of the other analyses included when present
 SECTIONS: tuple[tuple[str, str, str], ...] = (
-    ("analysis.symbolic", "Nominal equivalence, symbolic (issue 4)", "equivalence.md"),
-    ("analysis.frequency", "Observer vs filter in the frequency domain (issue 5)",
+    ("indindo.analysis.symbolic", "Nominal equivalence, symbolic", "equivalence.md"),
+    ("indindo.analysis.frequency", "Observer vs filter in the frequency domain",
      "frequency.md"),
-    ("analysis.linear", "Closed-loop linearisation (issue 5)", "linear.md"),
+    ("indindo.analysis.linear", "Closed-loop linearisation", "linear.md"),
 )
 
 
@@ -453,7 +453,7 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     overrides = [r for r in settings_rows(settings) if r[3] != "default"]
     L.append(("All settings are the SPEC defaults." if not overrides else
               f"{len(overrides)} setting(s) differ from the SPEC defaults (marked **override**).")
-             + " Cases (paper Table IV, SPEC S11):\n")
+             + " Cases (paper Table IV, MODEL.md S11):\n")
     L.append("| case | stream index | dm | dJ | wind | sensor | realisations run |")
     L.append("|---|---|---|---|---|---|---|")
     reps_run = {s["case"]: s["n_reps"] for s in base.summary if s["controller"] == "indi"}

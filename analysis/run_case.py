@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 
-from .metrics import rms_wrench_difference, run_metrics
+from indindo.diagrams.metrics import rms_wrench_difference, run_metrics
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -35,9 +35,9 @@ def run(args: argparse.Namespace) -> int:
     case = CASES[args.case]
     index = [c.name for c in PAPER_CASES].index(case.name)
     if args.engine == "fast":
-        from diagrams.fast import simulate_fast as simulate
+        from indindo.diagrams.fast import simulate_fast as simulate
     else:
-        from diagrams.simulate import simulate_control as simulate
+        from indindo.diagrams.simulate import simulate_control as simulate
     runs = {c: simulate(c, case, settings, seed=args.seed, case_index=index, rep=args.rep)
             for c in ("indi", "ndi_ndo")}
     print(f"case {case.name}, realisation {args.rep}, seed {args.seed}, engine {args.engine}, "

@@ -1,4 +1,4 @@
-"""Scenario files (SPEC S13): user cases as ``[[case]]`` tables in TOML, strict keys.
+"""Scenario files (MODEL.md S13): user cases as ``[[case]]`` tables in TOML, strict keys.
 
 Example::
 
@@ -25,8 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from blocks.parameters import (SENSOR_QUALITIES, WIND_MODELS, WIND_PROCESSES, Case, SensorQuality,
-                               WindModel, as_mat3, as_vec3)
+from indindo.blocks.parameters import (SENSOR_QUALITIES, WIND_MODELS, WIND_PROCESSES, Case,
+                                       SensorQuality,
+                                       WindModel, as_mat3, as_vec3)
 
 CASE_KEYS = {"name", "mass_variation", "inertia_variation", "wind", "sensor", "reps", "seed"}
 WIND_KEYS = {"mean", "cov", "drag", "process", "tau"}

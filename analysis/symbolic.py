@@ -5,7 +5,7 @@ Three derivations, each a list of ``Check`` objects whose residual must be exact
 1. ``continuous_time_checks(n)``: the Sec. II argument for a control-affine system with
    an explicit ``n x n`` decoupling matrix (n = 2 and 6), step by step, with the exact
    remainder the approximation drops.
-2. ``discrete_gap_checks()``: the exact gap of the laws as implemented (SPEC S8, S9) on
+2. ``discrete_gap_checks()``: the exact gap of the laws as implemented (MODEL.md S8, S9) on
    the hexarotor, its decomposition into named terms, when it vanishes, and why it does
    not without synchronisation.
 3. ``allocation_checks()``: ``det F(alpha, beta)`` in closed form and the under-actuated
@@ -30,9 +30,9 @@ import numpy as np
 import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
-from blocks.allocation import allocation_matrix
-from blocks.filters import filter_pole
-from blocks.parameters import CASES, DEFAULT_SETTINGS, OBSERVER_MATCHED, Platform, Settings
+from indindo.blocks.allocation import allocation_matrix
+from indindo.blocks.filters import filter_pole
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, OBSERVER_MATCHED, Platform, Settings
 
 SEQUENCE_LENGTH = 4  # symbolic samples k = 0..K-1 in the sequence identities
 ROUNDING_GAP = 1e-9  # a gap below this [N, N m] is rounding: no relative error is quoted
@@ -518,7 +518,7 @@ def gap_study(settings: Settings = DEFAULT_SETTINGS, n_steps: int = 400) -> list
     formula ``S_k (r_INDI - d_hat)`` and of the sum of its parts, and the largest
     wrench-space size of each part. Relative errors are ``max|err| / max|gap|``.
     """
-    from diagrams.shadow import shadow_run
+    from indindo.diagrams.shadow import shadow_run
 
     rows = []
     for label, case, controller, sync, matched in GAP_SCENARIOS:
@@ -633,7 +633,7 @@ def write_section(out_dir: Path, results: dict | None = None, *,
         if c["key"].startswith("C"):
             L.append(f"| {c['key']} | ${c['latex']}$ | {c['assumption']} | {c['method']} | "
                      f"{'yes' if c['passed'] else '**no**'} |")
-    L.append("\n### 2. The laws as implemented (SPEC S8, S9), exactly\n")
+    L.append("\n### 2. The laws as implemented (MODEL.md S8, S9), exactly\n")
     L.append("With $S_k=\\mathrm{blkdiag}(R_k^\\top, I_3)$ and $g(\\Omega)=\\Omega\\times J_n"
              "\\Omega$, the wrench gap at every step is\n")
     L.append("$$w_{NDO,k}-w_{INDI,k}=S_k\\,(r_{INDI,k}-\\hat d_k),\\qquad r_{INDI,k}="

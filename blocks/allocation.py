@@ -1,4 +1,4 @@
-"""Rotor geometry, allocation matrix ``F`` and the allocation block (SPEC S2).
+"""Rotor geometry, allocation matrix ``F`` and the allocation block (MODEL.md S2).
 
 ``w = F u``: the body wrench ``w = [F_b; tau_b]`` produced by the signed squared
 rotor speeds ``u``. Both controllers compute a wrench and command ``u = F^-1 w``.

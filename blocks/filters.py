@@ -1,4 +1,4 @@
-"""First-order discrete low-pass filter and backward difference (SPEC S6)."""
+"""First-order discrete low-pass filter and backward difference (MODEL.md S6)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""INDI in wrench space (SPEC S8)."""
+"""INDI in wrench space (MODEL.md S8)."""
 
 from __future__ import annotations
 

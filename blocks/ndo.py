@@ -1,4 +1,4 @@
-"""Nonlinear disturbance observer and NDI law (SPEC S9)."""
+"""Nonlinear disturbance observer and NDI law (MODEL.md S9)."""
 
 from __future__ import annotations
 

@@ -63,7 +63,7 @@ def as_mat3(value) -> Mat3:
 # ------------------------------------------------------------------ S2 platform
 @dataclass(frozen=True)
 class Platform:
-    """Tilted-rotor hexarotor (paper Table I, SPEC S2)."""
+    """Tilted-rotor hexarotor (paper Table I, MODEL.md S2)."""
 
     mass: float = 0.935                          # m_n [kg]
     inertia: Vec3 = (1.49e-3, 1.71e-3, 2.77e-3)  # diag(J_n) [kg m^2]
@@ -103,7 +103,7 @@ class Platform:
 # --------------------------------------------------------------- S7 outer loop
 @dataclass(frozen=True)
 class TrackingGains:
-    """Diagonal outer-loop gains (paper Sec. IV-B, SPEC S7)."""
+    """Diagonal outer-loop gains (paper Sec. IV-B, MODEL.md S7)."""
 
     position: Vec3 = (15.5, 35.0, 16.7)      # K_p [1/s^2]
     velocity: Vec3 = (9.5, 38.0, 13.5)       # K_v [1/s]
@@ -118,7 +118,7 @@ class TrackingGains:
 
 @dataclass(frozen=True)
 class Lissajous:
-    """Planar Lissajous reference (paper Sec. IV-A, SPEC S7); R_r = I, Omega_r = 0."""
+    """Planar Lissajous reference (paper Sec. IV-A, MODEL.md S7); R_r = I, Omega_r = 0."""
 
     amplitude_x: float = 1.0           # A_x [m]
     amplitude_y: float = 0.7           # A_y [m]
@@ -136,7 +136,7 @@ class Lissajous:
 # ------------------------------------------------------ S6 filters, S9 observer
 @dataclass(frozen=True)
 class FilterSettings:
-    """First-order low-pass cut-offs of INDI (SPEC S6)."""
+    """First-order low-pass cut-offs of INDI (MODEL.md S6)."""
 
     translational_cutoff_hz: float = 30.0  # f_c of the accelerometer / force path [Hz]
     rotational_cutoff_hz: float = 60.0     # f_c of the gyro / torque path [Hz]
@@ -148,7 +148,7 @@ class FilterSettings:
 
 @dataclass(frozen=True)
 class ObserverGains:
-    """First-order disturbance-observer bandwidths (SPEC S9)."""
+    """First-order disturbance-observer bandwidths (MODEL.md S9)."""
 
     force_bandwidth: float = 30.0   # lambda_F [rad/s]
     torque_bandwidth: float = 60.0  # lambda_tau [rad/s]
@@ -170,7 +170,7 @@ WIND_PROCESSES = ("ou", "white", "constant")
 
 @dataclass(frozen=True)
 class WindModel:
-    """Stochastic wind and drag (paper Table II, SPEC S4).
+    """Stochastic wind and drag (paper Table II, MODEL.md S4).
 
     The stationary law of the wind velocity is N(mean, covariance); the drag
     force is ``d_F = -drag (v - v_wind)`` (world frame).
@@ -220,7 +220,7 @@ WIND_MODELS: dict[str, WindModel] = {
 # ------------------------------------------------------------------ S5 sensors
 @dataclass(frozen=True)
 class SensorQuality:
-    """IMU bias and white-noise variance, equal on the three axes (Table III, SPEC S5)."""
+    """IMU bias and white-noise variance, equal on the three axes (Table III, MODEL.md S5)."""
 
     name: str = "ideal"
     bias_acc: float = 0.0   # b_a [m/s^2]
@@ -251,7 +251,7 @@ SENSOR_QUALITIES: dict[str, SensorQuality] = {
 # -------------------------------------------------------------------- S11 cases
 @dataclass(frozen=True)
 class Case:
-    """One operating scenario (paper Table IV, SPEC S11)."""
+    """One operating scenario (paper Table IV, MODEL.md S11)."""
 
     name: str
     mass_variation: float = 0.0       # dm: m = m_n (1 + dm)
@@ -306,7 +306,7 @@ CASES: dict[str, Case] = {c.name: c for c in PAPER_CASES}
 # ------------------------------------------------------- everything else (S3, S10)
 @dataclass(frozen=True)
 class ModelOptions:
-    """Modelling choices the paper leaves open (SPEC S3, S5, S8)."""
+    """Modelling choices the paper leaves open (MODEL.md S3, S5, S8)."""
 
     synchronize: bool = True               # S8: filter the applied wrench like the measurement
     noisy_state_feedback: bool = False     # S5: feed Omega_meas to S7 and the model terms

@@ -1,4 +1,4 @@
-"""The hexarotor: rigid-body dynamics with drag wind force, RK4 + SO(3) step (SPEC S3).
+"""The hexarotor: rigid-body dynamics with drag wind force, RK4 + SO(3) step (MODEL.md S3).
 
 State ``x = (p, v, R, Omega)``: 18 numbers, ``R`` row-major (body to world).
 """

@@ -1,4 +1,4 @@
-"""Lissajous reference (SPEC S7): position and its analytic derivatives; R_r = I, Omega_r = 0."""
+"""Lissajous reference (MODEL.md S7): position, its analytic derivatives; R_r = I, Omega_r = 0."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""IMU: accelerometer and gyro with bias and exogenous white noise (SPEC S5).
+"""IMU: accelerometer and gyro with bias and exogenous white noise (MODEL.md S5).
 
 The noise enters the diagram as an input sequence (drawn by ``blocks.exogenous``),
 never inside the block, so a realisation is fixed by its seed alone.

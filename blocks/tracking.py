@@ -1,4 +1,4 @@
-"""Outer-loop tracking law shared by both controllers (SPEC S7)."""
+"""Outer-loop tracking law shared by both controllers (MODEL.md S7)."""
 
 from __future__ import annotations
 

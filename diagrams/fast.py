@@ -2,7 +2,7 @@
 
 A lane is one (controller, case, realisation). ``loop_step`` is the diagram of
 ``diagrams.loops`` compiled into one function: it calls the very same block kernels
-in the order of one control step (SPEC S10), and its state vector is laid out exactly
+in the order of one control step (MODEL.md S10), and its state vector is laid out exactly
 like the python-control loop's (plant, then the filters / observer in the order of
 ``loop.syslist``), so the two engines can be compared state for state.
 
@@ -25,17 +25,17 @@ from typing import Callable, Sequence
 import numpy as np
 from numba import njit, prange
 
-from analysis.metrics import N_SUMS, accumulate_step, metrics_from_sums, wrench_difference_sq
-from blocks.allocation import allocation_inverse, allocation_matrix, matvec
-from blocks.exogenous import ExogenousSource
-from blocks.filters import backward_difference, filter_pole, low_pass_step
-from blocks.indi import indi_law
-from blocks.ndo import ndi_law, ndo_residual, observer_decay, observer_step
-from blocks.parameters import Case, Settings
-from blocks.plant import RigidBody, plant_step, translational_acceleration
-from blocks.reference import lissajous, reference_arrays
-from blocks.sensors import imu_measure
-from blocks.tracking import gain_arrays, tracking_law
+from .metrics import N_SUMS, accumulate_step, metrics_from_sums, wrench_difference_sq
+from indindo.blocks.allocation import allocation_inverse, allocation_matrix, matvec
+from indindo.blocks.exogenous import ExogenousSource
+from indindo.blocks.filters import backward_difference, filter_pole, low_pass_step
+from indindo.blocks.indi import indi_law
+from indindo.blocks.ndo import ndi_law, ndo_residual, observer_decay, observer_step
+from indindo.blocks.parameters import Case, Settings
+from indindo.blocks.plant import RigidBody, plant_step, translational_acceleration
+from indindo.blocks.reference import lissajous, reference_arrays
+from indindo.blocks.sensors import imu_measure
+from indindo.blocks.tracking import gain_arrays, tracking_law
 
 from .loops import first_samples
 from .simulate import DIVERGENCE_RADIUS, Run
@@ -116,7 +116,7 @@ def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def loop_step(controller, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyro,
               c, work, x_next, y):
-    """One control step of either loop (SPEC S10), from state ``x`` to ``x_next``.
+    """One control step of either loop (MODEL.md S10), from state ``x`` to ``x_next``.
 
     Parameters
     ----------

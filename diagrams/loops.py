@@ -19,17 +19,17 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
-from blocks.allocation import allocation
-from blocks.filters import differentiator, filter_pole, low_pass, low_pass_step
-from blocks.indi import indi
-from blocks.ndo import disturbance_observer, ndi
-from blocks.parameters import Case, Settings
-from blocks.plant import (RigidBody, initial_state, plant, plant_initial_state,
+from indindo.blocks.allocation import allocation
+from indindo.blocks.filters import differentiator, filter_pole, low_pass, low_pass_step
+from indindo.blocks.indi import indi
+from indindo.blocks.ndo import disturbance_observer, ndi
+from indindo.blocks.parameters import Case, Settings
+from indindo.blocks.plant import (RigidBody, initial_state, plant, plant_initial_state,
                           translational_acceleration)
-from blocks.reference import reference
-from blocks.sensors import imu
-from blocks.signals import signals, vec
-from blocks.tracking import tracking
+from indindo.blocks.reference import reference
+from indindo.blocks.sensors import imu
+from indindo.blocks.signals import signals, vec
+from indindo.blocks.tracking import tracking
 
 CONTROLLERS = ("indi", "ndi_ndo")
 EXOGENOUS_INPUTS = signals(("v_wind", 3), ("d_ext", 6), ("n_acc", 3), ("n_gyro", 3))

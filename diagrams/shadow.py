@@ -5,7 +5,7 @@ chain built from the SAME block factories reads the primary loop's measurements,
 state and applied wrench and computes the wrench the other controller would command
 at that step; it never acts on the plant. Both wrenches then belong to one state
 and one measurement sequence, so their difference is exactly the discrete gap of
-SPEC S8/S9 (derived in ``analysis.symbolic``)::
+MODEL.md S8/S9 (derived in ``analysis.symbolic``)::
 
     primary loop  --acc_meas, Omega_meas, R, Omega, nu, w_applied-->  shadow chain
          |                                                              |
@@ -23,11 +23,12 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from blocks.filters import differentiator, filter_pole, low_pass, low_pass_step
-from blocks.indi import indi
-from blocks.ndo import disturbance_observer, ndi, ndo_residual, observer_decay, observer_step
-from blocks.parameters import Case, Settings
-from blocks.signals import vec
+from indindo.blocks.filters import differentiator, filter_pole, low_pass, low_pass_step
+from indindo.blocks.indi import indi
+from indindo.blocks.ndo import (disturbance_observer, ndi, ndo_residual, observer_decay,
+                               observer_step)
+from indindo.blocks.parameters import Case, Settings
+from indindo.blocks.signals import vec
 
 from .loops import (CONTROLLERS, EXOGENOUS_INPUTS, INDI_OUTPUTS, NDO_OUTPUTS, first_samples,
                     loop_initial_state, make_loop)

@@ -12,8 +12,8 @@ from typing import Callable
 import control as ct
 import numpy as np
 
-from blocks.exogenous import exogenous_sequences
-from blocks.parameters import Case, Settings
+from indindo.blocks.exogenous import exogenous_sequences
+from indindo.blocks.parameters import Case, Settings
 
 from .loops import make_loop, loop_initial_state
 

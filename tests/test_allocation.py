@@ -1,12 +1,13 @@
-"""Allocation matrix F and the allocation block (SPEC S2)."""
+"""Allocation matrix F and the allocation block (MODEL.md S2)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from blocks.allocation import allocation, allocation_inverse, allocation_matrix, rotor_geometry
-from blocks.parameters import PLATFORM, Platform
+from indindo.blocks.allocation import (allocation, allocation_inverse, allocation_matrix,
+                                       rotor_geometry)
+from indindo.blocks.parameters import PLATFORM, Platform
 
 TS = 1e-4
 

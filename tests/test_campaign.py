@@ -6,10 +6,10 @@ from dataclasses import replace
 
 import pytest
 
-from analysis.campaign import (METRIC_COLUMNS, CampaignCase, paper_cases, realisations,
+from indindo.analysis.campaign import (METRIC_COLUMNS, CampaignCase, paper_cases, realisations,
                                run_campaign, summarise, write_tables)
-from analysis.cli import main
-from blocks.parameters import CASES, DEFAULT_SETTINGS, Case
+from indindo.analysis.cli import main
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, Case
 
 SHORT = replace(DEFAULT_SETTINGS, duration=0.03)
 

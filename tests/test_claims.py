@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from analysis.claims import (CLAIM_KEYS, EQUIVALENCE_TOLERANCE, FAILS, HOLDS, NOT_EVALUATED,
+from indindo.analysis.claims import (CLAIM_KEYS, EQUIVALENCE_TOLERANCE, FAILS, HOLDS, NOT_EVALUATED,
                              claims_markdown, evaluate_claims)
 
 CASES = ("nominal", "light_model", "heavy_model", "bad_sensors", "extreme_wind",

@@ -4,9 +4,9 @@ import matplotlib
 import numpy as np
 import pytest
 
-from analysis import diagram_figure as dg
-from blocks.parameters import CASES, DEFAULT_SETTINGS
-from diagrams.loops import make_indi_loop, make_ndi_ndo_loop
+from indindo.analysis import diagram_figure as dg
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS
+from indindo.diagrams.loops import make_indi_loop, make_ndi_ndo_loop
 
 matplotlib.use("Agg")
 NOMINAL = CASES["nominal"]

@@ -1,4 +1,4 @@
-"""Wind (SPEC S4) and the seeded noise streams (S11)."""
+"""Wind (MODEL.md S4) and the seeded noise streams (S11)."""
 
 import math
 from dataclasses import replace
@@ -6,9 +6,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from blocks.exogenous import (ExogenousSource, exogenous_sequences, stream, wind_cholesky,
+from indindo.blocks.exogenous import (ExogenousSource, exogenous_sequences, stream, wind_cholesky,
                               wind_pole)
-from blocks.parameters import CASES, SENSOR_QUALITIES, WIND_MODELS, WindModel
+from indindo.blocks.parameters import CASES, SENSOR_QUALITIES, WIND_MODELS, WindModel
 
 TS = 1e-4
 GUSTY = WIND_MODELS["strong_gusty"]

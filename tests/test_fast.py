@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES, Case
-from diagrams.fast import Lane, fast_step, run_lanes, simulate_fast
-from diagrams.loops import loop_initial_state, make_loop
-from diagrams.simulate import simulate_control
+from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES, Case
+from indindo.diagrams.fast import Lane, fast_step, run_lanes, simulate_fast
+from indindo.diagrams.loops import loop_initial_state, make_loop
+from indindo.diagrams.simulate import simulate_control
 
 N_AGREE = 500  # 0.05 s
-RTOL = 1e-9    # issue 3: relative agreement at every step
+RTOL = 1e-9    # relative agreement at every step
 
 
 def _rel_err(a, b):
@@ -141,7 +141,7 @@ def test_bad_record_every_is_rejected():
 
 @pytest.mark.parametrize("controller, sync", [("indi", True), ("indi", False), ("ndi_ndo", True)])
 def test_initial_lane_state_is_the_python_control_initial_state(controller, sync):
-    from diagrams.fast import initial_loop_state
+    from indindo.diagrams.fast import initial_loop_state
 
     settings = DEFAULT_SETTINGS.with_options(synchronize=sync)
     case = PAPER_CASES[5]

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from analysis import figures as fg
-from blocks.exogenous import exogenous_sequences
-from blocks.ndo import ndo_residual
-from blocks.parameters import CASES, DEFAULT_SETTINGS, SENSOR_QUALITIES, WIND_MODELS
-from diagrams.fast import simulate_fast
+from indindo.analysis import figures as fg
+from indindo.blocks.exogenous import exogenous_sequences
+from indindo.blocks.ndo import ndo_residual
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, SENSOR_QUALITIES, WIND_MODELS
+from indindo.diagrams.fast import simulate_fast
 
 matplotlib.use("Agg")
 SETTINGS = dataclasses.replace(DEFAULT_SETTINGS, duration=0.05, steady_state_start=0.01)

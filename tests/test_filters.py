@@ -1,4 +1,4 @@
-"""Low-pass filter and backward difference (SPEC S6)."""
+"""Low-pass filter and backward difference (MODEL.md S6)."""
 
 import math
 
@@ -6,9 +6,9 @@ import control as ct
 import numpy as np
 import pytest
 
-from blocks.filters import (backward_difference, differentiator, filter_pole, low_pass,
+from indindo.blocks.filters import (backward_difference, differentiator, filter_pole, low_pass,
                             low_pass_step)
-from blocks.parameters import FilterSettings, Settings
+from indindo.blocks.parameters import FilterSettings, Settings
 
 TS = 1e-4
 

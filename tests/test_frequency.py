@@ -14,11 +14,11 @@ import pytest
 
 matplotlib.use("Agg")
 
-from analysis import frequency as fq  # noqa: E402
-from blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream  # noqa: E402
-from blocks.filters import filter_pole, low_pass  # noqa: E402
-from blocks.ndo import disturbance_observer  # noqa: E402
-from blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED,  # noqa: E402
+from indindo.analysis import frequency as fq  # noqa: E402
+from indindo.blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream  # noqa: E402
+from indindo.blocks.filters import filter_pole, low_pass  # noqa: E402
+from indindo.blocks.ndo import disturbance_observer  # noqa: E402
+from indindo.blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED,  # noqa: E402
                                SENSOR_QUALITIES)
 
 S = DEFAULT_SETTINGS

@@ -1,10 +1,10 @@
-"""INDI law (SPEC S8) against numpy."""
+"""INDI law (MODEL.md S8) against numpy."""
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from blocks.indi import indi, indi_law
-from blocks.parameters import PLATFORM
+from indindo.blocks.indi import indi, indi_law
+from indindo.blocks.parameters import PLATFORM
 
 TS = 1e-4
 M_N = 0.935

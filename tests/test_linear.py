@@ -13,8 +13,8 @@ import pytest
 
 matplotlib.use("Agg")
 
-from analysis import linear as lin  # noqa: E402
-from blocks.parameters import DEFAULT_SETTINGS  # noqa: E402
+from indindo.analysis import linear as lin  # noqa: E402
+from indindo.blocks.parameters import DEFAULT_SETTINGS  # noqa: E402
 
 HS = lin.hover_settings(DEFAULT_SETTINGS)
 TS = HS.sample_time
@@ -98,7 +98,7 @@ def boundaries():
 
 @pytest.mark.parametrize("controller,est", [("indi", "indi_force"), ("ndi_ndo", "ndo_force")])
 def test_mass_boundary_near_discrete_closed_form(boundaries, controller, est):
-    from analysis.frequency import estimator_poles
+    from indindo.analysis.frequency import estimator_poles
     closed = lin.discrete_boundary_closed_form(estimator_poles(HS)[est])
     # the outer loop moves the boundary by a few 1e-3 of the mass
     assert boundaries[controller] == pytest.approx(closed, abs=3e-3)

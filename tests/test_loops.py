@@ -1,4 +1,4 @@
-"""The two closed loops (SPEC S8-S10): structure, wiring and the nominal equivalence."""
+"""The two closed loops (MODEL.md S8-S10): structure, wiring and the nominal equivalence."""
 
 import math
 import warnings
@@ -7,14 +7,14 @@ import control as ct
 import numpy as np
 import pytest
 
-from blocks.allocation import allocation_matrix
-from blocks.filters import filter_pole
-from blocks.ndo import observer_decay
-from blocks.parameters import CASES, DEFAULT_SETTINGS, Case, SensorQuality
-from blocks.signals import signals
-from diagrams.loops import (EXOGENOUS_INPUTS, INDI_OUTPUTS, NDO_OUTPUTS, loop_initial_state,
+from indindo.blocks.allocation import allocation_matrix
+from indindo.blocks.filters import filter_pole
+from indindo.blocks.ndo import observer_decay
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, Case, SensorQuality
+from indindo.blocks.signals import signals
+from indindo.diagrams.loops import (EXOGENOUS_INPUTS, INDI_OUTPUTS, NDO_OUTPUTS, loop_initial_state,
                             make_indi_loop, make_loop, make_ndi_ndo_loop)
-from diagrams.simulate import simulate_control
+from indindo.diagrams.simulate import simulate_control
 
 S = DEFAULT_SETTINGS
 TS = S.sample_time

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from analysis.metrics import rms_wrench_difference, run_metrics, steady_state_index
+from indindo.diagrams.metrics import rms_wrench_difference, run_metrics, steady_state_index
 
 TS = 1e-4
 

@@ -1,4 +1,4 @@
-"""Disturbance observer and NDI law (SPEC S9) against numpy."""
+"""Disturbance observer and NDI law (MODEL.md S9) against numpy."""
 
 import math
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from blocks.ndo import (disturbance_observer, ndi, ndi_law, ndo_residual, observer_decay,
+from indindo.blocks.ndo import (disturbance_observer, ndi, ndi_law, ndo_residual, observer_decay,
                         observer_step)
-from blocks.parameters import OBSERVER, PLATFORM
-from blocks.plant import N_STATE, rigid_body_derivative
+from indindo.blocks.parameters import OBSERVER, PLATFORM
+from indindo.blocks.plant import N_STATE, rigid_body_derivative
 
 TS = 1e-4
 G = 9.81

@@ -7,10 +7,10 @@ import re
 import numpy as np
 import pytest
 
-from blocks.parameters import (CASES, DEFAULT_SETTINGS, PAPER_CASES, SENSOR_QUALITIES,
+from indindo.blocks.parameters import (CASES, DEFAULT_SETTINGS, PAPER_CASES, SENSOR_QUALITIES,
                                Case, FilterSettings, Lissajous, ModelOptions, ObserverGains,
                                Platform, SensorQuality, Settings, TrackingGains, WindModel)
-from blocks.plant import RigidBody
+from indindo.blocks.plant import RigidBody
 
 
 def _names(param: str, value) -> str:

@@ -1,4 +1,4 @@
-"""Rigid-body plant, RK4 step and SO(3) projection against closed forms (SPEC S3)."""
+"""Rigid-body plant, RK4 step and SO(3) projection against closed forms (MODEL.md S3)."""
 
 import math
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from numba import njit
 
-from blocks.allocation import allocation_matrix
-from blocks.parameters import CASES, PLATFORM, ModelOptions
-from blocks.plant import (N_STATE, RigidBody, initial_state, plant, plant_step,
+from indindo.blocks.allocation import allocation_matrix
+from indindo.blocks.parameters import CASES, PLATFORM, ModelOptions
+from indindo.blocks.plant import (N_STATE, RigidBody, initial_state, plant, plant_step,
                           project_to_so3, rigid_body_derivative, translational_acceleration)
 
 TS = 1e-4

@@ -1,12 +1,12 @@
-"""Lissajous reference (SPEC S7)."""
+"""Lissajous reference (MODEL.md S7)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from blocks.parameters import Lissajous
-from blocks.reference import lissajous, reference, reference_arrays
+from indindo.blocks.parameters import Lissajous
+from indindo.blocks.reference import lissajous, reference, reference_arrays
 
 TS = 1e-4
 REF = Lissajous()

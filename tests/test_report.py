@@ -10,10 +10,10 @@ from pathlib import Path
 import matplotlib
 import pytest
 
-from analysis import report
-from analysis.claims import CLAIM_KEYS, FAILS, HOLDS
-from analysis.cli import main
-from blocks.parameters import DEFAULT_SETTINGS
+from indindo.analysis import report
+from indindo.analysis.claims import CLAIM_KEYS, FAILS, HOLDS
+from indindo.analysis.cli import main
+from indindo.blocks.parameters import DEFAULT_SETTINGS
 
 matplotlib.use("Agg")
 FIGURES = ("fig1_block_diagrams", "fig2_wind", "fig5_trajectories", "fig6_rms_full",

@@ -2,8 +2,8 @@
 
 import pytest
 
-from analysis.scenarios import ScenarioError, load_scenarios, parse_scenarios
-from blocks.parameters import WIND_MODELS
+from indindo.analysis.scenarios import ScenarioError, load_scenarios, parse_scenarios
+from indindo.blocks.parameters import WIND_MODELS
 
 EXAMPLE = """
 [[case]]

@@ -3,7 +3,7 @@
 import argparse
 import json
 
-from analysis.sections import add_output_options, write_json, write_markdown
+from indindo.analysis.sections import add_output_options, write_json, write_markdown
 
 
 def test_write_markdown_creates_the_folder_and_returns_the_path(tmp_path):

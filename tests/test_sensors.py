@@ -1,9 +1,9 @@
-"""IMU block (SPEC S5)."""
+"""IMU block (MODEL.md S5)."""
 
 import numpy as np
 
-from blocks.parameters import SENSOR_QUALITIES, SensorQuality
-from blocks.sensors import imu, imu_measure
+from indindo.blocks.parameters import SENSOR_QUALITIES, SensorQuality
+from indindo.blocks.sensors import imu, imu_measure
 
 TS = 1e-4
 

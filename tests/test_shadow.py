@@ -5,10 +5,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from blocks.filters import filter_pole
-from blocks.parameters import CASES, DEFAULT_SETTINGS, OBSERVER_MATCHED
-from diagrams.shadow import make_shadow_loop, shadow_run
-from diagrams.simulate import simulate_control
+from indindo.blocks.filters import filter_pole
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, OBSERVER_MATCHED
+from indindo.diagrams.shadow import make_shadow_loop, shadow_run
+from indindo.diagrams.simulate import simulate_control
 
 N_STEPS = 300  # 30 ms: the control engine costs a few ms per step
 NOSYNC = DEFAULT_SETTINGS.with_options(synchronize=False)

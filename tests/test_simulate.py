@@ -5,12 +5,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from analysis.campaign import CampaignCase, run_campaign
-from blocks.exogenous import exogenous_sequences
-from blocks.parameters import CASES, DEFAULT_SETTINGS, Case
-from diagrams.fast import simulate_fast
-from diagrams.loops import loop_initial_state, make_loop
-from diagrams.simulate import respond_until_divergence, simulate_control
+from indindo.analysis.campaign import CampaignCase, run_campaign
+from indindo.blocks.exogenous import exogenous_sequences
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, Case
+from indindo.diagrams.fast import simulate_fast
+from indindo.diagrams.loops import loop_initial_state, make_loop
+from indindo.diagrams.simulate import respond_until_divergence, simulate_control
 
 # 99 % lighter and less inertial than the model: INDI blows up within milliseconds
 UNSTABLE = Case("unstable", mass_variation=-0.99, inertia_variation=-0.99)

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from analysis import symbolic
-from blocks.allocation import allocation_matrix
-from blocks.parameters import PLATFORM, Platform
+from indindo.analysis import symbolic
+from indindo.blocks.allocation import allocation_matrix
+from indindo.blocks.parameters import PLATFORM, Platform
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Outer-loop tracking law (SPEC S7) against numpy."""
+"""Outer-loop tracking law (MODEL.md S7) against numpy."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from blocks.parameters import TrackingGains
-from blocks.tracking import attitude_error, gain_arrays, tracking, tracking_law
+from indindo.blocks.parameters import TrackingGains
+from indindo.blocks.tracking import attitude_error, gain_arrays, tracking, tracking_law
 
 TS = 1e-4
 K_P, K_V, K_R, K_OM = (np.array(g) for g in

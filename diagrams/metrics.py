@@ -1,4 +1,4 @@
-"""Performance metrics of a run (SPEC S12).
+"""Performance metrics of a run (MODEL.md S12).
 
 One implementation: ``accumulate_step`` adds step k's contribution to running sums
 (the fast engine calls it while stepping) and ``metrics_from_sums`` turns the sums into
@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from blocks._jit import kernel
+from indindo.blocks._jit import kernel
 
 #: running sums: |e_p|^2, |e_R|^2, the same from k_ss on, |w|^2
 SUM_EP, SUM_ER, SUM_EP_SS, SUM_ER_SS, SUM_W = range(5)
