@@ -52,6 +52,8 @@ class CampaignResult:
     engine: str = "fast"
     wall_time: float = 0.0
     n_lanes: int = 0
+    #: seed actually used per case (a scenario file's own ``seed`` wins over ``seed``)
+    case_seeds: dict[str, int] = field(default_factory=dict)
 
     def summary_for(self, case: str, controller: str) -> dict:
         for row in self.summary:
@@ -132,8 +134,10 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
     want = set(names) if record is True else set(record or ())
     t0 = time.perf_counter()
     plan = []  # (case, index, rep, seed, controller)
+    case_seeds: dict[str, int] = {}
     for cc in cases:
         case_seed = cc.case.seed if cc.case.seed is not None else seed
+        case_seeds[cc.case.name] = int(case_seed)
         for r in range(realisations(cc.case, reps)):
             for controller in CONTROLLERS:
                 plan.append((cc, r, case_seed, controller))
@@ -180,7 +184,7 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
         row["diverged"] = "" if t_div is None else f"{t_div:.6g}"
         rows.append(row)
     return CampaignResult(rows, summarise(rows), runs, settings, seed, engine,
-                          time.perf_counter() - t0, len(plan))
+                          time.perf_counter() - t0, len(plan), case_seeds)
 
 
 def summarise(rows: Sequence[dict]) -> list[dict]:
