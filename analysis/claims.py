@@ -198,37 +198,37 @@ def _all_stable(s: _Summary, values: dict) -> tuple[bool, str]:
 CLAIMS: tuple[tuple[str, str, str, Callable[[_Summary, dict], tuple[bool, str]]], ...] = (
     ("nominal_equivalence",
      "Without mismatch, wind or noise the two laws command the same wrench up to rounding.",
-     "Sec. II, Sec. V-D, Fig. 8", _nominal_equivalence),
+     "Sec. II, Sec. V-D, Fig. 6", _nominal_equivalence),
     ("position_worse_mismatch",
      "With the light and the heavy model, NDI+NDO tracks position worse than INDI "
-     "(full horizon).", "Sec. V-B, Fig. 6", _controller_claim(
+     "(full horizon).", "Sec. V-B, Fig. 4", _controller_claim(
          ("light_model", "heavy_model"), "rms_p", "ndi_ndo")),
     ("position_worse_mismatch_ss",
      "With the light and the heavy model, NDI+NDO keeps a larger steady-state position error.",
-     "Sec. V-C, Fig. 7", _controller_claim(("light_model", "heavy_model"), "rms_p_ss",
+     "Sec. V-C, Fig. 5", _controller_claim(("light_model", "heavy_model"), "rms_p_ss",
                                            "ndi_ndo")),
     ("largest_position_gap_combined",
      "The position gap between the controllers is largest in combined stress.",
-     "Sec. V-B, Fig. 6", _largest_position_gap),
+     "Sec. V-B, Fig. 4", _largest_position_gap),
     ("orientation_indi_lower",
      "INDI has the lower orientation error with the light model, the heavy model and "
-     "under combined stress (full horizon).", "Sec. V-B, Fig. 6", _controller_claim(
+     "under combined stress (full horizon).", "Sec. V-B, Fig. 4", _controller_claim(
          MISMATCH_CASES, "rms_R", "ndi_ndo")),
     ("orientation_indi_lower_ss",
-     "The same holds at steady state.", "Sec. V-C, Fig. 7",
+     "The same holds at steady state.", "Sec. V-C, Fig. 5",
      _controller_claim(MISMATCH_CASES, "rms_R_ss", "ndi_ndo")),
     ("orientation_light_worse_than_heavy",
      "For NDI+NDO the light model degrades orientation more than the heavy model.",
-     "Sec. V-B, Fig. 6", _light_worse_than_heavy),
+     "Sec. V-B, Fig. 4", _light_worse_than_heavy),
     ("orientation_ndo_lower_without_mismatch",
      "Without model mismatch (nominal, bad sensors, extreme wind) the orientation error of "
-     "NDI+NDO stays below its values in the mismatch cases.", "Sec. V-B, Fig. 6",
+     "NDI+NDO stays below its values in the mismatch cases.", "Sec. V-B, Fig. 4",
      _ndo_lower_without_mismatch),
     ("extreme_wind_largest_dw",
      "The wrench difference between the controllers is largest in extreme wind.",
-     "Sec. V-D, Fig. 8", _extreme_wind_largest_dw),
+     "Sec. V-D, Fig. 6", _extreme_wind_largest_dw),
     ("extreme_wind_ndo_energy",
-     "In extreme wind NDI+NDO spends more wrench energy than INDI.", "Sec. V-E, Fig. 9",
+     "In extreme wind NDI+NDO spends more wrench energy than INDI.", "Sec. V-E, Fig. 7",
      _controller_claim(("extreme_wind",), "energy", "ndi_ndo")),
     ("all_stable", "Both controllers stay stable in every run.", "Sec. V-F", _all_stable),
 )

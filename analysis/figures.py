@@ -1,4 +1,4 @@
-"""The report's figures (paper Figs. 2, 5-9 and time histories).
+"""The report's figures (paper Figs. 2-7 and time histories).
 
 Every function builds and returns a ``matplotlib.figure.Figure`` (never ``plt.show()``),
 so the figures render with any backend, Agg included. INDI is blue, NDI+NDO red and the
@@ -89,10 +89,10 @@ def fig_wind_scenarios(winds: Mapping[str, WindModel], settings: Settings, *,
     return fig
 
 
-# ------------------------------------------------------------ Fig. 5 3-D paths
+# ------------------------------------------------------------ Fig. 3 3-D paths
 def fig_trajectories(runs: Mapping[tuple[str, str], Run], cases: Sequence[str], *,
                      max_points: int = 1500) -> Figure:
-    """Fig. 5: 3-D paths of one realisation per case, INDI blue, NDI+NDO red, reference black.
+    """Fig. 3: 3-D paths of one realisation per case, INDI blue, NDI+NDO red, reference black.
 
     The reference is recovered from the recorded run as ``p_r = p - e_p``.
     """
@@ -125,7 +125,7 @@ def fig_trajectories(runs: Mapping[tuple[str, str], Run], cases: Sequence[str], 
     return fig
 
 
-# ------------------------------------------------------------ Figs. 6-7 RMS bars
+# ------------------------------------------------------------ Figs. 4-5 RMS bars
 def _grouped_bars(ax, summary, cases, metric, *, log=False, annotate=True):
     x = np.arange(len(cases))
     width = 0.38
@@ -148,7 +148,7 @@ def _grouped_bars(ax, summary, cases, metric, *, log=False, annotate=True):
 
 def fig_rms_bars(summary: Sequence[dict], cases: Sequence[str], *,
                  steady_state: bool = False) -> Figure:
-    """Figs. 6 / 7: position and orientation RMS per case, both controllers.
+    """Figs. 4 / 5: position and orientation RMS per case, both controllers.
 
     Bars are means over realisations, error bars one standard deviation over them
     (none for a deterministic case, which has one realisation).
@@ -157,7 +157,7 @@ def fig_rms_bars(summary: Sequence[dict], cases: Sequence[str], *,
     ----------
     summary : summary rows (``CampaignResult.summary``).
     cases : case names in plotting order.
-    steady_state : plot ``rms_*_ss`` (Fig. 7) instead of the full horizon (Fig. 6).
+    steady_state : plot ``rms_*_ss`` (Fig. 5) instead of the full horizon (Fig. 4).
     """
     suffix = "_ss" if steady_state else ""
     fig = Figure(figsize=(10, 3.8), layout="constrained")
@@ -175,9 +175,9 @@ def fig_rms_bars(summary: Sequence[dict], cases: Sequence[str], *,
     return fig
 
 
-# ------------------------------------------------------------ Fig. 8 RMS_dw
+# ------------------------------------------------------------ Fig. 6 RMS_dw
 def fig_wrench_difference(summary: Sequence[dict], cases: Sequence[str]) -> Figure:
-    """Fig. 8: RMS of the INDI - NDI+NDO wrench difference per case (log scale).
+    """Fig. 6: RMS of the INDI - NDI+NDO wrench difference per case (log scale).
 
     The nominal value (machine precision) is printed on the plot.
     """
@@ -199,9 +199,9 @@ def fig_wrench_difference(summary: Sequence[dict], cases: Sequence[str]) -> Figu
     return fig
 
 
-# ------------------------------------------------------------ Fig. 9 energy
+# ------------------------------------------------------------ Fig. 7 energy
 def fig_energy(summary: Sequence[dict], cases: Sequence[str]) -> Figure:
-    """Fig. 9: wrench energy ``E_w = Ts sum |w_k|^2`` per case, both controllers (log scale)."""
+    """Fig. 7: wrench energy ``E_w = Ts sum |w_k|^2`` per case, both controllers (log scale)."""
     fig = Figure(figsize=(6.5, 3.6), layout="constrained")
     ax = fig.add_subplot()
     _grouped_bars(ax, summary, cases, "energy", log=True)

@@ -298,14 +298,14 @@ def write_figures(out: Path, base: CampaignResult, cases: Sequence[CampaignCase]
         info["connections"][title] = (txt, md, len(rows), len(dg.connections(loop)))
     info["fig2"] = _save(fg.fig_wind_scenarios(WIND_MODELS, settings, seed=seed),
                          fig_dir / "fig2_wind")
-    info["fig5"] = _save(fg.fig_trajectories(base.runs, names), fig_dir / "fig5_trajectories")
-    info["fig6"] = _save(fg.fig_rms_bars(base.summary, names), fig_dir / "fig6_rms_full",
+    info["fig3"] = _save(fg.fig_trajectories(base.runs, names), fig_dir / "fig3_trajectories")
+    info["fig4"] = _save(fg.fig_rms_bars(base.summary, names), fig_dir / "fig4_rms_full",
                          svg=True)
-    info["fig7"] = _save(fg.fig_rms_bars(base.summary, names, steady_state=True),
-                         fig_dir / "fig7_rms_steady", svg=True)
-    info["fig8"] = _save(fg.fig_wrench_difference(base.summary, names),
-                         fig_dir / "fig8_wrench_difference", svg=True)
-    info["fig9"] = _save(fg.fig_energy(base.summary, names), fig_dir / "fig9_energy", svg=True)
+    info["fig5"] = _save(fg.fig_rms_bars(base.summary, names, steady_state=True),
+                         fig_dir / "fig5_rms_steady", svg=True)
+    info["fig6"] = _save(fg.fig_wrench_difference(base.summary, names),
+                         fig_dir / "fig6_wrench_difference", svg=True)
+    info["fig7"] = _save(fg.fig_energy(base.summary, names), fig_dir / "fig7_energy", svg=True)
 
     # time histories of the chosen case, realisation 0
     cc = next(c for c in cases if c.case.name == history_case)
@@ -487,27 +487,27 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
              "decimated for plotting): blue points are sampled wind velocities, the red "
              "vector is the mean. Samples come from the campaign's own generator (S4).\n")
 
-    L.append("## Fig. 5: 3-D trajectories\n")
-    L.append(_img(out, info["fig5"], "trajectories"))
+    L.append("## Fig. 3: 3-D trajectories\n")
+    L.append(_img(out, info["fig3"], "trajectories"))
     L.append("\nRealisation 0 of each case; INDI blue (solid), NDI+NDO red (dashed), "
              "reference black.\n")
 
-    L.append("## Figs. 6 and 7: RMS tracking errors\n")
-    L.append(_img(out, info["fig6"], "full-horizon RMS"))
+    L.append("## Figs. 4 and 5: RMS tracking errors\n")
+    L.append(_img(out, info["fig4"], "full-horizon RMS"))
     L.append("")
-    L.append(_img(out, info["fig7"], "steady-state RMS"))
+    L.append(_img(out, info["fig5"], "steady-state RMS"))
     L.append("\nBars: mean over realisations; error bars: one standard deviation over "
-             "realisations (none for a deterministic case). Fig. 6 over the full horizon, "
-             f"Fig. 7 over t >= {_fmt(settings.steady_state_start)} s.\n")
+             "realisations (none for a deterministic case). Fig. 4 over the full horizon, "
+             f"Fig. 5 over t >= {_fmt(settings.steady_state_start)} s.\n")
 
-    L.append("## Fig. 8: RMS wrench difference\n")
-    L.append(_img(out, info["fig8"], "wrench difference"))
+    L.append("## Fig. 6: RMS wrench difference\n")
+    L.append(_img(out, info["fig6"], "wrench difference"))
     nom = next((s for s in base.summary if s["case"] == "nominal"), None)
     if nom is not None:
         L.append(f"\nLog scale. Nominal value: RMS_dw = {nom['rms_dw']:.3e} (rounding level).\n")
 
-    L.append("## Fig. 9: wrench energy\n")
-    L.append(_img(out, info["fig9"], "wrench energy"))
+    L.append("## Fig. 7: wrench energy\n")
+    L.append(_img(out, info["fig7"], "wrench energy"))
     L.append("\nE_w = Ts sum_k |w_k|^2 of the commanded wrench, mean over realisations, "
              "log scale.\n")
 

@@ -16,8 +16,8 @@ from indindo.analysis.cli import main
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 
 matplotlib.use("Agg")
-FIGURES = ("fig1_block_diagrams", "fig2_wind", "fig5_trajectories", "fig6_rms_full",
-           "fig7_rms_steady", "fig8_wrench_difference", "fig9_energy",
+FIGURES = ("fig1_block_diagrams", "fig2_wind", "fig3_trajectories", "fig4_rms_full",
+           "fig5_rms_steady", "fig6_wrench_difference", "fig7_energy",
            "history_extreme_wind_errors", "history_extreme_wind_wrench",
            "history_extreme_wind_disturbance")
 
