@@ -1,8 +1,18 @@
 """Parameters of the model as frozen dataclasses, with the paper's values as presets.
 
-Every default of ``SPEC.md`` is a field here (section numbers in the comments).
-Each dataclass validates itself on construction: a bad value raises
-``ValueError`` naming the parameter and the value.
+Every default of the model (docs/MODEL.md) is a field here, with its section number
+in the comment. Each dataclass validates itself on construction: a bad value raises a
+one-line ``ValueError`` naming the parameter and the value, and nothing else escapes
+(a string, a boolean, a table or an integer too large for a float where a number is
+expected are bad values too).
+
+Bounds
+------
+Real numbers are finite; vectors are exactly 3 real numbers and matrices 3x3 (booleans
+are not numbers). ``Case.mass_variation`` and ``Case.inertia_variation`` lie in
+``(-1, MAX_VARIATION]``; ``Case.reps`` is an integer in ``[1, MAX_REPS]``; ``Case.seed``
+an integer in ``[0, SEED_LIMIT)``. A wind with a non-zero mean or covariance needs
+``drag > 0``. ``Settings.duration`` covers at least one sample.
 
 Presets
 -------
@@ -14,6 +24,7 @@ Presets
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -21,42 +32,129 @@ import numpy as np
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 
+#: Largest relative mass or inertia variation of a case (S11): ``m = m_n (1 + dm)``.
+MAX_VARIATION = 10.0
+#: Largest number of realisations of one case (S11).
+MAX_REPS = 100_000
+#: Case seeds are integers in ``[0, SEED_LIMIT)`` (S11): they fit a signed 64-bit integer.
+SEED_LIMIT = 2 ** 63
+
 
 # --------------------------------------------------------------------------- checks
-def _finite(where: str, name: str, value) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
+def show(value) -> str:
+    """``repr(value)`` on one line, also for numpy arrays and integers too long to print."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    try:
+        text = repr(value)
+    except ValueError:  # an integer beyond sys.get_int_max_str_digits()
+        text = f"<{type(value).__name__} too long to print>"
+    return " ".join(text.splitlines())
+
+
+def is_real(value) -> bool:
+    """True for an int or float (numpy's included); False for booleans and everything else."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def is_integer(value) -> bool:
+    """True for an int (numpy's included); False for booleans, floats and everything else."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def _real_array(value, shape: tuple[int, ...]) -> np.ndarray | None:
+    """``value`` as a float array of ``shape`` when every entry is a real number, else None.
+
+    Entries may be non-finite (the caller says why that is wrong); an integer beyond the
+    float range becomes ``inf``.
+    """
+    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf":
+        return value.astype(float) if value.shape == shape else None
+
+    def entries(v, depth: int):
+        if depth == len(shape):
+            if not is_real(v):
+                raise TypeError
+            try:
+                return float(v)
+            except OverflowError:
+                return math.inf if v > 0 else -math.inf
+        if isinstance(v, np.ndarray):
+            v = v.tolist()
+        if not isinstance(v, (list, tuple)) or len(v) != shape[depth]:
+            raise TypeError
+        return [entries(x, depth + 1) for x in v]
+
+    try:
+        return np.array(entries(value, 0), dtype=float).reshape(shape)
+    except TypeError:
+        return None
+
+
+def _describe(shape: tuple[int, ...]) -> str:
+    if shape == ():
+        return "a real number"
+    if len(shape) == 1:
+        return f"{shape[0]} real numbers (shape {shape})"
+    return f"a {'x'.join(map(str, shape))} matrix of real numbers (shape {shape})"
+
+
+def _finite(where: str, name: str, value, shape: tuple[int, ...] = ()) -> np.ndarray:
+    """``value`` as a finite float array of ``shape``; otherwise a ValueError naming it."""
+    arr = _real_array(value, shape)
+    if arr is None:
+        raise ValueError(f"{where}.{name} must be {_describe(shape)}, got {show(value)}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{where}.{name} must be finite, got {value!r}")
+        raise ValueError(f"{where}.{name} must be finite, got {show(value)}")
     return arr
 
 
-def _positive(where: str, name: str, value) -> None:
-    arr = _finite(where, name, value)
+def _positive(where: str, name: str, value, shape: tuple[int, ...] = ()) -> np.ndarray:
+    arr = _finite(where, name, value, shape)
     if np.any(arr <= 0):
-        raise ValueError(f"{where}.{name} must be positive, got {value!r}")
+        raise ValueError(f"{where}.{name} must be positive, got {show(value)}")
+    return arr
 
 
-def _nonnegative(where: str, name: str, value) -> None:
-    arr = _finite(where, name, value)
+def _nonnegative(where: str, name: str, value, shape: tuple[int, ...] = ()) -> np.ndarray:
+    arr = _finite(where, name, value, shape)
     if np.any(arr < 0):
-        raise ValueError(f"{where}.{name} must be non-negative, got {value!r}")
+        raise ValueError(f"{where}.{name} must be non-negative, got {show(value)}")
+    return arr
 
 
 def _shape(where: str, name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    arr = _finite(where, name, value)
-    if arr.shape != shape:
-        raise ValueError(f"{where}.{name} must have shape {shape}, got {value!r}")
-    return arr
+    return _finite(where, name, value, shape)
+
+
+def _integer(where: str, name: str, value, low: int, high: int | None = None) -> int:
+    """An integer in ``[low, high]`` (no upper bound for None); otherwise a ValueError."""
+    if not is_integer(value) or value < low or (high is not None and value > high):
+        bounds = f">= {low}" if high is None else f"from {low} to {high}"
+        raise ValueError(f"{where}.{name} must be an integer {bounds}, got {show(value)}")
+    return int(value)
+
+
+def is_psd(matrix: np.ndarray, atol: float = 1e-12) -> bool:
+    """True when the symmetric finite ``matrix`` has no eigenvalue below ``-atol``.
+
+    The eigenvalues are computed on ``matrix / max|matrix|`` (and scaled back), so entries
+    near the float range do not overflow.
+    """
+    scale = float(np.max(np.abs(matrix)))
+    if scale == 0.0:
+        return True
+    return float(np.linalg.eigvalsh(matrix / scale).min()) * scale >= -atol
 
 
 def as_vec3(value) -> Vec3:
-    """Convert a length-3 sequence to a tuple of floats (hashable, for frozen fields)."""
-    return tuple(float(v) for v in np.asarray(value, dtype=float).reshape(3))
+    """Convert a length-3 sequence of real numbers to a tuple of floats (for frozen fields)."""
+    return tuple(float(v) for v in _finite("as_vec3", "value", value, (3,)))
 
 
 def as_mat3(value) -> Mat3:
-    """Convert a 3x3 array-like to a nested tuple of floats."""
-    arr = np.asarray(value, dtype=float).reshape(3, 3)
+    """Convert a 3x3 array-like of real numbers to a nested tuple of floats."""
+    arr = _finite("as_mat3", "value", value, (3, 3))
     return tuple(tuple(float(v) for v in row) for row in arr)
 
 
@@ -78,10 +176,8 @@ class Platform:
     def __post_init__(self):
         w = "Platform"
         _positive(w, "mass", self.mass)
-        _shape(w, "inertia", self.inertia, (3,))
-        _positive(w, "inertia", self.inertia)
-        if int(self.n_rotors) != self.n_rotors or self.n_rotors < 1:
-            raise ValueError(f"{w}.n_rotors must be a positive integer, got {self.n_rotors!r}")
+        _positive(w, "inertia", self.inertia, (3,))
+        _integer(w, "n_rotors", self.n_rotors, 1)
         _positive(w, "arm_length", self.arm_length)
         _positive(w, "thrust_coefficient", self.thrust_coefficient)
         _nonnegative(w, "torque_coefficient", self.torque_coefficient)
@@ -112,8 +208,7 @@ class TrackingGains:
 
     def __post_init__(self):
         for name in ("position", "velocity", "attitude", "angular_rate"):
-            _shape("TrackingGains", name, getattr(self, name), (3,))
-            _positive("TrackingGains", name, getattr(self, name))
+            _positive("TrackingGains", name, getattr(self, name), (3,))
 
 
 @dataclass(frozen=True)
@@ -173,7 +268,19 @@ class WindModel:
     """Stochastic wind and drag (paper Table II, MODEL.md S4).
 
     The stationary law of the wind velocity is N(mean, covariance); the drag
-    force is ``d_F = -drag (v - v_wind)`` (world frame).
+    force is ``d_F = -drag (v - v_wind)`` (world frame). ``process`` says how the
+    samples follow each other, with ``xi_k`` the k-th draw of the wind stream and
+    ``L L^T = covariance``:
+
+    - ``"ou"``: first-order Gauss-Markov with correlation time ``correlation_time``;
+    - ``"white"``: ``v_k = mean + L xi_k``, independent at every step;
+    - ``"constant"``: one draw per realisation, ``v_k = mean + L xi_0`` for every k
+      (the same ``v_0`` as ``"ou"``); with zero covariance, the constant ``mean``.
+
+    Bounds: mean 3 finite real numbers; covariance a symmetric positive semi-definite
+    3x3 matrix of finite real numbers; ``drag >= 0`` finite, and ``drag > 0`` when the
+    mean or the covariance is non-zero (otherwise the wind would exert no force);
+    ``correlation_time > 0`` finite.
     """
 
     name: str = "no_wind"
@@ -185,22 +292,26 @@ class WindModel:
 
     def __post_init__(self):
         w = f"WindModel({self.name!r})"
-        _shape(w, "mean", self.mean, (3,))
+        mean = _shape(w, "mean", self.mean, (3,))
         cov = _shape(w, "covariance", self.covariance, (3, 3))
         if not np.allclose(cov, cov.T, rtol=0, atol=1e-12):
-            raise ValueError(f"{w}.covariance must be symmetric, got {self.covariance!r}")
-        if np.linalg.eigvalsh(cov).min() < -1e-12:
+            raise ValueError(f"{w}.covariance must be symmetric, got {show(self.covariance)}")
+        if not is_psd(cov):
             raise ValueError(
-                f"{w}.covariance must be positive semi-definite, got {self.covariance!r}")
-        _nonnegative(w, "drag", self.drag)
-        if self.process not in WIND_PROCESSES:
-            raise ValueError(f"{w}.process must be one of {WIND_PROCESSES}, got {self.process!r}")
+                f"{w}.covariance must be positive semi-definite, got {show(self.covariance)}")
+        drag = _nonnegative(w, "drag", self.drag)
+        if drag == 0 and (np.any(mean) or np.any(cov)):
+            raise ValueError(f"{w}.drag must be > 0 when the mean or the covariance is non-zero "
+                             f"(the wind would exert no force), got {show(self.drag)}")
+        if not isinstance(self.process, str) or self.process not in WIND_PROCESSES:
+            raise ValueError(f"{w}.process must be one of {WIND_PROCESSES}, "
+                             f"got {show(self.process)}")
         _positive(w, "correlation_time", self.correlation_time)
 
     @property
     def is_random(self) -> bool:
-        """True when the wind velocity has a non-zero covariance."""
-        return bool(np.any(np.asarray(self.covariance) != 0.0)) and self.process != "constant"
+        """True when the wind velocity has a non-zero covariance (whatever the process)."""
+        return bool(np.any(np.asarray(self.covariance) != 0.0))
 
 
 WIND_MODELS: dict[str, WindModel] = {
@@ -220,7 +331,10 @@ WIND_MODELS: dict[str, WindModel] = {
 # ------------------------------------------------------------------ S5 sensors
 @dataclass(frozen=True)
 class SensorQuality:
-    """IMU bias and white-noise variance, equal on the three axes (Table III, MODEL.md S5)."""
+    """IMU bias and white-noise variance, equal on the three axes (Table III, MODEL.md S5).
+
+    Bounds: biases finite, variances finite and ``>= 0``.
+    """
 
     name: str = "ideal"
     bias_acc: float = 0.0   # b_a [m/s^2]
@@ -251,7 +365,13 @@ SENSOR_QUALITIES: dict[str, SensorQuality] = {
 # -------------------------------------------------------------------- S11 cases
 @dataclass(frozen=True)
 class Case:
-    """One operating scenario (paper Table IV, MODEL.md S11)."""
+    """One operating scenario (paper Table IV, MODEL.md S11).
+
+    Bounds: ``name`` a non-empty printable string; ``mass_variation`` and
+    ``inertia_variation`` finite with ``-1 < value <= MAX_VARIATION`` (10); ``reps`` an
+    integer (not a bool or a float) from 1 to ``MAX_REPS`` (100000); ``seed`` None or an
+    integer with ``0 <= seed < SEED_LIMIT`` (2**63).
+    """
 
     name: str
     mass_variation: float = 0.0       # dm: m = m_n (1 + dm)
@@ -262,29 +382,37 @@ class Case:
     seed: int | None = None           # overrides the campaign seed when set
 
     def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.strip() or \
+                not self.name.isprintable():
+            raise ValueError(f"Case.name must be a non-empty printable string, "
+                             f"got {show(self.name)}")
         w = f"Case({self.name!r})"
-        if not self.name:
-            raise ValueError("Case.name must be a non-empty string")
-        _finite(w, "mass_variation", self.mass_variation)
-        _finite(w, "inertia_variation", self.inertia_variation)
-        if self.mass_variation <= -1:
-            raise ValueError(f"{w}.mass_variation must be > -1 (positive mass), "
-                             f"got {self.mass_variation!r}")
-        if self.inertia_variation <= -1:
-            raise ValueError(f"{w}.inertia_variation must be > -1 (positive inertia), "
-                             f"got {self.inertia_variation!r}")
-        if int(self.reps) != self.reps or self.reps < 1:
-            raise ValueError(f"{w}.reps must be an integer >= 1, got {self.reps!r}")
-        if self.seed is not None and (int(self.seed) != self.seed or self.seed < 0):
-            raise ValueError(f"{w}.seed must be a non-negative integer, got {self.seed!r}")
+        for name, what in (("mass_variation", "mass"), ("inertia_variation", "inertia")):
+            value = float(_finite(w, name, getattr(self, name)))
+            if not -1.0 < value <= MAX_VARIATION:
+                raise ValueError(f"{w}.{name} must be > -1 (positive {what}) and "
+                                 f"<= {MAX_VARIATION:g}, got {show(getattr(self, name))}")
+        for name in ("wind", "sensor"):
+            kind = WindModel if name == "wind" else SensorQuality
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"{w}.{name} must be a {kind.__name__}, "
+                                 f"got {show(getattr(self, name))}")
+        _integer(w, "reps", self.reps, 1, MAX_REPS)
+        if self.seed is not None:
+            _integer(w, "seed", self.seed, 0, SEED_LIMIT - 1)
 
     @property
     def is_deterministic(self) -> bool:
-        """No wind covariance and no sensor noise: one realisation suffices (S11)."""
+        """No wind covariance and no sensor noise: one realisation suffices (S11).
+
+        A ``"constant"`` wind with a non-zero covariance is random: each realisation
+        draws its own constant.
+        """
         return not (self.wind.is_random or self.sensor.is_random)
 
     @property
     def n_realisations(self) -> int:
+        """1 when deterministic, else ``reps``."""
         return 1 if self.is_deterministic else int(self.reps)
 
 
@@ -318,7 +446,12 @@ class ModelOptions:
 
 @dataclass(frozen=True)
 class Settings:
-    """Everything that is the same for both controllers and every case."""
+    """Everything that is the same for both controllers and every case.
+
+    Bounds: ``sample_time`` and ``duration`` finite and positive, and the horizon covers
+    at least one sample (``n_steps = round(duration / sample_time) >= 1``);
+    ``steady_state_start >= 0`` finite; the filter cut-offs below the Nyquist frequency.
+    """
 
     platform: Platform = field(default_factory=Platform)
     gains: TrackingGains = field(default_factory=TrackingGains)
@@ -333,8 +466,22 @@ class Settings:
 
     def __post_init__(self):
         w = "Settings"
-        _positive(w, "sample_time", self.sample_time)
-        _positive(w, "duration", self.duration)
+        for name, kind in (("platform", Platform), ("gains", TrackingGains),
+                           ("reference", Lissajous), ("filters", FilterSettings),
+                           ("observer", ObserverGains), ("options", ModelOptions)):
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"{w}.{name} must be a {kind.__name__}, "
+                                 f"got {show(getattr(self, name))}")
+        ts = float(_positive(w, "sample_time", self.sample_time))
+        duration = float(_positive(w, "duration", self.duration))
+        steps = duration / ts
+        if not math.isfinite(steps):
+            raise ValueError(f"{w}.duration: {show(self.duration)} s is too many samples "
+                             f"(sample_time = {show(self.sample_time)} s)")
+        if round(steps) < 1:
+            raise ValueError(f"{w}.duration: {show(self.duration)} s is shorter than one sample "
+                             f"(sample_time = {show(self.sample_time)} s; "
+                             f"n_steps = round(duration / sample_time) = 0)")
         _nonnegative(w, "steady_state_start", self.steady_state_start)
         _shape(w, "initial_position", self.initial_position, (3,))
         nyquist = 1.0 / (2.0 * self.sample_time)

@@ -7,9 +7,11 @@ import re
 import numpy as np
 import pytest
 
-from indindo.blocks.parameters import (CASES, DEFAULT_SETTINGS, PAPER_CASES, SENSOR_QUALITIES,
-                               Case, FilterSettings, Lissajous, ModelOptions, ObserverGains,
-                               Platform, SensorQuality, Settings, TrackingGains, WindModel)
+from indindo.blocks.parameters import (CASES, DEFAULT_SETTINGS, MAX_REPS, MAX_VARIATION,
+                                       PAPER_CASES, SEED_LIMIT, SENSOR_QUALITIES, WIND_MODELS,
+                                       Case, FilterSettings, Lissajous, ModelOptions,
+                                       ObserverGains, Platform, SensorQuality, Settings,
+                                       TrackingGains, WindModel)
 from indindo.blocks.plant import RigidBody
 
 
@@ -71,7 +73,7 @@ def test_negative_gain_is_rejected_naming_it():
 
 
 def test_wrong_shape_is_rejected_naming_parameter():
-    with pytest.raises(ValueError, match=r"center_of_pressure must have shape \(3,\)"):
+    with pytest.raises(ValueError, match=r"center_of_pressure must be 3 real numbers"):
         ModelOptions(center_of_pressure=(0.0, 0.02))
 
 
@@ -85,7 +87,89 @@ def test_parameters_are_frozen():
         DEFAULT_SETTINGS.sample_time = 1e-3
 
 
-# ------------------------------------------------------------------ presets against SPEC
+# ------------------------------------------------------------------ bounds (docs/MODEL.md S11)
+@pytest.mark.parametrize("make, param, value", [
+    (lambda v: Case("c", mass_variation=v), "mass_variation", 1e308),
+    (lambda v: Case("c", mass_variation=v), "mass_variation", 10.5),
+    (lambda v: Case("c", inertia_variation=v), "inertia_variation", -1.0),
+    (lambda v: Case("c", inertia_variation=v), "inertia_variation", 10 ** 400),
+    (lambda v: Case("c", reps=v), "reps", 10 ** 12),
+    (lambda v: Case("c", reps=v), "reps", MAX_REPS + 1),
+    (lambda v: Case("c", reps=v), "reps", True),
+    (lambda v: Case("c", reps=v), "reps", 2.0),
+    (lambda v: Case("c", seed=v), "seed", SEED_LIMIT),
+    (lambda v: Case("c", seed=v), "seed", 1.5),
+    (lambda v: Case("c", seed=v), "seed", False),
+    (lambda v: WindModel(mean=v, drag=1.0), "mean", (1, True, 0)),
+    (lambda v: WindModel(mean=v, drag=1.0), "mean", (1, "2", 0)),
+    (lambda v: WindModel(mean=v, drag=1.0), "mean", (1.0, 0.0)),
+    (lambda v: WindModel(covariance=v, drag=1.0), "covariance", {"a": 1}),
+    (lambda v: WindModel(covariance=v, drag=1.0), "covariance", ((1, 0, 0), (0, 1, 0))),
+    (lambda v: Platform(inertia=v), "inertia", {"x": 1e-3}),
+    (lambda v: Platform(mass=v), "mass", "0.935"),
+    (lambda v: Platform(n_rotors=v), "n_rotors", 6.0),
+    (lambda v: Settings(duration=v), "duration", None),
+])
+def test_value_out_of_bounds_is_rejected_naming_parameter_and_value(make, param, value):
+    with pytest.raises(ValueError, match=_names(param, value)):
+        make(value)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: Case("c", mass_variation=MAX_VARIATION),
+    lambda: Case("c", inertia_variation=-0.999),
+    lambda: Case("c", reps=MAX_REPS),
+    lambda: Case("c", reps=np.int64(3)),
+    lambda: Case("c", seed=SEED_LIMIT - 1),
+    lambda: Case("c", seed=0),
+])
+def test_value_at_a_bound_is_accepted(make):
+    assert isinstance(make(), Case)
+
+
+def test_error_message_is_one_line_for_a_matrix():
+    cov = -np.eye(3)
+    with pytest.raises(ValueError) as info:
+        WindModel(covariance=cov, drag=1.0)
+    assert len(str(info.value).splitlines()) == 1
+
+
+def test_horizon_shorter_than_one_sample_is_rejected():
+    with pytest.raises(ValueError, match=re.escape(
+            "Settings.duration: 1e-09 s is shorter than one sample (sample_time = 0.0001 s")):
+        Settings(duration=1e-9)
+
+
+def test_horizon_of_half_a_sample_is_one_step():
+    # n_steps = round(T / Ts): 0.6 Ts rounds to one step
+    assert Settings(duration=0.6e-4).n_steps == 1
+
+
+def test_horizon_beyond_the_float_range_is_rejected():
+    with pytest.raises(ValueError, match=r"Settings\.duration: 1e\+300 s is too many samples"):
+        Settings(duration=1e300, sample_time=1e-300)
+
+
+@pytest.mark.parametrize("change", [dict(mean=(1.0, 0.0, 0.0)),
+                                    dict(covariance=((0.1, 0, 0), (0, 0, 0), (0, 0, 0)))])
+def test_wind_without_drag_is_rejected(change):
+    with pytest.raises(ValueError, match=r"WindModel\('w'\)\.drag must be > 0 .*got 0\.0"):
+        WindModel(name="w", drag=0.0, **change)
+
+
+@pytest.mark.parametrize("name", sorted(WIND_MODELS))
+def test_named_wind_still_validates(name):
+    # constructing again runs the validation of the preset's values
+    assert dataclasses.replace(WIND_MODELS[name]) == WIND_MODELS[name]
+
+
+@pytest.mark.parametrize("name", [" ", "a\nb", 3])
+def test_bad_case_name_is_rejected(name):
+    with pytest.raises(ValueError, match=r"Case\.name must be a non-empty printable string"):
+        Case(name)
+
+
+# ------------------------------------------------------------------ presets (docs/MODEL.md)
 def test_default_settings_follow_S1():
     s = DEFAULT_SETTINGS
     assert (s.sample_time, s.duration, s.n_steps) == (1e-4, 10.0, 100_000)
