@@ -1,11 +1,19 @@
-"""Exogenous inputs of the loops: wind velocity (S4) and IMU noise (S5), seeded per S11.
+"""Exogenous inputs of the loops: wind velocity (MODEL.md S4) and IMU noise (S5), seeded per S11.
 
 Realisation ``r`` of case ``c`` draws from three independent streams
 ``numpy.random.default_rng([seed, c, r, j])``: j = 0 wind, 1 accelerometer, 2 gyro.
 Each stream yields three ``standard_normal`` numbers per step, in step order, and is
-drawn even when its variance is zero. Drawing in chunks gives the same numbers as
-drawing the whole horizon at once, so any run can be reproduced alone and the fast
-engine can stream the inputs instead of storing them.
+drawn even when its variance is zero (or, for a ``"constant"`` wind, when only the first
+draw is used). Drawing in chunks gives the same numbers as drawing the whole horizon at
+once, so any run can be reproduced alone and the fast engine can stream the inputs
+instead of storing them.
+
+Wind processes, with ``xi_k`` the k-th draw of the wind stream and ``L L^T = Sigma``:
+
+- ``"ou"``: ``v_0 = mu + L xi_0``, ``v_k = mu + phi (v_k-1 - mu) + sqrt(1 - phi^2) L xi_k``;
+- ``"white"``: ``v_k = mu + L xi_k``;
+- ``"constant"``: ``v_k = mu + L xi_0`` for every k, one draw per realisation (the same
+  ``v_0`` as ``"ou"``); the constant ``mu`` when ``Sigma = 0``.
 """
 
 from __future__ import annotations
@@ -16,24 +24,32 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import kernel
-from .parameters import SensorQuality, WindModel
+from .parameters import SensorQuality, WindModel, is_integer, is_real, show
 
 WIND_STREAM, ACC_STREAM, GYRO_STREAM = 0, 1, 2
 
 
+def _index(name: str, value) -> int:
+    """A non-negative integer (an integral float too); otherwise a one-line ValueError."""
+    if is_integer(value) and value >= 0:
+        return int(value)
+    if is_real(value) and math.isfinite(value) and value >= 0 and float(value).is_integer():
+        return int(value)
+    raise ValueError(f"{name} must be a non-negative integer, got {show(value)}")
+
+
 def stream(seed: int, case_index: int, rep: int, j: int) -> np.random.Generator:
     """The generator of stream j for realisation ``rep`` of case ``case_index`` (S11)."""
-    for name, value in (("seed", seed), ("case_index", case_index), ("rep", rep), ("stream", j)):
-        if int(value) != value or value < 0:
-            raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
-    return np.random.default_rng([int(seed), int(case_index), int(rep), int(j)])
+    key = [_index(name, value) for name, value in
+           (("seed", seed), ("case_index", case_index), ("rep", rep), ("stream", j))]
+    return np.random.default_rng(key)
 
 
 def wind_cholesky(wind: WindModel) -> np.ndarray:
     """``L`` with ``L L^T = Sigma`` (S4): Cholesky when positive definite, 0 for Sigma = 0.
 
-    A singular but non-zero positive semi-definite Sigma (not in SPEC) uses the
-    symmetric square root from its eigen-decomposition.
+    A singular but non-zero positive semi-definite Sigma (which docs/MODEL.md S4 leaves
+    open) uses the symmetric square root from its eigen-decomposition.
     """
     cov = np.asarray(wind.covariance, dtype=float)
     if not np.any(cov):
@@ -46,7 +62,10 @@ def wind_cholesky(wind: WindModel) -> np.ndarray:
 
 
 def wind_pole(wind: WindModel, sample_time: float) -> float:
-    """``phi_w = exp(-Ts / tau_w)`` for "ou", 0 for "white" and "constant"."""
+    """``phi_w = exp(-Ts / tau_w)`` for "ou", 0 for "white" and "constant".
+
+    A ``"constant"`` wind does not use the pole: its samples all equal the first.
+    """
     return math.exp(-sample_time / wind.correlation_time) if wind.process == "ou" else 0.0
 
 
@@ -95,9 +114,20 @@ class ExogenousSource:
         self._started = False
 
     def take(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The next ``n`` samples of ``(v_wind, n_acc, n_gyro)``, each (n, 3)."""
         xi = self._rngs[WIND_STREAM].standard_normal((n, 3))
         v_wind = np.empty((n, 3))
-        gauss_markov(xi, self._mean, self._chol, self._phi, self._last, self._started, v_wind)
+        if self.wind.process == "constant":
+            # one draw per realisation: v_k = v_0 = mu + L xi_0, by the kernel that gives
+            # the "ou" process its v_0, so the two share it to the last bit
+            if n and not self._started:
+                gauss_markov(xi[:1], self._mean, self._chol, 0.0, self._last, False,
+                             v_wind[:1])
+                self._last = v_wind[0].copy()
+            v_wind[:] = self._last
+        else:
+            gauss_markov(xi, self._mean, self._chol, self._phi, self._last, self._started,
+                         v_wind)
         if n:
             self._last = v_wind[-1].copy()
             self._started = True

@@ -6,9 +6,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from indindo.blocks.exogenous import (ExogenousSource, exogenous_sequences, stream, wind_cholesky,
-                              wind_pole)
-from indindo.blocks.parameters import CASES, SENSOR_QUALITIES, WIND_MODELS, WindModel
+from indindo.blocks.exogenous import (ExogenousSource, exogenous_sequences, stream,
+                                      wind_cholesky, wind_pole)
+from indindo.blocks.parameters import CASES, SENSOR_QUALITIES, WIND_MODELS, Case, WindModel
 
 TS = 1e-4
 GUSTY = WIND_MODELS["strong_gusty"]
@@ -128,6 +128,59 @@ def test_constant_process_gives_constant_wind():
     np.testing.assert_array_equal(v, np.broadcast_to(MU, v.shape))
 
 
+CONSTANT = replace(GUSTY, process="constant")
+
+
+def test_constant_process_with_covariance_is_constant_over_the_horizon():
+    v = exogenous_sequences(CONSTANT, IDEAL, TS, 500, seed=4, case_index=2, rep=1)[0]
+    np.testing.assert_array_equal(v, np.broadcast_to(v[0], v.shape))
+
+
+def test_constant_process_is_one_draw_from_the_first_wind_numbers():
+    seed, c, r = 4, 2, 1
+    v = exogenous_sequences(CONSTANT, IDEAL, TS, 50, seed=seed, case_index=c, rep=r)[0]
+    xi0 = np.random.default_rng([seed, c, r, 0]).standard_normal(3)
+    expected = MU + np.linalg.cholesky(SIGMA) @ xi0
+    np.testing.assert_allclose(v, np.broadcast_to(expected, v.shape), rtol=0, atol=1e-12)
+
+
+def test_constant_and_ou_share_the_first_sample():
+    a = exogenous_sequences(CONSTANT, IDEAL, TS, 10, seed=4, case_index=2, rep=1)[0]
+    b = exogenous_sequences(GUSTY, IDEAL, TS, 10, seed=4, case_index=2, rep=1)[0]
+    np.testing.assert_array_equal(a[0], b[0])
+
+
+def test_constant_process_differs_between_realisations():
+    a = exogenous_sequences(CONSTANT, IDEAL, TS, 10, seed=4, case_index=2, rep=0)[0]
+    b = exogenous_sequences(CONSTANT, IDEAL, TS, 10, seed=4, case_index=2, rep=1)[0]
+    assert np.abs(a[0] - b[0]).max() > 1e-3
+
+
+def test_constant_process_in_chunks_equals_one_draw():
+    whole = ExogenousSource(CONSTANT, IDEAL, TS, 4, 2, 1).take(30)[0]
+    src = ExogenousSource(CONSTANT, IDEAL, TS, 4, 2, 1)
+    np.testing.assert_array_equal(np.vstack([src.take(0)[0], src.take(7)[0], src.take(23)[0]]),
+                                  whole)
+
+
+def test_constant_process_leaves_the_noise_streams_unchanged():
+    # the wind stream still draws three numbers per step, and the other streams are separate
+    low = SENSOR_QUALITIES["low_quality"]
+    a = exogenous_sequences(CONSTANT, low, TS, 200, seed=4, case_index=2, rep=1)
+    b = exogenous_sequences(GUSTY, low, TS, 200, seed=4, case_index=2, rep=1)
+    np.testing.assert_array_equal(np.hstack(a[1:]), np.hstack(b[1:]))
+
+
+def test_constant_process_with_covariance_is_not_deterministic():
+    case = Case("steady_gust", wind=CONSTANT, reps=7)
+    assert (case.is_deterministic, case.n_realisations) == (False, 7)
+
+
+def test_constant_process_without_covariance_is_deterministic():
+    case = Case("steady", wind=replace(CONSTANT, covariance=((0.0,) * 3,) * 3), reps=7)
+    assert (case.is_deterministic, case.n_realisations) == (True, 1)
+
+
 def test_non_symmetric_covariance_is_rejected():
     cov = ((1.0, 0.5, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     with pytest.raises(ValueError, match="covariance must be symmetric"):
@@ -175,6 +228,12 @@ def test_wind_stream_does_not_depend_on_sensor_quality():
     a = exogenous_sequences(GUSTY, IDEAL, TS, 500, seed=2)[0]
     b = exogenous_sequences(GUSTY, SENSOR_QUALITIES["low_quality"], TS, 500, seed=2)[0]
     np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("seed", [math.nan, math.inf, 1.5, True, "3", None])
+def test_non_integer_seed_is_rejected_naming_it(seed):
+    with pytest.raises(ValueError, match=r"^seed must be a non-negative integer, got "):
+        stream(seed, 0, 0, 0)
 
 
 def test_negative_seed_is_rejected_naming_it():
