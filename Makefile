@@ -25,3 +25,4 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .pytest_cache
+	find blocks diagrams analysis \( -name "*.nbi" -o -name "*.nbc" \) -delete
