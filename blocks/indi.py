@@ -6,6 +6,7 @@ import control as ct
 import numpy as np
 
 from ._jit import kernel
+from .linalg3 import add_mat3_vec, add_rot_t_vec
 from .parameters import Platform
 from .signals import signals, vec
 
@@ -24,13 +25,11 @@ def indi_law(nu, R, acc_f, omega_dot_f, w_f, mass_n, inertia_n, w):
     d0 = mass_n * (nu[0] - acc_f[0])
     d1 = mass_n * (nu[1] - acc_f[1])
     d2 = mass_n * (nu[2] - acc_f[2])
-    for i in range(3):
-        w[i] = w_f[i] + R[i] * d0 + R[3 + i] * d1 + R[6 + i] * d2
+    w[0], w[1], w[2] = add_rot_t_vec(w_f[0], w_f[1], w_f[2], R, d0, d1, d2)
     a0 = nu[3] - omega_dot_f[0]
     a1 = nu[4] - omega_dot_f[1]
     a2 = nu[5] - omega_dot_f[2]
-    for i in range(3):
-        w[3 + i] = w_f[3 + i] + inertia_n[i, 0] * a0 + inertia_n[i, 1] * a1 + inertia_n[i, 2] * a2
+    w[3], w[4], w[5] = add_mat3_vec(w_f[3], w_f[4], w_f[5], inertia_n, a0, a1, a2)
 
 
 def indi(platform: Platform, sample_time: float, *, name: str = "indi") -> ct.NonlinearIOSystem:

@@ -8,6 +8,7 @@ import control as ct
 import numpy as np
 
 from ._jit import kernel
+from .linalg3 import gyroscopic, mat3_vec, rot_t_vec, rot_vec
 from .parameters import ObserverGains, Platform
 from .signals import signals, vec
 
@@ -27,24 +28,16 @@ def ndo_residual(acc_meas, omega_meas, omega_dot_meas, R, w_prev, mass_n, inerti
     r_F   = m_n (a_meas + g e3) - R F_b,k-1                                  (world)
     r_tau = J_n Omega_dot_meas + Omega_meas x (J_n Omega_meas) - tau_b,k-1    (body)
     """
-    for i in range(3):
-        rf = R[3 * i] * w_prev[0] + R[3 * i + 1] * w_prev[1] + R[3 * i + 2] * w_prev[2]
-        r[i] = mass_n * acc_meas[i] - rf
+    f0, f1, f2 = rot_vec(R, w_prev[0], w_prev[1], w_prev[2])
+    r[0] = mass_n * acc_meas[0] - f0
+    r[1] = mass_n * acc_meas[1] - f1
+    r[2] = mass_n * acc_meas[2] - f2
     r[2] += mass_n * gravity
-    w0, w1, w2 = omega_meas[0], omega_meas[1], omega_meas[2]
-    h0 = inertia_n[0, 0] * w0 + inertia_n[0, 1] * w1 + inertia_n[0, 2] * w2
-    h1 = inertia_n[1, 0] * w0 + inertia_n[1, 1] * w1 + inertia_n[1, 2] * w2
-    h2 = inertia_n[2, 0] * w0 + inertia_n[2, 1] * w1 + inertia_n[2, 2] * w2
-    g0 = w1 * h2 - w2 * h1
-    g1 = w2 * h0 - w0 * h2
-    g2 = w0 * h1 - w1 * h0
-    for i in range(3):
-        jd = (inertia_n[i, 0] * omega_dot_meas[0] + inertia_n[i, 1] * omega_dot_meas[1]
-              + inertia_n[i, 2] * omega_dot_meas[2])
-        r[3 + i] = jd - w_prev[3 + i]
-    r[3] += g0
-    r[4] += g1
-    r[5] += g2
+    g0, g1, g2 = gyroscopic(inertia_n, omega_meas[0], omega_meas[1], omega_meas[2])
+    j0, j1, j2 = mat3_vec(inertia_n, omega_dot_meas[0], omega_dot_meas[1], omega_dot_meas[2])
+    r[3] = j0 - w_prev[3] + g0
+    r[4] = j1 - w_prev[4] + g1
+    r[5] = j2 - w_prev[5] + g2
 
 
 @kernel
@@ -63,18 +56,12 @@ def ndi_law(nu, R, omega, d_hat, mass_n, inertia_n, gravity, w):
     f0 = mass_n * nu[0] - d_hat[0]
     f1 = mass_n * nu[1] - d_hat[1]
     f2 = mass_n * (nu[2] + gravity) - d_hat[2]
-    for i in range(3):
-        w[i] = R[i] * f0 + R[3 + i] * f1 + R[6 + i] * f2
-    w0, w1, w2 = omega[0], omega[1], omega[2]
-    h0 = inertia_n[0, 0] * w0 + inertia_n[0, 1] * w1 + inertia_n[0, 2] * w2
-    h1 = inertia_n[1, 0] * w0 + inertia_n[1, 1] * w1 + inertia_n[1, 2] * w2
-    h2 = inertia_n[2, 0] * w0 + inertia_n[2, 1] * w1 + inertia_n[2, 2] * w2
-    for i in range(3):
-        w[3 + i] = (inertia_n[i, 0] * nu[3] + inertia_n[i, 1] * nu[4]
-                    + inertia_n[i, 2] * nu[5]) - d_hat[3 + i]
-    w[3] += w1 * h2 - w2 * h1
-    w[4] += w2 * h0 - w0 * h2
-    w[5] += w0 * h1 - w1 * h0
+    w[0], w[1], w[2] = rot_t_vec(R, f0, f1, f2)
+    j0, j1, j2 = mat3_vec(inertia_n, nu[3], nu[4], nu[5])
+    g0, g1, g2 = gyroscopic(inertia_n, omega[0], omega[1], omega[2])
+    w[3] = j0 - d_hat[3] + g0
+    w[4] = j1 - d_hat[4] + g1
+    w[5] = j2 - d_hat[5] + g2
 
 
 def disturbance_observer(platform: Platform, gains: ObserverGains, sample_time: float, *,

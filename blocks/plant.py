@@ -11,6 +11,7 @@ import control as ct
 import numpy as np
 
 from ._jit import kernel
+from .linalg3 import cross, gyroscopic, mat3_vec, rot_t_vec, rot_vec
 from .allocation import allocation_matrix, matvec
 from .parameters import Case, ModelOptions, Platform, Vec3, _finite, _nonnegative, _positive
 from .signals import signals, vec
@@ -31,9 +32,9 @@ class RigidBody:
 
     def __post_init__(self):
         _positive("RigidBody", "mass", self.mass)
-        _positive("RigidBody", "inertia", self.inertia)
+        _positive("RigidBody", "inertia", self.inertia, (3,))
         _nonnegative("RigidBody", "drag", self.drag)
-        _finite("RigidBody", "center_of_pressure", self.center_of_pressure)
+        _finite("RigidBody", "center_of_pressure", self.center_of_pressure, (3,))
         _positive("RigidBody", "gravity", self.gravity)
 
     @classmethod
@@ -71,9 +72,10 @@ def translational_acceleration(x, force_b, v_wind, d_ext, mass, drag, gravity, o
     [force (world) N; torque (body) N m] at the centre of mass (0 in the paper's cases).
     ``out`` : (3,) [m/s^2].
     """
-    for i in range(3):
-        thrust = x[6 + 3 * i] * force_b[0] + x[7 + 3 * i] * force_b[1] + x[8 + 3 * i] * force_b[2]
-        out[i] = (thrust - drag * (x[3 + i] - v_wind[i]) + d_ext[i]) / mass
+    f0, f1, f2 = rot_vec(x[6:15], force_b[0], force_b[1], force_b[2])
+    out[0] = (f0 - drag * (x[3] - v_wind[0]) + d_ext[0]) / mass
+    out[1] = (f1 - drag * (x[4] - v_wind[1]) + d_ext[1]) / mass
+    out[2] = (f2 - drag * (x[5] - v_wind[2]) + d_ext[2]) / mass
     out[2] -= gravity
 
 
@@ -88,29 +90,24 @@ def rigid_body_derivative(x, force_b, torque_b, v_wind, d_ext, mass, inertia, in
     for i in range(3):
         dx[i] = x[3 + i]
     translational_acceleration(x, force_b, v_wind, d_ext, mass, drag, gravity, dx[3:6])
+    R = x[6:15]
     w0, w1, w2 = x[15], x[16], x[17]
     # row i of R hat(Omega) is (row i of R) x Omega
     for i in range(3):
-        r0, r1, r2 = x[6 + 3 * i], x[7 + 3 * i], x[8 + 3 * i]
-        dx[6 + 3 * i] = r1 * w2 - r2 * w1
-        dx[7 + 3 * i] = r2 * w0 - r0 * w2
-        dx[8 + 3 * i] = r0 * w1 - r1 * w0
+        dx[6 + 3 * i], dx[7 + 3 * i], dx[8 + 3 * i] = cross(
+            x[6 + 3 * i], x[7 + 3 * i], x[8 + 3 * i], w0, w1, w2)
     # drag moment: d_F expressed in body, applied at r_cp
     f0 = -drag * (x[3] - v_wind[0])
     f1 = -drag * (x[4] - v_wind[1])
     f2 = -drag * (x[5] - v_wind[2])
-    b0 = x[6] * f0 + x[9] * f1 + x[12] * f2
-    b1 = x[7] * f0 + x[10] * f1 + x[13] * f2
-    b2 = x[8] * f0 + x[11] * f1 + x[14] * f2
-    # angular momentum J Omega and the total torque
-    h0 = inertia[0, 0] * w0 + inertia[0, 1] * w1 + inertia[0, 2] * w2
-    h1 = inertia[1, 0] * w0 + inertia[1, 1] * w1 + inertia[1, 2] * w2
-    h2 = inertia[2, 0] * w0 + inertia[2, 1] * w1 + inertia[2, 2] * w2
-    t0 = -(w1 * h2 - w2 * h1) + torque_b[0] + (r_cp[1] * b2 - r_cp[2] * b1) + d_ext[3]
-    t1 = -(w2 * h0 - w0 * h2) + torque_b[1] + (r_cp[2] * b0 - r_cp[0] * b2) + d_ext[4]
-    t2 = -(w0 * h1 - w1 * h0) + torque_b[2] + (r_cp[0] * b1 - r_cp[1] * b0) + d_ext[5]
-    for i in range(3):
-        dx[15 + i] = inertia_inv[i, 0] * t0 + inertia_inv[i, 1] * t1 + inertia_inv[i, 2] * t2
+    b0, b1, b2 = rot_t_vec(R, f0, f1, f2)
+    c0, c1, c2 = cross(r_cp[0], r_cp[1], r_cp[2], b0, b1, b2)
+    # gyroscopic moment and the total torque
+    g0, g1, g2 = gyroscopic(inertia, w0, w1, w2)
+    t0 = -g0 + torque_b[0] + c0 + d_ext[3]
+    t1 = -g1 + torque_b[1] + c1 + d_ext[4]
+    t2 = -g2 + torque_b[2] + c2 + d_ext[5]
+    dx[15], dx[16], dx[17] = mat3_vec(inertia_inv, t0, t1, t2)
 
 
 @kernel

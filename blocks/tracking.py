@@ -6,6 +6,7 @@ import control as ct
 import numpy as np
 
 from ._jit import kernel
+from .linalg3 import rot_t_vec, rot_vec
 from .parameters import TrackingGains
 from .reference import REFERENCE_OUTPUTS
 from .signals import signals
@@ -36,15 +37,15 @@ def tracking_law(p, v, R, omega, ref, k_p, k_v, k_R, k_omega, nu, e_p, e_R):
     R_r = ref[9:18]
     attitude_error(R, R_r, e_R)
     # R_r Omega_r (world), then R^T of it (body)
-    w0 = R_r[0] * ref[18] + R_r[1] * ref[19] + R_r[2] * ref[20]
-    w1 = R_r[3] * ref[18] + R_r[4] * ref[19] + R_r[5] * ref[20]
-    w2 = R_r[6] * ref[18] + R_r[7] * ref[19] + R_r[8] * ref[20]
+    w0, w1, w2 = rot_vec(R_r, ref[18], ref[19], ref[20])
+    b0, b1, b2 = rot_t_vec(R, w0, w1, w2)
     for i in range(3):
         e_p[i] = p[i] - ref[i]
         e_v = v[i] - ref[3 + i]
         nu[i] = ref[6 + i] - k_v[i] * e_v - k_p[i] * e_p[i]
-        e_omega = omega[i] - (R[i] * w0 + R[3 + i] * w1 + R[6 + i] * w2)
-        nu[3 + i] = ref[21 + i] - k_omega[i] * e_omega - k_R[i] * e_R[i]
+    nu[3] = ref[21] - k_omega[0] * (omega[0] - b0) - k_R[0] * e_R[0]
+    nu[4] = ref[22] - k_omega[1] * (omega[1] - b1) - k_R[1] * e_R[1]
+    nu[5] = ref[23] - k_omega[2] * (omega[2] - b2) - k_R[2] * e_R[2]
 
 
 def gain_arrays(gains: TrackingGains) -> tuple[np.ndarray, ...]:

@@ -1,0 +1,71 @@
+"""Inline 3-vector algebra for the kernels: ``M x``, ``R v``, ``R^T v``, ``a x b``, ``w x J w``.
+
+Every helper takes scalars (vector components) and whole arrays (a (3, 3) matrix or a
+row-major (9,) rotation), never slices, and returns a tuple of three floats. numba
+inlines them into the calling kernel (``inline="always"``), so a kernel that uses them
+compiles to the same machine code as one that spells the products out.
+
+Each helper fixes its floating-point evaluation order, stated in its docstring: sums
+run left to right, ``(a + b) + c``. A kernel rewritten with them therefore gives
+results bitwise equal to the element-by-element formulas they replace.
+"""
+
+from numba import njit
+
+#: like ``_jit.kernel`` (IEEE-exact, cached), and inlined at numba-IR level into the caller
+inline = njit(inline="always", cache=True, error_model="numpy")
+
+
+@inline
+def mat3_vec(M, x0, x1, x2):
+    """``y = M x`` for a (3, 3) array ``M``: ``y_i = (M_i0 x0 + M_i1 x1) + M_i2 x2``."""
+    return (M[0, 0] * x0 + M[0, 1] * x1 + M[0, 2] * x2,
+            M[1, 0] * x0 + M[1, 1] * x1 + M[1, 2] * x2,
+            M[2, 0] * x0 + M[2, 1] * x1 + M[2, 2] * x2)
+
+
+@inline
+def add_mat3_vec(b0, b1, b2, M, x0, x1, x2):
+    """``y = b + M x``, evaluated ``y_i = ((b_i + M_i0 x0) + M_i1 x1) + M_i2 x2``."""
+    return (b0 + M[0, 0] * x0 + M[0, 1] * x1 + M[0, 2] * x2,
+            b1 + M[1, 0] * x0 + M[1, 1] * x1 + M[1, 2] * x2,
+            b2 + M[2, 0] * x0 + M[2, 1] * x1 + M[2, 2] * x2)
+
+
+@inline
+def rot_vec(R, x0, x1, x2):
+    """``y = R x`` for a row-major (9,) rotation: ``y_i = (R[3i] x0 + R[3i+1] x1) + R[3i+2] x2``."""
+    return (R[0] * x0 + R[1] * x1 + R[2] * x2,
+            R[3] * x0 + R[4] * x1 + R[5] * x2,
+            R[6] * x0 + R[7] * x1 + R[8] * x2)
+
+
+@inline
+def rot_t_vec(R, x0, x1, x2):
+    """``y = R^T x`` for a row-major (9,) rotation: ``y_i = (R[i] x0 + R[3+i] x1) + R[6+i] x2``."""
+    return (R[0] * x0 + R[3] * x1 + R[6] * x2,
+            R[1] * x0 + R[4] * x1 + R[7] * x2,
+            R[2] * x0 + R[5] * x1 + R[8] * x2)
+
+
+@inline
+def add_rot_t_vec(b0, b1, b2, R, x0, x1, x2):
+    """``y = b + R^T x``, evaluated ``y_i = ((b_i + R[i] x0) + R[3+i] x1) + R[6+i] x2``."""
+    return (b0 + R[0] * x0 + R[3] * x1 + R[6] * x2,
+            b1 + R[1] * x0 + R[4] * x1 + R[7] * x2,
+            b2 + R[2] * x0 + R[5] * x1 + R[8] * x2)
+
+
+@inline
+def cross(a0, a1, a2, b0, b1, b2):
+    """``a x b = (a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0)``."""
+    return (a1 * b2 - a2 * b1,
+            a2 * b0 - a0 * b2,
+            a0 * b1 - a1 * b0)
+
+
+@inline
+def gyroscopic(J, w0, w1, w2):
+    """``Omega x (J Omega)`` for a (3, 3) inertia ``J``: ``cross(Omega, mat3_vec(J, Omega))``."""
+    h0, h1, h2 = mat3_vec(J, w0, w1, w2)
+    return cross(w0, w1, w2, h0, h1, h2)
