@@ -21,6 +21,8 @@ from pathlib import Path
 
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 
+from .outputs import atomic_write
+
 # the child process: the full default campaign, timed, printing JSON
 _CHILD = """
 import json, resource, sys, time
@@ -142,7 +144,6 @@ def run(args: argparse.Namespace) -> int:
               f"{row['us_per_lane_step']:.3f} us per lane-step")
     info["bench_process_max_rss_kib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(info, indent=2))
+        atomic_write(args.json, json.dumps(info, indent=2))
         print(f"\nwrote {args.json}")
     return 0

@@ -36,6 +36,7 @@ import scipy.linalg
 from matplotlib.figure import Figure
 from numba import njit
 
+from indindo.analysis.outputs import atomic_savefig
 from indindo.analysis.sections import add_output_options, write_json, write_markdown
 from indindo.blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream
 from indindo.blocks.filters import backward_difference, filter_pole, low_pass_step
@@ -551,8 +552,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     s = summary(DEFAULT_SETTINGS, n_noise_steps=int(args.noise_steps))
-    bode_figure(DEFAULT_SETTINGS).savefig(out / "frequency_bode.png", dpi=120)
-    gap_figure(DEFAULT_SETTINGS).savefig(out / "frequency_gap.png", dpi=120)
+    atomic_savefig(bode_figure(DEFAULT_SETTINGS), out / "frequency_bode.png", dpi=120)
+    atomic_savefig(gap_figure(DEFAULT_SETTINGS), out / "frequency_gap.png", dpi=120)
     path = write_section(out, s)
     write_json(args.json, s)
     e = s["estimators"]

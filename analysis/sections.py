@@ -6,25 +6,26 @@ import argparse
 import json
 from pathlib import Path
 
+from .outputs import atomic_write
+
+#: where the analysis commands write unless told otherwise (git-ignored; the committed
+#: report is written with an explicit ``--out reports``)
+DEFAULT_OUT = Path("out")
+
 
 def add_output_options(parser: argparse.ArgumentParser, section: str) -> None:
-    """``--json FILE`` and ``--out DIR`` (default "reports") of an analysis command."""
+    """``--json FILE`` and ``--out DIR`` (default "out") of an analysis command."""
     parser.add_argument("--json", type=Path, default=None, help="write the key numbers here")
-    parser.add_argument("--out", type=Path, default=Path("reports"),
-                        help=f"directory for figures and {section}.md (default: reports)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                        help=f"directory for figures and {section}.md (default: {DEFAULT_OUT})")
 
 
 def write_markdown(out_dir: Path, name: str, text: str) -> Path:
-    """Write ``out_dir/<name>.md`` (creating the folder) and return its path."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / f"{name}.md"
-    path.write_text(text)
-    return path
+    """Write ``out_dir/<name>.md`` atomically (creating the folder) and return its path."""
+    return atomic_write(Path(out_dir) / f"{name}.md", text)
 
 
 def write_json(path: Path | None, data: dict) -> None:
-    """Write ``data`` as indented JSON to ``path`` (nothing when path is None)."""
+    """Write ``data`` as indented JSON to ``path`` atomically (nothing when path is None)."""
     if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(json.dumps(data, indent=2))
+        atomic_write(Path(path), json.dumps(data, indent=2))

@@ -30,6 +30,8 @@ import numpy as np
 import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 
+from indindo.analysis.outputs import atomic_write
+from indindo.analysis.sections import DEFAULT_OUT
 from indindo.blocks.allocation import allocation_matrix
 from indindo.blocks.filters import filter_pole
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, OBSERVER_MATCHED, Platform, Settings
@@ -724,9 +726,7 @@ def write_section(out_dir: Path, results: dict | None = None, *,
              "The second knob is synchronisation: feeding INDI the unfiltered last wrench "
              "while its acceleration is filtered breaks the equivalence even with no "
              "disturbance at all, by the filter's lag on every wrench change.\n")
-    path = out_dir / "equivalence.md"
-    path.write_text("\n".join(L) + "\n")
-    return path
+    return atomic_write(Path(out_dir) / "equivalence.md", "\n".join(L) + "\n")
 
 
 # ======================================================================== CLI
@@ -734,8 +734,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     """Options of ``indindo equivalence``."""
     parser.add_argument("--json", metavar="FILE", type=Path, default=None,
                         help="also write the checks and numbers as JSON")
-    parser.add_argument("--out", metavar="DIR", type=Path, default=Path("reports"),
-                        help="directory of the Markdown section (default: reports)")
+    parser.add_argument("--out", metavar="DIR", type=Path, default=DEFAULT_OUT,
+                        help=f"directory of the Markdown section (default: {DEFAULT_OUT})")
     parser.add_argument("--steps", type=int, default=400,
                         help="control steps of each shadow run (default: 400)")
 
@@ -762,7 +762,6 @@ def run(args: argparse.Namespace) -> int:
     path = write_section(args.out, results)
     print(f"wrote {path}")
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=2, default=float))
+        atomic_write(args.json, json.dumps(results, indent=2, default=float))
         print(f"wrote {args.json}")
     return 0 if results["all_passed"] else 1
