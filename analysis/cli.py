@@ -26,7 +26,32 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+def check_output_paths(args: argparse.Namespace) -> None:
+    """Check ``--out`` (a writable folder) and ``--json`` (a writable file) before any work."""
+    from .outputs import check_out_dir, check_out_file
+
+    if getattr(args, "out", None) is not None:
+        check_out_dir(args.out, "--out")
+    if getattr(args, "json", None) is not None:
+        check_out_file(args.json, "--json")
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run ``indindo COMMAND ...``; the exit code: 0, 2 for bad input, 130 when interrupted."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # Ctrl-C: one line, no traceback, the shell's code for SIGINT
+        if sys.stderr.isatty():
+            sys.stderr.write("\n")  # leave a progress bar's line
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(
         prog="indindo", description="INDI vs NDI+NDO on a fully actuated hexarotor.")
@@ -38,9 +63,10 @@ def main(argv: list[str] | None = None) -> int:
             importlib.import_module(module).configure(p)
     args = parser.parse_args(argv)
     try:
+        check_output_paths(args)
         return int(importlib.import_module(args._module).run(args) or 0)
     except ValueError as exc:  # bad input: a clear message, no traceback
-        print(f"indindo {args.command}: error: {exc}", file=sys.stderr)
+        print(f"indindo {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
 
 

@@ -1,0 +1,95 @@
+"""The ``indindo`` entry point: output paths checked first, bad input and Ctrl-C in one line."""
+
+import argparse
+import importlib
+import sys
+import types
+
+import pytest
+
+from indindo.analysis import cli
+
+#: every command with an ``--out`` folder (simulate's is optional)
+OUT_COMMANDS = ("campaign", "equivalence", "frequency", "linear", "report", "simulate")
+JSON_COMMANDS = ("equivalence", "frequency", "linear", "bench")
+
+
+@pytest.fixture
+def fake_command(monkeypatch):
+    """A sub-command ``fake`` whose ``run`` does what the test sets in ``behaviour``."""
+    module = types.ModuleType("indindo_fake_command")
+    behaviour = {"run": lambda args: 0}
+    module.configure = lambda p: p.add_argument("--out", default=None)
+    module.run = lambda args: behaviour["run"](args)
+    monkeypatch.setitem(sys.modules, module.__name__, module)
+    monkeypatch.setitem(cli.COMMANDS, "fake", (module.__name__, "a test command"))
+    return behaviour
+
+
+def _interrupt(args):
+    raise KeyboardInterrupt
+
+
+def _bad_input(args):
+    raise ValueError("--thing: 3 is\nnot allowed")
+
+
+def test_ctrl_c_exits_130(fake_command, capsys):
+    fake_command["run"] = _interrupt
+    assert cli.main(["fake"]) == 130
+
+
+def test_ctrl_c_prints_one_line_and_no_traceback(fake_command, capsys):
+    fake_command["run"] = _interrupt
+    cli.main(["fake"])
+    assert capsys.readouterr().err.strip().splitlines() == ["interrupted"]
+
+
+def test_bad_input_exits_2(fake_command, capsys):
+    fake_command["run"] = _bad_input
+    assert cli.main(["fake"]) == 2
+
+
+def test_bad_input_is_one_error_line(fake_command, capsys):
+    fake_command["run"] = _bad_input
+    cli.main(["fake"])
+    assert capsys.readouterr().err.splitlines() == [
+        "indindo fake: error: --thing: 3 is not allowed"]
+
+
+@pytest.mark.parametrize("command", OUT_COMMANDS)
+def test_out_that_is_a_file_is_refused_before_the_command_runs(command, tmp_path, monkeypatch,
+                                                                capsys):
+    module = importlib.import_module(cli.COMMANDS[command][0])
+    ran = []
+    monkeypatch.setattr(module, "run", lambda args: ran.append(args) or 0)
+    (tmp_path / "file").write_text("")
+    code = cli.main([command, "--out", str(tmp_path / "file")])
+    assert (code, ran, "--out" in capsys.readouterr().err) == (2, [], True)
+
+
+@pytest.mark.parametrize("command", JSON_COMMANDS)
+def test_json_that_is_a_directory_is_refused_before_the_command_runs(command, tmp_path,
+                                                                     monkeypatch, capsys):
+    module = importlib.import_module(cli.COMMANDS[command][0])
+    ran = []
+    monkeypatch.setattr(module, "run", lambda args: ran.append(args) or 0)
+    code = cli.main([command, "--json", str(tmp_path), "--out", str(tmp_path)]
+                    if command != "bench" else [command, "--json", str(tmp_path)])
+    assert (code, ran, "--json" in capsys.readouterr().err) == (2, [], True)
+
+
+@pytest.mark.parametrize("command", ["campaign", "simulate"])
+def test_a_horizon_shorter_than_one_sample_is_named(command, tmp_path, capsys):
+    code = cli.main([command, "--duration", "1e-9", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "shorter than one sample" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("command", ["campaign", "simulate", "report"])
+def test_every_option_has_help_text(command):
+    parser = argparse.ArgumentParser()
+    importlib.import_module(cli.COMMANDS[command][0]).configure(parser)
+    missing = [a.option_strings for a in parser._actions
+               if a.option_strings and a.help in (None, "")]
+    assert missing == []
