@@ -10,10 +10,18 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
+import io
+import json
 import math
+import numbers
+import os
+import platform
+import subprocess
 import sys
 import time
 from dataclasses import dataclass, field, replace
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -21,15 +29,21 @@ import numpy as np
 
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case, Settings
 from indindo.diagrams.loops import CONTROLLERS
+from indindo.diagrams.metrics import (METRICS, rms_wrench_difference, run_metrics,
+                                      steady_state_index)
 from indindo.diagrams.simulate import Run, simulate_control
 
-from indindo.diagrams.metrics import METRICS, rms_wrench_difference, run_metrics
+from .outputs import atomic_write, atomic_write_many
 
+#: the S14 columns, then the divergence time (NaN when the run completed)
 METRIC_COLUMNS = ("case", "controller", "rep", "rms_p", "rms_R", "rms_p_ss", "rms_R_ss",
-                  "energy", "rms_dw", "diverged")
+                  "energy", "rms_dw", "diverged", "diverged_at")
 VALUE_COLUMNS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")
 SUMMARY_COLUMNS = (("case", "controller") + VALUE_COLUMNS + ("n_reps", "n_diverged")
                    + tuple(f"{c}_std" for c in VALUE_COLUMNS))
+#: the columns of the two tables that are not numbers
+TEXT_COLUMNS = ("case", "controller")
+MANIFEST_NAME = "manifest.json"
 
 
 @dataclass(frozen=True)
@@ -54,6 +68,13 @@ class CampaignResult:
     n_lanes: int = 0
     #: seed actually used per case (a scenario file's own ``seed`` wins over ``seed``)
     case_seeds: dict[str, int] = field(default_factory=dict)
+    #: realisations run per case
+    case_reps: dict[str, int] = field(default_factory=dict)
+    #: why some numbers are empty (e.g. no steady-state window), one sentence each
+    notes: list[str] = field(default_factory=list)
+    cases: list[Case] = field(default_factory=list)
+    started: str = ""   # ISO 8601 UTC
+    finished: str = ""
 
     def summary_for(self, case: str, controller: str) -> dict:
         for row in self.summary:
@@ -107,10 +128,40 @@ class Progress:
         self.stream.flush()
 
 
+def _utc_now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def check_horizon(settings: Settings) -> int:
+    """The horizon in steps; a horizon shorter than one sample is an error.
+
+    Raises
+    ------
+    ValueError
+        ``duration: 1e-09 s is shorter than one sample (sample_time = 0.0001 s)``.
+    """
+    n_steps = settings.n_steps
+    if n_steps < 1:
+        raise ValueError(f"duration: {settings.duration!r} s is shorter than one sample "
+                         f"(sample_time = {settings.sample_time!r} s)")
+    return n_steps
+
+
+def steady_state_note(settings: Settings) -> str | None:
+    """Why the steady-state metrics are empty, or None when their window has samples."""
+    n_steps = check_horizon(settings)
+    if n_steps > steady_state_index(settings.steady_state_start, settings.sample_time):
+        return None
+    return (f"rms_p_ss and rms_R_ss are NaN: the horizon T = {settings.duration!r} s ends "
+            f"before the steady-state window starts (t_ss = {settings.steady_state_start!r} s)")
+
+
 def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SETTINGS, *,
                  reps: int | None = None, seed: int = 0, engine: str = "fast",
                  record: Sequence[str] | bool = False, record_every: int = 10,
-                 progress: Callable[[int, int], None] | None = None) -> CampaignResult:
+                 progress: Callable[[int, int], None] | None = None,
+                 max_memory: float | None = None,
+                 max_lane_steps: float | None = None) -> CampaignResult:
     """Run every realisation of every case with both controllers.
 
     Parameters
@@ -123,24 +174,46 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
     record : case names (or True for all) whose realisation 0 is kept as a trajectory.
     record_every : keep every m-th step of recorded trajectories (fast engine).
     progress : ``progress(done, total)`` callback.
+    max_memory : refuse to start when the estimated memory [bytes] is above this
+        (default ``default_memory_limit()``, half the physical memory).
+    max_lane_steps : refuse to start above this many lane-steps (default
+        ``MAX_LANE_STEPS[engine]``).
+
+    Raises
+    ------
+    ValueError
+        Bad input, or a run too large for the limits, before any work starts.
     """
     if engine not in ("fast", "control"):
         raise ValueError(f"engine must be 'fast' or 'control', got {engine!r}")
-    if int(seed) != seed or seed < 0:
+    if isinstance(seed, bool) or int(seed) != seed or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
+        raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
     names = [cc.case.name for cc in cases]
     if len(set(names)) != len(names):
         raise ValueError(f"case names must be unique, got {names}")
+    n_steps = check_horizon(settings)
     want = set(names) if record is True else set(record or ())
+    case_reps = {cc.case.name: realisations(cc.case, reps) for cc in cases}
+    case_seeds = {cc.case.name: int(cc.case.seed if cc.case.seed is not None else seed)
+                  for cc in cases}
+    # the limits are checked on counts, before the plan of every lane is built
+    n_real = sum(case_reps.values())
+    n_recorded = len(CONTROLLERS) * sum(1 for name in names if name in want)
+    need = campaign_memory(n_steps, n_real, n_recorded, engine=engine,
+                           record_every=record_every)
+    check_limits(need, len(CONTROLLERS) * n_real, n_steps, engine=engine,
+                 max_memory=max_memory, max_lane_steps=max_lane_steps,
+                 what="the campaign", options="--reps, reps or --duration")
+    note = steady_state_note(settings)
+    started = _utc_now()
     t0 = time.perf_counter()
-    plan = []  # (case, index, rep, seed, controller)
-    case_seeds: dict[str, int] = {}
+    plan = []  # (case, rep, seed, controller)
     for cc in cases:
-        case_seed = cc.case.seed if cc.case.seed is not None else seed
-        case_seeds[cc.case.name] = int(case_seed)
-        for r in range(realisations(cc.case, reps)):
+        for r in range(case_reps[cc.case.name]):
             for controller in CONTROLLERS:
-                plan.append((cc, r, case_seed, controller))
+                plan.append((cc, r, case_seeds[cc.case.name], controller))
 
     per_lane: list[tuple[dict, float | None]] = []
     pair_dw: dict[tuple[str, int], float] = {}
@@ -179,12 +252,141 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
     rows = []
     for (cc, r, _s, ctrl), (m, t_div) in zip(plan, per_lane):
         row = {"case": cc.case.name, "controller": ctrl, "rep": r}
-        row.update({k: m[k] for k in METRICS})
-        row["rms_dw"] = pair_dw.get((cc.case.name, r), math.nan)
-        row["diverged"] = "" if t_div is None else f"{t_div:.6g}"
+        row.update({k: float(m[k]) for k in METRICS})
+        row["rms_dw"] = float(pair_dw.get((cc.case.name, r), math.nan))
+        row["diverged"] = t_div is not None
+        row["diverged_at"] = math.nan if t_div is None else float(t_div)
         rows.append(row)
     return CampaignResult(rows, summarise(rows), runs, settings, seed, engine,
-                          time.perf_counter() - t0, len(plan), case_seeds)
+                          time.perf_counter() - t0, len(plan), case_seeds, case_reps,
+                          [note] if note else [], [cc.case for cc in cases], started,
+                          _utc_now())
+
+
+# ----------------------------------------------------------------- limits
+#: lane-steps above which a campaign is refused: about 3 h of the fast engine at
+#: 1 us per lane-step, about 10 h of the control engine at 3.5 ms per lane-step
+MAX_LANE_STEPS = {"fast": 1e10, "control": 1e7}
+#: measured order of the cost of one lane-step [s], for the estimate in the message
+SECONDS_PER_LANE_STEP = {"fast": 1e-6, "control": 3.5e-3}
+_FLOAT = 8  # bytes
+_LANE_OBJECTS = 4096  # Python objects per lane: lane, parameters, metric and table rows
+_CHUNK = 2000  # steps of wind and noise streamed at a time by the fast engine
+
+
+def physical_memory() -> int | None:
+    """Physical memory of the machine [bytes], or None when the system does not say."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def default_memory_limit() -> int:
+    """Half the physical memory (8 GB when it is unknown) [bytes]."""
+    total = physical_memory()
+    return total // 2 if total else 8 * 10**9
+
+
+def recorded_signal_count() -> int:
+    """Signals of one recorded step (floats) in the engines' step buffer."""
+    from indindo.diagrams.fast import N_SIGNALS
+    return int(N_SIGNALS)
+
+
+def fast_memory(n_steps: int, n_lanes: int, n_sources: int, n_recorded: int,
+                record_every: int = 1) -> int:
+    """Bytes ``run_lanes`` allocates: per-lane state, streamed chunks, trajectories.
+
+    A recorded lane holds its step buffer (every signal, every ``record_every``-th step)
+    and the copy handed out as a ``Run``; wind and noise are streamed in chunks of
+    2000 steps per realisation, so they do not grow with the horizon.
+    """
+    from indindo.diagrams.fast import N_EXO, N_LOOP_STATE, N_Y
+
+    chunk = min(_CHUNK, n_steps)
+    per_lane = (2 * N_LOOP_STATE + N_Y + 5 * 18 + 16) * _FLOAT + chunk * 6 * _FLOAT
+    per_source = chunk * (N_EXO + 2 * 9) * _FLOAT  # the chunk and the generator's draws
+    n_records = -(-n_steps // record_every)
+    per_record = n_records * (2 * recorded_signal_count() + 1) * _FLOAT
+    return int(n_lanes * (per_lane + _LANE_OBJECTS) + n_sources * per_source
+               + n_recorded * per_record)
+
+
+def control_memory(n_steps: int) -> int:
+    """Peak bytes of one ``simulate_control`` run.
+
+    The exogenous inputs (9 streams, 21 input rows, the time vector) plus three copies
+    of the outputs: the stitched response, the plain array and the signals grouped by name.
+    """
+    return int(n_steps * (9 + 21 + 6 + 1 + 3 * recorded_signal_count()) * _FLOAT)
+
+
+def campaign_memory(n_steps: int, n_realisations: int, n_recorded: int, *,
+                    engine: str = "fast", record_every: int = 1) -> int:
+    """Estimated peak bytes of ``run_campaign`` with ``n_realisations`` in all cases."""
+    n_lanes = len(CONTROLLERS) * n_realisations
+    if engine == "fast":
+        return fast_memory(n_steps, n_lanes, n_realisations, n_recorded, record_every)
+    # one run at a time; every lane's wrench is kept for RMS_dw, recorded runs whole
+    return int(control_memory(n_steps) + n_lanes * (n_steps * 6 * _FLOAT + _LANE_OBJECTS)
+               + n_recorded * n_steps * (recorded_signal_count() + 1) * _FLOAT)
+
+
+def _gb(n_bytes: float) -> str:
+    return f"{n_bytes / 1e9:.3g} GB"
+
+
+def check_limits(need_bytes: int, n_lanes: int, n_steps: int, *, engine: str = "fast",
+                 max_memory: float | None = None, max_lane_steps: float | None = None,
+                 what: str = "the run", options: str = "--duration") -> None:
+    """Refuse, before any work, a run whose memory or lane-steps are above the limits.
+
+    Raises
+    ------
+    ValueError
+        One line with the estimate, the limit and the options that set them.
+    """
+    limit = default_memory_limit() if max_memory is None else max_memory
+    if not (isinstance(limit, numbers.Real) and math.isfinite(limit) and limit > 0):
+        raise ValueError(f"max_memory must be a positive number of bytes, got {max_memory!r}")
+    bound = MAX_LANE_STEPS[engine] if max_lane_steps is None else max_lane_steps
+    if not (isinstance(bound, numbers.Real) and bound > 0):
+        raise ValueError(f"max_lane_steps must be positive, got {max_lane_steps!r}")
+    size = f"{n_lanes} runs x {n_steps} steps"
+    if need_bytes > limit:
+        raise ValueError(
+            f"{options}: {what} needs about {_gb(need_bytes)} of memory for {size} "
+            f"(engine {engine}), above the limit of {_gb(limit)} (--max-memory-gb; default "
+            f"half the physical memory)")
+    lane_steps = n_lanes * n_steps
+    if lane_steps > bound:
+        hours = lane_steps * SECONDS_PER_LANE_STEP[engine] / 3600
+        raise ValueError(
+            f"{options}: {what} is {lane_steps:.3g} lane-steps ({size}, engine {engine}, "
+            f"about {hours:.3g} h), above the bound of {bound:.3g} lane-steps "
+            f"(--max-lane-steps)")
+
+
+def add_limit_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--max-memory-gb`` and ``--max-lane-steps``."""
+    parser.add_argument("--max-memory-gb", type=float, default=None,
+                        help="refuse to start when the estimated memory is above this many GB "
+                             "(default: half the physical memory)")
+    parser.add_argument("--max-lane-steps", type=float, default=None,
+                        help="refuse to start above this many lane-steps (runs x steps; "
+                             "default 1e10 with the fast engine, 1e7 with the control engine)")
+
+
+def limits_from_args(args: argparse.Namespace) -> dict:
+    """``max_memory`` [bytes] and ``max_lane_steps`` for ``run_campaign`` from the options."""
+    gb = getattr(args, "max_memory_gb", None)
+    if gb is not None and not (math.isfinite(gb) and gb > 0):
+        raise ValueError(f"--max-memory-gb must be a positive number, got {gb!r}")
+    steps = getattr(args, "max_lane_steps", None)
+    if steps is not None and not (math.isfinite(steps) and steps > 0):
+        raise ValueError(f"--max-lane-steps must be a positive number, got {steps!r}")
+    return {"max_memory": None if gb is None else gb * 1e9, "max_lane_steps": steps}
 
 
 def summarise(rows: Sequence[dict]) -> list[dict]:
@@ -205,37 +407,130 @@ def summarise(rows: Sequence[dict]) -> list[dict]:
             s[col] = float(ok.mean()) if ok.size else math.nan
             s[f"{col}_std"] = float(ok.std(ddof=1)) if ok.size > 1 else 0.0 if ok.size else math.nan
         s["n_reps"] = len(group)
-        s["n_diverged"] = sum(1 for g in group if g["diverged"] != "")
+        s["n_diverged"] = sum(1 for g in group if g["diverged"])
         out.append(s)
     return out
 
 
-def _fmt(value) -> str:
-    if isinstance(value, float):
-        return "nan" if math.isnan(value) else repr(value)
+def format_cell(value) -> str:
+    """One CSV cell: a plain number for every numeric value, text as it is.
+
+    Floats (``np.float64`` included) at full precision (``repr(float)``), ``nan`` for a
+    missing value, booleans as 1 / 0, so every value cell parses with ``float()``.
+    """
+    if value is None:
+        return "nan"
+    if isinstance(value, (bool, np.bool_)):
+        return "1" if value else "0"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))
     return str(value)
 
 
+def csv_text(rows: Sequence[dict], columns: Sequence[str]) -> str:
+    """The rows as CSV text with a header line."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow([format_cell(row[c]) for c in columns])
+    return buf.getvalue()
+
+
 def write_csv(path: Path, rows: Sequence[dict], columns: Sequence[str]) -> Path:
-    """Write rows with the given columns (floats at full precision)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(columns)
-        for row in rows:
-            writer.writerow([_fmt(row[c]) for c in columns])
-    return path
+    """Write rows with the given columns (floats at full precision), atomically."""
+    return atomic_write(Path(path), csv_text(rows, columns))
 
 
-def write_tables(result: CampaignResult, out: Path) -> tuple[Path, Path]:
-    """``metrics.csv`` and ``summary.csv`` (S14) in ``out``."""
+def write_tables(result: CampaignResult, out: Path, *,
+                 manifest: dict | None = None) -> tuple[Path, Path]:
+    """``metrics.csv`` and ``summary.csv`` (S14) in ``out``, then ``manifest.json``.
+
+    An existing manifest is removed first, both tables are written to temporary names and
+    renamed into place, and the manifest (when given) comes last: a folder whose
+    manifest says ``complete`` holds the tables it describes, never a shortened one.
+    """
     out = Path(out)
-    return (write_csv(out / "metrics.csv", result.rows, METRIC_COLUMNS),
-            write_csv(out / "summary.csv", result.summary, SUMMARY_COLUMNS))
+    out.mkdir(parents=True, exist_ok=True)
+    (out / MANIFEST_NAME).unlink(missing_ok=True)
+    metrics_path, summary_path = out / "metrics.csv", out / "summary.csv"
+    atomic_write_many({metrics_path: csv_text(result.rows, METRIC_COLUMNS),
+                       summary_path: csv_text(result.summary, SUMMARY_COLUMNS)})
+    if manifest is not None:
+        atomic_write(out / MANIFEST_NAME, json.dumps(manifest, indent=2, allow_nan=False) + "\n")
+    return metrics_path, summary_path
 
 
-def format_summary(summary: Sequence[dict]) -> str:
-    """The summary as a fixed-width text table."""
+def json_safe(value):
+    """``value`` in JSON types: dataclasses as dicts, tuples as lists, NaN / inf as None."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: json_safe(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    return str(value)
+
+
+def package_versions() -> dict[str, str | None]:
+    """Versions of the package and of what it runs on (None when not installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out: dict[str, str | None] = {}
+    for name in ("indindo", "control", "numpy", "scipy", "numba"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    out["python"] = platform.python_version()
+    return out
+
+
+def git_commit() -> str | None:
+    """The commit of the source tree the package runs from, or None outside git."""
+    try:
+        done = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent,
+                              capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    commit = done.stdout.strip()
+    return commit if done.returncode == 0 and commit else None
+
+
+def campaign_manifest(result: CampaignResult) -> dict:
+    """What ``manifest.json`` says about a campaign: inputs, versions, times, notes."""
+    return {
+        "tables": ["metrics.csv", "summary.csv"],
+        "engine": result.engine,
+        "seed": result.seed,
+        "case_seeds": dict(result.case_seeds),
+        "reps_per_case": dict(result.case_reps),
+        "n_runs": result.n_lanes,
+        "n_steps": result.settings.n_steps,
+        "settings": json_safe(result.settings),
+        "cases": [json_safe(c) for c in result.cases],
+        "versions": package_versions(),
+        "git_commit": git_commit(),
+        "started": result.started,
+        "finished": result.finished,
+        "wall_time_s": result.wall_time,
+        "notes": list(result.notes),
+        "complete": True,
+    }
+
+
+def format_summary(summary: Sequence[dict], notes: Sequence[str] = ()) -> str:
+    """The summary as a fixed-width text table, with a ``note:`` line per note."""
     head = (f"{'case':<16} {'controller':<8} {'reps':>4} {'div':>3} {'rms_p [m]':>11} "
             f"{'rms_R':>11} {'rms_p_ss':>11} {'rms_R_ss':>11} {'energy':>11} {'rms_dw':>11}")
     lines = [head, "-" * len(head)]
@@ -244,7 +539,16 @@ def format_summary(summary: Sequence[dict]) -> str:
                      f"{s['n_diverged']:>3} {s['rms_p']:>11.4e} {s['rms_R']:>11.4e} "
                      f"{s['rms_p_ss']:>11.4e} {s['rms_R_ss']:>11.4e} {s['energy']:>11.5g} "
                      f"{s['rms_dw']:>11.4e}")
+    lines += [f"note: {note}" for note in notes]
     return "\n".join(lines)
+
+
+def seeds_line(case_seeds: dict[str, int]) -> str:
+    """``seed 0`` when every case used the same seed, else the seed of each case."""
+    seeds = set(case_seeds.values())
+    if len(seeds) == 1:
+        return f"seed {seeds.pop()}"
+    return "seeds " + ", ".join(f"{name} {s}" for name, s in case_seeds.items())
 
 
 # -------------------------------------------------------------------- the CLI
@@ -254,16 +558,21 @@ def add_campaign_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenarios", type=Path, help="a TOML scenario file (MODEL.md S13)")
     parser.add_argument("--reps", type=int, help="realisations per stochastic case (default 20)")
     parser.add_argument("--duration", type=float, help="horizon T [s] (default 10)")
-    parser.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
-    parser.add_argument("--engine", choices=("fast", "control"), default="fast")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="campaign seed (default 0); a scenario file's own seed wins")
+    parser.add_argument("--engine", choices=("fast", "control"), default="fast",
+                        help="fast: numba lanes (default); control: python-control's "
+                             "input_output_response, the slow reference")
     parser.add_argument("--no-sync", action="store_true",
                         help="INDI with w_f = w_k-1 (MODEL.md S8 option synchronize = false)")
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     add_campaign_arguments(parser)
+    add_limit_arguments(parser)
     parser.add_argument("--out", type=Path, default=Path("out/campaign"),
-                        help="folder for metrics.csv and summary.csv (default out/campaign)")
+                        help="folder for metrics.csv, summary.csv and manifest.json "
+                             "(default out/campaign)")
 
 
 def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Settings]:
@@ -281,18 +590,24 @@ def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Se
         settings = replace(settings, duration=args.duration)
     if args.no_sync:
         settings = settings.with_options(synchronize=False)
+    check_horizon(settings)
     return cases, settings
 
 
 def run(args: argparse.Namespace) -> int:
     cases, settings = cases_and_settings(args)
+    limits = limits_from_args(args)
+    note = steady_state_note(settings)
+    if note:
+        print(f"note: {note}", file=sys.stderr)
     result = run_campaign(cases, settings, reps=args.reps, seed=args.seed, engine=args.engine,
-                          progress=Progress(f"campaign ({args.engine})"))
-    metrics_path, summary_path = write_tables(result, args.out)
-    print(format_summary(result.summary))
+                          progress=Progress(f"campaign ({args.engine})"), **limits)
+    metrics_path, summary_path = write_tables(result, args.out,
+                                              manifest=campaign_manifest(result))
+    print(format_summary(result.summary, result.notes))
     print(f"\n{result.n_lanes} runs of {settings.n_steps} steps, engine {args.engine}, "
-          f"seed {args.seed}: {result.wall_time:.1f} s")
-    print(f"wrote {metrics_path} and {summary_path}")
+          f"{seeds_line(result.case_seeds)}: {result.wall_time:.1f} s")
+    print(f"wrote {metrics_path}, {summary_path} and {Path(args.out) / MANIFEST_NAME}")
     n_div = sum(s["n_diverged"] for s in result.summary)
     if n_div:
         print(f"warning: {n_div} run(s) diverged (metrics NaN, see the 'diverged' column)")

@@ -9,20 +9,44 @@ from pathlib import Path
 import numpy as np
 
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
-
 from indindo.diagrams.metrics import rms_wrench_difference, run_metrics
+
+from .campaign import (check_horizon, check_limits, control_memory, fast_memory,
+                       limits_from_args, recorded_signal_count, steady_state_note)
+from .outputs import atomic_file
+
+CONTROLLERS = ("indi", "ndi_ndo")
+
+
+def simulate_memory(n_steps: int, engine: str) -> int:
+    """Estimated peak bytes of the command: both runs are kept, one is simulated at a time.
+
+    Every step of both trajectories is recorded (all signals, 8 bytes each), so the
+    memory grows with the horizon: ``n_steps x signals x 8 bytes x 2 runs`` and the
+    buffers of the run in progress.
+    """
+    kept = n_steps * (recorded_signal_count() + 1) * 8  # the first run, while the second runs
+    if engine == "fast":
+        return kept + fast_memory(n_steps, 1, 1, 1, 1)
+    return kept + control_memory(n_steps)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--case", default="nominal", choices=list(CASES),
                         help="paper case (default nominal)")
-    parser.add_argument("--engine", choices=("fast", "control"), default="fast")
+    parser.add_argument("--engine", choices=("fast", "control"), default="fast",
+                        help="fast: numba lanes (default); control: python-control's "
+                             "input_output_response, the slow reference")
     parser.add_argument("--duration", type=float, help="horizon T [s] (default 10)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the wind and sensor-noise streams (default 0, MODEL.md S11)")
     parser.add_argument("--rep", type=int, default=0, help="realisation index")
     parser.add_argument("--no-sync", action="store_true", help="INDI with w_f = w_k-1 (S8)")
     parser.add_argument("--noisy-feedback", action="store_true",
                         help="feed the gyro to the outer loop and model terms (S5 option)")
+    parser.add_argument("--max-memory-gb", type=float, default=None,
+                        help="refuse to start when the estimated memory is above this many GB "
+                             "(default: half the physical memory)")
     parser.add_argument("--out", type=Path, help="write both trajectories to OUT/<case>.npz")
 
 
@@ -32,6 +56,14 @@ def run(args: argparse.Namespace) -> int:
         settings = replace(settings, duration=args.duration)
     settings = settings.with_options(synchronize=not args.no_sync,
                                      noisy_state_feedback=args.noisy_feedback)
+    if args.seed < 0:
+        raise ValueError(f"--seed must be a non-negative integer, got {args.seed!r}")
+    if args.rep < 0:
+        raise ValueError(f"--rep must be a non-negative integer, got {args.rep!r}")
+    n_steps = check_horizon(settings)
+    check_limits(simulate_memory(n_steps, args.engine), len(CONTROLLERS), n_steps,
+                 engine=args.engine, max_memory=limits_from_args(args)["max_memory"],
+                 what="simulate (every step of both runs recorded)", options="--duration")
     case = CASES[args.case]
     index = [c.name for c in PAPER_CASES].index(case.name)
     if args.engine == "fast":
@@ -39,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         from indindo.diagrams.simulate import simulate_control as simulate
     runs = {c: simulate(c, case, settings, seed=args.seed, case_index=index, rep=args.rep)
-            for c in ("indi", "ndi_ndo")}
+            for c in CONTROLLERS}
     print(f"case {case.name}, realisation {args.rep}, seed {args.seed}, engine {args.engine}, "
           f"{settings.n_steps} steps of {settings.sample_time} s")
     for controller, r in runs.items():
@@ -49,10 +81,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {controller:8s} {r.status:10s} {values}")
     if all(r.diverged_at is None for r in runs.values()):
         print(f"  rms_dw = {rms_wrench_difference(runs['indi']['w'], runs['ndi_ndo']['w']):.5g}")
+    note = steady_state_note(settings)
+    if note:
+        print(f"  note: {note}")
     if args.out:
-        args.out.mkdir(parents=True, exist_ok=True)
-        path = args.out / f"{case.name}.npz"
-        np.savez_compressed(path, t=runs["indi"].t, **{f"{c}_{k}": v for c, r in runs.items()
-                                                      for k, v in r.signals.items()})
+        path = Path(args.out) / f"{case.name}.npz"
+        with atomic_file(path) as fh:
+            np.savez_compressed(fh, t=runs["indi"].t, **{f"{c}_{k}": v for c, r in runs.items()
+                                                        for k, v in r.signals.items()})
         print(f"wrote {path}")
     return 0
