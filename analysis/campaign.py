@@ -269,6 +269,12 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
 MAX_LANE_STEPS = {"fast": 1e10, "control": 1e7}
 #: measured order of the cost of one lane-step [s], for the estimate in the message
 SECONDS_PER_LANE_STEP = {"fast": 1e-6, "control": 3.5e-3}
+#: floats of one recorded step: every output signal of a loop (the paper's INDI loop has
+#: 66, NDI+NDO 63); the estimates below use this bound
+SIGNAL_FLOATS = 80
+_STATE_FLOATS = 64  # a loop's state (48 for synchronised INDI)
+_EXO_FLOATS = 15  # exogenous inputs of a step: wind, external wrench, IMU noise
+_LANE_FLOATS = 2 * _STATE_FLOATS + 2 * SIGNAL_FLOATS + 5 * 18 + 16  # fast engine, per lane
 _FLOAT = 8  # bytes
 _LANE_OBJECTS = 4096  # Python objects per lane: lane, parameters, metric and table rows
 _CHUNK = 2000  # steps of wind and noise streamed at a time by the fast engine
@@ -288,12 +294,6 @@ def default_memory_limit() -> int:
     return total // 2 if total else 8 * 10**9
 
 
-def recorded_signal_count() -> int:
-    """Signals of one recorded step (floats) in the engines' step buffer."""
-    from indindo.diagrams.fast import N_SIGNALS
-    return int(N_SIGNALS)
-
-
 def fast_memory(n_steps: int, n_lanes: int, n_sources: int, n_recorded: int,
                 record_every: int = 1) -> int:
     """Bytes ``run_lanes`` allocates: per-lane state, streamed chunks, trajectories.
@@ -302,24 +302,30 @@ def fast_memory(n_steps: int, n_lanes: int, n_sources: int, n_recorded: int,
     and the copy handed out as a ``Run``; wind and noise are streamed in chunks of
     2000 steps per realisation, so they do not grow with the horizon.
     """
-    from indindo.diagrams.fast import N_EXO, N_LOOP_STATE, N_Y
-
     chunk = min(_CHUNK, n_steps)
-    per_lane = (2 * N_LOOP_STATE + N_Y + 5 * 18 + 16) * _FLOAT + chunk * 6 * _FLOAT
-    per_source = chunk * (N_EXO + 2 * 9) * _FLOAT  # the chunk and the generator's draws
+    per_lane = _LANE_FLOATS * _FLOAT + chunk * 6 * _FLOAT  # state, step buffer, wrench chunk
+    per_source = chunk * (_EXO_FLOATS + 18) * _FLOAT  # the chunk and the generator's draws
     n_records = -(-n_steps // record_every)
-    per_record = n_records * (2 * recorded_signal_count() + 1) * _FLOAT
+    per_record = n_records * (2 * SIGNAL_FLOATS + 1) * _FLOAT
     return int(n_lanes * (per_lane + _LANE_OBJECTS) + n_sources * per_source
                + n_recorded * per_record)
 
 
-def control_memory(n_steps: int) -> int:
-    """Peak bytes of one ``simulate_control`` run.
+def control_run_floats() -> int:
+    """Floats per step a finished ``simulate_control`` run holds.
 
-    The exogenous inputs (9 streams, 21 input rows, the time vector) plus three copies
-    of the outputs: the stitched response, the plain array and the signals grouped by name.
+    Its signals by name plus python-control's response (outputs, states, inputs, time).
     """
-    return int(n_steps * (9 + 21 + 6 + 1 + 3 * recorded_signal_count()) * _FLOAT)
+    return 2 * SIGNAL_FLOATS + _STATE_FLOATS + _EXO_FLOATS + 1
+
+
+def control_memory(n_steps: int) -> int:
+    """Peak bytes of one ``simulate_control`` run, its result included.
+
+    On top of the finished run: the exogenous streams and input rows (30 floats a step)
+    and three copies of the outputs (the pieces, the stitched response, the plain array).
+    """
+    return int(n_steps * (control_run_floats() + 3 * SIGNAL_FLOATS + 30) * _FLOAT)
 
 
 def campaign_memory(n_steps: int, n_realisations: int, n_recorded: int, *,
@@ -330,7 +336,7 @@ def campaign_memory(n_steps: int, n_realisations: int, n_recorded: int, *,
         return fast_memory(n_steps, n_lanes, n_realisations, n_recorded, record_every)
     # one run at a time; every lane's wrench is kept for RMS_dw, recorded runs whole
     return int(control_memory(n_steps) + n_lanes * (n_steps * 6 * _FLOAT + _LANE_OBJECTS)
-               + n_recorded * n_steps * (recorded_signal_count() + 1) * _FLOAT)
+               + n_recorded * n_steps * control_run_floats() * _FLOAT)
 
 
 def _gb(n_bytes: float) -> str:

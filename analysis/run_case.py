@@ -11,8 +11,8 @@ import numpy as np
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 from indindo.diagrams.metrics import rms_wrench_difference, run_metrics
 
-from .campaign import (check_horizon, check_limits, control_memory, fast_memory,
-                       limits_from_args, recorded_signal_count, steady_state_note)
+from .campaign import (SIGNAL_FLOATS, check_horizon, check_limits, control_memory,
+                       control_run_floats, fast_memory, limits_from_args, steady_state_note)
 from .outputs import atomic_file
 
 CONTROLLERS = ("indi", "ndi_ndo")
@@ -25,10 +25,9 @@ def simulate_memory(n_steps: int, engine: str) -> int:
     memory grows with the horizon: ``n_steps x signals x 8 bytes x 2 runs`` and the
     buffers of the run in progress.
     """
-    kept = n_steps * (recorded_signal_count() + 1) * 8  # the first run, while the second runs
-    if engine == "fast":
-        return kept + fast_memory(n_steps, 1, 1, 1, 1)
-    return kept + control_memory(n_steps)
+    if engine == "fast":  # the first run's signals are kept while the second runs
+        return n_steps * (SIGNAL_FLOATS + 1) * 8 + fast_memory(n_steps, 1, 1, 1, 1)
+    return n_steps * control_run_floats() * 8 + control_memory(n_steps)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
