@@ -1,0 +1,75 @@
+"""Every output table is numeric where it holds numbers: ``float()`` and pandas agree."""
+
+import csv
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from indindo.analysis.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+#: the columns of the output tables that hold text; every other column holds numbers
+TEXT_COLUMNS = {"case", "controller", "variant", "metric", "key", "verdict", "statement",
+                "source", "evidence"}
+COMMITTED = sorted((REPO / "reports" / "data").rglob("*.csv"))
+
+
+@pytest.fixture(scope="module")
+def campaign_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("campaign")
+    code = main(["campaign", "--cases", "nominal,bad_sensors", "--reps", "2",
+                 "--duration", "0.05", "--out", str(out)])
+    assert code == 0
+    return out
+
+
+def _value_cells(path: Path) -> list[tuple[str, str]]:
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return [(col, cell) for row in rows for col, cell in row.items() if col not in TEXT_COLUMNS]
+
+
+def _unparsable(path: Path) -> list[tuple[str, str]]:
+    bad = []
+    for col, cell in _value_cells(path):
+        try:
+            float(cell)
+        except ValueError:
+            bad.append((col, cell))
+    return bad
+
+
+def _non_numeric_columns(path: Path) -> list[str]:
+    frame = pd.read_csv(path)
+    return [c for c in frame.columns
+            if c not in TEXT_COLUMNS and not pd.api.types.is_numeric_dtype(frame[c])]
+
+
+def test_the_campaign_writes_both_tables(campaign_dir):
+    assert sorted(p.name for p in campaign_dir.glob("*.csv")) == ["metrics.csv", "summary.csv"]
+
+
+@pytest.mark.parametrize("name", ["metrics.csv", "summary.csv"])
+def test_every_value_cell_of_a_campaign_table_parses_as_a_float(campaign_dir, name):
+    assert _unparsable(campaign_dir / name) == []
+
+
+@pytest.mark.parametrize("name", ["metrics.csv", "summary.csv"])
+def test_pandas_reads_every_value_column_of_a_campaign_table_as_numbers(campaign_dir, name):
+    assert _non_numeric_columns(campaign_dir / name) == []
+
+
+def test_the_campaign_tables_have_value_cells(campaign_dir):
+    # 2 rows of nominal + 4 of bad_sensors, 9 value columns each
+    assert len(_value_cells(campaign_dir / "metrics.csv")) == 6 * 9
+
+
+@pytest.mark.parametrize("path", COMMITTED, ids=lambda p: str(p.relative_to(REPO)))
+def test_every_value_cell_of_a_committed_table_parses_as_a_float(path):
+    assert _unparsable(path) == []
+
+
+@pytest.mark.parametrize("path", COMMITTED, ids=lambda p: str(p.relative_to(REPO)))
+def test_pandas_reads_every_value_column_of_a_committed_table_as_numbers(path):
+    assert _non_numeric_columns(path) == []
