@@ -24,6 +24,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import FancyBboxPatch
 
 EXOGENOUS = "exogenous"
+#: how ``connection_table_text`` marks a warning python-control gave (one line each)
+WARNING_PREFIX = "# python-control warning:"
 COLUMN_SPACING = 2.8  # box centres [axis units]; boxes are 1.7 wide
 
 
@@ -134,15 +136,22 @@ def connection_table_text(loop: ct.InterconnectedSystem) -> str:
 
     python-control builds that table from signal names; for the explicitly connected
     loops here it warns that it is incomplete, which is why ``connection_rows`` reads
-    the interconnection matrices instead.
+    the interconnection matrices instead. It prints one row per signal in the order of a
+    ``set`` of names, which changes with ``PYTHONHASHSEED``; the rows are put in the
+    order the signals first appear in ``loop.syslist`` (inputs, then outputs of each
+    block), so the text is the same on every run.
     """
     buf, err = io.StringIO(), io.StringIO()
     with warnings.catch_warnings(record=True) as caught, redirect_stdout(buf), \
             redirect_stderr(err):
         warnings.simplefilter("always")
         ct.connection_table(loop)
-    notes = "".join(f"# python-control warning: {w.message}\n" for w in caught)
-    return notes + buf.getvalue()
+    notes = "".join(f"{WARNING_PREFIX} {w.message}\n" for w in caught)
+    header, rows = buf.getvalue().splitlines()[:2], buf.getvalue().splitlines()[2:]
+    labels = [lbl for s in loop.syslist for lbl in (*s.input_labels, *s.output_labels)]
+    order = {lbl: i for i, lbl in enumerate(dict.fromkeys(labels))}
+    rows.sort(key=lambda row: order.get(row.split("|", 1)[0].strip(), len(order)))
+    return notes + "".join(line + "\n" for line in header + rows)
 
 
 # ------------------------------------------------------------------ layout

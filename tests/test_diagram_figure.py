@@ -85,3 +85,33 @@ def test_figure_names_every_block(ndo):
 def test_connection_table_text_is_python_control_output(indi):
     text = dg.connection_table_text(indi)
     assert "signal" in text and "source" in text and "destination" in text
+
+
+def _table_rows(text):
+    return text.splitlines()[3:]  # after the warning and the header
+
+
+def test_connection_table_keeps_every_row_python_control_prints(indi):
+    import io
+    import warnings
+    from contextlib import redirect_stdout
+
+    buf = io.StringIO()
+    with warnings.catch_warnings(), redirect_stdout(buf):
+        warnings.simplefilter("ignore")
+        indi.connection_table()
+    assert sorted(_table_rows(dg.connection_table_text(indi))) == \
+        sorted(buf.getvalue().splitlines()[2:])
+
+
+def test_connection_table_rows_follow_the_block_signals(indi):
+    # python-control prints them in set order (changes with PYTHONHASHSEED); ours are in
+    # the order the signals first appear in loop.syslist
+    labels = [lbl for s in indi.syslist for lbl in (*s.input_labels, *s.output_labels)]
+    first = list(dict.fromkeys(labels))
+    shown = [row.split("|", 1)[0].strip() for row in _table_rows(dg.connection_table_text(indi))]
+    assert shown == [lbl for lbl in first if lbl in shown]
+
+
+def test_connection_table_marks_python_controls_warning(indi):
+    assert dg.connection_table_text(indi).startswith(dg.WARNING_PREFIX)
