@@ -25,6 +25,9 @@ VERDICTS = (HOLDS, FAILS, NOT_EVALUATED)
 #: agree to rounding (~1e-14 over 1e5 steps); 1e-10 leaves four decades for rounding
 #: growth and is still ten decades below the smallest non-nominal RMS_dw (~0.3).
 EQUIVALENCE_TOLERANCE = 1e-10
+#: ... and the tracking metrics and energy of the two controllers agree to this relative
+#: difference (rounding in sums over 1e5 steps stays near 1e-15).
+EQUIVALENCE_RELATIVE_TOLERANCE = 1e-9
 
 MISMATCH_CASES = ("light_model", "heavy_model", "combined_stress")
 NO_MISMATCH_CASES = ("nominal", "bad_sensors", "extreme_wind")
@@ -125,10 +128,10 @@ def _nominal_equivalence(s: _Summary, values: dict) -> tuple[bool, str]:
         a, b = s.get("nominal", "indi", metric), s.get("nominal", "ndi_ndo", metric)
         rel = max(rel, abs(a - b) / max(abs(a), abs(b), 1e-300))
     values["nominal.max_rel_diff"] = rel
-    ok = dw <= EQUIVALENCE_TOLERANCE and rel <= 1e-9
+    ok = dw <= EQUIVALENCE_TOLERANCE and rel <= EQUIVALENCE_RELATIVE_TOLERANCE
     return ok, (f"nominal RMS_dw = {dw:.3e} (threshold {EQUIVALENCE_TOLERANCE:.0e}); largest "
                 f"relative difference of RMS_p, RMS_p_ss, E_w between the controllers "
-                f"{rel:.1e} (threshold 1e-9)")
+                f"{rel:.1e} (threshold {EQUIVALENCE_RELATIVE_TOLERANCE:.0e})")
 
 
 def _controller_claim(cases: Sequence[str], metric: str, worse: str):
