@@ -8,9 +8,12 @@ and writes a self-contained Markdown report::
     OUT/report.md            links everything below
     OUT/data/                metrics.csv, summary.csv (S14), summary.md, claims.csv,
                              ablations.csv, ablation_claims.csv
-    OUT/figures/             fig1 ... fig9 and the time histories (PNG, some SVG)
+    OUT/figures/             fig1 ... fig7 (the paper's numbers) and the time histories
+                             (PNG, some SVG)
     OUT/diagrams/            connection tables of both loops
     OUT/analyses/            the sections written by the other analysis modules
+    OUT/run_info.md          wall times, git commit, output folder: the only file that
+                             varies between two runs of the same code, settings and seed
 
 Every number in the report is computed by this run. ``--quick`` (0.5 s horizon, two
 realisations) exists for tests.
@@ -25,8 +28,8 @@ import inspect
 import math
 import platform
 import re
+import shlex
 import subprocess
-import sys
 import time
 import traceback
 from dataclasses import dataclass, replace
@@ -41,13 +44,19 @@ from indindo.diagrams.loops import make_indi_loop, make_ndi_ndo_loop
 
 from .campaign import (CampaignCase, CampaignResult, Progress, add_campaign_arguments,
                        cases_and_settings, run_campaign, write_csv, write_tables)
-from .claims import HOLDS, ClaimResult, claims_markdown, evaluate_claims
+from .claims import (EQUIVALENCE_TOLERANCE, HOLDS, NOT_EVALUATED, ClaimResult,
+                     claims_markdown, evaluate_claims)
+from .outputs import atomic_savefig, atomic_write
 
 DPI = 120            # keeps the committed report small (figures ~50-300 kB each)
 RECORD_EVERY = 10    # recorded trajectories keep every 10th step (1 ms)
 QUICK_DURATION = 0.5     # [s] horizon of --quick
 QUICK_REPS = 2
 DEFAULT_HISTORY_CASE = "combined_stress"
+RUN_INFO = "run_info.md"  # the one file with what varies between runs (wall times, commit)
+MODEL_REFERENCE = "docs/MODEL.md"
+CLAIMS_COLUMNS = ("variant", "key", "verdict", "statement", "source", "evidence")
+ABLATION_COLUMNS = ("variant", "case", "controller", "metric", "base", "value", "ratio")
 METRIC_NAMES = {"rms_p": "RMS_p [m]", "rms_R": "RMS_R", "rms_p_ss": "RMS_p_ss [m]",
                 "rms_R_ss": "RMS_R_ss", "energy": "E_w [N^2 s]", "rms_dw": "RMS_dw"}
 
@@ -104,13 +113,14 @@ def _flatten(obj, prefix: str = "") -> dict[str, object]:
 
 
 def settings_rows(settings: Settings) -> list[tuple[str, str, str, str]]:
-    """(parameter, value in force, SPEC default, "default" | "override") per setting."""
+    """(parameter, value in force, model default, "default" | "override") per setting."""
     now, ref = _flatten(settings), _flatten(DEFAULT_SETTINGS)
     return [(k, repr(v), repr(ref.get(k)), "default" if v == ref.get(k) else "**override**")
             for k, v in now.items()]
 
 
 def _versions() -> dict[str, str]:
+    """Versions of Python and the libraries the results depend on."""
     import control
     import matplotlib
     import numba
@@ -122,23 +132,24 @@ def _versions() -> dict[str, str]:
         out["indindo"] = version("indindo")
     except Exception:  # not installed as a package: the report still runs
         out["indindo"] = "unknown"
-    try:
-        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, timeout=10, cwd=Path(__file__).parent)
-        out["git commit (at run time)"] = rev.stdout.strip() or "unknown"
-    except Exception:
-        out["git commit (at run time)"] = "unknown"
     return out
 
 
+def _git_commit() -> str:
+    """Short commit of the code at run time ("unknown" outside a git checkout)."""
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, timeout=10, cwd=Path(__file__).parent)
+        return rev.stdout.strip() or "unknown"
+    except Exception:
+        return "unknown"
+
+
 def _save(fig, path: Path, *, svg: bool = False) -> list[Path]:
-    """PNG (and optionally SVG) of a figure; the figure is released afterwards."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    paths = [path.with_suffix(".png")]
-    fig.savefig(paths[0], dpi=DPI)
+    """PNG (and optionally SVG) of a figure, reproducible bytes; the figure is released."""
+    paths = [atomic_savefig(fig, path.with_suffix(".png"), dpi=DPI)]
     if svg:
-        paths.append(path.with_suffix(".svg"))
-        fig.savefig(paths[1])
+        paths.append(atomic_savefig(fig, path.with_suffix(".svg")))
     fig.clear()
     return paths
 
@@ -271,7 +282,11 @@ def write_sections(out: Path, settings: Settings,
 # ------------------------------------------------------------------ figures
 def write_figures(out: Path, base: CampaignResult, cases: Sequence[CampaignCase],
                   settings: Settings, history_case: str, seed: int) -> dict[str, object]:
-    """All figures of the report; returns their paths and computed caption numbers."""
+    """All figures of the report; returns their paths and computed caption numbers.
+
+    ``seed`` is the campaign seed (the wind figure's streams); the time histories use the
+    seed the campaign actually used for their case (``base.case_seeds``).
+    """
     from . import diagram_figure as dg
     from . import figures as fg
 
@@ -283,19 +298,20 @@ def write_figures(out: Path, base: CampaignResult, cases: Sequence[CampaignCase]
              "NDI+NDO": make_ndi_ndo_loop(settings, nominal)}
     info["fig1"] = _save(dg.fig_block_diagrams(loops), fig_dir / "fig1_block_diagrams", svg=True)
     diag_dir = out / "diagrams"
-    diag_dir.mkdir(parents=True, exist_ok=True)
     info["connections"] = {}
     for title, loop in loops.items():
         stem = "indi" if title == "INDI" else "ndi_ndo"
-        txt = diag_dir / f"connection_table_{stem}.txt"
-        txt.write_text(dg.connection_table_text(loop))
-        md = diag_dir / f"connections_{stem}.md"
+        table = dg.connection_table_text(loop)
+        txt = atomic_write(diag_dir / f"connection_table_{stem}.txt", table)
         rows = dg.connection_rows(loop)
-        md.write_text(f"# Connections of `{loop.name}` (from `connect_map` / `input_map`)\n\n"
-                      "| source block | destination block | signals (source -> destination) |\n"
-                      "|---|---|---|\n" + "\n".join(f"| {a} | {b} | {c} |" for a, b, c in rows)
-                      + "\n")
-        info["connections"][title] = (txt, md, len(rows), len(dg.connections(loop)))
+        md = atomic_write(
+            diag_dir / f"connections_{stem}.md",
+            f"# Connections of `{loop.name}` (from `connect_map` / `input_map`)\n\n"
+            "| source block | destination block | signals (source -> destination) |\n"
+            "|---|---|---|\n" + "\n".join(f"| {a} | {b} | {c} |" for a, b, c in rows) + "\n")
+        warnings = [line.split(":", 1)[1].strip() for line in table.splitlines()
+                    if line.startswith(dg.WARNING_PREFIX)]
+        info["connections"][title] = (txt, md, len(rows), len(dg.connections(loop)), warnings)
     info["fig2"] = _save(fg.fig_wind_scenarios(WIND_MODELS, settings, seed=seed),
                          fig_dir / "fig2_wind")
     info["fig3"] = _save(fg.fig_trajectories(base.runs, names), fig_dir / "fig3_trajectories")
@@ -316,7 +332,7 @@ def write_figures(out: Path, base: CampaignResult, cases: Sequence[CampaignCase]
     info["hist_wrench"] = _save(fg.fig_wrench_histories(runs, history_case),
                                 fig_dir / f"history_{history_case}_wrench")
     if "ndi_ndo" in runs:
-        case_seed = cc.case.seed if cc.case.seed is not None else seed
+        case_seed = base.case_seeds.get(history_case, seed)
         v_wind, _, _ = exogenous_sequences(cc.case.wind, cc.case.sensor, settings.sample_time,
                                            settings.n_steps, seed=case_seed,
                                            case_index=cc.index, rep=0)
@@ -350,17 +366,23 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
                  command: str = "indindo report", progress: bool = True) -> Path:
     """Run the campaign, the ablations and the analyses; write ``out/report.md``.
 
+    Everything that varies between two runs of the same code, settings and seed (wall
+    times, the git commit, the output folder) goes to ``out/run_info.md`` only; every
+    other file depends on nothing else, so a rerun rewrites it byte for byte.
+
     Parameters
     ----------
     cases : the cases with their stream indices (``paper_cases()``).
-    settings : base model settings (SPEC defaults or the user's overrides).
+    settings : base model settings (model defaults or the user's overrides).
     out : output folder.
     reps : realisations per stochastic case (default: each case's, 20).
-    seed : campaign seed.   engine : "fast" or "control".
+    seed : campaign seed (a case's own ``seed`` wins; the report names those cases).
+    engine : "fast" or "control".
     history_case : case of the time histories (default combined_stress, else the last).
     ablations : also run one campaign per ``VARIANTS`` entry.
     sections : analysis modules to include (module, title, file name).
-    command : the command line, printed in the report.
+    command : the command that made the run, printed in the report (without ``--out``,
+        which is in ``run_info.md``).
     progress : show progress bars on stderr.
 
     Returns
@@ -369,7 +391,6 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     """
     t_start = time.perf_counter()
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     names = [cc.case.name for cc in cases]
     if history_case is None:
         history_case = DEFAULT_HISTORY_CASE if DEFAULT_HISTORY_CASE in names else names[-1]
@@ -378,6 +399,7 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     if not settings.steady_state_start < settings.duration:
         raise ValueError(f"the horizon (duration = {settings.duration!r} s) must exceed "
                          f"steady_state_start = {settings.steady_state_start!r} s")
+    out.mkdir(parents=True, exist_ok=True)
 
     def bar(label):
         return Progress(label) if progress else None
@@ -398,15 +420,15 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
 
     data = out / "data"
     metrics_csv, summary_csv = write_tables(base, data)
-    (data / "summary.md").write_text(summary_markdown(base.summary) + "\n")
+    atomic_write(data / "summary.md", summary_markdown(base.summary) + "\n")
     claims = evaluate_claims(base.summary)
     var_claims = {k: evaluate_claims(r.summary) for k, r in variants.items()}
     claims_csv = write_csv(data / "claims.csv", claims_csv_rows(claims, var_claims),
-                           ("variant", "key", "verdict", "statement", "source", "evidence"))
+                           CLAIMS_COLUMNS)
     abl_csv = None
     if variants:
         abl_csv = write_csv(data / "ablations.csv", ablation_rows(base, variants),
-                            ("variant", "case", "controller", "metric", "base", "value", "ratio"))
+                            ABLATION_COLUMNS)
         for k, r in variants.items():
             write_tables(r, data / f"ablation_{k}")
 
@@ -414,45 +436,48 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     info = write_figures(out, base, cases, settings, history_case, seed)
     t_fig = time.perf_counter() - t_fig
     secs = write_sections(out, settings, sections)
-    wall = time.perf_counter() - t_start
 
     n_steps = settings.n_steps
+    claim_number = {r.key: i for i, r in enumerate(claims, 1)}
     L: list[str] = []
     L.append("# INDI vs NDI+NDO on a tilted hexarotor: reproduction report\n")
     L.append(f"Generated by `{command}`. Everything below, numbers and figures, is computed "
-             "by that run from the committed code; nothing is typed in by hand.\n")
+             "by that run; nothing is typed in by hand.\n")
     n_hold = sum(r.verdict == HOLDS for r in claims)
-    L.append(f"**{n_hold} of {len(claims)} checked claims of the paper hold** in this run "
-             "([claims table](#claims)).\n")
+    n_open = sum(r.verdict == NOT_EVALUATED for r in claims)
+    L.append(f"**{n_hold} of {len(claims)} checked claims of the paper hold** in this run"
+             + (f" ({n_open} not evaluated)" if n_open else "")
+             + " ([claims table](#claims)).\n")
 
     L.append("## Run\n")
     L.append("| item | value |\n|---|---|")
-    run_items = [
-        ("seed", seed), ("engine", engine), ("horizon T", f"{_fmt(settings.duration)} s"),
+    run_items = seed_rows(seed, base.case_seeds)
+    run_items += [
+        ("engine", engine), ("horizon T", f"{_fmt(settings.duration)} s"),
         ("sampling period Ts", f"{_fmt(settings.sample_time)} s"), ("steps per run", n_steps),
         ("steady-state window", f"t >= {_fmt(settings.steady_state_start)} s"),
         ("realisations per stochastic case",
          reps if reps is not None else
          ", ".join(str(r) for r in sorted({cc.case.reps for cc in cases})) + " (the cases' own)"),
         ("runs in the base campaign", base.n_lanes),
-        ("base campaign wall time", f"{base.wall_time:.1f} s"),
     ]
     for k, r in variants.items():
-        run_items.append((f"ablation `{k}` wall time", f"{r.wall_time:.1f} s ({r.n_lanes} runs)"))
+        run_items.append((f"runs of ablation `{k}`", r.n_lanes))
     for k, why in skipped.items():
         run_items.append((f"ablation `{k}`", f"skipped: {why}"))
-    run_items.append(("figures wall time", f"{t_fig:.1f} s"))
     for s in secs:
-        run_items.append((f"section `{s['module']}`", f"{s['status']}, {s['seconds']:.1f} s"))
-    run_items.append(("total wall time of this report", f"{wall:.1f} s"))
+        run_items.append((f"section `{s['module']}`", s["status"]))
     run_items += [(f"version: {k}", v) for k, v in _versions().items()]
+    run_items.append(("wall times, git commit, output folder",
+                      f"[{RUN_INFO}]({RUN_INFO}) (the one file that varies between runs)"))
     L += [f"| {k} | {v} |" for k, v in run_items]
     L.append("")
 
     L.append("## Modelling choices in force\n")
     overrides = [r for r in settings_rows(settings) if r[3] != "default"]
-    L.append(("All settings are the SPEC defaults." if not overrides else
-              f"{len(overrides)} setting(s) differ from the SPEC defaults (marked **override**).")
+    L.append((f"All settings are the model defaults ({MODEL_REFERENCE})." if not overrides else
+              f"{len(overrides)} setting(s) differ from the model defaults ({MODEL_REFERENCE}), "
+              "marked **override**.")
              + " Cases (paper Table IV, MODEL.md S11):\n")
     L.append("| case | stream index | dm | dJ | wind | sensor | realisations run |")
     L.append("|---|---|---|---|---|---|---|")
@@ -461,8 +486,8 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         c = cc.case
         L.append(f"| {c.name} | {cc.index} | {c.mass_variation:+g} | {c.inertia_variation:+g} | "
                  f"{c.wind.name} | {c.sensor.name} | {reps_run.get(c.name, 0)} |")
-    L.append("\n<details><summary>All settings (value in force, SPEC default)</summary>\n")
-    L.append("| setting | in force | SPEC default | status |\n|---|---|---|---|")
+    L.append("\n<details><summary>All settings (value in force, model default)</summary>\n")
+    L.append("| setting | in force | model default | status |\n|---|---|---|---|")
     L += [f"| `{a}` | `{b}` | `{c}` | {d} |" for a, b, c, d in settings_rows(settings)]
     L.append("\n</details>\n")
 
@@ -473,19 +498,20 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
              "per block pair and vector signal; green arrows are the exogenous inputs. "
              "The layout is computed from the graph (forward path on top, feedback path "
              "below).\n")
-    for title, (txt, md, n_edges, n_conn) in info["connections"].items():
+    for title, (txt, md, n_edges, n_conn, warned) in info["connections"].items():
         L.append(f"- {title}: [block-level connections]({md.relative_to(out).as_posix()}) "
                  f"({n_edges} arrows, {n_conn} scalar connections); "
-                 f"[`ct.connection_table`]({txt.relative_to(out).as_posix()}) output "
-                 "(python-control builds it from signal names, so it is incomplete for "
-                 "these explicitly connected loops, as its own warning says).")
+                 f"[`ct.connection_table`]({txt.relative_to(out).as_posix()}) output"
+                 + (" (python-control builds it from signal names; for this explicitly "
+                    f"connected loop it warns: \"{warned[0]}\")." if warned else "."))
     L.append("")
 
     L.append("## Fig. 2: wind scenarios\n")
     L.append(_img(out, info["fig2"], "wind scenarios"))
     L.append(f"\nOne realisation of each wind process over the horizon ({n_steps} steps, "
              "decimated for plotting): blue points are sampled wind velocities, the red "
-             "vector is the mean. Samples come from the campaign's own generator (S4).\n")
+             f"vector is the mean. Samples come from the campaign's own generator (MODEL.md "
+             f"S4), seed {seed}.\n")
 
     L.append("## Fig. 3: 3-D trajectories\n")
     L.append(_img(out, info["fig3"], "trajectories"))
@@ -504,7 +530,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     L.append(_img(out, info["fig6"], "wrench difference"))
     nom = next((s for s in base.summary if s["case"] == "nominal"), None)
     if nom is not None:
-        L.append(f"\nLog scale. Nominal value: RMS_dw = {nom['rms_dw']:.3e} (rounding level).\n")
+        L.append("\nLog scale. " + _nominal_dw_sentence(float(nom["rms_dw"]),
+                                                         claim_number.get("nominal_equivalence"))
+                 + "\n")
 
     L.append("## Fig. 7: wrench energy\n")
     L.append(_img(out, info["fig7"], "wrench energy"))
@@ -532,7 +560,7 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
                  f"{_fmt(d['force_true'])} N) and {_fmt(d['torque_err'])} N m for the torque "
                  f"(true {_fmt(d['torque_true'])} N m).\n")
 
-    L.append("## Summary table (S14)\n")
+    L.append("## Summary table (MODEL.md S14)\n")
     L.append(f"Mean ± standard deviation over realisations. Files: "
              f"[summary.csv]({summary_csv.relative_to(out).as_posix()}), "
              f"[metrics.csv]({metrics_csv.relative_to(out).as_posix()}) (one row per run).\n")
@@ -540,13 +568,14 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     L.append("")
 
     L.append("## Claims\n")
+    own = claim_number.get("orientation_ndo_lower_without_mismatch")
     L.append("Each claim is a paraphrase of a result stated in the paper, checked by "
              "`analysis.claims` against the summary above. Where two means are compared, "
              "'s.e.' is the difference in units of its unpaired standard error over "
              "realisations (conservative: both controllers see the same wind and noise). "
-             "Claim 8 reads the paper as comparing NDI+NDO with itself across cases "
-             "(see the claim's wording). "
-             f"File: [claims.csv]({claims_csv.relative_to(out).as_posix()}).\n")
+             + (f"Claim {own} reads the paper as comparing NDI+NDO with itself across cases "
+                "(see the claim's wording). " if own else "")
+             + f"File: [claims.csv]({claims_csv.relative_to(out).as_posix()}).\n")
     L.append(claims_markdown(claims))
     L.append("")
 
@@ -584,14 +613,64 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
             L.append(f"### {s['title']}\n")
             L.append(f"Not included: `{s['module']}` {s['status']}: {s['detail']}.\n")
 
+    # the run information is written before the file list, so that the list names it
+    wall = {"base campaign": base.wall_time}
+    wall.update({f"ablation `{k}`": r.wall_time for k, r in variants.items()})
+    wall["figures"] = t_fig
+    wall.update({f"section `{s['module']}`": s["seconds"] for s in secs})
+    wall["total, this report"] = time.perf_counter() - t_start
+    atomic_write(out / RUN_INFO, run_info_markdown(command, out, _git_commit(), wall))
+
     L.append("## Files\n")
     for p in sorted(out.rglob("*")):
-        if p.is_file() and p.name != "report.md":
-            L.append(f"- [{p.relative_to(out).as_posix()}]({p.relative_to(out).as_posix()}) "
-                     f"({p.stat().st_size / 1024:.0f} kB)")
-    path = out / "report.md"
-    path.write_text("\n".join(L) + "\n")
-    return path
+        rel = p.relative_to(out).as_posix()
+        if not p.is_file() or p.name == "report.md" or p.name.startswith("."):
+            continue
+        size = "varies between runs" if rel == RUN_INFO else f"{p.stat().st_size / 1024:.0f} kB"
+        L.append(f"- [{rel}]({rel}) ({size})")
+    return atomic_write(out / "report.md", "\n".join(L) + "\n")
+
+
+def seed_rows(seed: int, case_seeds: dict[str, int]) -> list[tuple[str, object]]:
+    """Rows of the run table for the seeds actually used.
+
+    One row when every case ran on the campaign seed; else the campaign seed and one
+    row per case whose own seed (from its scenario file) won.
+    """
+    own = {name: s for name, s in case_seeds.items() if s != seed}
+    rows: list[tuple[str, object]] = [("campaign seed (`--seed`)" if own else "seed", seed)]
+    return rows + [(f"seed of case `{name}` (the case's own)", s) for name, s in own.items()]
+
+
+def _nominal_dw_sentence(rms_dw: float, claim: int | None) -> str:
+    """The nominal RMS_dw and which side of the equivalence threshold it lies."""
+    if not math.isfinite(rms_dw):
+        return f"Nominal value: RMS_dw = {_fmt(rms_dw)} (the nominal runs did not complete)."
+    side = "below" if rms_dw <= EQUIVALENCE_TOLERANCE else "above"
+    return (f"Nominal value: RMS_dw = {rms_dw:.3e}, {side} the threshold "
+            f"{EQUIVALENCE_TOLERANCE:.0e} of rounding-level agreement"
+            + (f" (claim {claim})." if claim else "."))
+
+
+def run_info_markdown(command: str, out: Path, commit: str, wall: dict[str, float]) -> str:
+    """``run_info.md``: what varies between two runs of the same code, settings and seed.
+
+    Parameters
+    ----------
+    command : the command of the run (without ``--out``).
+    out : the output folder, as given.
+    commit : git commit of the code at run time.
+    wall : wall time [s] per stage.
+    """
+    lines = ["# Run information (varies between runs)\n",
+             "Wall times, the git commit and the output folder of the run that wrote this "
+             "folder. No other file of the folder holds a time, a date, a host name or an "
+             "absolute path.\n",
+             "| item | value |", "|---|---|",
+             f"| command | `{command} --out {shlex.quote(str(out))}` |",
+             f"| git commit (at run time) | {commit} |"]
+    lines += [f"| wall time: {k} | {v:.1f} s |" for k, v in wall.items()]
+    return "\n".join(lines) + "\n"
 
 
 # ------------------------------------------------------------------ CLI
@@ -606,7 +685,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--case", default=None,
                         help=f"case of the time histories (default {DEFAULT_HISTORY_CASE})")
     parser.add_argument("--no-ablations", action="store_true",
-                        help="skip the three ablation campaigns")
+                        help=f"skip the {len(VARIANTS)} ablation campaigns")
     parser.add_argument("--no-sections", action="store_true",
                         help="skip the analyses of the other modules")
 
@@ -618,18 +697,43 @@ def quick_settings(settings: Settings) -> Settings:
                    steady_state_start=settings.steady_state_start * scale)
 
 
+def _shown(value: object) -> str:
+    """An option value as the report prints it: a path relative, never absolute."""
+    if isinstance(value, Path) and value.is_absolute():
+        try:
+            return value.relative_to(Path.cwd()).as_posix()
+        except ValueError:
+            return value.name
+    return str(value)
+
+
+def command_line(args: argparse.Namespace, command: str = "report") -> str:
+    """The options in force as one command line, ``--out`` left out.
+
+    Built from the parsed options (not ``sys.argv``), so the report reads the same
+    whether it was started from a shell or through ``main([...])``.
+    """
+    parts = ["indindo", command]
+    for name, value in vars(args).items():
+        if name.startswith("_") or name in ("command", "out") or value is None or value is False:
+            continue
+        parts.append("--" + name.replace("_", "-"))
+        if value is not True:
+            parts.append(shlex.quote(_shown(value)))
+    return " ".join(parts)
+
+
 def run(args: argparse.Namespace) -> int:
     cases, settings = cases_and_settings(args)
     reps = args.reps
     if args.quick:
         settings = quick_settings(settings)
         reps = QUICK_REPS if reps is None else reps
-    argv = sys.argv[1:] if sys.argv and Path(sys.argv[0]).name == "indindo" else None
-    command = "indindo " + " ".join(argv) if argv else "indindo report"
     path = build_report(cases, settings, args.out, reps=reps, seed=args.seed,
                         engine=args.engine, history_case=args.case,
                         ablations=not args.no_ablations,
-                        sections=() if args.no_sections else SECTIONS, command=command)
+                        sections=() if args.no_sections else SECTIONS,
+                        command=command_line(args))
     size = sum(p.stat().st_size for p in Path(args.out).rglob("*") if p.is_file())
     print(f"wrote {path} ({size / 1e6:.2f} MB in {args.out})")
     return 0

@@ -1,16 +1,20 @@
 """``indindo report`` (analysis.report): a quick run writes every file and a verdict per claim."""
 
+import argparse
 import csv
+import os
 import re
+import subprocess
 import sys
 import textwrap
 from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
+import pandas as pd
 import pytest
 
-from indindo.analysis import report
+from indindo.analysis import campaign, report
 from indindo.analysis.claims import CLAIM_KEYS, FAILS, HOLDS
 from indindo.analysis.cli import main
 from indindo.blocks.parameters import DEFAULT_SETTINGS
@@ -22,12 +26,21 @@ FIGURES = ("fig1_block_diagrams", "fig2_wind", "fig3_trajectories", "fig4_rms_fu
            "history_extreme_wind_disturbance")
 
 
+QUICK_ARGS = ["report", "--quick", "--no-sections", "--case", "extreme_wind"]
+#: columns of the report's tables that hold text; every other column holds numbers
+TEXT_COLUMNS = set(campaign.TEXT_COLUMNS) | {"variant", "key", "verdict", "statement",
+                                             "source", "evidence", "metric"}
+#: every table a report with ablations writes
+TABLES = ["data/metrics.csv", "data/summary.csv", "data/claims.csv", "data/ablations.csv"] + [
+    f"data/ablation_{v.key}/{name}.csv" for v in report.VARIANTS
+    for name in ("metrics", "summary")]
+
+
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory) -> Path:
     """One quick report through the CLI (ablations on, other analyses off)."""
     out = tmp_path_factory.mktemp("report")
-    code = main(["report", "--quick", "--no-sections", "--case", "extreme_wind",
-                 "--out", str(out)])
+    code = main(QUICK_ARGS + ["--out", str(out)])
     assert code == 0
     return out
 
@@ -94,6 +107,128 @@ def test_connection_tables_of_both_loops_are_written(quick):
 def test_quick_report_is_under_the_size_budget(quick):
     size = sum(p.stat().st_size for p in quick.rglob("*") if p.is_file())
     assert size < 5e6
+
+
+# ------------------------------------------------------------ reproducible bytes
+def _files(root: Path) -> dict[str, bytes]:
+    return {p.relative_to(root).as_posix(): p.read_bytes()
+            for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def test_rerun_in_another_process_gives_the_same_bytes(quick, tmp_path):
+    # another interpreter with another string-hash seed: no set / dict order, timestamp,
+    # random id or path may reach a file; only run_info.md may differ
+    env = dict(os.environ, PYTHONHASHSEED="1" if os.environ.get("PYTHONHASHSEED") != "1"
+               else "2", MPLBACKEND="Agg")
+    out = tmp_path / "again"
+    subprocess.run([sys.executable, "-m", "indindo.analysis.cli", *QUICK_ARGS, "--out", str(out)],
+                   check=True, env=env, capture_output=True, timeout=600)
+    first, second = _files(quick), _files(out)
+    differ = sorted(k for k in first.keys() | second.keys() if first.get(k) != second.get(k))
+    assert differ == [report.RUN_INFO]
+
+
+def test_output_folder_appears_only_in_run_info(quick):
+    holders = [k for k, data in _files(quick).items() if str(quick).encode() in data]
+    assert holders == [report.RUN_INFO]
+
+
+def test_wall_times_are_only_in_run_info(quick):
+    # a table row giving a wall time in seconds, e.g. "| wall time: figures | 14.5 s |"
+    timed = re.compile(rb"wall time[^|\n]*\| *[0-9.]+ s *\|")
+    holders = [k for k, data in _files(quick).items() if timed.search(data)]
+    assert holders == [report.RUN_INFO]
+
+
+def test_report_links_the_run_information(quick):
+    assert f"]({report.RUN_INFO})" in (quick / "report.md").read_text()
+
+
+# ------------------------------------------------------------ plain-number tables
+def test_the_checked_tables_are_all_the_report_writes(quick):
+    assert sorted(p.relative_to(quick).as_posix() for p in quick.rglob("*.csv")) == \
+        sorted(TABLES)
+
+
+@pytest.mark.parametrize("table", TABLES)
+def test_every_value_cell_parses_as_a_float(quick, table):
+    with (quick / table).open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    bad = []
+    for row in rows:
+        for column, cell in row.items():
+            if column in TEXT_COLUMNS:
+                continue
+            try:
+                float(cell)
+            except ValueError:
+                bad.append((column, cell))
+    assert rows and bad == []
+
+
+@pytest.mark.parametrize("table", TABLES)
+def test_value_columns_load_with_numeric_dtypes_in_pandas(quick, table):
+    df = pd.read_csv(quick / table)
+    values = [c for c in df.columns if c not in TEXT_COLUMNS]
+    assert [c for c in values if not pd.api.types.is_numeric_dtype(df[c])] == []
+
+
+def test_ablation_table_has_value_columns(quick):
+    # the numeric checks above must see numbers in the report's own table
+    assert {"base", "value", "ratio"} <= set(pd.read_csv(quick / "data/ablations.csv").columns)
+
+
+# ------------------------------------------------------------ text computed by the run
+def test_connection_table_warning_is_quoted_from_python_control(quick):
+    warning = (quick / "diagrams/connection_table_indi.txt").read_text().splitlines()[0]
+    assert warning.split(":", 1)[1].strip() in (quick / "report.md").read_text()
+
+
+def test_report_names_no_spec_file(quick):
+    md = (quick / "report.md").read_text()
+    assert re.search(r"SPEC|\.\./shared|issue", md) is None
+
+
+def test_settings_table_names_the_model_defaults(quick):
+    md = (quick / "report.md").read_text()
+    assert "| setting | in force | model default | status |" in md
+
+
+def test_nominal_wrench_difference_is_placed_against_the_threshold():
+    text = report._nominal_dw_sentence(2e-10, 1)
+    assert "above the threshold 1e-10" in text
+
+
+def test_claim_numbers_in_the_text_follow_the_claims_table(quick):
+    md = (quick / "report.md").read_text()
+    n = CLAIM_KEYS.index("orientation_ndo_lower_without_mismatch") + 1
+    assert f"Claim {n} reads the paper" in md
+
+
+# ------------------------------------------------------------ the seeds actually used
+def test_run_table_gives_the_seed_when_every_case_used_it(quick):
+    assert "| seed | 0 |" in (quick / "report.md").read_text()
+
+
+def test_seed_rows_give_the_campaign_seed_and_a_cases_own():
+    rows = report.seed_rows(3, {"nominal": 3, "extreme_wind": 7})
+    assert rows == [("campaign seed (`--seed`)", 3),
+                    ("seed of case `extreme_wind` (the case's own)", 7)]
+
+
+def test_seed_rows_give_one_row_when_no_case_has_its_own():
+    assert report.seed_rows(3, {"nominal": 3, "extreme_wind": 3}) == [("seed", 3)]
+
+
+def test_command_line_leaves_out_the_output_folder():
+    args = argparse.Namespace(command="report", cases=None, seed=0, quick=True,
+                              out=Path("/abs/where"), _module="x")
+    assert report.command_line(args) == "indindo report --seed 0 --quick"
+
+
+def test_command_line_shows_no_absolute_path():
+    args = argparse.Namespace(scenarios=Path("/elsewhere/cases.toml"))
+    assert report.command_line(args) == "indindo report --scenarios cases.toml"
 
 
 def test_unknown_history_case_is_an_error(tmp_path, capsys):
