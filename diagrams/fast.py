@@ -1,78 +1,76 @@
-"""The ``fast`` engine: many lanes of the Fig. 1 loops, compiled with numba.
+"""The ``fast`` engine: many lanes of the closed loops, compiled with numba.
 
-A lane is one (controller, case, realisation). ``loop_step`` is the diagram of
-``diagrams.loops`` compiled into one function: it calls the very same block kernels
-in the order of one control step (MODEL.md S10), and its state vector is laid out exactly
-like the python-control loop's (plant, then the filters / observer in the order of
-``loop.syslist``), so the two engines can be compared state for state.
+A lane is one (controller, case, realisation). One control step (MODEL.md S10) is the
+diagram of ``diagrams.loops`` compiled: the shared part (sensors, reference and outer
+loop, then allocation and plant) calls the very same block kernels as the python-control
+blocks, and between them the controller's compiled law step (``registry.Controller``)
+turns ``nu`` into the wrench. The lane state is laid out exactly like the python-control
+loop's (``loop.syslist`` order, each block's states), so the two engines can be compared
+state for state; the layout is read off the loop, never kept by hand.
 
-``run_lanes`` steps all lanes through the horizon in chunks: wind and noise are
-streamed per realisation (common random numbers: the INDI and NDI+NDO lanes of one
-realisation read the same chunk), the S12 metric sums are accumulated while stepping,
-and full trajectories are kept only for the lanes that ask for them. A lane whose
-state turns non-finite or leaves the 100 m box is stopped and marked diverged; the
-others go on.
+Lanes are grouped by controller and each group is stepped by a kernel specialised for
+its law: a small module generated from ``_ENGINE_TEMPLATE`` that imports the law step
+(numba caches compiled code per source file, and a generated file per law keeps the
+on-disk cache valid for every registered law; its text carries a digest of the sources
+it compiles, so editing a law or a block recompiles it). Adding a controller needs no
+edit here.
+
+``run_lanes`` steps all lanes through the horizon in chunks: wind and noise are streamed
+per realisation (common random numbers: every controller's lane of one realisation reads
+the same chunk), the S12 metric sums are accumulated while stepping, ``RMS_dw`` is summed
+for every pair (reference controller, other controller) of a realisation, and full
+trajectories are kept only for the lanes that ask for them. A lane whose state turns
+non-finite or leaves the 100 m box is stopped and marked diverged; the others go on.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import importlib.util
+import inspect
 import math
+import os
+import sys
+import tempfile
 import time
 from collections import namedtuple
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from .metrics import N_SUMS, accumulate_step, metrics_from_sums, wrench_difference_sq
 from indindo.blocks.allocation import allocation_inverse, allocation_matrix, matvec
 from indindo.blocks.exogenous import ExogenousSource
-from indindo.blocks.filters import backward_difference, filter_pole, low_pass_step
-from indindo.blocks.indi import indi_law
-from indindo.blocks.ndo import ndi_law, ndo_residual, observer_decay, observer_step
+from indindo.blocks.filters import filter_pole
+from indindo.blocks.ndo import observer_decay
 from indindo.blocks.parameters import Case, Settings
-from indindo.blocks.plant import RigidBody, plant_step, translational_acceleration
+from indindo.blocks.plant import (N_HELD, N_STATE, RigidBody, plant_step,
+                                  translational_acceleration)
 from indindo.blocks.reference import lissajous, reference_arrays
 from indindo.blocks.sensors import imu_measure
 from indindo.blocks.tracking import gain_arrays, tracking_law
 
-from .loops import first_samples
+from . import registry
+from .controllers import PAPER_CONTROLLERS, indi_step, ndi_ndo_step
+from .loops import _SHARED_SOURCES, build_chain, first_samples, loop_outputs, make_loop
+from .metrics import N_SUMS, accumulate_step, metrics_from_sums, wrench_difference_sq
+from .registry import (N_COMMON, S_ACC, S_ACC_MEAS, S_EP, S_ER, S_NU, S_OMEGA, S_OMEGA_FB,
+                       S_OMEGA_MEAS, S_OWN, S_P, S_R, S_REF, S_U, S_V, S_W, S_W_APPLIED, Controller)
 from .simulate import DIVERGENCE_RADIUS, Run
 
-INDI, NDI_NDO = 0, 1
-CONTROLLER_CODES = {"indi": INDI, "ndi_ndo": NDI_NDO}
 N_EXO = 15        # v_wind (3), d_ext (6), n_acc (3), n_gyro (3)
-N_LOOP_STATE = 48  # the largest loop (synchronised INDI)
 
-# ---- lane state: the python-control state vector of the loop (block order of loops.py)
-X_BODY, X_W_HELD, X_WIND_HELD, X_DEXT_HELD = 0, 18, 24, 27       # plant (33)
-X_ACC_F, X_GYRO_F, X_INDI_DIFF, X_FORCE_F, X_TORQUE_F = 33, 36, 39, 42, 45  # INDI
-X_NDO_DIFF, X_D_HAT = 33, 36                                       # NDI+NDO
-
-# ---- signals of one step, named as the python-control loop's outputs
-SIGNALS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("e_p", 3), ("e_R", 3), ("nu", 6),
-           ("w", 6), ("u", 6), ("w_applied", 6), ("acc_meas", 3), ("Omega_meas", 3),
-           ("acc_f", 3), ("Omega_dot_f", 3), ("w_f", 6), ("d_hat", 6), ("Omega_dot_meas", 3))
-_offsets = np.cumsum([0] + [n for _, n in SIGNALS])
-SIGNAL_SLICES = {name: slice(int(a), int(a) + n) for (name, n), a in zip(SIGNALS, _offsets)}
-N_SIGNALS = int(_offsets[-1])  # recorded part of the step buffer
-(Y_P, Y_V, Y_R, Y_OMEGA, Y_EP, Y_ER, Y_NU, Y_W, Y_U, Y_WA, Y_ACCM, Y_OMM, Y_ACCF, Y_OMDF,
- Y_WF, Y_DHAT, Y_OMDM) = (int(a) for a in _offsets[:-1])
-# scratch after the recorded signals: true acc, reference (24), residual (6)
-Y_ACC = N_SIGNALS
-Y_REF = Y_ACC + 3
-Y_RES = Y_REF + 24
-N_Y = Y_RES + 6
-INDI_SIGNALS = ("p", "v", "R", "Omega", "e_p", "e_R", "nu", "w", "u", "w_applied", "acc_meas",
-                "Omega_meas", "acc_f", "Omega_dot_f", "w_f")
-NDO_SIGNALS = ("p", "v", "R", "Omega", "e_p", "e_R", "nu", "w", "u", "w_applied", "acc_meas",
-               "Omega_meas", "d_hat", "Omega_dot_meas")
+# ---- the plant block's own states (blocks.plant): body, then what it holds over a step
+W_HELD, WIND_HELD, DEXT_HELD = N_STATE, N_STATE + 6, N_STATE + 9
+N_PLANT = N_STATE + N_HELD
 
 #: Parameters shared by every lane of a batch (one ``Settings``).
 Shared = namedtuple("Shared", "synchronize noisy_feedback sample_time gravity mass_n inertia_n "
                               "phi_trans phi_rot decay gains reference r_cp F F_inv")
-#: Per-lane arrays: controller code, true plant, sensor biases.
+#: Per-lane arrays: controller index (registry order), true plant, sensor biases.
 Lanes = namedtuple("Lanes", "controller mass inertia inertia_inv drag bias_acc bias_gyro")
 
 
@@ -100,154 +98,313 @@ def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
     n = len(controllers)
     lanes = Lanes(np.zeros(n, np.int64), np.zeros(n), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)),
                   np.zeros(n), np.zeros(n), np.zeros(n))
+    order = registry.keys()
     for i, (controller, case) in enumerate(zip(controllers, cases)):
-        if controller not in CONTROLLER_CODES:
-            raise ValueError(f"controller must be one of {tuple(CONTROLLER_CODES)}, "
-                             f"got {controller!r}")
+        registry.get(controller)
         mass, J, J_inv, drag, _, _ = RigidBody.from_case(settings.platform, case,
                                                          settings.options).arrays()
-        lanes.controller[i] = CONTROLLER_CODES[controller]
+        lanes.controller[i] = order.index(controller)
         lanes.mass[i], lanes.inertia[i], lanes.inertia_inv[i] = mass, J, J_inv
         lanes.drag[i] = drag
         lanes.bias_acc[i], lanes.bias_gyro[i] = case.sensor.bias_acc, case.sensor.bias_gyro
     return lanes
 
 
+# ---------------------------------------------------------------- the shared step
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def loop_step(controller, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyro,
-              c, work, x_next, y):
-    """One control step of either loop (MODEL.md S10), from state ``x`` to ``x_next``.
+def sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, y):
+    """S10 steps 1-2: IMU from ``x_k`` and the held inputs, reference, outer loop.
 
-    Parameters
-    ----------
-    controller : INDI (0) or NDI_NDO (1).   t : time t_k [s].
-    x : (48,) loop state (python-control order).   exo : (15,) v_wind, d_ext, n_acc, n_gyro.
-    mass, inertia, inertia_inv, drag : true plant.   bias_acc, bias_gyro : IMU biases.
-    c : ``Shared`` parameters.   work : (5, 18) RK4 scratch.
-    x_next : (48,) next state.   y : (N_Y,) signals of this step (see ``SIGNALS``).
+    Fills the shared signals of ``y`` (``registry.S_*``): state, applied wrench, IMU,
+    fed-back rate, ``nu``, ``e_p``, ``e_R``.
     """
-    body = x[0:18]
-    w_held = x[X_W_HELD:X_W_HELD + 6]
-    R = body[6:15]
-    omega = body[15:18]
-    v_wind = exo[0:3]
-    d_ext = exo[3:9]
-    # (1) sensors, from x_k and the inputs held over the last step
-    acc = y[Y_ACC:Y_ACC + 3]
-    translational_acceleration(body, w_held[0:3], x[X_WIND_HELD:X_WIND_HELD + 3],
-                               x[X_DEXT_HELD:X_DEXT_HELD + 6], mass, drag, c.gravity, acc)
-    acc_meas = y[Y_ACCM:Y_ACCM + 3]
-    omega_meas = y[Y_OMM:Y_OMM + 3]
-    imu_measure(acc, omega, exo[9:12], exo[12:15], bias_acc, bias_gyro, acc_meas, omega_meas)
-    # (2) reference and virtual accelerations
-    ref = y[Y_REF:Y_REF + 24]
+    body = x[0:N_STATE]
+    acc = y[S_ACC:S_ACC + 3]
+    translational_acceleration(body, x[W_HELD:W_HELD + 3], x[WIND_HELD:WIND_HELD + 3],
+                               x[DEXT_HELD:DEXT_HELD + 6], mass, drag, c.gravity, acc)
+    imu_measure(acc, body[15:18], exo[9:12], exo[12:15], bias_acc, bias_gyro,
+                y[S_ACC_MEAS:S_ACC_MEAS + 3], y[S_OMEGA_MEAS:S_OMEGA_MEAS + 3])
+    # the state at t_k and the wrench held over the last step are signals of step k
+    for i in range(N_STATE):
+        y[S_P + i] = body[i]
+    for i in range(6):
+        y[S_W_APPLIED + i] = x[W_HELD + i]
+    fb = S_OMEGA_MEAS if c.noisy_feedback else S_OMEGA
+    for i in range(3):
+        y[S_OMEGA_FB + i] = y[fb + i]
+    ref = y[S_REF:S_REF + 24]
     rp = c.reference
     lissajous(t, rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], ref)
-    omega_fb = omega_meas if c.noisy_feedback else omega
-    nu = y[Y_NU:Y_NU + 6]
-    tracking_law(body[0:3], body[3:6], R, omega_fb, ref, c.gains[0], c.gains[1], c.gains[2],
-                 c.gains[3], nu, y[Y_EP:Y_EP + 3], y[Y_ER:Y_ER + 3])
-    # (3) controller
-    w = y[Y_W:Y_W + 6]
-    if controller == INDI:
-        acc_f = y[Y_ACCF:Y_ACCF + 3]
-        low_pass_step(x[X_ACC_F:X_ACC_F + 3], acc_meas, c.phi_trans, acc_f)
-        omega_f = x_next[X_GYRO_F:X_GYRO_F + 3]
-        low_pass_step(x[X_GYRO_F:X_GYRO_F + 3], omega_meas, c.phi_rot, omega_f)
-        omega_dot_f = y[Y_OMDF:Y_OMDF + 3]
-        backward_difference(x[X_INDI_DIFF:X_INDI_DIFF + 3], omega_f, c.sample_time, omega_dot_f)
-        w_f = y[Y_WF:Y_WF + 6]
-        if c.synchronize:
-            low_pass_step(x[X_FORCE_F:X_FORCE_F + 3], w_held[0:3], c.phi_trans, w_f[0:3])
-            low_pass_step(x[X_TORQUE_F:X_TORQUE_F + 3], w_held[3:6], c.phi_rot, w_f[3:6])
-            for i in range(6):
-                x_next[X_FORCE_F + i] = w_f[i]
-        else:
-            for i in range(6):
-                w_f[i] = w_held[i]
-        indi_law(nu, R, acc_f, omega_dot_f, w_f, c.mass_n, c.inertia_n, w)
-        for i in range(3):
-            x_next[X_ACC_F + i] = acc_f[i]
-            x_next[X_INDI_DIFF + i] = omega_f[i]
-    else:
-        omega_dot_meas = y[Y_OMDM:Y_OMDM + 3]
-        backward_difference(x[X_NDO_DIFF:X_NDO_DIFF + 3], omega_meas, c.sample_time,
-                            omega_dot_meas)
-        r = y[Y_RES:Y_RES + 6]
-        ndo_residual(acc_meas, omega_meas, omega_dot_meas, R, w_held, c.mass_n, c.inertia_n,
-                     c.gravity, r)
-        d_hat = y[Y_DHAT:Y_DHAT + 6]
-        observer_step(x[X_D_HAT:X_D_HAT + 6], r, c.decay, d_hat)
-        ndi_law(nu, R, omega_fb, d_hat, c.mass_n, c.inertia_n, c.gravity, w)
-        for i in range(3):
-            x_next[X_NDO_DIFF + i] = omega_meas[i]
-        for i in range(6):
-            x_next[X_D_HAT + i] = d_hat[i]
-    # (4) allocation u = F^-1 w, applied wrench F u
-    u = y[Y_U:Y_U + 6]
+    tracking_law(y[S_P:S_P + 3], y[S_V:S_V + 3], y[S_R:S_R + 9],
+                 y[S_OMEGA_FB:S_OMEGA_FB + 3], ref, c.gains[0], c.gains[1], c.gains[2],
+                 c.gains[3], y[S_NU:S_NU + 6], y[S_EP:S_EP + 3], y[S_ER:S_ER + 3])
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, x_next, y):
+    """S10 steps 4-5: ``u = F^-1 w``, applied wrench ``F u``, plant step, held inputs."""
+    w = y[S_W:S_W + 6]
+    u = y[S_U:S_U + 6]
     matvec(c.F_inv, w, u)
-    w_applied = x_next[X_W_HELD:X_W_HELD + 6]
+    w_applied = x_next[W_HELD:W_HELD + 6]
     matvec(c.F, u, w_applied)
-    # (5) plant
-    plant_step(body, w_applied, v_wind, d_ext, mass, inertia, inertia_inv, drag, c.r_cp,
-               c.gravity, c.sample_time, work, x_next[0:18])
+    plant_step(x[0:N_STATE], w_applied, exo[0:3], exo[3:9], mass, inertia, inertia_inv, drag,
+               c.r_cp, c.gravity, c.sample_time, work, x_next[0:N_STATE])
     for i in range(3):
-        x_next[X_WIND_HELD + i] = v_wind[i]
+        x_next[WIND_HELD + i] = exo[i]
     for i in range(6):
-        x_next[X_DEXT_HELD + i] = d_ext[i]
-    # outputs that are states at t_k
-    for i in range(18):
-        y[Y_P + i] = body[i]
-    for i in range(6):
-        y[Y_WA + i] = w_held[i]
+        x_next[DEXT_HELD + i] = exo[3 + i]
 
 
-@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
-def _advance(k0, n, x, x_next, y, exo, exo_index, lanes, c, active, diverged_step, sums,
-             k_ss, w_hist, record_slot, record_every, records, works):
-    """Step every active lane through ``n`` steps starting at step ``k0`` (lanes in parallel)."""
-    for lane in prange(x.shape[0]):
-        if not active[lane]:
-            continue
-        e = exo_index[lane]
-        slot = record_slot[lane]
-        controller = lanes.controller[lane]
-        for j in range(n):
-            k = k0 + j
-            xl = x[lane]
-            yl = y[lane]
-            loop_step(controller, k * c.sample_time, xl, exo[e, j], lanes.mass[lane],
-                      lanes.inertia[lane], lanes.inertia_inv[lane], lanes.drag[lane],
-                      lanes.bias_acc[lane], lanes.bias_gyro[lane], c, works[lane],
-                      x_next[lane], yl)
-            accumulate_step(sums[lane], k, k_ss, yl[Y_EP:Y_EP + 3], yl[Y_ER:Y_ER + 3],
-                            yl[Y_W:Y_W + 6])
-            for i in range(6):
-                w_hist[lane, j, i] = yl[Y_W + i]
-            if slot >= 0 and k % record_every == 0:
-                records[slot, k // record_every, :] = yl[:N_SIGNALS]
-            # divergence: non-finite state or signals, or |p| > 100 m (every step: cheap)
-            s = 0.0
-            for i in range(x.shape[1]):
-                s += x_next[lane, i]
-            for i in range(6):
-                s += yl[Y_W + i]
-            p2 = yl[Y_P] ** 2 + yl[Y_P + 1] ** 2 + yl[Y_P + 2] ** 2
-            if not math.isfinite(s) or p2 > DIVERGENCE_RADIUS ** 2:
-                active[lane] = False
-                diverged_step[lane] = k
-                break
-            for i in range(x.shape[1]):
-                xl[i] = x_next[lane, i]
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def finish_step(k, k_ss, j, n_states, n_own, x_next, y, sums, w_hist, slot, record_every,
+                records):
+    """Metric sums, wrench history, recording; True when the lane diverged at step k.
+
+    Divergence: non-finite state or wrench, or ``|p| > 100 m`` (checked every step: cheap).
+    """
+    accumulate_step(sums, k, k_ss, y[S_EP:S_EP + 3], y[S_ER:S_ER + 3], y[S_W:S_W + 6])
+    for i in range(6):
+        w_hist[j, i] = y[S_W + i]
+    if slot >= 0 and k % record_every == 0:
+        row = k // record_every
+        for i in range(N_COMMON):
+            records[slot, row, i] = y[i]
+        for i in range(n_own):
+            records[slot, row, N_COMMON + i] = y[S_OWN + i]
+    s = 0.0
+    for i in range(n_states):
+        s += x_next[i]
+    for i in range(6):
+        s += y[S_W + i]
+    p2 = y[S_P] ** 2 + y[S_P + 1] ** 2 + y[S_P + 2] ** 2
+    return not math.isfinite(s) or p2 > DIVERGENCE_RADIUS ** 2
 
 
 @njit(cache=True, nogil=True)
 def _accumulate_pairs(n, pairs, w_hist, pair_sums):
-    """Add ``|w_INDI,k - w_NDO,k|^2`` of each lane pair over a chunk (S12 RMS_dw)."""
+    """Add ``|w_ref,k - w_other,k|^2`` of each lane pair over a chunk (S12 RMS_dw)."""
     for p in range(pairs.shape[0]):
         a, b = pairs[p, 0], pairs[p, 1]
         for j in range(n):
             pair_sums[p] += wrench_difference_sq(w_hist[a, j], w_hist[b, j])
+
+
+# ---------------------------------------------------------------- one kernel per law
+_ENGINE_TEMPLATE = '''\
+"""Fast-engine kernels of controller {key!r}, generated by indindo.diagrams.fast.
+
+Do not edit: rewritten whenever the sources it compiles change (digest {digest}).
+"""
+import numpy as np
+from numba import njit, prange
+
+from indindo.diagrams.fast import allocate_and_fly, finish_step, sense_and_track
+from indindo.diagrams.registry import S_OWN, S_W
+from {module} import {name} as law_step
+
+
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, lanes, c, p, active,
+            diverged_step, sums, k_ss, w_hist, record_slot, record_every, records, works):
+    """Step the group's active lanes through n steps from step k0 (lanes in parallel)."""
+    for g in prange(members.shape[0]):
+        lane = members[g]
+        if not active[lane]:
+            continue
+        e = exo_index[lane]
+        slot = record_slot[lane]
+        mass, drag = lanes.mass[lane], lanes.drag[lane]
+        for j in range(n):
+            k = k0 + j
+            xl = x[lane]
+            xn = x_next[lane]
+            yl = y[lane]
+            ex = exo[e, j]
+            sense_and_track(k * c.sample_time, xl, ex, mass, drag, lanes.bias_acc[lane],
+                            lanes.bias_gyro[lane], c, yl)
+            law_step(xl[c0:c1], xn[c0:c1], yl, p, yl[S_W:S_W + 6], yl[S_OWN:])
+            allocate_and_fly(xl, ex, mass, lanes.inertia[lane], lanes.inertia_inv[lane], drag,
+                             c, works[lane], xn, yl)
+            if finish_step(k, k_ss, j, c1, n_own, xn, yl, sums[lane], w_hist[lane], slot,
+                           record_every, records):
+                active[lane] = False
+                diverged_step[lane] = k
+                break
+            for i in range(c1):
+                xl[i] = xn[i]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def step(c0, c1, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyro, c, p, work,
+         x_next, y):
+    """One control step of one lane from x to x_next (y: the signals of the step)."""
+    sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, y)
+    law_step(x[c0:c1], x_next[c0:c1], y, p, y[S_W:S_W + 6], y[S_OWN:])
+    allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, x_next, y)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def run_from(c0, c1, x0, d_ext, mass, inertia, inertia_inv, drag, c, p, record_every, states,
+             y):
+    """Deterministic run (no wind, no noise, ideal sensors) from x0 under d_ext (n, 6)."""
+    x = x0.copy()
+    xn = np.zeros_like(x)
+    work = np.zeros((5, 18))
+    exo = np.zeros(15)
+    for k in range(d_ext.shape[0]):
+        for i in range(6):
+            exo[3 + i] = d_ext[k, i]
+        if k % record_every == 0:
+            states[k // record_every, :] = x[:]
+        step(c0, c1, k * c.sample_time, x, exo, mass, inertia, inertia_inv, drag, 0.0, 0.0, c,
+             p, work, xn, y)
+        for i in range(x.shape[0]):
+            x[i] = xn[i]
+'''
+
+_BUILTIN_SOURCES = None
+
+
+def _source_digest(law_step) -> str:
+    """Digest of the law's module and of every module the engine compiles with it."""
+    global _BUILTIN_SOURCES
+    if _BUILTIN_SOURCES is None:
+        import indindo.blocks
+
+        files = [f for pkg in (Path(__file__), Path(indindo.blocks.__file__))
+                 for f in sorted(pkg.resolve().parent.glob("*.py"))]
+        h = hashlib.sha256()
+        for f in files:
+            if f.exists():
+                h.update(f.read_bytes())
+        _BUILTIN_SOURCES = h.hexdigest()
+    h = hashlib.sha256(_BUILTIN_SOURCES.encode())
+    try:
+        h.update(Path(inspect.getsourcefile(law_step.py_func)).read_bytes())
+    except (TypeError, OSError):
+        h.update(law_step.py_func.__code__.co_code)
+    return h.hexdigest()[:16]
+
+
+def _engine_dir() -> Path:
+    """Where the generated kernels live: beside numba's cache when it is redirected,
+    else in this package's ``__pycache__``, else in the temporary directory."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return Path(os.environ["NUMBA_CACHE_DIR"]) / "indindo_engine"
+    here = Path(__file__).resolve().parent / "__pycache__" / "engine"
+    try:
+        here.mkdir(parents=True, exist_ok=True)
+        if os.access(here, os.W_OK):
+            return here
+    except OSError:
+        pass
+    return Path(tempfile.gettempdir()) / f"indindo_engine_{os.getuid()}"
+
+
+_ENGINES: dict[tuple, object] = {}
+
+
+def engine(entry: Controller):
+    """The generated kernel module of a controller (``advance``, ``step``, ``run_from``)."""
+    py_func = entry.law_step.py_func
+    ident = (entry.key, py_func.__module__, py_func.__qualname__, id(entry.law_step))
+    mod = _ENGINES.get(ident)
+    if mod is not None:
+        return mod
+    src = _ENGINE_TEMPLATE.format(key=entry.key, module=py_func.__module__,
+                                  name=py_func.__qualname__,
+                                  digest=_source_digest(entry.law_step))
+    folder = _engine_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"law_{entry.key}.py"
+    if not path.exists() or path.read_text() != src:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(src)
+        os.replace(tmp, path)  # atomic: concurrent processes see a whole file
+    name = f"indindo_engine_law_{entry.key}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    _ENGINES[ident] = mod
+    return mod
+
+
+# ---------------------------------------------------------------- lane layout
+@dataclass(frozen=True)
+class LaneLayout:
+    """Where a controller's loop keeps its states (``loop.syslist`` and ``nstates``).
+
+    ``blocks`` maps every block with states to its slice of the lane state; the plant
+    comes first, the controller's blocks fill ``law`` = ``[c0, c1)``.
+    """
+
+    controller: str
+    n_states: int
+    law: slice
+    blocks: dict
+
+    @property
+    def c0(self) -> int:
+        return self.law.start
+
+    @property
+    def c1(self) -> int:
+        return self.law.stop
+
+
+@functools.lru_cache(maxsize=None)
+def _layout(entry: Controller, settings: Settings) -> LaneLayout:
+    loop = make_loop(entry.key, settings, Case("layout"))
+    blocks, offset = {}, 0
+    for block in loop.syslist:
+        if block.nstates:
+            blocks[block.name] = slice(offset, offset + block.nstates)
+            offset += block.nstates
+    if blocks.get("plant") != slice(0, N_PLANT):
+        raise ValueError(f"loop of {entry.key!r}: the plant must hold the first {N_PLANT} "
+                         f"states, got {blocks.get('plant')}")
+    shared = {"plant", "reference", "imu", "tracking", "allocation"}
+    other = [b.name for b in loop.syslist if b.nstates and b.name in shared - {"plant"}]
+    if other:
+        raise ValueError(f"loop of {entry.key!r}: shared block {other[0]!r} has states")
+    return LaneLayout(entry.key, offset, slice(N_PLANT, offset), blocks)
+
+
+def lane_layout(controller: str, settings: Settings) -> LaneLayout:
+    """The lane-state layout of ``controller`` under ``settings`` (from its loop)."""
+    return _layout(registry.get(controller), settings)
+
+
+@functools.lru_cache(maxsize=None)
+def _initialisers(entry: Controller, settings: Settings, case: Case) -> tuple:
+    _, _, _, inits = build_chain(entry, settings, case, _SHARED_SOURCES.__getitem__)
+    layout = _layout(entry, settings)
+    if set(inits) != set(layout.blocks) - {"plant"}:
+        raise ValueError(f"controller {entry.key!r}: blocks with states {sorted(inits)} do "
+                         f"not match its loop's {sorted(layout.blocks)}")
+    return tuple((layout.blocks[name], init) for name, init in inits.items())
+
+
+def initial_loop_state(controller: str, settings: Settings, case: Case,
+                       exo_0: np.ndarray) -> np.ndarray:
+    """Initial lane state (n,) from the first exogenous sample (S6, S10).
+
+    The same values, in the same order, as ``diagrams.loops.loop_initial_state`` gives the
+    python-control loop (the tests check the two engines step for step).
+    """
+    entry = registry.get(controller)
+    layout = _layout(entry, settings)
+    s = first_samples(settings, case, exo_0[0:3], exo_0[9:12], exo_0[12:15], exo_0[3:9])
+    x = np.zeros(layout.n_states)
+    x[0:N_STATE] = s["x0"]
+    x[W_HELD:W_HELD + 6] = s["w_hover"]
+    x[WIND_HELD:WIND_HELD + 3] = s["v_wind0"]
+    x[DEXT_HELD:DEXT_HELD + 6] = s["d_ext0"]
+    for where, init in _initialisers(entry, settings, case):
+        x[where] = np.asarray(init(s, settings), dtype=float).reshape(where.stop - where.start)
+    return x
 
 
 # ---------------------------------------------------------------- the Python API
@@ -269,7 +426,11 @@ class Lane:
 
 @dataclass
 class BatchResult:
-    """What ``run_lanes`` returns: per-lane metrics, status and optional trajectories."""
+    """What ``run_lanes`` returns: per-lane metrics, status and optional trajectories.
+
+    ``pair_rms_dw[(a, b)]`` is ``RMS_dw`` between lane ``a`` (the reference controller)
+    and lane ``b`` (another controller) of the same realisation.
+    """
 
     lanes: list[Lane]
     metrics: list[dict[str, float]]
@@ -278,22 +439,42 @@ class BatchResult:
     runs: dict[int, Run] = field(default_factory=dict)
     wall_time: float = 0.0
     n_steps: int = 0
+    reference: str = "indi"
+
+    def rms_dw(self, other: str) -> dict[tuple[str, int, int, int], float]:
+        """``RMS_dw`` of ``other`` against the reference, by (case, case_index, rep, seed)."""
+        out = {}
+        for (a, b), value in self.pair_rms_dw.items():
+            lb = self.lanes[b]
+            if lb.controller == other:
+                out[(lb.case.name, lb.case_index, lb.rep, lb.seed)] = value
+        return out
 
 
 def _exogenous_key(lane: Lane) -> tuple:
     return (lane.seed, lane.case_index, lane.rep, lane.case.wind, lane.case.sensor)
 
 
+def _pairs(lanes: Sequence[Lane], reference: str) -> np.ndarray:
+    """(reference lane, other lane) of every realisation that has the reference."""
+    by_real: dict[tuple, dict[str, int]] = {}
+    for i, ln in enumerate(lanes):
+        by_real.setdefault((ln.case.name, ln.case_index, ln.rep, ln.seed), {})[ln.controller] = i
+    pairs = [[d[reference], i] for d in by_real.values() if reference in d
+             for ctrl, i in d.items() if ctrl != reference]
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
 def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None = None,
               record_every: int = 1, chunk: int | None = None,
               d_ext: np.ndarray | None = None,
-              progress: Callable[[int, int], None] | None = None) -> BatchResult:
+              progress: Callable[[int, int], None] | None = None,
+              reference: str = "indi") -> BatchResult:
     """Simulate many lanes with the fast engine.
 
     Parameters
     ----------
-    lanes : the lanes; INDI and NDI+NDO lanes of the same realisation are paired
-        for ``RMS_dw``.
+    lanes : the lanes, of any registered controllers.
     settings : shared model settings.
     n_steps : horizon in steps (default ``settings.n_steps``).
     record_every : keep every m-th step of the recorded lanes' signals.
@@ -301,8 +482,12 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         depend on it).
     d_ext : optional (n_steps, 6) external wrench applied to every lane.
     progress : called as ``progress(steps_done, n_steps)`` after each chunk.
+    reference : the controller every other one of a realisation is compared with
+        (``RMS_dw``).
     """
     lanes = list(lanes)
+    entries = [registry.get(ln.controller) for ln in lanes]
+    registry.get(reference)
     n_total = settings.n_steps if n_steps is None else int(n_steps)
     if n_total < 1:
         raise ValueError(f"n_steps must be >= 1, got {n_steps!r}")
@@ -312,11 +497,22 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         d_ext = np.asarray(d_ext, dtype=float)
         if d_ext.shape != (n_total, 6):
             raise ValueError(f"d_ext must have shape ({n_total}, 6), got {d_ext.shape}")
+    chunk = min(2000 if chunk is None else int(chunk), n_total)
+    if chunk < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk!r}")
     t0 = time.perf_counter()
     Ts = settings.sample_time
     c = shared_parameters(settings)
     params = lane_parameters([ln.controller for ln in lanes], [ln.case for ln in lanes], settings)
     n_lanes = len(lanes)
+
+    # one group per controller: its lanes, layout, packed parameters and kernels
+    groups = {}
+    for i, entry in enumerate(entries):
+        if entry.key not in groups:
+            groups[entry.key] = (entry, [], _layout(entry, settings), entry.pack(settings),
+                                 engine(entry))
+        groups[entry.key][1].append(i)
 
     # one exogenous stream per distinct realisation (common random numbers)
     keys: dict[tuple, int] = {}
@@ -329,17 +525,13 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             sources.append(ExogenousSource(ln.case.wind, ln.case.sensor, Ts, ln.seed,
                                            ln.case_index, ln.rep))
         exo_index[i] = keys[key]
+    pairs = _pairs(lanes, reference)
 
-    # pairs (INDI, NDI+NDO) of the same case and realisation
-    by_real: dict[tuple, dict[str, int]] = {}
-    for i, ln in enumerate(lanes):
-        by_real.setdefault((ln.case.name, ln.case_index, ln.rep, ln.seed), {})[ln.controller] = i
-    pairs = np.array([[d["indi"], d["ndi_ndo"]] for d in by_real.values()
-                      if "indi" in d and "ndi_ndo" in d], dtype=np.int64).reshape(-1, 2)
-
-    x = np.zeros((n_lanes, N_LOOP_STATE))
+    n_x = max(g[2].n_states for g in groups.values()) if groups else N_PLANT
+    n_y = S_OWN + max((g[0].n_out + g[0].n_scratch for g in groups.values()), default=0)
+    x = np.zeros((n_lanes, n_x))
     x_next = np.zeros_like(x)
-    y = np.zeros((n_lanes, N_Y))
+    y = np.zeros((n_lanes, n_y))
     works = np.zeros((n_lanes, 5, 18))
     active = np.ones(n_lanes, dtype=np.bool_)
     diverged_step = np.full(n_lanes, -1, np.int64)
@@ -349,12 +541,11 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     recorded = [i for i, ln in enumerate(lanes) if ln.record]
     record_slot[recorded] = np.arange(len(recorded))
     n_records = (n_total + record_every - 1) // record_every
-    records = np.zeros((len(recorded), n_records, N_SIGNALS))
+    n_rec = N_COMMON + max((entries[i].n_out for i in recorded), default=0)
+    records = np.zeros((len(recorded), n_records, n_rec))
     k_ss = int(round(settings.steady_state_start / Ts))
+    members = {key: np.array(g[1], dtype=np.int64) for key, g in groups.items()}
 
-    chunk = min(2000 if chunk is None else int(chunk), n_total)
-    if chunk < 1:
-        raise ValueError(f"chunk must be >= 1, got {chunk!r}")
     # buffers reused by every chunk; the kernels read the first n steps of them
     exo = np.zeros((len(sources), chunk, N_EXO))
     w_hist = np.zeros((n_lanes, chunk, 6))
@@ -368,10 +559,12 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             exo[:, :n, 3:9] = d_ext[done:done + n]
         if done == 0:
             for i, ln in enumerate(lanes):
-                x[i] = initial_loop_state(ln.controller, settings, ln.case,
-                                          exo[exo_index[i], 0])
-        _advance(done, n, x, x_next, y, exo, exo_index, params, c, active, diverged_step,
-                 sums, k_ss, w_hist, record_slot, record_every, records, works)
+                x0 = initial_loop_state(ln.controller, settings, ln.case, exo[exo_index[i], 0])
+                x[i, :x0.size] = x0
+        for key, (entry, _, layout, p, kernels) in groups.items():
+            kernels.advance(members[key], layout.c0, layout.c1, entry.n_out, done, n, x,
+                            x_next, y, exo, exo_index, params, c, p, active, diverged_step,
+                            sums, k_ss, w_hist, record_slot, record_every, records, works)
         _accumulate_pairs(n, pairs, w_hist, pair_sums)
         done += n
         if progress is not None:
@@ -392,10 +585,12 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     t = np.arange(0, n_total, record_every) * Ts
     for i in recorded:
         ln = lanes[i]
-        names = INDI_SIGNALS if ln.controller == "indi" else NDO_SIGNALS
         rec = records[record_slot[i]]
-        run = Run(ln.controller, ln.case.name, ln.rep, t,
-                  {name: rec[:, SIGNAL_SLICES[name]].copy() for name in names})
+        signals, offset = {}, 0
+        for name, size in loop_outputs(ln.controller):
+            signals[name] = rec[:, offset:offset + size].copy()
+            offset += size
+        run = Run(ln.controller, ln.case.name, ln.rep, t, signals)
         if diverged_at[i] is not None:
             run.status, run.diverged_at = f"diverged at t={diverged_at[i]:.4g} s", diverged_at[i]
             keep = t <= diverged_at[i]
@@ -403,30 +598,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             run.signals = {k: v[keep] for k, v in run.signals.items()}
         runs[i] = run
     return BatchResult(lanes, metrics, diverged_at, pair_rms, runs,
-                       time.perf_counter() - t0, n_total)
-
-
-def initial_loop_state(controller: str, settings: Settings, case: Case,
-                       exo_0: np.ndarray) -> np.ndarray:
-    """(48,) initial lane state from the first exogenous sample (S6, S10).
-
-    The same values, in the same order, as ``diagrams.loops.loop_initial_state`` gives the
-    python-control loop (the tests check the two engines step for step).
-    """
-    s = first_samples(settings, case, exo_0[0:3], exo_0[9:12], exo_0[12:15], exo_0[3:9])
-    x = np.zeros(N_LOOP_STATE)
-    x[X_BODY:X_BODY + 18] = s["x0"]
-    x[X_W_HELD:X_W_HELD + 6] = s["w_hover"]
-    x[X_WIND_HELD:X_WIND_HELD + 3] = s["v_wind0"]
-    x[X_DEXT_HELD:X_DEXT_HELD + 6] = s["d_ext0"]
-    if controller == "indi":
-        x[X_ACC_F:X_ACC_F + 3] = s["acc_meas0"]
-        x[X_GYRO_F:X_GYRO_F + 3] = s["omega_meas0"]
-        x[X_INDI_DIFF:X_INDI_DIFF + 3] = s["omega_f0"]
-        x[X_FORCE_F:X_FORCE_F + 6] = s["w_hover"]  # unused without synchronisation
-    else:
-        x[X_NDO_DIFF:X_NDO_DIFF + 3] = s["omega_meas0"]
-    return x
+                       time.perf_counter() - t0, n_total, reference)
 
 
 def simulate_fast(controller: str, case: Case, settings: Settings, *, seed: int = 0,
@@ -438,13 +610,23 @@ def simulate_fast(controller: str, case: Case, settings: Settings, *, seed: int 
     return result.runs[0]
 
 
+def _one_lane(controller: str, settings: Settings, case: Case, x: np.ndarray):
+    entry = registry.get(controller)
+    layout = _layout(entry, settings)
+    x = np.asarray(x, dtype=float)
+    if x.shape != (layout.n_states,):
+        raise ValueError(f"x must have shape ({layout.n_states},) for {controller!r}, "
+                         f"got {x.shape}")
+    return entry, layout, lane_parameters([controller], [case], settings)
+
+
 def fast_step(controller: str, settings: Settings, case: Case, x: np.ndarray,
               exo: np.ndarray, t: float = 0.0) -> np.ndarray:
     """One step of the compiled loop from a python-control-ordered loop state.
 
     Parameters
     ----------
-    x : (n,) state of ``make_loop(controller, settings, case)`` (n = 48, 42 or 42).
+    x : (n,) state of ``make_loop(controller, settings, case)``.
     exo : (15,) ``[v_wind, d_ext, n_acc, n_gyro]``.
     t : time of the step (enters the reference only).
 
@@ -452,14 +634,65 @@ def fast_step(controller: str, settings: Settings, case: Case, x: np.ndarray,
     -------
     (n,) the next state, in the same order.
     """
-    x = np.asarray(x, dtype=float)
+    entry, layout, p = _one_lane(controller, settings, case, x)
     exo = np.asarray(exo, dtype=float).reshape(N_EXO)
-    c = shared_parameters(settings)
-    p = lane_parameters([controller], [case], settings)
-    xs = np.zeros(N_LOOP_STATE)
-    xs[:x.size] = x
-    xn = np.zeros(N_LOOP_STATE)
-    loop_step(p.controller[0], float(t), xs, exo, p.mass[0], p.inertia[0], p.inertia_inv[0],
-              p.drag[0], p.bias_acc[0], p.bias_gyro[0], c, np.zeros((5, 18)), xn,
-              np.zeros(N_Y))
-    return xn[:x.size]
+    xn = np.zeros(layout.n_states)
+    y = np.zeros(S_OWN + entry.n_out + entry.n_scratch)
+    engine(entry).step(layout.c0, layout.c1, float(t), np.asarray(x, dtype=float).copy(), exo,
+                       p.mass[0], p.inertia[0], p.inertia_inv[0], p.drag[0], p.bias_acc[0],
+                       p.bias_gyro[0], shared_parameters(settings), entry.pack(settings),
+                       np.zeros((5, 18)), xn, y)
+    return xn
+
+
+def simulate_from(controller: str, settings: Settings, case: Case, x0: np.ndarray,
+                  d_ext: np.ndarray, *, record_every: int = 1) -> np.ndarray:
+    """Deterministic run of the compiled loop from a loop state (no wind, no noise).
+
+    The IMU is ideal (no bias); ``d_ext`` (n, 6) is the external wrench of each step.
+    Returns the loop states ``x_k`` (k = 0, record_every, ...) as (n_rec, n).
+    """
+    entry, layout, p = _one_lane(controller, settings, case, x0)
+    d_ext = np.ascontiguousarray(d_ext, dtype=float)
+    if d_ext.ndim != 2 or d_ext.shape[1] != 6:
+        raise ValueError(f"d_ext must have shape (n, 6), got {d_ext.shape}")
+    if int(record_every) != record_every or record_every < 1:
+        raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
+    states = np.zeros(((d_ext.shape[0] + record_every - 1) // record_every, layout.n_states))
+    y = np.zeros(S_OWN + entry.n_out + entry.n_scratch)
+    engine(entry).run_from(layout.c0, layout.c1, np.asarray(x0, dtype=float), d_ext,
+                           p.mass[0], p.inertia[0], p.inertia_inv[0], p.drag[0],
+                           shared_parameters(settings), entry.pack(settings), int(record_every),
+                           states, y)
+    return states
+
+
+# ---------------------------------------------------------------- the paper's pair by code
+# ``analysis.linear`` steps the paper's two loops by hand inside its own compiled loop; it
+# passes the index of the controller in the registry (0 INDI, 1 NDI+NDO, from
+# ``lane_parameters``) and a state padded to ``N_LOOP_STATE``. New code uses ``fast_step``
+# or ``simulate_from``, which serve every registered controller.
+N_Y = S_OWN + max(registry.get(k).n_out + registry.get(k).n_scratch for k in PAPER_CONTROLLERS)
+_C0 = N_PLANT
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def loop_step(controller, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyro,
+              c, work, x_next, y):
+    """One step of INDI (``controller`` 0) or NDI+NDO (1) with their packing from ``c``."""
+    sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, y)
+    if controller == 0:
+        p = (c.phi_trans, c.phi_rot, c.sample_time, c.mass_n, c.inertia_n, c.synchronize)
+        indi_step(x[_C0:], x_next[_C0:], y, p, y[S_W:S_W + 6], y[S_OWN:])
+    else:
+        p = (c.sample_time, c.mass_n, c.inertia_n, c.gravity, c.decay)
+        ndi_ndo_step(x[_C0:], x_next[_C0:], y, p, y[S_W:S_W + 6], y[S_OWN:])
+    allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, x_next, y)
+
+
+def __getattr__(name: str):
+    # the largest state of the paper's pair under the default options (computed on use)
+    if name == "N_LOOP_STATE":
+        from indindo.blocks.parameters import DEFAULT_SETTINGS
+        return max(lane_layout(k, DEFAULT_SETTINGS).n_states for k in PAPER_CONTROLLERS)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,7 +1,9 @@
-"""The two closed loops of the paper's Fig. 1, built with ``ct.interconnect``.
+"""The closed loops of the paper's Fig. 1, and of every registered law, built with
+``ct.interconnect``.
 
-Both loops share the plant, the IMU, the reference and the outer loop; they differ
-only in how the virtual acceleration ``nu`` becomes a wrench::
+Every loop shares the plant, the IMU, the reference and the outer loop; a controller
+(``diagrams.registry``) adds the blocks that turn the virtual acceleration ``nu`` into a
+wrench. The paper's pair::
 
     INDI     acc_meas -> LPF30 -> acc_f ----------------------\\
              Omega_meas -> LPF60 -> z^-1 diff -> Omega_dot_f --+-> indi -> w -> allocation -> u
@@ -16,28 +18,37 @@ responses), ``n_acc`` (3) [m/s^2], ``n_gyro`` (3) [rad/s].
 
 from __future__ import annotations
 
+from typing import Callable
+
 import control as ct
 import numpy as np
 
 from indindo.blocks.allocation import allocation
-from indindo.blocks.filters import differentiator, filter_pole, low_pass, low_pass_step
-from indindo.blocks.indi import indi
-from indindo.blocks.ndo import disturbance_observer, ndi
+from indindo.blocks.filters import filter_pole, low_pass_step
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import (RigidBody, initial_state, plant, plant_initial_state,
-                          translational_acceleration)
+                                  translational_acceleration)
 from indindo.blocks.reference import reference
 from indindo.blocks.sensors import imu
 from indindo.blocks.signals import signals, vec
 from indindo.blocks.tracking import tracking
 
-CONTROLLERS = ("indi", "ndi_ndo")
+from . import registry
+from .controllers import PAPER_CONTROLLERS  # importing it registers the built-in laws
+from .registry import COMMON_OUTPUTS, SHARED_SIGNALS, Controller
+
+#: the paper's pair (``registry.keys()`` lists every registered law)
+CONTROLLERS = PAPER_CONTROLLERS
 EXOGENOUS_INPUTS = signals(("v_wind", 3), ("d_ext", 6), ("n_acc", 3), ("n_gyro", 3))
-COMMON_OUTPUTS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("e_p", 3), ("e_R", 3),
-                  ("nu", 6), ("w", 6), ("u", 6), ("w_applied", 6), ("acc_meas", 3),
-                  ("Omega_meas", 3))
-INDI_OUTPUTS = COMMON_OUTPUTS + (("acc_f", 3), ("Omega_dot_f", 3), ("w_f", 6))
-NDO_OUTPUTS = COMMON_OUTPUTS + (("d_hat", 6), ("Omega_dot_meas", 3))
+
+
+def loop_outputs(controller: str) -> tuple[tuple[str, int], ...]:
+    """``(name, size)`` of every output of ``controller``'s loop, in order."""
+    return COMMON_OUTPUTS + registry.get(controller).outputs
+
+
+INDI_OUTPUTS = loop_outputs("indi")
+NDO_OUTPUTS = loop_outputs("ndi_ndo")
 
 
 def _shared_blocks(settings: Settings, case: Case) -> list[ct.NonlinearIOSystem]:
@@ -52,13 +63,16 @@ def _shared_blocks(settings: Settings, case: Case) -> list[ct.NonlinearIOSystem]
     ]
 
 
-def _shared_connections(settings: Settings) -> list[list[str]]:
+def _fed_back_rate(settings: Settings) -> str:
     # state feedback: true Omega (S5) unless the option feeds the gyro to the outer loop
-    omega = "imu.Omega_meas" if settings.options.noisy_state_feedback else "plant.Omega"
+    return "Omega_meas" if settings.options.noisy_state_feedback else "Omega"
+
+
+def _shared_connections(settings: Settings) -> list[list[str]]:
     return [
         ["imu.acc", "plant.acc"], ["imu.Omega", "plant.Omega"],
         ["tracking.p", "plant.p"], ["tracking.v", "plant.v"], ["tracking.R", "plant.R"],
-        ["tracking.Omega", omega],
+        ["tracking.Omega", _SHARED_SOURCES[_fed_back_rate(settings)]],
         ["tracking.p_r", "reference.p_r"], ["tracking.v_r", "reference.v_r"],
         ["tracking.a_r", "reference.a_r"], ["tracking.R_r", "reference.R_r"],
         ["tracking.Omega_r", "reference.Omega_r"],
@@ -68,6 +82,14 @@ def _shared_connections(settings: Settings) -> list[list[str]]:
 
 
 _SHARED_INPUTS = ["plant.v_wind", "plant.d_ext", "imu.n_acc", "imu.n_gyro"]
+
+#: where each shared signal comes from inside a loop
+_SHARED_SOURCES = {
+    "p": "plant.p", "v": "plant.v", "R": "plant.R", "Omega": "plant.Omega",
+    "e_p": "tracking.e_p", "e_R": "tracking.e_R", "nu": "tracking.nu",
+    "u": "allocation.u", "w_applied": "plant.w_applied", "acc_meas": "imu.acc_meas",
+    "Omega_meas": "imu.Omega_meas",
+}
 
 
 def _outlist(spec: dict, outputs) -> tuple[list[str], list[str]]:
@@ -79,12 +101,88 @@ def _outlist(spec: dict, outputs) -> tuple[list[str], list[str]]:
     return outlist, names
 
 
-_COMMON_SOURCES = {
-    "p": "plant.p", "v": "plant.v", "R": "plant.R", "Omega": "plant.Omega",
-    "e_p": "tracking.e_p", "e_R": "tracking.e_R", "nu": "tracking.nu",
-    "u": "allocation.u", "w_applied": "plant.w_applied", "acc_meas": "imu.acc_meas",
-    "Omega_meas": "imu.Omega_meas",
-}
+def build_chain(entry: Controller, settings: Settings, case: Case,
+                shared: Callable[[str], str], *, prefix: str = ""):
+    """The blocks of ``entry`` wired to the shared signals, ready for ``ct.interconnect``.
+
+    Parameters
+    ----------
+    entry : the registered controller.
+    settings, case : as for ``make_loop``.
+    shared : maps a shared signal's name (``SHARED_SIGNALS``, ``"Omega_fb"`` already
+        resolved to ``"Omega"`` or ``"Omega_meas"``) to its source in the diagram.
+    prefix : prepended to every block name (shadow chains).
+
+    Returns
+    -------
+    blocks : list of the (renamed) blocks.   connections : ``[input, source]`` pairs.
+    sources : ``{output: source(s)}`` of the controller's outputs and of ``"w"``.
+    inits : ``{block name: init}`` of the blocks with states.
+    """
+    chain = entry.chain(settings, case)
+    names = {part.system.name for part in chain.parts}
+    if len(names) != len(chain.parts):
+        raise ValueError(f"block names of controller {entry.key!r} must be unique")
+    known = {n for n, _ in SHARED_SIGNALS}
+    omega_fb = _fed_back_rate(settings)
+
+    def source(spec: str) -> str:
+        block, dot, _ = spec.partition(".")
+        if dot:
+            if block not in names:
+                raise ValueError(f"controller {entry.key!r}: source {spec!r} names no block "
+                                 f"of its chain")
+            return prefix + spec
+        base, bracket, rest = spec.partition("[")
+        if base not in known:
+            raise ValueError(f"controller {entry.key!r}: {spec!r} is not a shared signal; "
+                             f"known: {', '.join(sorted(known))}")
+        base = omega_fb if base == "Omega_fb" else base
+        return shared(base) + bracket + rest
+
+    blocks, connections, inits = [], [], {}
+    for part in chain.parts:
+        system = part.system if not prefix else part.system.copy(name=prefix + part.system.name)
+        blocks.append(system)
+        for inp, src in part.inputs.items():
+            connections.append([f"{system.name}.{inp}", source(src)])
+        if system.nstates:
+            if part.init is None:
+                raise ValueError(f"block {system.name!r} of controller {entry.key!r} has "
+                                 f"states but no init")
+            inits[system.name] = part.init
+    sources = {"w": source(chain.wrench)}
+    for base, _ in entry.outputs:
+        src = chain.outputs[base]
+        sources[base] = [source(s) for s in src] if isinstance(src, list) else source(src)
+    return blocks, connections, sources, inits
+
+
+def make_loop(controller: str, settings: Settings, case: Case, *,
+              name: str | None = None) -> ct.InterconnectedSystem:
+    """The closed loop of a registered controller as one python-control system.
+
+    Parameters
+    ----------
+    controller : a key of the registry (``registry.keys()``), e.g. ``"indi"``.
+    settings, case : the model settings and the scenario (true plant, sensors).
+    name : the system's name (default ``"<controller>_loop"``).
+
+    Returns
+    -------
+    ct.InterconnectedSystem
+        Inputs ``EXOGENOUS_INPUTS``; outputs ``loop_outputs(controller)``; the states of
+        the shared blocks (the plant) first, then the controller's blocks in order.
+    """
+    entry = registry.get(controller)
+    blocks, connections, sources, _ = build_chain(entry, settings, case,
+                                                  _SHARED_SOURCES.__getitem__)
+    connections = _shared_connections(settings) + connections + [["allocation.w", sources["w"]]]
+    outlist, names = _outlist(dict(_SHARED_SOURCES, **sources), loop_outputs(controller))
+    return ct.interconnect(_shared_blocks(settings, case) + blocks, connections=connections,
+                           inplist=_SHARED_INPUTS, outlist=outlist, inputs=EXOGENOUS_INPUTS,
+                           outputs=names, dt=settings.sample_time,
+                           name=name or f"{controller}_loop", check_unused=True)
 
 
 def make_indi_loop(settings: Settings, case: Case, *,
@@ -94,81 +192,13 @@ def make_indi_loop(settings: Settings, case: Case, *,
     With ``settings.options.synchronize`` the applied wrench passes through the same
     low-pass filters as the measurement (``w_f``); without, ``w_f = w_k-1``.
     """
-    Ts, f = settings.sample_time, settings.filters
-    blocks = _shared_blocks(settings, case) + [
-        low_pass(f.translational_cutoff_hz, Ts, 3, name="acc_filter",
-                 input="acc_meas", output="acc_f"),
-        low_pass(f.rotational_cutoff_hz, Ts, 3, name="gyro_filter",
-                 input="Omega_meas", output="Omega_f"),
-        differentiator(Ts, 3, name="gyro_diff", input="Omega_f", output="Omega_dot_f"),
-        indi(settings.platform, Ts),
-    ]
-    connections = _shared_connections(settings) + [
-        ["acc_filter.acc_meas", "imu.acc_meas"],
-        ["gyro_filter.Omega_meas", "imu.Omega_meas"],
-        ["gyro_diff.Omega_f", "gyro_filter.Omega_f"],
-        ["indi.nu", "tracking.nu"], ["indi.R", "plant.R"],
-        ["indi.acc_f", "acc_filter.acc_f"], ["indi.Omega_dot_f", "gyro_diff.Omega_dot_f"],
-        ["allocation.w", "indi.w"],
-    ]
-    sources = dict(_COMMON_SOURCES, w="indi.w", acc_f="acc_filter.acc_f",
-                   Omega_dot_f="gyro_diff.Omega_dot_f")
-    if settings.options.synchronize:
-        blocks += [
-            low_pass(f.translational_cutoff_hz, Ts, 3, name="force_filter",
-                     input="F_applied", output="F_f"),
-            low_pass(f.rotational_cutoff_hz, Ts, 3, name="torque_filter",
-                     input="tau_applied", output="tau_f"),
-        ]
-        connections += [
-            ["force_filter.F_applied", "plant.w_applied[0:3]"],
-            ["torque_filter.tau_applied", "plant.w_applied[3:6]"],
-            ["indi.w_f[0:3]", "force_filter.F_f"], ["indi.w_f[3:6]", "torque_filter.tau_f"],
-        ]
-        sources["w_f"] = ["force_filter.F_f", "torque_filter.tau_f"]
-    else:
-        connections += [["indi.w_f", "plant.w_applied"]]
-        sources["w_f"] = "plant.w_applied"
-    outlist, names = _outlist(sources, INDI_OUTPUTS)
-    return ct.interconnect(blocks, connections=connections, inplist=_SHARED_INPUTS,
-                           outlist=outlist, inputs=EXOGENOUS_INPUTS, outputs=names,
-                           dt=Ts, name=name, check_unused=True)
+    return make_loop("indi", settings, case, name=name)
 
 
 def make_ndi_ndo_loop(settings: Settings, case: Case, *,
                       name: str = "ndi_ndo_loop") -> ct.InterconnectedSystem:
     """The NDI + NDO closed loop (S9) as one python-control system."""
-    Ts = settings.sample_time
-    omega = "imu.Omega_meas" if settings.options.noisy_state_feedback else "plant.Omega"
-    blocks = _shared_blocks(settings, case) + [
-        differentiator(Ts, 3, name="gyro_diff", input="Omega_meas", output="Omega_dot_meas"),
-        disturbance_observer(settings.platform, settings.observer, Ts),
-        ndi(settings.platform, Ts),
-    ]
-    connections = _shared_connections(settings) + [
-        ["gyro_diff.Omega_meas", "imu.Omega_meas"],
-        ["ndo.acc_meas", "imu.acc_meas"], ["ndo.Omega_meas", "imu.Omega_meas"],
-        ["ndo.Omega_dot_meas", "gyro_diff.Omega_dot_meas"], ["ndo.R", "plant.R"],
-        ["ndo.w_applied", "plant.w_applied"],
-        ["ndi.nu", "tracking.nu"], ["ndi.R", "plant.R"], ["ndi.Omega", omega],
-        ["ndi.d_hat", "ndo.d_hat"],
-        ["allocation.w", "ndi.w"],
-    ]
-    sources = dict(_COMMON_SOURCES, w="ndi.w", d_hat="ndo.d_hat",
-                   Omega_dot_meas="gyro_diff.Omega_dot_meas")
-    outlist, names = _outlist(sources, NDO_OUTPUTS)
-    return ct.interconnect(blocks, connections=connections, inplist=_SHARED_INPUTS,
-                           outlist=outlist, inputs=EXOGENOUS_INPUTS, outputs=names,
-                           dt=Ts, name=name, check_unused=True)
-
-
-def make_loop(controller: str, settings: Settings, case: Case) -> ct.InterconnectedSystem:
-    """``make_indi_loop`` or ``make_ndi_ndo_loop`` by name ("indi" | "ndi_ndo")."""
-    if controller == "indi":
-        return make_indi_loop(settings, case)
-    if controller == "ndi_ndo":
-        return make_ndi_ndo_loop(settings, case)
-    raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+    return make_loop("ndi_ndo", settings, case, name=name)
 
 
 def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
@@ -195,28 +225,44 @@ def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
                 acc_meas0=acc_meas0, omega_meas0=omega_meas0, omega_f0=omega_f0)
 
 
-def loop_initial_state(loop: ct.InterconnectedSystem, settings: Settings, case: Case,
-                       v_wind_0, n_acc_0, n_gyro_0, d_ext_0=None) -> np.ndarray:
-    """Initial state of a loop built by this module, block by block (S6, S10).
+_SHARED_BLOCKS = {"plant", "reference", "imu", "tracking", "allocation"}
 
-    The first samples of the exogenous inputs set the filters' initial states.
+
+def _controller_of(loop: ct.InterconnectedSystem, settings: Settings, case: Case) -> str:
+    """The registered controller whose chain makes up the loop's other blocks."""
+    key = loop.name[:-len("_loop")] if loop.name.endswith("_loop") else loop.name
+    if key in registry.keys():
+        return key
+    blocks = {b.name for b in loop.syslist} - _SHARED_BLOCKS
+    for entry in registry.entries():
+        if {p.system.name for p in entry.chain(settings, case).parts} == blocks:
+            return entry.key
+    raise ValueError(f"loop {loop.name!r} is not the loop of a registered controller; "
+                     f"known: {', '.join(registry.keys())}")
+
+
+def loop_initial_state(loop: ct.InterconnectedSystem, settings: Settings, case: Case,
+                       v_wind_0, n_acc_0, n_gyro_0, d_ext_0=None, *,
+                       controller: str | None = None) -> np.ndarray:
+    """Initial state of a loop built by ``make_loop``, block by block (S6, S10).
+
+    The first samples of the exogenous inputs set the filters' initial states; each
+    controller block starts from its ``Part.init``. ``controller`` defaults to the one
+    the loop's name (``"<controller>_loop"``) says.
     """
+    key = controller or _controller_of(loop, settings, case)
     s = first_samples(settings, case, v_wind_0, n_acc_0, n_gyro_0, d_ext_0)
-    by_block = {
-        "plant": plant_initial_state(s["x0"], s["w_hover"], s["v_wind0"], s["d_ext0"]),
-        "acc_filter": s["acc_meas0"],
-        "gyro_filter": s["omega_meas0"],
-        "force_filter": s["w_hover"][:3],
-        "torque_filter": s["w_hover"][3:],
-        "ndo": np.zeros(6),
-    }
-    # the differentiator sees Omega_f in INDI, Omega_meas in NDI+NDO
-    diff_input = s["omega_f0"] if "acc_filter" in [b.name for b in loop.syslist] \
-        else s["omega_meas0"]
-    by_block["gyro_diff"] = diff_input
+    _, _, _, inits = build_chain(registry.get(key), settings, case, _SHARED_SOURCES.__getitem__)
     parts = []
     for block in loop.syslist:
-        if block.nstates:
-            parts.append(np.asarray(by_block[block.name], dtype=float).reshape(block.nstates))
+        if not block.nstates:
+            continue
+        if block.name == "plant":
+            x = plant_initial_state(s["x0"], s["w_hover"], s["v_wind0"], s["d_ext0"])
+        elif block.name in inits:
+            x = inits[block.name](s, settings)
+        else:
+            raise ValueError(f"block {block.name!r} of loop {loop.name!r} is neither the plant "
+                             f"nor a block of controller {key!r}")
+        parts.append(np.asarray(x, dtype=float).reshape(block.nstates))
     return np.concatenate(parts)
-

@@ -251,5 +251,5 @@ def test_unsynchronised_indi_has_no_wrench_filters():
 
 
 def test_unknown_controller_is_rejected():
-    with pytest.raises(ValueError, match="controller must be one of"):
+    with pytest.raises(ValueError, match=r"unknown controller 'pid'; known: indi, ndi_ndo"):
         make_loop("pid", S, NOMINAL)

@@ -1,0 +1,205 @@
+"""The built-in controllers, registered on import (MODEL.md S8, S9).
+
+``indi``     INDI in wrench space (S8): filtered accelerometer, differentiated filtered
+             gyro, filtered (synchronised) or last applied wrench.
+``ndi_ndo``  NDI with the first-order nonlinear disturbance observer (S9): raw
+             accelerometer, differentiated raw gyro, applied wrench.
+``ndi``      NDI without disturbance compensation (``d_hat = 0``): the baseline that
+             shows what an observer buys; it reads no sensor beyond the state feedback.
+
+Each entry is the python-control chain (blocks of ``indindo.blocks``) and the compiled
+law step that calls the same block kernels in the same order, so both engines compute
+the same numbers.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from indindo.blocks.filters import (backward_difference, differentiator, filter_pole, low_pass,
+                                    low_pass_step)
+from indindo.blocks.indi import indi, indi_law
+from indindo.blocks.ndo import (disturbance_observer, ndi, ndi_law, ndo_residual,
+                                observer_decay, observer_step)
+from indindo.blocks.parameters import Case, Settings
+from indindo.blocks.signals import vec
+
+from .registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_OMEGA_MEAS, S_R, S_W_APPLIED, Chain,
+                       Controller, Part, law, register)
+
+
+# ------------------------------------------------------------------ INDI (S8)
+def indi_chain(settings: Settings, case: Case) -> Chain:
+    """acc_filter, gyro_filter, gyro_diff, indi (+ force_filter, torque_filter if synchronised)."""
+    Ts, f = settings.sample_time, settings.filters
+    sync = settings.options.synchronize
+    parts = [
+        Part(low_pass(f.translational_cutoff_hz, Ts, 3, name="acc_filter", input="acc_meas",
+                      output="acc_f"),
+             {"acc_meas": "acc_meas"}, lambda s, _: s["acc_meas0"]),
+        Part(low_pass(f.rotational_cutoff_hz, Ts, 3, name="gyro_filter", input="Omega_meas",
+                      output="Omega_f"),
+             {"Omega_meas": "Omega_meas"}, lambda s, _: s["omega_meas0"]),
+        Part(differentiator(Ts, 3, name="gyro_diff", input="Omega_f", output="Omega_dot_f"),
+             {"Omega_f": "gyro_filter.Omega_f"}, lambda s, _: s["omega_f0"]),
+        Part(indi(settings.platform, Ts),
+             {"nu": "nu", "R": "R", "acc_f": "acc_filter.acc_f",
+              "Omega_dot_f": "gyro_diff.Omega_dot_f",
+              **({"w_f[0:3]": "force_filter.F_f", "w_f[3:6]": "torque_filter.tau_f"} if sync
+                 else {"w_f": "w_applied"})}),
+    ]
+    if sync:
+        parts += [
+            Part(low_pass(f.translational_cutoff_hz, Ts, 3, name="force_filter",
+                          input="F_applied", output="F_f"),
+                 {"F_applied": "w_applied[0:3]"}, lambda s, _: s["w_hover"][:3]),
+            Part(low_pass(f.rotational_cutoff_hz, Ts, 3, name="torque_filter",
+                          input="tau_applied", output="tau_f"),
+                 {"tau_applied": "w_applied[3:6]"}, lambda s, _: s["w_hover"][3:]),
+        ]
+    w_f = ["force_filter.F_f", "torque_filter.tau_f"] if sync else "w_applied"
+    return Chain(tuple(parts), wrench="indi.w",
+                 outputs={"acc_f": "acc_filter.acc_f", "Omega_dot_f": "gyro_diff.Omega_dot_f",
+                          "w_f": w_f})
+
+
+def indi_pack(settings: Settings) -> tuple:
+    """``(phi_trans, phi_rot, Ts, m_n, J_n, synchronize)``."""
+    Ts, f = settings.sample_time, settings.filters
+    return (filter_pole(f.translational_cutoff_hz, Ts), filter_pole(f.rotational_cutoff_hz, Ts),
+            float(Ts), float(settings.platform.mass), settings.platform.inertia_matrix,
+            bool(settings.options.synchronize))
+
+
+@law
+def indi_step(xc, xc_next, s, p, w, out):
+    """INDI law step. ``xc``: acc_f, Omega_f, Omega_f (diff), [F_f, tau_f];
+    ``out``: acc_f, Omega_dot_f, w_f."""
+    phi_trans, phi_rot, Ts, mass_n, inertia_n, synchronize = p
+    w_held = s[S_W_APPLIED:S_W_APPLIED + 6]
+    acc_f = out[0:3]
+    low_pass_step(xc[0:3], s[S_ACC_MEAS:S_ACC_MEAS + 3], phi_trans, acc_f)
+    omega_f = xc_next[3:6]
+    low_pass_step(xc[3:6], s[S_OMEGA_MEAS:S_OMEGA_MEAS + 3], phi_rot, omega_f)
+    omega_dot_f = out[3:6]
+    backward_difference(xc[6:9], omega_f, Ts, omega_dot_f)
+    w_f = out[6:12]
+    if synchronize:
+        low_pass_step(xc[9:12], w_held[0:3], phi_trans, w_f[0:3])
+        low_pass_step(xc[12:15], w_held[3:6], phi_rot, w_f[3:6])
+        for i in range(6):
+            xc_next[9 + i] = w_f[i]
+    else:
+        for i in range(6):
+            w_f[i] = w_held[i]
+    indi_law(s[S_NU:S_NU + 6], s[S_R:S_R + 9], acc_f, omega_dot_f, w_f, mass_n, inertia_n, w)
+    for i in range(3):
+        xc_next[i] = acc_f[i]
+        xc_next[6 + i] = omega_f[i]
+
+
+# ------------------------------------------------------------------ NDI + NDO (S9)
+def ndi_ndo_chain(settings: Settings, case: Case) -> Chain:
+    """gyro_diff (raw gyro), ndo, ndi."""
+    Ts = settings.sample_time
+    parts = (
+        Part(differentiator(Ts, 3, name="gyro_diff", input="Omega_meas",
+                            output="Omega_dot_meas"),
+             {"Omega_meas": "Omega_meas"}, lambda s, _: s["omega_meas0"]),
+        Part(disturbance_observer(settings.platform, settings.observer, Ts),
+             {"acc_meas": "acc_meas", "Omega_meas": "Omega_meas",
+              "Omega_dot_meas": "gyro_diff.Omega_dot_meas", "R": "R", "w_applied": "w_applied"},
+             lambda s, _: np.zeros(6)),
+        Part(ndi(settings.platform, Ts),
+             {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "ndo.d_hat"}),
+    )
+    return Chain(parts, wrench="ndi.w",
+                 outputs={"d_hat": "ndo.d_hat", "Omega_dot_meas": "gyro_diff.Omega_dot_meas"})
+
+
+def ndi_ndo_pack(settings: Settings) -> tuple:
+    """``(Ts, m_n, J_n, g, exp(-lambda Ts))``."""
+    P, Ts = settings.platform, settings.sample_time
+    return (float(Ts), float(P.mass), P.inertia_matrix, float(P.gravity),
+            observer_decay(settings.observer, Ts))
+
+
+@law
+def ndi_ndo_step(xc, xc_next, s, p, w, out):
+    """NDI + NDO law step. ``xc``: Omega_meas (diff), d_hat_k-1;
+    ``out``: d_hat, Omega_dot_meas, then the raw residual (scratch, 6)."""
+    Ts, mass_n, inertia_n, gravity, decay = p
+    R = s[S_R:S_R + 9]
+    omega_meas = s[S_OMEGA_MEAS:S_OMEGA_MEAS + 3]
+    omega_dot_meas = out[6:9]
+    backward_difference(xc[0:3], omega_meas, Ts, omega_dot_meas)
+    r = out[9:15]
+    ndo_residual(s[S_ACC_MEAS:S_ACC_MEAS + 3], omega_meas, omega_dot_meas, R,
+                 s[S_W_APPLIED:S_W_APPLIED + 6], mass_n, inertia_n, gravity, r)
+    d_hat = out[0:6]
+    observer_step(xc[3:9], r, decay, d_hat)
+    ndi_law(s[S_NU:S_NU + 6], R, s[S_OMEGA_FB:S_OMEGA_FB + 3], d_hat, mass_n, inertia_n,
+            gravity, w)
+    for i in range(3):
+        xc_next[i] = omega_meas[i]
+    for i in range(6):
+        xc_next[3 + i] = d_hat[i]
+
+
+# ------------------------------------------------------------------ NDI, no observer
+def zero_source(n: int, sample_time: float, *, name: str, output: str) -> ct.NonlinearIOSystem:
+    """A static block without inputs whose ``n`` outputs ``output[i]`` are 0."""
+    zeros = np.zeros(n)
+    return ct.nlsys(None, lambda t, x, u, params: zeros.copy(), name=name, dt=sample_time,
+                    inputs=0, outputs=vec(output, n))
+
+
+def ndi_chain(settings: Settings, case: Case) -> Chain:
+    """no_observer (d_hat = 0), ndi."""
+    Ts = settings.sample_time
+    parts = (
+        Part(zero_source(6, Ts, name="no_observer", output="d_hat"), {}),
+        Part(ndi(settings.platform, Ts),
+             {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "no_observer.d_hat"}),
+    )
+    return Chain(parts, wrench="ndi.w")
+
+
+def ndi_pack(settings: Settings) -> tuple:
+    """``(m_n, J_n, g, zeros(6))``: the NDI law with ``d_hat = 0``."""
+    P = settings.platform
+    return float(P.mass), P.inertia_matrix, float(P.gravity), np.zeros(6)
+
+
+@law
+def ndi_step(xc, xc_next, s, p, w, out):
+    """NDI law step without disturbance compensation (no state, no outputs)."""
+    mass_n, inertia_n, gravity, zero = p
+    ndi_law(s[S_NU:S_NU + 6], s[S_R:S_R + 9], s[S_OMEGA_FB:S_OMEGA_FB + 3], zero, mass_n,
+            inertia_n, gravity, w)
+
+
+INDI = register(Controller(
+    key="indi", label="INDI", colour="tab:blue",
+    reads=("accelerometer", "differentiated gyro", "applied wrench"),
+    chain=indi_chain, outputs=(("acc_f", 3), ("Omega_dot_f", 3), ("w_f", 6)),
+    law_step=indi_step, pack=indi_pack,
+    description="incremental NDI in wrench space, filtered sensors and wrench (S8)"))
+
+NDI_NDO = register(Controller(
+    key="ndi_ndo", label="NDI+NDO", colour="tab:red",
+    reads=("accelerometer", "gyro", "differentiated gyro", "true velocity or rate",
+           "applied wrench"),
+    chain=ndi_ndo_chain, outputs=(("d_hat", 6), ("Omega_dot_meas", 3)),
+    law_step=ndi_ndo_step, pack=ndi_ndo_pack, n_scratch=6,
+    description="NDI with a first-order nonlinear disturbance observer (S9)"))
+
+NDI = register(Controller(
+    key="ndi", label="NDI", colour="tab:gray",
+    reads=("true velocity or rate",),
+    chain=ndi_chain, outputs=(), law_step=ndi_step, pack=ndi_pack,
+    description="NDI without disturbance compensation (d_hat = 0)"))
+
+#: the paper's pair, in the order the paper compares them
+PAPER_CONTROLLERS = ("indi", "ndi_ndo")

@@ -1,0 +1,217 @@
+"""The registry of controllers: what a control law is, in one place.
+
+A controller is one ``Controller`` entry. It says
+
+* who it is: ``key``, ``label`` and ``colour`` (figures, tables), and which measured
+  signals it reads (``reads``, from ``READS``): that decides its exposure to sensor bias
+  and noise;
+* its python-control blocks: ``chain(settings, case)`` returns the blocks it adds to the
+  shared loop (plant, reference, IMU, tracking, allocation) and how their inputs connect,
+  by signal name, to each other and to the shared signals (``SHARED_SIGNALS``);
+* its recorded outputs (``outputs``), besides the loop's common ones;
+* for the fast engine, its compiled law step and its parameter packing.
+
+The law step of the fast engine has one signature for every controller::
+
+    law_step(xc, xc_next, s, p, w, out)
+
+``xc`` / ``xc_next`` : the controller's part of the lane state at k / k+1, laid out as
+    its blocks' states in the python-control loop (``loop.syslist`` order, each block's
+    states in order).
+``s`` : the lane's signal vector of step k; the shared signals sit at the offsets
+    ``S_*`` below (read only).
+``p`` : ``pack(settings)``, the law's parameters (a tuple of floats, bools, arrays).
+``w`` : (6,) the commanded wrench, written by the law.
+``out`` : the law's own signals, ``outputs`` first in their order (recorded), then
+    ``n_scratch`` values of scratch.
+
+``register`` adds an entry; ``get(key)`` looks one up (an unknown key is a
+``ValueError`` that lists the known ones). ``diagrams.controllers`` registers the
+built-in laws; docs/EXTENDING.md walks through adding one.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence, Union
+
+import control as ct
+import numpy as np
+from numba import njit
+
+from indindo.blocks.parameters import Case, Settings
+
+#: what a law may read, as the report states it
+READS = ("accelerometer", "gyro", "differentiated gyro", "true velocity or rate",
+         "applied wrench")
+
+#: signals of the shared loop a controller's blocks may read, by name (size): the
+#: outer loop's virtual accelerations, the true state, the fed-back body rate (true
+#: Omega, or the gyro with ``noisy_state_feedback``), the IMU and the wrench applied
+#: over the last step ``F u_k-1``.
+SHARED_SIGNALS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("Omega_fb", 3), ("nu", 6),
+                  ("acc_meas", 3), ("Omega_meas", 3), ("w_applied", 6))
+
+#: outputs of every loop, in this order (then the controller's own ``outputs``)
+COMMON_OUTPUTS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("e_p", 3), ("e_R", 3),
+                  ("nu", 6), ("w", 6), ("u", 6), ("w_applied", 6), ("acc_meas", 3),
+                  ("Omega_meas", 3))
+
+# ---- the fast engine's signal vector of one step: the common outputs (recorded), the
+# fed-back rate, then the engine's scratch; a law's own signals start at S_OWN
+_common = dict(zip([n for n, _ in COMMON_OUTPUTS],
+                   np.cumsum([0] + [n for _, n in COMMON_OUTPUTS])[:-1].tolist()))
+S_P, S_V, S_R, S_OMEGA = _common["p"], _common["v"], _common["R"], _common["Omega"]
+S_EP, S_ER, S_NU, S_W, S_U = (_common["e_p"], _common["e_R"], _common["nu"], _common["w"],
+                              _common["u"])
+S_W_APPLIED, S_ACC_MEAS, S_OMEGA_MEAS = (_common["w_applied"], _common["acc_meas"],
+                                         _common["Omega_meas"])
+N_COMMON = sum(n for _, n in COMMON_OUTPUTS)
+S_OMEGA_FB = N_COMMON            # (3) the body rate the outer loop and the laws feed back
+S_ACC = S_OMEGA_FB + 3           # (3) engine scratch: true acceleration
+S_REF = S_ACC + 3                # (24) engine scratch: reference
+S_OWN = S_REF + 24               # the law's ``out``
+
+#: decorator for law steps: compiled like the block kernels and inlined into the engine
+law = njit(inline="always", cache=True, nogil=True, error_model="numpy")
+
+_KEY = re.compile(r"^[a-z][a-z0-9_]*$")
+
+Source = Union[str, Sequence[str]]
+
+
+@dataclass(frozen=True)
+class Part:
+    """One python-control block a controller adds to the loop.
+
+    Attributes
+    ----------
+    system : the block (its ``name`` must be unique in the loop).
+    inputs : ``{input: source}``; ``input`` is one of the block's vector inputs, possibly
+        sliced (``"w_f[0:3]"``); ``source`` is another part's output (``"block.signal"``)
+        or a shared signal by name (``"acc_meas"``, ``"w_applied[3:6]"``, see
+        ``SHARED_SIGNALS``).
+    init : ``init(samples, settings)`` -> the block's initial state (``nstates``,) from
+        the first samples of ``diagrams.loops.first_samples``; None for a static block.
+    """
+
+    system: ct.NonlinearIOSystem
+    inputs: Mapping[str, str]
+    init: Callable[[dict, Settings], np.ndarray] | None = None
+
+
+@dataclass(frozen=True)
+class Chain:
+    """The blocks of one controller for one ``Settings`` (options may change them).
+
+    ``wrench`` is the source of the commanded wrench ``w`` (6); ``outputs`` maps each of
+    the controller's recorded outputs to its source (a list concatenates sources).
+    """
+
+    parts: tuple[Part, ...]
+    wrench: str
+    outputs: Mapping[str, Source] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A registered control law.
+
+    Attributes
+    ----------
+    key : identifier used everywhere (``"indi"``, lower case, digits, underscores).
+    label : name in figures and tables.   colour : matplotlib colour of its curves.
+    reads : the measured signals the law uses (entries of ``READS``).
+    chain : ``chain(settings, case)`` -> ``Chain``: its python-control blocks.
+    outputs : its recorded signals ``((name, size), ...)`` after the common ones.
+    law_step : compiled ``law_step(xc, xc_next, s, p, w, out)`` (module-level function,
+        decorated with ``registry.law``).
+    pack : ``pack(settings)`` -> the tuple ``p`` the law step reads.
+    n_scratch : scratch values the law step uses after its outputs in ``out``.
+    description : one line for listings.
+    """
+
+    key: str
+    label: str
+    colour: str
+    reads: tuple[str, ...]
+    chain: Callable[[Settings, Case], Chain]
+    outputs: tuple[tuple[str, int], ...]
+    law_step: Callable
+    pack: Callable[[Settings], tuple]
+    n_scratch: int = 0
+    description: str = ""
+
+    def __post_init__(self):
+        if not isinstance(self.key, str) or not _KEY.match(self.key):
+            raise ValueError(f"key must be lower case letters, digits and underscores, "
+                             f"got {self.key!r}")
+        bad = [r for r in self.reads if r not in READS]
+        if bad:
+            raise ValueError(f"reads of {self.key!r} must be among {READS}, got {bad[0]!r}")
+        common = {n for n, _ in COMMON_OUTPUTS}
+        clash = [n for n, _ in self.outputs if n in common]
+        if clash:
+            raise ValueError(f"outputs of {self.key!r} repeat a common output: {clash[0]!r}")
+        py_func = getattr(self.law_step, "py_func", None)
+        if py_func is None or "<locals>" in py_func.__qualname__:
+            raise ValueError(f"law_step of {self.key!r} must be a module-level numba function, "
+                             f"got {self.law_step!r}")
+        if int(self.n_scratch) != self.n_scratch or self.n_scratch < 0:
+            raise ValueError(f"n_scratch of {self.key!r} must be an integer >= 0, "
+                             f"got {self.n_scratch!r}")
+
+    @property
+    def n_out(self) -> int:
+        """Size of the recorded part of ``out``."""
+        return sum(n for _, n in self.outputs)
+
+
+_REGISTRY: dict[str, Controller] = {}
+
+
+def register(entry: Controller, *, replace: bool = False) -> Controller:
+    """Add a controller to the registry (``replace=True`` to redefine a key)."""
+    if not isinstance(entry, Controller):
+        raise ValueError(f"entry must be a Controller, got {type(entry).__name__}")
+    if entry.key in _REGISTRY and not replace:
+        raise ValueError(f"controller {entry.key!r} is already registered")
+    _REGISTRY[entry.key] = entry
+    return entry
+
+
+def unregister(key: str) -> None:
+    """Remove a controller (tests that register a toy law clean up with this)."""
+    get(key)
+    del _REGISTRY[key]
+
+
+def get(key: str) -> Controller:
+    """The entry of ``key``; an unknown key is a ``ValueError`` naming the known ones."""
+    try:
+        return _REGISTRY[key]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown controller {key!r}; known: {', '.join(_REGISTRY)}") from None
+
+
+def keys() -> tuple[str, ...]:
+    """Registered keys, in registration order."""
+    return tuple(_REGISTRY)
+
+
+def entries() -> tuple[Controller, ...]:
+    """Registered entries, in registration order."""
+    return tuple(_REGISTRY.values())
+
+
+def parse_controllers(text: str) -> tuple[str, ...]:
+    """``"indi,ndi"`` -> ``("indi", "ndi")``, every key checked, none repeated."""
+    chosen = tuple(k.strip() for k in str(text).split(",") if k.strip())
+    if not chosen:
+        raise ValueError(f"controllers must name at least one controller, got {text!r}")
+    for k in chosen:
+        get(k)
+    if len(set(chosen)) != len(chosen):
+        raise ValueError(f"controllers must not repeat a key, got {text!r}")
+    return chosen
