@@ -143,7 +143,7 @@ def test_nominal_estimate_is_the_ndo_estimate_one_sample_later():
     # the force held over [t_k-1, t_k] read at t_k, the MBO's the same force averaged over
     # the step: both feed the same first-order filter, the NDO from k = 0 on (its
     # accelerometer at t_0 already reads the step), the MBO from k = 1. So
-    # d_hat_MBO,k = d_hat_NDO,k-1 (rtol 0, atol 1e-9 N of rounding)
+    # d_hat_MBO,k = d_hat_NDO,k-1 (rtol 0, atol 1e-11 N of rounding)
     n = 2000
     d_F, F_b = np.array([1.0, -2.0, 0.5]), np.array([0.2, -0.1, M * G + 0.3])
     t, v, om, R = _force_step(n, d_F, F_b)
