@@ -179,7 +179,7 @@ def fig_rms_bars(summary: Sequence[dict], cases: Sequence[str], *,
 def fig_wrench_difference(summary: Sequence[dict], cases: Sequence[str]) -> Figure:
     """Fig. 6: RMS of the INDI - NDI+NDO wrench difference per case (log scale).
 
-    The nominal value (machine precision) is printed on the plot.
+    Each case's mean is printed above its bar.
     """
     mean, std = _summary_values(summary, cases, "indi", "rms_dw")
     fig = Figure(figsize=(6.5, 3.6), layout="constrained")

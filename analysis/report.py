@@ -390,6 +390,8 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     Path of ``report.md``.
     """
     t_start = time.perf_counter()
+    # files older than this are an earlier run's (one second of slack for coarse mtimes)
+    t_files = time.time() - 1.0
     out = Path(out)
     names = [cc.case.name for cc in cases]
     if history_case is None:
@@ -622,13 +624,30 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     atomic_write(out / RUN_INFO, run_info_markdown(command, out, _git_commit(), wall))
 
     L.append("## Files\n")
-    for p in sorted(out.rglob("*")):
-        rel = p.relative_to(out).as_posix()
-        if not p.is_file() or p.name == "report.md" or p.name.startswith("."):
-            continue
-        size = "varies between runs" if rel == RUN_INFO else f"{p.stat().st_size / 1024:.0f} kB"
-        L.append(f"- [{rel}]({rel}) ({size})")
+    L += files_markdown(out, since=t_files)
     return atomic_write(out / "report.md", "\n".join(L) + "\n")
+
+
+def files_markdown(out: Path, since: float) -> list[str]:
+    """The list of files of ``out`` written since ``since`` (``time.time()``), with sizes.
+
+    A file an earlier run left in the folder (e.g. a figure since renamed) is counted,
+    not listed as part of this report; ``report.md`` itself and hidden files are skipped.
+    """
+    files = [p for p in sorted(out.rglob("*"))
+             if p.is_file() and p.name != "report.md" and not p.name.startswith(".")]
+    lines, n_stale = [], 0
+    for p in files:
+        if p.stat().st_mtime < since:
+            n_stale += 1
+            continue
+        rel = p.relative_to(out).as_posix()
+        size = "varies between runs" if rel == RUN_INFO else f"{p.stat().st_size / 1024:.0f} kB"
+        lines.append(f"- [{rel}]({rel}) ({size})")
+    if n_stale:
+        lines.append(f"\n{n_stale} other file(s) in this folder were not written by this run "
+                     "and are not part of this report.")
+    return lines
 
 
 def seed_rows(seed: int, case_seeds: dict[str, int]) -> list[tuple[str, object]]:

@@ -231,6 +231,27 @@ def test_command_line_shows_no_absolute_path():
     assert report.command_line(args) == "indindo report --scenarios cases.toml"
 
 
+def _folder_with_an_old_file(tmp_path) -> float:
+    """A figure of an earlier run (mtime 1e9 s) and one of this run (2e9 s); the run start."""
+    (tmp_path / "figures").mkdir()
+    for name, data, mtime in (("fig9_energy.png", b"x", 1e9),
+                              ("fig7_energy.png", b"y" * 2048, 2e9)):
+        (tmp_path / "figures" / name).write_bytes(data)
+        os.utime(tmp_path / "figures" / name, (mtime, mtime))
+    return 1.5e9
+
+
+def test_file_list_leaves_out_an_earlier_runs_file(tmp_path):
+    since = _folder_with_an_old_file(tmp_path)
+    assert [line for line in report.files_markdown(tmp_path, since) if "fig" in line] == \
+        ["- [figures/fig7_energy.png](figures/fig7_energy.png) (2 kB)"]
+
+
+def test_file_list_counts_an_earlier_runs_file(tmp_path):
+    since = _folder_with_an_old_file(tmp_path)
+    assert report.files_markdown(tmp_path, since)[-1].startswith("\n1 other file(s)")
+
+
 def test_unknown_history_case_is_an_error(tmp_path, capsys):
     code = main(["report", "--quick", "--case", "no_such_case", "--out", str(tmp_path)])
     assert code == 2 and "no_such_case" in capsys.readouterr().err
