@@ -17,6 +17,9 @@ variation) uses the Jacobian of the fast engine's step (``diagrams.fast.loop_ste
 central differences), which agrees with ``ct.linearize`` of the python-control loop;
 boundaries found on the map are checked by time simulation on either side.
 
+Every sentence of the section with a number or a verdict is computed from ``summary``
+(``section_text``); ``indindo linear`` shows its progress on stderr.
+
 CLI: ``indindo linear [--json FILE] [--out DIR]``.
 """
 
@@ -24,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -32,9 +36,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from numba import njit
 
+from indindo.analysis.campaign import Progress
 from indindo.analysis.frequency import estimator_poles
 from indindo.analysis.sections import add_output_options, write_json, write_markdown
-from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, Settings
+from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, ObserverGains, Settings
 from indindo.blocks.tracking import attitude_error
 from indindo.diagrams import fast
 from indindo.diagrams.loops import CONTROLLERS, make_loop
@@ -47,6 +52,11 @@ FREQUENCIES = (1.0, 2.0)        # trajectory frequencies a_x, a_y [rad/s]
 MISMATCHES = (-0.2, 0.0, 0.2)   # dm = dJ of the disturbance responses
 NAMES = {"indi": "INDI", "ndi_ndo": "NDI+NDO"}
 CHECK_STEPS = 100               # steps of the time-simulation check of a boundary
+BOUNDARY_SEARCH = (-0.9999, MISMATCH_RANGE[0])  # variations searched for a boundary
+SLOW_MODE_LIMIT = 100.0         # [rad/s] modes slower than this are compared across engines
+OUTER_LOOP_RTOL = 0.01          # a mode within 1 % of an outer-loop root is that root
+RATIO_TOL = 0.1                 # ratios within 10 % of a reference count as equal
+VANISHING = -0.9                # a boundary below this needs a true mass/inertia < 10 % of m_n
 
 
 # ------------------------------------------------------------------ operating point
@@ -194,6 +204,48 @@ def modes(A: np.ndarray, sample_time: float, *, zero_tol: float = ZERO_TOL) -> M
     return Modes(z=z, s=s, n_zero=int(np.sum(~keep)), sample_time=sample_time)
 
 
+def outer_loop_roots(settings: Settings) -> np.ndarray:
+    """Roots of ``s^2 + K_v s + K_p`` and ``s^2 + K_Omega s + K_R`` per axis (S7), slowest first.
+
+    The outer loop alone, with the inner loop taken as exact (``nu`` achieved at once);
+    12 roots.
+    """
+    g = settings.gains
+    pairs = list(zip(g.velocity, g.position)) + list(zip(g.angular_rate, g.attitude))
+    roots = np.concatenate([np.roots([1.0, float(b), float(c)]) for b, c in pairs])
+    return roots[np.argsort(-roots.real, kind="stable")].astype(complex)
+
+
+def match_outer_loop(m: Modes, roots: np.ndarray, *, rtol: float = OUTER_LOOP_RTOL) -> dict:
+    """Pair each outer-loop root with its nearest mode of ``m`` (each mode used once).
+
+    Returns ``n_matched`` (roots within ``rtol |root|`` of their mode), the largest
+    distance ``max_difference_rad_s``, and the slowest mode left over, ``slowest_other``
+    (real part, rad/s; an estimator's or filter's), with ``n_outer_faster_than_other``,
+    the outer-loop roots faster than it.
+    """
+    left = list(m.s)
+    dist = []
+    for r in roots:
+        j = int(np.argmin(np.abs(np.asarray(left) - r)))
+        dist.append(abs(left.pop(j) - r))
+    dist = np.asarray(dist)
+    other = max((x.real for x in left), default=-math.inf)
+    return {"n_matched": int(np.sum(dist <= rtol * np.abs(roots))),
+            "max_difference_rad_s": float(dist.max()),
+            "slowest_other_rad_s": float(other),
+            "n_outer_faster_than_other": int(np.sum(roots.real < other))}
+
+
+def estimator_bandwidths(settings: Settings) -> dict[str, float]:
+    """Bandwidths ``-ln(pole)/Ts`` [rad/s] of the four estimators (``estimator_poles`` keys).
+
+    INDI's are ``2 pi f_c``, the observer's ``lambda``.
+    """
+    Ts = settings.sample_time
+    return {k: -math.log(p) / Ts for k, p in estimator_poles(settings).items()}
+
+
 # ------------------------------------------------------------------ stability map
 def spectral_radius(controller: str, settings: Settings, mass_variation: float,
                     inertia_variation: float) -> float:
@@ -203,14 +255,21 @@ def spectral_radius(controller: str, settings: Settings, mass_variation: float,
 
 
 def stability_map(controller: str, settings: Settings, dms: np.ndarray,
-                  dJs: np.ndarray) -> np.ndarray:
-    """Spectral radius on the grid ``[i, j] = (dJs[i], dms[j])``; > 1 is unstable."""
-    return np.array([[spectral_radius(controller, settings, dm, dJ) for dm in dms]
-                     for dJ in dJs])
+                  dJs: np.ndarray, *, row_done: Callable[[], None] | None = None) -> np.ndarray:
+    """Spectral radius on the grid ``[i, j] = (dJs[i], dms[j])``; > 1 is unstable.
+
+    ``row_done()`` is called after each row (progress reporting).
+    """
+    rows = []
+    for dJ in dJs:
+        rows.append([spectral_radius(controller, settings, dm, dJ) for dm in dms])
+        if row_done is not None:
+            row_done()
+    return np.array(rows)
 
 
 def stability_boundary(controller: str, settings: Settings, direction: str, *,
-                       lo: float = -0.9999, hi: float = MISMATCH_RANGE[0],
+                       lo: float = BOUNDARY_SEARCH[0], hi: float = BOUNDARY_SEARCH[1],
                        tol: float = 1e-6) -> float | None:
     """Variation where the spectral radius crosses 1 between ``lo`` (unstable side) and ``hi``.
 
@@ -364,14 +423,70 @@ def _modes_entry(m: Modes, n_slow: int = 6) -> dict:
             "fastest_rad_s": float(m.s.real.min())}
 
 
+class _Work:
+    """Work done across the summary's stages, reported as ``progress(done, total)``.
+
+    Units are roughly one stability-map point (one fast Jacobian and its eigenvalues), so
+    the ETA holds across stages of different cost.
+    """
+
+    def __init__(self, progress: Callable[[int, int], None] | None, total: int):
+        self.progress, self.total, self.done = progress, int(total), 0
+
+    def __call__(self, units: int = 1) -> None:
+        self.done += int(units)
+        if self.progress is not None:
+            self.progress(min(self.done, self.total), self.total)
+
+
+# cost of a stage in map points (measured: a map point ~0.1 s, a linearisation ~1 s,
+# a simulated disturbance response 1-3 s)
+_COST_MODES, _COST_CHECK, _COST_SIM, _COST_MATCHED = 10, 2, 60, 10
+
+
+def _bisection_steps(tol: float) -> int:
+    return int(math.ceil(math.log2((BOUNDARY_SEARCH[1] - BOUNDARY_SEARCH[0]) / tol))) + 2
+
+
+def _ratio(a: float, b: float) -> float:
+    return a / b if b != 0 else math.inf
+
+
 def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
-            simulate: bool = True, boundary_tol: float = 1e-6) -> dict:
-    """Every number of the linear section, computed (JSON-ready)."""
+            simulate: bool = True, boundary_tol: float = 1e-6,
+            progress: Callable[[int, int], None] | None = None) -> dict:
+    """Every number of the linear section, computed (JSON-ready).
+
+    Parameters
+    ----------
+    settings : model settings (the reference is held at hover).
+    grid : points per axis of the stability map.
+    simulate : also run the time-simulation checks (boundaries, disturbance gains).
+    boundary_tol : bisection tolerance of the stability boundaries.
+    progress : ``progress(done, total)`` callback (e.g. ``campaign.Progress``).
+    """
+    if int(grid) != grid or grid < 2:
+        raise ValueError(f"grid must be an integer >= 2, got {grid!r}")
+    if not (math.isfinite(boundary_tol) and boundary_tol > 0):
+        raise ValueError(f"boundary_tol must be positive and finite, got {boundary_tol!r}")
+    grid = int(grid)
+    n_c, n_m = len(CONTROLLERS), len(MISMATCHES)
+    work = _Work(progress, n_c * n_m * _COST_MODES + n_c * grid * grid
+                 + 3 * n_c * _bisection_steps(boundary_tol) + _COST_MATCHED
+                 + (n_c * _COST_CHECK + n_c * n_m * _COST_SIM if simulate else 0))
     hs = hover_settings(settings)
     Ts = hs.sample_time
     out: dict = {"sample_time_s": Ts, "mismatch_range": list(MISMATCH_RANGE),
-                 "mismatches": list(MISMATCHES), "frequencies_rad_s": list(FREQUENCIES)}
+                 "mismatches": list(MISMATCHES), "frequencies_rad_s": list(FREQUENCIES),
+                 "boundary_search": list(BOUNDARY_SEARCH),
+                 "slow_mode_limit_rad_s": SLOW_MODE_LIMIT,
+                 "tolerances": {"outer_loop_rtol": OUTER_LOOP_RTOL, "ratio_tol": RATIO_TOL,
+                                "vanishing_variation": VANISHING}}
     # modes and equilibrium residuals, nominal and +-20 %
+    roots = outer_loop_roots(hs)
+    out["outer_loop"] = {"roots_real_rad_s": [float(r.real) for r in roots],
+                         "roots_imag_rad_s": [float(r.imag) for r in roots],
+                         "n_roots": int(roots.size)}
     lin_models: dict = {}
     out["modes"] = {}
     for ctrl in CONTROLLERS:
@@ -386,15 +501,25 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
             if dv == 0.0:
                 A_fast = fast_jacobian(ctrl, hs, case)
                 mf = modes(A_fast, Ts)
-                slow = m.s[np.abs(m.s) < 100.0]
+                slow = m.s[np.abs(m.s) < SLOW_MODE_LIMIT]
                 entry["max_slow_mode_difference_vs_fast_jacobian_rad_s"] = float(
                     np.max(np.min(np.abs(slow[:, None] - mf.s[None, :]), axis=1)))
                 entry["max_matrix_difference_vs_fast_jacobian"] = float(
                     np.max(np.abs(A_fast - lin.A)))
+                out["outer_loop"][ctrl] = match_outer_loop(m, roots)
             out["modes"][f"{ctrl}_dm{dv:+.1f}"] = entry
+            work(_COST_MODES)
+    # the slowest modes of the two controllers side by side (nominal)
+    slowest = {c: out["modes"][f"{c}_dm+0.0"]["slowest"] for c in CONTROLLERS}
+    n_cmp = min(len(v) for v in slowest.values())
+    out["outer_loop"]["n_slowest_compared"] = n_cmp
+    out["outer_loop"]["max_slowest_difference_between_controllers_rad_s"] = float(max(
+        abs(complex(a["real_rad_s"], a["imag_rad_s"]) - complex(b["real_rad_s"], b["imag_rad_s"]))
+        for a, b in zip(*(v[:n_cmp] for v in slowest.values()))))
     # stability map over the range, then boundaries beyond it
     dms = np.linspace(*MISMATCH_RANGE, grid)
-    maps = {ctrl: stability_map(ctrl, hs, dms, dms) for ctrl in CONTROLLERS}
+    maps = {ctrl: stability_map(ctrl, hs, dms, dms, row_done=lambda: work(grid))
+            for ctrl in CONTROLLERS}
     out["stability_map"] = {
         "variations": [float(v) for v in dms],
         **{f"{ctrl}_max_spectral_radius": float(maps[ctrl].max()) for ctrl in CONTROLLERS},
@@ -406,30 +531,30 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
     bounds = {}
     for ctrl in CONTROLLERS:
         est = "indi" if ctrl == "indi" else "ndo"
-        bounds[ctrl] = {
-            "mass": stability_boundary(ctrl, hs, "mass", tol=boundary_tol),
-            "inertia": stability_boundary(ctrl, hs, "inertia", tol=boundary_tol),
-            "both": stability_boundary(ctrl, hs, "both", tol=boundary_tol),
-            "mass_closed_form": discrete_boundary_closed_form(poles[f"{est}_force"]),
-            "inertia_closed_form": discrete_boundary_closed_form(poles[f"{est}_torque"]),
-        }
+        bounds[ctrl] = {}
+        for direction in ("mass", "inertia", "both"):
+            bounds[ctrl][direction] = stability_boundary(ctrl, hs, direction, tol=boundary_tol)
+            work(_bisection_steps(boundary_tol))
+        bounds[ctrl]["mass_closed_form"] = discrete_boundary_closed_form(poles[f"{est}_force"])
+        bounds[ctrl]["inertia_closed_form"] = discrete_boundary_closed_form(
+            poles[f"{est}_torque"])
     out["boundaries"] = bounds
     if simulate:
         checks = {}
         for ctrl in CONTROLLERS:
             b = bounds[ctrl]["mass"]
-            if b is None:
-                continue
-            # either side by 10 % of the remaining mass ratio 1 + b
-            inside, outside = b + 0.1 * (1 + b), b - 0.1 * (1 + b)
-            checks[ctrl] = {
-                "stable_side_variation": inside, "unstable_side_variation": outside,
-                "stable_side_growth": perturbation_growth(ctrl, hs, hover_case(inside, 0.0),
-                                                          CHECK_STEPS),
-                "unstable_side_growth": perturbation_growth(ctrl, hs, hover_case(outside, 0.0),
-                                                            CHECK_STEPS),
-                "steps": CHECK_STEPS,
-            }
+            if b is not None:
+                # either side by 10 % of the remaining mass ratio 1 + b
+                inside, outside = b + 0.1 * (1 + b), b - 0.1 * (1 + b)
+                checks[ctrl] = {
+                    "stable_side_variation": inside, "unstable_side_variation": outside,
+                    "stable_side_growth": perturbation_growth(
+                        ctrl, hs, hover_case(inside, 0.0), CHECK_STEPS),
+                    "unstable_side_growth": perturbation_growth(
+                        ctrl, hs, hover_case(outside, 0.0), CHECK_STEPS),
+                    "steps": CHECK_STEPS,
+                }
+            work(_COST_CHECK)
         out["boundary_checks"] = checks
     # disturbance-to-error responses
     resp = {}
@@ -443,6 +568,31 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
                     entry[f"{kind}_x_gain_at_{w:g}_rad_s"] = gain_at(ch, w)
             resp[f"{ctrl}_dm{dv:+.1f}"] = entry
     out["disturbance_response"] = resp
+    w0 = FREQUENCIES[0]
+    ndo, indi = resp["ndi_ndo_dm+0.0"], resp["indi_dm+0.0"]
+    bw = estimator_bandwidths(hs)
+    out["estimators"] = {
+        "bandwidths_rad_s": bw,
+        "cutoffs_hz": {"translational": float(hs.filters.translational_cutoff_hz),
+                       "rotational": float(hs.filters.rotational_cutoff_hz)},
+        "filter_over_observer": {k: _ratio(bw[f"indi_{k}"], bw[f"ndo_{k}"])
+                                 for k in ("force", "torque")},
+        "observer_over_filter": {k: _ratio(bw[f"ndo_{k}"], bw[f"indi_{k}"])
+                                 for k in ("force", "torque")},
+    }
+    out["disturbance_ratio"] = {  # NDI+NDO's error over INDI's, nominal, at FREQUENCIES[0]
+        "frequency_rad_s": w0,
+        **{k: _ratio(ndo[f"{k}_x_gain_at_{w0:g}_rad_s"], indi[f"{k}_x_gain_at_{w0:g}_rad_s"])
+           for k in ("force", "torque")}}
+    # the same ratio with an observer matched to INDI's filters (lambda = 2 pi f_c)
+    hm = replace(hs, observer=ObserverGains.matched_to(hs.filters))
+    lin_m = linearize_loop("ndi_ndo", hm, hover_case())
+    out["matched_observer"] = {
+        "force_bandwidth_rad_s": float(hm.observer.force_bandwidth),
+        "torque_bandwidth_rad_s": float(hm.observer.torque_bandwidth),
+        **{k: _ratio(gain_at(disturbance_channel(lin_m, k, 0), w0),
+                     indi[f"{k}_x_gain_at_{w0:g}_rad_s"]) for k in ("force", "torque")}}
+    work(_COST_MATCHED)
     if simulate:
         sims = {}
         for ctrl in CONTROLLERS:
@@ -455,6 +605,7 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
                     entry[f"torque_x_gain_at_{w:g}_rad_s"] = simulated_amplitude(
                         ctrl, hs, case, "torque", 0, w, 1e-3, settle_s=40.0)
                 sims[f"{ctrl}_dm{dv:+.1f}"] = entry
+                work(_COST_SIM)
         out["disturbance_response_simulated"] = sims
     out["_maps"] = {ctrl: maps[ctrl].tolist() for ctrl in CONTROLLERS}
     return out
@@ -516,8 +667,176 @@ def _fmt(x: float, digits: int = 3) -> str:
     return f"{x:.{digits - 1}e}"
 
 
+def _pct(v: float | None, digits: int = 3) -> str:
+    return "none found" if v is None else f"{_fmt(100 * v, digits)} %"
+
+
+def _modes_text(s: dict) -> str:
+    """The sentences on the slowest modes: outer loop, controllers compared, fast engine."""
+    f, ol, m0 = _fmt, s["outer_loop"], s["modes"]
+    n = ol["n_roots"]
+    matched = all(ol[c]["n_matched"] == n for c in CONTROLLERS)
+    diff = max(ol[c]["max_difference_rad_s"] for c in CONTROLLERS)
+    if matched:
+        first = (f"The slowest modes are the outer loop's: all {n} roots of s^2 + K_v s + K_p "
+                 f"and s^2 + K_Omega s + K_R (per axis, S7) are modes of both loops, to "
+                 f"{f(diff)} rad/s.")
+    else:
+        counts = ", ".join(f"{ol[c]['n_matched']} for {NAMES[c]}" for c in CONTROLLERS)
+        first = (f"Not all {n} roots of the outer loop alone (s^2 + K_v s + K_p and "
+                 f"s^2 + K_Omega s + K_R per axis, S7) are modes of the loops: {counts} match "
+                 f"within a relative {f(s['tolerances']['outer_loop_rtol'])} (largest "
+                 f"distance {f(diff)} rad/s); the inner loop moves the others.")
+    others = []
+    for c in CONTROLLERS:
+        k = ol[c]["n_outer_faster_than_other"]  # outer-loop roots faster than this mode
+        where = ("faster than every outer-loop root" if k == 0
+                 else "slower than every outer-loop root" if k == n
+                 else f"slower than {k} of the outer-loop roots")
+        others.append(f"{f(ol[c]['slowest_other_rad_s'])} rad/s for {NAMES[c]} ({where})")
+    second = "The slowest mode the estimators add is at " + " and ".join(others) + "."
+    d = ol["max_slowest_difference_between_controllers_rad_s"]
+    k = ol["n_slowest_compared"]
+    same = d <= s["tolerances"]["outer_loop_rtol"] * min(
+        abs(complex(m["real_rad_s"], m["imag_rad_s"])) for m in m0["indi_dm+0.0"]["slowest"][:k])
+    third = (f"The {k} slowest modes of the two controllers {'agree' if same else 'differ'} "
+             f"(largest difference {f(d)} rad/s).")
+    dif = [e["max_slow_mode_difference_vs_fast_jacobian_rad_s"] for e in m0.values()
+           if "max_slow_mode_difference_vs_fast_jacobian_rad_s" in e]
+    difA = [e["max_matrix_difference_vs_fast_jacobian"] for e in m0.values()
+            if "max_matrix_difference_vs_fast_jacobian" in e]
+    fourth = (f"The modes slower than {f(s['slow_mode_limit_rad_s'])} rad/s agree with those "
+              f"of a central-difference Jacobian of the fast engine's step to {f(max(dif))} "
+              f"rad/s (largest matrix entry difference {f(max(difA))}).")
+    return " ".join((first, second, third, fourth))
+
+
+def _boundary_lines(s: dict) -> list[str]:
+    """One bullet per controller: where it loses stability, and the time-domain checks."""
+    f, sm, lo = _fmt, s["stability_map"], s["boundary_search"][0]
+    lines = []
+    for ctrl in CONTROLLERS:
+        bb = s["boundaries"][ctrl]
+        where = ("stable on the whole map; below it, it loses stability" if sm[f"{ctrl}_all_stable"]
+                 else "unstable somewhere on the map; below it, it loses stability")
+        lines.append(
+            f"- {NAMES[ctrl]} is {where} for mass variation below {_pct(bb['mass'])} "
+            f"(closed form {_pct(bb['mass_closed_form'])}), inertia below {_pct(bb['inertia'])} "
+            f"(closed form {_pct(bb['inertia_closed_form'])}), both together below "
+            f"{_pct(bb['both'])} (searched down to {_pct(lo, 4)}).")
+    if "boundary_checks" in s:
+        lines.append("")
+        for ctrl, c in s["boundary_checks"].items():
+            def change(g):
+                return (f"grows by a factor {f(g)}" if g > 1.0 else f"shrinks to {f(g)} of itself")
+            confirmed = c["unstable_side_growth"] > 1.0 and c["stable_side_growth"] < 1.0
+            lines.append(
+                f"- Time simulation over {c['steps']} steps, {NAMES[ctrl]}: a small "
+                f"perturbation {change(c['unstable_side_growth'])} at "
+                f"dm = {f(100 * c['unstable_side_variation'])} % and "
+                f"{change(c['stable_side_growth'])} at "
+                f"dm = {f(100 * c['stable_side_variation'])} %: the boundary "
+                f"{'is confirmed' if confirmed else 'is not confirmed'}.")
+    return lines
+
+
+def _worse(ratio: float, tol: float) -> str:
+    """NDI+NDO's error over INDI's as a verdict."""
+    if ratio > 1.0 + tol:
+        return "worse"
+    if ratio < 1.0 - tol:
+        return "better"
+    return "as well"
+
+
+def _disturbance_text(s: dict) -> str:
+    """The ratio of the two controllers' disturbance gains, explained by the bandwidths."""
+    f, r, e = _fmt, s["disturbance_ratio"], s["estimators"]
+    tol = s["tolerances"]["ratio_tol"]
+    bw_ratio = e["filter_over_observer"]
+    near = all(abs(r[k] / bw_ratio[k] - 1.0) <= tol for k in ("force", "torque"))
+    return (f"At {f(r['frequency_rad_s'])} rad/s a force disturbance leaves {f(r['force'])} "
+            f"times the position error with NDI+NDO as with INDI, a torque disturbance "
+            f"{f(r['torque'])} times the attitude error. At low frequency the residual of a "
+            "first-order estimator is about omega over its bandwidth, so these ratios should "
+            f"be close to the ratio of INDI's to the observer's bandwidth, {f(bw_ratio['force'])} "
+            f"(force) and {f(bw_ratio['torque'])} (torque): "
+            + ("they are, within a relative "
+               f"{f(tol)}." if near else "they are not; the outer loop shapes the response."))
+
+
+def _conclusion(s: dict) -> str:
+    """The closing paragraph; each verdict follows from the numbers in ``s``."""
+    f, sm, tol = _fmt, s["stability_map"], s["tolerances"]
+    lo, hi = s["mismatch_range"]
+    unstable = [NAMES[c] for c in CONTROLLERS if not sm[f"{c}_all_stable"]]
+    found = [(v, c, d) for c in CONTROLLERS for d in ("mass", "inertia", "both")
+             if (v := s["boundaries"][c][d]) is not None]
+    if unstable:
+        stability = (f"{' and '.join(unstable)} {'loses' if len(unstable) == 1 else 'lose'} "
+                     f"stability inside the mismatch range [{f(lo)}, {f(hi)}] (smallest "
+                     "1 - spectral radius "
+                     + ", ".join(f"{f(sm[f'{c}_min_one_minus_spectral_radius'])} for {NAMES[c]}"
+                                 for c in CONTROLLERS)
+                     + "), so the campaign's mismatch results include a loss of stability, "
+                       "not only of performance.")
+    elif not found:
+        stability = (f"Neither loop loses stability from mass or inertia mismatch at hover: "
+                     f"none on the map [{f(lo)}, {f(hi)}] and no boundary down to "
+                     f"{_pct(s['boundary_search'][0], 4)}, so the mismatch results of the "
+                     "campaign are a matter of performance, not of stability margins.")
+    else:
+        v, c, d = max(found)
+        what = {"mass": "mass", "inertia": "inertia", "both": "mass and inertia"}[d]
+        if v <= tol["vanishing_variation"]:
+            tail = (f"which needs an almost vanishing true {what}, so the mismatch results of "
+                    "the campaign are a matter of performance, not of stability margins.")
+        else:
+            tail = ("not far beyond the map, so a larger mismatch than the campaign's can "
+                    "cost stability.")
+        stability = (f"Neither loop loses stability from mass or inertia mismatch at hover "
+                     f"on the map [{f(lo)}, {f(hi)}]; the nearest boundary is {NAMES[c]}'s at "
+                     f"{_pct(v)} ({what} variation), {tail}")
+    r, e = s["disturbance_ratio"], s["estimators"]
+    verdicts = {_worse(r[k], tol["ratio_tol"]) for k in ("force", "torque")}
+    bw, hz = e["bandwidths_rad_s"], e["cutoffs_hz"]
+    read_as_rad = math.isclose(bw["ndo_force"], hz["translational"], rel_tol=1e-9)
+    note = (f" (lambda_F = {f(bw['ndo_force'])} rad/s has the number of the cut-off "
+            f"f_c = {f(hz['translational'])} Hz)" if read_as_rad else "")
+    if verdicts == {"as well"}:
+        bandwidth = (f"The two reject slow disturbances equally well (ratios {f(r['force'])} "
+                     f"and {f(r['torque'])} at {f(r['frequency_rad_s'])} rad/s), so the "
+                     "campaign's tracking RMS should not separate them through this mechanism.")
+    elif len(verdicts) == 1:
+        word = verdicts.pop()
+        bandwidth = (
+            f"The difference that matters is the bandwidth: the observer is "
+            f"{f(e['filter_over_observer']['force'])} times "
+            f"{'slower' if e['filter_over_observer']['force'] > 1 else 'faster'} than "
+            f"INDI's filter on the force channel{note}, and NDI+NDO rejects slow "
+            f"disturbances and model errors {word} (ratios {f(r['force'])} and "
+            f"{f(r['torque'])} at {f(r['frequency_rad_s'])} rad/s). While tracking, a mass "
+            "or inertia error acts as such a disturbance (the model error times the "
+            "commanded acceleration, at the trajectory frequencies), so this is the "
+            "mechanism to look for in the campaign's tracking RMS.")
+    else:
+        bandwidth = (f"The two channels disagree: NDI+NDO's error is {f(r['force'])} times "
+                     f"INDI's for a force and {f(r['torque'])} times for a torque disturbance "
+                     f"at {f(r['frequency_rad_s'])} rad/s, so neither rejects slow "
+                     "disturbances better on both.")
+    mo = s["matched_observer"]
+    closes = all(abs(mo[k] - 1.0) <= tol["ratio_tol"] for k in ("force", "torque"))
+    matched = (f"An observer matched to the filter (lambda = 2 pi f_c: "
+               f"{f(mo['force_bandwidth_rad_s'])} and {f(mo['torque_bandwidth_rad_s'])} rad/s) "
+               f"{'closes' if closes else 'does not close'} the gap: the ratios become "
+               f"{f(mo['force'])} and {f(mo['torque'])}; the frequency section compares the "
+               "noise each estimator then passes.")
+    return " ".join(("**What it means for choosing a controller.**", stability, bandwidth,
+                     matched))
+
+
 def section_text(s: dict) -> str:
-    """The Markdown of the linear section; every number comes from ``s`` (``summary``)."""
+    """The Markdown of the linear section; every number and verdict comes from ``s``."""
     f = _fmt
     lines = ["## Closed-loop linearisation about hover", ""]
     lo, hi = s["mismatch_range"]
@@ -540,46 +859,14 @@ def section_text(s: dict) -> str:
             + f" ({f(m['damping'])})" for m in e["slowest"][:4])
         lines.append(f"| {NAMES[ctrl]} | {f(float(dv))} | {f(e['one_minus_spectral_radius'])} | "
                      f"{e['n_zero_modes']} | {slow} |")
-    dif = [e["max_slow_mode_difference_vs_fast_jacobian_rad_s"] for e in m0.values()
-           if "max_slow_mode_difference_vs_fast_jacobian_rad_s" in e]
-    difA = [e["max_matrix_difference_vs_fast_jacobian"] for e in m0.values()
-            if "max_matrix_difference_vs_fast_jacobian" in e]
-    lines += [
-        "",
-        "The slowest modes are the outer loop's (the gains K_p, K_v, K_R, K_Omega), the same "
-        "for both controllers: the estimators only add fast modes. The modes slower than "
-        "100 rad/s agree with those of a central-difference Jacobian of the fast engine's "
-        f"step to {f(max(dif))} rad/s (largest matrix entry difference {f(max(difA))}).",
-        "",
-        "### Stability under mass and inertia mismatch",
-        "",
-    ]
+    lines += ["", _modes_text(s), "", "### Stability under mass and inertia mismatch", ""]
     sm = s["stability_map"]
     for ctrl in CONTROLLERS:
         verdict = "stable everywhere" if sm[f"{ctrl}_all_stable"] else "unstable somewhere"
         lines.append(f"- {NAMES[ctrl]}: smallest 1 - spectral radius over dm, dJ in "
                      f"[{f(lo)}, {f(hi)}]: {f(sm[f'{ctrl}_min_one_minus_spectral_radius'])} "
                      f"({verdict}).")
-    lines.append("")
-    b = s["boundaries"]
-    for ctrl in CONTROLLERS:
-        bb = b[ctrl]
-        def pct(v):
-            return "none found" if v is None else f"{f(100 * v)} %"
-        lines.append(
-            f"- {NAMES[ctrl]} loses stability only for mass variation below "
-            f"{pct(bb['mass'])} (closed form {pct(bb['mass_closed_form'])}), inertia below "
-            f"{pct(bb['inertia'])} (closed form {pct(bb['inertia_closed_form'])}), both "
-            f"together below {pct(bb['both'])}.")
-    if "boundary_checks" in s:
-        lines.append("")
-        for ctrl, c in s["boundary_checks"].items():
-            lines.append(
-                f"- Time simulation over {c['steps']} steps, {NAMES[ctrl]}: a small "
-                f"perturbation grows by a factor {f(c['unstable_side_growth'])} at "
-                f"dm = {f(100 * c['unstable_side_variation'])} % and shrinks to "
-                f"{f(c['stable_side_growth'])} of itself at "
-                f"dm = {f(100 * c['stable_side_variation'])} %.")
+    lines += [""] + _boundary_lines(s)
     lines += ["", "### Disturbance to tracking error", "",
               "| loop | dm = dJ | force to e_p at 1 rad/s [m/N] | at 2 rad/s | "
               "torque to e_R at 1 rad/s [1/(N m)] | at 2 rad/s |",
@@ -596,30 +883,7 @@ def section_text(s: dict) -> str:
                     cell += f" (sim {f(sim[key][k])})"
                 cells.append(cell)
         lines.append(f"| {NAMES[ctrl]} | {f(float(dv))} | " + " | ".join(cells) + " |")
-    r = s["disturbance_response"]
-    ndo, indi = r["ndi_ndo_dm+0.0"], r["indi_dm+0.0"]
-    ratio_f = ndo["force_x_gain_at_1_rad_s"] / indi["force_x_gain_at_1_rad_s"]
-    ratio_t = ndo["torque_x_gain_at_1_rad_s"] / indi["torque_x_gain_at_1_rad_s"]
-    lines += [
-        "",
-        f"At 1 rad/s a force disturbance leaves {f(ratio_f)} times more position error with "
-        f"NDI+NDO than with INDI, a torque disturbance {f(ratio_t)} times more attitude "
-        "error: the residual of a first-order estimator at low frequency is about "
-        "omega over its bandwidth, and the observer's bandwidth is the lower one.",
-        "",
-        "**What it means for choosing a controller.** Neither loop is close to losing "
-        "stability from mass or inertia mismatch at hover: the only boundaries are "
-        "discrete-time ones near a vanishing mass or inertia, so the mismatch results of "
-        "the campaign are a matter of performance, not of stability margins. The "
-        "difference that matters is the bandwidth: with lambda set in rad/s next to "
-        "cut-offs in Hz, NDI+NDO rejects slow disturbances and model errors several "
-        "times worse. While tracking, a mass or inertia error acts as such a disturbance "
-        "(the model error times the commanded acceleration, at the trajectory "
-        "frequencies), so this is the mechanism to look for in the campaign's tracking "
-        "RMS. An observer matched to the filter (lambda = 2 pi f_c) closes the gap, at "
-        "the price of INDI's noise level (frequency section).",
-        "",
-    ]
+    lines += ["", _disturbance_text(s), "", _conclusion(s), ""]
     return "\n".join(lines)
 
 
@@ -644,7 +908,8 @@ def run(args: argparse.Namespace) -> int:
     """Compute, write figures, the JSON and the Markdown section."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    s = summary(DEFAULT_SETTINGS, grid=int(args.grid), simulate=not args.no_simulate)
+    s = summary(DEFAULT_SETTINGS, grid=args.grid, simulate=not args.no_simulate,
+                progress=Progress("linear"))
     stability_map_figure(s).savefig(out / "linear_stability_map.png", dpi=120)
     disturbance_figure(DEFAULT_SETTINGS).savefig(out / "linear_disturbance.png", dpi=120)
     path = write_section(out, s)

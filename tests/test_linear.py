@@ -4,6 +4,8 @@ deterministic simulation."""
 
 from __future__ import annotations
 
+import argparse
+import copy
 import io
 import math
 
@@ -139,25 +141,183 @@ def test_ndo_rejects_slow_force_disturbance_worse_than_indi():
     assert g["ndi_ndo"] / g["indi"] > 3.0
 
 
+# ------------------------------------------------------------ outer loop, bandwidths
+def test_outer_loop_roots_hold_the_roll_root():
+    # s^2 + K_Omega s + K_R on the roll axis (14, 3.2): the slowest root
+    expected = (-14.0 + math.sqrt(14.0 ** 2 - 4 * 3.2)) / 2
+    roots = lin.outer_loop_roots(HS)
+    assert roots.size == 12 and roots[0].real == pytest.approx(expected, rel=1e-12)
+
+
+def test_match_outer_loop_leaves_the_extra_mode():
+    roots = lin.outer_loop_roots(HS)
+    extra = -50.0
+    A = np.diag(np.r_[np.exp(roots.real * TS), math.exp(extra * TS)])
+    m = lin.match_outer_loop(lin.modes(A, TS), roots)
+    # every root is a mode (to rounding of exp/log, 1e-9 rad/s); the extra one is left
+    assert m["n_matched"] == 12 and m["max_difference_rad_s"] < 1e-9
+    assert m["slowest_other_rad_s"] == pytest.approx(extra, rel=1e-9)
+
+
+def test_match_outer_loop_counts_the_faster_roots():
+    roots = lin.outer_loop_roots(HS)
+    A = np.diag(np.r_[np.exp(roots.real * TS), math.exp(-30.0 * TS)])
+    # of the 12 roots only -37.06 (s^2 + 38 s + 35) is faster than -30 rad/s
+    assert lin.match_outer_loop(lin.modes(A, TS), roots)["n_outer_faster_than_other"] == 1
+
+
+def test_estimator_bandwidths_are_2_pi_fc_and_lambda():
+    bw = lin.estimator_bandwidths(HS)
+    assert bw["indi_force"] == pytest.approx(2 * math.pi * HS.filters.translational_cutoff_hz,
+                                             rel=1e-12)
+    assert bw["ndo_torque"] == pytest.approx(HS.observer.torque_bandwidth, rel=1e-12)
+
+
 # ------------------------------------------------------------ output
 @pytest.fixture(scope="module")
-def small_summary():
-    return lin.summary(DEFAULT_SETTINGS, grid=3, simulate=False, boundary_tol=1e-4)
+def recorded_summary():
+    calls = []
+    s = lin.summary(DEFAULT_SETTINGS, grid=3, simulate=False, boundary_tol=1e-4,
+                    progress=lambda done, total: calls.append((done, total)))
+    return s, calls
+
+
+@pytest.fixture(scope="module")
+def small_summary(recorded_summary):
+    return recorded_summary[0]
 
 
 def test_every_number_in_the_section_is_computed(small_summary, printed_numbers,
                                                   summary_values):
     s = small_summary
     text = lin.section_text(s)
-    allowed = {lin._fmt(v) for v in summary_values(s)}
-    allowed |= {lin._fmt(100 * v) for v in summary_values(s)}  # percentages
-    r = s["disturbance_response"]
-    for kind in ("force", "torque"):  # the two ratios quoted in the text
-        allowed.add(lin._fmt(r["ndi_ndo_dm+0.0"][f"{kind}_x_gain_at_1_rad_s"]
-                             / r["indi_dm+0.0"][f"{kind}_x_gain_at_1_rad_s"]))
-    allowed |= {"1", "2"}  # the trajectory frequencies named in column headers
+    values = summary_values(s)
+    allowed = {lin._fmt(v) for v in values}
+    allowed |= {lin._fmt(100 * v, d) for v in values for d in (3, 4)}  # percentages
+    allowed |= {"1", "2"}  # the trajectory frequencies named in column headers, s^2
     for tok in printed_numbers(text):
         assert tok in allowed, f"number {tok!r} in the section is not from the summary"
+
+
+def test_summary_reports_progress_up_to_its_total(recorded_summary):
+    _, calls = recorded_summary
+    assert calls[-1][0] == calls[-1][1]
+
+
+def test_summary_progress_never_goes_back(recorded_summary):
+    done = [d for d, _ in recorded_summary[1]]
+    assert done == sorted(done) and len(set(t for _, t in recorded_summary[1])) == 1
+
+
+def test_summary_progress_counts_each_map_row(recorded_summary):
+    # 6 linearisations + 2 x 3 map rows + 6 boundaries + the matched observer, at least
+    assert len(recorded_summary[1]) >= 6 + 2 * 3 + 6 + 1
+
+
+def test_summary_names_a_bad_grid():
+    with pytest.raises(ValueError, match="grid must be an integer >= 2, got 1"):
+        lin.summary(DEFAULT_SETTINGS, grid=1)
+
+
+def test_cli_prints_progress_on_stderr(monkeypatch, capsys, tmp_path, small_summary):
+    def fake_summary(settings, *, grid, simulate, progress):
+        progress(1, 2)
+        progress(2, 2)
+        return small_summary
+
+    monkeypatch.setattr(lin, "summary", fake_summary)
+    parser = argparse.ArgumentParser()
+    lin.configure(parser)
+    lin.run(parser.parse_args(["--out", str(tmp_path), "--no-simulate"]))
+    err = capsys.readouterr().err
+    assert "linear [" in err and "100.0%" in err and "ETA" in err
+
+
+# ------------------------------------------------------------ computed sentences
+def _changed(s, path, value):
+    """A deep copy of the summary ``s`` with ``s[path[0]][path[1]]... = value``."""
+    t = copy.deepcopy(s)
+    node = t
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return t
+
+
+def test_conclusion_says_no_loop_loses_stability_on_the_map(small_summary):
+    assert "Neither loop loses stability" in lin.section_text(small_summary)
+
+
+def test_conclusion_follows_an_unstable_map(small_summary):
+    s = _changed(small_summary, ("stability_map", "indi_all_stable"), False)
+    s = _changed(s, ("stability_map", "indi_min_one_minus_spectral_radius"), -0.0123)
+    text = lin.section_text(s)
+    assert "INDI loses stability inside the mismatch range" in text
+    assert "-0.0123 for INDI" in text and "Neither loop" not in text
+
+
+def test_conclusion_follows_a_boundary_near_the_map(small_summary):
+    s = _changed(small_summary, ("boundaries", "ndi_ndo", "mass"), -0.7)
+    assert "NDI+NDO's at -70 % (mass variation), not far beyond the map" in lin.section_text(s)
+
+
+def test_conclusion_follows_missing_boundaries(small_summary):
+    s = copy.deepcopy(small_summary)
+    for c in CONTROLLERS:
+        for d in ("mass", "inertia", "both"):
+            s["boundaries"][c][d] = None
+    assert "no boundary down to -99.99 %" in lin.section_text(s)
+
+
+def test_conclusion_quotes_the_computed_ratio(small_summary):
+    s = _changed(small_summary, ("disturbance_ratio", "force"), 4.56)
+    assert "leaves 4.56 times the position error" in lin.section_text(s)
+
+
+def test_conclusion_follows_a_reversed_ratio(small_summary):
+    s = _changed(small_summary, ("disturbance_ratio", "force"), 0.25)
+    s = _changed(s, ("disturbance_ratio", "torque"), 0.3)
+    text = lin.section_text(s)
+    assert "rejects slow disturbances and model errors better" in text
+
+
+def test_conclusion_follows_equal_ratios(small_summary):
+    s = _changed(small_summary, ("disturbance_ratio", "force"), 1.02)
+    s = _changed(s, ("disturbance_ratio", "torque"), 0.97)
+    assert "reject slow disturbances equally well" in lin.section_text(s)
+
+
+def test_ratio_sentence_follows_a_ratio_off_the_bandwidths(small_summary):
+    s = _changed(small_summary, ("disturbance_ratio", "torque"), 2.0)
+    assert "they are not; the outer loop shapes the response" in lin.section_text(s)
+
+
+def test_conclusion_follows_a_matched_observer_that_does_not_close_the_gap(small_summary):
+    s = _changed(small_summary, ("matched_observer", "force"), 3.0)
+    assert "does not close the gap: the ratios become 3 and" in lin.section_text(s)
+
+
+def test_matched_observer_closes_the_gap(small_summary):
+    # lambda = 2 pi f_c makes the observer's estimate INDI's (frequency section)
+    assert abs(small_summary["matched_observer"]["force"] - 1.0) < 1e-3
+
+
+def test_modes_sentence_follows_unmatched_outer_loop_roots(small_summary):
+    s = _changed(small_summary, ("outer_loop", "indi", "n_matched"), 9)
+    assert "Not all 12 roots" in lin.section_text(s) and "9 for INDI" in lin.section_text(s)
+
+
+def test_modes_sentence_places_the_estimator_mode(small_summary):
+    s = _changed(small_summary, ("outer_loop", "ndi_ndo", "n_outer_faster_than_other"), 12)
+    assert "NDI+NDO (slower than every outer-loop root)" in lin.section_text(s)
+
+
+def test_boundary_check_sentence_follows_the_growth(small_summary):
+    check = {"stable_side_variation": -0.9, "unstable_side_variation": -0.99,
+             "stable_side_growth": 2.5, "unstable_side_growth": 40.0, "steps": 100}
+    s = _changed(small_summary, ("boundary_checks",), {"indi": check})
+    text = lin.section_text(s)
+    assert "grows by a factor 2.5 at dm = -90 %: the boundary is not confirmed" in text
 
 
 def test_figures_render(small_summary):
