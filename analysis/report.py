@@ -71,11 +71,13 @@ class Variant:
 
 
 VARIANTS: tuple[Variant, ...] = (
-    Variant("no_sync", "synchronize = false (INDI uses w_f = w_k-1, S8)",
+    Variant("no_sync", "synchronize = false (INDI uses w_f = w_k-1, MODEL.md S8)",
             lambda s: s.with_options(synchronize=False)),
-    Variant("observer_matched", "observer matched to the filters, lambda = 2 pi f_c (S9)",
+    Variant("observer_matched",
+            "observer matched to the filters, lambda = 2 pi f_c (MODEL.md S9)",
             lambda s: replace(s, observer=ObserverGains.matched_to(s.filters))),
-    Variant("noisy_feedback", "noisy_state_feedback = true (gyro in S7 and the model terms, S5)",
+    Variant("noisy_feedback",
+            "noisy_state_feedback = true (gyro in MODEL.md S7 and the model terms, S5)",
             lambda s: s.with_options(noisy_state_feedback=True)),
 )
 
