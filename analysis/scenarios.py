@@ -14,156 +14,307 @@ Example::
     reps = 20
     seed = 7
 
-Every error names the case and the key.
+Keys and their bounds (the same as the dataclasses of ``blocks/parameters.py``; a real
+number is a TOML integer or float, never a boolean, and finite: an integer beyond the
+float range is not):
+
+- ``name``: required, a non-empty printable string, unique in the file;
+- ``mass_variation``, ``inertia_variation``: a real number with ``-1 < value <= 10``
+  (default 0);
+- ``wind``: a named wind (MODEL.md S4) or a table of
+  ``mean``: exactly 3 real numbers (default ``[0, 0, 0]``);
+  ``cov``: a symmetric positive semi-definite 3x3 matrix of real numbers (default 0);
+  ``drag``: a real number ``>= 0`` (default 0), and ``> 0`` when ``mean`` or ``cov`` is
+  non-zero, since the wind would otherwise exert no force;
+  ``process``: ``"ou"``, ``"white"`` or ``"constant"`` (default ``"ou"``);
+  ``tau``: a real number ``> 0`` (default 0.5);
+- ``sensor``: a named quality (MODEL.md S5) or a table of ``bias_acc``, ``bias_gyro``
+  (real numbers) and ``var_acc``, ``var_gyro`` (real numbers ``>= 0``), each default 0;
+- ``reps``: an integer (not a float, not a boolean) from 1 to 100000 (default 20);
+- ``seed``: an integer from 0 to ``2**63 - 1`` (default: the campaign's seed).
+
+Every bad input raises a one-line :class:`ScenarioError` (a ``ValueError``) naming the
+case (by name, or by position ``#n`` while it has no valid name), the key and the value
+as TOML writes it, before any work starts, e.g.
+``case 'gusty' key 'wind.mean': expected 3 finite real numbers, got [1, true, 0]``.
 """
 
 from __future__ import annotations
 
+import datetime
 import math
+import re
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from indindo.blocks.parameters import (SENSOR_QUALITIES, WIND_MODELS, WIND_PROCESSES, Case,
-                                       SensorQuality,
-                                       WindModel, as_mat3, as_vec3)
+from indindo.blocks.parameters import (MAX_REPS, MAX_VARIATION, SEED_LIMIT, SENSOR_QUALITIES,
+                                       WIND_MODELS, WIND_PROCESSES, Case, SensorQuality,
+                                       WindModel, as_mat3, as_vec3, is_integer, is_psd, is_real)
 
-CASE_KEYS = {"name", "mass_variation", "inertia_variation", "wind", "sensor", "reps", "seed"}
-WIND_KEYS = {"mean", "cov", "drag", "process", "tau"}
-SENSOR_KEYS = {"bias_acc", "var_acc", "bias_gyro", "var_gyro"}
+CASE_KEYS = ("name", "mass_variation", "inertia_variation", "wind", "sensor", "reps", "seed")
+WIND_KEYS = ("mean", "cov", "drag", "process", "tau")
+SENSOR_KEYS = ("bias_acc", "var_acc", "bias_gyro", "var_gyro")
+
+_NOT_GIVEN = object()
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",
+            "\r": "\\r"}
 
 
 class ScenarioError(ValueError):
-    """A scenario file is invalid; the message names the case and the key."""
+    """A scenario file is invalid; the one-line message names the case, the key and the value."""
 
 
-def _number(where: str, key: str, value, *, minimum: float | None = None,
-            strict: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{where}: key '{key}' must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise ScenarioError(f"{where}: key '{key}' must be finite, got {value!r}")
-    if minimum is not None and (value <= minimum if strict else value < minimum):
-        rel = ">" if strict else ">="
-        raise ScenarioError(f"{where}: key '{key}' must be {rel} {minimum}, got {value!r}")
-    return float(value)
+# --------------------------------------------------------------------------- messages
+def _toml_string(text: str) -> str:
+    """A TOML basic string; anything not printable is escaped, so it stays on one line."""
+    out = []
+    for ch in text:
+        if ch in _ESCAPES:
+            out.append(_ESCAPES[ch])
+        elif ch.isprintable():
+            out.append(ch)
+        else:
+            out.append(f"\\u{ord(ch):04X}" if ord(ch) <= 0xFFFF else f"\\U{ord(ch):08X}")
+    return '"' + "".join(out) + '"'
 
 
-def _integer(where: str, key: str, value, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ScenarioError(f"{where}: key '{key}' must be an integer >= {minimum}, got {value!r}")
+def toml_value(value) -> str:
+    """``value`` written as a TOML value on one line (how a scenario file would spell it).
+
+    Booleans are ``true``/``false``, floats ``inf``/``nan`` where non-finite, strings
+    quoted with escapes, dates and times in ISO 8601, arrays ``[...]`` and tables
+    ``{ key = value }``. For every value a TOML document can hold,
+    ``tomllib.loads("x = " + toml_value(v))["x"] == v`` (NaN aside).
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if is_integer(value):
+        try:
+            return str(int(value))
+        except ValueError:  # beyond sys.get_int_max_str_digits()
+            return f"<an integer of about {int(int(value).bit_length() * math.log10(2))} digits>"
+    if is_real(value):
+        value = float(value)
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, (datetime.date, datetime.time)):  # datetime is a date
+        return value.isoformat()
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        if not value:
+            return "{}"
+        items = (f"{k if _BARE_KEY.fullmatch(str(k)) else _toml_string(str(k))} = "
+                 f"{toml_value(v)}" for k, v in value.items())
+        return "{ " + ", ".join(items) + " }"
+    return " ".join(repr(value).splitlines())
+
+
+def _error(where: str, key: str, problem: str, value=_NOT_GIVEN) -> ScenarioError:
+    """``<where> key '<key>': <problem>, got <value>``, on one line."""
+    got = "not given" if value is _NOT_GIVEN else f"got {toml_value(value)}"
+    return ScenarioError(f"{where} key {key!r}: {problem}, {got}")
+
+
+# --------------------------------------------------------------------------- values
+def _real(where: str, key: str, value, *, low: float | None = None, high: float | None = None,
+          low_open: bool = False) -> float:
+    """A finite real number (not a boolean) in the given bounds."""
+    bounds = []
+    if low is not None:
+        bounds.append(f"{'>' if low_open else '>='} {low:g}")
+    if high is not None:
+        bounds.append(f"<= {high:g}")
+    problem = "expected a finite real number" + (" " + " and ".join(bounds) if bounds else "")
+    if not is_real(value):
+        raise _error(where, key, problem, value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise _error(where, key, problem, value) from None
+    if not math.isfinite(number):
+        raise _error(where, key, problem, value)
+    if low is not None and (number <= low if low_open else number < low):
+        raise _error(where, key, problem, value)
+    if high is not None and number > high:
+        raise _error(where, key, problem, value)
+    return number
+
+
+def _integer(where: str, key: str, value, low: int, high: int) -> int:
+    """An integer (not a float, not a boolean) in ``[low, high]``."""
+    if not is_integer(value) or not low <= value <= high:
+        high_text = "2**63 - 1" if high == SEED_LIMIT - 1 else str(high)
+        raise _error(where, key, f"expected an integer from {low} to {high_text}", value)
     return int(value)
 
 
-def _unknown(where: str, table: dict, allowed: set[str], prefix: str = "") -> None:
-    extra = sorted(set(table) - allowed)
-    if extra:
-        raise ScenarioError(f"{where}: unknown key '{prefix}{extra[0]}' "
-                            f"(allowed: {', '.join(sorted(allowed))})")
+def _finite_reals(value, n: int) -> list[float] | None:
+    """``value`` as n finite floats when it is an array of n real numbers, else None."""
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        return None
+    if not all(is_real(v) for v in value):
+        return None
+    try:
+        numbers = [float(v) for v in value]
+    except OverflowError:
+        return None
+    return numbers if all(math.isfinite(v) for v in numbers) else None
 
 
+def _vector(where: str, key: str, value) -> np.ndarray:
+    """Exactly 3 finite real numbers."""
+    numbers = _finite_reals(value, 3)
+    if numbers is None:
+        raise _error(where, key, "expected 3 finite real numbers", value)
+    return np.array(numbers)
+
+
+def _covariance(where: str, key: str, value) -> np.ndarray:
+    """A symmetric positive semi-definite 3x3 matrix of finite real numbers."""
+    rows = [_finite_reals(row, 3) for row in value] \
+        if isinstance(value, (list, tuple)) and len(value) == 3 else None
+    if rows is None or any(row is None for row in rows):
+        raise _error(where, key, "expected a 3x3 matrix of finite real numbers "
+                                 "(3 arrays of 3)", value)
+    cov = np.array(rows)
+    if not np.allclose(cov, cov.T, rtol=0.0, atol=1e-12):
+        raise _error(where, key, "expected a symmetric matrix", value)
+    if not is_psd(cov):
+        raise _error(where, key, "expected a positive semi-definite matrix", value)
+    return cov
+
+
+def _choice(where: str, key: str, value, options, *, table: bool = False) -> str:
+    """One of ``options`` (strings)."""
+    if not isinstance(value, str) or value not in options:
+        names = ", ".join(_toml_string(o) for o in sorted(options))
+        raise _error(where, key, f"expected {'a table or ' if table else ''}one of {names}",
+                     value)
+    return value
+
+
+def _unknown(where: str, table: dict, allowed, prefix: str = "") -> None:
+    """The first key of ``table`` (in file order) that is not allowed, as an error."""
+    for key, value in table.items():
+        if key not in allowed:
+            raise _error(where, f"{prefix}{key}", f"unknown key (allowed: {', '.join(allowed)})",
+                         value)
+
+
+# --------------------------------------------------------------------------- tables
 def parse_wind(where: str, value, name: str) -> WindModel:
     """A named wind (Table II) or an inline ``{mean, cov, drag, process, tau}`` table."""
-    if isinstance(value, str):
-        if value not in WIND_MODELS:
-            raise ScenarioError(f"{where}: key 'wind' = {value!r} is not one of "
-                                f"{sorted(WIND_MODELS)}")
-        return WIND_MODELS[value]
     if not isinstance(value, dict):
-        raise ScenarioError(f"{where}: key 'wind' must be a name or a table, got {value!r}")
+        return WIND_MODELS[_choice(where, "wind", value, WIND_MODELS, table=True)]
     _unknown(where, value, WIND_KEYS, "wind.")
-    mean = np.asarray(value.get("mean", [0.0, 0.0, 0.0]), dtype=float)
-    if mean.shape != (3,) or not np.all(np.isfinite(mean)):
-        raise ScenarioError(f"{where}: key 'wind.mean' must be 3 finite numbers, "
-                            f"got {value.get('mean')!r}")
-    try:
-        cov = np.asarray(value.get("cov", np.zeros((3, 3))), dtype=float)
-    except ValueError:
-        raise ScenarioError(f"{where}: key 'wind.cov' must be a 3x3 matrix, "
-                            f"got {value.get('cov')!r}") from None
-    if cov.shape != (3, 3) or not np.all(np.isfinite(cov)):
-        raise ScenarioError(f"{where}: key 'wind.cov' must be a finite 3x3 matrix, "
-                            f"got {value.get('cov')!r}")
-    if not np.allclose(cov, cov.T, rtol=0.0, atol=1e-12):
-        raise ScenarioError(f"{where}: key 'wind.cov' must be symmetric, got {cov.tolist()!r}")
-    if np.linalg.eigvalsh(cov).min() < -1e-12:
-        raise ScenarioError(f"{where}: key 'wind.cov' must be positive semi-definite, "
-                            f"got {cov.tolist()!r}")
-    drag = _number(where, "wind.drag", value.get("drag", 0.0), minimum=0.0)
-    process = value.get("process", "ou")
-    if process not in WIND_PROCESSES:
-        raise ScenarioError(f"{where}: key 'wind.process' must be one of {WIND_PROCESSES}, "
-                            f"got {process!r}")
-    tau = _number(where, "wind.tau", value.get("tau", 0.5), minimum=0.0, strict=True)
-    return WindModel(name=name, mean=as_vec3(mean), covariance=as_mat3(cov), drag=drag,
-                     process=process, correlation_time=tau)
+    mean = _vector(where, "wind.mean", value.get("mean", [0.0, 0.0, 0.0]))
+    cov = _covariance(where, "wind.cov", value.get("cov", [[0.0] * 3] * 3))
+    drag = _real(where, "wind.drag", value.get("drag", 0.0), low=0.0)
+    process = _choice(where, "wind.process", value.get("process", "ou"), WIND_PROCESSES)
+    tau = _real(where, "wind.tau", value.get("tau", 0.5), low=0.0, low_open=True)
+    if drag == 0.0 and (np.any(mean) or np.any(cov)):
+        raise _error(where, "wind.drag", "expected > 0 when wind.mean or wind.cov is non-zero "
+                                         "(the wind would exert no force)",
+                     value.get("drag", _NOT_GIVEN))
+    return _build(where, WindModel, name=name, mean=as_vec3(mean), covariance=as_mat3(cov),
+                  drag=drag, process=process, correlation_time=tau)
 
 
 def parse_sensor(where: str, value, name: str) -> SensorQuality:
     """A named quality (Table III) or an inline ``{bias_acc, var_acc, bias_gyro, var_gyro}``."""
-    if isinstance(value, str):
-        if value not in SENSOR_QUALITIES:
-            raise ScenarioError(f"{where}: key 'sensor' = {value!r} is not one of "
-                                f"{sorted(SENSOR_QUALITIES)}")
-        return SENSOR_QUALITIES[value]
     if not isinstance(value, dict):
-        raise ScenarioError(f"{where}: key 'sensor' must be a name or a table, got {value!r}")
+        return SENSOR_QUALITIES[_choice(where, "sensor", value, SENSOR_QUALITIES, table=True)]
     _unknown(where, value, SENSOR_KEYS, "sensor.")
-    return SensorQuality(
-        name=name,
-        bias_acc=_number(where, "sensor.bias_acc", value.get("bias_acc", 0.0)),
-        var_acc=_number(where, "sensor.var_acc", value.get("var_acc", 0.0), minimum=0.0),
-        bias_gyro=_number(where, "sensor.bias_gyro", value.get("bias_gyro", 0.0)),
-        var_gyro=_number(where, "sensor.var_gyro", value.get("var_gyro", 0.0), minimum=0.0))
+    fields = {key: _real(where, f"sensor.{key}", value.get(key, 0.0),
+                         low=0.0 if key.startswith("var") else None)
+              for key in SENSOR_KEYS}
+    return _build(where, SensorQuality, name=name, **fields)
+
+
+def _build(where: str, kind, **fields):
+    """``kind(**fields)``; the dataclass's own check backs up the parser's."""
+    try:
+        return kind(**fields)
+    except ValueError as exc:
+        raise ScenarioError(f"{where}: {' '.join(str(exc).splitlines())}") from None
+
+
+def _name(where: str, table: dict) -> str:
+    if "name" not in table:
+        raise _error(where, "name", "required (a non-empty printable string)")
+    name = table["name"]
+    if not isinstance(name, str) or not name.strip() or not name.isprintable():
+        raise _error(where, "name", "expected a non-empty printable string", name)
+    return name
 
 
 def parse_case(table: dict, position: int) -> Case:
-    """One ``[[case]]`` table; omitted keys take the S11 defaults."""
+    """One ``[[case]]`` table (``position`` from 0); omitted keys take the S11 defaults."""
     where = f"case #{position + 1}"
     if not isinstance(table, dict):
-        raise ScenarioError(f"{where}: must be a table, got {table!r}")
-    if "name" not in table:
-        raise ScenarioError(f"{where}: key 'name' is required")
-    name = table["name"]
-    if not isinstance(name, str) or not name:
-        raise ScenarioError(f"{where}: key 'name' must be a non-empty string, got {name!r}")
+        raise ScenarioError(f"{where}: expected a [[case]] table, got {toml_value(table)}")
+    name = _name(where, table)
     where = f"case {name!r}"
     _unknown(where, table, CASE_KEYS)
     kwargs = dict(
         name=name,
-        mass_variation=_number(where, "mass_variation", table.get("mass_variation", 0.0),
-                               minimum=-1.0, strict=True),
-        inertia_variation=_number(where, "inertia_variation",
-                                  table.get("inertia_variation", 0.0), minimum=-1.0, strict=True),
+        mass_variation=_real(where, "mass_variation", table.get("mass_variation", 0.0),
+                             low=-1.0, low_open=True, high=MAX_VARIATION),
+        inertia_variation=_real(where, "inertia_variation", table.get("inertia_variation", 0.0),
+                                low=-1.0, low_open=True, high=MAX_VARIATION),
         wind=parse_wind(where, table.get("wind", "no_wind"), f"{name}.wind"),
         sensor=parse_sensor(where, table.get("sensor", "ideal"), f"{name}.sensor"),
-        reps=_integer(where, "reps", table.get("reps", 20), 1),
+        reps=_integer(where, "reps", table.get("reps", 20), 1, MAX_REPS),
     )
     if "seed" in table:
-        kwargs["seed"] = _integer(where, "seed", table["seed"], 0)
-    return Case(**kwargs)
+        kwargs["seed"] = _integer(where, "seed", table["seed"], 0, SEED_LIMIT - 1)
+    return _build(where, Case, **kwargs)
+
+
+def parse_document(data: dict, *, source: str = "<string>") -> list[Case]:
+    """Cases from a parsed scenario document (the dict ``tomllib`` returns)."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: expected a TOML document, got {toml_value(data)}")
+    for key, value in data.items():
+        if key != "case":
+            raise _error(source, key, "unknown top-level key (expected only [[case]] tables)",
+                         value)
+    if "case" not in data:
+        raise _error(source, "case", "expected an array of [[case]] tables (at least one)")
+    tables = data["case"]
+    if not isinstance(tables, list) or not tables:
+        raise _error(source, "case", "expected an array of [[case]] tables (at least one)", tables)
+    cases = [parse_case(t, i) for i, t in enumerate(tables)]
+    first: dict[str, int] = {}
+    for i, c in enumerate(cases):
+        if c.name in first:
+            raise _error(f"case #{i + 1}", "name",
+                         f"expected a unique name, not that of case #{first[c.name] + 1}",
+                         c.name)
+        first[c.name] = i
+    return cases
 
 
 def parse_scenarios(text: str, *, source: str = "<string>") -> list[Case]:
     """Cases from the text of a scenario file."""
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
-    extra = sorted(set(data) - {"case"})
-    if extra:
-        raise ScenarioError(f"{source}: unknown top-level key '{extra[0]}' (expected [[case]])")
-    tables = data.get("case", [])
-    if not isinstance(tables, list) or not tables:
-        raise ScenarioError(f"{source}: no [[case]] table")
-    cases = [parse_case(t, i) for i, t in enumerate(tables)]
-    seen: set[str] = set()
-    for c in cases:
-        if c.name in seen:
-            raise ScenarioError(f"{source}: case name {c.name!r} is not unique (key 'name')")
-        seen.add(c.name)
-    return cases
+    except (ValueError, RecursionError) as exc:  # TOMLDecodeError is a ValueError
+        reason = "nested too deeply" if isinstance(exc, RecursionError) else \
+            " ".join(str(exc).splitlines())
+        raise ScenarioError(f"{source}: not valid TOML: {reason}") from None
+    return parse_document(data, source=source)
 
 
 def load_scenarios(path: str | Path) -> list[Case]:
@@ -171,4 +322,12 @@ def load_scenarios(path: str | Path) -> list[Case]:
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"scenario file {str(path)!r} does not exist")
-    return parse_scenarios(path.read_text(), source=str(path))
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"scenario file {str(path)!r} cannot be read: "
+                            f"{exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"scenario file {str(path)!r} is not UTF-8 text "
+                            f"(byte {exc.start}: {exc.reason})") from None
+    return parse_scenarios(text, source=str(path))
