@@ -320,8 +320,10 @@ def parse_scenarios(text: str, *, source: str = "<string>") -> list[Case]:
 def load_scenarios(path: str | Path) -> list[Case]:
     """Cases from a scenario file (S13). The case index of each is its position."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+    if not path.is_file():
+        raise ScenarioError(f"scenario file {str(path)!r} is not a file")
     try:
         text = path.read_bytes().decode("utf-8")
     except OSError as exc:

@@ -197,6 +197,11 @@ def test_missing_file_is_an_error(tmp_path):
         load_scenarios(tmp_path / "nope.toml")
 
 
+def test_directory_is_not_a_scenario_file(tmp_path):
+    with pytest.raises(ScenarioError, match="is not a file"):
+        load_scenarios(tmp_path)
+
+
 def test_file_that_is_not_utf8_is_an_error(tmp_path):
     path = tmp_path / "cases.toml"
     path.write_bytes(b'[[case]]\nname = "\xff"\n')
