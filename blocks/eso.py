@@ -41,7 +41,7 @@ import numpy as np
 import scipy.linalg
 
 from ._jit import kernel
-from .linalg3 import gyroscopic, mat3_vec, rot_vec
+from .linalg3 import gyroscopic, inline, mat3_vec, rot_vec
 from .parameters import ObserverGains, Platform
 from .signals import signals, vec
 
@@ -81,15 +81,17 @@ def eso_matrices(bandwidths, sample_time: float) -> tuple[np.ndarray, np.ndarray
     return phi, gamma
 
 
-@kernel
-def eso_known_input(omega, R, w_applied, R_prev, mass_n, inertia_n, inertia_n_inv, gravity, b):
+@inline
+def eso_known_input(omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv, gravity, b):
     """Known input ``b`` (6,) of the six axes over the last step.
 
     b_F   = (R_k-1 + R_k) F_b,k-1 / (2 m_n) - g e3                  (world)
     b_tau = J_n^-1 (tau_b,k-1 - Omega_k x J_n Omega_k)              (body)
+
+    ``R_k-1`` is read from the observer state (33,) at ``state[24:33]``.
     """
     f0, f1, f2 = w_applied[0], w_applied[1], w_applied[2]
-    a0, a1, a2 = rot_vec(R_prev, f0, f1, f2)
+    a0, a1, a2 = rot_vec(state, f0, f1, f2, 24)
     c0, c1, c2 = rot_vec(R, f0, f1, f2)
     b[0] = 0.5 * (a0 + c0) / mass_n
     b[1] = 0.5 * (a1 + c1) / mass_n
@@ -101,7 +103,7 @@ def eso_known_input(omega, R, w_applied, R_prev, mass_n, inertia_n, inertia_n_in
 
 @kernel
 def eso_step(v, omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv, gravity, phi,
-             gamma, b, d_hat, state_next):
+             gamma, d_hat, state_next):
     """One step of the six-axis ESO: ``d_hat_k`` (6,) and the next state (27,).
 
     Parameters
@@ -111,12 +113,13 @@ def eso_step(v, omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv, gr
     state : (33,) ``[z_0 (3), ..., z_5 (3), y_prev (6), R_prev (9)]``, ``z_i = [z1, z2, z3]``
         of axis i, ``y_prev = [v_k-1, Omega_k-1]``.
     mass_n, inertia_n (3, 3), inertia_n_inv (3, 3), gravity : nominal model.
-    phi : (6, 3, 3), gamma : (6, 3, 3) from ``eso_matrices``.   b : (6,) scratch, the
-    known input.   d_hat : (6,) result [force (world) N; torque (body) N m].
+    phi : (6, 3, 3), gamma : (6, 3, 3) from ``eso_matrices``.
+    d_hat : (6,) result [force (world) N; torque (body) N m].
     state_next : (33,) ``[z_k, v_k, Omega_k, R_k]``.
     """
-    eso_known_input(omega, R, w_applied, state[24:33], mass_n, inertia_n, inertia_n_inv,
-                    gravity, b)
+    # d_hat holds the known input b until the estimate replaces it
+    b = d_hat
+    eso_known_input(omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv, gravity, b)
     for i in range(N_AXES):
         y = v[i] if i < 3 else omega[i - 3]
         z0, z1, z2 = state[3 * i], state[3 * i + 1], state[3 * i + 2]
@@ -172,9 +175,9 @@ def extended_state_observer(platform: Platform, gains: ObserverGains, sample_tim
     J_inv = np.linalg.inv(J_n)
 
     def step(x, u):
-        b, d_hat, x_next = np.empty(6), np.empty(6), np.empty(N_STATE)
-        eso_step(u[0:3], u[3:6], u[6:15], u[15:21], x, m_n, J_n, J_inv, g, phi, gamma, b,
-                 d_hat, x_next)
+        d_hat, x_next = np.empty(6), np.empty(N_STATE)
+        eso_step(u[0:3], u[3:6], u[6:15], u[15:21], x, m_n, J_n, J_inv, g, phi, gamma, d_hat,
+                 x_next)
         return d_hat, x_next
 
     return ct.nlsys(lambda t, x, u, params: step(x, u)[1],

@@ -1,7 +1,8 @@
 """Inline 3-vector algebra for the kernels: ``M x``, ``R v``, ``R^T v``, ``a x b``, ``w x J w``.
 
 Every helper takes scalars (vector components) and whole arrays (a (3, 3) matrix or a
-row-major (9,) rotation), never slices, and returns a tuple of three floats. numba
+row-major (9,) rotation, possibly at an offset inside a state vector), never slices, and
+returns a tuple of three floats. numba
 inlines them into the calling kernel (``inline="always"``), so a kernel that uses them
 compiles to the same machine code as one that spells the products out.
 
@@ -33,19 +34,26 @@ def add_mat3_vec(b0, b1, b2, M, x0, x1, x2):
 
 
 @inline
-def rot_vec(R, x0, x1, x2):
-    """``y = R x`` for a row-major (9,) rotation: ``y_i = (R[3i] x0 + R[3i+1] x1) + R[3i+2] x2``."""
-    return (R[0] * x0 + R[1] * x1 + R[2] * x2,
-            R[3] * x0 + R[4] * x1 + R[5] * x2,
-            R[6] * x0 + R[7] * x1 + R[8] * x2)
+def rot_vec(R, x0, x1, x2, at=0):
+    """``y = R x`` for a row-major rotation stored at ``R[at:at+9]``.
+
+    ``y_i = (R[at+3i] x0 + R[at+3i+1] x1) + R[at+3i+2] x2``; ``at`` reads a rotation inside a
+    longer state vector without slicing it.
+    """
+    return (R[at] * x0 + R[at + 1] * x1 + R[at + 2] * x2,
+            R[at + 3] * x0 + R[at + 4] * x1 + R[at + 5] * x2,
+            R[at + 6] * x0 + R[at + 7] * x1 + R[at + 8] * x2)
 
 
 @inline
-def rot_t_vec(R, x0, x1, x2):
-    """``y = R^T x`` for a row-major (9,) rotation: ``y_i = (R[i] x0 + R[3+i] x1) + R[6+i] x2``."""
-    return (R[0] * x0 + R[3] * x1 + R[6] * x2,
-            R[1] * x0 + R[4] * x1 + R[7] * x2,
-            R[2] * x0 + R[5] * x1 + R[8] * x2)
+def rot_t_vec(R, x0, x1, x2, at=0):
+    """``y = R^T x`` for a row-major rotation stored at ``R[at:at+9]``.
+
+    ``y_i = (R[at+i] x0 + R[at+3+i] x1) + R[at+6+i] x2``.
+    """
+    return (R[at] * x0 + R[at + 3] * x1 + R[at + 6] * x2,
+            R[at + 1] * x0 + R[at + 4] * x1 + R[at + 7] * x2,
+            R[at + 2] * x0 + R[at + 5] * x1 + R[at + 8] * x2)
 
 
 @inline

@@ -28,13 +28,17 @@ Discretisation (sample time ``Ts``, wrench ``[F_b; tau_b]_k-1 = w_applied,k`` he
 
        r_k = exp(-K Ts) r_k-1 + (1 - exp(-K Ts)) e_k
 
-   (``blocks.ndo.observer_step`` with ``blocks.ndo.observer_decay``). For a disturbance
-   that is constant over each step, ``r_k`` equals the continuous observer at ``t_k``
-   exactly: a step ``d`` from ``t_j`` gives ``r_k = (1 - exp(-K (t_k - t_j))) d``. The
-   estimate at ``t_k`` uses the momentum change up to ``t_k``, so it sees a disturbance
-   held from ``t_j`` first at ``t_j+1``, one sample after the NDO, which reads the
-   acceleration at ``t_j`` itself. A ramp ``d = s t`` is followed with the lag
-   ``s / K + s K Ts^2 / 12``.
+   (the NDO's filter, ``blocks.ndo.observer_step`` with ``blocks.ndo.observer_decay``).
+   For a disturbance constant over each step, ``r_k`` is the continuous observer sampled at
+   ``t_k``: a step ``d`` held from ``t_j`` gives ``r_k = (1 - exp(-K (t_k - t_j))) d``.
+   A ramp ``d = s t`` is followed with the lag ``s / K + s K Ts^2 / 12``.
+
+A disturbance held over ``[t_j, t_j+1]`` enters the momentum at ``t_j+1``, the same sample
+at which it enters the NDO's accelerometer reading. With exact measurements, the nominal
+model and a constant attitude, ``e_k`` is the NDO's residual (the acceleration is constant
+over the step) and both observers give the same estimate. They differ at the start: the
+NDO's accelerometer at ``t_0`` already reads the wrench held over ``[t_-1, t_0]``, which the
+MBO, with no momentum sample before ``t_0``, does not see.
 
 State (21): ``v_prev`` (3), ``Omega_prev`` (3), ``R_prev`` (9), ``d_hat_prev`` (6).
 Initial state: the first samples of the inputs the block reads (``v_0``, ``Omega_0``,
@@ -49,8 +53,8 @@ import control as ct
 import numpy as np
 
 from ._jit import kernel
-from .linalg3 import gyroscopic, mat3_vec, rot_vec
-from .ndo import observer_decay, observer_step
+from .linalg3 import gyroscopic, inline, mat3_vec, rot_vec
+from .ndo import observer_decay
 from .parameters import ObserverGains, Platform
 from .signals import signals, vec
 
@@ -59,26 +63,26 @@ N_STATE = 21
 V_PREV, OMEGA_PREV, R_PREV, D_HAT_PREV = slice(0, 3), slice(3, 6), slice(6, 15), slice(15, 21)
 
 
-@kernel
-def momentum_residual(v, omega, R, w_applied, v_prev, omega_prev, R_prev, mass_n, inertia_n,
-                      gravity, sample_time, e):
+@inline
+def momentum_residual(v, omega, R, w_applied, state, mass_n, inertia_n, gravity, sample_time, e):
     """Step-average external wrench ``e_k`` (6,) over ``[t_k-1, t_k]`` from the momentum change.
 
     e_F   = m_n (v_k - v_k-1)/Ts - (R_k-1 + R_k) F_b,k-1 / 2 + m_n g e3                 (world)
     e_tau = J_n (Omega_k - Omega_k-1)/Ts - tau_b,k-1 + (G(Omega_k-1) + G(Omega_k)) / 2  (body)
 
-    with ``G(Omega) = Omega x J_n Omega`` and ``w_applied = [F_b; tau_b]_k-1``.
+    with ``G(Omega) = Omega x J_n Omega``, ``w_applied = [F_b; tau_b]_k-1`` and
+    ``v_k-1``, ``Omega_k-1``, ``R_k-1`` read from the observer state (21,).
     """
     f0, f1, f2 = w_applied[0], w_applied[1], w_applied[2]
-    a0, a1, a2 = rot_vec(R_prev, f0, f1, f2)
+    a0, a1, a2 = rot_vec(state, f0, f1, f2, 6)  # R_k-1 = state[6:15]
     b0, b1, b2 = rot_vec(R, f0, f1, f2)
-    e[0] = mass_n * (v[0] - v_prev[0]) / sample_time - 0.5 * (a0 + b0)
-    e[1] = mass_n * (v[1] - v_prev[1]) / sample_time - 0.5 * (a1 + b1)
-    e[2] = mass_n * (v[2] - v_prev[2]) / sample_time - 0.5 * (a2 + b2) + mass_n * gravity
-    p0, p1, p2 = gyroscopic(inertia_n, omega_prev[0], omega_prev[1], omega_prev[2])
+    e[0] = mass_n * (v[0] - state[0]) / sample_time - 0.5 * (a0 + b0)
+    e[1] = mass_n * (v[1] - state[1]) / sample_time - 0.5 * (a1 + b1)
+    e[2] = mass_n * (v[2] - state[2]) / sample_time - 0.5 * (a2 + b2) + mass_n * gravity
+    p0, p1, p2 = gyroscopic(inertia_n, state[3], state[4], state[5])
     q0, q1, q2 = gyroscopic(inertia_n, omega[0], omega[1], omega[2])
-    h0, h1, h2 = mat3_vec(inertia_n, omega[0] - omega_prev[0], omega[1] - omega_prev[1],
-                          omega[2] - omega_prev[2])
+    h0, h1, h2 = mat3_vec(inertia_n, omega[0] - state[3], omega[1] - state[4],
+                          omega[2] - state[5])
     e[3] = h0 / sample_time - w_applied[3] + 0.5 * (p0 + q0)
     e[4] = h1 / sample_time - w_applied[4] + 0.5 * (p1 + q1)
     e[5] = h2 / sample_time - w_applied[5] + 0.5 * (p2 + q2)
@@ -86,7 +90,7 @@ def momentum_residual(v, omega, R, w_applied, v_prev, omega_prev, R_prev, mass_n
 
 @kernel
 def momentum_observer_step(v, omega, R, w_applied, state, mass_n, inertia_n, gravity,
-                           sample_time, decay, e, d_hat, state_next):
+                           sample_time, decay, d_hat, state_next):
     """One step of the momentum observer: ``d_hat_k`` (6,) and the next state (21,).
 
     Parameters
@@ -95,13 +99,15 @@ def momentum_observer_step(v, omega, R, w_applied, state, mass_n, inertia_n, gra
     R : (9,) row-major attitude.   w_applied : (6,) wrench applied over the last step.
     state : (21,) ``[v_prev, Omega_prev, R_prev, d_hat_prev]``.
     mass_n, inertia_n (3, 3), gravity : nominal model.   sample_time : Ts [s].
-    decay : (6,) ``exp(-K Ts)`` per channel.   e : (6,) scratch, the step-average residual.
+    decay : (6,) ``exp(-K Ts)`` per channel.
     d_hat : (6,) result [force (world) N; torque (body) N m].
     state_next : (21,) ``[v_k, Omega_k, R_k, d_hat_k]``.
     """
-    momentum_residual(v, omega, R, w_applied, state[0:3], state[3:6], state[6:15], mass_n,
-                      inertia_n, gravity, sample_time, e)
-    observer_step(state[15:21], e, decay, d_hat)
+    # d_hat holds the residual e_k until the filter (blocks.ndo.observer_step) replaces it
+    momentum_residual(v, omega, R, w_applied, state, mass_n, inertia_n, gravity, sample_time,
+                      d_hat)
+    for i in range(6):
+        d_hat[i] = decay[i] * state[15 + i] + (1.0 - decay[i]) * d_hat[i]
     for i in range(3):
         state_next[i] = v[i]
         state_next[3 + i] = omega[i]
@@ -142,9 +148,9 @@ def momentum_observer(platform: Platform, gains: ObserverGains, sample_time: flo
     ts = float(sample_time)
 
     def step(x, u):
-        e, d_hat, x_next = np.empty(6), np.empty(6), np.empty(N_STATE)
+        d_hat, x_next = np.empty(6), np.empty(N_STATE)
         momentum_observer_step(u[0:3], u[3:6], u[6:15], u[15:21], x, m_n, J_n, g, ts, decay,
-                               e, d_hat, x_next)
+                               d_hat, x_next)
         return d_hat, x_next
 
     return ct.nlsys(lambda t, x, u, params: step(x, u)[1],

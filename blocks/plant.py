@@ -72,7 +72,7 @@ def translational_acceleration(x, force_b, v_wind, d_ext, mass, drag, gravity, o
     [force (world) N; torque (body) N m] at the centre of mass (0 in the paper's cases).
     ``out`` : (3,) [m/s^2].
     """
-    f0, f1, f2 = rot_vec(x[6:15], force_b[0], force_b[1], force_b[2])
+    f0, f1, f2 = rot_vec(x, force_b[0], force_b[1], force_b[2], 6)  # R = x[6:15]
     out[0] = (f0 - drag * (x[3] - v_wind[0]) + d_ext[0]) / mass
     out[1] = (f1 - drag * (x[4] - v_wind[1]) + d_ext[1]) / mass
     out[2] = (f2 - drag * (x[5] - v_wind[2]) + d_ext[2]) / mass
@@ -90,7 +90,6 @@ def rigid_body_derivative(x, force_b, torque_b, v_wind, d_ext, mass, inertia, in
     for i in range(3):
         dx[i] = x[3 + i]
     translational_acceleration(x, force_b, v_wind, d_ext, mass, drag, gravity, dx[3:6])
-    R = x[6:15]
     w0, w1, w2 = x[15], x[16], x[17]
     # row i of R hat(Omega) is (row i of R) x Omega
     for i in range(3):
@@ -100,7 +99,7 @@ def rigid_body_derivative(x, force_b, torque_b, v_wind, d_ext, mass, inertia, in
     f0 = -drag * (x[3] - v_wind[0])
     f1 = -drag * (x[4] - v_wind[1])
     f2 = -drag * (x[5] - v_wind[2])
-    b0, b1, b2 = rot_t_vec(R, f0, f1, f2)
+    b0, b1, b2 = rot_t_vec(x, f0, f1, f2, 6)  # R = x[6:15]
     c0, c1, c2 = cross(r_cp[0], r_cp[1], r_cp[2], b0, b1, b2)
     # gyroscopic moment and the total torque
     g0, g1, g2 = gyroscopic(inertia, w0, w1, w2)

@@ -31,10 +31,10 @@ def _run(v, omega, R, w_applied):
     """``d_hat_k`` (n, 6) of the ESO kernel over the sampled signals (initial-state rule)."""
     state = eso_initial_state(v[0], omega[0], R[0])
     out = np.empty((len(v), 6))
-    b, nxt = np.empty(6), np.empty(N_STATE)
+    nxt = np.empty(N_STATE)
     for k in range(len(v)):
         eso_step(v[k], omega[k], R[k].ravel(), w_applied[k], state, M, J, J_INV, G, PHI, GAMMA,
-                 b, out[k], nxt)
+                 out[k], nxt)
         state = nxt.copy()
     return out
 
@@ -163,8 +163,8 @@ def _random_block_point(seed=4):
 
 
 def _kernel(x, u):
-    b, d_hat, nxt = np.empty(6), np.empty(6), np.empty(N_STATE)
-    eso_step(u[0:3], u[3:6], u[6:15], u[15:21], x, M, J, J_INV, G, PHI, GAMMA, b, d_hat, nxt)
+    d_hat, nxt = np.empty(6), np.empty(N_STATE)
+    eso_step(u[0:3], u[3:6], u[6:15], u[15:21], x, M, J, J_INV, G, PHI, GAMMA, d_hat, nxt)
     return d_hat, nxt
 
 

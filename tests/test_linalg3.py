@@ -182,3 +182,12 @@ def test_tracking_law_bitwise(draws):
         exp_nu, exp_e_R = _old_tracking(V[k, 5, :3], V[k, 5, 3:], R[k], V[k, 6, :3], ref,
                                         *gains)
         assert list(nu) == exp_nu and list(e_R) == exp_e_R, k
+
+
+def test_rotation_at_an_offset_equals_the_rotation_sliced_out_bitwise(draws):
+    R, _, V = draws
+    for k in range(50):
+        x = np.concatenate([V[k, 0], R[k], V[k, 1, :3]])
+        a = V[k, 2, :3]
+        assert (rot_vec(x, *a, 6) == rot_vec(R[k], *a)
+                and rot_t_vec(x, *a, 6) == rot_t_vec(R[k], *a)), k

@@ -28,10 +28,10 @@ def _run(v, omega, R, w_applied):
     decay = observer_decay(OBSERVER, TS)
     state = momentum_observer_initial_state(v[0], omega[0], R[0])
     out = np.empty((len(v), 6))
-    e, nxt = np.empty(6), np.empty(N_STATE)
+    nxt = np.empty(N_STATE)
     for k in range(len(v)):
         momentum_observer_step(v[k], omega[k], R[k].ravel(), w_applied[k], state, M, J, G, TS,
-                               decay, e, out[k], nxt)
+                               decay, out[k], nxt)
         state = nxt.copy()
     return out
 
@@ -138,25 +138,30 @@ def test_rotating_thrust_error_is_within_the_trapezoid_bound():
 
 
 # ------------------------------------------------------------------ against the NDO
-def test_nominal_estimate_is_the_ndo_estimate_one_sample_later():
-    # with exact measurements and a force held over each step, the NDO's residual at t_k is
-    # the force held over [t_k-1, t_k] read at t_k, the MBO's the same force averaged over
-    # the step: both feed the same first-order filter, the NDO from k = 0 on (its
-    # accelerometer at t_0 already reads the step), the MBO from k = 1. So
-    # d_hat_MBO,k = d_hat_NDO,k-1 (rtol 0, atol 1e-11 N of rounding)
-    n = 2000
+def test_nominal_estimate_equals_the_ndo_estimate():
+    # exact measurements, nominal model, R = I, hover until t_0, then F_b and a force step
+    # held from t_5: the NDO's residual at t_k is m_n (a_k + g e3) - F_b with a_k the
+    # acceleration over [t_k-1, t_k], the MBO's the momentum change over the same step / Ts:
+    # equal, and both feed the same first-order filter from 0. So d_hat_MBO,k = d_hat_NDO,k
+    # (rtol 0, atol 1e-11 N of rounding)
+    n, j = 2000, 5
     d_F, F_b = np.array([1.0, -2.0, 0.5]), np.array([0.2, -0.1, M * G + 0.3])
-    t, v, om, R = _force_step(n, d_F, F_b)
-    wrench = np.concatenate([F_b, np.zeros(3)])
-    mbo = _run(v, om, R, _hover_start(n, wrench))
+    t = np.arange(n) * TS
+    held = (t >= j * TS)[:, None] * d_F        # force held over [t_k, t_k+1]
+    acc = (F_b - M * G * E3 + held) / M        # acceleration over [t_k, t_k+1]
+    v = np.vstack([np.zeros(3), np.cumsum(acc[:-1] * TS, axis=0)]) + np.array([0.4, 0.0, 0.1])
+    w_applied = _hover_start(n, np.concatenate([F_b, np.zeros(3)]))
+    mbo = _run(v, np.zeros((n, 3)), np.tile(np.eye(3), (n, 1, 1)), w_applied)
     decay = observer_decay(OBSERVER, TS)
-    acc = (F_b - M * G * E3 + d_F) / M
     d, r, ndo = np.zeros(6), np.empty(6), np.empty((n, 6))
     for k in range(n):
-        ndo_residual(acc, np.zeros(3), np.zeros(3), np.eye(3).ravel(), wrench, M, J, G, r)
+        a_k = acc[k - 1] if k else np.zeros(3)   # hover over [t_-1, t_0]
+        ndo_residual(a_k, np.zeros(3), np.zeros(3), np.eye(3).ravel(), w_applied[k], M, J, G,
+                     r)
         observer_step(d, r, decay, ndo[k])
         d = ndo[k]
-    np.testing.assert_allclose(mbo[1:, :3], ndo[:-1, :3], rtol=0, atol=1e-11)
+    assert np.abs(mbo[:, :3]).max() > 0.5   # the step is estimated at all
+    np.testing.assert_allclose(mbo[:, :3], ndo[:, :3], rtol=0, atol=1e-11)
 
 
 # --------------------------------------------------------------------------- block
@@ -168,9 +173,9 @@ def _random_block_point(seed=3):
 
 
 def _kernel(x, u):
-    e, d_hat, nxt = np.empty(6), np.empty(6), np.empty(N_STATE)
+    d_hat, nxt = np.empty(6), np.empty(N_STATE)
     momentum_observer_step(u[0:3], u[3:6], u[6:15], u[15:21], x, M, J, G, TS,
-                           observer_decay(OBSERVER, TS), e, d_hat, nxt)
+                           observer_decay(OBSERVER, TS), d_hat, nxt)
     return d_hat, nxt
 
 
