@@ -291,7 +291,7 @@ class WindModel:
     correlation_time: float = 0.5                # tau_w [s] (for "ou")
 
     def __post_init__(self):
-        w = f"WindModel({self.name!r})"
+        w = f"WindModel({show(self.name)})"
         mean = _shape(w, "mean", self.mean, (3,))
         cov = _shape(w, "covariance", self.covariance, (3, 3))
         if not np.allclose(cov, cov.T, rtol=0, atol=1e-12):
@@ -343,7 +343,7 @@ class SensorQuality:
     var_gyro: float = 0.0   # var_g [(rad/s)^2]
 
     def __post_init__(self):
-        w = f"SensorQuality({self.name!r})"
+        w = f"SensorQuality({show(self.name)})"
         _finite(w, "bias_acc", self.bias_acc)
         _finite(w, "bias_gyro", self.bias_gyro)
         _nonnegative(w, "var_acc", self.var_acc)
