@@ -278,6 +278,7 @@ _LANE_FLOATS = 2 * _STATE_FLOATS + 2 * SIGNAL_FLOATS + 5 * 18 + 16  # fast engin
 _FLOAT = 8  # bytes
 _LANE_OBJECTS = 4096  # Python objects per lane: lane, parameters, metric and table rows
 _CHUNK = 2000  # steps of wind and noise streamed at a time by the fast engine
+_CONTROL_RUN_OBJECTS = 512 * 1024  # the loop and python-control's response of a control run
 
 
 def physical_memory() -> int | None:
@@ -323,9 +324,11 @@ def control_memory(n_steps: int) -> int:
     """Peak bytes of one ``simulate_control`` run, its result included.
 
     On top of the finished run: the exogenous streams and input rows (30 floats a step)
-    and three copies of the outputs (the pieces, the stitched response, the plain array).
+    and two more copies of the outputs while they are stitched and split by name; and
+    the loop's own objects.
     """
-    return int(n_steps * (control_run_floats() + 3 * SIGNAL_FLOATS + 30) * _FLOAT)
+    return int(n_steps * (control_run_floats() + 2 * SIGNAL_FLOATS + 30) * _FLOAT
+               + _CONTROL_RUN_OBJECTS)
 
 
 def campaign_memory(n_steps: int, n_realisations: int, n_recorded: int, *,
@@ -336,7 +339,7 @@ def campaign_memory(n_steps: int, n_realisations: int, n_recorded: int, *,
         return fast_memory(n_steps, n_lanes, n_realisations, n_recorded, record_every)
     # one run at a time; every lane's wrench is kept for RMS_dw, recorded runs whole
     return int(control_memory(n_steps) + n_lanes * (n_steps * 6 * _FLOAT + _LANE_OBJECTS)
-               + n_recorded * n_steps * control_run_floats() * _FLOAT)
+               + n_recorded * (n_steps * control_run_floats() * _FLOAT + _CONTROL_RUN_OBJECTS))
 
 
 def _gb(n_bytes: float) -> str:

@@ -12,7 +12,7 @@ from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 from indindo.diagrams.metrics import rms_wrench_difference, run_metrics
 
 from .campaign import (SIGNAL_FLOATS, check_horizon, check_limits, control_memory,
-                       control_run_floats, fast_memory, limits_from_args, steady_state_note)
+                       fast_memory, limits_from_args, steady_state_note)
 from .outputs import atomic_file
 
 CONTROLLERS = ("indi", "ndi_ndo")
@@ -27,7 +27,7 @@ def simulate_memory(n_steps: int, engine: str) -> int:
     """
     if engine == "fast":  # the first run's signals are kept while the second runs
         return n_steps * (SIGNAL_FLOATS + 1) * 8 + fast_memory(n_steps, 1, 1, 1, 1)
-    return n_steps * control_run_floats() * 8 + control_memory(n_steps)
+    return 2 * control_memory(n_steps)  # a finished run is smaller than the peak of one
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

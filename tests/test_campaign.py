@@ -1,13 +1,20 @@
 """Campaign: realisations, common random numbers, tables, CLI."""
 
 import csv
+import json
 import math
+import os
+import tracemalloc
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
-from indindo.analysis.campaign import (METRIC_COLUMNS, CampaignCase, paper_cases, realisations,
-                               run_campaign, summarise, write_tables)
+from indindo.analysis import campaign, outputs
+from indindo.analysis.campaign import (METRIC_COLUMNS, CampaignCase, campaign_manifest,
+                                       campaign_memory, csv_text, format_cell, format_summary,
+                                       paper_cases, realisations, run_campaign,
+                                       steady_state_note, summarise, write_tables)
 from indindo.analysis.cli import main
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, Case
 
@@ -74,10 +81,209 @@ def test_summary_counts_diverged_runs():
     assert (s["n_diverged"], s["rms_p"]) == (1, 2.0)
 
 
-def test_metrics_csv_has_the_s14_columns(small_campaign, tmp_path):
+S14_COLUMNS = ("case", "controller", "rep", "rms_p", "rms_R", "rms_p_ss", "rms_R_ss",
+               "energy", "rms_dw", "diverged")
+
+
+def test_metrics_csv_has_the_s14_columns_then_the_divergence_time(small_campaign, tmp_path):
     metrics_path, _ = write_tables(small_campaign, tmp_path)
     with metrics_path.open() as fh:
-        assert tuple(next(csv.reader(fh))) == METRIC_COLUMNS
+        assert tuple(next(csv.reader(fh))) == S14_COLUMNS + ("diverged_at",) == METRIC_COLUMNS
+
+
+def test_energy_is_written_as_a_plain_number_at_full_precision(small_campaign, tmp_path):
+    metrics_path, _ = write_tables(small_campaign, tmp_path)
+    with metrics_path.open() as fh:
+        cells = [float(r["energy"]) for r in csv.DictReader(fh)]
+    assert cells == [r["energy"] for r in small_campaign.rows]  # exact round trip
+
+
+@pytest.mark.parametrize("value, cell", [(np.float64(908.4371557386846), "908.4371557386846"),
+                                         (math.nan, "nan"), (None, "nan"), (True, "1"),
+                                         (np.bool_(False), "0"), (np.int64(3), "3"),
+                                         ("nominal", "nominal")])
+def test_a_cell_is_a_plain_number_or_the_text(value, cell):
+    assert format_cell(value) == cell
+
+
+def test_a_diverged_run_is_written_as_1_with_its_time():
+    rows = [{"case": "c", "controller": "indi", "rep": 0, "diverged": True, "diverged_at": 0.25}]
+    assert csv_text(rows, ("diverged", "diverged_at")) == "diverged,diverged_at\n1,0.25\n"
+
+
+def test_case_seeds_are_the_seeds_actually_used():
+    own = Case("own", sensor=CASES["bad_sensors"].sensor, seed=9)
+    res = run_campaign([CampaignCase(own, 0), CampaignCase(CASES["nominal"], 1)], SHORT,
+                       reps=1, seed=4)
+    assert res.case_seeds == {"own": 9, "nominal": 4}
+
+
+def test_case_reps_are_the_realisations_run(small_campaign):
+    assert small_campaign.case_reps == {"nominal": 1, "bad_sensors": 3}
+
+
+# ---------------------------------------------------------------- manifest, interruption
+def test_manifest_is_written_last_and_complete(small_campaign, tmp_path):
+    write_tables(small_campaign, tmp_path, manifest=campaign_manifest(small_campaign))
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert (manifest["complete"], manifest["n_steps"], manifest["case_seeds"],
+            manifest["reps_per_case"]) == (True, 300, {"nominal": 0, "bad_sensors": 0},
+                                           {"nominal": 1, "bad_sensors": 3})
+
+
+def test_manifest_holds_the_settings_in_force(small_campaign):
+    manifest = campaign_manifest(small_campaign)
+    assert (manifest["settings"]["duration"], manifest["settings"]["sample_time"]) == (0.03, 1e-4)
+
+
+def test_manifest_names_the_versions_it_ran_with(small_campaign):
+    versions = campaign_manifest(small_campaign)["versions"]
+    assert sorted(versions) == ["control", "indindo", "numba", "numpy", "python", "scipy"]
+
+
+def test_manifest_is_strict_json(small_campaign):
+    # NaN is not JSON: a missing number is null
+    text = json.dumps(campaign_manifest(small_campaign), allow_nan=False)
+    assert json.loads(text)["engine"] == "fast"
+
+
+def test_tables_without_a_manifest_remove_a_stale_one(small_campaign, tmp_path):
+    (tmp_path / "manifest.json").write_text('{"complete": true}')
+    write_tables(small_campaign, tmp_path)
+    assert not (tmp_path / "manifest.json").exists()
+
+
+@pytest.fixture
+def finished_run(small_campaign, tmp_path):
+    """A folder holding a complete earlier run."""
+    write_tables(small_campaign, tmp_path, manifest=campaign_manifest(small_campaign))
+    return tmp_path
+
+
+def _interrupt_while_writing_the_summary(monkeypatch):
+    render = campaign.csv_text
+
+    def interrupted(rows, columns):
+        if columns == campaign.SUMMARY_COLUMNS:  # metrics.csv has been produced
+            raise KeyboardInterrupt
+        return render(rows, columns)
+
+    monkeypatch.setattr(campaign, "csv_text", interrupted)
+
+
+def _interrupt_between_the_renames(monkeypatch):
+    calls = []
+
+    def replace_once(src, dst):
+        calls.append(dst)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        os.rename(src, dst)
+
+    monkeypatch.setattr(outputs.os, "replace", replace_once)
+
+
+@pytest.mark.parametrize("interrupt", [_interrupt_while_writing_the_summary,
+                                       _interrupt_between_the_renames])
+def test_an_interrupted_write_leaves_no_complete_manifest(interrupt, finished_run,
+                                                          small_campaign, monkeypatch):
+    interrupt(monkeypatch)
+    with pytest.raises(KeyboardInterrupt):
+        write_tables(small_campaign, finished_run, manifest=campaign_manifest(small_campaign))
+    assert not (finished_run / "manifest.json").exists()
+
+
+@pytest.mark.parametrize("interrupt", [_interrupt_while_writing_the_summary,
+                                       _interrupt_between_the_renames])
+def test_an_interrupted_write_leaves_no_temporary_file(interrupt, finished_run,
+                                                       small_campaign, monkeypatch):
+    interrupt(monkeypatch)
+    with pytest.raises(KeyboardInterrupt):
+        write_tables(small_campaign, finished_run, manifest=campaign_manifest(small_campaign))
+    assert sorted(p.name for p in finished_run.iterdir()) == ["metrics.csv", "summary.csv"]
+
+
+def test_an_interrupted_write_never_shortens_a_table(finished_run, small_campaign, monkeypatch):
+    before = (finished_run / "metrics.csv").read_text()
+    _interrupt_while_writing_the_summary(monkeypatch)
+    with pytest.raises(KeyboardInterrupt):
+        write_tables(small_campaign, finished_run)
+    assert (finished_run / "metrics.csv").read_text() == before
+
+
+def test_cli_interrupted_campaign_exits_130_without_a_manifest(tmp_path, monkeypatch, capsys):
+    _interrupt_while_writing_the_summary(monkeypatch)
+    code = main(["campaign", "--cases", "nominal", "--duration", "0.01", "--out", str(tmp_path)])
+    assert (code, sorted(p.name for p in tmp_path.iterdir())) == (130, [])
+
+
+# ---------------------------------------------------------------- steady state, limits
+def test_a_horizon_before_t_ss_is_noted(small_campaign):
+    assert len(small_campaign.notes) == 1 and "t_ss = 2.5 s" in small_campaign.notes[0]
+
+
+def test_a_horizon_past_t_ss_has_no_note():
+    assert steady_state_note(replace(DEFAULT_SETTINGS, duration=3.0)) is None
+
+
+def test_the_summary_text_carries_the_note(small_campaign):
+    text = format_summary(small_campaign.summary, small_campaign.notes)
+    assert text.splitlines()[-1] == f"note: {small_campaign.notes[0]}"
+
+
+def test_cli_prints_the_note_on_stderr_and_in_the_manifest(tmp_path, capsys):
+    main(["campaign", "--cases", "nominal", "--duration", "0.01", "--out", str(tmp_path)])
+    notes = json.loads((tmp_path / "manifest.json").read_text())["notes"]
+    assert len(notes) == 1 and f"note: {notes[0]}" in capsys.readouterr().err
+
+
+def test_reps_beyond_memory_are_refused_before_any_work():
+    with pytest.raises(ValueError, match=r"needs about .* GB of memory"):
+        run_campaign(paper_cases(["bad_sensors"]), SHORT, reps=10**12)
+
+
+def test_a_memory_limit_is_obeyed():
+    with pytest.raises(ValueError, match="--max-memory-gb"):
+        run_campaign(paper_cases(["nominal"]), SHORT, max_memory=1e3)
+
+
+def test_a_lane_step_bound_is_obeyed():
+    # 2 runs x 300 steps = 600 lane-steps
+    with pytest.raises(ValueError, match="600 lane-steps"):
+        run_campaign(paper_cases(["nominal"]), SHORT, max_lane_steps=599)
+
+
+def test_cli_refuses_reps_beyond_memory_in_one_line(tmp_path, capsys):
+    code = main(["campaign", "--cases", "bad_sensors", "--reps", "1000000000000",
+                 "--out", str(tmp_path)])
+    err = capsys.readouterr().err.splitlines()
+    assert (code, len(err), list(tmp_path.iterdir())) == (2, 1, [])
+
+
+def test_cli_refuses_a_non_positive_memory_limit(tmp_path, capsys):
+    code = main(["campaign", "--cases", "nominal", "--max-memory-gb", "-1",
+                 "--out", str(tmp_path)])
+    assert code == 2 and "--max-memory-gb" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("engine, names, reps, duration", [
+    ("fast", ["nominal", "bad_sensors"], 4, 0.5), ("control", ["bad_sensors"], 2, 0.01)])
+def test_the_memory_estimate_bounds_the_measured_peak_within_twice(engine, names, reps,
+                                                                   duration):
+    settings = replace(DEFAULT_SETTINGS, duration=duration)
+    cases = paper_cases(names)
+    run_campaign(cases, replace(settings, duration=0.001), reps=1, engine=engine,
+                 record=True, record_every=1)  # warm-up: compile outside the measurement
+    tracemalloc.start()
+    try:
+        res = run_campaign(cases, settings, reps=reps, engine=engine, record=True,
+                           record_every=1)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    estimate = campaign_memory(settings.n_steps, sum(res.case_reps.values()), 2 * len(names),
+                               engine=engine, record_every=1)
+    assert peak <= estimate <= 2 * peak
 
 
 def test_unknown_case_name_is_rejected():
@@ -85,10 +291,19 @@ def test_unknown_case_name_is_rejected():
         paper_cases(["windy"])
 
 
-def test_cli_writes_both_tables(tmp_path, capsys):
+def test_cli_writes_both_tables_and_the_manifest(tmp_path, capsys):
     code = main(["campaign", "--cases", "nominal", "--duration", "0.01", "--out", str(tmp_path)])
-    written = all((tmp_path / name).is_file() for name in ("summary.csv", "metrics.csv"))
-    assert code == 0 and written
+    assert (code, sorted(p.name for p in tmp_path.iterdir())) == (
+        0, ["manifest.json", "metrics.csv", "summary.csv"])
+
+
+def test_cli_footer_reports_the_seed_of_the_scenario_file(tmp_path, capsys):
+    scenarios = tmp_path / "cases.toml"
+    scenarios.write_text('[[case]]\nname = "own"\nsensor = "high_quality"\nreps = 1\n'
+                         'seed = 7\n')
+    main(["campaign", "--scenarios", str(scenarios), "--duration", "0.01", "--seed", "3",
+          "--out", str(tmp_path / "out")])
+    assert ", seed 7:" in capsys.readouterr().out
 
 
 def test_cli_reports_bad_input_without_traceback(tmp_path, capsys):
