@@ -888,9 +888,13 @@ def section_text(s: dict) -> str:
 
 
 def write_section(out_dir: Path, s: dict | None = None, *,
-                  settings: Settings = DEFAULT_SETTINGS) -> Path:
-    """Write ``out_dir/linear.md`` (computing the summary unless given); return its path."""
-    s = summary(settings) if s is None else s
+                  settings: Settings = DEFAULT_SETTINGS,
+                  progress: Callable[[int, int], None] | None = None) -> Path:
+    """Write ``out_dir/linear.md`` (computing the summary unless given); return its path.
+
+    ``progress(done, total)`` follows the summary's computation (e.g. ``Progress("linear")``).
+    """
+    s = summary(settings, progress=progress) if s is None else s
     return write_markdown(out_dir, "linear", section_text(s))
 
 
