@@ -23,86 +23,39 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from indindo.blocks.filters import differentiator, filter_pole, low_pass, low_pass_step
-from indindo.blocks.indi import indi
-from indindo.blocks.ndo import (disturbance_observer, ndi, ndo_residual, observer_decay,
-                               observer_step)
+from indindo.blocks.filters import filter_pole, low_pass_step
+from indindo.blocks.ndo import ndo_residual, observer_decay, observer_step
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.signals import vec
 
-from .loops import (CONTROLLERS, EXOGENOUS_INPUTS, INDI_OUTPUTS, NDO_OUTPUTS, first_samples,
-                    loop_initial_state, make_loop)
+from . import registry
+from .loops import (EXOGENOUS_INPUTS, build_chain, first_samples, loop_initial_state,
+                    loop_outputs, make_loop)
 from .simulate import Run, simulate_diagram
 
-#: the controller evaluated in the shadow of each primary controller
+#: the controller evaluated in the shadow of each primary controller (the paper's pair)
 SHADOW_OF = {"indi": "ndi_ndo", "ndi_ndo": "indi"}
 PREFIX = "shadow_"
+
+
+def shadow_outputs(shadow: str) -> tuple[tuple[str, int], ...]:
+    """Signals the shadow chain of ``shadow`` publishes (base name, size): ``w`` and the
+    controller's own outputs."""
+    return (("w", 6),) + registry.get(shadow).outputs
+
+
 #: signals the shadow chain publishes, by shadow controller (base name, size)
-SHADOW_OUTPUTS = {
-    "ndi_ndo": (("w", 6), ("d_hat", 6), ("Omega_dot_meas", 3)),
-    "indi": (("w", 6), ("acc_f", 3), ("Omega_dot_f", 3), ("w_f", 6)),
-}
+SHADOW_OUTPUTS = {k: shadow_outputs(k) for k in SHADOW_OF}
 
 
-def _shadow_chain(shadow: str, settings: Settings, loop_name: str):
-    """Blocks, connections and output sources of the shadow controller."""
-    Ts, f, P = settings.sample_time, settings.filters, PREFIX
-    src = loop_name + "."
-    omega = src + ("Omega_meas" if settings.options.noisy_state_feedback else "Omega")
-    if shadow == "ndi_ndo":
-        blocks = [
-            differentiator(Ts, 3, name=P + "gyro_diff", input="Omega_meas",
-                           output="Omega_dot_meas"),
-            disturbance_observer(settings.platform, settings.observer, Ts, name=P + "ndo"),
-            ndi(settings.platform, Ts, name=P + "ndi"),
-        ]
-        connections = [
-            [P + "gyro_diff.Omega_meas", src + "Omega_meas"],
-            [P + "ndo.acc_meas", src + "acc_meas"], [P + "ndo.Omega_meas", src + "Omega_meas"],
-            [P + "ndo.Omega_dot_meas", P + "gyro_diff.Omega_dot_meas"], [P + "ndo.R", src + "R"],
-            [P + "ndo.w_applied", src + "w_applied"],
-            [P + "ndi.nu", src + "nu"], [P + "ndi.R", src + "R"], [P + "ndi.Omega", omega],
-            [P + "ndi.d_hat", P + "ndo.d_hat"],
-        ]
-        sources = {"w": P + "ndi.w", "d_hat": P + "ndo.d_hat",
-                   "Omega_dot_meas": P + "gyro_diff.Omega_dot_meas"}
-        return blocks, connections, sources
-    blocks = [
-        low_pass(f.translational_cutoff_hz, Ts, 3, name=P + "acc_filter",
-                 input="acc_meas", output="acc_f"),
-        low_pass(f.rotational_cutoff_hz, Ts, 3, name=P + "gyro_filter",
-                 input="Omega_meas", output="Omega_f"),
-        differentiator(Ts, 3, name=P + "gyro_diff", input="Omega_f", output="Omega_dot_f"),
-        indi(settings.platform, Ts, name=P + "indi"),
-    ]
-    connections = [
-        [P + "acc_filter.acc_meas", src + "acc_meas"],
-        [P + "gyro_filter.Omega_meas", src + "Omega_meas"],
-        [P + "gyro_diff.Omega_f", P + "gyro_filter.Omega_f"],
-        [P + "indi.nu", src + "nu"], [P + "indi.R", src + "R"],
-        [P + "indi.acc_f", P + "acc_filter.acc_f"],
-        [P + "indi.Omega_dot_f", P + "gyro_diff.Omega_dot_f"],
-    ]
-    sources = {"w": P + "indi.w", "acc_f": P + "acc_filter.acc_f",
-               "Omega_dot_f": P + "gyro_diff.Omega_dot_f"}
-    if settings.options.synchronize:
-        blocks += [
-            low_pass(f.translational_cutoff_hz, Ts, 3, name=P + "force_filter",
-                     input="F_applied", output="F_f"),
-            low_pass(f.rotational_cutoff_hz, Ts, 3, name=P + "torque_filter",
-                     input="tau_applied", output="tau_f"),
-        ]
-        connections += [
-            [P + "force_filter.F_applied", src + "w_applied[0:3]"],
-            [P + "torque_filter.tau_applied", src + "w_applied[3:6]"],
-            [P + "indi.w_f[0:3]", P + "force_filter.F_f"],
-            [P + "indi.w_f[3:6]", P + "torque_filter.tau_f"],
-        ]
-        sources["w_f"] = [P + "force_filter.F_f", P + "torque_filter.tau_f"]
-    else:
-        connections += [[P + "indi.w_f", src + "w_applied"]]
-        sources["w_f"] = src + "w_applied"
-    return blocks, connections, sources
+def _shadow_chain(shadow: str, settings: Settings, case: Case, loop_name: str):
+    """Blocks, connections, output sources and initialisers of the shadow controller.
+
+    The registry's chain of ``shadow`` with every block renamed ``shadow_*`` and every
+    shared signal read from the primary loop's outputs.
+    """
+    return build_chain(registry.get(shadow), settings, case,
+                       lambda base: f"{loop_name}.{base}", prefix=PREFIX)
 
 
 def make_shadow_loop(controller: str, settings: Settings, case: Case, *,
@@ -123,14 +76,15 @@ def make_shadow_loop(controller: str, settings: Settings, case: Case, *,
         signals (``shadow_d_hat``, ``shadow_Omega_dot_meas`` for an NDO shadow;
         ``shadow_acc_f``, ``shadow_Omega_dot_f``, ``shadow_w_f`` for an INDI shadow).
     """
-    if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+    registry.get(controller)
+    if controller not in SHADOW_OF:
+        raise ValueError(f"controller {controller!r} has no shadow law; shadow pairs: "
+                         f"{', '.join(SHADOW_OF)}")
     shadow = SHADOW_OF[controller]
     loop = make_loop(controller, settings, case)
-    blocks, connections, sources = _shadow_chain(shadow, settings, loop.name)
-    primary = INDI_OUTPUTS if controller == "indi" else NDO_OUTPUTS
+    blocks, connections, sources, _ = _shadow_chain(shadow, settings, case, loop.name)
     outlist, names = [], []
-    for base, n in primary:
+    for base, n in loop_outputs(controller):
         outlist.append(f"{loop.name}.{base}")
         names += vec(base, n)
     for base, n in SHADOW_OUTPUTS[shadow]:
@@ -153,20 +107,22 @@ def shadow_initial_state(diagram: ct.InterconnectedSystem, settings: Settings, c
     the observer from 0).
     """
     s = first_samples(settings, case, v_wind_0, n_acc_0, n_gyro_0)
-    shadow_is_indi = any(b.name == PREFIX + "acc_filter" for b in diagram.syslist)
-    by_block = {
-        PREFIX + "acc_filter": s["acc_meas0"],
-        PREFIX + "gyro_filter": s["omega_meas0"],
-        PREFIX + "force_filter": s["w_hover"][:3],
-        PREFIX + "torque_filter": s["w_hover"][3:],
-        PREFIX + "ndo": np.zeros(6),
-        PREFIX + "gyro_diff": s["omega_f0"] if shadow_is_indi else s["omega_meas0"],
-    }
+    loops = [b for b in diagram.syslist if isinstance(b, ct.InterconnectedSystem)]
+    names = {b.name for b in diagram.syslist} - {b.name for b in loops}
+    inits = None
+    for shadow in SHADOW_OF.values():
+        blocks, _, _, candidate = _shadow_chain(shadow, settings, case, "primary")
+        if {b.name for b in blocks} == names:
+            inits = candidate
+    if inits is None:
+        raise ValueError(f"diagram {diagram.name!r} holds no shadow chain of "
+                         f"{', '.join(SHADOW_OF.values())}")
     parts = []
     for block in diagram.syslist:
-        if block.name in by_block:
-            parts.append(np.asarray(by_block[block.name], float).reshape(block.nstates))
-        elif block.nstates:  # the primary loop
+        if block.name in inits:
+            parts.append(np.asarray(inits[block.name](s, settings), float)
+                         .reshape(block.nstates))
+        elif block.nstates and block in loops:  # the primary loop
             parts.append(loop_initial_state(block, settings, case, v_wind_0, n_acc_0,
                                             n_gyro_0))
     return np.concatenate(parts)

@@ -5,13 +5,18 @@ import math
 import numpy as np
 import pytest
 
+import subprocess
+import sys
+
 from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES, Case
-from indindo.diagrams.fast import Lane, fast_step, run_lanes, simulate_fast
+from indindo.diagrams import registry
+from indindo.diagrams.fast import Lane, fast_step, lane_layout, run_lanes, simulate_fast
 from indindo.diagrams.loops import loop_initial_state, make_loop
 from indindo.diagrams.simulate import simulate_control
 
 N_AGREE = 500  # 0.05 s
 RTOL = 1e-9    # relative agreement at every step
+CONTROLLERS = registry.keys()  # every registered law
 
 
 def _rel_err(a, b):
@@ -24,7 +29,7 @@ def _rel_err(a, b):
 def engine_pair(request):
     index, case = request.param
     out = {}
-    for controller in ("indi", "ndi_ndo"):
+    for controller in CONTROLLERS:
         out[controller] = (
             simulate_control(controller, case, DEFAULT_SETTINGS, case_index=index,
                              n_steps=N_AGREE),
@@ -33,11 +38,84 @@ def engine_pair(request):
     return out
 
 
-@pytest.mark.parametrize("controller", ["indi", "ndi_ndo"])
+@pytest.mark.parametrize("controller", CONTROLLERS)
 @pytest.mark.parametrize("signal", ["w", "p", "R"])
 def test_fast_engine_equals_control_engine(engine_pair, controller, signal):
     control_run, fast_run = engine_pair[controller]
     assert _rel_err(control_run[signal], fast_run[signal]) <= RTOL
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_every_recorded_signal_agrees_between_engines(engine_pair, controller):
+    control_run, fast_run = engine_pair[controller]
+    assert max(_rel_err(control_run[k], fast_run[k]) for k in control_run.signals) <= RTOL
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_fast_run_records_the_loop_outputs(engine_pair, controller):
+    control_run, fast_run = engine_pair[controller]
+    assert list(fast_run.signals) == list(control_run.signals)
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("sync", [True, False])
+def test_lane_layout_is_the_loop_state_layout(controller, sync):
+    settings = DEFAULT_SETTINGS.with_options(synchronize=sync)
+    loop = make_loop(controller, settings, PAPER_CASES[0])
+    sizes = [(b.name, b.nstates) for b in loop.syslist if b.nstates]
+    layout = lane_layout(controller, settings)
+    assert [(n, s.stop - s.start) for n, s in layout.blocks.items()] == sizes
+
+
+def test_mixed_batch_lane_equals_the_lane_alone():
+    # lanes are grouped by law; grouping must not change a lane's numbers
+    case = PAPER_CASES[5]
+    batch = [Lane(c, case, 5, r, seed=2) for r in range(2) for c in CONTROLLERS]
+    full = run_lanes(batch, DEFAULT_SETTINGS, n_steps=1500)
+    alone = [run_lanes([ln], DEFAULT_SETTINGS, n_steps=1500).metrics[0] for ln in batch]
+    assert full.metrics == alone
+
+
+def test_every_controller_is_paired_with_the_reference():
+    case = PAPER_CASES[2]
+    lanes = [Lane(c, case, 2, 0) for c in CONTROLLERS]
+    res = run_lanes(lanes, DEFAULT_SETTINGS, n_steps=20)
+    assert list(res.pair_rms_dw) == [(0, i) for i in range(1, len(lanes))]
+
+
+def test_pair_rms_dw_is_the_recorded_wrench_difference():
+    case = PAPER_CASES[4]
+    lanes = [Lane("ndi", case, 4, 0, record=True), Lane("indi", case, 4, 0, record=True)]
+    res = run_lanes(lanes, DEFAULT_SETTINGS, n_steps=800, reference="ndi")
+    dw = res.runs[0]["w"] - res.runs[1]["w"]
+    expected = np.sqrt(np.mean(np.sum(dw ** 2, axis=1)))
+    assert res.pair_rms_dw[(0, 1)] == pytest.approx(expected, rel=1e-12)
+
+
+def test_unknown_reference_is_rejected():
+    with pytest.raises(ValueError, match="unknown controller 'pid'"):
+        run_lanes([Lane("indi", PAPER_CASES[0])], DEFAULT_SETTINGS, n_steps=10,
+                  reference="pid")
+
+
+def test_compiled_kernels_load_from_the_disk_cache():
+    # a fresh process finds every registered law's kernel in numba's cache
+    code = (
+        "from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES\n"
+        "from indindo.diagrams import fast, registry\n"
+        "lanes = [fast.Lane(k, PAPER_CASES[0]) for k in registry.keys()]\n"
+        "fast.run_lanes(lanes, DEFAULT_SETTINGS, n_steps=2)\n"
+        "a = [fast.engine(e).advance.stats for e in registry.entries()]\n"
+        "print(sum(sum(s.cache_misses.values()) for s in a),"
+        " sum(sum(s.cache_hits.values()) for s in a))\n")
+
+    def misses_and_hits():
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             check=True)
+        return out.stdout.split()
+
+    misses_and_hits()  # fills the cache if this test runs first
+    assert misses_and_hits() == ["0", str(len(CONTROLLERS))]
 
 
 def test_fast_step_equals_python_control_update_for_unsynchronised_indi():
@@ -130,7 +208,7 @@ def test_recorded_trajectory_is_decimated():
 
 
 def test_unknown_controller_is_rejected():
-    with pytest.raises(ValueError, match="controller"):
+    with pytest.raises(ValueError, match="unknown controller 'pid'; known: indi, ndi_ndo"):
         run_lanes([Lane("pid", PAPER_CASES[0])], DEFAULT_SETTINGS, n_steps=10)
 
 
@@ -139,7 +217,8 @@ def test_bad_record_every_is_rejected():
         run_lanes([Lane("indi", PAPER_CASES[0])], DEFAULT_SETTINGS, n_steps=10, record_every=0)
 
 
-@pytest.mark.parametrize("controller, sync", [("indi", True), ("indi", False), ("ndi_ndo", True)])
+@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("sync", [True, False])
 def test_initial_lane_state_is_the_python_control_initial_state(controller, sync):
     from indindo.diagrams.fast import initial_loop_state
 
@@ -149,4 +228,4 @@ def test_initial_lane_state_is_the_python_control_initial_state(controller, sync
     loop = make_loop(controller, settings, case)
     expected = loop_initial_state(loop, settings, case, exo0[0:3], exo0[9:12], exo0[12:15])
     lane_state = initial_loop_state(controller, settings, case, exo0)
-    np.testing.assert_array_equal(lane_state[:loop.nstates], expected)
+    np.testing.assert_array_equal(lane_state, expected)
