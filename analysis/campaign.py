@@ -516,6 +516,17 @@ def git_commit() -> str | None:
     return commit if done.returncode == 0 and commit else None
 
 
+def git_tree_clean() -> bool | None:
+    """Whether the tracked files match ``git_commit()`` (None outside git)."""
+    try:
+        done = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                              cwd=Path(__file__).resolve().parent, capture_output=True,
+                              text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return done.stdout.strip() == "" if done.returncode == 0 else None
+
+
 def campaign_manifest(result: CampaignResult) -> dict:
     """What ``manifest.json`` says about a campaign: inputs, versions, times, notes."""
     return {
@@ -530,6 +541,7 @@ def campaign_manifest(result: CampaignResult) -> dict:
         "cases": [json_safe(c) for c in result.cases],
         "versions": package_versions(),
         "git_commit": git_commit(),
+        "git_tree_clean": git_tree_clean(),
         "started": result.started,
         "finished": result.finished,
         "wall_time_s": result.wall_time,
