@@ -23,7 +23,8 @@ with ``Phi = expm((A - L C) Ts)`` and ``Gamma`` from the exponential of the obse
 augmented with ``b``, ``y`` and ``y'`` (``eso_matrices``). ``y`` is the velocity (world) and
 the rate as the outer loop reads them; ``b_k-1`` uses the wrench ``w_applied,k = [F_b;
 tau_b]_k-1`` applied over the step, with the trapezoid ``(R_k-1 + R_k) F_b / 2`` for the
-rotating thrust (as the momentum observer) and the gyroscopic term at ``Omega_k``. Under a
+rotating thrust and ``(G(Omega_k-1) + G(Omega_k)) / 2`` for the gyroscopic term
+``G = Omega x J_n Omega`` (trapezoids, as in the momentum observer). Under a
 disturbance and a known input constant over the step the velocity is linear in time, so
 both holds are exact and ``z_k`` is the continuous observer sampled at ``t_k``. Holding
 ``y_k`` instead (ZOH) would advance the measurement by half a sample on average: an
@@ -85,10 +86,11 @@ def eso_matrices(bandwidths, sample_time: float) -> tuple[np.ndarray, np.ndarray
 def eso_known_input(omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv, gravity, b):
     """Known input ``b`` (6,) of the six axes over the last step.
 
-    b_F   = (R_k-1 + R_k) F_b,k-1 / (2 m_n) - g e3                  (world)
-    b_tau = J_n^-1 (tau_b,k-1 - Omega_k x J_n Omega_k)              (body)
+    b_F   = (R_k-1 + R_k) F_b,k-1 / (2 m_n) - g e3                              (world)
+    b_tau = J_n^-1 (tau_b,k-1 - (G(Omega_k-1) + G(Omega_k)) / 2),  G = Omega x J_n Omega  (body)
 
-    ``R_k-1`` is read from the observer state (33,) at ``state[24:33]``.
+    ``Omega_k-1`` and ``R_k-1`` are read from the observer state (33,) at ``state[21:24]``
+    and ``state[24:33]``.
     """
     f0, f1, f2 = w_applied[0], w_applied[1], w_applied[2]
     a0, a1, a2 = rot_vec(state, f0, f1, f2, 24)
@@ -96,15 +98,16 @@ def eso_known_input(omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv
     b[0] = 0.5 * (a0 + c0) / mass_n
     b[1] = 0.5 * (a1 + c1) / mass_n
     b[2] = 0.5 * (a2 + c2) / mass_n - gravity
-    g0, g1, g2 = gyroscopic(inertia_n, omega[0], omega[1], omega[2])
-    b[3], b[4], b[5] = mat3_vec(inertia_n_inv, w_applied[3] - g0, w_applied[4] - g1,
-                                w_applied[5] - g2)
+    p0, p1, p2 = gyroscopic(inertia_n, state[21], state[22], state[23])
+    q0, q1, q2 = gyroscopic(inertia_n, omega[0], omega[1], omega[2])
+    b[3], b[4], b[5] = mat3_vec(inertia_n_inv, w_applied[3] - 0.5 * (p0 + q0),
+                                w_applied[4] - 0.5 * (p1 + q1), w_applied[5] - 0.5 * (p2 + q2))
 
 
 @kernel
 def eso_step(v, omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv, gravity, phi,
              gamma, d_hat, state_next):
-    """One step of the six-axis ESO: ``d_hat_k`` (6,) and the next state (27,).
+    """One step of the six-axis ESO: ``d_hat_k`` (6,) and the next state (33,).
 
     Parameters
     ----------
