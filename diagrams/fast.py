@@ -684,9 +684,11 @@ def loop_step(controller, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc,
     if controller == 0:
         p = (c.phi_trans, c.phi_rot, c.sample_time, c.mass_n, c.inertia_n, c.synchronize)
         indi_step(x[_C0:], x_next[_C0:], y, p, y[S_W:S_W + 6], y[S_OWN:])
-    else:
+    elif controller == 1:
         p = (c.sample_time, c.mass_n, c.inertia_n, c.gravity, c.decay)
         ndi_ndo_step(x[_C0:], x_next[_C0:], y, p, y[S_W:S_W + 6], y[S_OWN:])
+    else:
+        raise ValueError("loop_step steps INDI (0) and NDI+NDO (1) only; use simulate_from")
     allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, x_next, y)
 
 
