@@ -104,6 +104,17 @@ def eso_known_input(omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv
                                 w_applied[4] - 0.5 * (p1 + q1), w_applied[5] - 0.5 * (p2 + q2))
 
 
+@inline
+def _axis_step(phi, gamma, state, b, y, i, state_next):
+    """Axis i: ``z_k = Phi z_k-1 + Gamma [b; y_k-1; y_k]`` and ``y_prev <- y_k``."""
+    z0, z1, z2, y_prev = state[3 * i], state[3 * i + 1], state[3 * i + 2], state[18 + i]
+    for j in range(3):
+        state_next[3 * i + j] = (phi[i, j, 0] * z0 + phi[i, j, 1] * z1 + phi[i, j, 2] * z2
+                                 + gamma[i, j, 0] * b + gamma[i, j, 1] * y_prev
+                                 + gamma[i, j, 2] * y)
+    state_next[18 + i] = y
+
+
 @kernel
 def eso_step(v, omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv, gravity, phi,
              gamma, d_hat, state_next):
@@ -123,15 +134,9 @@ def eso_step(v, omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv, gr
     # d_hat holds the known input b until the estimate replaces it
     b = d_hat
     eso_known_input(omega, R, w_applied, state, mass_n, inertia_n, inertia_n_inv, gravity, b)
-    for i in range(N_AXES):
-        y = v[i] if i < 3 else omega[i - 3]
-        z0, z1, z2 = state[3 * i], state[3 * i + 1], state[3 * i + 2]
-        y_prev = state[18 + i]
-        for j in range(3):
-            state_next[3 * i + j] = (phi[i, j, 0] * z0 + phi[i, j, 1] * z1 + phi[i, j, 2] * z2
-                                     + gamma[i, j, 0] * b[i] + gamma[i, j, 1] * y_prev
-                                     + gamma[i, j, 2] * y)
-        state_next[18 + i] = y
+    for i in range(3):
+        _axis_step(phi, gamma, state, b[i], v[i], i, state_next)
+        _axis_step(phi, gamma, state, b[3 + i], omega[i], 3 + i, state_next)
     for i in range(9):
         state_next[24 + i] = R[i]
     for i in range(3):
