@@ -59,8 +59,9 @@ def test_nominal_observer_estimate_is_rounding(nominal):
 @pytest.mark.parametrize("other", ["ndi_ndo", "indi"])
 def test_nominal_plain_ndi_commands_the_same_wrench(nominal, other):
     # no disturbance: the estimate of NDI+NDO (and INDI's implicit one) is rounding, so all
-    # three laws command the same wrench to rounding; the trajectories then coincide
-    np.testing.assert_allclose(nominal["ndi"]["w"], nominal[other]["w"], rtol=0, atol=1e-10)
+    # three laws command the same wrench to rounding, not bitwise (measured over the 5 s
+    # horizon: 2e-18 N against NDI+NDO, 3e-14 N against INDI)
+    np.testing.assert_allclose(nominal["ndi"]["w"], nominal[other]["w"], rtol=0, atol=1e-12)
 
 
 def test_plain_ndi_law_in_loop():
