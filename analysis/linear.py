@@ -38,6 +38,7 @@ from numba import njit
 
 from indindo.analysis.campaign import Progress
 from indindo.analysis.frequency import estimator_poles
+from indindo.analysis.outputs import atomic_savefig
 from indindo.analysis.sections import add_output_options, write_json, write_markdown
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, ObserverGains, Settings
 from indindo.blocks.tracking import attitude_error
@@ -914,8 +915,8 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     s = summary(DEFAULT_SETTINGS, grid=args.grid, simulate=not args.no_simulate,
                 progress=Progress("linear"))
-    stability_map_figure(s).savefig(out / "linear_stability_map.png", dpi=120)
-    disturbance_figure(DEFAULT_SETTINGS).savefig(out / "linear_disturbance.png", dpi=120)
+    atomic_savefig(stability_map_figure(s), out / "linear_stability_map.png", dpi=120)
+    atomic_savefig(disturbance_figure(DEFAULT_SETTINGS), out / "linear_disturbance.png", dpi=120)
     path = write_section(out, s)
     data = {k: v for k, v in s.items() if k != "_maps"}
     data["stability_map"] = dict(s["stability_map"], spectral_radius=s["_maps"])

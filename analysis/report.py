@@ -43,7 +43,8 @@ from indindo.blocks.parameters import DEFAULT_SETTINGS, WIND_MODELS, ObserverGai
 from indindo.diagrams.loops import make_indi_loop, make_ndi_ndo_loop
 
 from .campaign import (CampaignCase, CampaignResult, Progress, add_campaign_arguments,
-                       cases_and_settings, run_campaign, write_csv, write_tables)
+                       add_limit_arguments, cases_and_settings, limits_from_args, run_campaign,
+                       write_csv, write_tables)
 from .claims import (EQUIVALENCE_TOLERANCE, HOLDS, NOT_EVALUATED, ClaimResult,
                      claims_markdown, evaluate_claims)
 from .outputs import atomic_savefig, atomic_write
@@ -268,8 +269,10 @@ def write_sections(out: Path, settings: Settings,
                 entry.update(status="missing", detail="module has no write_section(out_dir)")
             else:
                 try:
-                    kwargs = ({"settings": settings}
-                              if "settings" in inspect.signature(fn).parameters else {})
+                    accepted = inspect.signature(fn).parameters
+                    kwargs = {"settings": settings} if "settings" in accepted else {}
+                    if "progress" in accepted:
+                        kwargs["progress"] = Progress(f"report: {filename.removesuffix('.md')}")
                     path = Path(fn(out_dir, **kwargs))
                     entry.update(status="included", path=path,
                                  text=_include(path.read_text(), "analyses"))
@@ -365,7 +368,8 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
                  reps: int | None = None, seed: int = 0, engine: str = "fast",
                  history_case: str | None = None, ablations: bool = True,
                  sections: Sequence[tuple[str, str, str]] = SECTIONS,
-                 command: str = "indindo report", progress: bool = True) -> Path:
+                 command: str = "indindo report", progress: bool = True,
+                 limits: dict | None = None) -> Path:
     """Run the campaign, the ablations and the analyses; write ``out/report.md``.
 
     Everything that varies between two runs of the same code, settings and seed (wall
@@ -386,6 +390,7 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     command : the command that made the run, printed in the report (without ``--out``,
         which is in ``run_info.md``).
     progress : show progress bars on stderr.
+    limits : ``max_memory`` / ``max_lane_steps`` for every campaign (``run_campaign``).
 
     Returns
     -------
@@ -408,8 +413,10 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     def bar(label):
         return Progress(label) if progress else None
 
+    limits = dict(limits or {})
     base = run_campaign(cases, settings, reps=reps, seed=seed, engine=engine,
-                        record=True, record_every=RECORD_EVERY, progress=bar("report: campaign"))
+                        record=True, record_every=RECORD_EVERY, progress=bar("report: campaign"),
+                        **limits)
     variants: dict[str, CampaignResult] = {}
     skipped: dict[str, str] = {}
     if ablations:
@@ -419,7 +426,8 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
                 skipped[v.key] = "identical to the base settings"
                 continue
             variants[v.key] = run_campaign(cases, s_v, reps=reps, seed=seed, engine=engine,
-                                           progress=bar(f"report: ablation {v.key}"))
+                                           progress=bar(f"report: ablation {v.key}"),
+                                           **limits)
     labels = {v.key: v.label for v in VARIANTS}
 
     data = out / "data"
@@ -698,8 +706,9 @@ def run_info_markdown(command: str, out: Path, commit: str, wall: dict[str, floa
 def configure(parser: argparse.ArgumentParser) -> None:
     """Options of ``indindo report``."""
     add_campaign_arguments(parser)
-    parser.add_argument("--out", type=Path, default=Path("reports"),
-                        help="output folder (default reports)")
+    add_limit_arguments(parser)
+    parser.add_argument("--out", type=Path, default=Path("out/report"),
+                        help="output folder (default out/report; make report writes reports/)")
     parser.add_argument("--quick", action="store_true",
                         help=f"{QUICK_DURATION} s horizon and {QUICK_REPS} realisations "
                              "(for tests)")
@@ -754,7 +763,7 @@ def run(args: argparse.Namespace) -> int:
                         engine=args.engine, history_case=args.case,
                         ablations=not args.no_ablations,
                         sections=() if args.no_sections else SECTIONS,
-                        command=command_line(args))
+                        command=command_line(args), limits=limits_from_args(args))
     size = sum(p.stat().st_size for p in Path(args.out).rglob("*") if p.is_file())
     print(f"wrote {path} ({size / 1e6:.2f} MB in {args.out})")
     return 0
