@@ -1,8 +1,10 @@
 """The report's figures (paper Figs. 2-7 and time histories).
 
 Every function builds and returns a ``matplotlib.figure.Figure`` (never ``plt.show()``),
-so the figures render with any backend, Agg included. INDI is blue, NDI+NDO red and the
-reference black throughout, as in the paper. Fig. 1 (the block diagrams) is in
+so the figures render with any backend, Agg included. Every figure takes the controllers
+it shows (default the paper's pair, ``PAPER_CONTROLLERS``); each controller's colour and
+label are its registry entry's (``diagrams.registry``: INDI blue, NDI+NDO red as in the
+paper), the reference is black. Fig. 1 (the block diagrams) is in
 ``analysis.diagram_figure``.
 """
 
@@ -18,11 +20,35 @@ from indindo.blocks.exogenous import exogenous_sequences
 from indindo.blocks.parameters import SENSOR_QUALITIES, Case, Settings, WindModel
 from indindo.blocks.ndo import ndo_residual
 from indindo.blocks.plant import RigidBody, rigid_body_derivative
+from indindo.diagrams import registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.simulate import Run
 
-COLORS = {"indi": "tab:blue", "ndi_ndo": "tab:red", "reference": "black"}
-LABELS = {"indi": "INDI", "ndi_ndo": "NDI+NDO", "reference": "reference"}
-CONTROLLERS = ("indi", "ndi_ndo")
+REFERENCE_COLOUR = "black"
+#: line styles of the controllers' curves, in the order they are given
+LINE_STYLES = ("-", "--", "-.", ":")
+#: total width of one case's group of bars (x units; the cases sit 1 apart)
+GROUP_WIDTH = 0.76
+
+
+def colour(controller: str) -> str:
+    """The registry colour of ``controller``."""
+    return registry.get(controller).colour
+
+
+def label(controller: str) -> str:
+    """The registry label of ``controller``."""
+    return registry.get(controller).label
+
+
+def _checked(controllers: Sequence[str]) -> tuple[str, ...]:
+    """The controllers as a tuple, each a registered key (else a ValueError naming it)."""
+    chosen = tuple(controllers)
+    if not chosen:
+        raise ValueError(f"controllers must name at least one controller, got {controllers!r}")
+    for key in chosen:
+        registry.get(key)
+    return chosen
 
 
 def case_label(name: str) -> str:
@@ -91,18 +117,21 @@ def fig_wind_scenarios(winds: Mapping[str, WindModel], settings: Settings, *,
 
 # ------------------------------------------------------------ Fig. 3 3-D paths
 def fig_trajectories(runs: Mapping[tuple[str, str], Run], cases: Sequence[str], *,
+                     controllers: Sequence[str] = PAPER_CONTROLLERS,
                      max_points: int = 1500) -> Figure:
-    """Fig. 3: 3-D paths of one realisation per case, INDI blue, NDI+NDO red, reference black.
+    """Fig. 3: 3-D paths of one realisation per case and controller, reference black.
 
-    The reference is recovered from the recorded run as ``p_r = p - e_p``.
+    The first controller is drawn solid, the next ones dashed, dash-dotted, dotted. The
+    reference is recovered from the recorded run as ``p_r = p - e_p``.
     """
+    controllers = _checked(controllers)
     cols = 3
     rows = math.ceil(len(cases) / cols)
     fig = Figure(figsize=(11, 3.6 * rows), layout="constrained")
     for i, case in enumerate(cases):
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
         ref_drawn = False
-        for ctrl in CONTROLLERS:
+        for j, ctrl in enumerate(controllers):
             run = runs.get((case, ctrl))
             if run is None:
                 continue
@@ -110,11 +139,11 @@ def fig_trajectories(runs: Mapping[tuple[str, str], Run], cases: Sequence[str], 
             p = run["p"][::k]
             if not ref_drawn:
                 pr = (run["p"] - run["e_p"])[::k]
-                ax.plot(pr[:, 0], pr[:, 1], pr[:, 2], color=COLORS["reference"], lw=1.0,
-                        label=LABELS["reference"])
+                ax.plot(pr[:, 0], pr[:, 1], pr[:, 2], color=REFERENCE_COLOUR, lw=1.0,
+                        label="reference")
                 ref_drawn = True
-            ax.plot(p[:, 0], p[:, 1], p[:, 2], color=COLORS[ctrl], lw=0.9,
-                    ls="-" if ctrl == "indi" else "--", label=LABELS[ctrl])
+            ax.plot(p[:, 0], p[:, 1], p[:, 2], color=colour(ctrl), lw=0.9,
+                    ls=LINE_STYLES[min(j, len(LINE_STYLES) - 1)], label=label(ctrl))
         ax.set_title(case_label(case), fontsize=9)
         ax.set_xlabel("x [m]", fontsize=7, labelpad=-2)
         ax.set_ylabel("y [m]", fontsize=7, labelpad=-2)
@@ -126,14 +155,16 @@ def fig_trajectories(runs: Mapping[tuple[str, str], Run], cases: Sequence[str], 
 
 
 # ------------------------------------------------------------ Figs. 4-5 RMS bars
-def _grouped_bars(ax, summary, cases, metric, *, log=False, annotate=True):
+def _grouped_bars(ax, summary, cases, metric, controllers, *, log=False, annotate=True):
+    """One bar per controller and case, the controllers side by side within a case."""
     x = np.arange(len(cases))
-    width = 0.38
-    for j, ctrl in enumerate(CONTROLLERS):
+    width = GROUP_WIDTH / len(controllers)
+    for j, ctrl in enumerate(controllers):
         mean, std = _summary_values(summary, cases, ctrl, metric)
-        pos = x + (j - 0.5) * width
-        ax.bar(pos, mean, width, yerr=std, capsize=2.5, color=COLORS[ctrl], label=LABELS[ctrl],
-               error_kw={"elinewidth": 0.8})
+        pos = x + (j - (len(controllers) - 1) / 2) * width
+        lower = np.minimum(std, mean * 0.999) if log else std  # a log axis stops above 0
+        ax.bar(pos, mean, width, yerr=[lower, std] if log else std, capsize=2.5,
+               color=colour(ctrl), label=label(ctrl), error_kw={"elinewidth": 0.8})
         if annotate:
             for xi, m, sd in zip(pos, mean, std):
                 if math.isfinite(m):
@@ -146,9 +177,15 @@ def _grouped_bars(ax, summary, cases, metric, *, log=False, annotate=True):
     ax.grid(axis="y", alpha=0.3)
 
 
+def _bars_width(base: float, n_controllers: int) -> float:
+    """Figure width [in]: ``base`` for the paper's pair, wider for more bars per case."""
+    return base * max(1.0, n_controllers / 2) ** 0.5
+
+
 def fig_rms_bars(summary: Sequence[dict], cases: Sequence[str], *,
-                 steady_state: bool = False) -> Figure:
-    """Figs. 4 / 5: position and orientation RMS per case, both controllers.
+                 steady_state: bool = False,
+                 controllers: Sequence[str] = PAPER_CONTROLLERS) -> Figure:
+    """Figs. 4 / 5: position and orientation RMS per case and controller.
 
     Bars are means over realisations, error bars one standard deviation over them
     (none for a deterministic case, which has one realisation).
@@ -158,13 +195,16 @@ def fig_rms_bars(summary: Sequence[dict], cases: Sequence[str], *,
     summary : summary rows (``CampaignResult.summary``).
     cases : case names in plotting order.
     steady_state : plot ``rms_*_ss`` (Fig. 5) instead of the full horizon (Fig. 4).
+    controllers : registry keys, bars side by side in this order.
     """
+    controllers = _checked(controllers)
     suffix = "_ss" if steady_state else ""
-    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    fig = Figure(figsize=(_bars_width(10, len(controllers)), 3.8), layout="constrained")
     axes = fig.subplots(1, 2)
     for ax, (metric, title, unit) in zip(axes, (("rms_p", "position", "m"),
                                                 ("rms_R", "orientation", "-"))):
-        _grouped_bars(ax, summary, cases, metric + suffix)
+        _grouped_bars(ax, summary, cases, metric + suffix, controllers,
+                      annotate=len(controllers) <= 3)
         ax.set_ylabel(f"RMS {title} error [{unit}]", fontsize=8)
         ax.set_title(f"{title.capitalize()} RMS, "
                      + ("steady state ($t \\geq t_{ss}$)" if steady_state else "full horizon"),
@@ -177,11 +217,12 @@ def fig_rms_bars(summary: Sequence[dict], cases: Sequence[str], *,
 
 # ------------------------------------------------------------ Fig. 6 RMS_dw
 def fig_wrench_difference(summary: Sequence[dict], cases: Sequence[str]) -> Figure:
-    """Fig. 6: RMS of the INDI - NDI+NDO wrench difference per case (log scale).
+    """Fig. 6: RMS of the paper pair's wrench difference (``rms_dw``) per case, log scale.
 
     Each case's mean is printed above its bar.
     """
-    mean, std = _summary_values(summary, cases, "indi", "rms_dw")
+    first, second = PAPER_CONTROLLERS
+    mean, std = _summary_values(summary, cases, first, "rms_dw")
     fig = Figure(figsize=(6.5, 3.6), layout="constrained")
     ax = fig.add_subplot()
     x = np.arange(len(cases))
@@ -194,17 +235,52 @@ def fig_wrench_difference(summary: Sequence[dict], cases: Sequence[str]) -> Figu
     ax.set_yscale("log")
     ax.set_xticks(x, [case_label(c) for c in cases], rotation=30, ha="right", fontsize=8)
     ax.set_ylabel("RMS$_{\\Delta w}$ [N, N m]", fontsize=8)
-    ax.set_title("RMS of the wrench difference INDI - NDI+NDO", fontsize=9)
+    ax.set_title(f"RMS of the wrench difference {label(first)} - {label(second)}", fontsize=9)
     ax.grid(axis="y", alpha=0.3, which="both")
     return fig
 
 
-# ------------------------------------------------------------ Fig. 7 energy
-def fig_energy(summary: Sequence[dict], cases: Sequence[str]) -> Figure:
-    """Fig. 7: wrench energy ``E_w = Ts sum |w_k|^2`` per case, both controllers (log scale)."""
-    fig = Figure(figsize=(6.5, 3.6), layout="constrained")
+def fig_wrench_difference_vs(summary: Sequence[dict], cases: Sequence[str],
+                             controllers: Sequence[str], reference: str = "indi") -> Figure:
+    """RMS of each controller's wrench difference to ``reference`` per case, log scale.
+
+    Plots the summary column ``rms_dw_vs_<reference>`` (``RMS(w_X - w_reference)`` over a
+    realisation, mean and standard deviation over realisations) for every controller but
+    the reference itself (whose difference is 0).
+
+    Parameters
+    ----------
+    summary : summary rows of a campaign run with this ``reference``.
+    cases : case names in plotting order.
+    controllers : registry keys, bars side by side in this order.
+    reference : the reference controller of the campaign.
+    """
+    controllers = _checked(controllers)
+    registry.get(reference)
+    shown = tuple(c for c in controllers if c != reference)
+    if not shown:
+        raise ValueError(f"controllers must hold a controller besides the reference "
+                         f"{reference!r}, got {controllers!r}")
+    fig = Figure(figsize=(_bars_width(6.5, len(shown)), 3.6), layout="constrained")
     ax = fig.add_subplot()
-    _grouped_bars(ax, summary, cases, "energy", log=True)
+    _grouped_bars(ax, summary, cases, f"rms_dw_vs_{reference}", shown, log=True,
+                  annotate=len(shown) <= 3)
+    ax.set_ylabel(f"RMS$_{{\\Delta w}}$ vs {label(reference)} [N, N m]", fontsize=8)
+    ax.set_title(f"RMS of the wrench difference to {label(reference)}", fontsize=9)
+    ax.grid(axis="y", alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    return fig
+
+
+# ------------------------------------------------------------ Fig. 7 energy
+def fig_energy(summary: Sequence[dict], cases: Sequence[str], *,
+               controllers: Sequence[str] = PAPER_CONTROLLERS) -> Figure:
+    """Fig. 7: wrench energy ``E_w = Ts sum |w_k|^2`` per case and controller (log scale)."""
+    controllers = _checked(controllers)
+    fig = Figure(figsize=(_bars_width(6.5, len(controllers)), 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    _grouped_bars(ax, summary, cases, "energy", controllers, log=True,
+                  annotate=len(controllers) <= 3)
     ax.set_ylabel("$E_w$ [N$^2$ s]", fontsize=8)
     ax.set_title("Energy of the commanded wrench", fontsize=9)
     ax.legend(fontsize=7)
@@ -270,21 +346,21 @@ def _history_axes(fig, nrows, ncols):
 
 
 def fig_error_histories(runs: Mapping[str, Run], case: str, *, max_points: int = 4000) -> Figure:
-    """Position and attitude error components and norms of both controllers for one case."""
+    """Position and attitude error components and norms for one case.
+
+    ``runs`` maps registry keys to their runs; the curves follow its order.
+    """
     fig = Figure(figsize=(11, 6), layout="constrained")
     axes = _history_axes(fig, 2, 4)
     for row, (sig, unit) in enumerate((("e_p", "m"), ("e_R", "-"))):
-        for ctrl in CONTROLLERS:
-            run = runs.get(ctrl)
-            if run is None:
-                continue
+        for ctrl, run in runs.items():
             k = _stride(len(run.t), max_points)
             t, e = run.t[::k], run[sig][::k]
             for i in range(3):
-                axes[row, i].plot(t, e[:, i], color=COLORS[ctrl], lw=0.7, label=LABELS[ctrl])
+                axes[row, i].plot(t, e[:, i], color=colour(ctrl), lw=0.7, label=label(ctrl))
                 axes[row, i].set_title(f"${sig[0]}_{{{sig[2]}}}$[{i}] [{unit}]", fontsize=8)
-            axes[row, 3].semilogy(t, np.linalg.norm(e, axis=1), color=COLORS[ctrl], lw=0.7,
-                                  label=LABELS[ctrl])
+            axes[row, 3].semilogy(t, np.linalg.norm(e, axis=1), color=colour(ctrl), lw=0.7,
+                                  label=label(ctrl))
             axes[row, 3].set_title(f"$|{sig[0]}_{{{sig[2]}}}|$ [{unit}]", fontsize=8)
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(f"Tracking errors, {case_label(case)}, realisation 0", fontsize=10)
@@ -293,19 +369,16 @@ def fig_error_histories(runs: Mapping[str, Run], case: str, *, max_points: int =
 
 def fig_wrench_histories(runs: Mapping[str, Run], case: str, *,
                          max_points: int = 4000) -> Figure:
-    """The six commanded wrench components of both controllers for one case."""
+    """The six commanded wrench components for one case (``runs``: key -> run, in order)."""
     fig = Figure(figsize=(11, 5.5), layout="constrained")
     axes = _history_axes(fig, 2, 3)
     names = ("$F_x$ [N]", "$F_y$ [N]", "$F_z$ [N]",
              "$\\tau_x$ [N m]", "$\\tau_y$ [N m]", "$\\tau_z$ [N m]")
-    for ctrl in CONTROLLERS:
-        run = runs.get(ctrl)
-        if run is None:
-            continue
+    for ctrl, run in runs.items():
         k = _stride(len(run.t), max_points)
         for i, ax in enumerate(axes.flat):
-            ax.plot(run.t[::k], run["w"][::k, i], color=COLORS[ctrl], lw=0.6,
-                    alpha=0.85, label=LABELS[ctrl])
+            ax.plot(run.t[::k], run["w"][::k, i], color=colour(ctrl), lw=0.6,
+                    alpha=0.85, label=label(ctrl))
             ax.set_title(names[i], fontsize=8)
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(f"Commanded body wrench $w_k$, {case_label(case)}, realisation 0",
@@ -325,10 +398,11 @@ def fig_disturbance_estimate(run_ndo: Run, d_true: np.ndarray, case: str, *,
     t = run_ndo.t[::k]
     for i, ax in enumerate(axes.flat):
         ax.plot(t, d_true[::k, i], color="black", lw=0.8, label="true (wind + mismatch)")
-        ax.plot(t, run_ndo["d_hat"][::k, i], color=COLORS["ndi_ndo"], lw=0.6, alpha=0.85,
+        ax.plot(t, run_ndo["d_hat"][::k, i], color=colour("ndi_ndo"), lw=0.6, alpha=0.85,
                 label="NDO estimate $\\hat d$")
         ax.set_title(names[i], fontsize=8)
     axes[0, 0].legend(fontsize=7)
-    fig.suptitle(f"Disturbance estimate of NDI+NDO, {case_label(case)}, realisation 0",
+    fig.suptitle(f"Disturbance estimate of {label('ndi_ndo')}, {case_label(case)}, "
+                 "realisation 0",
                  fontsize=10)
     return fig

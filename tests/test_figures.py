@@ -5,12 +5,14 @@ import dataclasses
 import matplotlib
 import numpy as np
 import pytest
+from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 
 from indindo.analysis import figures as fg
 from indindo.blocks.exogenous import exogenous_sequences
 from indindo.blocks.ndo import ndo_residual
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, SENSOR_QUALITIES, WIND_MODELS
+from indindo.diagrams import registry
 from indindo.diagrams.fast import simulate_fast
 
 matplotlib.use("Agg")
@@ -29,6 +31,12 @@ def runs():
 
 
 @pytest.fixture(scope="module")
+def ndi_runs():
+    return {(name, "ndi"): simulate_fast("ndi", CASES[name], SETTINGS, case_index=i,
+                                         record_every=5) for i, name in enumerate(NAMES)}
+
+
+@pytest.fixture(scope="module")
 def summary():
     rows = []
     for k, name in enumerate(NAMES):
@@ -39,6 +47,26 @@ def summary():
                    "rms_dw": 10.0 ** (k * 7 - 14)}
             row.update({f"{m}_std": 0.0 if k == 0 else 0.001 for m in
                         ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")})
+            rows.append(row)
+    return rows
+
+
+#: every built-in law, and three of them
+FIVE = ("indi", "ndi_ndo", "ndi", "ndi_mbo", "ndi_eso")
+THREE = ("indi", "ndi_ndo", "ndi")
+
+
+@pytest.fixture(scope="module")
+def summary_five():
+    """Summary rows of five laws; a law's value encodes (case k, law j) to be told apart."""
+    rows = []
+    for k, name in enumerate(NAMES):
+        for j, ctrl in enumerate(FIVE):
+            row = {"case": name, "controller": ctrl, "n_reps": 3, "n_diverged": 0}
+            for m in ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy"):
+                row[m], row[f"{m}_std"] = 1.0 + k + 0.1 * j, 0.01
+            row["rms_dw_vs_indi"] = 0.0 if ctrl == "indi" else 10.0 ** (k - j)
+            row["rms_dw_vs_indi_std"] = 0.0
             rows.append(row)
     return rows
 
@@ -82,6 +110,77 @@ def test_wrench_difference_is_log_scale_and_prints_nominal(summary):
 
 def test_energy_figure_renders(summary):
     assert _renders(fg.fig_energy(summary, NAMES))
+
+
+@pytest.mark.parametrize("controllers", [THREE, FIVE])
+def test_rms_bars_heights_are_each_laws_means_in_order(summary_five, controllers):
+    ax = fg.fig_rms_bars(summary_five, NAMES, controllers=controllers).axes[0]
+    expected = [1.0 + k + 0.1 * FIVE.index(c) for c in controllers for k in range(len(NAMES))]
+    np.testing.assert_allclose([p.get_height() for p in ax.patches], expected, rtol=0,
+                               atol=1e-15)
+
+
+@pytest.mark.parametrize("controllers", [THREE, FIVE])
+def test_bars_take_the_registry_colours(summary_five, controllers):
+    ax = fg.fig_energy(summary_five, NAMES, controllers=controllers).axes[0]
+    expected = [to_rgba(registry.get(c).colour) for c in controllers for _ in NAMES]
+    assert [p.get_facecolor() for p in ax.patches] == expected
+
+
+@pytest.mark.parametrize("controllers", [THREE, FIVE])
+def test_legend_shows_the_registry_labels(summary_five, controllers):
+    ax = fg.fig_rms_bars(summary_five, NAMES, controllers=controllers).axes[0]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == \
+        [registry.get(c).label for c in controllers]
+
+
+def test_each_case_group_is_centred_on_its_case(summary_five):
+    ax = fg.fig_rms_bars(summary_five, NAMES, controllers=FIVE).axes[0]
+    centres = np.array([p.get_x() + p.get_width() / 2 for p in ax.patches])
+    # bars run law by law; per case, the mean centre of its five bars is the case index
+    per_case = centres.reshape(len(FIVE), len(NAMES)).mean(axis=0)
+    np.testing.assert_allclose(per_case, np.arange(len(NAMES)), rtol=0, atol=1e-12)
+
+
+def test_groups_of_five_bars_do_not_overlap(summary_five):
+    ax = fg.fig_rms_bars(summary_five, NAMES, controllers=FIVE).axes[0]
+    bars = sorted((p.get_x(), p.get_x() + p.get_width()) for p in ax.patches)
+    assert all(right <= left + 1e-12 for (_, right), (left, _) in zip(bars, bars[1:]))
+
+
+def test_wrench_difference_vs_reference_plots_every_other_law(summary_five):
+    ax = fg.fig_wrench_difference_vs(summary_five, NAMES, FIVE, "indi").axes[0]
+    expected = [10.0 ** (k - FIVE.index(c)) for c in FIVE[1:] for k in range(len(NAMES))]
+    np.testing.assert_allclose([p.get_height() for p in ax.patches], expected, rtol=1e-15,
+                               atol=0)
+
+
+def test_wrench_difference_vs_reference_is_log_scale(summary_five):
+    assert fg.fig_wrench_difference_vs(summary_five, NAMES, THREE).axes[0].get_yscale() == "log"
+
+
+def test_wrench_difference_vs_reference_needs_another_law(summary_five):
+    with pytest.raises(ValueError, match="besides the reference 'indi'"):
+        fg.fig_wrench_difference_vs(summary_five, NAMES, ("indi",))
+
+
+def test_unknown_controller_is_an_error_naming_it(summary_five):
+    with pytest.raises(ValueError, match="unknown controller 'pid'"):
+        fg.fig_rms_bars(summary_five, NAMES, controllers=("indi", "pid"))
+
+
+def test_trajectory_panel_draws_three_laws_in_their_styles(runs, ndi_runs):
+    both = {**runs, **ndi_runs}
+    ax = fg.fig_trajectories(both, NAMES, controllers=THREE).axes[0]
+    assert [(line.get_label(), line.get_linestyle()) for line in ax.get_lines()] == \
+        [("reference", "-"), ("INDI", "-"), ("NDI+NDO", "--"), ("NDI", "-.")]
+
+
+def test_history_curves_follow_the_given_laws(runs, ndi_runs):
+    three = {"indi": runs[("light_model", "indi")], "ndi_ndo": runs[("light_model", "ndi_ndo")],
+             "ndi": ndi_runs[("light_model", "ndi")]}
+    ax = fg.fig_wrench_histories(three, "light_model").axes[0]
+    assert [line.get_label() for line in ax.get_lines()] == ["INDI", "NDI+NDO", "NDI"]
 
 
 def test_history_figures_render(runs):
