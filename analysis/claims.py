@@ -2,9 +2,12 @@
 
 Each claim is a pure function of the summary rows (the mean, standard deviation and
 number of realisations per case and controller), so a test can feed a summary in which
-a claim is false. The statements are paraphrases of the paper's results; a claim's
-verdict is ``holds``, ``does not hold``, or ``not evaluated`` when a case it needs is
-missing from the summary or its numbers are not finite (e.g. a diverged case).
+a claim is false. The claims are the paper's, about the paper's pair
+(``PAPER_CONTROLLERS``: INDI, NDI+NDO): only the rows of those two controllers are read,
+whatever other laws the campaign ran, so adding a law changes no verdict. The statements
+are paraphrases of the paper's results; a claim's verdict is ``holds``, ``does not
+hold``, or ``not evaluated`` when a case it needs is missing from the summary or its
+numbers are not finite (e.g. a diverged case).
 
 Where the paper compares two means, the evidence also gives the difference in units of
 its (unpaired) standard error over the realisations, ``s.e. = sqrt(s1^2/n1 + s2^2/n2)``;
@@ -17,6 +20,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
+
+from indindo.diagrams import registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 HOLDS, FAILS, NOT_EVALUATED = "holds", "does not hold", "not evaluated"
 VERDICTS = (HOLDS, FAILS, NOT_EVALUATED)
@@ -31,7 +37,8 @@ EQUIVALENCE_RELATIVE_TOLERANCE = 1e-9
 
 MISMATCH_CASES = ("light_model", "heavy_model", "combined_stress")
 NO_MISMATCH_CASES = ("nominal", "bad_sensors", "extreme_wind")
-CONTROLLER_LABELS = {"indi": "INDI", "ndi_ndo": "NDI+NDO"}
+#: the paper's pair: INDI, and NDI+NDO (the paper's "worse" side in most claims)
+INDI, NDO = PAPER_CONTROLLERS
 
 
 @dataclass(frozen=True)
@@ -61,10 +68,11 @@ class _Missing(LookupError):
 
 
 class _Summary:
-    """Look-up of summary rows by (case, controller)."""
+    """Look-up of the paper pair's summary rows by (case, controller)."""
 
     def __init__(self, rows: Sequence[dict]):
-        self.rows = {(r["case"], r["controller"]): r for r in rows}
+        self.rows = {(r["case"], r["controller"]): r for r in rows
+                     if r["controller"] in PAPER_CONTROLLERS}
 
     def cases(self) -> list[str]:
         seen: list[str] = []
@@ -90,6 +98,10 @@ class _Summary:
         return std / math.sqrt(n) if n > 1 and math.isfinite(std) else 0.0
 
 
+def _label(controller: str) -> str:
+    return registry.get(controller).label
+
+
 def _num(x: float) -> str:
     return f"{x:.4g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.3e}"
 
@@ -103,8 +115,8 @@ def _separation(s: _Summary, a: tuple[str, str], b: tuple[str, str], metric: str
 
 def _compare_controllers(s: _Summary, cases: Sequence[str], metric: str, worse: str,
                          values: dict) -> tuple[bool, list[str]]:
-    """For each case: is ``worse``'s metric above the other controller's?"""
-    better = "indi" if worse == "ndi_ndo" else "ndi_ndo"
+    """For each case: is ``worse``'s metric above the other controller's of the pair?"""
+    (better,) = (c for c in PAPER_CONTROLLERS if c != worse)
     ok, parts = True, []
     for case in cases:
         hi, lo = s.get(case, worse, metric), s.get(case, better, metric)
@@ -114,18 +126,18 @@ def _compare_controllers(s: _Summary, cases: Sequence[str], metric: str, worse: 
         rel = (hi - lo) / lo * 100 if lo else math.inf
         se = math.hypot(s.stderr(case, worse, metric), s.stderr(case, better, metric))
         sep = f", {(hi - lo) / se:+.1f} s.e." if se > 0 else ""
-        parts.append(f"{case}: {CONTROLLER_LABELS[worse]} {_num(hi)} vs "
-                     f"{CONTROLLER_LABELS[better]} {_num(lo)} ({rel:+.2f} %{sep})")
+        parts.append(f"{case}: {_label(worse)} {_num(hi)} vs "
+                     f"{_label(better)} {_num(lo)} ({rel:+.2f} %{sep})")
     return ok, parts
 
 
 # ------------------------------------------------------------------- the claims
 def _nominal_equivalence(s: _Summary, values: dict) -> tuple[bool, str]:
-    dw = s.get("nominal", "indi", "rms_dw")
+    dw = s.get("nominal", INDI, "rms_dw")
     values["nominal.rms_dw"] = dw
     rel = 0.0
     for metric in ("rms_p", "rms_p_ss", "energy"):
-        a, b = s.get("nominal", "indi", metric), s.get("nominal", "ndi_ndo", metric)
+        a, b = s.get("nominal", INDI, metric), s.get("nominal", NDO, metric)
         rel = max(rel, abs(a - b) / max(abs(a), abs(b), 1e-300))
     values["nominal.max_rel_diff"] = rel
     ok = dw <= EQUIVALENCE_TOLERANCE and rel <= EQUIVALENCE_RELATIVE_TOLERANCE
@@ -142,40 +154,40 @@ def _controller_claim(cases: Sequence[str], metric: str, worse: str):
 
 
 def _largest_position_gap(s: _Summary, values: dict) -> tuple[bool, str]:
-    gaps = {c: s.get(c, "ndi_ndo", "rms_p") - s.get(c, "indi", "rms_p") for c in s.cases()}
+    gaps = {c: s.get(c, NDO, "rms_p") - s.get(c, INDI, "rms_p") for c in s.cases()}
     if "combined_stress" not in gaps:
         raise _Missing("no combined_stress case")
     top = max(gaps, key=gaps.get)
     values.update({f"{c}.gap_rms_p": g for c, g in gaps.items()})
     runner = max((c for c in gaps if c != "combined_stress"), key=gaps.get, default=None)
-    text = (f"RMS_p(NDI+NDO) - RMS_p(INDI): combined_stress {gaps['combined_stress']:+.3e} m"
+    text = (f"RMS_p({_label(NDO)}) - RMS_p({_label(INDI)}): "
+            f"combined_stress {gaps['combined_stress']:+.3e} m"
             + (f", largest other case {runner} {gaps[runner]:+.3e} m" if runner else ""))
     return top == "combined_stress", text
 
 
 def _light_worse_than_heavy(s: _Summary, values: dict) -> tuple[bool, str]:
-    light, heavy = s.get("light_model", "ndi_ndo", "rms_R"), s.get("heavy_model", "ndi_ndo",
-                                                                     "rms_R")
-    values.update({"light_model.ndi_ndo.rms_R": light, "heavy_model.ndi_ndo.rms_R": heavy})
-    sep = _separation(s, ("light_model", "ndi_ndo"), ("heavy_model", "ndi_ndo"), "rms_R",
-                      light - heavy)
-    return light > heavy, (f"NDI+NDO RMS_R: light_model {_num(light)} vs heavy_model "
+    light, heavy = s.get("light_model", NDO, "rms_R"), s.get("heavy_model", NDO, "rms_R")
+    values.update({f"light_model.{NDO}.rms_R": light, f"heavy_model.{NDO}.rms_R": heavy})
+    sep = _separation(s, ("light_model", NDO), ("heavy_model", NDO), "rms_R", light - heavy)
+    return light > heavy, (f"{_label(NDO)} RMS_R: light_model {_num(light)} vs heavy_model "
                            f"{_num(heavy)} (difference {light - heavy:+.3e}{sep})")
 
 
 def _ndo_lower_without_mismatch(s: _Summary, values: dict) -> tuple[bool, str]:
-    without = {c: s.get(c, "ndi_ndo", "rms_R") for c in NO_MISMATCH_CASES}
-    with_ = {c: s.get(c, "ndi_ndo", "rms_R") for c in MISMATCH_CASES}
-    values.update({f"{c}.ndi_ndo.rms_R": v for c, v in {**without, **with_}.items()})
+    without = {c: s.get(c, NDO, "rms_R") for c in NO_MISMATCH_CASES}
+    with_ = {c: s.get(c, NDO, "rms_R") for c in MISMATCH_CASES}
+    values.update({f"{c}.{NDO}.rms_R": v for c, v in {**without, **with_}.items()})
     hi = max(without, key=without.get)
     lo = min(with_, key=with_.get)
     return without[hi] < with_[lo], (
-        f"largest NDI+NDO RMS_R without mismatch: {hi} {_num(without[hi])}; smallest with "
+        f"largest {_label(NDO)} RMS_R without mismatch: {hi} {_num(without[hi])}; "
+        f"smallest with "
         f"mismatch: {lo} {_num(with_[lo])}")
 
 
 def _extreme_wind_largest_dw(s: _Summary, values: dict) -> tuple[bool, str]:
-    dw = {c: s.get(c, "indi", "rms_dw") for c in s.cases()}
+    dw = {c: s.get(c, INDI, "rms_dw") for c in s.cases()}
     if "extreme_wind" not in dw:
         raise _Missing("no extreme_wind case")
     values.update({f"{c}.rms_dw": v for c, v in dw.items()})
@@ -205,21 +217,20 @@ CLAIMS: tuple[tuple[str, str, str, Callable[[_Summary, dict], tuple[bool, str]]]
     ("position_worse_mismatch",
      "With the light and the heavy model, NDI+NDO tracks position worse than INDI "
      "(full horizon).", "Sec. V-B, Fig. 4", _controller_claim(
-         ("light_model", "heavy_model"), "rms_p", "ndi_ndo")),
+         ("light_model", "heavy_model"), "rms_p", NDO)),
     ("position_worse_mismatch_ss",
      "With the light and the heavy model, NDI+NDO keeps a larger steady-state position error.",
-     "Sec. V-C, Fig. 5", _controller_claim(("light_model", "heavy_model"), "rms_p_ss",
-                                           "ndi_ndo")),
+     "Sec. V-C, Fig. 5", _controller_claim(("light_model", "heavy_model"), "rms_p_ss", NDO)),
     ("largest_position_gap_combined",
      "The position gap between the controllers is largest in combined stress.",
      "Sec. V-B, Fig. 4", _largest_position_gap),
     ("orientation_indi_lower",
      "INDI has the lower orientation error with the light model, the heavy model and "
      "under combined stress (full horizon).", "Sec. V-B, Fig. 4", _controller_claim(
-         MISMATCH_CASES, "rms_R", "ndi_ndo")),
+         MISMATCH_CASES, "rms_R", NDO)),
     ("orientation_indi_lower_ss",
      "The same holds at steady state.", "Sec. V-C, Fig. 5",
-     _controller_claim(MISMATCH_CASES, "rms_R_ss", "ndi_ndo")),
+     _controller_claim(MISMATCH_CASES, "rms_R_ss", NDO)),
     ("orientation_light_worse_than_heavy",
      "For NDI+NDO the light model degrades orientation more than the heavy model.",
      "Sec. V-B, Fig. 4", _light_worse_than_heavy),
@@ -232,7 +243,7 @@ CLAIMS: tuple[tuple[str, str, str, Callable[[_Summary, dict], tuple[bool, str]]]
      "Sec. V-D, Fig. 6", _extreme_wind_largest_dw),
     ("extreme_wind_ndo_energy",
      "In extreme wind NDI+NDO spends more wrench energy than INDI.", "Sec. V-E, Fig. 7",
-     _controller_claim(("extreme_wind",), "energy", "ndi_ndo")),
+     _controller_claim(("extreme_wind",), "energy", NDO)),
     ("all_stable", "Both controllers stay stable in every run.", "Sec. V-F", _all_stable),
 )
 CLAIM_KEYS = tuple(c[0] for c in CLAIMS)
@@ -244,7 +255,8 @@ def evaluate_claims(summary: Sequence[dict]) -> list[ClaimResult]:
     Parameters
     ----------
     summary : rows with keys ``case``, ``controller``, the S14 metrics, their ``*_std``,
-        ``n_reps`` and ``n_diverged`` (``CampaignResult.summary`` or ``summary.csv``).
+        ``n_reps`` and ``n_diverged`` (``CampaignResult.summary`` or ``summary.csv``);
+        rows of controllers outside ``PAPER_CONTROLLERS`` are ignored.
 
     Returns
     -------

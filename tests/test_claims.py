@@ -7,6 +7,8 @@ import pytest
 
 from indindo.analysis.claims import (CLAIM_KEYS, EQUIVALENCE_TOLERANCE, FAILS, HOLDS, NOT_EVALUATED,
                              claims_markdown, evaluate_claims)
+from indindo.diagrams import registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 CASES = ("nominal", "light_model", "heavy_model", "bad_sensors", "extreme_wind",
          "combined_stress")
@@ -129,3 +131,37 @@ def test_markdown_has_one_row_per_claim_with_its_verdict():
     md = claims_markdown(evaluate_claims(paper_like_summary())).splitlines()
     assert len(md) == 2 + len(CLAIM_KEYS)
     assert all("**holds**" in line for line in md[2:])
+
+
+# ------------------------------------------------------------ the paper's pair only
+def five_law_summary() -> list[dict]:
+    """The paper-like summary plus three laws whose numbers would change every claim
+    that read them: huge errors, energy and wrench difference, and a diverged run."""
+    rows = paper_like_summary()
+    for case in CASES:
+        for ctrl in ("ndi", "ndi_mbo", "ndi_eso"):
+            rows.append(_row(case, ctrl, rms_p=9.0, rms_R=9.0, energy=1e9, rms_dw=math.nan))
+    return _set(rows, "extreme_wind", "ndi", n_diverged=1)
+
+
+def test_other_laws_change_no_verdict():
+    assert _verdicts(five_law_summary()) == _verdicts(paper_like_summary())
+
+
+def test_other_laws_change_no_deciding_number():
+    five = [(r.key, r.evidence, r.values) for r in evaluate_claims(five_law_summary())]
+    two = [(r.key, r.evidence, r.values) for r in evaluate_claims(paper_like_summary())]
+    assert five == two
+
+
+def test_stability_counts_the_runs_of_the_pair_only():
+    r = next(r for r in evaluate_claims(five_law_summary()) if r.key == "all_stable")
+    # 1 nominal + 5 x 20 stochastic realisations, per controller of the pair
+    assert r.values == {"n_runs": 2.0 * (1 + 5 * 20), "n_diverged": 0.0}
+
+
+def test_evidence_names_the_pair_by_its_registry_labels():
+    r = next(r for r in evaluate_claims(paper_like_summary())
+             if r.key == "largest_position_gap_combined")
+    labels = [registry.get(k).label for k in PAPER_CONTROLLERS]
+    assert r.evidence.startswith(f"RMS_p({labels[1]}) - RMS_p({labels[0]})")
