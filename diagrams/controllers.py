@@ -6,6 +6,16 @@
              accelerometer, differentiated raw gyro, applied wrench.
 ``ndi``      NDI without disturbance compensation (``d_hat = 0``): the baseline that
              shows what an observer buys; it reads no sensor beyond the state feedback.
+``ndi_mbo``  NDI with the momentum-based wrench observer (``blocks.mbo``, MODEL.md S15):
+             first order like the NDO, from the momentum, without the accelerometer and
+             without differentiating a signal.
+``ndi_eso``  NDI with a linear extended-state observer per axis (``blocks.eso``, S15):
+             triple pole, no steady-state error on a ramp disturbance.
+
+The two observers read what the outer loop reads: the true velocity and, as the rate,
+``Omega_fb`` (the true rate, or the gyro with ``noisy_state_feedback``), plus the applied
+wrench ``F u_k-1``. Their gains are the NDO's ``lambda_F``, ``lambda_tau``
+(``Settings.observer``), so the matched preset applies to them too.
 
 Each entry is the python-control chain (blocks of ``indindo.blocks``) and the compiled
 law step that calls the same block kernels in the same order, so both engines compute
@@ -17,16 +27,20 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
+from indindo.blocks.eso import (eso_bandwidths, eso_initial_state, eso_matrices, eso_step,
+                                extended_state_observer)
 from indindo.blocks.filters import (backward_difference, differentiator, filter_pole, low_pass,
                                     low_pass_step)
 from indindo.blocks.indi import indi, indi_law
+from indindo.blocks.mbo import (momentum_observer, momentum_observer_initial_state,
+                                momentum_observer_step)
 from indindo.blocks.ndo import (disturbance_observer, ndi, ndi_law, ndo_residual,
                                 observer_decay, observer_step)
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.signals import vec
 
-from .registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_OMEGA_MEAS, S_R, S_W_APPLIED, Chain,
-                       Controller, Part, law, register)
+from .registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_OMEGA_MEAS, S_R, S_V, S_W_APPLIED,
+                       Chain, Controller, Part, law, register)
 
 
 # ------------------------------------------------------------------ INDI (S8)
@@ -180,6 +194,81 @@ def ndi_step(xc, xc_next, s, p, w, out):
             inertia_n, gravity, w)
 
 
+# ------------------------------------------------------------------ observers on the fed-back state
+def _first_rate(samples: dict, settings: Settings) -> np.ndarray:
+    """The first sample of ``Omega_fb``: the gyro with ``noisy_state_feedback``, else true."""
+    return (samples["omega_meas0"] if settings.options.noisy_state_feedback
+            else samples["x0"][15:18])
+
+
+# ------------------------------------------------------------------ NDI + MBO (S15)
+def ndi_mbo_chain(settings: Settings, case: Case) -> Chain:
+    """mbo (momentum observer on v, Omega_fb, R, w_applied), ndi."""
+    Ts = settings.sample_time
+    parts = (
+        Part(momentum_observer(settings.platform, settings.observer, Ts),
+             {"v": "v", "Omega": "Omega_fb", "R": "R", "w_applied": "w_applied"},
+             lambda s, st: momentum_observer_initial_state(s["x0"][3:6], _first_rate(s, st),
+                                                           s["x0"][6:15])),
+        Part(ndi(settings.platform, Ts),
+             {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "mbo.d_hat"}),
+    )
+    return Chain(parts, wrench="ndi.w", outputs={"d_hat": "mbo.d_hat"})
+
+
+def ndi_mbo_pack(settings: Settings) -> tuple:
+    """``(Ts, m_n, J_n, g, exp(-K Ts))`` with ``K`` = the NDO's ``lambda`` per channel."""
+    P, Ts = settings.platform, settings.sample_time
+    return (float(Ts), float(P.mass), P.inertia_matrix, float(P.gravity),
+            observer_decay(settings.observer, Ts))
+
+
+@law
+def ndi_mbo_step(xc, xc_next, s, p, w, out):
+    """NDI + momentum observer. ``xc``: v, Omega, R of k-1 and d_hat_k-1 (21); ``out``: d_hat."""
+    Ts, mass_n, inertia_n, gravity, decay = p
+    R = s[S_R:S_R + 9]
+    omega = s[S_OMEGA_FB:S_OMEGA_FB + 3]
+    d_hat = out[0:6]
+    momentum_observer_step(s[S_V:S_V + 3], omega, R, s[S_W_APPLIED:S_W_APPLIED + 6], xc,
+                           mass_n, inertia_n, gravity, Ts, decay, d_hat, xc_next)
+    ndi_law(s[S_NU:S_NU + 6], R, omega, d_hat, mass_n, inertia_n, gravity, w)
+
+
+# ------------------------------------------------------------------ NDI + ESO (S15)
+def ndi_eso_chain(settings: Settings, case: Case) -> Chain:
+    """eso (extended-state observer on v, Omega_fb, R, w_applied), ndi."""
+    Ts = settings.sample_time
+    parts = (
+        Part(extended_state_observer(settings.platform, settings.observer, Ts),
+             {"v": "v", "Omega": "Omega_fb", "R": "R", "w_applied": "w_applied"},
+             lambda s, st: eso_initial_state(s["x0"][3:6], _first_rate(s, st), s["x0"][6:15])),
+        Part(ndi(settings.platform, Ts),
+             {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "eso.d_hat"}),
+    )
+    return Chain(parts, wrench="ndi.w", outputs={"d_hat": "eso.d_hat"})
+
+
+def ndi_eso_pack(settings: Settings) -> tuple:
+    """``(m_n, J_n, J_n^-1, g, Phi, Gamma)``, bandwidths the NDO's ``lambda`` per axis."""
+    P, Ts = settings.platform, settings.sample_time
+    phi, gamma = eso_matrices(eso_bandwidths(settings.observer), Ts)
+    return (float(P.mass), P.inertia_matrix, np.linalg.inv(P.inertia_matrix), float(P.gravity),
+            phi, gamma)
+
+
+@law
+def ndi_eso_step(xc, xc_next, s, p, w, out):
+    """NDI + ESO. ``xc``: z (18), v and Omega of k-1 (6), R_k-1 (9); ``out``: d_hat."""
+    mass_n, inertia_n, inertia_n_inv, gravity, phi, gamma = p
+    R = s[S_R:S_R + 9]
+    omega = s[S_OMEGA_FB:S_OMEGA_FB + 3]
+    d_hat = out[0:6]
+    eso_step(s[S_V:S_V + 3], omega, R, s[S_W_APPLIED:S_W_APPLIED + 6], xc, mass_n, inertia_n,
+             inertia_n_inv, gravity, phi, gamma, d_hat, xc_next)
+    ndi_law(s[S_NU:S_NU + 6], R, omega, d_hat, mass_n, inertia_n, gravity, w)
+
+
 INDI = register(Controller(
     key="indi", label="INDI", colour="tab:blue",
     reads=("accelerometer", "differentiated gyro", "applied wrench"),
@@ -200,6 +289,19 @@ NDI = register(Controller(
     reads=("true velocity or rate",),
     chain=ndi_chain, outputs=(), law_step=ndi_step, pack=ndi_pack,
     description="NDI without disturbance compensation (d_hat = 0)"))
+
+# the rate they read is Omega_fb: the gyro under noisy_state_feedback (then "gyro" applies)
+NDI_MBO = register(Controller(
+    key="ndi_mbo", label="NDI+MBO", colour="tab:green",
+    reads=("true velocity or rate", "applied wrench"),
+    chain=ndi_mbo_chain, outputs=(("d_hat", 6),), law_step=ndi_mbo_step, pack=ndi_mbo_pack,
+    description="NDI with a momentum-based wrench observer, first order (S15)"))
+
+NDI_ESO = register(Controller(
+    key="ndi_eso", label="NDI+ESO", colour="tab:purple",
+    reads=("true velocity or rate", "applied wrench"),
+    chain=ndi_eso_chain, outputs=(("d_hat", 6),), law_step=ndi_eso_step, pack=ndi_eso_pack,
+    description="NDI with a linear extended-state observer per axis, triple pole (S15)"))
 
 #: the paper's pair, in the order the paper compares them
 PAPER_CONTROLLERS = ("indi", "ndi_ndo")
