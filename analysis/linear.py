@@ -1,21 +1,26 @@
 """Closed-loop linearisation about hover, mismatch stability map, disturbance responses.
 
-Both python-control loops of ``diagrams.loops`` are linearised with ``ct.linearize``
-about hover with the reference held at a point (Lissajous amplitudes 0). The
-equilibrium is built block by block (``hover_equilibrium``): the true hover wrench
-``m g e3`` held by the plant and the force filter, filters at rest, the NDO estimate at
-its fixed point ``(m_n - m) g e3``; one update step leaves it unchanged to rounding.
+The python-control loop of every registered law (``diagrams.loops.make_loop``) is
+linearised with ``ct.linearize`` about hover with the reference held at a point
+(Lissajous amplitudes 0). The equilibrium (``hover_equilibrium``) starts from the true
+hover wrench ``m g e3`` held by the plant and each controller block at its own initial
+state rule (``Part.init``) for a vehicle at rest; Newton steps on the loop state then
+move the observers to their fixed point ``d_hat = (m_n - m) g e3`` under a mismatch (and
+plain NDI, which has no observer, off the reference point); one update step leaves it
+unchanged to rounding.
 
 Discrete eigenvalues ``z`` map to continuous equivalents ``s = ln(z)/Ts``. Modes with
 ``|z| ~ 0`` have no such equivalent and are counted apart: the six directions off SO(3)
 that the projection of S3 removes in one step, the held wind and external wrench, and
 states that copy another one step late (the INDI differentiator's memory of the filtered
-gyro, the held wrench).
+gyro, the held wrench, the observers' previous velocity, rate and attitude).
 
 The stability map (spectral radius of the linearised step over mass and inertia
-variation) uses the Jacobian of the fast engine's step (``diagrams.fast.loop_step``,
-central differences), which agrees with ``ct.linearize`` of the python-control loop;
-boundaries found on the map are checked by time simulation on either side.
+variation, the paper's pair) uses the Jacobian of the fast engine's step
+(``diagrams.fast.fast_step``, central differences), which agrees with ``ct.linearize``
+of the python-control loop (``mode_difference``: repeated poles compared as clusters);
+boundaries found on the map are checked by time simulation (``fast.simulate_from``) on
+either side.
 
 Every sentence of the section with a number or a verdict is computed from ``summary``
 (``section_text``); ``indindo linear`` shows its progress on stderr.
@@ -27,14 +32,13 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import control as ct
 import numpy as np
 from matplotlib.figure import Figure
-from numba import njit
 
 from indindo.analysis.campaign import Progress
 from indindo.analysis.frequency import estimator_poles
@@ -42,16 +46,18 @@ from indindo.analysis.outputs import atomic_savefig
 from indindo.analysis.sections import add_output_options, write_json, write_markdown
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, ObserverGains, Settings
 from indindo.blocks.tracking import attitude_error
-from indindo.diagrams import fast
-from indindo.diagrams.loops import CONTROLLERS, make_loop
+from indindo.blocks.plant import plant_initial_state
+from indindo.diagrams import fast, registry
+from indindo.diagrams.loops import CONTROLLERS, build_chain, make_loop
 
 N_EXO = 15
 D_EXT = slice(3, 9)             # d_ext in the exogenous vector [v_wind, d_ext, n_acc, n_gyro]
 ZERO_TOL = 1e-6                 # |z| below this: a one-step (deadbeat) mode
+EQUILIBRIUM_TOL = 1e-13         # max |x_next - x| of the hover equilibrium
 MISMATCH_RANGE = (-0.6, 1.5)    # dm, dJ range of the stability map
 FREQUENCIES = (1.0, 2.0)        # trajectory frequencies a_x, a_y [rad/s]
 MISMATCHES = (-0.2, 0.0, 0.2)   # dm = dJ of the disturbance responses
-NAMES = {"indi": "INDI", "ndi_ndo": "NDI+NDO"}
+CLUSTER_RADIUS = 1e-4          # eigenvalues closer than this in z form one (repeated) pole
 CHECK_STEPS = 100               # steps of the time-simulation check of a boundary
 BOUNDARY_SEARCH = (-0.9999, MISMATCH_RANGE[0])  # variations searched for a boundary
 SLOW_MODE_LIMIT = 100.0         # [rad/s] modes slower than this are compared across engines
@@ -74,30 +80,61 @@ def hover_case(mass_variation: float = 0.0, inertia_variation: float = 0.0) -> C
                 mass_variation=float(mass_variation), inertia_variation=float(inertia_variation))
 
 
-def hover_equilibrium(controller: str, settings: Settings, case: Case) -> np.ndarray:
-    """The hover equilibrium state of ``make_loop(controller, settings, case)``.
+def hover_samples(settings: Settings, case: Case) -> dict:
+    """The first samples (``diagrams.loops.first_samples``) of a vehicle resting at hover.
 
-    ``p = [0, 0, z0]``, ``v = 0``, ``R = I``, ``Omega = 0``; the plant holds the true hover
-    wrench ``[0, 0, m g, 0, 0, 0]`` (``m = m_n (1 + dm)``), no wind or external wrench;
-    INDI's filters see zero acceleration and rate and the force filter ``m g e3``; the NDO
-    sits at its fixed point ``d_hat = r = (m_n - m) g e3``.
+    ``p = [0, 0, z0]``, ``v = 0``, ``R = I``, ``Omega = 0`` under the true hover wrench
+    ``[0, 0, m g, 0, 0, 0]`` (``m = m_n (1 + dm)``), no wind or external wrench: the true
+    acceleration is zero, so an ideal IMU reads zero.
     """
-    if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
-    loop = make_loop(controller, settings, case)
-    m_n, g = float(settings.platform.mass), float(settings.platform.gravity)
-    m = m_n * (1.0 + case.mass_variation)
+    if case.sensor.bias_acc or case.sensor.bias_gyro:
+        raise ValueError(f"case must have unbiased sensors at hover, got sensor "
+                         f"{case.sensor.name!r}")
+    m = float(settings.platform.mass) * (1.0 + case.mass_variation)
     body = np.zeros(18)
     body[2] = settings.reference.altitude
     body[6:15] = np.eye(3).ravel()
-    hover = np.array([0.0, 0.0, m * g, 0.0, 0.0, 0.0])
-    by_block = {
-        "plant": np.concatenate([body, hover, np.zeros(9)]),
-        "acc_filter": np.zeros(3), "gyro_filter": np.zeros(3), "gyro_diff": np.zeros(3),
-        "force_filter": hover[:3], "torque_filter": hover[3:],
-        "ndo": np.array([0.0, 0.0, (m_n - m) * g, 0.0, 0.0, 0.0]),
-    }
-    return np.concatenate([by_block[b.name] for b in loop.syslist if b.nstates])
+    return dict(x0=body, w_hover=np.array([0.0, 0.0, m * float(settings.platform.gravity),
+                                           0.0, 0.0, 0.0]),
+                v_wind0=np.zeros(3), d_ext0=np.zeros(6), acc_meas0=np.zeros(3),
+                omega_meas0=np.zeros(3), omega_f0=np.zeros(3))
+
+
+def hover_equilibrium(controller: str, settings: Settings, case: Case, *,
+                      tol: float = EQUILIBRIUM_TOL, max_iter: int = 6) -> np.ndarray:
+    """The hover equilibrium state of ``make_loop(controller, settings, case)``.
+
+    The start is the vehicle at rest at the reference point under its true hover wrench
+    (``hover_samples``, held by the plant) and every controller block at its own initial
+    state rule (``Part.init`` of the registry entry) for those samples: filters at rest,
+    observers' previous velocity, rate and attitude, ``d_hat = 0``, the ESO's ``z1`` at
+    the velocity or rate. With the nominal model that is the equilibrium. Under a mass or
+    inertia mismatch it is not (the observers settle at ``d_hat = (m_n - m) g e3``; plain
+    NDI, without an observer, hovers off the reference by ``e_p,z = -dm g / K_p,z``), so
+    Newton steps on the whole loop state, with the fast engine's central-difference
+    Jacobian, move it to the fixed point until one python-control update moves it by at
+    most ``tol`` (the loop is affine near rest, so one or two steps do).
+    """
+    entry = registry.get(controller)
+    loop = make_loop(controller, settings, case)
+    layout = fast.lane_layout(controller, settings)
+    s = hover_samples(settings, case)
+    _, _, _, inits = build_chain(entry, settings, case, lambda name: name)
+    x = np.zeros(layout.n_states)
+    x[layout.blocks["plant"]] = plant_initial_state(s["x0"], s["w_hover"], s["v_wind0"],
+                                                    s["d_ext0"])
+    for name, init in inits.items():
+        where = layout.blocks[name]
+        x[where] = np.asarray(init(s, settings), dtype=float).reshape(where.stop - where.start)
+    zero = np.zeros(N_EXO)
+    for _ in range(max_iter):
+        step = loop.dynamics(0.0, x, zero) - x
+        if np.max(np.abs(step)) <= tol:
+            return x
+        A = fast_jacobian(controller, settings, case, x)
+        x = x + np.linalg.solve(np.eye(x.size) - A, step)
+    raise ValueError(f"no hover equilibrium of {controller!r} for case {case.name!r}: "
+                     f"{max_iter} Newton steps leave a residual {np.max(np.abs(step)):.3g}")
 
 
 def equilibrium_residual(controller: str, settings: Settings, case: Case,
@@ -109,14 +146,15 @@ def equilibrium_residual(controller: str, settings: Settings, case: Case,
 
 # ------------------------------------------------------------------ linear models
 def linearize_loop(controller: str, settings: Settings, case: Case, *,
-                   eps: float = 1e-7) -> ct.StateSpace:
+                   eps: float = 1e-7, x: np.ndarray | None = None) -> ct.StateSpace:
     """``ct.linearize`` of the python-control loop at its hover equilibrium (dt = Ts).
 
     Signal names are kept, so ``lin[["e_p[0]"], ["d_ext[0]"]]``-style indexing by
-    ``lin.output_labels`` / ``lin.input_labels`` works.
+    ``lin.output_labels`` / ``lin.input_labels`` works. ``x``: the equilibrium, when
+    already computed (``hover_equilibrium``).
     """
     loop = make_loop(controller, settings, case)
-    x = hover_equilibrium(controller, settings, case)
+    x = hover_equilibrium(controller, settings, case) if x is None else np.asarray(x, float)
     return ct.linearize(loop, x, np.zeros(N_EXO), eps=eps, copy_names=True)
 
 
@@ -205,6 +243,43 @@ def modes(A: np.ndarray, sample_time: float, *, zero_tol: float = ZERO_TOL) -> M
     return Modes(z=z, s=s, n_zero=int(np.sum(~keep)), sample_time=sample_time)
 
 
+def _clusters(z: np.ndarray, radius: float) -> list[np.ndarray]:
+    """Eigenvalues grouped by single linkage: members closer than ``radius`` join."""
+    z = np.asarray(z, dtype=complex)
+    label = np.arange(z.size)
+    close = np.abs(z[:, None] - z[None, :]) < radius
+    for _ in range(z.size):  # propagate the smallest label along the links
+        new = np.array([label[close[i]].min() for i in range(z.size)])
+        if np.array_equal(new, label):
+            break
+        label = new
+    return [z[label == k] for k in np.unique(label)]
+
+
+def mode_difference(a: Modes, b: Modes, *, limit_rad_s: float = math.inf,
+                    radius: float = CLUSTER_RADIUS) -> float:
+    """Largest distance in z between the poles of ``a`` and ``b`` slower than ``limit_rad_s``.
+
+    A pole repeated k times in a Jordan block (the ESO's triple pole, a filter shared by
+    two signals) is split by ``delta^(1/k)`` under a perturbation ``delta`` of the matrix,
+    so poles closer than ``radius`` are compared as one cluster by their mean, which moves
+    by ``delta`` only; each cluster of ``a`` is matched with ``b``'s poles within
+    ``radius`` of it (inf when the counts differ). One-step modes (``|z| ~ 0``) are left
+    out: they are compared by count (``n_zero``).
+    """
+    za = np.exp(a.s * a.sample_time)
+    zb = np.exp(b.s * b.sample_time)
+    worst = 0.0
+    for c in _clusters(za, radius):
+        if np.min(np.abs(np.log(c))) / a.sample_time >= limit_rad_s:
+            continue
+        near = zb[np.min(np.abs(zb[:, None] - c[None, :]), axis=1) < radius]
+        if near.size != c.size:
+            return math.inf
+        worst = max(worst, float(abs(near.mean() - c.mean())))
+    return worst
+
+
 def outer_loop_roots(settings: Settings) -> np.ndarray:
     """Roots of ``s^2 + K_v s + K_p`` and ``s^2 + K_Omega s + K_R`` per axis (S7), slowest first.
 
@@ -222,8 +297,9 @@ def match_outer_loop(m: Modes, roots: np.ndarray, *, rtol: float = OUTER_LOOP_RT
 
     Returns ``n_matched`` (roots within ``rtol |root|`` of their mode), the largest
     distance ``max_difference_rad_s``, and the slowest mode left over, ``slowest_other``
-    (real part, rad/s; an estimator's or filter's), with ``n_outer_faster_than_other``,
-    the outer-loop roots faster than it.
+    (real part, rad/s; an estimator's or filter's; None when every mode is an outer-loop
+    root, as for plain NDI), with ``n_outer_faster_than_other``, the outer-loop roots
+    faster than it.
     """
     left = list(m.s)
     dist = []
@@ -231,11 +307,11 @@ def match_outer_loop(m: Modes, roots: np.ndarray, *, rtol: float = OUTER_LOOP_RT
         j = int(np.argmin(np.abs(np.asarray(left) - r)))
         dist.append(abs(left.pop(j) - r))
     dist = np.asarray(dist)
-    other = max((x.real for x in left), default=-math.inf)
+    other = max((float(x.real) for x in left), default=None)
     return {"n_matched": int(np.sum(dist <= rtol * np.abs(roots))),
             "max_difference_rad_s": float(dist.max()),
-            "slowest_other_rad_s": float(other),
-            "n_outer_faster_than_other": int(np.sum(roots.real < other))}
+            "slowest_other_rad_s": other,
+            "n_outer_faster_than_other": 0 if other is None else int(np.sum(roots.real < other))}
 
 
 def estimator_bandwidths(settings: Settings) -> dict[str, float]:
@@ -305,42 +381,14 @@ def discrete_boundary_closed_form(pole: float) -> float:
 
 
 # ------------------------------------------------------------------ time simulation
-@njit(cache=True)
-def _run_from(controller, x0, d_ext, mass, inertia, inertia_inv, drag, c, record_every,
-              states):
-    """Step the compiled loop (``fast.loop_step``) from ``x0`` with ``d_ext[k]`` (n, 6)."""
-    x = x0.copy()
-    xn = np.zeros_like(x)
-    y = np.zeros(fast.N_Y)
-    work = np.zeros((5, 18))
-    exo = np.zeros(15)
-    for k in range(d_ext.shape[0]):
-        for i in range(6):
-            exo[3 + i] = d_ext[k, i]
-        if k % record_every == 0:
-            states[k // record_every, :] = x[:]
-        fast.loop_step(controller, k * c.sample_time, x, exo, mass, inertia, inertia_inv,
-                       drag, 0.0, 0.0, c, work, xn, y)
-        for i in range(x.shape[0]):
-            x[i] = xn[i]
-
-
 def simulate_from(controller: str, settings: Settings, case: Case, x0: np.ndarray,
                   d_ext: np.ndarray, *, record_every: int = 1) -> np.ndarray:
-    """Deterministic run of the fast engine from a loop state (no wind, no noise).
+    """Deterministic run of the fast engine from a loop state (``fast.simulate_from``).
 
+    No wind, no noise, ideal IMU; ``d_ext`` (n, 6) is the external wrench of each step.
     Returns the loop states ``x_k`` (k = 0, record_every, ...) as (n_rec, n).
     """
-    d_ext = np.ascontiguousarray(d_ext, dtype=float)
-    n = d_ext.shape[0]
-    c = fast.shared_parameters(settings)
-    p = fast.lane_parameters([controller], [case], settings)
-    xs = np.zeros(fast.N_LOOP_STATE)
-    xs[:x0.size] = x0
-    states = np.zeros(((n + record_every - 1) // record_every, fast.N_LOOP_STATE))
-    _run_from(p.controller[0], xs, d_ext, p.mass[0], p.inertia[0], p.inertia_inv[0],
-              p.drag[0], c, int(record_every), states)
-    return states[:, :x0.size]
+    return fast.simulate_from(controller, settings, case, x0, d_ext, record_every=record_every)
 
 
 def attitude_error_from_states(states: np.ndarray) -> np.ndarray:
@@ -455,8 +503,13 @@ def _ratio(a: float, b: float) -> float:
 
 def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
             simulate: bool = True, boundary_tol: float = 1e-6,
-            progress: Callable[[int, int], None] | None = None) -> dict:
+            progress: Callable[[int, int], None] | None = None,
+            controllers: Sequence[str] | None = None) -> dict:
     """Every number of the linear section, computed (JSON-ready).
+
+    Hover modes and disturbance-to-error gains cover every law of ``controllers``; the
+    stability map, its boundaries and the time-simulation checks cover the paper's pair
+    (``diagrams.loops.CONTROLLERS``, always included).
 
     Parameters
     ----------
@@ -465,14 +518,19 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
     simulate : also run the time-simulation checks (boundaries, disturbance gains).
     boundary_tol : bisection tolerance of the stability boundaries.
     progress : ``progress(done, total)`` callback (e.g. ``campaign.Progress``).
+    controllers : registry keys (default: every registered law).
     """
+    laws = list(registry.keys() if controllers is None else controllers)
+    for c in laws:
+        registry.get(c)
+    laws = list(CONTROLLERS) + [c for c in laws if c not in CONTROLLERS]
     if int(grid) != grid or grid < 2:
         raise ValueError(f"grid must be an integer >= 2, got {grid!r}")
     if not (math.isfinite(boundary_tol) and boundary_tol > 0):
         raise ValueError(f"boundary_tol must be positive and finite, got {boundary_tol!r}")
     grid = int(grid)
-    n_c, n_m = len(CONTROLLERS), len(MISMATCHES)
-    work = _Work(progress, n_c * n_m * _COST_MODES + n_c * grid * grid
+    n_c, n_m, n_l = len(CONTROLLERS), len(MISMATCHES), len(laws)
+    work = _Work(progress, n_l * n_m * _COST_MODES + n_c * grid * grid
                  + 3 * n_c * _bisection_steps(boundary_tol) + _COST_MATCHED
                  + (n_c * _COST_CHECK + n_c * n_m * _COST_SIM if simulate else 0))
     hs = hover_settings(settings)
@@ -480,7 +538,9 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
     out: dict = {"sample_time_s": Ts, "mismatch_range": list(MISMATCH_RANGE),
                  "mismatches": list(MISMATCHES), "frequencies_rad_s": list(FREQUENCIES),
                  "boundary_search": list(BOUNDARY_SEARCH),
-                 "slow_mode_limit_rad_s": SLOW_MODE_LIMIT,
+                 "slow_mode_limit_rad_s": SLOW_MODE_LIMIT, "controllers": laws,
+                 "labels": {c: registry.get(c).label for c in laws},
+                 "cluster_radius": CLUSTER_RADIUS,
                  "tolerances": {"outer_loop_rtol": OUTER_LOOP_RTOL, "ratio_tol": RATIO_TOL,
                                 "vanishing_variation": VANISHING}}
     # modes and equilibrium residuals, nominal and +-20 %
@@ -490,33 +550,34 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
                          "n_roots": int(roots.size)}
     lin_models: dict = {}
     out["modes"] = {}
-    for ctrl in CONTROLLERS:
+    for ctrl in laws:
         for dv in MISMATCHES:
             case = hover_case(dv, dv)
             x = hover_equilibrium(ctrl, hs, case)
-            lin = linearize_loop(ctrl, hs, case)
+            lin = linearize_loop(ctrl, hs, case, x=x)
             lin_models[(ctrl, dv)] = lin
             m = modes(lin.A, Ts)
             entry = _modes_entry(m)
             entry["equilibrium_residual"] = equilibrium_residual(ctrl, hs, case, x)
+            entry["equilibrium_offset_z_m"] = float(x[2] - hs.reference.altitude)
             if dv == 0.0:
-                A_fast = fast_jacobian(ctrl, hs, case)
+                A_fast = fast_jacobian(ctrl, hs, case, x)
                 mf = modes(A_fast, Ts)
-                slow = m.s[np.abs(m.s) < SLOW_MODE_LIMIT]
-                entry["max_slow_mode_difference_vs_fast_jacobian_rad_s"] = float(
-                    np.max(np.min(np.abs(slow[:, None] - mf.s[None, :]), axis=1)))
+                # in z, then in rad/s (|dz| / Ts near z = 1)
+                entry["max_slow_mode_difference_vs_fast_jacobian_rad_s"] = mode_difference(
+                    m, mf, limit_rad_s=SLOW_MODE_LIMIT) / Ts
                 entry["max_matrix_difference_vs_fast_jacobian"] = float(
                     np.max(np.abs(A_fast - lin.A)))
                 out["outer_loop"][ctrl] = match_outer_loop(m, roots)
             out["modes"][f"{ctrl}_dm{dv:+.1f}"] = entry
             work(_COST_MODES)
-    # the slowest modes of the two controllers side by side (nominal)
-    slowest = {c: out["modes"][f"{c}_dm+0.0"]["slowest"] for c in CONTROLLERS}
+    # the slowest modes of every law side by side with INDI's (nominal)
+    slowest = {c: out["modes"][f"{c}_dm+0.0"]["slowest"] for c in laws}
     n_cmp = min(len(v) for v in slowest.values())
     out["outer_loop"]["n_slowest_compared"] = n_cmp
     out["outer_loop"]["max_slowest_difference_between_controllers_rad_s"] = float(max(
         abs(complex(a["real_rad_s"], a["imag_rad_s"]) - complex(b["real_rad_s"], b["imag_rad_s"]))
-        for a, b in zip(*(v[:n_cmp] for v in slowest.values()))))
+        for c in laws for a, b in zip(slowest[laws[0]][:n_cmp], slowest[c][:n_cmp])))
     # stability map over the range, then boundaries beyond it
     dms = np.linspace(*MISMATCH_RANGE, grid)
     maps = {ctrl: stability_map(ctrl, hs, dms, dms, row_done=lambda: work(grid))
@@ -559,7 +620,7 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
         out["boundary_checks"] = checks
     # disturbance-to-error responses
     resp = {}
-    for ctrl in CONTROLLERS:
+    for ctrl in laws:
         for dv in MISMATCHES:
             lin = lin_models[(ctrl, dv)]
             entry = {}
@@ -585,6 +646,12 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
         "frequency_rad_s": w0,
         **{k: _ratio(ndo[f"{k}_x_gain_at_{w0:g}_rad_s"], indi[f"{k}_x_gain_at_{w0:g}_rad_s"])
            for k in ("force", "torque")}}
+    # every other law's error over INDI's, nominal, at both frequencies
+    out["disturbance_ratios"] = {
+        c: {f"{k}_at_{w:g}_rad_s": _ratio(resp[f"{c}_dm+0.0"][f"{k}_x_gain_at_{w:g}_rad_s"],
+                                         indi[f"{k}_x_gain_at_{w:g}_rad_s"])
+            for k in ("force", "torque") for w in FREQUENCIES}
+        for c in laws if c != "indi"}
     # the same ratio with an observer matched to INDI's filters (lambda = 2 pi f_c)
     hm = replace(hs, observer=ObserverGains.matched_to(hs.filters))
     lin_m = linearize_loop("ndi_ndo", hm, hover_case())
@@ -622,7 +689,7 @@ def stability_map_figure(s: dict) -> Figure:
         rho = np.asarray(s["_maps"][ctrl])
         im = ax.pcolormesh(v, v, np.log10(np.abs(rho - 1.0) + 1e-16) * np.sign(rho - 1.0),
                            shading="auto", cmap="coolwarm")
-        ax.set_title(f"{NAMES[ctrl]}: sign(rho-1) log10|rho-1|")
+        ax.set_title(f"{_label(s, ctrl)}: sign(rho-1) log10|rho-1|")
         ax.set_xlabel("mass variation [%]")
         ax.set_ylabel("inertia variation [%]")
         fig.colorbar(im, ax=ax)
@@ -630,22 +697,28 @@ def stability_map_figure(s: dict) -> Figure:
     return fig
 
 
-def disturbance_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
-    """Gain of d_ext force -> e_p and torque -> e_R (x axis), both controllers, +-20 %."""
+def disturbance_figure(settings: Settings = DEFAULT_SETTINGS, *,
+                       controllers: Sequence[str] | None = None) -> Figure:
+    """Gain of d_ext force -> e_p and torque -> e_R (x axis), every law, +-20 %.
+
+    Colours and labels are the registry entries'; ``controllers`` defaults to every
+    registered law.
+    """
+    laws = list(registry.keys() if controllers is None else controllers)
+    entries = [registry.get(c) for c in laws]
     hs = hover_settings(settings)
     omega = np.logspace(-2, 3, 300)
-    fig = Figure(figsize=(10, 4))
+    fig = Figure(figsize=(10, 4.5))
     axes = fig.subplots(1, 2)
-    colors = {"indi": "C0", "ndi_ndo": "C3"}
     styles = {-0.2: ":", 0.0: "-", 0.2: "--"}
-    for ctrl in CONTROLLERS:
+    for entry in entries:
         for dv in MISMATCHES:
-            lin = linearize_loop(ctrl, hs, hover_case(dv, dv))
+            lin = linearize_loop(entry.key, hs, hover_case(dv, dv))
             for ax, kind in zip(axes, ("force", "torque")):
                 ch = disturbance_channel(lin, kind, 0)
                 g = [gain_at(ch, w) for w in omega]
-                ax.loglog(omega, g, color=colors[ctrl], ls=styles[dv],
-                          label=f"{NAMES[ctrl]}, dm = dJ = {dv:+.0%}")
+                ax.loglog(omega, g, color=entry.colour, ls=styles[dv],
+                          label=f"{entry.label}, dm = dJ = {dv:+.0%}")
     titles = ("force x -> position error x", "torque x -> attitude error x")
     for ax, title, unit in zip(axes, titles,
                                ("m/N", "1/(N m)")):
@@ -654,7 +727,7 @@ def disturbance_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
         ax.set_title(title)
         ax.set_xlabel("frequency [rad/s]")
         ax.set_ylabel(f"gain [{unit}]")
-    axes[0].legend(fontsize=7)
+    axes[0].legend(fontsize=6, ncol=2)
     fig.tight_layout()
     return fig
 
@@ -672,35 +745,57 @@ def _pct(v: float | None, digits: int = 3) -> str:
     return "none found" if v is None else f"{_fmt(100 * v, digits)} %"
 
 
+def _label(s: dict, key: str) -> str:
+    """The law's label as the summary recorded it (registry label otherwise)."""
+    return s.get("labels", {}).get(key) or registry.get(key).label
+
+
+def _laws(s: dict) -> list[str]:
+    """The laws of the summary's modes, in order."""
+    return s.get("controllers") or list(CONTROLLERS)
+
+
+def _join(items: list[str]) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
 def _modes_text(s: dict) -> str:
-    """The sentences on the slowest modes: outer loop, controllers compared, fast engine."""
+    """The sentences on the slowest modes: outer loop, laws compared, fast engine."""
     f, ol, m0 = _fmt, s["outer_loop"], s["modes"]
+    laws = _laws(s)
     n = ol["n_roots"]
-    matched = all(ol[c]["n_matched"] == n for c in CONTROLLERS)
-    diff = max(ol[c]["max_difference_rad_s"] for c in CONTROLLERS)
+    matched = all(ol[c]["n_matched"] == n for c in laws)
+    diff = max(ol[c]["max_difference_rad_s"] for c in laws)
     if matched:
         first = (f"The slowest modes are the outer loop's: all {n} roots of s^2 + K_v s + K_p "
-                 f"and s^2 + K_Omega s + K_R (per axis, S7) are modes of both loops, to "
+                 f"and s^2 + K_Omega s + K_R (per axis, S7) are modes of every loop, to "
                  f"{f(diff)} rad/s.")
     else:
-        counts = ", ".join(f"{ol[c]['n_matched']} for {NAMES[c]}" for c in CONTROLLERS)
+        counts = ", ".join(f"{ol[c]['n_matched']} for {_label(s, c)}" for c in laws)
         first = (f"Not all {n} roots of the outer loop alone (s^2 + K_v s + K_p and "
                  f"s^2 + K_Omega s + K_R per axis, S7) are modes of the loops: {counts} match "
                  f"within a relative {f(s['tolerances']['outer_loop_rtol'])} (largest "
                  f"distance {f(diff)} rad/s); the inner loop moves the others.")
-    others = []
-    for c in CONTROLLERS:
+    others, bare = [], []
+    for c in laws:
+        if ol[c]["slowest_other_rad_s"] is None:
+            bare.append(_label(s, c))
+            continue
         k = ol[c]["n_outer_faster_than_other"]  # outer-loop roots faster than this mode
         where = ("faster than every outer-loop root" if k == 0
                  else "slower than every outer-loop root" if k == n
                  else f"slower than {k} of the outer-loop roots")
-        others.append(f"{f(ol[c]['slowest_other_rad_s'])} rad/s for {NAMES[c]} ({where})")
-    second = "The slowest mode the estimators add is at " + " and ".join(others) + "."
+        others.append(f"{f(ol[c]['slowest_other_rad_s'])} rad/s for {_label(s, c)} ({where})")
+    second = ("The slowest mode the estimators add is at " + _join(others) + "." if others
+              else "")
+    if bare:
+        second += (f" {_join(bare)} {'has' if len(bare) == 1 else 'have'} no mode besides the "
+                   "outer loop's and the one-step modes.")
     d = ol["max_slowest_difference_between_controllers_rad_s"]
     k = ol["n_slowest_compared"]
     same = d <= s["tolerances"]["outer_loop_rtol"] * min(
         abs(complex(m["real_rad_s"], m["imag_rad_s"])) for m in m0["indi_dm+0.0"]["slowest"][:k])
-    third = (f"The {k} slowest modes of the two controllers {'agree' if same else 'differ'} "
+    third = (f"The {k} slowest modes of every law {'agree' if same else 'differ'} with INDI's "
              f"(largest difference {f(d)} rad/s).")
     dif = [e["max_slow_mode_difference_vs_fast_jacobian_rad_s"] for e in m0.values()
            if "max_slow_mode_difference_vs_fast_jacobian_rad_s" in e]
@@ -708,8 +803,11 @@ def _modes_text(s: dict) -> str:
             if "max_matrix_difference_vs_fast_jacobian" in e]
     fourth = (f"The modes slower than {f(s['slow_mode_limit_rad_s'])} rad/s agree with those "
               f"of a central-difference Jacobian of the fast engine's step to {f(max(dif))} "
-              f"rad/s (largest matrix entry difference {f(max(difA))}).")
-    return " ".join((first, second, third, fourth))
+              f"rad/s (largest matrix entry difference {f(max(difA))}; poles closer than "
+              f"{f(s.get('cluster_radius', CLUSTER_RADIUS))} in z, such as the ESO's triple "
+              "pole, are compared by their mean: a perturbation splits a k-fold pole by its "
+              "k-th root).")
+    return " ".join(x for x in (first, second, third, fourth) if x)
 
 
 def _boundary_lines(s: dict) -> list[str]:
@@ -721,7 +819,7 @@ def _boundary_lines(s: dict) -> list[str]:
         where = ("stable on the whole map; below it, it loses stability" if sm[f"{ctrl}_all_stable"]
                  else "unstable somewhere on the map; below it, it loses stability")
         lines.append(
-            f"- {NAMES[ctrl]} is {where} for mass variation below {_pct(bb['mass'])} "
+            f"- {_label(s, ctrl)} is {where} for mass variation below {_pct(bb['mass'])} "
             f"(closed form {_pct(bb['mass_closed_form'])}), inertia below {_pct(bb['inertia'])} "
             f"(closed form {_pct(bb['inertia_closed_form'])}), both together below "
             f"{_pct(bb['both'])} (searched down to {_pct(lo, 4)}).")
@@ -732,7 +830,7 @@ def _boundary_lines(s: dict) -> list[str]:
                 return (f"grows by a factor {f(g)}" if g > 1.0 else f"shrinks to {f(g)} of itself")
             confirmed = c["unstable_side_growth"] > 1.0 and c["stable_side_growth"] < 1.0
             lines.append(
-                f"- Time simulation over {c['steps']} steps, {NAMES[ctrl]}: a small "
+                f"- Time simulation over {c['steps']} steps, {_label(s, ctrl)}: a small "
                 f"perturbation {change(c['unstable_side_growth'])} at "
                 f"dm = {f(100 * c['unstable_side_variation'])} % and "
                 f"{change(c['stable_side_growth'])} at "
@@ -766,18 +864,37 @@ def _disturbance_text(s: dict) -> str:
                f"{f(tol)}." if near else "they are not; the outer loop shapes the response."))
 
 
+def _ratios_text(s: dict) -> str:
+    """Every law's nominal disturbance gain relative to INDI's, at both frequencies."""
+    ratios = {c: r for c, r in s.get("disturbance_ratios", {}).items() if c != "ndi_ndo"}
+    if not ratios:
+        return ""
+    f = _fmt
+    parts = []
+    for kind, err in (("force", "position"), ("torque", "attitude")):
+        cells = [_label(s, c) + " "
+                 + " and ".join(f(r[f"{kind}_at_{w:g}_rad_s"]) for w in FREQUENCIES)
+                 for c, r in ratios.items()]
+        parts.append(f"a {kind} disturbance leaves {_join(cells)} times INDI's {err} error")
+    ws = " and ".join(f"{w:g}" for w in FREQUENCIES)
+    return (f"The other laws, nominal, at {ws} rad/s: " + "; ".join(parts) + ". Without an "
+            "observer the outer loop alone rejects the disturbance; a first-order observer "
+            "(NDO, MBO) leaves a residual of about omega over its bandwidth, the ESO, which "
+            "follows a ramp without error, one of second order in that ratio.")
+
+
 def _conclusion(s: dict) -> str:
     """The closing paragraph; each verdict follows from the numbers in ``s``."""
     f, sm, tol = _fmt, s["stability_map"], s["tolerances"]
     lo, hi = s["mismatch_range"]
-    unstable = [NAMES[c] for c in CONTROLLERS if not sm[f"{c}_all_stable"]]
+    unstable = [_label(s, c) for c in CONTROLLERS if not sm[f"{c}_all_stable"]]
     found = [(v, c, d) for c in CONTROLLERS for d in ("mass", "inertia", "both")
              if (v := s["boundaries"][c][d]) is not None]
     if unstable:
         stability = (f"{' and '.join(unstable)} {'loses' if len(unstable) == 1 else 'lose'} "
                      f"stability inside the mismatch range [{f(lo)}, {f(hi)}] (smallest "
                      "1 - spectral radius "
-                     + ", ".join(f"{f(sm[f'{c}_min_one_minus_spectral_radius'])} for {NAMES[c]}"
+                     + ", ".join(f"{f(sm[f'{c}_min_one_minus_spectral_radius'])} for {_label(s, c)}"
                                  for c in CONTROLLERS)
                      + "), so the campaign's mismatch results include a loss of stability, "
                        "not only of performance.")
@@ -796,7 +913,7 @@ def _conclusion(s: dict) -> str:
             tail = ("not far beyond the map, so a larger mismatch than the campaign's can "
                     "cost stability.")
         stability = (f"Neither loop loses stability from mass or inertia mismatch at hover "
-                     f"on the map [{f(lo)}, {f(hi)}]; the nearest boundary is {NAMES[c]}'s at "
+                     f"on the map [{f(lo)}, {f(hi)}]; the nearest boundary is {_label(s, c)}'s at "
                      f"{_pct(v)} ({what} variation), {tail}")
     r, e = s["disturbance_ratio"], s["estimators"]
     verdicts = {_worse(r[k], tol["ratio_tol"]) for k in ("force", "torque")}
@@ -843,7 +960,7 @@ def section_text(s: dict) -> str:
     lo, hi = s["mismatch_range"]
     m0 = s["modes"]
     lines += [
-        "Both loops are linearised with python-control about hover (reference held at a "
+        "Every loop is linearised with python-control about hover (reference held at a "
         "point) at the exact equilibrium (one update step moves it by at most "
         f"{f(max(v['equilibrium_residual'] for v in m0.values()))}). Discrete eigenvalues "
         "map to continuous ones by s = ln(z)/Ts; one-step modes (z = 0: the directions off "
@@ -858,13 +975,23 @@ def section_text(s: dict) -> str:
         slow = ", ".join(
             f"{f(m['real_rad_s'])}" + (f" +- {f(m['imag_rad_s'])}j" if m["imag_rad_s"] > 0 else "")
             + f" ({f(m['damping'])})" for m in e["slowest"][:4])
-        lines.append(f"| {NAMES[ctrl]} | {f(float(dv))} | {f(e['one_minus_spectral_radius'])} | "
-                     f"{e['n_zero_modes']} | {slow} |")
-    lines += ["", _modes_text(s), "", "### Stability under mass and inertia mismatch", ""]
+        lines.append(f"| {_label(s, ctrl)} | {f(float(dv))} | "
+                     f"{f(e['one_minus_spectral_radius'])} | {e['n_zero_modes']} | {slow} |")
+    lines += ["", _modes_text(s)]
+    off = [(k, e["equilibrium_offset_z_m"]) for k, e in m0.items()
+           if abs(e.get("equilibrium_offset_z_m", 0.0)) > 1e-6]
+    if off:
+        lines += ["", "Equilibria off the reference point (a law that does not estimate the "
+                  "disturbance holds a mass error with a position error): "
+                  + "; ".join(f"{_label(s, k.split('_dm')[0])} at dm = dJ = "
+                              f"{f(float(k.split('_dm')[1]))}: e_p,z = {f(v)} m" for k, v in off)
+                  + "."]
+    lines += ["", "### Stability under mass and inertia mismatch", "",
+              "The map and its boundaries cover the paper's pair."]
     sm = s["stability_map"]
     for ctrl in CONTROLLERS:
         verdict = "stable everywhere" if sm[f"{ctrl}_all_stable"] else "unstable somewhere"
-        lines.append(f"- {NAMES[ctrl]}: smallest 1 - spectral radius over dm, dJ in "
+        lines.append(f"- {_label(s, ctrl)}: smallest 1 - spectral radius over dm, dJ in "
                      f"[{f(lo)}, {f(hi)}]: {f(sm[f'{ctrl}_min_one_minus_spectral_radius'])} "
                      f"({verdict}).")
     lines += [""] + _boundary_lines(s)
@@ -883,8 +1010,12 @@ def section_text(s: dict) -> str:
                 if key in sim:
                     cell += f" (sim {f(sim[key][k])})"
                 cells.append(cell)
-        lines.append(f"| {NAMES[ctrl]} | {f(float(dv))} | " + " | ".join(cells) + " |")
-    lines += ["", _disturbance_text(s), "", _conclusion(s), ""]
+        lines.append(f"| {_label(s, ctrl)} | {f(float(dv))} | " + " | ".join(cells) + " |")
+    lines += ["", _disturbance_text(s)]
+    others = _ratios_text(s)
+    if others:
+        lines += ["", others]
+    lines += ["", _conclusion(s), ""]
     return "\n".join(lines)
 
 
