@@ -13,7 +13,14 @@ Both controllers estimate the same lumped disturbance from the same raw residual
   the filter and the NDO before it; the two orders commute for the linear part
   (the gyroscopic term vanishes at hover), so only the pole differs.
 
-So the two estimators are the same first-order low-pass with different poles: the
+The laws beyond the paper's pair estimate the disturbance from the momentum instead
+(``disturbance_tfs``, ``state_noise_tfs``): the MBO (``blocks.mbo``) with the same
+first-order filter ``(1 - p)/(z - p)`` from the external wrench, and the ESO
+(``blocks.eso``) with a triple pole at ``exp(-w Ts)`` (``eso_disturbance_ss``, from its
+exact step matrices ``Phi``, ``Gamma``); both read the velocity and the rate, not the
+accelerometer. Plain NDI estimates nothing.
+
+So the two estimators of the pair are the same first-order low-pass with different poles: the
 paper's ``lambda = 30, 60 rad/s`` against cut-offs of ``30, 60 Hz`` (188, 377 rad/s).
 This module computes the transfer functions with python-control (``dt = Ts``), their
 -3 dB (half-power) bandwidths and phase lags, the transfer of the gap between them, and
@@ -38,15 +45,30 @@ from numba import njit
 
 from indindo.analysis.outputs import atomic_savefig
 from indindo.analysis.sections import add_output_options, write_json, write_markdown
+from indindo.blocks.eso import eso_bandwidths, eso_initial_state, eso_matrices, eso_step
 from indindo.blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream
+from indindo.blocks.mbo import momentum_observer_initial_state, momentum_observer_step
 from indindo.blocks.filters import backward_difference, filter_pole, low_pass_step
 from indindo.blocks.indi import indi_law
 from indindo.blocks.ndo import ndo_residual, observer_decay, observer_step
 from indindo.blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED, SENSOR_QUALITIES,
                                SensorQuality, Settings)
+from indindo.diagrams import registry
 
 CHANNELS = ("force", "torque")
+#: the two estimators of the same raw residual (the paper's pair)
 ESTIMATORS = ("indi", "ndo")
+#: the estimator of each registered law whose estimator is linear in its inputs
+LAW_ESTIMATORS = {"indi": "indi", "ndi_ndo": "ndo", "ndi_mbo": "mbo", "ndi_eso": "eso"}
+#: laws that estimate nothing (``d_hat = 0``)
+NO_ESTIMATOR = ("ndi",)
+ESTIMATOR_LABELS = {"indi": "INDI implicit (LPF)", "ndo": "NDO (first order)",
+                    "mbo": "MBO (first order, momentum)", "eso": "ESO (triple pole)"}
+#: the signal whose white noise reaches the force and the torque estimate
+NOISE_SIGNALS = {"indi": ("accelerometer", "gyro"), "ndo": ("accelerometer", "gyro"),
+                 "mbo": ("velocity", "rate"), "eso": ("velocity", "rate")}
+#: white-noise standard deviation of the velocity and rate in the kernel check
+STATE_NOISE_STD = (1e-3, 1e-3)  # [m/s], [rad/s]
 #: frequencies of the Lissajous reference (a_x, a_y) where phase lags are reported [rad/s]
 TRAJECTORY_FREQUENCIES = (1.0, 2.0)
 HALF_POWER = 1.0 / math.sqrt(2.0)  # the "-3 dB" level (exactly -3.0103 dB)
@@ -120,6 +142,106 @@ def noise_tfs(settings: Settings) -> dict[str, list[ct.TransferFunction]]:
         "indi_gyro": [J[i] * (D * tfs["indi_torque"]) for i in range(3)],
         "ndo_gyro": [(tfs["ndo_torque"] * D) * J[i] for i in range(3)],
     }
+
+
+def eso_disturbance_ss(bandwidth: float, sample_time: float) -> ct.StateSpace:
+    """One ESO axis: external force (or torque) held over a step to its estimate.
+
+    The plant moves ``y_k+1 = y_k + Ts (b_k + a_k)`` (``a = d / m_n``, or ``tau / J_n``)
+    and the observer (``blocks.eso``) steps ``z_k+1 = Phi z_k + Gamma_0 b_k + Gamma_1 y_k
+    + Gamma_2 y_k+1``. A constant ``y`` with ``b = 0`` is a fixed point ``z = [y, 0, 0]``
+    (``Phi e1 + Gamma_1 + Gamma_2 = e1``) and ``b`` enters both alike, so in
+    ``zeta = z - [y, 0, 0]`` the estimate depends on the disturbance only:
+    ``zeta_k+1 = Phi zeta_k + Ts (Gamma_2 - e1) a_k``, ``d_hat_k = m_n zeta_2,k``
+    (unit DC gain, one step of delay; poles: the triple ``exp(-w Ts)``).
+    """
+    phi, gamma = eso_matrices([bandwidth], sample_time)
+    e1 = np.array([1.0, 0.0, 0.0])
+    B = (sample_time * (gamma[0][:, 2] - e1)).reshape(3, 1)
+    return ct.ss(phi[0], B, np.array([[0.0, 1.0, 0.0]]), [[0.0]], dt=sample_time)
+
+
+def eso_measurement_ss(bandwidth: float, sample_time: float) -> ct.StateSpace:
+    """One ESO axis: its measurement ``y_k`` (velocity or rate) to ``z_2,k`` (b = 0).
+
+    State ``[z_k-1, y_k-1]``: ``z_k = Phi z_k-1 + Gamma_1 y_k-1 + Gamma_2 y_k``.
+    """
+    phi, gamma = eso_matrices([bandwidth], sample_time)
+    g1, g2 = gamma[0][:, 1], gamma[0][:, 2]
+    A = np.zeros((4, 4))
+    A[:3, :3], A[:3, 3] = phi[0], g1
+    B = np.r_[g2, 1.0].reshape(4, 1)
+    C = np.r_[phi[0][1], g1[1]].reshape(1, 4)
+    return ct.ss(A, B, C, [[g2[1]]], dt=sample_time)
+
+
+def law_estimators(controllers=None) -> dict[str, str]:
+    """``{law: estimator}`` of the registered laws (or ``controllers``) with a linear one."""
+    keys = registry.keys() if controllers is None else controllers
+    for k in keys:
+        registry.get(k)
+    return {k: LAW_ESTIMATORS[k] for k in keys if k in LAW_ESTIMATORS}
+
+
+def disturbance_tfs(settings: Settings) -> dict[str, ct.LTI]:
+    """External wrench to estimate, keyed ``"<estimator>_<channel>"`` (``LAW_ESTIMATORS``).
+
+    At hover with the nominal model, the wrench ``d`` applied over ``[t_k, t_k+1]``
+    reaches the accelerometer at ``t_k+1`` and the momentum over the same step, so:
+
+    * INDI (implicit) and NDO: the residual is ``r_k+1 = d_k``, hence ``z^-1 G(z)``;
+    * MBO: the momentum residual is ``e_k+1 = m_n (v_k+1 - v_k)/Ts - R F_b + m_n g e3 =
+      d_k`` and ``d_hat_k+1 = p d_hat_k + (1 - p) e_k+1``: the same ``(1 - p)/(z - p)``
+      with ``p = exp(-K Ts)``;
+    * ESO: ``eso_disturbance_ss`` (triple pole at ``exp(-w Ts)``).
+    """
+    Ts = settings.sample_time
+    poles = estimator_poles(settings)
+    w = eso_bandwidths(settings.observer)
+    out: dict[str, ct.LTI] = {}
+    for est in ("indi", "ndo", "mbo"):
+        for ch in CHANNELS:
+            p = poles[f"{'ndo' if est == 'mbo' else est}_{ch}"]
+            out[f"{est}_{ch}"] = ct.tf([1.0 - p], [1.0, -p], dt=Ts)
+    out["eso_force"] = eso_disturbance_ss(float(w[0]), Ts)
+    out["eso_torque"] = eso_disturbance_ss(float(w[3]), Ts)
+    return out
+
+
+def state_noise_tfs(settings: Settings) -> dict[str, list[ct.LTI]]:
+    """White noise on the velocity and rate a law reads to its estimate, 3 per key.
+
+    ``"mbo_velocity"``: ``m_n D G_obs`` (the momentum residual differences the velocity);
+    ``"mbo_rate"``: ``J_i D G_obs``; ``"eso_velocity"``: ``m_n`` times
+    ``eso_measurement_ss``; ``"eso_rate"``: ``J_i`` times it (torque bandwidth). The
+    gyroscopic term, quadratic in the rate, is left out (it vanishes at hover).
+    """
+    Ts = settings.sample_time
+    G = estimator_tfs(settings)
+    D = difference_tf(Ts)
+    m_n = float(settings.platform.mass)
+    J = [float(j) for j in settings.platform.inertia]
+    w = eso_bandwidths(settings.observer)
+    eso_f, eso_t = eso_measurement_ss(float(w[0]), Ts), eso_measurement_ss(float(w[3]), Ts)
+    return {
+        "mbo_velocity": [m_n * (D * G["ndo_force"])] * 3,
+        "mbo_rate": [J[i] * (D * G["ndo_torque"]) for i in range(3)],
+        "eso_velocity": [m_n * eso_f] * 3,
+        "eso_rate": [J[i] * eso_t for i in range(3)],
+    }
+
+
+def noise_paths(settings: Settings) -> dict[str, list[ct.LTI]]:
+    """Every law's noise paths, keyed ``"<estimator>_<channel>"``: the signal of
+    ``NOISE_SIGNALS`` (accelerometer, gyro, velocity or rate) to the estimate."""
+    sensor, state = noise_tfs(settings), state_noise_tfs(settings)
+    out = {}
+    for est in ("indi", "ndo"):
+        out[f"{est}_force"], out[f"{est}_torque"] = sensor[f"{est}_acc"], sensor[f"{est}_gyro"]
+    for est in ("mbo", "eso"):
+        out[f"{est}_force"], out[f"{est}_torque"] = (state[f"{est}_velocity"],
+                                                     state[f"{est}_rate"])
+    return out
 
 
 def frequency_value(sys: ct.LTI, omega) -> np.ndarray:
@@ -327,6 +449,76 @@ def sample_noise_variances(settings: Settings, sensor: SensorQuality, n_steps: i
     return out
 
 
+@njit(cache=True)
+def _state_observer_run(v, omega, mass_n, inertia_n, inertia_n_inv, gravity, sample_time,
+                        decay, phi, gamma, w_applied, x_mbo, x_eso, d_mbo, d_eso):
+    """The MBO and ESO kernels (``blocks.mbo``, ``blocks.eso``) on given velocity and rate
+    sequences (n, 3), at ``R = I`` with the applied wrench ``w_applied`` (n, 6) of each
+    step; ``x_mbo``, ``x_eso``: initial states (updated)."""
+    R = np.array([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+    xn_mbo = np.empty_like(x_mbo)
+    xn_eso = np.empty_like(x_eso)
+    d = np.empty(6)
+    for k in range(v.shape[0]):
+        momentum_observer_step(v[k], omega[k], R, w_applied[k], x_mbo, mass_n, inertia_n,
+                               gravity, sample_time, decay, d, xn_mbo)
+        d_mbo[k, :] = d
+        eso_step(v[k], omega[k], R, w_applied[k], x_eso, mass_n, inertia_n, inertia_n_inv,
+                 gravity, phi, gamma, d, xn_eso)
+        d_eso[k, :] = d
+        x_mbo[:] = xn_mbo
+        x_eso[:] = xn_eso
+
+
+def run_state_observers(settings: Settings, v: np.ndarray, omega: np.ndarray,
+                        w_applied: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Run the MBO and ESO kernels on velocity / rate sequences (n, 3) at ``R = I``.
+
+    ``w_applied`` (n, 6) defaults to the nominal hover wrench; the observers start from
+    their initial-state rules at ``v_0``, ``Omega_0``. Returns ``{"mbo", "eso"}``: (n, 6).
+    """
+    v = np.ascontiguousarray(v, dtype=float)
+    omega = np.ascontiguousarray(omega, dtype=float)
+    if v.ndim != 2 or v.shape[1] != 3 or omega.shape != v.shape:
+        raise ValueError(f"v and omega must have the same shape (n, 3), got {v.shape} and "
+                         f"{omega.shape}")
+    n = v.shape[0]
+    P, Ts = settings.platform, settings.sample_time
+    if w_applied is None:
+        w_applied = np.tile(P.hover_wrench, (n, 1))
+    w_applied = np.ascontiguousarray(w_applied, dtype=float)
+    phi, gamma = eso_matrices(eso_bandwidths(settings.observer), Ts)
+    R0 = np.eye(3).ravel()
+    d_mbo, d_eso = np.empty((n, 6)), np.empty((n, 6))
+    _state_observer_run(v, omega, float(P.mass), P.inertia_matrix,
+                        np.linalg.inv(P.inertia_matrix), float(P.gravity), Ts,
+                        observer_decay(settings.observer, Ts), phi, gamma, w_applied,
+                        momentum_observer_initial_state(v[0], omega[0], R0),
+                        eso_initial_state(v[0], omega[0], R0), d_mbo, d_eso)
+    return {"mbo": d_mbo, "eso": d_eso}
+
+
+def state_noise_gains(settings: Settings, n_steps: int, *, seed: int = 0,
+                      discard_s: float = 1.0) -> dict[str, dict]:
+    """H2^2 of the MBO's and ESO's velocity and rate noise paths: predicted
+    (``state_noise_tfs``) and sampled (their kernels on white noise of ``STATE_NOISE_STD``,
+    streams of S11; sample variance over input variance, x axis, after ``discard_s``)."""
+    sv, sr = STATE_NOISE_STD
+    v = stream(seed, 0, 0, ACC_STREAM).standard_normal((n_steps, 3)) * sv
+    om = stream(seed, 0, 0, GYRO_STREAM).standard_normal((n_steps, 3)) * sr
+    run = run_state_observers(settings, v, om)
+    k0 = int(round(discard_s / settings.sample_time))
+    tfs = state_noise_tfs(settings)
+    out = {}
+    for est in ("mbo", "eso"):
+        d = run[est][k0:]
+        out[f"{est}_force"] = {"predicted": h2_squared(tfs[f"{est}_velocity"][0]),
+                               "sample": float(d[:, 0].var() / sv**2)}
+        out[f"{est}_torque"] = {"predicted": h2_squared(tfs[f"{est}_rate"][0]),
+                                "sample": float(d[:, 3].var() / sr**2)}
+    return out
+
+
 # ------------------------------------------------------------------ summary
 def estimator_summary(settings: Settings) -> dict:
     """Bandwidths, phase lags and the filter/observer factor (JSON-ready, units in keys)."""
@@ -350,9 +542,43 @@ def estimator_summary(settings: Settings) -> dict:
     return out
 
 
+def law_summary(settings: Settings, controllers=None) -> dict:
+    """Per law: its estimator's disturbance-to-estimate bandwidth, lags and noise gains.
+
+    ``{"estimators": {est: {...}}, "laws": {law: est or None}, "labels": {law: label}}``;
+    a law of ``NO_ESTIMATOR`` maps to None, a registered law without a linear estimator
+    model here is listed in ``"not_modelled"``.
+    """
+    keys = list(registry.keys() if controllers is None else controllers)
+    chosen = law_estimators(keys)
+    tfs = disturbance_tfs(settings)
+    paths = noise_paths(settings)
+    ests: dict = {}
+    for est in dict.fromkeys(chosen.values()):
+        for ch, signal in zip(CHANNELS, NOISE_SIGNALS[est]):
+            tf = tfs[f"{est}_{ch}"]
+            bw = bandwidth(tf)
+            entry = {"bandwidth_rad_s": bw, "bandwidth_hz": bw / (2 * math.pi),
+                     "noise_signal": signal,
+                     "noise_variance_gain_x": h2_squared(paths[f"{est}_{ch}"][0]),
+                     "poles_abs": sorted(float(abs(z)) for z in ct.ss(tf).poles())}
+            for w in TRAJECTORY_FREQUENCIES:
+                entry[f"phase_lag_at_{w:g}_rad_s_deg"] = phase_lag_deg(tf, w)
+                entry[f"error_gain_at_{w:g}_rad_s"] = float(
+                    abs(1.0 - frequency_value(tf, w)[0]))
+            ests[f"{est}_{ch}"] = entry
+    return {"estimators": ests,
+            "laws": {k: chosen.get(k) for k in keys if k in chosen or k in NO_ESTIMATOR},
+            "not_modelled": [k for k in keys if k not in chosen and k not in NO_ESTIMATOR],
+            "labels": {k: registry.get(k).label for k in keys}}
+
+
 def summary(settings: Settings = DEFAULT_SETTINGS, *, n_noise_steps: int = 1_000_000,
-            seed: int = 0) -> dict:
-    """Every number of the frequency section, computed (JSON-ready)."""
+            seed: int = 0, controllers=None) -> dict:
+    """Every number of the frequency section, computed (JSON-ready).
+
+    ``controllers``: the laws of the per-law part (default: every registered law).
+    """
     matched = replace(settings, observer=OBSERVER_MATCHED)
     out = {
         "sample_time_s": settings.sample_time,
@@ -377,6 +603,9 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, n_noise_steps: int = 1_000
             "predicted_std": {k: [math.sqrt(v) for v in vals] for k, vals in pred.items()},
         }
     out["noise"] = noise
+    out["every_law"] = law_summary(settings, controllers)
+    out["state_noise"] = state_noise_gains(settings, n_noise_steps, seed=seed)
+    out["state_noise_std"] = list(STATE_NOISE_STD)
     return out
 
 
@@ -413,6 +642,34 @@ def bode_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
     return fig
 
 
+def law_bode_figure(settings: Settings = DEFAULT_SETTINGS, controllers=None) -> Figure:
+    """Bode plot, external wrench to estimate, of every law's estimator (registry colours
+    and labels; force solid, torque dashed)."""
+    tfs = disturbance_tfs(settings)
+    omega = np.logspace(-1, math.log10(0.5 * math.pi / settings.sample_time), 600)
+    fig = Figure(figsize=(8, 6))
+    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
+    for law, est in law_estimators(controllers).items():
+        entry = registry.get(law)
+        for ch, ls in zip(CHANNELS, ("-", "--")):
+            g = frequency_value(tfs[f"{est}_{ch}"], omega)
+            ax_m.semilogx(omega, 20 * np.log10(np.abs(g)), color=entry.colour, ls=ls,
+                          label=f"{entry.label}: {ESTIMATOR_LABELS[est]}, {ch}")
+            ax_p.semilogx(omega, np.degrees(np.unwrap(np.angle(g))), color=entry.colour, ls=ls)
+    for w in TRAJECTORY_FREQUENCIES:
+        for ax in (ax_m, ax_p):
+            ax.axvline(w, color="k", lw=0.6, ls=":")
+    ax_m.axhline(20 * math.log10(HALF_POWER), color="gray", lw=0.6)
+    ax_m.set_ylabel("gain [dB]")
+    ax_p.set_ylabel("phase [deg]")
+    ax_p.set_xlabel("frequency [rad/s]")
+    ax_m.set_ylim(-40, 6)
+    ax_m.legend(fontsize=6)
+    ax_m.set_title("External wrench to estimate, every law (dt = Ts)")
+    fig.tight_layout()
+    return fig
+
+
 def gap_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
     """Gain of the gap transfer ``G_lpf - G_obs`` per channel (residual to control gap)."""
     gaps = gap_tfs(settings)
@@ -440,6 +697,54 @@ def _fmt(x: float, digits: int = 3) -> str:
     if 1e-3 <= abs(x) < 1e5:
         return f"{x:.{digits}g}"
     return f"{x:.{digits - 1}e}"
+
+
+def _law_lines(s: dict) -> list[str]:
+    """The per-law subsection: every law's estimator, bandwidth, lag and noise gain."""
+    if "every_law" not in s:
+        return []
+    f, e = _fmt, s["every_law"]
+    units = {"accelerometer": "N^2/(m/s^2)^2", "gyro": "(N m)^2/(rad/s)^2",
+             "velocity": "N^2/(m/s)^2", "rate": "(N m)^2/(rad/s)^2"}
+    lines = ["### Every law's estimator", "",
+             "External wrench (held over a step, as the plant applies it) to estimate, at "
+             "hover with the nominal model; the noise gain is the H2 variance gain, x axis, "
+             "from white noise on the signal the estimate reads.", "",
+             "| law | estimator | channel | bandwidth [rad/s] | lag at 1 rad/s [deg] "
+             "| lag at 2 rad/s [deg] | noise from | noise variance gain |",
+             "|---|---|---|---|---|---|---|---|"]
+    for law, est in e["laws"].items():
+        if est is None:
+            continue
+        for ch in CHANNELS:
+            d = e["estimators"][f"{est}_{ch}"]
+            lines.append(
+                f"| {e['labels'][law]} | {ESTIMATOR_LABELS[est]} | {ch} | "
+                f"{f(d['bandwidth_rad_s'])} | {f(d['phase_lag_at_1_rad_s_deg'])} | "
+                f"{f(d['phase_lag_at_2_rad_s_deg'])} | {d['noise_signal']} | "
+                f"{f(d['noise_variance_gain_x'])} {units[d['noise_signal']]} |")
+    lines.append("")
+    bare = [e["labels"][k] for k, v in e["laws"].items() if v is None]
+    if bare:
+        lines += [f"{', '.join(bare)} has no estimator (d_hat = 0): the outer loop alone "
+                  "meets a disturbance, and no sensor noise enters through an estimate.", ""]
+    if e["not_modelled"]:
+        names = ", ".join(e["labels"][k] for k in e["not_modelled"])
+        lines += [f"No linear estimator model here for {names}.", ""]
+    sn = s.get("state_noise", {})
+    if sn:
+        sv, sr = s["state_noise_std"]
+        cells = ", ".join(f"{k.split('_')[0].upper()} {k.split('_')[1]} {f(v['predicted'])} "
+                          f"against {f(v['sample'])}" for k, v in sn.items())
+        lines.append(
+            f"The MBO and the ESO read the velocity and the rate (the true ones by default; "
+            f"the gyro as rate when the outer loop is fed the measured rate), not the "
+            f"accelerometer: their estimates carry no accelerometer noise, but the MBO "
+            f"differences the velocity. A run of their kernels on white velocity and rate "
+            f"noise (std {f(sv)} m/s and {f(sr)} rad/s) gives the variance gains, "
+            f"predicted against sampled: {cells}.")
+    lines.append("")
+    return lines
 
 
 def section_text(s: dict) -> str:
@@ -520,6 +825,9 @@ def section_text(s: dict) -> str:
         f"estimate of INDI has a standard deviation of {f(hq['indi_torque'][0])} N m against "
         f"{f(hq['ndo_torque'][0])} N m for the NDO.",
         "",
+    ]
+    lines += _law_lines(s)
+    lines += [
         "**What it means for choosing a controller.** With the paper's gains the NDO is not "
         "a bandwidth-matched twin of INDI: it tracks disturbances several times more slowly "
         "and with more lag at the trajectory frequencies, so a slowly varying disturbance "
@@ -554,6 +862,7 @@ def run(args: argparse.Namespace) -> int:
     s = summary(DEFAULT_SETTINGS, n_noise_steps=int(args.noise_steps))
     atomic_savefig(bode_figure(DEFAULT_SETTINGS), out / "frequency_bode.png", dpi=120)
     atomic_savefig(gap_figure(DEFAULT_SETTINGS), out / "frequency_gap.png", dpi=120)
+    atomic_savefig(law_bode_figure(DEFAULT_SETTINGS), out / "frequency_laws.png", dpi=120)
     path = write_section(out, s)
     write_json(args.json, s)
     e = s["estimators"]
