@@ -205,3 +205,149 @@ def test_cli_writes_json_section_and_figures(tmp_path):
     assert data["estimators"]["indi_force"]["bandwidth_hz"] == pytest.approx(30.0, rel=1e-4)
     assert (tmp_path / "frequency.md").exists()
     assert (tmp_path / "frequency_bode.png").exists()
+
+
+# ------------------------------------------------------------ every law's estimator
+N_RESP = 4000  # 0.4 s: the slowest estimator (30 rad/s) settles to exp(-12) ~ 6e-6
+
+
+def _step_disturbance(n=N_RESP):
+    """A unit step applied over [t_0, ...): d_k = 1 for every k (N, or N m)."""
+    return np.ones(n)
+
+
+def _kernel_sample(d, scale):
+    """What the sensors read at t_k under d held over [t_k-1, t_k] at hover (R = I):
+    the acceleration d_k-1 / scale, and the velocity (or rate) it integrates to."""
+    acc = np.r_[0.0, d[:-1]] / scale
+    vel = TS * np.cumsum(acc)
+    return acc, vel
+
+
+def _tf_response(tf, d):
+    return np.squeeze(ct.forced_response(tf, np.arange(d.size) * TS, d).outputs)
+
+
+@pytest.mark.parametrize("est,channel", [("indi", "force"), ("ndo", "force"),
+                                         ("indi", "torque"), ("ndo", "torque")])
+def test_residual_estimators_step_response_matches_their_tf(est, channel):
+    # the INDI filters / NDO kernels (_noise_only_run) on what the IMU reads under a step
+    d = _step_disturbance()
+    axis = 0 if channel == "force" else 3
+    scale = S.platform.mass if channel == "force" else S.platform.inertia[0]
+    acc, vel = _kernel_sample(d, scale)
+    n_acc, n_gyro = np.zeros((d.size, 3)), np.zeros((d.size, 3))
+    if channel == "force":
+        n_acc[:, 0] = acc
+    else:
+        n_gyro[:, 0] = vel  # rate about a principal axis: no gyroscopic term
+    P = fq.estimator_poles(S)
+    out = {"indi": np.empty((d.size, 6)), "ndo": np.empty((d.size, 6))}
+    fq._noise_only_run(n_acc, n_gyro, 0.0, 0.0, P["indi_force"], P["indi_torque"],
+                       fq.observer_decay(S.observer, TS), float(S.platform.mass),
+                       S.platform.inertia_matrix, float(S.platform.gravity), TS,
+                       out["indi"], out["ndo"])
+    expected = _tf_response(fq.disturbance_tfs(S)[f"{est}_{channel}"], d)
+    # the rate is a cumulative sum, differenced back: rounding ~ 1e-16 |Omega| / Ts
+    np.testing.assert_allclose(out[est][:, axis], expected, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("est", ["mbo", "eso"])
+@pytest.mark.parametrize("channel", ["force", "torque"])
+def test_state_observers_step_response_matches_their_tf(est, channel):
+    d = _step_disturbance()
+    scale = S.platform.mass if channel == "force" else S.platform.inertia[0]
+    _, vel = _kernel_sample(d, scale)
+    v, om = np.zeros((d.size, 3)), np.zeros((d.size, 3))
+    (v if channel == "force" else om)[:, 0] = vel
+    run = fq.run_state_observers(S, v, om)[est]
+    expected = _tf_response(fq.disturbance_tfs(S)[f"{est}_{channel}"], d)
+    # velocities differenced over Ts: rounding ~ 1e-16 |v| / Ts ~ 1e-13 of the unit step
+    np.testing.assert_allclose(run[:, 0 if channel == "force" else 3], expected, rtol=0,
+                               atol=1e-9)
+
+
+@pytest.mark.parametrize("est", ["eso"])
+def test_state_observer_impulse_response_matches_its_tf(est):
+    d = np.zeros(N_RESP)
+    d[0] = 1.0 / TS  # 1 N s over one step
+    _, vel = _kernel_sample(d, S.platform.mass)
+    v = np.zeros((d.size, 3))
+    v[:, 0] = vel
+    run = fq.run_state_observers(S, v, np.zeros_like(v))[est]
+    expected = _tf_response(fq.disturbance_tfs(S)[f"{est}_force"], d)
+    # the peak is ~ 1e2 N: 1e-9 of it
+    np.testing.assert_allclose(run[:, 0], expected, rtol=0, atol=1e-7)
+
+
+@pytest.mark.parametrize("key", ["indi_force", "ndo_torque", "mbo_force", "eso_force",
+                                 "eso_torque"])
+def test_disturbance_tfs_have_unit_dc_gain(key):
+    g = fq.frequency_value(fq.disturbance_tfs(S)[key], 1e-9)[0]
+    assert abs(g - 1.0) < 1e-9
+
+
+@pytest.mark.parametrize("est,channel,lam", [("ndo", "force", 30.0), ("mbo", "force", 30.0),
+                                             ("mbo", "torque", 60.0)])
+def test_first_order_observer_bandwidth_is_lambda(est, channel, lam):
+    # continuous first order: -3 dB at lambda; the discretisation moves it by ~ (lambda Ts)^2
+    bw = fq.bandwidth(fq.disturbance_tfs(S)[f"{est}_{channel}"])
+    assert bw == pytest.approx(lam, rel=1e-5)
+
+
+@pytest.mark.parametrize("channel,w", [("force", 30.0), ("torque", 60.0)])
+def test_eso_bandwidth_equals_the_continuous_closed_form(channel, w):
+    # (3 w^2 s + w^3)/(s + w)^3 at half power: x = (omega/w)^2 solves x^3 + 3x^2 - 15x - 1 = 0
+    x = max(np.roots([1.0, 3.0, -15.0, -1.0]).real)
+    bw = fq.bandwidth(fq.disturbance_tfs(S)[f"eso_{channel}"])
+    # discretisation at w Ts = 3e-3 / 6e-3: below 1e-5 relative
+    assert bw == pytest.approx(w * math.sqrt(x), rel=1e-5)
+
+
+@pytest.mark.parametrize("w", [30.0, 60.0])
+def test_eso_has_a_triple_pole_at_exp_minus_w_ts(w):
+    tf = fq.eso_disturbance_ss(w, TS)
+    # the characteristic polynomial, well conditioned where the roots of a triple pole
+    # are not (they split by eps^(1/3))
+    np.testing.assert_allclose(np.poly(tf.A), np.poly([math.exp(-w * TS)] * 3), rtol=0,
+                               atol=1e-12)
+
+
+def test_eso_constant_measurement_is_a_fixed_point():
+    # the identity eso_disturbance_ss relies on: Phi e1 + Gamma_1 + Gamma_2 = e1
+    from indindo.blocks.eso import eso_matrices
+    phi, gamma = eso_matrices([30.0, 60.0], TS)
+    for i in range(2):
+        np.testing.assert_allclose(phi[i][:, 0] + gamma[i][:, 1] + gamma[i][:, 2],
+                                   [1.0, 0.0, 0.0], rtol=0, atol=1e-12)
+
+
+def test_mbo_velocity_noise_gain_equals_closed_form():
+    # m_n D G_obs: m_n^2 ((1-p)/Ts)^2 2/(1+p)
+    p = fq.estimator_poles(S)["ndo_force"]
+    gain = fq.h2_squared(fq.state_noise_tfs(S)["mbo_velocity"][0])
+    assert gain == pytest.approx(S.platform.mass ** 2 * fq.differentiated_h2_squared(p, TS),
+                                 rel=1e-9)
+
+
+@pytest.mark.parametrize("key", ["mbo_force", "mbo_torque", "eso_force", "eso_torque"])
+def test_state_noise_gain_matches_kernel_run(summary, key):
+    # 10 %: sample variance of correlated noise over 4e5 steps scatters by a few %
+    d = summary["state_noise"][key]
+    assert d["sample"] == pytest.approx(d["predicted"], rel=0.10)
+
+
+def test_every_registered_law_is_listed(summary):
+    from indindo.diagrams import registry
+    listed = set(summary["every_law"]["laws"]) | set(summary["every_law"]["not_modelled"])
+    assert listed == set(registry.keys())
+
+
+def test_plain_ndi_has_no_estimator(summary):
+    assert summary["every_law"]["laws"]["ndi"] is None
+
+
+def test_law_figure_renders():
+    buf = io.BytesIO()
+    fq.law_bode_figure(S).savefig(buf, format="png")
+    assert buf.tell() > 1000
