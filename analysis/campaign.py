@@ -1,9 +1,15 @@
 """The Monte Carlo campaign (MODEL.md S11, S12, S14) and the ``indindo campaign`` command.
 
-Each case runs ``n_realisations`` realisations (1 when deterministic), each with both
-controllers on the same wind and noise (common random numbers, seeded per
-(seed, case index, realisation)). ``metrics.csv`` has one row per (case, controller,
-rep); ``summary.csv`` the mean over realisations per (case, controller).
+Each case runs ``n_realisations`` realisations (1 when deterministic), each with every
+chosen controller of the registry (``diagrams.registry``; default the paper's pair) on the
+same wind and noise (common random numbers, seeded per (seed, case index, realisation)).
+``metrics.csv`` has one row per (case, controller, rep); ``summary.csv`` the mean over
+realisations per (case, controller).
+
+Two wrench differences are tabulated. ``rms_dw`` keeps its S12 meaning, RMS(w_INDI -
+w_NDO) of the realisation, on the rows of those two controllers (NaN on the others, and
+when the pair is not both in the run). ``rms_dw_vs_<reference>`` is RMS(w_X - w_ref) on
+controller X's row against the reference controller of the run (0 on the reference's row).
 """
 
 from __future__ import annotations
@@ -11,6 +17,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import functools
 import io
 import json
 import math
@@ -28,19 +35,50 @@ from typing import Callable, Sequence
 import numpy as np
 
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case, Settings
-from indindo.diagrams.loops import CONTROLLERS
+from indindo.diagrams import registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
+from indindo.diagrams.loops import make_loop
 from indindo.diagrams.metrics import (METRICS, rms_wrench_difference, run_metrics,
                                       steady_state_index)
+from indindo.diagrams.registry import N_COMMON
 from indindo.diagrams.simulate import Run, simulate_control
 
 from .outputs import atomic_write, atomic_write_many
 
-#: the S14 columns, then the divergence time (NaN when the run completed)
-METRIC_COLUMNS = ("case", "controller", "rep", "rms_p", "rms_R", "rms_p_ss", "rms_R_ss",
-                  "energy", "rms_dw", "diverged", "diverged_at")
-VALUE_COLUMNS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")
-SUMMARY_COLUMNS = (("case", "controller") + VALUE_COLUMNS + ("n_reps", "n_diverged")
-                   + tuple(f"{c}_std" for c in VALUE_COLUMNS))
+#: the pair whose wrench difference is the S12 ``rms_dw``
+PAPER_PAIR = ("indi", "ndi_ndo")
+DEFAULT_REFERENCE = "indi"
+#: the S14 value columns (before the one against the reference)
+PAPER_VALUE_COLUMNS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")
+
+
+def reference_column(reference: str = DEFAULT_REFERENCE) -> str:
+    """``rms_dw_vs_<reference>``: RMS(w_X - w_reference) on controller X's row."""
+    return f"rms_dw_vs_{reference}"
+
+
+def value_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
+    """The numeric columns summarised per (case, controller)."""
+    return PAPER_VALUE_COLUMNS + (reference_column(reference),)
+
+
+def metric_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
+    """Columns of ``metrics.csv``: the S14 ones, the reference's, the divergence time."""
+    return ("case", "controller", "rep") + value_columns(reference) + ("diverged",
+                                                                       "diverged_at")
+
+
+def summary_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
+    """Columns of ``summary.csv``: means, counts, then the standard deviations."""
+    values = value_columns(reference)
+    return (("case", "controller") + values + ("n_reps", "n_diverged")
+            + tuple(f"{c}_std" for c in values))
+
+
+#: the columns of the default run (reference INDI)
+METRIC_COLUMNS = metric_columns()
+VALUE_COLUMNS = value_columns()
+SUMMARY_COLUMNS = summary_columns()
 #: the columns of the two tables that are not numbers
 TEXT_COLUMNS = ("case", "controller")
 MANIFEST_NAME = "manifest.json"
@@ -75,6 +113,10 @@ class CampaignResult:
     cases: list[Case] = field(default_factory=list)
     started: str = ""   # ISO 8601 UTC
     finished: str = ""
+    #: the controllers run, in the order given (the order of the rows)
+    controllers: tuple[str, ...] = PAPER_CONTROLLERS
+    #: the controller ``rms_dw_vs_<reference>`` compares every other one with
+    reference: str = DEFAULT_REFERENCE
 
     def summary_for(self, case: str, controller: str) -> dict:
         for row in self.summary:
@@ -156,18 +198,51 @@ def steady_state_note(settings: Settings) -> str | None:
             f"before the steady-state window starts (t_ss = {settings.steady_state_start!r} s)")
 
 
+def check_controllers(controllers: str | Sequence[str],
+                      reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
+    """The chosen controllers as a tuple of registered keys, the reference among them.
+
+    ``controllers`` is a sequence of keys or ``"a,b,..."`` (``registry.parse_controllers``).
+
+    Raises
+    ------
+    ValueError
+        An unknown or repeated key (naming it and the known ones), or a reference that
+        is not among the controllers.
+    """
+    if isinstance(controllers, str):
+        chosen = registry.parse_controllers(controllers)
+    else:
+        chosen = registry.parse_controllers(",".join(map(str, controllers)))
+    registry.get(reference)
+    if reference not in chosen:
+        raise ValueError(f"reference: {reference!r} is not among the controllers "
+                         f"{','.join(chosen)}")
+    return chosen
+
+
+def _reference_row(diverged: bool) -> float:
+    # the reference against itself: 0 when it completed, NaN (no wrench) when it diverged
+    return math.nan if diverged else 0.0
+
+
 def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SETTINGS, *,
+                 controllers: str | Sequence[str] = PAPER_CONTROLLERS,
+                 reference: str = DEFAULT_REFERENCE,
                  reps: int | None = None, seed: int = 0, engine: str = "fast",
                  record: Sequence[str] | bool = False, record_every: int = 10,
                  progress: Callable[[int, int], None] | None = None,
                  max_memory: float | None = None,
                  max_lane_steps: float | None = None) -> CampaignResult:
-    """Run every realisation of every case with both controllers.
+    """Run every realisation of every case with every chosen controller.
 
     Parameters
     ----------
     cases : cases with their stream indices (``paper_cases()`` or a scenario file's).
     settings : shared model settings (horizon, options, gains, ...).
+    controllers : registered keys (or ``"a,b,..."``), in the order of the rows; every
+        controller of a realisation sees the same wind and noise.
+    reference : the controller of ``rms_dw_vs_<reference>`` (one of ``controllers``).
     reps : realisations per stochastic case (default: each case's ``reps``).
     seed : campaign seed; a case's own ``seed`` overrides it.
     engine : "fast" (numba lanes) or "control" (python-control, slow reference).
@@ -186,6 +261,7 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
     """
     if engine not in ("fast", "control"):
         raise ValueError(f"engine must be 'fast' or 'control', got {engine!r}")
+    controllers = check_controllers(controllers, reference)
     if isinstance(seed, bool) or int(seed) != seed or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
@@ -200,10 +276,11 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
                   for cc in cases}
     # the limits are checked on counts, before the plan of every lane is built
     n_real = sum(case_reps.values())
-    n_recorded = len(CONTROLLERS) * sum(1 for name in names if name in want)
+    n_recorded = len(controllers) * sum(1 for name in names if name in want)
     need = campaign_memory(n_steps, n_real, n_recorded, engine=engine,
-                           record_every=record_every)
-    check_limits(need, len(CONTROLLERS) * n_real, n_steps, engine=engine,
+                           record_every=record_every, controllers=controllers,
+                           settings=settings)
+    check_limits(need, len(controllers) * n_real, n_steps, engine=engine,
                  max_memory=max_memory, max_lane_steps=max_lane_steps,
                  what="the campaign", options="--reps, reps or --duration")
     note = steady_state_note(settings)
@@ -212,25 +289,38 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
     plan = []  # (case, rep, seed, controller)
     for cc in cases:
         for r in range(case_reps[cc.case.name]):
-            for controller in CONTROLLERS:
+            for controller in controllers:
                 plan.append((cc, r, case_seeds[cc.case.name], controller))
 
     per_lane: list[tuple[dict, float | None]] = []
-    pair_dw: dict[tuple[str, int], float] = {}
+    paper_dw: dict[tuple[str, int], float] = {}  # (case, rep) -> RMS(w_indi - w_ndi_ndo)
+    vs_reference: dict[tuple[str, int, str], float] = {}  # (case, rep, controller)
     runs: dict[tuple[str, str], Run] = {}
+    has_pair = all(c in controllers for c in PAPER_PAIR)
     if engine == "fast":
         from indindo.diagrams.fast import Lane, run_lanes  # numba compile only when used
 
         lanes = [Lane(ctrl, cc.case, cc.index, r, s, record=(r == 0 and cc.case.name in want))
                  for cc, r, s, ctrl in plan]
-        res = run_lanes(lanes, settings, record_every=record_every, progress=progress)
+        res = run_lanes(lanes, settings, record_every=record_every, progress=progress,
+                        reference=reference)
         per_lane = list(zip(res.metrics, res.diverged_at))
-        for (a, _b), value in res.pair_rms_dw.items():
-            pair_dw[(lanes[a].case.name, lanes[a].rep)] = value
+        for (a, b), value in res.pair_rms_dw.items():
+            la, lb = lanes[a], lanes[b]
+            vs_reference[(lb.case.name, lb.rep, lb.controller)] = value
+            if {la.controller, lb.controller} == set(PAPER_PAIR):
+                paper_dw[(la.case.name, la.rep)] = value  # |a - b|^2 is symmetric, bitwise
+        if has_pair and reference not in PAPER_PAIR:
+            # the engine sums differences against one reference: the paper's pair again,
+            # on the same streams (the same numbers), for its own rms_dw
+            pair_lanes = [replace(ln, record=False) for ln in lanes if ln.controller in PAPER_PAIR]
+            again = run_lanes(pair_lanes, settings, reference=PAPER_PAIR[0])
+            for (a, _b), value in again.pair_rms_dw.items():
+                paper_dw[(pair_lanes[a].case.name, pair_lanes[a].rep)] = value
         for i, run in res.runs.items():
             runs[(lanes[i].case.name, lanes[i].controller)] = run
     else:
-        wrenches: dict[tuple[str, int, str], np.ndarray] = {}
+        wrenches: dict[tuple[str, int, str], np.ndarray | None] = {}
         for j, (cc, r, s, ctrl) in enumerate(plan):
             run = simulate_control(ctrl, cc.case, settings, seed=s, case_index=cc.index, rep=r)
             m = run_metrics(run["e_p"], run["e_R"], run["w"], sample_time=settings.sample_time,
@@ -243,24 +333,33 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
                 runs[(cc.case.name, ctrl)] = run
             if progress is not None:
                 progress(j + 1, len(plan))
-        for (name, r, ctrl), w in wrenches.items():
-            if ctrl == "indi":
-                w_ndo = wrenches.get((name, r, "ndi_ndo"))
-                pair_dw[(name, r)] = (math.nan if w is None or w_ndo is None
-                                      else rms_wrench_difference(w, w_ndo))
 
+        def difference(w_a, w_b) -> float:
+            return math.nan if w_a is None or w_b is None else rms_wrench_difference(w_a, w_b)
+
+        for (name, r, ctrl), w in wrenches.items():
+            w_ref = wrenches[(name, r, reference)]
+            if ctrl != reference:
+                vs_reference[(name, r, ctrl)] = difference(w_ref, w)
+            if has_pair and ctrl == PAPER_PAIR[0]:
+                paper_dw[(name, r)] = difference(w, wrenches[(name, r, PAPER_PAIR[1])])
+
+    ref_col = reference_column(reference)
     rows = []
     for (cc, r, _s, ctrl), (m, t_div) in zip(plan, per_lane):
         row = {"case": cc.case.name, "controller": ctrl, "rep": r}
         row.update({k: float(m[k]) for k in METRICS})
-        row["rms_dw"] = float(pair_dw.get((cc.case.name, r), math.nan))
+        row["rms_dw"] = (float(paper_dw.get((cc.case.name, r), math.nan))
+                         if ctrl in PAPER_PAIR else math.nan)
+        row[ref_col] = (_reference_row(t_div is not None) if ctrl == reference
+                        else float(vs_reference.get((cc.case.name, r, ctrl), math.nan)))
         row["diverged"] = t_div is not None
         row["diverged_at"] = math.nan if t_div is None else float(t_div)
         rows.append(row)
-    return CampaignResult(rows, summarise(rows), runs, settings, seed, engine,
+    return CampaignResult(rows, summarise(rows, reference), runs, settings, seed, engine,
                           time.perf_counter() - t0, len(plan), case_seeds, case_reps,
                           [note] if note else [], [cc.case for cc in cases], started,
-                          _utc_now())
+                          _utc_now(), controllers, reference)
 
 
 # ----------------------------------------------------------------- limits
@@ -269,16 +368,43 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
 MAX_LANE_STEPS = {"fast": 1e10, "control": 1e7}
 #: measured order of the cost of one lane-step [s], for the estimate in the message
 SECONDS_PER_LANE_STEP = {"fast": 1e-6, "control": 3.5e-3}
-#: floats of one recorded step: every output signal of a loop (the paper's INDI loop has
-#: 66, NDI+NDO 63); the estimates below use this bound
-SIGNAL_FLOATS = 80
-_STATE_FLOATS = 64  # a loop's state (48 for synchronised INDI)
 _EXO_FLOATS = 15  # exogenous inputs of a step: wind, external wrench, IMU noise
-_LANE_FLOATS = 2 * _STATE_FLOATS + 2 * SIGNAL_FLOATS + 5 * 18 + 16  # fast engine, per lane
 _FLOAT = 8  # bytes
 _LANE_OBJECTS = 4096  # Python objects per lane: lane, parameters, metric and table rows
 _CHUNK = 2000  # steps of wind and noise streamed at a time by the fast engine
 _CONTROL_RUN_OBJECTS = 512 * 1024  # the loop and python-control's response of a control run
+
+
+def signal_floats(controllers: Sequence[str] | None = None) -> int:
+    """Floats of one recorded step of the largest loop among ``controllers``.
+
+    Every output signal of a loop: the common ones and the law's own (the paper's INDI
+    loop has 66, NDI+NDO 63), read off the registry entries (default: every registered
+    controller).
+    """
+    keys = registry.keys() if controllers is None else controllers
+    return N_COMMON + max(registry.get(k).n_out for k in keys)
+
+
+@functools.lru_cache(maxsize=None)
+def _loop_states(entry: registry.Controller, settings: Settings) -> int:
+    return int(make_loop(entry.key, settings, Case("layout")).nstates)
+
+
+def state_floats(controllers: Sequence[str] | None = None,
+                 settings: Settings = DEFAULT_SETTINGS) -> int:
+    """States of the largest closed loop among ``controllers`` (default: every registered).
+
+    Read off the python-control loops (the plant's 33 and the law's blocks: 48 for
+    synchronised INDI); the fast engine lays its lanes out the same way.
+    """
+    keys = registry.keys() if controllers is None else controllers
+    return max(_loop_states(registry.get(k), settings) for k in keys)
+
+
+def _lane_floats(signals: int, states: int) -> int:
+    # fast engine, per lane: state and next state, the step's signals and scratch, work
+    return 2 * states + 2 * signals + 5 * 18 + 16
 
 
 def physical_memory() -> int | None:
@@ -296,50 +422,68 @@ def default_memory_limit() -> int:
 
 
 def fast_memory(n_steps: int, n_lanes: int, n_sources: int, n_recorded: int,
-                record_every: int = 1) -> int:
+                record_every: int = 1, *,
+                controllers: Sequence[str] = PAPER_CONTROLLERS,
+                settings: Settings = DEFAULT_SETTINGS) -> int:
     """Bytes ``run_lanes`` allocates: per-lane state, streamed chunks, trajectories.
 
     A recorded lane holds its step buffer (every signal, every ``record_every``-th step)
     and the copy handed out as a ``Run``; wind and noise are streamed in chunks of
-    2000 steps per realisation, so they do not grow with the horizon.
+    2000 steps per realisation, so they do not grow with the horizon. The signals and
+    states per lane are those of the largest loop among ``controllers``.
     """
+    signals = signal_floats(controllers)
     chunk = min(_CHUNK, n_steps)
-    per_lane = _LANE_FLOATS * _FLOAT + chunk * 6 * _FLOAT  # state, step buffer, wrench chunk
+    states = state_floats(controllers, settings)
+    per_lane = _lane_floats(signals, states) * _FLOAT + chunk * 6 * _FLOAT  # + wrench chunk
     per_source = chunk * (_EXO_FLOATS + 18) * _FLOAT  # the chunk and the generator's draws
     n_records = -(-n_steps // record_every)
-    per_record = n_records * (2 * SIGNAL_FLOATS + 1) * _FLOAT
+    per_record = n_records * (2 * signals + 1) * _FLOAT
     return int(n_lanes * (per_lane + _LANE_OBJECTS) + n_sources * per_source
                + n_recorded * per_record)
 
 
-def control_run_floats() -> int:
-    """Floats per step a finished ``simulate_control`` run holds.
+def control_run_floats(controllers: Sequence[str] = PAPER_CONTROLLERS,
+                       settings: Settings = DEFAULT_SETTINGS) -> int:
+    """Floats per step a finished ``simulate_control`` run holds (largest loop).
 
     Its signals by name plus python-control's response (outputs, states, inputs, time).
     """
-    return 2 * SIGNAL_FLOATS + _STATE_FLOATS + _EXO_FLOATS + 1
+    return (2 * signal_floats(controllers) + state_floats(controllers, settings)
+            + _EXO_FLOATS + 1)
 
 
-def control_memory(n_steps: int) -> int:
-    """Peak bytes of one ``simulate_control`` run, its result included.
+def control_memory(n_steps: int, controllers: Sequence[str] = PAPER_CONTROLLERS,
+                   settings: Settings = DEFAULT_SETTINGS) -> int:
+    """Peak bytes of one ``simulate_control`` run of the largest loop, its result included.
 
     On top of the finished run: the exogenous streams and input rows (30 floats a step)
     and two more copies of the outputs while they are stitched and split by name; and
     the loop's own objects.
     """
-    return int(n_steps * (control_run_floats() + 2 * SIGNAL_FLOATS + 30) * _FLOAT
+    return int(n_steps * (control_run_floats(controllers, settings)
+                          + 2 * signal_floats(controllers) + 30) * _FLOAT
                + _CONTROL_RUN_OBJECTS)
 
 
 def campaign_memory(n_steps: int, n_realisations: int, n_recorded: int, *,
-                    engine: str = "fast", record_every: int = 1) -> int:
-    """Estimated peak bytes of ``run_campaign`` with ``n_realisations`` in all cases."""
-    n_lanes = len(CONTROLLERS) * n_realisations
+                    engine: str = "fast", record_every: int = 1,
+                    controllers: Sequence[str] = PAPER_CONTROLLERS,
+                    settings: Settings = DEFAULT_SETTINGS) -> int:
+    """Estimated peak bytes of ``run_campaign`` with ``n_realisations`` in all cases.
+
+    Every realisation runs every one of ``controllers`` (a lane each); ``n_recorded``
+    counts the recorded lanes; ``settings`` decide the loops' states.
+    """
+    n_lanes = len(controllers) * n_realisations
     if engine == "fast":
-        return fast_memory(n_steps, n_lanes, n_realisations, n_recorded, record_every)
+        return fast_memory(n_steps, n_lanes, n_realisations, n_recorded, record_every,
+                           controllers=controllers, settings=settings)
     # one run at a time; every lane's wrench is kept for RMS_dw, recorded runs whole
-    return int(control_memory(n_steps) + n_lanes * (n_steps * 6 * _FLOAT + _LANE_OBJECTS)
-               + n_recorded * (n_steps * control_run_floats() * _FLOAT + _CONTROL_RUN_OBJECTS))
+    run_floats = control_run_floats(controllers, settings)
+    return int(control_memory(n_steps, controllers, settings)
+               + n_lanes * (n_steps * 6 * _FLOAT + _LANE_OBJECTS)
+               + n_recorded * (n_steps * run_floats * _FLOAT + _CONTROL_RUN_OBJECTS))
 
 
 def _gb(n_bytes: float) -> str:
@@ -398,19 +542,33 @@ def limits_from_args(args: argparse.Namespace) -> dict:
     return {"max_memory": None if gb is None else gb * 1e9, "max_lane_steps": steps}
 
 
-def summarise(rows: Sequence[dict]) -> list[dict]:
+def row_reference(rows: Sequence[dict]) -> str | None:
+    """The reference of rows that carry an ``rms_dw_vs_<reference>`` column, else None."""
+    prefix = reference_column("")
+    for key in (rows[0] if rows else {}):
+        if key.startswith(prefix) and not key.endswith("_std"):
+            return key[len(prefix):]
+    return None
+
+
+def summarise(rows: Sequence[dict], reference: str | None = None) -> list[dict]:
     """Mean (and standard deviation) over realisations per (case, controller) (S14).
 
     Diverged runs have NaN metrics; the means are over the runs that completed, and
-    ``n_diverged`` counts the others, so a divergence is never hidden.
+    ``n_diverged`` counts the others, so a divergence is never hidden. Groups come in
+    the order of their first row (cases in run order, controllers in the run's order).
+    ``reference`` names the ``rms_dw_vs_<reference>`` column (default: the one the rows
+    carry, if any).
     """
+    reference = row_reference(rows) if reference is None else reference
+    columns = PAPER_VALUE_COLUMNS if reference is None else value_columns(reference)
     groups: dict[tuple[str, str], list[dict]] = {}
     for row in rows:
         groups.setdefault((row["case"], row["controller"]), []).append(row)
     out = []
     for (case, ctrl), group in groups.items():
         s = {"case": case, "controller": ctrl}
-        for col in VALUE_COLUMNS:
+        for col in columns:
             vals = np.array([g[col] for g in group], dtype=float)
             ok = vals[np.isfinite(vals)]
             s[col] = float(ok.mean()) if ok.size else math.nan
@@ -465,8 +623,9 @@ def write_tables(result: CampaignResult, out: Path, *,
     out.mkdir(parents=True, exist_ok=True)
     (out / MANIFEST_NAME).unlink(missing_ok=True)
     metrics_path, summary_path = out / "metrics.csv", out / "summary.csv"
-    atomic_write_many({metrics_path: csv_text(result.rows, METRIC_COLUMNS),
-                       summary_path: csv_text(result.summary, SUMMARY_COLUMNS)})
+    atomic_write_many({metrics_path: csv_text(result.rows, metric_columns(result.reference)),
+                       summary_path: csv_text(result.summary,
+                                              summary_columns(result.reference))})
     if manifest is not None:
         atomic_write(out / MANIFEST_NAME, json.dumps(manifest, indent=2, allow_nan=False) + "\n")
     return metrics_path, summary_path
@@ -532,6 +691,8 @@ def campaign_manifest(result: CampaignResult) -> dict:
     return {
         "tables": ["metrics.csv", "summary.csv"],
         "engine": result.engine,
+        "controllers": list(result.controllers),
+        "reference": result.reference,
         "seed": result.seed,
         "case_seeds": dict(result.case_seeds),
         "reps_per_case": dict(result.case_reps),
@@ -551,15 +712,25 @@ def campaign_manifest(result: CampaignResult) -> dict:
 
 
 def format_summary(summary: Sequence[dict], notes: Sequence[str] = ()) -> str:
-    """The summary as a fixed-width text table, with a ``note:`` line per note."""
+    """The summary as a fixed-width text table, with a ``note:`` line per note.
+
+    ``rms_dw`` is the paper pair's; the last column, when the rows carry it, is each
+    controller's difference from the reference (``vs <reference>``).
+    """
+    reference = row_reference(summary)
+    vs = f"{'vs ' + reference:>11}" if reference is not None else ""
     head = (f"{'case':<16} {'controller':<8} {'reps':>4} {'div':>3} {'rms_p [m]':>11} "
-            f"{'rms_R':>11} {'rms_p_ss':>11} {'rms_R_ss':>11} {'energy':>11} {'rms_dw':>11}")
+            f"{'rms_R':>11} {'rms_p_ss':>11} {'rms_R_ss':>11} {'energy':>11} {'rms_dw':>11}"
+            + (f" {vs}" if vs else ""))
     lines = [head, "-" * len(head)]
     for s in summary:
-        lines.append(f"{s['case']:<16} {s['controller']:<8} {s['n_reps']:>4} "
-                     f"{s['n_diverged']:>3} {s['rms_p']:>11.4e} {s['rms_R']:>11.4e} "
-                     f"{s['rms_p_ss']:>11.4e} {s['rms_R_ss']:>11.4e} {s['energy']:>11.5g} "
-                     f"{s['rms_dw']:>11.4e}")
+        line = (f"{s['case']:<16} {s['controller']:<8} {s['n_reps']:>4} "
+                f"{s['n_diverged']:>3} {s['rms_p']:>11.4e} {s['rms_R']:>11.4e} "
+                f"{s['rms_p_ss']:>11.4e} {s['rms_R_ss']:>11.4e} {s['energy']:>11.5g} "
+                f"{s['rms_dw']:>11.4e}")
+        if reference is not None:
+            line += f" {s[reference_column(reference)]:>11.4e}"
+        lines.append(line)
     lines += [f"note: {note}" for note in notes]
     return "\n".join(lines)
 
@@ -573,8 +744,47 @@ def seeds_line(case_seeds: dict[str, int]) -> str:
 
 
 # -------------------------------------------------------------------- the CLI
+def add_controller_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--controllers`` and ``--reference`` (``campaign``, ``simulate``, ``report``)."""
+    parser.add_argument("--controllers", default=",".join(PAPER_CONTROLLERS),
+                        help="comma-separated registered controllers (default "
+                             f"{','.join(PAPER_CONTROLLERS)}; `indindo controllers` lists them)")
+    parser.add_argument("--reference", default=None,
+                        help="controller every other one is compared with, rms_dw_vs_<reference> "
+                             f"(default {DEFAULT_REFERENCE} when chosen, else the first of "
+                             "--controllers)")
+
+
+def controllers_from_args(args: argparse.Namespace) -> tuple[tuple[str, ...], str]:
+    """``(controllers, reference)`` from ``--controllers`` / ``--reference``.
+
+    Raises
+    ------
+    ValueError
+        ``--controllers: unknown controller 'x'; known: indi, ...`` and the like, one line.
+    """
+    text = getattr(args, "controllers", None)
+    text = ",".join(PAPER_CONTROLLERS) if text is None else text
+    try:
+        chosen = registry.parse_controllers(text if isinstance(text, str) else ",".join(text))
+    except ValueError as exc:
+        raise ValueError(f"--controllers: {exc}") from None
+    reference = getattr(args, "reference", None)
+    if reference is None:
+        reference = DEFAULT_REFERENCE if DEFAULT_REFERENCE in chosen else chosen[0]
+    try:
+        registry.get(reference)
+    except ValueError as exc:
+        raise ValueError(f"--reference: {exc}") from None
+    if reference not in chosen:
+        raise ValueError(f"--reference: {reference!r} is not among --controllers "
+                         f"{','.join(chosen)}")
+    return chosen, reference
+
+
 def add_campaign_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options shared by ``campaign`` and ``report``."""
+    """Options shared by ``campaign`` and ``report`` (``--controllers`` among them)."""
+    add_controller_arguments(parser)
     parser.add_argument("--cases", help="comma-separated paper case names (default: all six)")
     parser.add_argument("--scenarios", type=Path, help="a TOML scenario file (MODEL.md S13)")
     parser.add_argument("--reps", type=int, help="realisations per stochastic case (default 20)")
@@ -616,17 +826,20 @@ def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Se
 
 
 def run(args: argparse.Namespace) -> int:
+    controllers, reference = controllers_from_args(args)  # before the cases are resolved
     cases, settings = cases_and_settings(args)
     limits = limits_from_args(args)
     note = steady_state_note(settings)
     if note:
         print(f"note: {note}", file=sys.stderr)
-    result = run_campaign(cases, settings, reps=args.reps, seed=args.seed, engine=args.engine,
+    result = run_campaign(cases, settings, controllers=controllers, reference=reference,
+                          reps=args.reps, seed=args.seed, engine=args.engine,
                           progress=Progress(f"campaign ({args.engine})"), **limits)
     metrics_path, summary_path = write_tables(result, args.out,
                                               manifest=campaign_manifest(result))
     print(format_summary(result.summary, result.notes))
-    print(f"\n{result.n_lanes} runs of {settings.n_steps} steps, engine {args.engine}, "
+    print(f"\n{result.n_lanes} runs ({', '.join(controllers)}; reference {reference}) of "
+          f"{settings.n_steps} steps, engine {args.engine}, "
           f"{seeds_line(result.case_seeds)}: {result.wall_time:.1f} s")
     print(f"wrote {metrics_path}, {summary_path} and {Path(args.out) / MANIFEST_NAME}")
     n_div = sum(s["n_diverged"] for s in result.summary)

@@ -13,10 +13,13 @@ import pytest
 from indindo.analysis import campaign, outputs
 from indindo.analysis.campaign import (METRIC_COLUMNS, CampaignCase, campaign_manifest,
                                        campaign_memory, csv_text, format_cell, format_summary,
-                                       paper_cases, realisations, run_campaign,
-                                       steady_state_note, summarise, write_tables)
+                                       metric_columns, paper_cases, realisations, run_campaign,
+                                       steady_state_note, summarise, summary_columns,
+                                       write_tables)
 from indindo.analysis.cli import main
-from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, Case
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case
+from indindo.diagrams import registry
+from indindo.diagrams.fast import lane_layout, simulate_fast
 
 SHORT = replace(DEFAULT_SETTINGS, duration=0.03)
 
@@ -81,14 +84,16 @@ def test_summary_counts_diverged_runs():
     assert (s["n_diverged"], s["rms_p"]) == (1, 2.0)
 
 
-S14_COLUMNS = ("case", "controller", "rep", "rms_p", "rms_R", "rms_p_ss", "rms_R_ss",
-               "energy", "rms_dw", "diverged")
+S14_VALUES = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")
 
 
-def test_metrics_csv_has_the_s14_columns_then_the_divergence_time(small_campaign, tmp_path):
+def test_metrics_csv_has_the_s14_columns_the_reference_one_then_divergence(small_campaign,
+                                                                           tmp_path):
     metrics_path, _ = write_tables(small_campaign, tmp_path)
     with metrics_path.open() as fh:
-        assert tuple(next(csv.reader(fh))) == S14_COLUMNS + ("diverged_at",) == METRIC_COLUMNS
+        assert tuple(next(csv.reader(fh))) == (
+            ("case", "controller", "rep") + S14_VALUES
+            + ("rms_dw_vs_indi", "diverged", "diverged_at")) == METRIC_COLUMNS
 
 
 def test_energy_is_written_as_a_plain_number_at_full_precision(small_campaign, tmp_path):
@@ -286,6 +291,44 @@ def test_the_memory_estimate_bounds_the_measured_peak_within_twice(engine, names
     assert peak <= estimate <= 2 * peak
 
 
+def test_the_memory_estimate_of_every_registered_law_bounds_the_measured_peak_within_twice():
+    settings = replace(DEFAULT_SETTINGS, duration=0.5)
+    cases, laws = paper_cases(["nominal", "bad_sensors"]), registry.keys()
+    run_campaign(cases, replace(settings, duration=0.001), controllers=laws, reps=1,
+                 record=True, record_every=1)  # warm-up: compile outside the measurement
+    tracemalloc.start()
+    try:
+        res = run_campaign(cases, settings, controllers=laws, reps=4, record=True,
+                           record_every=1)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    estimate = campaign_memory(settings.n_steps, sum(res.case_reps.values()), 2 * len(laws),
+                               record_every=1, controllers=laws)
+    assert peak <= estimate <= 2 * peak
+
+
+def test_the_memory_estimate_grows_with_the_number_of_controllers():
+    # one-step horizon: the per-lane terms dominate (a realisation's stream is one step),
+    # so five laws need about 5/2 of the paper pair's memory
+    two = campaign_memory(1, 10**4, 0, controllers=("indi", "ndi_ndo"))
+    five = campaign_memory(1, 10**4, 0, controllers=registry.keys())
+    assert five / two == pytest.approx(len(registry.keys()) / 2, rel=0.15)
+
+
+def test_the_lane_step_bound_counts_every_controller():
+    # 1 realisation x 3 controllers x 300 steps = 900 lane-steps
+    with pytest.raises(ValueError, match="900 lane-steps"):
+        run_campaign(paper_cases(["nominal"]), SHORT, controllers=("indi", "ndi_ndo", "ndi"),
+                     max_lane_steps=899)
+
+
+def test_the_state_count_is_the_largest_lane_of_the_fast_engine():
+    # two independent readings of the loops: python-control's nstates, the lane layout
+    assert campaign.state_floats() == max(lane_layout(k, DEFAULT_SETTINGS).n_states
+                                          for k in registry.keys())
+
+
 def test_unknown_case_name_is_rejected():
     with pytest.raises(ValueError, match="windy"):
         paper_cases(["windy"])
@@ -328,3 +371,178 @@ def test_cli_names_the_bad_key_of_a_scenario_file(tmp_path, capsys):
     scenarios.write_text('[[case]]\nname = "x"\ntfinal = 3\n')
     code = main(["campaign", "--scenarios", str(scenarios), "--out", str(tmp_path)])
     assert code == 2 and "'tfinal'" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- any set of controllers
+FIVE = ("indi", "ndi_ndo", "ndi", "ndi_mbo", "ndi_eso")
+TINY = replace(DEFAULT_SETTINGS, duration=0.05)
+TINY_CASES = ("nominal", "bad_sensors")
+
+
+@pytest.fixture(scope="module")
+def five_laws():
+    return run_campaign(paper_cases(list(TINY_CASES)), TINY, controllers=FIVE, reps=2, seed=0)
+
+
+@pytest.fixture(scope="module")
+def paper_pair():
+    return run_campaign(paper_cases(list(TINY_CASES)), TINY, reps=2, seed=0)
+
+
+def test_five_laws_are_registered():
+    assert set(FIVE) <= set(registry.keys())
+
+
+def test_one_row_per_case_controller_and_rep_in_run_order(five_laws):
+    expected = [(case, ctrl, r) for case, n in (("nominal", 1), ("bad_sensors", 2))
+                for r in range(n) for ctrl in FIVE]
+    assert [(r["case"], r["controller"], r["rep"]) for r in five_laws.rows] == expected
+
+
+def test_summary_rows_are_cases_in_run_order_then_controllers_in_given_order(five_laws):
+    assert [(s["case"], s["controller"]) for s in five_laws.summary] == [
+        (case, ctrl) for case in TINY_CASES for ctrl in FIVE]
+
+
+def test_the_result_names_its_controllers_and_reference(five_laws):
+    assert (five_laws.controllers, five_laws.reference) == (FIVE, "indi")
+
+
+def test_rms_dw_is_the_paper_pairs_on_both_of_its_rows(five_laws):
+    rows = [r for r in five_laws.rows if r["case"] == "bad_sensors" and r["rep"] == 1
+            and r["controller"] in ("indi", "ndi_ndo")]
+    assert rows[0]["rms_dw"] == rows[1]["rms_dw"] and math.isfinite(rows[0]["rms_dw"])
+
+
+def test_rms_dw_is_nan_on_the_other_controllers_rows(five_laws):
+    others = [r["rms_dw"] for r in five_laws.rows if r["controller"] not in ("indi", "ndi_ndo")]
+    assert len(others) == 9 and all(math.isnan(v) for v in others)
+
+
+def test_rms_dw_is_nan_when_the_paper_pair_is_not_both_in_the_run():
+    res = run_campaign(paper_cases(["bad_sensors"]), TINY, controllers=("indi", "ndi"), reps=1)
+    assert all(math.isnan(r["rms_dw"]) for r in res.rows)
+
+
+def test_the_reference_against_itself_is_zero(five_laws):
+    assert [r["rms_dw_vs_indi"] for r in five_laws.rows if r["controller"] == "indi"] == [
+        0.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize("controller", FIVE[1:])
+def test_rms_dw_vs_indi_is_the_rms_of_the_recorded_wrench_difference(five_laws, controller):
+    # independent: two recorded runs of the same realisation, numpy's RMS of w_X - w_indi
+    index = [c.name for c in PAPER_CASES].index("bad_sensors")
+    w = {c: simulate_fast(c, CASES["bad_sensors"], TINY, seed=0, case_index=index, rep=1)["w"]
+         for c in ("indi", controller)}
+    expected = np.sqrt(np.mean(np.sum((w[controller] - w["indi"]) ** 2, axis=1)))
+    row = next(r for r in five_laws.rows if (r["case"], r["rep"], r["controller"])
+               == ("bad_sensors", 1, controller))
+    assert row["rms_dw_vs_indi"] == pytest.approx(expected, rel=1e-12, abs=0)
+
+
+def test_the_paper_pairs_rows_are_the_same_in_a_five_law_run(five_laws, paper_pair):
+    # common random numbers: the other lanes change nothing, to the last bit
+    pair = [r for r in five_laws.rows if r["controller"] in ("indi", "ndi_ndo")]
+    assert csv_text(pair, METRIC_COLUMNS) == csv_text(paper_pair.rows, METRIC_COLUMNS)
+
+
+def test_the_paper_pairs_summary_is_the_same_in_a_five_law_run(five_laws, paper_pair):
+    pair = [s for s in five_laws.summary if s["controller"] in ("indi", "ndi_ndo")]
+    assert csv_text(pair, summary_columns()) == csv_text(paper_pair.summary, summary_columns())
+
+
+def test_another_reference_names_its_column_and_keeps_the_paper_rms_dw(five_laws):
+    res = run_campaign(paper_cases(list(TINY_CASES)), TINY, controllers=FIVE,
+                       reference="ndi", reps=2, seed=0)
+    assert ([r["rms_dw"] for r in res.rows if r["controller"] == "ndi_ndo"]
+            == [r["rms_dw"] for r in five_laws.rows if r["controller"] == "ndi_ndo"])
+
+
+def test_another_reference_is_zero_on_its_own_rows():
+    res = run_campaign(paper_cases(["bad_sensors"]), TINY, controllers=("indi", "ndi"),
+                       reference="ndi", reps=2)
+    assert [r["rms_dw_vs_ndi"] for r in res.rows if r["controller"] == "ndi"] == [0.0, 0.0]
+
+
+def test_the_difference_is_symmetric_between_reference_and_other(five_laws):
+    # |w_a - w_b|^2 is exactly |w_b - w_a|^2: ndi_eso vs ndi equals ndi vs ndi_eso, bitwise
+    a = run_campaign(paper_cases(["bad_sensors"]), TINY, controllers=("ndi", "ndi_eso"),
+                     reference="ndi", reps=2)
+    b = run_campaign(paper_cases(["bad_sensors"]), TINY, controllers=("ndi", "ndi_eso"),
+                     reference="ndi_eso", reps=2)
+    assert ([r["rms_dw_vs_ndi"] for r in a.rows if r["controller"] == "ndi_eso"]
+            == [r["rms_dw_vs_ndi_eso"] for r in b.rows if r["controller"] == "ndi"])
+
+
+def test_tables_carry_the_reference_column(tmp_path):
+    res = run_campaign(paper_cases(["nominal"]), SHORT, controllers=("ndi", "indi"),
+                       reference="ndi")
+    metrics_path, summary_path = write_tables(res, tmp_path)
+    with metrics_path.open() as fh, summary_path.open() as gh:
+        heads = (tuple(next(csv.reader(fh))), tuple(next(csv.reader(gh))))
+    assert heads == (metric_columns("ndi"), summary_columns("ndi"))
+
+
+def test_summary_has_the_mean_and_std_of_the_reference_column(five_laws):
+    vals = [r["rms_dw_vs_indi"] for r in five_laws.rows
+            if r["case"] == "bad_sensors" and r["controller"] == "ndi_mbo"]
+    s = five_laws.summary_for("bad_sensors", "ndi_mbo")
+    assert (s["rms_dw_vs_indi"], s["rms_dw_vs_indi_std"]) == pytest.approx(
+        (np.mean(vals), np.std(vals, ddof=1)), rel=1e-12)
+
+
+def test_the_manifest_records_controllers_and_reference(five_laws):
+    manifest = campaign_manifest(five_laws)
+    assert (manifest["controllers"], manifest["reference"]) == (list(FIVE), "indi")
+
+
+def test_the_control_engine_gives_the_same_differences_for_every_law():
+    settings = replace(DEFAULT_SETTINGS, duration=0.01)
+    args = (paper_cases(["bad_sensors"]), settings)
+    ctrl = run_campaign(*args, controllers=FIVE, reps=1, engine="control")
+    fast = run_campaign(*args, controllers=FIVE, reps=1, engine="fast")
+    cols = ("rms_dw", "rms_dw_vs_indi")
+    assert np.allclose([[r[c] for c in cols] for r in ctrl.rows],
+                       [[r[c] for c in cols] for r in fast.rows], rtol=1e-9, atol=0,
+                       equal_nan=True)
+
+
+@pytest.mark.parametrize("controllers, reference, match", [
+    (("indi", "pid"), "indi", r"unknown controller 'pid'; known: indi, ndi_ndo"),
+    (("indi", "indi"), "indi", "repeat"),
+    ((), "indi", "at least one"),
+    (("ndi", "ndi_eso"), "indi", r"reference: 'indi' is not among the controllers ndi,ndi_eso"),
+    (("indi", "ndi"), "pid", "unknown controller 'pid'")])
+def test_bad_controllers_are_refused(controllers, reference, match):
+    with pytest.raises(ValueError, match=match):
+        run_campaign(paper_cases(["nominal"]), SHORT, controllers=controllers,
+                     reference=reference)
+
+
+def test_cli_names_an_unknown_controller_in_one_line_before_any_work(tmp_path, capsys):
+    code = main(["campaign", "--controllers", "indi,pid", "--duration", "0.01",
+                 "--out", str(tmp_path)])
+    err = capsys.readouterr().err.splitlines()
+    assert (code, list(tmp_path.iterdir()), err) == (2, [], [
+        "indindo campaign: error: --controllers: unknown controller 'pid'; known: "
+        + ", ".join(registry.keys())])
+
+
+def test_cli_refuses_a_reference_outside_the_controllers(tmp_path, capsys):
+    code = main(["campaign", "--controllers", "indi,ndi", "--reference", "ndi_ndo",
+                 "--out", str(tmp_path)])
+    assert code == 2 and "--reference: 'ndi_ndo'" in capsys.readouterr().err
+
+
+def test_cli_writes_the_chosen_controllers(tmp_path, capsys):
+    main(["campaign", "--cases", "nominal", "--controllers", "ndi,indi", "--duration", "0.01",
+          "--out", str(tmp_path)])
+    with (tmp_path / "summary.csv").open() as fh:
+        assert [r["controller"] for r in csv.DictReader(fh)] == ["ndi", "indi"]
+
+
+def test_cli_reference_defaults_to_the_first_controller_without_indi(tmp_path, capsys):
+    main(["campaign", "--cases", "nominal", "--controllers", "ndi_mbo,ndi", "--duration", "0.01",
+          "--out", str(tmp_path)])
+    assert json.loads((tmp_path / "manifest.json").read_text())["reference"] == "ndi_mbo"
