@@ -1,8 +1,9 @@
 """``indindo``: the entry point of every job.
 
 Each sub-command lives in its own module, which provides
-``configure(parser: argparse.ArgumentParser) -> None`` and ``run(args) -> int``.
-Modules are imported only when their command runs, so ``indindo --help`` is quick.
+``configure(parser: argparse.ArgumentParser) -> None`` and ``run(args) -> int``
+(``"module:name"`` names an object of a module that provides them). Modules are
+imported only when their command runs, so ``indindo --help`` is quick.
 """
 
 from __future__ import annotations
@@ -23,7 +24,49 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "linear": ("indindo.analysis.linear", "closed-loop linearisation and mismatch stability map"),
     "report": ("indindo.analysis.report", "run everything and write the report"),
     "bench": ("indindo.analysis.bench", "measure engine speed, campaign wall time and memory"),
+    "controllers": ("indindo.analysis.cli:ListControllers",
+                    "list the registered controllers: key, label, the signals each reads"),
 }
+
+
+def _command(target: str):
+    """The module (or ``module:name`` object) with ``configure`` and ``run``."""
+    module, _, name = target.partition(":")
+    loaded = importlib.import_module(module)
+    return getattr(loaded, name) if name else loaded
+
+
+class ListControllers:
+    """``indindo controllers``: the registry, one line per controller."""
+
+    @staticmethod
+    def configure(parser: argparse.ArgumentParser) -> None:
+        pass
+
+    @staticmethod
+    def lines() -> list[str]:
+        """``key  label  reads: ...`` for every registered controller, in registry order."""
+        from indindo.diagrams import controllers as _builtin  # noqa: F401  (registers them)
+        from indindo.diagrams import registry
+
+        entries = registry.entries()
+        w_key = max(len(e.key) for e in entries)
+        w_label = max(len(e.label) for e in entries)
+        return [f"{e.key:<{w_key}}  {e.label:<{w_label}}  reads: {', '.join(e.reads)}"
+                for e in entries]
+
+    @staticmethod
+    def run(args: argparse.Namespace) -> int:
+        print("\n".join(ListControllers.lines()))
+        return 0
+
+
+def check_controller_arguments(args: argparse.Namespace) -> None:
+    """Check ``--controllers`` / ``--reference`` against the registry before any work."""
+    if hasattr(args, "controllers"):
+        from .campaign import controllers_from_args
+
+        controllers_from_args(args)
 
 
 def check_output_paths(args: argparse.Namespace) -> None:
@@ -60,11 +103,12 @@ def _main(argv: list[str] | None) -> int:
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_module=module)
         if argv[:1] == [name]:
-            importlib.import_module(module).configure(p)
+            _command(module).configure(p)
     args = parser.parse_args(argv)
     try:
         check_output_paths(args)
-        return int(importlib.import_module(args._module).run(args) or 0)
+        check_controller_arguments(args)
+        return int(_command(args._module).run(args) or 0)
     except ValueError as exc:  # bad input: a clear message, no traceback
         print(f"indindo {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2

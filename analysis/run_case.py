@@ -1,38 +1,46 @@
-"""``indindo simulate``: one realisation of one case, both controllers, either engine."""
+"""``indindo simulate``: one realisation of one case, the chosen controllers, either engine."""
 
 from __future__ import annotations
 
 import argparse
+import math
 from dataclasses import replace
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.metrics import rms_wrench_difference, run_metrics
 
-from .campaign import (SIGNAL_FLOATS, check_horizon, check_limits, control_memory,
-                       fast_memory, limits_from_args, steady_state_note)
+from .campaign import (add_controller_arguments, check_horizon, check_limits, control_memory,
+                       controllers_from_args, fast_memory, limits_from_args, signal_floats,
+                       steady_state_note)
 from .outputs import atomic_file
 
-CONTROLLERS = ("indi", "ndi_ndo")
 
+def simulate_memory(n_steps: int, engine: str,
+                    controllers: Sequence[str] = PAPER_CONTROLLERS) -> int:
+    """Estimated peak bytes of the command: every run is kept, one is simulated at a time.
 
-def simulate_memory(n_steps: int, engine: str) -> int:
-    """Estimated peak bytes of the command: both runs are kept, one is simulated at a time.
-
-    Every step of both trajectories is recorded (all signals, 8 bytes each), so the
-    memory grows with the horizon: ``n_steps x signals x 8 bytes x 2 runs`` and the
-    buffers of the run in progress.
+    Every step of every trajectory is recorded (all signals, 8 bytes each), so the
+    memory grows with the horizon: ``n_steps x signals x 8 bytes`` for each finished
+    run and the buffers of the run in progress (signals of the largest loop among
+    ``controllers``).
     """
-    if engine == "fast":  # the first run's signals are kept while the second runs
-        return n_steps * (SIGNAL_FLOATS + 1) * 8 + fast_memory(n_steps, 1, 1, 1, 1)
-    return 2 * control_memory(n_steps)  # a finished run is smaller than the peak of one
+    kept = len(controllers) - 1  # finished runs held while the last one runs
+    if engine == "fast":
+        return (kept * n_steps * (signal_floats(controllers) + 1) * 8
+                + fast_memory(n_steps, 1, 1, 1, 1, controllers=controllers))
+    # a finished run is smaller than the peak of one
+    return (kept + 1) * control_memory(n_steps, controllers)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--case", default="nominal", choices=list(CASES),
                         help="paper case (default nominal)")
+    add_controller_arguments(parser)
     parser.add_argument("--engine", choices=("fast", "control"), default="fast",
                         help="fast: numba lanes (default); control: python-control's "
                              "input_output_response, the slow reference")
@@ -46,10 +54,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-memory-gb", type=float, default=None,
                         help="refuse to start when the estimated memory is above this many GB "
                              "(default: half the physical memory)")
-    parser.add_argument("--out", type=Path, help="write both trajectories to OUT/<case>.npz")
+    parser.add_argument("--out", type=Path,
+                        help="write every trajectory to OUT/<case>.npz (<controller>_<signal>)")
 
 
 def run(args: argparse.Namespace) -> int:
+    controllers, reference = controllers_from_args(args)
     settings = DEFAULT_SETTINGS
     if args.duration is not None:
         settings = replace(settings, duration=args.duration)
@@ -60,9 +70,9 @@ def run(args: argparse.Namespace) -> int:
     if args.rep < 0:
         raise ValueError(f"--rep must be a non-negative integer, got {args.rep!r}")
     n_steps = check_horizon(settings)
-    check_limits(simulate_memory(n_steps, args.engine), len(CONTROLLERS), n_steps,
+    check_limits(simulate_memory(n_steps, args.engine, controllers), len(controllers), n_steps,
                  engine=args.engine, max_memory=limits_from_args(args)["max_memory"],
-                 what="simulate (every step of both runs recorded)", options="--duration")
+                 what="simulate (every step of every run recorded)", options="--duration")
     case = CASES[args.case]
     index = [c.name for c in PAPER_CASES].index(case.name)
     if args.engine == "fast":
@@ -70,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         from indindo.diagrams.simulate import simulate_control as simulate
     runs = {c: simulate(c, case, settings, seed=args.seed, case_index=index, rep=args.rep)
-            for c in CONTROLLERS}
+            for c in controllers}
     print(f"case {case.name}, realisation {args.rep}, seed {args.seed}, engine {args.engine}, "
           f"{settings.n_steps} steps of {settings.sample_time} s")
     for controller, r in runs.items():
@@ -78,15 +88,23 @@ def run(args: argparse.Namespace) -> int:
                         steady_state_start=settings.steady_state_start)
         values = "  ".join(f"{k}={v:.5g}" for k, v in m.items())
         print(f"  {controller:8s} {r.status:10s} {values}")
-    if all(r.diverged_at is None for r in runs.values()):
-        print(f"  rms_dw = {rms_wrench_difference(runs['indi']['w'], runs['ndi_ndo']['w']):.5g}")
+    ref = runs[reference]
+    for controller, r in runs.items():
+        if controller == reference:
+            continue
+        completed = ref.diverged_at is None and r.diverged_at is None
+        dw = rms_wrench_difference(ref["w"], r["w"]) if completed else math.nan
+        print(f"  rms_dw {controller} vs {reference} = {dw:.5g}"
+              + ("" if completed else " (a run diverged)"))
     note = steady_state_note(settings)
     if note:
         print(f"  note: {note}")
     if args.out:
         path = Path(args.out) / f"{case.name}.npz"
         with atomic_file(path) as fh:
-            np.savez_compressed(fh, t=runs["indi"].t, **{f"{c}_{k}": v for c, r in runs.items()
-                                                        for k, v in r.signals.items()})
+            # a diverged run stops early: t is the longest run's time axis
+            t = max((r.t for r in runs.values()), key=len)
+            np.savez_compressed(fh, t=t, **{f"{c}_{k}": v for c, r in runs.items()
+                                          for k, v in r.signals.items()})
         print(f"wrote {path}")
     return 0

@@ -93,3 +93,41 @@ def test_every_option_has_help_text(command):
     missing = [a.option_strings for a in parser._actions
                if a.option_strings and a.help in (None, "")]
     assert missing == []
+
+
+# ---------------------------------------------------------------- controllers
+def test_controllers_lists_every_registered_key_in_order(capsys):
+    from indindo.diagrams import registry
+
+    code = cli.main(["controllers"])
+    lines = capsys.readouterr().out.splitlines()
+    assert (code, [line.split()[0] for line in lines]) == (0, list(registry.keys()))
+
+
+def test_controllers_says_label_and_what_each_law_reads(capsys):
+    from indindo.diagrams import registry
+
+    cli.main(["controllers"])
+    lines = capsys.readouterr().out.splitlines()
+    assert all(line.split()[1] == e.label and line.endswith("reads: " + ", ".join(e.reads))
+               for line, e in zip(lines, registry.entries()))
+
+
+@pytest.mark.parametrize("command", ["campaign", "simulate", "report"])
+def test_controllers_option_reaches_the_command(command):
+    parser = argparse.ArgumentParser()
+    importlib.import_module(cli.COMMANDS[command][0]).configure(parser)
+    args = parser.parse_args(["--controllers", "ndi,indi", "--reference", "ndi"])
+    assert (args.controllers, args.reference) == ("ndi,indi", "ndi")
+
+
+@pytest.mark.parametrize("command", ["campaign", "simulate", "report"])
+def test_an_unknown_controller_is_refused_in_one_line_before_the_command_runs(
+        command, tmp_path, monkeypatch, capsys):
+    module = importlib.import_module(cli.COMMANDS[command][0])
+    ran = []
+    monkeypatch.setattr(module, "run", lambda args: ran.append(args) or 0)
+    code = cli.main([command, "--controllers", "indi,pid", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.splitlines()
+    assert (code, ran, len(err), "unknown controller 'pid'; known: indi," in err[0]) == (
+        2, [], 1, True)

@@ -6,11 +6,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from indindo.analysis.campaign import signal_floats
 from indindo.analysis.cli import main
-from indindo.analysis.campaign import SIGNAL_FLOATS
 from indindo.analysis.run_case import simulate_memory
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS
+from indindo.diagrams import registry
 from indindo.diagrams.fast import simulate_fast
+from indindo.diagrams.metrics import rms_wrench_difference
 
 
 def test_a_horizon_too_long_for_memory_is_refused(capsys):
@@ -27,13 +29,25 @@ def test_the_refusal_is_one_line_with_the_estimate(capsys):
 def test_the_estimate_counts_both_recorded_trajectories():
     # closed form: every step of two runs, every signal, 8 bytes each
     n = 10**8
-    assert simulate_memory(n, "fast") >= 2 * n * SIGNAL_FLOATS * 8
+    assert simulate_memory(n, "fast") >= 2 * n * signal_floats(("indi", "ndi_ndo")) * 8
 
 
-@pytest.mark.parametrize("controller", ["indi", "ndi_ndo"])
-def test_the_signal_bound_covers_every_recorded_signal(controller):
+def test_the_estimate_counts_every_chosen_controllers_trajectory():
+    # five recorded runs of the largest loop against two
+    n, five = 10**8, registry.keys()
+    assert simulate_memory(n, "fast", five) >= len(five) * n * signal_floats(five) * 8
+
+
+@pytest.mark.parametrize("controller", registry.keys())
+def test_the_signal_count_is_every_recorded_signal_of_a_law(controller):
     run = simulate_fast(controller, CASES["nominal"], DEFAULT_SETTINGS, n_steps=3)
-    assert sum(v.shape[1] for v in run.signals.values()) <= SIGNAL_FLOATS
+    assert sum(v.shape[1] for v in run.signals.values()) == signal_floats([controller])
+
+
+@pytest.mark.parametrize("controller", registry.keys())
+def test_the_signal_bound_of_all_laws_covers_every_recorded_signal(controller):
+    run = simulate_fast(controller, CASES["nominal"], DEFAULT_SETTINGS, n_steps=3)
+    assert sum(v.shape[1] for v in run.signals.values()) <= signal_floats()
 
 
 def test_the_estimate_bounds_the_measured_peak_within_half():
@@ -81,3 +95,41 @@ def test_a_horizon_before_the_steady_state_window_says_why_it_is_empty(capsys):
 def test_the_estimate_grows_linearly_with_the_horizon(engine):
     a, b = simulate_memory(10**6, engine), simulate_memory(2 * 10**6, engine)
     assert b == pytest.approx(2 * a, rel=0.01)
+
+
+def test_every_chosen_controller_gets_a_metrics_line(capsys):
+    main(["simulate", "--duration", "0.01", "--controllers", "ndi,indi,ndi_eso"])
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in out[1:4]] == ["ndi", "indi", "ndi_eso"]
+
+
+def test_rms_dw_is_printed_against_the_reference_for_every_other_controller(capsys):
+    main(["simulate", "--case", "bad_sensors", "--duration", "0.01",
+          "--controllers", "indi,ndi,ndi_mbo", "--reference", "ndi"])
+    lines = [ln.split() for ln in capsys.readouterr().out.splitlines() if "rms_dw" in ln]
+    assert [(ln[1], ln[3]) for ln in lines] == [("indi", "ndi"), ("ndi_mbo", "ndi")]
+
+
+def test_the_printed_rms_dw_is_the_recorded_runs(capsys):
+    # independent: the two runs recorded by the fast engine, RMS of the wrench difference
+    settings = replace(DEFAULT_SETTINGS, duration=0.01)
+    index = 5  # combined_stress, row 6 of Table IV
+    w = [simulate_fast(c, CASES["combined_stress"], settings, case_index=index)["w"]
+         for c in ("indi", "ndi_mbo")]
+    main(["simulate", "--case", "combined_stress", "--duration", "0.01",
+          "--controllers", "indi,ndi_mbo"])
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if "rms_dw" in ln)
+    assert float(line.split("=")[1]) == pytest.approx(rms_wrench_difference(*w), rel=1e-4)
+
+
+def test_an_unknown_controller_is_one_line_naming_it(capsys):
+    code = main(["simulate", "--duration", "0.01", "--controllers", "indi,pid"])
+    err = capsys.readouterr().err.splitlines()
+    assert (code, len(err), "'pid'" in err[0]) == (2, 1, True)
+
+
+def test_out_holds_every_chosen_trajectory(tmp_path, capsys):
+    main(["simulate", "--duration", "0.01", "--controllers", "ndi,ndi_eso",
+          "--out", str(tmp_path)])
+    with np.load(tmp_path / "nominal.npz") as data:
+        assert (data["ndi_w"].shape, data["ndi_eso_w"].shape) == ((100, 6), (100, 6))

@@ -15,11 +15,16 @@ TEXT_COLUMNS = {"case", "controller", "variant", "metric", "key", "verdict", "st
 COMMITTED = sorted((REPO / "reports" / "data").rglob("*.csv"))
 
 
-@pytest.fixture(scope="module")
-def campaign_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("campaign")
+#: the paper's pair (the default) and every law beyond it
+CONTROLLER_SETS = {"paper_pair": "indi,ndi_ndo", "five_laws": "indi,ndi_ndo,ndi,ndi_mbo,ndi_eso"}
+
+
+@pytest.fixture(scope="module", params=list(CONTROLLER_SETS))
+def campaign_dir(request, tmp_path_factory):
+    out = tmp_path_factory.mktemp(request.param)
     code = main(["campaign", "--cases", "nominal,bad_sensors", "--reps", "2",
-                 "--duration", "0.05", "--out", str(out)])
+                 "--duration", "0.05", "--controllers", CONTROLLER_SETS[request.param],
+                 "--out", str(out)])
     assert code == 0
     return out
 
@@ -61,8 +66,9 @@ def test_pandas_reads_every_value_column_of_a_campaign_table_as_numbers(campaign
 
 
 def test_the_campaign_tables_have_value_cells(campaign_dir):
-    # 2 rows of nominal + 4 of bad_sensors, 9 value columns each
-    assert len(_value_cells(campaign_dir / "metrics.csv")) == 6 * 9
+    # (1 realisation of nominal + 2 of bad_sensors) x controllers rows, 10 value columns
+    n_controllers = len(CONTROLLER_SETS[campaign_dir.name.rstrip("0123456789")].split(","))
+    assert len(_value_cells(campaign_dir / "metrics.csv")) == 3 * n_controllers * 10
 
 
 @pytest.mark.parametrize("path", COMMITTED, ids=lambda p: str(p.relative_to(REPO)))
