@@ -1,22 +1,26 @@
 """``indindo report``: one command reproduces the paper's figures and checks its claims.
 
-It runs the campaign (six cases x realisations, both controllers), the same campaign
-once per ablation (one modelling choice changed at a time), the analyses of the other
-modules that exist (``analysis.symbolic``, ``analysis.frequency``, ``analysis.linear``),
-and writes a self-contained Markdown report::
+It runs the campaign once (six cases x realisations) with the paper's controllers
+(``--controllers``, default the paper's pair) and every law compared (``--laws``, default
+every registered controller) on the same wind and noise, the campaign once per ablation
+(one modelling choice changed at a time, the paper's controllers only), the analyses of
+the other modules that exist (``analysis.symbolic``, ``analysis.frequency``,
+``analysis.linear``), and writes a self-contained Markdown report::
 
     OUT/report.md            links everything below
     OUT/data/                metrics.csv, summary.csv (S14), summary.md, claims.csv,
                              ablations.csv, ablation_claims.csv
-    OUT/figures/             fig1 ... fig7 (the paper's numbers) and the time histories
-                             (PNG, some SVG)
+    OUT/figures/             fig1 ... fig7 (the paper's numbers), the time histories and
+                             laws_* (every law compared) (PNG, some SVG)
     OUT/diagrams/            connection tables of both loops
     OUT/analyses/            the sections written by the other analysis modules
     OUT/run_info.md          wall times, git commit, output folder: the only file that
                              varies between two runs of the same code, settings and seed
 
-Every number in the report is computed by this run. ``--quick`` (0.5 s horizon, two
-realisations) exists for tests.
+Every number in the report is computed by this run. The paper's claims are checked on
+the paper's pair only (``analysis.claims``); with common random numbers its numbers are
+those of a campaign of the pair alone. ``--quick`` (0.5 s horizon, two realisations)
+exists for tests.
 """
 
 from __future__ import annotations
@@ -39,14 +43,17 @@ from typing import Callable, Sequence
 import numpy as np
 
 from indindo.blocks.exogenous import exogenous_sequences
-from indindo.blocks.parameters import DEFAULT_SETTINGS, WIND_MODELS, ObserverGains, Settings
-from indindo.diagrams.loops import make_indi_loop, make_ndi_ndo_loop
+from indindo.blocks.parameters import (DEFAULT_SETTINGS, WIND_MODELS, Case, ObserverGains,
+                                       Settings)
+from indindo.diagrams import registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
+from indindo.diagrams.loops import make_loop
 
 from .campaign import (CampaignCase, CampaignResult, Progress, add_campaign_arguments,
-                       add_limit_arguments, cases_and_settings, limits_from_args, run_campaign,
-                       write_csv, write_tables)
-from .claims import (EQUIVALENCE_TOLERANCE, HOLDS, NOT_EVALUATED, ClaimResult,
-                     claims_markdown, evaluate_claims)
+                       add_limit_arguments, cases_and_settings, controllers_from_args,
+                       limits_from_args, run_campaign, write_csv, write_tables)
+from .claims import (EQUIVALENCE_RELATIVE_TOLERANCE, EQUIVALENCE_TOLERANCE, HOLDS,
+                     NOT_EVALUATED, ClaimResult, claims_markdown, evaluate_claims)
 from .outputs import atomic_savefig, atomic_write
 
 DPI = 120            # keeps the committed report small (figures ~50-300 kB each)
@@ -60,6 +67,11 @@ CLAIMS_COLUMNS = ("variant", "key", "verdict", "statement", "source", "evidence"
 ABLATION_COLUMNS = ("variant", "case", "controller", "metric", "base", "value", "ratio")
 METRIC_NAMES = {"rms_p": "RMS_p [m]", "rms_R": "RMS_R", "rms_p_ss": "RMS_p_ss [m]",
                 "rms_R_ss": "RMS_R_ss", "energy": "E_w [N^2 s]", "rms_dw": "RMS_dw"}
+#: the metrics of the comparison of every law (then RMS_dw against the reference)
+LAW_METRICS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy")
+#: metrics whose lowest value per case the comparison names
+LAW_RANKED = ("rms_p", "rms_R")
+LINE_STYLE_NAMES = {"-": "solid", "--": "dashed", "-.": "dash-dotted", ":": "dotted"}
 
 
 @dataclass(frozen=True)
@@ -158,13 +170,21 @@ def _save(fig, path: Path, *, svg: bool = False) -> list[Path]:
 
 
 # ------------------------------------------------------------------ tables
-def summary_markdown(summary: Sequence[dict]) -> str:
-    """The S14 summary as Markdown: mean +- standard deviation over realisations."""
+def _rows_of(summary: Sequence[dict], controllers: Sequence[str] | None) -> list[dict]:
+    """The summary rows of ``controllers`` (all rows for None), in the summary's order."""
+    return [r for r in summary if controllers is None or r["controller"] in controllers]
+
+
+def summary_markdown(summary: Sequence[dict], controllers: Sequence[str] | None = None) -> str:
+    """The S14 summary as Markdown: mean +- standard deviation over realisations.
+
+    ``controllers`` keeps the rows of those controllers only (default: every row).
+    """
     cols = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")
     head = "| case | controller | realisations | diverged | " + " | ".join(
         METRIC_NAMES[c] for c in cols) + " |"
     lines = [head, "|" + "---|" * (4 + len(cols))]
-    for s in summary:
+    for s in _rows_of(summary, controllers):
         cells = []
         for c in cols:
             std = s.get(f"{c}_std", 0.0)
@@ -174,11 +194,22 @@ def summary_markdown(summary: Sequence[dict]) -> str:
     return "\n".join(lines)
 
 
+def _shared_rows(base: CampaignResult, variants: dict[str, CampaignResult]) -> list[dict]:
+    """Base summary rows of the (case, controller) pairs every variant also ran."""
+    keys = [{(r["case"], r["controller"]) for r in v.summary} for v in variants.values()]
+    return [s for s in base.summary if all((s["case"], s["controller"]) in k for k in keys)]
+
+
 def ablation_rows(base: CampaignResult, variants: dict[str, CampaignResult]) -> list[dict]:
-    """Long table: one row per (variant, case, controller, metric) with base and ratio."""
+    """Long table: one row per (variant, case, controller, metric) with base and ratio.
+
+    The base campaign may hold more controllers than the variants; only the controllers
+    the variants ran are compared.
+    """
     rows = []
+    shared = _shared_rows(base, variants)
     for key, res in variants.items():
-        for s in base.summary:
+        for s in shared:
             v = res.summary_for(s["case"], s["controller"])
             for m in METRIC_NAMES:
                 b, x = float(s[m]), float(v[m])
@@ -197,7 +228,7 @@ def ablation_markdown(base: CampaignResult, variants: dict[str, CampaignResult],
         out.append(f"#### {name}\n")
         out.append("| case | controller | base | " + " | ".join(keys) + " |")
         out.append("|---|---|---|" + "---|" * len(keys))
-        for s in base.summary:
+        for s in _shared_rows(base, variants):
             cells = []
             for k in keys:
                 v = float(variants[k].summary_for(s["case"], s["controller"])[m])
@@ -232,6 +263,164 @@ def claims_csv_rows(base: list[ClaimResult], variants: dict[str, list[ClaimResul
             rows.append({"variant": name, "key": r.key, "verdict": r.verdict,
                          "statement": r.statement, "source": r.source, "evidence": r.evidence})
     return rows
+
+
+# ------------------------------------------------------------------ every law compared
+def worst_sensor(cases: Sequence[Case]):
+    """The noisiest IMU among the cases (largest var_a + var_g, then largest biases)."""
+    return max((c.sensor for c in cases),
+               key=lambda q: (q.var_acc + q.var_gyro, abs(q.bias_acc) + abs(q.bias_gyro)))
+
+
+def exposure(reads: str, settings: Settings, cases: Sequence[Case]) -> tuple[bool, str]:
+    """What reading ``reads`` (an entry of ``registry.READS``) exposes a law to.
+
+    Returns ``(sensor_error, phrase)``: whether IMU bias or noise reaches the law through
+    this signal, and the phrase saying what. The differentiated gyro's noise is that of
+    the noisiest IMU among ``cases`` (MODEL.md S5) at the sample time of ``settings``.
+    """
+    if reads == "accelerometer":
+        return True, "the accelerometer's bias b_a and noise var_a"
+    if reads == "gyro":
+        return True, "the gyro's bias b_g and noise var_g"
+    if reads == "differentiated gyro":
+        sigma = math.sqrt(2.0 * worst_sensor(cases).var_gyro) / settings.sample_time
+        return True, ("the gyro's noise amplified by the backward difference (standard "
+                      f"deviation sqrt(2 var_g) / Ts = {_fmt(sigma)} rad/s^2 before any "
+                      "filter), while a constant gyro bias cancels in the difference")
+    if reads == "true velocity or rate":
+        if settings.options.noisy_state_feedback:
+            return True, ("the gyro's bias and noise through the fed-back rate "
+                          "(noisy_state_feedback = true; the velocity stays true)")
+        return False, "the true velocity and rate (noisy_state_feedback = false)"
+    if reads == "applied wrench":
+        return False, "the applied wrench F u_k-1 (known exactly in this model)"
+    raise ValueError(f"reads must be one of {registry.READS}, got {reads!r}")
+
+
+def exposure_sentence(label: str, reads: Sequence[str], settings: Settings,
+                      cases: Sequence[Case]) -> str:
+    """One sentence: which sensor errors reach the law ``label`` through what it reads."""
+    parts = [exposure(r, settings, cases) for r in reads]
+    seen = [text for err, text in parts if err]
+    exact = [text for err, text in parts if not err]
+    clean = (" and ".join(exact) + (" carry" if len(exact) > 1 else " carries")
+             + " no sensor error") if exact else ""
+    if not seen:
+        return (f"No IMU bias or noise reaches {label} through what it reads: "
+                + clean + ".")
+    return f"{label} sees " + "; ".join(seen) + (f"; {clean}" if clean else "") + "."
+
+
+def _lowest(rows: Sequence[dict], metric: str) -> tuple[list[str], float]:
+    """Keys of the rows with the lowest finite ``metric`` and that value (NaN and no key
+    when none is finite). Rows within the claims' equivalence tolerances of the lowest
+    (relative, or absolute for values at rounding level) tie with it."""
+    finite = [(float(r[metric]), r["controller"]) for r in rows
+              if math.isfinite(float(r.get(metric, math.nan)))]
+    if not finite:
+        return [], math.nan
+    low = min(v for v, _ in finite)
+    tol = max(EQUIVALENCE_RELATIVE_TOLERANCE * abs(low), EQUIVALENCE_TOLERANCE)
+    return [k for v, k in finite if v - low <= tol], low
+
+
+def laws_summary(summary: Sequence[dict], laws: Sequence[str], cases: Sequence[Case],
+                 settings: Settings, reference: str) -> dict:
+    """Everything the comparison of every law prints, computed from the campaign summary.
+
+    Parameters
+    ----------
+    summary : the base campaign's summary rows (they may hold more controllers).
+    laws : registry keys compared, in this order.
+    cases : the cases run (their IMUs give the numbers of the exposure sentences).
+    settings : the base settings (sample time, ``noisy_state_feedback``).
+    reference : the campaign's reference controller (``rms_dw_vs_<reference>``).
+
+    Returns
+    -------
+    dict with ``reference``, ``laws`` (key, label, reads, exposure per law), ``rows``
+    (per case and law: the metrics, their standard deviations, realisations, divergences)
+    and ``lowest`` (per case and ranked metric: the lowest law(s) and value).
+    """
+    dw = f"rms_dw_vs_{reference}"
+    keep = set(laws)
+    metrics = LAW_METRICS + (dw,)
+    rows = [{"case": r["case"], "controller": r["controller"], "n_reps": int(r["n_reps"]),
+             "n_diverged": int(r["n_diverged"]),
+             **{m: float(r.get(m, math.nan)) for m in metrics},
+             **{f"{m}_std": float(r.get(f"{m}_std", math.nan)) for m in metrics}}
+            for r in summary if r["controller"] in keep]
+    order = {k: i for i, k in enumerate(laws)}
+    case_order = list(dict.fromkeys(r["case"] for r in rows))
+    rows.sort(key=lambda r: (case_order.index(r["case"]), order[r["controller"]]))
+    lowest = {}
+    for case in case_order:
+        of_case = [r for r in rows if r["case"] == case]
+        lowest[case] = {m: dict(zip(("keys", "value"), _lowest(of_case, m)))
+                        for m in LAW_RANKED}
+    entries = []
+    for key in laws:
+        e = registry.get(key)
+        entries.append({"key": key, "label": e.label, "reads": list(e.reads),
+                        "exposure": exposure_sentence(e.label, e.reads, settings, cases)})
+    q = worst_sensor(cases)
+    imu = {"name": q.name, "bias_acc": q.bias_acc, "var_acc": q.var_acc,
+           "bias_gyro": q.bias_gyro, "var_gyro": q.var_gyro}
+    return {"reference": reference, "reference_label": registry.get(reference).label,
+            "laws": entries, "rows": rows, "lowest": lowest, "imu": imu,
+            "relative_tolerance": EQUIVALENCE_RELATIVE_TOLERANCE,
+            "absolute_tolerance": EQUIVALENCE_TOLERANCE}
+
+
+def _cell(row: dict, metric: str) -> str:
+    """``mean ± std`` (no spread for a single realisation)."""
+    std = row[f"{metric}_std"]
+    return _fmt(row[metric]) + (f" ± {_fmt(std, 2)}" if row["n_reps"] > 1 else "")
+
+
+def laws_markdown(ls: dict) -> str:
+    """The tables and sentences of the comparison of every law (``laws_summary``)."""
+    labels = {e["key"]: e["label"] for e in ls["laws"]}
+    ref = ls["reference_label"]
+    dw = f"rms_dw_vs_{ls['reference']}"
+    imu = ls["imu"]
+    L = ["### Signals each law reads\n",
+         "Beyond the state feedback of the shared outer loop (MODEL.md S7), each law reads "
+         "the signals below; they decide what sensor bias and noise reach its wrench, so "
+         "the comparison reads them beside the numbers. The noisiest IMU of the cases run "
+         f"is `{imu['name']}` (MODEL.md S5): b_a = {_fmt(imu['bias_acc'])} m/s^2, "
+         f"var_a = {_fmt(imu['var_acc'])} (m/s^2)^2, b_g = {_fmt(imu['bias_gyro'])} rad/s, "
+         f"var_g = {_fmt(imu['var_gyro'])} (rad/s)^2.\n",
+         "| law | key | reads | what that exposes it to |", "|---|---|---|---|"]
+    for e in ls["laws"]:
+        L.append(f"| {e['label']} | `{e['key']}` | {', '.join(e['reads'])} | "
+                 f"{e['exposure']} |")
+    L.append("")
+    L.append("### Metrics per case and law\n")
+    L.append("Mean ± standard deviation over realisations (the same wind and noise for "
+             f"every law of a realisation); RMS_dw vs {ref} is RMS(w_law - w_{ref}) of a "
+             f"realisation (0 for {ref} itself).\n")
+    L.append("| case | law | realisations | diverged | "
+             + " | ".join(METRIC_NAMES[m] for m in LAW_METRICS) + f" | RMS_dw vs {ref} |")
+    L.append("|" + "---|" * (5 + len(LAW_METRICS)))
+    for r in ls["rows"]:
+        L.append(f"| {r['case']} | {labels[r['controller']]} | {r['n_reps']} | "
+                 f"{r['n_diverged']} | "
+                 + " | ".join(_cell(r, m) for m in LAW_METRICS + (dw,)) + " |")
+    L.append("")
+    L.append("### Lowest tracking error per case\n")
+    L.append(f"Laws within a relative {ls['relative_tolerance']:.0e} (or an absolute "
+             f"{ls['absolute_tolerance']:.0e}, for values at rounding level) of the lowest "
+             "mean are named together.\n")
+    for case, best in ls["lowest"].items():
+        parts = []
+        for m in LAW_RANKED:
+            keys, value = best[m]["keys"], best[m]["value"]
+            who = ", ".join(labels[k] for k in keys) if keys else "none (no finite value)"
+            parts.append(f"{METRIC_NAMES[m]} {who} ({_fmt(value)})")
+        L.append(f"- {case}: lowest " + "; lowest ".join(parts))
+    return "\n".join(L)
 
 
 # ------------------------------------------------------------------ sections
@@ -286,11 +475,15 @@ def write_sections(out: Path, settings: Settings,
 
 # ------------------------------------------------------------------ figures
 def write_figures(out: Path, base: CampaignResult, cases: Sequence[CampaignCase],
-                  settings: Settings, history_case: str, seed: int) -> dict[str, object]:
+                  settings: Settings, history_case: str, seed: int, *,
+                  controllers: Sequence[str] = PAPER_CONTROLLERS,
+                  laws: Sequence[str] = (), reference: str = "indi") -> dict[str, object]:
     """All figures of the report; returns their paths and computed caption numbers.
 
     ``seed`` is the campaign seed (the wind figure's streams); the time histories use the
-    seed the campaign actually used for their case (``base.case_seeds``).
+    seed the campaign actually used for their case (``base.case_seeds``). The paper's
+    figures show ``controllers``; the ``laws_*`` figures compare ``laws`` (none when
+    empty), the wrench difference against ``reference``.
     """
     from . import diagram_figure as dg
     from . import figures as fg
@@ -299,13 +492,13 @@ def write_figures(out: Path, base: CampaignResult, cases: Sequence[CampaignCase]
     names = [cc.case.name for cc in cases]
     info: dict[str, object] = {}
     nominal = next((cc.case for cc in cases if cc.case.name == "nominal"), cases[0].case)
-    loops = {"INDI": make_indi_loop(settings, nominal),
-             "NDI+NDO": make_ndi_ndo_loop(settings, nominal)}
+    loops = {registry.get(k).label: make_loop(k, settings, nominal) for k in controllers}
+    stems = {registry.get(k).label: k for k in controllers}
     info["fig1"] = _save(dg.fig_block_diagrams(loops), fig_dir / "fig1_block_diagrams", svg=True)
     diag_dir = out / "diagrams"
     info["connections"] = {}
     for title, loop in loops.items():
-        stem = "indi" if title == "INDI" else "ndi_ndo"
+        stem = stems[title]
         table = dg.connection_table_text(loop)
         txt = atomic_write(diag_dir / f"connection_table_{stem}.txt", table)
         rows = dg.connection_rows(loop)
@@ -319,18 +512,30 @@ def write_figures(out: Path, base: CampaignResult, cases: Sequence[CampaignCase]
         info["connections"][title] = (txt, md, len(rows), len(dg.connections(loop)), warnings)
     info["fig2"] = _save(fg.fig_wind_scenarios(WIND_MODELS, settings, seed=seed),
                          fig_dir / "fig2_wind")
-    info["fig3"] = _save(fg.fig_trajectories(base.runs, names), fig_dir / "fig3_trajectories")
-    info["fig4"] = _save(fg.fig_rms_bars(base.summary, names), fig_dir / "fig4_rms_full",
-                         svg=True)
-    info["fig5"] = _save(fg.fig_rms_bars(base.summary, names, steady_state=True),
+    info["fig3"] = _save(fg.fig_trajectories(base.runs, names, controllers=controllers),
+                         fig_dir / "fig3_trajectories")
+    info["fig4"] = _save(fg.fig_rms_bars(base.summary, names, controllers=controllers),
+                         fig_dir / "fig4_rms_full", svg=True)
+    info["fig5"] = _save(fg.fig_rms_bars(base.summary, names, steady_state=True,
+                                         controllers=controllers),
                          fig_dir / "fig5_rms_steady", svg=True)
     info["fig6"] = _save(fg.fig_wrench_difference(base.summary, names),
                          fig_dir / "fig6_wrench_difference", svg=True)
-    info["fig7"] = _save(fg.fig_energy(base.summary, names), fig_dir / "fig7_energy", svg=True)
+    info["fig7"] = _save(fg.fig_energy(base.summary, names, controllers=controllers),
+                         fig_dir / "fig7_energy", svg=True)
+    if laws:
+        info["laws_rms"] = _save(fg.fig_rms_bars(base.summary, names, controllers=laws),
+                                 fig_dir / "laws_rms")
+        if any(k != reference for k in laws):
+            info["laws_dw"] = _save(fg.fig_wrench_difference_vs(base.summary, names, laws,
+                                                                reference),
+                                    fig_dir / "laws_wrench_difference")
+        info["laws_energy"] = _save(fg.fig_energy(base.summary, names, controllers=laws),
+                                    fig_dir / "laws_energy")
 
     # time histories of the chosen case, realisation 0
     cc = next(c for c in cases if c.case.name == history_case)
-    runs = {ctrl: base.runs[(history_case, ctrl)] for ctrl in ("indi", "ndi_ndo")
+    runs = {ctrl: base.runs[(history_case, ctrl)] for ctrl in controllers
             if (history_case, ctrl) in base.runs}
     info["hist_errors"] = _save(fg.fig_error_histories(runs, history_case),
                                 fig_dir / f"history_{history_case}_errors")
@@ -364,7 +569,21 @@ def _img(out: Path, paths: Sequence[Path], alt: str) -> str:
     return f"![{alt}]({rel[0]})" + (f"\n\n{extra}" if extra else "")
 
 
+def _keys(name: str, keys: Sequence[str]) -> tuple[str, ...]:
+    """Registered, distinct keys (else a one-line ValueError naming ``name``)."""
+    keys = tuple(keys)
+    try:
+        chosen = registry.parse_controllers(",".join(keys))
+    except ValueError as exc:
+        raise ValueError(f"{name}: {exc}") from None
+    if chosen != keys:  # a key with a comma or spaces in it
+        raise ValueError(f"{name}: must be registered keys, got {keys!r}")
+    return chosen
+
+
 def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *,
+                 controllers: Sequence[str] = PAPER_CONTROLLERS,
+                 laws: Sequence[str] | None = None, reference: str = "indi",
                  reps: int | None = None, seed: int = 0, engine: str = "fast",
                  history_case: str | None = None, ablations: bool = True,
                  sections: Sequence[tuple[str, str, str]] = SECTIONS,
@@ -381,6 +600,12 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     cases : the cases with their stream indices (``paper_cases()``).
     settings : base model settings (model defaults or the user's overrides).
     out : output folder.
+    controllers : the controllers of the paper's figures, tables and ablations (default
+        the paper's pair); the claims read the paper's pair whatever is chosen.
+    laws : the controllers of the comparison of every law (default every registered
+        one; empty: no comparison). The base campaign runs ``controllers``, ``laws`` and
+        ``reference`` together on the same wind and noise, once.
+    reference : the controller every law's wrench is compared with (``rms_dw_vs_*``).
     reps : realisations per stochastic case (default: each case's, 20).
     seed : campaign seed (a case's own ``seed`` wins; the report names those cases).
     engine : "fast" or "control".
@@ -400,6 +625,13 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     # files older than this are an earlier run's (one second of slack for coarse mtimes)
     t_files = time.time() - 1.0
     out = Path(out)
+    controllers = _keys("controllers", controllers)
+    laws = registry.keys() if laws is None else (_keys("laws", laws) if len(laws) else ())
+    registry.get(reference)
+    # one campaign for all: the pair's numbers equal those of a run of the pair alone
+    # (common random numbers), and the ablations run the paper's controllers only
+    run_controllers = tuple(dict.fromkeys((*controllers, *laws, reference)))
+    ablation_reference = reference if reference in controllers else controllers[0]
     names = [cc.case.name for cc in cases]
     if history_case is None:
         history_case = DEFAULT_HISTORY_CASE if DEFAULT_HISTORY_CASE in names else names[-1]
@@ -414,9 +646,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         return Progress(label) if progress else None
 
     limits = dict(limits or {})
-    base = run_campaign(cases, settings, reps=reps, seed=seed, engine=engine,
-                        record=True, record_every=RECORD_EVERY, progress=bar("report: campaign"),
-                        **limits)
+    base = run_campaign(cases, settings, controllers=run_controllers, reference=reference,
+                        reps=reps, seed=seed, engine=engine, record=True,
+                        record_every=RECORD_EVERY, progress=bar("report: campaign"), **limits)
     variants: dict[str, CampaignResult] = {}
     skipped: dict[str, str] = {}
     if ablations:
@@ -425,14 +657,16 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
             if s_v == settings:
                 skipped[v.key] = "identical to the base settings"
                 continue
-            variants[v.key] = run_campaign(cases, s_v, reps=reps, seed=seed, engine=engine,
+            variants[v.key] = run_campaign(cases, s_v, controllers=controllers,
+                                           reference=ablation_reference, reps=reps, seed=seed,
+                                           engine=engine,
                                            progress=bar(f"report: ablation {v.key}"),
                                            **limits)
     labels = {v.key: v.label for v in VARIANTS}
 
     data = out / "data"
     metrics_csv, summary_csv = write_tables(base, data)
-    atomic_write(data / "summary.md", summary_markdown(base.summary) + "\n")
+    atomic_write(data / "summary.md", summary_markdown(base.summary, controllers) + "\n")
     claims = evaluate_claims(base.summary)
     var_claims = {k: evaluate_claims(r.summary) for k, r in variants.items()}
     claims_csv = write_csv(data / "claims.csv", claims_csv_rows(claims, var_claims),
@@ -445,7 +679,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
             write_tables(r, data / f"ablation_{k}")
 
     t_fig = time.perf_counter()
-    info = write_figures(out, base, cases, settings, history_case, seed)
+    info = write_figures(out, base, cases, settings, history_case, seed,
+                         controllers=controllers, laws=laws, reference=reference)
+    ls = laws_summary(base.summary, laws, [cc.case for cc in cases], settings, reference)
     t_fig = time.perf_counter() - t_fig
     secs = write_sections(out, settings, sections)
 
@@ -471,6 +707,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         ("realisations per stochastic case",
          reps if reps is not None else
          ", ".join(str(r) for r in sorted({cc.case.reps for cc in cases})) + " (the cases' own)"),
+        ("controllers of the paper's figures and ablations",
+         ", ".join(f"`{k}`" for k in controllers)),
+        ("laws compared", ", ".join(f"`{k}`" for k in laws) or "none"),
         ("runs in the base campaign", base.n_lanes),
     ]
     for k, r in variants.items():
@@ -493,7 +732,7 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
              + " Cases (paper Table IV, MODEL.md S11):\n")
     L.append("| case | stream index | dm | dJ | wind | sensor | realisations run |")
     L.append("|---|---|---|---|---|---|---|")
-    reps_run = {s["case"]: s["n_reps"] for s in base.summary if s["controller"] == "indi"}
+    reps_run = {s["case"]: s["n_reps"] for s in base.summary}
     for cc in cases:
         c = cc.case
         L.append(f"| {c.name} | {cc.index} | {c.mass_variation:+g} | {c.inertia_variation:+g} | "
@@ -503,7 +742,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     L += [f"| `{a}` | `{b}` | `{c}` | {d} |" for a, b, c, d in settings_rows(settings)]
     L.append("\n</details>\n")
 
-    L.append("## Fig. 1: the two loops, drawn from the `ct.interconnect` systems\n")
+    L.append(f"## Fig. 1: the {_count_word(len(controllers))} loop"
+             f"{'s' if len(controllers) > 1 else ''}, drawn from the `ct.interconnect` "
+             "systems\n")
     L.append(_img(out, info["fig1"], "block diagrams"))
     L.append("\nBoxes are the blocks of `loop.syslist` (name, inputs / outputs / states); "
              "arrows are the non-zero entries of the loops' interconnection matrices, grouped "
@@ -527,8 +768,8 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
 
     L.append("## Fig. 3: 3-D trajectories\n")
     L.append(_img(out, info["fig3"], "trajectories"))
-    L.append("\nRealisation 0 of each case; INDI blue (solid), NDI+NDO red (dashed), "
-             "reference black.\n")
+    L.append("\nRealisation 0 of each case; " + _curve_legend(controllers)
+             + ", reference black.\n")
 
     L.append("## Figs. 4 and 5: RMS tracking errors\n")
     L.append(_img(out, info["fig4"], "full-horizon RMS"))
@@ -576,7 +817,7 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     L.append(f"Mean ± standard deviation over realisations. Files: "
              f"[summary.csv]({summary_csv.relative_to(out).as_posix()}), "
              f"[metrics.csv]({metrics_csv.relative_to(out).as_posix()}) (one row per run).\n")
-    L.append(summary_markdown(base.summary))
+    L.append(summary_markdown(base.summary, controllers))
     L.append("")
 
     L.append("## Claims\n")
@@ -613,6 +854,27 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         L.append("Not run (" + ("; ".join(f"{k}: {v}" for k, v in skipped.items())
                                  or "--no-ablations") + ").\n")
 
+    if laws:
+        L.append("## Every registered law on the cases\n")
+        L.append(f"{_count_word(len(laws)).capitalize()} law{'s' if len(laws) > 1 else ''} "
+                 "of the registry ("
+                 + ", ".join(f"{registry.get(k).label} `{k}`" for k in laws)
+                 + ") ran in the base campaign on the same wind and noise as the paper's "
+                 "controllers; the claims above read the paper's pair only. Files: the "
+                 "rows of every law are in "
+                 f"[summary.csv]({summary_csv.relative_to(out).as_posix()}).\n")
+        L.append(laws_markdown(ls))
+        L.append("")
+        L.append("### Figures\n")
+        for key, alt in (("laws_rms", "RMS per law"),
+                         ("laws_dw", f"wrench difference to {ls['reference_label']}"),
+                         ("laws_energy", "wrench energy per law")):
+            if key in info:
+                L.append(_img(out, info[key], alt))
+                L.append("")
+        L.append("Bars: mean over realisations; error bars: one standard deviation; the "
+                 "wrench difference and the energy on a log scale.\n")
+
     L.append("## Analyses of the other modules\n")
     for s in secs:
         if s["status"] == "included":
@@ -636,6 +898,26 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     L.append("## Files\n")
     L += files_markdown(out, since=t_files)
     return atomic_write(out / "report.md", "\n".join(L) + "\n")
+
+
+_COUNT_WORDS = ("no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine")
+
+
+def _count_word(n: int) -> str:
+    """``2`` -> ``two`` (digits from ten on)."""
+    return _COUNT_WORDS[n] if 0 <= n < len(_COUNT_WORDS) else str(n)
+
+
+def _curve_legend(controllers: Sequence[str]) -> str:
+    """``INDI blue (solid), NDI+NDO red (dashed)``: the colours and styles of Fig. 3."""
+    from .figures import LINE_STYLES
+
+    parts = []
+    for j, k in enumerate(controllers):
+        e = registry.get(k)
+        style = LINE_STYLES[min(j, len(LINE_STYLES) - 1)]
+        parts.append(f"{e.label} {e.colour.removeprefix('tab:')} ({LINE_STYLE_NAMES[style]})")
+    return ", ".join(parts)
 
 
 def files_markdown(out: Path, since: float) -> list[str]:
@@ -718,6 +1000,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help=f"skip the {len(VARIANTS)} ablation campaigns")
     parser.add_argument("--no-sections", action="store_true",
                         help="skip the analyses of the other modules")
+    parser.add_argument("--laws", default=None,
+                        help="comma-separated controllers of the comparison of every law "
+                             "(default: every registered one, `indindo controllers`)")
 
 
 def quick_settings(settings: Settings) -> Settings:
@@ -754,12 +1039,20 @@ def command_line(args: argparse.Namespace, command: str = "report") -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    controllers, reference = controllers_from_args(args)
+    laws = None
+    if args.laws is not None:
+        try:
+            laws = registry.parse_controllers(args.laws)
+        except ValueError as exc:
+            raise ValueError(f"--laws: {exc}") from None
     cases, settings = cases_and_settings(args)
     reps = args.reps
     if args.quick:
         settings = quick_settings(settings)
         reps = QUICK_REPS if reps is None else reps
-    path = build_report(cases, settings, args.out, reps=reps, seed=args.seed,
+    path = build_report(cases, settings, args.out, controllers=controllers, laws=laws,
+                        reference=reference, reps=reps, seed=args.seed,
                         engine=args.engine, history_case=args.case,
                         ablations=not args.no_ablations,
                         sections=() if args.no_sections else SECTIONS,

@@ -2,6 +2,7 @@
 
 import argparse
 import csv
+import math
 import os
 import re
 import subprocess
@@ -15,15 +16,18 @@ import pandas as pd
 import pytest
 
 from indindo.analysis import campaign, report
-from indindo.analysis.claims import CLAIM_KEYS, FAILS, HOLDS
+from indindo.analysis.claims import CLAIM_KEYS, FAILS, HOLDS, evaluate_claims
 from indindo.analysis.cli import main
-from indindo.blocks.parameters import DEFAULT_SETTINGS
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
+from indindo.diagrams import registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 matplotlib.use("Agg")
 FIGURES = ("fig1_block_diagrams", "fig2_wind", "fig3_trajectories", "fig4_rms_full",
            "fig5_rms_steady", "fig6_wrench_difference", "fig7_energy",
            "history_extreme_wind_errors", "history_extreme_wind_wrench",
-           "history_extreme_wind_disturbance")
+           "history_extreme_wind_disturbance", "laws_rms", "laws_wrench_difference",
+           "laws_energy")
 
 
 QUICK_ARGS = ["report", "--quick", "--no-sections", "--case", "extreme_wind"]
@@ -310,3 +314,157 @@ def test_quick_settings_keep_a_steady_state_window():
 def test_settings_rows_mark_only_changed_values_as_overrides():
     rows = report.settings_rows(replace(DEFAULT_SETTINGS, sample_time=2e-4))
     assert [r[0] for r in rows if r[3] != "default"] == ["sample_time"]
+
+
+# ------------------------------------------------------------ every law compared
+def _laws_section(md: str) -> str:
+    return md.split("## Every registered law on the cases", 1)[1].split("\n## ", 1)[0]
+
+
+def _law_rows(md: str) -> list[list[str]]:
+    """Cells of the metrics table of the comparison (case, law, reps, diverged, values)."""
+    table = _laws_section(md).split("### Metrics per case and law", 1)[1].split("###", 1)[0]
+    rows = [line.strip("|").split("|") for line in table.splitlines()
+            if line.startswith("| ") and not line.startswith("| case")]
+    return [[c.strip() for c in row] for row in rows]
+
+
+def test_quick_report_compares_every_registered_law(quick):
+    laws = {row[1] for row in _law_rows((quick / "report.md").read_text())}
+    assert laws == {e.label for e in registry.entries()}
+
+
+def test_laws_section_states_what_each_law_reads(quick):
+    section = _laws_section((quick / "report.md").read_text())
+    missing = [e.key for e in registry.entries()
+               if f"| {e.label} | `{e.key}` | {', '.join(e.reads)} |" not in section]
+    assert missing == []
+
+
+def test_laws_table_means_are_those_of_summary_csv(quick):
+    by_key = {e.label: e.key for e in registry.entries()}
+    summary = {(r["case"], r["controller"]): r for r in _csv(quick / "data" / "summary.csv")}
+    columns = report.LAW_METRICS + ("rms_dw_vs_indi",)
+    wrong = []
+    for row in _law_rows((quick / "report.md").read_text()):
+        s = summary[(row[0], by_key[row[1]])]
+        shown = [cell.split(" ± ")[0] for cell in row[4:]]
+        if shown != [report._fmt(float(s[c])) for c in columns]:
+            wrong.append((row[0], row[1]))
+    assert wrong == []
+
+
+def test_claims_of_the_five_law_report_are_those_of_a_two_law_campaign(quick):
+    # common random numbers: the pair's numbers do not depend on the other laws run
+    pair = campaign.run_campaign(campaign.paper_cases(), report.quick_settings(DEFAULT_SETTINGS),
+                                 controllers=PAPER_CONTROLLERS, reps=report.QUICK_REPS)
+    two = [(r.key, r.verdict, r.evidence) for r in evaluate_claims(pair.summary)]
+    five = [(r["key"], r["verdict"], r["evidence"])
+            for r in _csv(quick / "data" / "claims.csv") if r["variant"] == "base"]
+    assert five == two
+
+
+def test_ablations_run_the_paper_pair_only(quick):
+    rows = _csv(quick / "data" / "ablation_no_sync" / "summary.csv")
+    assert {r["controller"] for r in rows} == set(PAPER_CONTROLLERS)
+
+
+def test_paper_summary_table_shows_the_paper_pair_only(quick):
+    md = (quick / "data" / "summary.md").read_text()
+    shown = {line.split("|")[2].strip() for line in md.splitlines()[2:] if line.strip()}
+    assert shown == set(PAPER_CONTROLLERS)
+
+
+#: the five built-in laws over the six cases; each value says (case k, law j)
+FIVE = ("indi", "ndi_ndo", "ndi", "ndi_mbo", "ndi_eso")
+
+
+@pytest.fixture(scope="module")
+def five_law_summary():
+    rows = []
+    for k, case in enumerate(PAPER_CASES):
+        for j, ctrl in enumerate(FIVE):
+            row = {"case": case.name, "controller": ctrl, "n_reps": 1 + k, "n_diverged": 0}
+            for m in report.LAW_METRICS + ("rms_dw", "rms_dw_vs_indi"):
+                row[m] = 0.0 if m == "rms_dw_vs_indi" and ctrl == "indi" else \
+                    (1.0 + k) * 10.0 ** (-j) + 0.123
+                row[f"{m}_std"] = 0.0457 * (j + 1)
+            rows.append(row)
+    return rows
+
+
+@pytest.fixture(scope="module")
+def five_laws(five_law_summary):
+    return report.laws_summary(five_law_summary, FIVE, list(PAPER_CASES), DEFAULT_SETTINGS,
+                               "indi")
+
+
+def test_every_number_in_the_laws_section_is_computed(five_laws, printed_numbers,
+                                                      summary_values):
+    allowed = {report._fmt(v, d) for v in summary_values(five_laws) for d in (2, 4)}
+    allowed |= {f"{v:.0e}" for v in summary_values(five_laws)}  # the tolerances
+    # the differentiated gyro's noise, sqrt(2 var_g) / Ts, of the noisiest IMU (low_quality)
+    allowed.add(report._fmt(math.sqrt(2 * 0.005) / DEFAULT_SETTINGS.sample_time))
+    allowed |= {"1", "2"}  # u_k-1, N^2 s, sqrt(2 var_g) in the text
+    text = report.laws_markdown(five_laws)
+    assert [t for t in printed_numbers(text) if t not in allowed] == []
+
+
+def test_laws_table_has_a_row_per_case_and_law_in_order(five_laws):
+    rows = _law_rows("## Every registered law on the cases\n" + report.laws_markdown(five_laws))
+    labels = [registry.get(k).label for k in FIVE]
+    assert [(r[0], r[1]) for r in rows] == [(c.name, lbl) for c in PAPER_CASES for lbl in labels]
+
+
+def test_laws_table_cells_are_summary_mean_and_std(five_laws, five_law_summary):
+    rows = _law_rows("## Every registered law on the cases\n" + report.laws_markdown(five_laws))
+    s = five_law_summary[-1]  # combined_stress, ndi_eso: 6 realisations, so a spread
+    assert rows[-1][4] == f"{report._fmt(s['rms_p'])} ± {report._fmt(s['rms_p_std'], 2)}"
+
+
+def test_lowest_law_per_case_is_the_smallest_mean(five_laws):
+    # the values fall with the law's index: NDI+ESO (j = 4) is lowest in every case
+    assert {c: v["rms_p"]["keys"] for c, v in five_laws["lowest"].items()} == \
+        {c.name: ["ndi_eso"] for c in PAPER_CASES}
+
+
+def test_laws_within_rounding_of_the_lowest_tie_with_it():
+    rows = [{"controller": "indi", "rms_R": 1.2e-15}, {"controller": "ndi", "rms_R": 1.1e-15},
+            {"controller": "ndi_eso", "rms_R": 0.3}]
+    assert report._lowest(rows, "rms_R") == (["indi", "ndi"], 1.1e-15)
+
+
+def test_a_law_that_reads_the_accelerometer_sees_its_bias_and_noise():
+    text = report.exposure_sentence("X", ("accelerometer",), DEFAULT_SETTINGS,
+                                    [CASES["bad_sensors"]])
+    assert text == "X sees the accelerometer's bias b_a and noise var_a."
+
+
+def test_a_law_on_the_true_state_sees_no_imu_error():
+    text = report.exposure_sentence("X", ("true velocity or rate", "applied wrench"),
+                                    DEFAULT_SETTINGS, [CASES["bad_sensors"]])
+    assert text.startswith("No IMU bias or noise reaches X")
+
+
+def test_the_fed_back_rate_is_the_gyro_with_noisy_state_feedback():
+    noisy = DEFAULT_SETTINGS.with_options(noisy_state_feedback=True)
+    sensor_error, _ = report.exposure("true velocity or rate", noisy, [CASES["bad_sensors"]])
+    assert sensor_error
+
+
+def test_differentiated_gyro_noise_is_sqrt_2_var_over_ts():
+    _, text = report.exposure("differentiated gyro", DEFAULT_SETTINGS, [CASES["bad_sensors"]])
+    q = CASES["bad_sensors"].sensor
+    assert f"= {report._fmt(math.sqrt(2 * q.var_gyro) / DEFAULT_SETTINGS.sample_time)} rad/s^2" \
+        in text
+
+
+def test_unknown_law_is_an_error_naming_it(tmp_path):
+    with pytest.raises(ValueError, match="laws: unknown controller 'pid'"):
+        report.build_report(campaign.paper_cases(), DEFAULT_SETTINGS, tmp_path,
+                            laws=("indi", "pid"))
+
+
+def test_unknown_law_on_the_command_line_is_an_error(tmp_path, capsys):
+    code = main(["report", "--quick", "--laws", "indi,pid", "--out", str(tmp_path)])
+    assert code == 2 and "--laws: unknown controller 'pid'" in capsys.readouterr().err
