@@ -17,13 +17,15 @@ matplotlib.use("Agg")
 
 from indindo.analysis import linear as lin  # noqa: E402
 from indindo.blocks.parameters import DEFAULT_SETTINGS  # noqa: E402
+from indindo.diagrams import registry  # noqa: E402
 
 HS = lin.hover_settings(DEFAULT_SETTINGS)
 TS = HS.sample_time
 CONTROLLERS = ("indi", "ndi_ndo")
+LAWS = registry.keys()
 
 
-@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("controller", LAWS)
 @pytest.mark.parametrize("dv", [0.0, 0.2, -0.2])
 def test_hover_equilibrium_is_a_fixed_point(controller, dv):
     case = lin.hover_case(dv, dv)
@@ -32,29 +34,67 @@ def test_hover_equilibrium_is_a_fixed_point(controller, dv):
     assert lin.equilibrium_residual(controller, HS, case, x) < 1e-12
 
 
-@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.fixture(scope="module")
+def mode_pairs():
+    """(ct.linearize modes, fast-Jacobian modes) of every law, nominal and +20 %."""
+    out = {}
+    for c in LAWS:
+        for dv in (0.0, 0.2):
+            case = lin.hover_case(dv, dv)
+            x = lin.hover_equilibrium(c, HS, case)
+            out[c, dv] = (lin.modes(lin.linearize_loop(c, HS, case, x=x).A, TS),
+                          lin.modes(lin.fast_jacobian(c, HS, case, x), TS))
+    return out
+
+
+@pytest.mark.parametrize("controller", LAWS)
 @pytest.mark.parametrize("dv", [0.0, 0.2])
-def test_linearised_eigenvalues_match_fast_jacobian(controller, dv):
-    case = lin.hover_case(dv, dv)
-    m_ct = lin.modes(lin.linearize_loop(controller, HS, case).A, TS)
-    m_fast = lin.modes(lin.fast_jacobian(controller, HS, case), TS)
+def test_linearised_zero_modes_match_fast_jacobian_by_count(mode_pairs, controller, dv):
     # the z = 0 modes form nilpotent blocks whose eigenvalues move like eps^(1/k) under
-    # rounding, so they are compared by count; the others one by one
+    # rounding, so they are compared by count
+    m_ct, m_fast = mode_pairs[controller, dv]
     assert m_ct.n_zero == m_fast.n_zero
-    a, b = m_ct.s, m_fast.s
-    za, zb = np.exp(a * TS), np.exp(b * TS)
+
+
+@pytest.mark.parametrize("controller", LAWS)
+@pytest.mark.parametrize("dv", [0.0, 0.2])
+def test_linearised_slow_modes_match_fast_jacobian(mode_pairs, controller, dv):
+    # the modes slower than 100 rad/s (outer loop, observers) match to 1e-7 in z, i.e.
+    # 1e-3 rad/s in s: the accuracy of ct.linearize's forward differences (eps = 1e-7);
+    # repeated poles (the ESO's triple one) by their cluster mean, both ways
+    m_ct, m_fast = mode_pairs[controller, dv]
+    assert max(lin.mode_difference(m_ct, m_fast, limit_rad_s=100.0),
+               lin.mode_difference(m_fast, m_ct, limit_rad_s=100.0)) < 1e-7
+
+
+@pytest.mark.parametrize("controller", LAWS)
+@pytest.mark.parametrize("dv", [0.0, 0.2])
+def test_linearised_modes_match_fast_jacobian_one_by_one(mode_pairs, controller, dv):
+    # every non-zero mode within 1e-4 in z: a perturbation d splits a k-fold pole (filters
+    # sharing a pole, the ESO's triple pole) by ~ d^(1/k)
+    m_ct, m_fast = mode_pairs[controller, dv]
+    za, zb = np.exp(m_ct.s * TS), np.exp(m_fast.s * TS)
     for u, v in ((za, zb), (zb, za)):
-        dist = np.min(np.abs(u[:, None] - v[None, :]), axis=1)
-        # the modes slower than 100 rad/s (outer loop, observer) match to 1e-7 in z, i.e.
-        # 1e-3 rad/s in s: the accuracy of ct.linearize's forward differences (eps = 1e-7)
-        slow = np.abs(np.log(u)) / TS < 100.0
-        assert dist[slow].max() < 1e-7
-        # the filter poles are repeated (Jordan blocks: acc and force filter share the
-        # pole); a perturbation d splits them by ~ sqrt(d), hence 1e-4 for those
-        assert dist.max() < 1e-4
+        assert np.min(np.abs(u[:, None] - v[None, :]), axis=1).max() < 1e-4
 
 
-@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_mode_difference_compares_a_split_triple_pole_by_its_mean():
+    p, d = math.exp(-30.0 * TS), 1e-15
+    A = np.diag([p] * 3) + np.diag([1.0, 1.0], 1)  # a Jordan block
+    B = A.copy()
+    B[2, 0] = d  # splits the pole by d^(1/3) = 1e-5, keeps the trace
+    a, b = lin.modes(A, TS), lin.modes(B, TS)
+    assert np.abs(np.exp(b.s * TS) - p).max() > 1e-6  # split, one by one
+    assert lin.mode_difference(a, b) < 1e-12           # but not in the mean
+
+
+def test_mode_difference_sees_a_moved_pole():
+    a = lin.modes(np.diag([0.99, 0.5]), TS)
+    b = lin.modes(np.diag([0.99 + 2e-7, 0.5]), TS)
+    assert lin.mode_difference(a, b) == pytest.approx(2e-7, rel=1e-6)
+
+
+@pytest.mark.parametrize("controller", LAWS)
 def test_linearised_matrix_matches_fast_jacobian(controller):
     case = lin.hover_case()
     A_ct = lin.linearize_loop(controller, HS, case).A
@@ -63,13 +103,35 @@ def test_linearised_matrix_matches_fast_jacobian(controller):
     np.testing.assert_allclose(A_ct, A_fast, rtol=1e-5, atol=1e-6)
 
 
-@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("controller", LAWS)
 def test_slowest_mode_is_the_outer_attitude_loop(controller):
     # s^2 + K_Omega s + K_R = 0 on the roll axis: s = (-14 + sqrt(14^2 - 4 * 3.2)) / 2
     expected = (-14.0 + math.sqrt(14.0 ** 2 - 4 * 3.2)) / 2
     m = lin.modes(lin.linearize_loop(controller, HS, lin.hover_case()).A, TS)
     assert m.s[0].real == pytest.approx(expected, rel=1e-3)
     assert m.s[0].imag == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("dv", [0.2, -0.2])
+def test_plain_ndi_hovers_off_the_reference_under_mass_mismatch(dv):
+    # no observer: m_n (nu_z + g) = m g needs nu_z = dm g = -K_p,z e_p,z at rest
+    x = lin.hover_equilibrium("ndi", HS, lin.hover_case(dv, dv))
+    expected = -dv * HS.platform.gravity / HS.gains.position[2]
+    # Newton on an affine map near rest: to rounding
+    assert x[2] - HS.reference.altitude == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("controller", ["ndi_ndo", "ndi_mbo", "ndi_eso"])
+def test_observers_settle_at_the_mass_error(controller):
+    # nominal model m_n against the true m = 1.2 m_n: d_hat = (m_n - m) g e3, read off the
+    # loop's recorded estimate at the equilibrium
+    case = lin.hover_case(0.2, 0.2)
+    x = lin.hover_equilibrium(controller, HS, case)
+    loop = lin.make_loop(controller, HS, case)
+    y = loop.output(0.0, x, np.zeros(lin.N_EXO))
+    d_hat = y[[list(loop.output_labels).index(f"d_hat[{i}]") for i in range(6)]]
+    m_n, g = HS.platform.mass, HS.platform.gravity
+    np.testing.assert_allclose(d_hat, [0, 0, -0.2 * m_n * g, 0, 0, 0], rtol=0, atol=1e-9)
 
 
 def test_zero_modes_include_so3_and_held_inputs():
@@ -210,8 +272,17 @@ def test_summary_progress_never_goes_back(recorded_summary):
 
 
 def test_summary_progress_counts_each_map_row(recorded_summary):
-    # 6 linearisations + 2 x 3 map rows + 6 boundaries + the matched observer, at least
-    assert len(recorded_summary[1]) >= 6 + 2 * 3 + 6 + 1
+    # 3 linearisations per law + 2 x 3 map rows + 6 boundaries + the matched observer
+    assert len(recorded_summary[1]) >= 3 * len(LAWS) + 2 * 3 + 6 + 1
+
+
+def test_summary_covers_every_registered_law(small_summary):
+    assert {k.split("_dm")[0] for k in small_summary["modes"]} == set(LAWS)
+
+
+def test_summary_names_an_unknown_law():
+    with pytest.raises(ValueError, match="unknown controller 'nope'"):
+        lin.summary(DEFAULT_SETTINGS, grid=2, controllers=["nope"])
 
 
 def test_summary_names_a_bad_grid():
