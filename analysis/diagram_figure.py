@@ -27,6 +27,9 @@ EXOGENOUS = "exogenous"
 #: how ``connection_table_text`` marks a warning python-control gave (one line each)
 WARNING_PREFIX = "# python-control warning:"
 COLUMN_SPACING = 2.8  # box centres [axis units]; boxes are 1.7 wide
+#: outputs that make a block a law or its estimator (drawn red): the commanded wrench
+#: and the disturbance estimate, as every registered controller names them
+LAW_SIGNALS = ("w", "d_hat")
 
 
 @dataclass(frozen=True)
@@ -199,6 +202,17 @@ def layout(loop: ct.InterconnectedSystem) -> dict[str, tuple[float, float]]:
     return pos
 
 
+def _signal_names(labels) -> set[str]:
+    """``["w[0]", ..., "d_hat[5]"]`` -> ``{"w", "d_hat"}``."""
+    return {label.split("[", 1)[0] for label in labels}
+
+
+def is_law_block(sys: ct.NonlinearIOSystem) -> bool:
+    """Whether a block is a control law or its estimator: it outputs the commanded
+    wrench or a disturbance estimate (``LAW_SIGNALS``), whatever the controller."""
+    return bool(_signal_names(sys.output_labels) & set(LAW_SIGNALS))
+
+
 def _block_text(sys: ct.NonlinearIOSystem) -> str:
     return f"{sys.name}\n{sys.ninputs} in / {sys.noutputs} out / {sys.nstates} st"
 
@@ -208,7 +222,7 @@ def _draw(ax, loop: ct.InterconnectedSystem, title: str) -> None:
     boxes = {}
     for sys in loop.syslist:
         x, y = pos[sys.name]
-        face = "#fde2e2" if sys.name in ("indi", "ndi", "ndo") else \
+        face = "#fde2e2" if is_law_block(sys) else \
             "#e2ecfd" if sys.name == "plant" else "#f2f2f2"
         box = FancyBboxPatch((x - 0.85, y - 0.3), 1.7, 0.6, boxstyle="round,pad=0.04",
                              fc=face, ec="black", lw=0.8)

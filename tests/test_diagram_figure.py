@@ -3,10 +3,12 @@
 import matplotlib
 import numpy as np
 import pytest
+from matplotlib.colors import to_rgba
 
 from indindo.analysis import diagram_figure as dg
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS
-from indindo.diagrams.loops import make_indi_loop, make_ndi_ndo_loop
+from indindo.diagrams import registry
+from indindo.diagrams.loops import make_indi_loop, make_loop, make_ndi_ndo_loop
 
 matplotlib.use("Agg")
 NOMINAL = CASES["nominal"]
@@ -115,3 +117,33 @@ def test_connection_table_rows_follow_the_block_signals(indi):
 
 def test_connection_table_marks_python_controls_warning(indi):
     assert dg.connection_table_text(indi).startswith(dg.WARNING_PREFIX)
+
+
+# ------------------------------------------------------------ every registered law
+#: the law blocks of each built-in law: its law block (output w) and, but for INDI, its
+#: estimator (output d_hat; a zero source for plain NDI). Filters, differentiators and
+#: the shared blocks are not law blocks.
+LAW_BLOCKS = {"indi": {"indi"}, "ndi_ndo": {"ndi", "ndo"}, "ndi": {"ndi", "no_observer"},
+              "ndi_mbo": {"ndi", "mbo"}, "ndi_eso": {"ndi", "eso"}}
+
+
+@pytest.mark.parametrize("key", sorted(LAW_BLOCKS))
+def test_law_blocks_are_the_laws_wrench_and_estimate_blocks(key):
+    loop = make_loop(key, DEFAULT_SETTINGS, NOMINAL)
+    assert {s.name for s in loop.syslist if dg.is_law_block(s)} == LAW_BLOCKS[key]
+
+
+def test_figure_of_five_loops_has_one_box_per_block():
+    loops = {registry.get(k).label: make_loop(k, DEFAULT_SETTINGS, NOMINAL)
+             for k in ("indi", "ndi_ndo", "ndi", "ndi_mbo", "ndi_eso")}
+    fig = dg.fig_block_diagrams(loops)
+    fig.canvas.draw()
+    assert sum(len(ax.patches) for ax in fig.axes) == sum(len(lp.syslist)
+                                                         for lp in loops.values())
+
+
+def test_law_blocks_are_drawn_red(ndo):
+    ax = dg.fig_block_diagrams({"NDI+NDO": ndo}).axes[0]
+    red = to_rgba("#fde2e2")
+    boxes = [p for p in ax.patches if p.get_facecolor() == red]
+    assert len(boxes) == sum(dg.is_law_block(s) for s in ndo.syslist) == 2
