@@ -26,8 +26,13 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # both modules import this one's checks
+    from .dryden import DrydenTurbulence
+    from .vehicle import VehicleOptions
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
@@ -260,7 +265,13 @@ class ObserverGains:
 
 
 # -------------------------------------------------------------------- S4 wind
-WIND_PROCESSES = ("ou", "white", "constant")
+WIND_PROCESSES = ("ou", "white", "constant", "dryden")
+
+
+def _dryden_kind():
+    # blocks.dryden imports this module's checks: imported on use, not at import time
+    from .dryden import DrydenTurbulence
+    return DrydenTurbulence
 
 
 @dataclass(frozen=True)
@@ -275,12 +286,17 @@ class WindModel:
     - ``"ou"``: first-order Gauss-Markov with correlation time ``correlation_time``;
     - ``"white"``: ``v_k = mean + L xi_k``, independent at every step;
     - ``"constant"``: one draw per realisation, ``v_k = mean + L xi_0`` for every k
-      (the same ``v_0`` as ``"ou"``); with zero covariance, the constant ``mean``.
+      (the same ``v_0`` as ``"ou"``); with zero covariance, the constant ``mean``;
+    - ``"dryden"``: ``v_k = mean + v_dryden,k``, the low-altitude Dryden turbulence and
+      log-profile mean wind of ``turbulence`` (``blocks.dryden``, MODEL.md S16) driven
+      by the same draws ``xi_k``; the covariance must then be zero (the turbulence
+      intensities come from ``turbulence``), and ``turbulence`` is required.
 
     Bounds: mean 3 finite real numbers; covariance a symmetric positive semi-definite
     3x3 matrix of finite real numbers; ``drag >= 0`` finite, and ``drag > 0`` when the
-    mean or the covariance is non-zero (otherwise the wind would exert no force);
-    ``correlation_time > 0`` finite.
+    mean or the covariance is non-zero, or the process is ``"dryden"`` (otherwise the
+    wind would exert no force); ``correlation_time > 0`` finite; ``turbulence`` a
+    ``DrydenTurbulence`` exactly when the process is ``"dryden"``, else None.
     """
 
     name: str = "no_wind"
@@ -289,6 +305,7 @@ class WindModel:
     drag: float = 0.0                            # d, D = d I3 [N s/m]
     process: str = "ou"                          # "ou" | "white" | "constant"
     correlation_time: float = 0.5                # tau_w [s] (for "ou")
+    turbulence: DrydenTurbulence | None = None   # for "dryden" (S16)
 
     def __post_init__(self):
         w = f"WindModel({show(self.name)})"
@@ -307,10 +324,27 @@ class WindModel:
             raise ValueError(f"{w}.process must be one of {WIND_PROCESSES}, "
                              f"got {show(self.process)}")
         _positive(w, "correlation_time", self.correlation_time)
+        if self.process == "dryden":
+            if not isinstance(self.turbulence, _dryden_kind()):
+                raise ValueError(f"{w}.turbulence must be a DrydenTurbulence for the "
+                                 f"\"dryden\" process, got {show(self.turbulence)}")
+            if np.any(cov):
+                raise ValueError(f"{w}.covariance must be zero for the \"dryden\" process "
+                                 f"(its intensities come from the turbulence), "
+                                 f"got {show(self.covariance)}")
+            if drag == 0:
+                raise ValueError(f"{w}.drag must be > 0 for the \"dryden\" process (the wind "
+                                 f"would exert no force), got {show(self.drag)}")
+        elif self.turbulence is not None:
+            raise ValueError(f"{w}.turbulence must be None unless the process is \"dryden\", "
+                             f"got {show(self.turbulence)}")
 
     @property
     def is_random(self) -> bool:
-        """True when the wind velocity has a non-zero covariance (whatever the process)."""
+        """True when the wind velocity is random: a non-zero covariance, or a Dryden
+        turbulence of non-zero intensity."""
+        if self.process == "dryden":
+            return bool(self.turbulence.w20 > 0.0)
         return bool(np.any(np.asarray(self.covariance) != 0.0))
 
 
@@ -444,13 +478,32 @@ class ModelOptions:
         _shape("ModelOptions", "center_of_pressure", self.center_of_pressure, (3,))
 
 
+def _vehicle_kind():
+    # blocks.vehicle imports this module's checks: imported on use, not at import time
+    from .vehicle import VehicleOptions
+    return VehicleOptions
+
+
+def _paper_vehicle():
+    return _vehicle_kind()()
+
+
+#: Named vehicle presets of ``Settings.with_vehicle`` (MODEL.md S16).
+VEHICLE_PRESETS = ("paper", "realistic")
+
+
 @dataclass(frozen=True)
 class Settings:
     """Everything that is the same for both controllers and every case.
 
+    ``vehicle`` holds the realistic-vehicle options (``blocks.vehicle.VehicleOptions``,
+    MODEL.md S16); its default, every option off, is the paper's model bit for bit.
+
     Bounds: ``sample_time`` and ``duration`` finite and positive, and the horizon covers
     at least one sample (``n_steps = round(duration / sample_time) >= 1``);
-    ``steady_state_start >= 0`` finite; the filter cut-offs below the Nyquist frequency.
+    ``steady_state_start >= 0`` finite; the filter cut-offs below the Nyquist frequency;
+    with rotor limits, a platform of 6 rotors (the box-constrained allocation needs a
+    square ``F``) whose ``u_max`` is above ``u_min``.
     """
 
     platform: Platform = field(default_factory=Platform)
@@ -463,6 +516,7 @@ class Settings:
     duration: float = 10.0                        # T [s] (S1)
     steady_state_start: float = 2.5               # t_ss [s] (S12)
     initial_position: Vec3 = (1.0, 0.2, 0.1)      # p0 [m] (S3); v0 = 0, R0 = I, Omega0 = 0
+    vehicle: VehicleOptions = field(default_factory=_paper_vehicle)  # S16
 
     def __post_init__(self):
         w = "Settings"
@@ -491,6 +545,15 @@ class Settings:
                 raise ValueError(
                     f"FilterSettings.{name} = {fc!r} Hz must be below the Nyquist frequency "
                     f"1/(2 Ts) = {nyquist!r} Hz")
+        if not isinstance(self.vehicle, _vehicle_kind()):
+            raise ValueError(f"{w}.vehicle must be a VehicleOptions, got {show(self.vehicle)}")
+        limits = self.vehicle.rotor_limits
+        if limits is not None:
+            if int(self.platform.n_rotors) != 6:
+                raise ValueError(f"Platform.n_rotors must be 6 with rotor limits (the "
+                                 f"box-constrained allocation needs a square F), "
+                                 f"got {show(self.platform.n_rotors)}")
+            limits.upper(self.platform)  # u_max from TW: a one-line error when unusable
 
     @property
     def n_steps(self) -> int:
@@ -501,6 +564,18 @@ class Settings:
         """A copy with some ``ModelOptions`` fields changed."""
         return replace(self, options=replace(self.options, **changes))
 
+    def with_vehicle(self, vehicle) -> "Settings":
+        """A copy with the vehicle options ``vehicle``: a ``VehicleOptions`` or a preset
+        name of ``VEHICLE_PRESETS`` (``"paper"``: every option off; ``"realistic"``:
+        ``blocks.vehicle.REALISTIC_VEHICLE``)."""
+        if isinstance(vehicle, str):
+            if vehicle not in VEHICLE_PRESETS:
+                raise ValueError(f"vehicle must be a VehicleOptions or one of "
+                                 f"{VEHICLE_PRESETS}, got {show(vehicle)}")
+            from .vehicle import REALISTIC_VEHICLE
+            vehicle = REALISTIC_VEHICLE if vehicle == "realistic" else _paper_vehicle()
+        return replace(self, vehicle=vehicle)
+
 
 PLATFORM = Platform()
 GAINS = TrackingGains()
@@ -508,3 +583,11 @@ FILTERS = FilterSettings()
 OBSERVER = ObserverGains()
 OBSERVER_MATCHED = ObserverGains.matched_to(FILTERS)
 DEFAULT_SETTINGS = Settings()
+
+
+def __getattr__(name: str):
+    # REALISTIC_SETTINGS: the default settings with blocks.vehicle.REALISTIC_VEHICLE
+    # (built on use: blocks.vehicle imports this module)
+    if name == "REALISTIC_SETTINGS":
+        return DEFAULT_SETTINGS.with_vehicle("realistic")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -78,8 +78,8 @@ def test_wrong_shape_is_rejected_naming_parameter():
 
 
 def test_unknown_wind_process_is_rejected():
-    with pytest.raises(ValueError, match=r"process must be one of .*'dryden'"):
-        WindModel(process="dryden")
+    with pytest.raises(ValueError, match=r"process must be one of .*'karman'"):
+        WindModel(process="karman")
 
 
 def test_parameters_are_frozen():
@@ -232,3 +232,80 @@ def test_with_options_changes_only_options():
     assert (s.options.synchronize, s.options.noisy_state_feedback,
             dataclasses.replace(s, options=ModelOptions()) == DEFAULT_SETTINGS) == \
         (False, False, True)
+
+
+# ------------------------------------------------------------------ vehicle options (S16)
+def test_settings_vehicle_default_is_the_paper_model():
+    assert Settings().vehicle.is_paper_model
+
+
+def test_settings_vehicle_rejects_a_non_options_value():
+    with pytest.raises(ValueError, match=r"Settings\.vehicle must be a VehicleOptions, got 3"):
+        Settings(vehicle=3)
+
+
+def test_realistic_preset_is_reachable_as_settings():
+    from indindo.blocks import parameters
+    from indindo.blocks.vehicle import REALISTIC_VEHICLE
+
+    assert parameters.REALISTIC_SETTINGS.vehicle == REALISTIC_VEHICLE
+
+
+def test_with_vehicle_rejects_an_unknown_preset():
+    with pytest.raises(ValueError, match=r"vehicle must be .*got 'fancy'"):
+        Settings().with_vehicle("fancy")
+
+
+def test_rotor_limits_need_six_rotors():
+    from indindo.blocks.vehicle import RotorLimits, VehicleOptions
+
+    with pytest.raises(ValueError, match=r"Platform\.n_rotors must be 6 .*got 4"):
+        Settings(platform=Platform(n_rotors=4),
+                 vehicle=VehicleOptions(rotor_limits=RotorLimits()))
+
+
+def test_rotor_limits_with_u_min_above_the_derived_u_max_are_rejected():
+    from indindo.blocks.vehicle import RotorLimits, VehicleOptions
+
+    with pytest.raises(ValueError, match=r"RotorLimits\.u_min must be below u_max"):
+        Settings(vehicle=VehicleOptions(rotor_limits=RotorLimits(u_min=1e9)))
+
+
+# ------------------------------------------------------------------ Dryden wind (S16)
+def _dryden(**changes):
+    from indindo.blocks.dryden import DrydenTurbulence
+
+    return dict(dict(name="d", drag=2.0, process="dryden", turbulence=DrydenTurbulence()),
+                **changes)
+
+
+def test_dryden_wind_is_random():
+    assert WindModel(**_dryden()).is_random
+
+
+def test_dryden_wind_of_zero_intensity_is_deterministic():
+    from indindo.blocks.dryden import DrydenTurbulence
+
+    turbulence = DrydenTurbulence(wind_speed_20ft=0.0)
+    assert not WindModel(**_dryden(turbulence=turbulence)).is_random
+
+
+def test_dryden_wind_needs_a_turbulence():
+    with pytest.raises(ValueError, match=r"turbulence must be a DrydenTurbulence.*got None"):
+        WindModel(**_dryden(turbulence=None))
+
+
+def test_dryden_wind_needs_drag():
+    with pytest.raises(ValueError, match=r"drag must be > 0 for the \"dryden\".*got 0\.0"):
+        WindModel(**_dryden(drag=0.0))
+
+
+def test_dryden_wind_rejects_a_covariance():
+    cov = ((1.0, 0, 0), (0, 0, 0), (0, 0, 0))
+    with pytest.raises(ValueError, match=r"covariance must be zero for the \"dryden\""):
+        WindModel(**_dryden(covariance=cov))
+
+
+def test_turbulence_without_the_dryden_process_is_rejected():
+    with pytest.raises(ValueError, match=r"turbulence must be None unless"):
+        WindModel(**_dryden(process="ou"))
