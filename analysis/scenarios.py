@@ -9,6 +9,8 @@ Example::
     wind = "strong_gusty"         # a named wind, or an inline table:
     # wind = { mean = [1,0,0], cov = [[0.1,0,0],[0,0.1,0],[0,0,0.1]], drag = 2.0,
     #          process = "ou", tau = 0.5 }
+    # or Dryden turbulence (MODEL.md S16):
+    # wind = { process = "dryden", altitude = 10.0, intensity = "light", drag = 2.0 }
     sensor = "high_quality"       # a named quality, or an inline table:
     # sensor = { bias_acc = 0.01, var_acc = 0.001, bias_gyro = 0.001, var_gyro = 0.001 }
     reps = 20
@@ -26,8 +28,16 @@ float range is not):
   ``cov``: a symmetric positive semi-definite 3x3 matrix of real numbers (default 0);
   ``drag``: a real number ``>= 0`` (default 0), and ``> 0`` when ``mean`` or ``cov`` is
   non-zero, since the wind would otherwise exert no force;
-  ``process``: ``"ou"``, ``"white"`` or ``"constant"`` (default ``"ou"``);
+  ``process``: ``"ou"``, ``"white"``, ``"constant"`` or ``"dryden"`` (default ``"ou"``);
   ``tau``: a real number ``> 0`` (default 0.5);
+  with ``process = "dryden"`` (``blocks.dryden.DrydenTurbulence``, MODEL.md S16) the
+  table takes, instead of ``cov`` and ``tau``: ``altitude`` [m], a real number ``> 0``
+  and at most 304.8 (1000 ft; default 3.048); ``intensity``: ``"light"``,
+  ``"moderate"`` or ``"severe"`` (default ``"light"``); ``wind_speed_20ft`` [m/s], a real
+  number ``>= 0`` that overrides the level; ``airspeed`` [m/s], ``> 0``;
+  ``airspeed_floor`` [m/s], ``> 0`` (default 1); ``direction_deg`` (default 0);
+  ``add_mean_wind``: a boolean (default true); ``drag`` must be ``> 0``; ``mean`` is
+  added to the log-profile mean wind;
 - ``sensor``: a named quality (MODEL.md S5) or a table of ``bias_acc``, ``bias_gyro``
   (real numbers) and ``var_acc``, ``var_gyro`` (real numbers ``>= 0``), each default 0;
 - ``reps``: an integer (not a float, not a boolean) from 1 to 100000 (default 20);
@@ -49,12 +59,16 @@ from pathlib import Path
 
 import numpy as np
 
+from indindo.blocks.dryden import FOOT, INTENSITY_W20_KT, MAX_ALTITUDE_FT, DrydenTurbulence
 from indindo.blocks.parameters import (MAX_REPS, MAX_VARIATION, SEED_LIMIT, SENSOR_QUALITIES,
                                        WIND_MODELS, WIND_PROCESSES, Case, SensorQuality,
                                        WindModel, as_mat3, as_vec3, is_integer, is_psd, is_real)
 
 CASE_KEYS = ("name", "mass_variation", "inertia_variation", "wind", "sensor", "reps", "seed")
 WIND_KEYS = ("mean", "cov", "drag", "process", "tau")
+#: keys of a ``process = "dryden"`` wind table (instead of ``cov`` and ``tau``)
+DRYDEN_WIND_KEYS = ("mean", "drag", "process", "altitude", "intensity", "wind_speed_20ft",
+                    "airspeed", "airspeed_floor", "direction_deg", "add_mean_wind")
 SENSOR_KEYS = ("bias_acc", "var_acc", "bias_gyro", "var_gyro")
 
 _NOT_GIVEN = object()
@@ -217,6 +231,8 @@ def parse_wind(where: str, value, name: str) -> WindModel:
     """A named wind (Table II) or an inline ``{mean, cov, drag, process, tau}`` table."""
     if not isinstance(value, dict):
         return WIND_MODELS[_choice(where, "wind", value, WIND_MODELS, table=True)]
+    if value.get("process") == "dryden":
+        return parse_dryden_wind(where, value, name)
     _unknown(where, value, WIND_KEYS, "wind.")
     mean = _vector(where, "wind.mean", value.get("mean", [0.0, 0.0, 0.0]))
     cov = _covariance(where, "wind.cov", value.get("cov", [[0.0] * 3] * 3))
@@ -229,6 +245,39 @@ def parse_wind(where: str, value, name: str) -> WindModel:
                      value.get("drag", _NOT_GIVEN))
     return _build(where, WindModel, name=name, mean=as_vec3(mean), covariance=as_mat3(cov),
                   drag=drag, process=process, correlation_time=tau)
+
+
+def parse_dryden_wind(where: str, value: dict, name: str) -> WindModel:
+    """A ``{process = "dryden", altitude, intensity, ...}`` wind table (S16)."""
+    _unknown(where, value, DRYDEN_WIND_KEYS, "wind.")
+    mean = _vector(where, "wind.mean", value.get("mean", [0.0, 0.0, 0.0]))
+    if "drag" not in value:
+        raise _error(where, "wind.drag", "required > 0 for process \"dryden\" (the wind "
+                                         "would exert no force)")
+    drag = _real(where, "wind.drag", value["drag"], low=0.0, low_open=True)
+    fields = dict(
+        altitude=_real(where, "wind.altitude", value.get("altitude", 10.0 * FOOT), low=0.0,
+                       low_open=True, high=MAX_ALTITUDE_FT * FOOT),
+        intensity=_choice(where, "wind.intensity", value.get("intensity", "light"),
+                          INTENSITY_W20_KT),
+        airspeed_floor=_real(where, "wind.airspeed_floor", value.get("airspeed_floor", 1.0),
+                             low=0.0, low_open=True),
+        direction_deg=_real(where, "wind.direction_deg", value.get("direction_deg", 0.0)),
+    )
+    if "wind_speed_20ft" in value:
+        fields["wind_speed_20ft"] = _real(where, "wind.wind_speed_20ft",
+                                          value["wind_speed_20ft"], low=0.0)
+    if "airspeed" in value:
+        fields["airspeed"] = _real(where, "wind.airspeed", value["airspeed"], low=0.0,
+                                   low_open=True)
+    if "add_mean_wind" in value:
+        flag = value["add_mean_wind"]
+        if not isinstance(flag, bool):
+            raise _error(where, "wind.add_mean_wind", "expected true or false", flag)
+        fields["add_mean_wind"] = flag
+    turbulence = _build(where, DrydenTurbulence, **fields)
+    return _build(where, WindModel, name=name, mean=as_vec3(mean), drag=drag,
+                  process="dryden", turbulence=turbulence)
 
 
 def parse_sensor(where: str, value, name: str) -> SensorQuality:

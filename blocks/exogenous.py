@@ -1,7 +1,9 @@
 """Exogenous inputs of the loops: wind velocity (MODEL.md S4) and IMU noise (S5), seeded per S11.
 
 Realisation ``r`` of case ``c`` draws from three independent streams
-``numpy.random.default_rng([seed, c, r, j])``: j = 0 wind, 1 accelerometer, 2 gyro.
+``numpy.random.default_rng([seed, c, r, j])``: j = 0 wind, 1 accelerometer, 2 gyro;
+a ``"dryden"`` wind also draws its stationary start, 6 standard normals, from a fourth
+stream j = 3 (so streams 0-2 hold the same numbers whatever the process).
 Each stream yields three ``standard_normal`` numbers per step, in step order, and is
 drawn even when its variance is zero (or, for a ``"constant"`` wind, when only the first
 draw is used). Drawing in chunks gives the same numbers as drawing the whole horizon at
@@ -13,7 +15,12 @@ Wind processes, with ``xi_k`` the k-th draw of the wind stream and ``L L^T = Sig
 - ``"ou"``: ``v_0 = mu + L xi_0``, ``v_k = mu + phi (v_k-1 - mu) + sqrt(1 - phi^2) L xi_k``;
 - ``"white"``: ``v_k = mu + L xi_k``;
 - ``"constant"``: ``v_k = mu + L xi_0`` for every k, one draw per realisation (the same
-  ``v_0`` as ``"ou"``); the constant ``mu`` when ``Sigma = 0``.
+  ``v_0`` as ``"ou"``); the constant ``mu`` when ``Sigma = 0``;
+- ``"dryden"``: ``v_k = mu + W(h) + axes y_k`` with ``y_k`` the Dryden turbulence of
+  ``blocks.dryden`` (MODEL.md S16) in its innovations form, driven by ``xi_k`` (one
+  normal per turbulence axis u, v, w), its predictor state started from the stationary
+  law (``DrydenProcess.initial_state`` of the 6 normals of stream 3), like ``"ou"``'s
+  ``v_0``; ``W(h)`` the log-profile mean wind (zero when ``add_mean_wind`` is off).
 """
 
 from __future__ import annotations
@@ -24,9 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import kernel
+from .dryden import DrydenProcess, dryden_wind
 from .parameters import SensorQuality, WindModel, is_integer, is_real, show
 
-WIND_STREAM, ACC_STREAM, GYRO_STREAM = 0, 1, 2
+WIND_STREAM, ACC_STREAM, GYRO_STREAM, DRYDEN_START_STREAM = 0, 1, 2, 3
 
 
 def _index(name: str, value) -> int:
@@ -112,6 +120,12 @@ class ExogenousSource:
         self._sd_gyro = math.sqrt(self.sensor.var_gyro)
         self._last = np.zeros(3)
         self._started = False
+        if self.wind.process == "dryden":
+            self._dryden = DrydenProcess(self.wind.turbulence, self.sample_time)
+            zeta = stream(self.seed, self.case_index, self.rep,
+                          DRYDEN_START_STREAM).standard_normal(6)
+            self._dryden_state = self._dryden.initial_state(zeta)
+            self._dryden_mean = self._mean + self._dryden.mean
 
     def take(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The next ``n`` samples of ``(v_wind, n_acc, n_gyro)``, each (n, 3)."""
@@ -125,6 +139,10 @@ class ExogenousSource:
                              v_wind[:1])
                 self._last = v_wind[0].copy()
             v_wind[:] = self._last
+        elif self.wind.process == "dryden":
+            d = self._dryden
+            dryden_wind(xi, d.phi, d.gain, d.out, d.sd, d.axes, self._dryden_mean,
+                        self._dryden_state, v_wind)
         else:
             gauss_markov(xi, self._mean, self._chol, self._phi, self._last, self._started,
                          v_wind)

@@ -239,3 +239,39 @@ def test_non_integer_seed_is_rejected_naming_it(seed):
 def test_negative_seed_is_rejected_naming_it():
     with pytest.raises(ValueError, match=r"seed must be a non-negative integer, got -1"):
         stream(-1, 0, 0, 0)
+
+
+# ------------------------------------------------------------------ Dryden wind (S16)
+def _dryden_wind(**turbulence):
+    from indindo.blocks.dryden import DrydenTurbulence
+
+    return WindModel("dryden", mean=(0.5, 0.0, 0.0), drag=2.0, process="dryden",
+                     turbulence=DrydenTurbulence(**turbulence))
+
+
+def test_dryden_wind_is_the_process_driven_by_the_wind_stream():
+    # independent computation: DrydenProcess.take on stream 0, started from stream 3
+    from indindo.blocks.dryden import DrydenProcess
+
+    wind = _dryden_wind(intensity="moderate")
+    v = exogenous_sequences(wind, IDEAL, TS, 500, seed=5, case_index=2, rep=1)[0]
+    process = DrydenProcess(wind.turbulence, TS)
+    state = process.initial_state(stream(5, 2, 1, 3).standard_normal(6))
+    turbulence = process.take(stream(5, 2, 1, 0).standard_normal((500, 3)), state)
+    np.testing.assert_allclose(v, turbulence + np.array(wind.mean), rtol=0, atol=1e-12)
+
+
+def test_dryden_wind_leaves_the_noise_streams_untouched():
+    # common random numbers: the accelerometer noise is that of an "ou" wind's run
+    sensor = SENSOR_QUALITIES["low_quality"]
+    a = exogenous_sequences(_dryden_wind(), sensor, TS, 300, seed=3)[1]
+    b = exogenous_sequences(GUSTY, sensor, TS, 300, seed=3)[1]
+    assert np.array_equal(a, b)
+
+
+def test_dryden_wind_in_chunks_equals_the_whole_horizon():
+    wind = _dryden_wind()
+    whole = exogenous_sequences(wind, IDEAL, TS, 700, seed=9)[0]
+    src = ExogenousSource(wind, IDEAL, TS, 9, 0, 0)
+    pieces = np.vstack([src.take(n)[0] for n in (1, 299, 400)])
+    assert np.array_equal(whole, pieces)

@@ -136,9 +136,9 @@ def test_bad_key_is_named_in_the_error(body, key):
     ("wind = { cov = [[1, 0, 0], [0, 0, 0], [0, 0, 0]], drag = 0 }",
      "case 'c' key 'wind.drag': expected > 0 when wind.mean or wind.cov is non-zero "
      "(the wind would exert no force), got 0"),
-    ('wind = { process = "dryden" }',
-     """case 'c' key 'wind.process': expected one of "constant", "ou", "white", """
-     """got "dryden\""""),
+    ('wind = { process = "karman" }',
+     """case 'c' key 'wind.process': expected one of "constant", "dryden", "ou", "white", """
+     """got "karman\""""),
     ("sensor = [1, 2]",
      """case 'c' key 'sensor': expected a table or one of "high_quality", "ideal", """
      """"low_quality", got [1, 2]"""),
@@ -432,3 +432,36 @@ def test_fuzz_any_document_parses_to_valid_cases_or_one_line_naming_a_key(docume
                 and (" key " in message or ": expected a [[case]] table" in message)), message
     else:
         assert all(_valid(c) for c in cases)
+
+
+# ------------------------------------------------------------------ Dryden wind (S16)
+def _dryden_case(wind: str) -> str:
+    return f'[[case]]\nname = "turbulent"\nwind = {{ {wind} }}\n'
+
+
+def test_dryden_wind_table_is_read():
+    (case,) = parse_scenarios(_dryden_case(
+        'process = "dryden", altitude = 20.0, intensity = "moderate", drag = 2.0'))
+    t = case.wind.turbulence
+    assert (case.wind.process, t.altitude, t.intensity, case.wind.drag) == \
+        ("dryden", 20.0, "moderate", 2.0)
+
+
+def test_dryden_wind_table_makes_a_stochastic_case():
+    (case,) = parse_scenarios(_dryden_case('process = "dryden", drag = 2.0'))
+    assert not case.is_deterministic
+
+
+@pytest.mark.parametrize("body, key", [
+    ('process = "dryden"', "wind.drag"),
+    ('process = "dryden", drag = 2.0, tau = 0.5', "wind.tau"),
+    ('process = "dryden", drag = 2.0, cov = [[1,0,0],[0,1,0],[0,0,1]]', "wind.cov"),
+    ('process = "dryden", drag = 2.0, altitude = 400.0', "wind.altitude"),
+    ('process = "dryden", drag = 2.0, intensity = "gale"', "wind.intensity"),
+    ('process = "dryden", drag = 2.0, airspeed = 0', "wind.airspeed"),
+    ('process = "dryden", drag = 2.0, add_mean_wind = 1', "wind.add_mean_wind"),
+    ('process = "ou", drag = 2.0, altitude = 10.0', "wind.altitude"),
+])
+def test_bad_dryden_key_is_named_in_the_error(body, key):
+    with pytest.raises(ScenarioError, match=rf"case 'turbulent' key '{key}'"):
+        parse_scenarios(_dryden_case(body))
