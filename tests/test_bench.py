@@ -1,0 +1,63 @@
+"""``indindo bench``: its measuring functions run at small sizes and give finite figures.
+
+Nothing here times anything against a bound: a shared machine makes timed assertions
+meaningless. The tests check the figures exist, are positive and finite, and count what
+they say they count.
+"""
+
+import math
+
+import pytest
+
+from indindo.analysis import bench
+from indindo.diagrams import registry
+
+
+def _positive_finite(values) -> bool:
+    return all(isinstance(v, float) and math.isfinite(v) and v > 0 for v in values)
+
+
+@pytest.fixture(scope="module")
+def pair_speed():
+    return bench.per_lane_step(("indi", "ndi_ndo"), n_lanes=4, n_steps=50)
+
+
+def test_per_lane_step_names_what_it_ran(pair_speed):
+    assert {k: pair_speed[k] for k in ("controllers", "lanes", "n_steps")} == {
+        "controllers": ["indi", "ndi_ndo"], "lanes": 4, "n_steps": 50}
+
+
+def test_per_lane_step_is_the_wall_time_over_lane_steps(pair_speed):
+    # closed form: us per lane-step = wall / (lanes x steps) x 1e6
+    assert pair_speed["us_per_lane_step"] == pytest.approx(
+        pair_speed["wall_s"] / (4 * 50) * 1e6, rel=1e-12)
+
+
+def test_per_lane_step_figures_are_positive_and_finite(pair_speed):
+    assert _positive_finite([pair_speed["wall_s"], pair_speed["us_per_lane_step"]])
+
+
+def test_per_law_measures_every_registered_law():
+    figures = bench.per_law(n_lanes=2, n_steps=20)
+    assert list(figures) == list(registry.keys()) and _positive_finite(figures.values())
+
+
+def test_speed_ratio_has_every_figure():
+    ratio = bench.speed_ratio(n_steps=20, control_steps=3)
+    keys = ("control_us_per_lane_step", "fast_single_lane_us_per_lane_step",
+            "fast_batch40_us_per_lane_step", "ratio_single_lane", "ratio_batch40")
+    assert _positive_finite([ratio[k] for k in keys])
+
+
+def test_lane_scaling_has_a_row_per_count():
+    rows = bench.lane_scaling(counts=(1, 3), duration=0.002)
+    assert ([r["lanes"] for r in rows] == [1, 3]
+            and _positive_finite([r[k] for r in rows for k in ("wall_s", "us_per_lane_step")]))
+
+
+def test_the_child_campaign_runs_every_registered_law():
+    # the paper's six cases, one realisation, 0.01 s: 6 runs per law
+    out = bench._child_campaign(tiny=True, controllers=registry.keys())
+    assert ((out["lanes"], out["controllers"]) == (6 * len(registry.keys()),
+                                                    list(registry.keys()))
+            and _positive_finite([float(out["campaign_s"]), float(out["max_rss_kib"])]))
