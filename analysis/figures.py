@@ -24,7 +24,11 @@ from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.simulate import Run
 
+from .campaign import DEFAULT_REFERENCE
+
 REFERENCE_COLOUR = "black"
+#: the law whose disturbance estimate ``true_disturbance`` checks (its residual, S9)
+NDO = "ndi_ndo"
 #: line styles of the controllers' curves, in the order they are given
 LINE_STYLES = ("-", "--", "-.", ":")
 #: total width of one case's group of bars (x units; the cases sit 1 apart)
@@ -241,7 +245,8 @@ def fig_wrench_difference(summary: Sequence[dict], cases: Sequence[str]) -> Figu
 
 
 def fig_wrench_difference_vs(summary: Sequence[dict], cases: Sequence[str],
-                             controllers: Sequence[str], reference: str = "indi") -> Figure:
+                             controllers: Sequence[str],
+                             reference: str = DEFAULT_REFERENCE) -> Figure:
     """RMS of each controller's wrench difference to ``reference`` per case, log scale.
 
     Plots the summary column ``rms_dw_vs_<reference>`` (``RMS(w_X - w_reference)`` over a
@@ -388,7 +393,8 @@ def fig_wrench_histories(runs: Mapping[str, Run], case: str, *,
 
 def fig_disturbance_estimate(run_ndo: Run, d_true: np.ndarray, case: str, *,
                              max_points: int = 4000) -> Figure:
-    """NDO estimate ``d_hat`` (red) against the lumped disturbance of ``true_disturbance``."""
+    """NDO estimate ``d_hat`` (in NDI+NDO's colour) against the lumped disturbance of
+    ``true_disturbance`` (the quantity the NDO's residual measures)."""
     fig = Figure(figsize=(11, 5.5), layout="constrained")
     axes = _history_axes(fig, 2, 3)
     names = ("$d_{F,x}$ [N] (world)", "$d_{F,y}$ [N] (world)", "$d_{F,z}$ [N] (world)",
@@ -398,11 +404,11 @@ def fig_disturbance_estimate(run_ndo: Run, d_true: np.ndarray, case: str, *,
     t = run_ndo.t[::k]
     for i, ax in enumerate(axes.flat):
         ax.plot(t, d_true[::k, i], color="black", lw=0.8, label="true (wind + mismatch)")
-        ax.plot(t, run_ndo["d_hat"][::k, i], color=colour("ndi_ndo"), lw=0.6, alpha=0.85,
+        ax.plot(t, run_ndo["d_hat"][::k, i], color=colour(NDO), lw=0.6, alpha=0.85,
                 label="NDO estimate $\\hat d$")
         ax.set_title(names[i], fontsize=8)
     axes[0, 0].legend(fontsize=7)
-    fig.suptitle(f"Disturbance estimate of {label('ndi_ndo')}, {case_label(case)}, "
+    fig.suptitle(f"Disturbance estimate of {label(NDO)}, {case_label(case)}, "
                  "realisation 0",
                  fontsize=10)
     return fig

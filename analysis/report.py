@@ -49,9 +49,10 @@ from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.loops import make_loop
 
-from .campaign import (CampaignCase, CampaignResult, Progress, add_campaign_arguments,
-                       add_limit_arguments, cases_and_settings, controllers_from_args,
-                       limits_from_args, run_campaign, write_csv, write_tables)
+from .campaign import (DEFAULT_REFERENCE, CampaignCase, CampaignResult, Progress,
+                       add_campaign_arguments, add_limit_arguments, cases_and_settings,
+                       controllers_from_args, limits_from_args, run_campaign, write_csv,
+                       write_tables)
 from .claims import (EQUIVALENCE_RELATIVE_TOLERANCE, EQUIVALENCE_TOLERANCE, HOLDS,
                      NOT_EVALUATED, ClaimResult, claims_markdown, evaluate_claims)
 from .outputs import atomic_savefig, atomic_write
@@ -477,7 +478,8 @@ def write_sections(out: Path, settings: Settings,
 def write_figures(out: Path, base: CampaignResult, cases: Sequence[CampaignCase],
                   settings: Settings, history_case: str, seed: int, *,
                   controllers: Sequence[str] = PAPER_CONTROLLERS,
-                  laws: Sequence[str] = (), reference: str = "indi") -> dict[str, object]:
+                  laws: Sequence[str] = (),
+                  reference: str = DEFAULT_REFERENCE) -> dict[str, object]:
     """All figures of the report; returns their paths and computed caption numbers.
 
     ``seed`` is the campaign seed (the wind figure's streams); the time histories use the
@@ -541,12 +543,12 @@ def write_figures(out: Path, base: CampaignResult, cases: Sequence[CampaignCase]
                                 fig_dir / f"history_{history_case}_errors")
     info["hist_wrench"] = _save(fg.fig_wrench_histories(runs, history_case),
                                 fig_dir / f"history_{history_case}_wrench")
-    if "ndi_ndo" in runs:
+    if fg.NDO in runs:
         case_seed = base.case_seeds.get(history_case, seed)
         v_wind, _, _ = exogenous_sequences(cc.case.wind, cc.case.sensor, settings.sample_time,
                                            settings.n_steps, seed=case_seed,
                                            case_index=cc.index, rep=0)
-        run = runs["ndi_ndo"]
+        run = runs[fg.NDO]
         d_true = fg.true_disturbance(run, cc.case, settings, v_wind)
         err = run["d_hat"] - d_true
         k_ss = run.t >= settings.steady_state_start
@@ -583,7 +585,7 @@ def _keys(name: str, keys: Sequence[str]) -> tuple[str, ...]:
 
 def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *,
                  controllers: Sequence[str] = PAPER_CONTROLLERS,
-                 laws: Sequence[str] | None = None, reference: str = "indi",
+                 laws: Sequence[str] | None = None, reference: str = DEFAULT_REFERENCE,
                  reps: int | None = None, seed: int = 0, engine: str = "fast",
                  history_case: str | None = None, ablations: bool = True,
                  sections: Sequence[tuple[str, str, str]] = SECTIONS,
