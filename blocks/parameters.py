@@ -582,12 +582,17 @@ GAINS = TrackingGains()
 FILTERS = FilterSettings()
 OBSERVER = ObserverGains()
 OBSERVER_MATCHED = ObserverGains.matched_to(FILTERS)
-DEFAULT_SETTINGS = Settings()
 
 
 def __getattr__(name: str):
-    # REALISTIC_SETTINGS: the default settings with blocks.vehicle.REALISTIC_VEHICLE
-    # (built on use: blocks.vehicle imports this module)
-    if name == "REALISTIC_SETTINGS":
-        return DEFAULT_SETTINGS.with_vehicle("realistic")
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    # DEFAULT_SETTINGS and REALISTIC_SETTINGS (blocks.vehicle.REALISTIC_VEHICLE) are built
+    # on first use and then kept: a Settings needs blocks.vehicle, which imports
+    # blocks.allocation, which imports this module, so none can be built while it loads
+    if name == "DEFAULT_SETTINGS":
+        value = Settings()
+    elif name == "REALISTIC_SETTINGS":
+        value = Settings().with_vehicle("realistic")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
