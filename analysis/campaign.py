@@ -746,7 +746,8 @@ def seeds_line(case_seeds: dict[str, int]) -> str:
 # -------------------------------------------------------------------- the CLI
 def add_controller_arguments(parser: argparse.ArgumentParser) -> None:
     """``--controllers`` and ``--reference`` (``campaign``, ``simulate``, ``report``)."""
-    parser.add_argument("--controllers", default=",".join(PAPER_CONTROLLERS),
+    # default None: a command line rebuilt from the options names only what was chosen
+    parser.add_argument("--controllers", default=None,
                         help="comma-separated registered controllers (default "
                              f"{','.join(PAPER_CONTROLLERS)}; `indindo controllers` lists them)")
     parser.add_argument("--reference", default=None,
