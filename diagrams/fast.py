@@ -44,8 +44,6 @@ from numba import njit
 
 from indindo.blocks.allocation import allocation_inverse, allocation_matrix, matvec
 from indindo.blocks.exogenous import ExogenousSource
-from indindo.blocks.filters import filter_pole
-from indindo.blocks.ndo import observer_decay
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import (N_HELD, N_STATE, RigidBody, plant_step,
                                   translational_acceleration)
@@ -54,7 +52,6 @@ from indindo.blocks.sensors import imu_measure
 from indindo.blocks.tracking import gain_arrays, tracking_law
 
 from . import registry
-from .controllers import PAPER_CONTROLLERS, indi_step, ndi_ndo_step
 from .loops import _SHARED_SOURCES, build_chain, first_samples, loop_outputs, make_loop
 from .metrics import N_SUMS, accumulate_step, metrics_from_sums, wrench_difference_sq
 from .registry import (N_COMMON, S_ACC, S_ACC_MEAS, S_EP, S_ER, S_NU, S_OMEGA, S_OMEGA_FB,
@@ -68,8 +65,7 @@ W_HELD, WIND_HELD, DEXT_HELD = N_STATE, N_STATE + 6, N_STATE + 9
 N_PLANT = N_STATE + N_HELD
 
 #: Parameters shared by every lane of a batch (one ``Settings``).
-Shared = namedtuple("Shared", "synchronize noisy_feedback sample_time gravity mass_n inertia_n "
-                              "phi_trans phi_rot decay gains reference r_cp F F_inv")
+Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains reference r_cp F F_inv")
 #: Per-lane arrays: controller index (registry order), true plant, sensor biases.
 Lanes = namedtuple("Lanes", "controller mass inertia inertia_inv drag bias_acc bias_gyro")
 
@@ -79,13 +75,8 @@ def shared_parameters(settings: Settings) -> Shared:
     Ts = settings.sample_time
     F = allocation_matrix(settings.platform)
     return Shared(
-        synchronize=bool(settings.options.synchronize),
         noisy_feedback=bool(settings.options.noisy_state_feedback),
         sample_time=float(Ts), gravity=float(settings.platform.gravity),
-        mass_n=float(settings.platform.mass), inertia_n=settings.platform.inertia_matrix,
-        phi_trans=filter_pole(settings.filters.translational_cutoff_hz, Ts),
-        phi_rot=filter_pole(settings.filters.rotational_cutoff_hz, Ts),
-        decay=observer_decay(settings.observer, Ts),
         gains=np.array(gain_arrays(settings.gains)),
         reference=np.array(reference_arrays(settings.reference)),
         r_cp=np.asarray(settings.options.center_of_pressure, dtype=float),
@@ -665,36 +656,3 @@ def simulate_from(controller: str, settings: Settings, case: Case, x0: np.ndarra
                            shared_parameters(settings), entry.pack(settings), int(record_every),
                            states, y)
     return states
-
-
-# ---------------------------------------------------------------- the paper's pair by code
-# ``analysis.linear`` steps the paper's two loops by hand inside its own compiled loop; it
-# passes the index of the controller in the registry (0 INDI, 1 NDI+NDO, from
-# ``lane_parameters``) and a state padded to ``N_LOOP_STATE``. New code uses ``fast_step``
-# or ``simulate_from``, which serve every registered controller.
-N_Y = S_OWN + max(registry.get(k).n_out + registry.get(k).n_scratch for k in PAPER_CONTROLLERS)
-_C0 = N_PLANT
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def loop_step(controller, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyro,
-              c, work, x_next, y):
-    """One step of INDI (``controller`` 0) or NDI+NDO (1) with their packing from ``c``."""
-    sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, y)
-    if controller == 0:
-        p = (c.phi_trans, c.phi_rot, c.sample_time, c.mass_n, c.inertia_n, c.synchronize)
-        indi_step(x[_C0:], x_next[_C0:], y, p, y[S_W:S_W + 6], y[S_OWN:])
-    elif controller == 1:
-        p = (c.sample_time, c.mass_n, c.inertia_n, c.gravity, c.decay)
-        ndi_ndo_step(x[_C0:], x_next[_C0:], y, p, y[S_W:S_W + 6], y[S_OWN:])
-    else:
-        raise ValueError("loop_step steps INDI (0) and NDI+NDO (1) only; use simulate_from")
-    allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, x_next, y)
-
-
-def __getattr__(name: str):
-    # the largest state of the paper's pair under the default options (computed on use)
-    if name == "N_LOOP_STATE":
-        from indindo.blocks.parameters import DEFAULT_SETTINGS
-        return max(lane_layout(k, DEFAULT_SETTINGS).n_states for k in PAPER_CONTROLLERS)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
