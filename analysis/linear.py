@@ -31,6 +31,7 @@ CLI: ``indindo linear [--json FILE] [--out DIR]``.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -49,6 +50,7 @@ from indindo.blocks.tracking import attitude_error
 from indindo.blocks.plant import plant_initial_state
 from indindo.diagrams import fast, registry
 from indindo.diagrams.loops import CONTROLLERS, build_chain, make_loop
+from indindo.diagrams.registry import S_OWN
 
 N_EXO = 15
 D_EXT = slice(3, 9)             # d_ext in the exogenous vector [v_wind, d_ext, n_acc, n_gyro]
@@ -113,10 +115,11 @@ def hover_equilibrium(controller: str, settings: Settings, case: Case, *,
     NDI, without an observer, hovers off the reference by ``e_p,z = -dm g / K_p,z``), so
     Newton steps on the whole loop state, with the fast engine's central-difference
     Jacobian, move it to the fixed point until one python-control update moves it by at
-    most ``tol`` (the loop is affine near rest, so one or two steps do).
+    most ``tol`` (the loop is affine near rest, so one or two steps do). The update is the
+    fast engine's (``fast_stepper``), equal to the python-control loop's
+    (``equilibrium_residual`` measures the latter).
     """
     entry = registry.get(controller)
-    loop = make_loop(controller, settings, case)
     layout = fast.lane_layout(controller, settings)
     s = hover_samples(settings, case)
     _, _, _, inits = build_chain(entry, settings, case, lambda name: name)
@@ -127,8 +130,9 @@ def hover_equilibrium(controller: str, settings: Settings, case: Case, *,
         where = layout.blocks[name]
         x[where] = np.asarray(init(s, settings), dtype=float).reshape(where.stop - where.start)
     zero = np.zeros(N_EXO)
+    f = fast_stepper(controller, settings, case)  # the python-control update, compiled
     for _ in range(max_iter):
-        step = loop.dynamics(0.0, x, zero) - x
+        step = f(x, zero) - x
         if np.max(np.abs(step)) <= tol:
             return x
         A = fast_jacobian(controller, settings, case, x)
@@ -158,10 +162,57 @@ def linearize_loop(controller: str, settings: Settings, case: Case, *,
     return ct.linearize(loop, x, np.zeros(N_EXO), eps=eps, copy_names=True)
 
 
+@functools.lru_cache(maxsize=8)
+def _packed(controller: str, settings: Settings) -> tuple:
+    entry = registry.get(controller)
+    return (fast.engine(entry).step, fast.lane_layout(controller, settings),
+            fast.shared_parameters(settings), entry.pack(settings),
+            S_OWN + entry.n_out + entry.n_scratch)
+
+
+def fast_stepper(controller: str, settings: Settings,
+                 case: Case) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """``f(x, exo) -> x_next``: ``fast.fast_step`` at t = 0 with its parameters packed once.
+
+    The Jacobians call it thousands of times, and ``fast_step`` packs the settings on
+    every call. The compiled step is called with the arguments ``fast_step`` passes; it
+    is checked once against ``fast_step`` (bitwise, at the hover start under a test
+    input), and ``fast_step`` itself is used when the two differ in any way.
+    """
+    step, layout, shared, pack, n_y = _packed(controller, settings)
+    lanes = fast.lane_parameters([controller], [case], settings)
+    work = np.zeros((5, 18))
+    box = (np.zeros((getattr(fast, "BOX_WORK", 0), 6)),
+           np.zeros(getattr(fast, "BOX_STATUS", 0), dtype=np.int64))
+
+    def packed(x: np.ndarray, exo: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if x.shape != (layout.n_states,):
+            raise ValueError(f"x must have shape ({layout.n_states},) for {controller!r}, "
+                             f"got {x.shape}")
+        xn = np.zeros(layout.n_states)
+        step(layout.c0, layout.c1, 0.0, x.copy(), np.asarray(exo, dtype=float).reshape(N_EXO),
+             lanes.mass[0], lanes.inertia[0], lanes.inertia_inv[0], lanes.drag[0],
+             lanes.bias_acc[0], lanes.bias_gyro[0], shared, pack, work, *box, xn, np.zeros(n_y))
+        return xn
+
+    def plain(x: np.ndarray, exo: np.ndarray) -> np.ndarray:
+        return fast.fast_step(controller, settings, case, x, exo)
+
+    x0 = np.zeros(layout.n_states)
+    x0[2], x0[6:15:4] = 1.0, 1.0  # R = I, above ground
+    e0 = np.linspace(-1e-2, 1e-2, N_EXO)
+    try:
+        same = np.array_equal(packed(x0, e0), plain(x0, e0), equal_nan=True)
+    except Exception:  # noqa: BLE001  (another signature of the engine's step)
+        same = False
+    return packed if same else plain
+
+
 def fast_jacobian(controller: str, settings: Settings, case: Case,
                   x: np.ndarray | None = None, *, eps: float = 1e-7,
                   inputs: bool = False):
-    """Central-difference Jacobian of the fast engine's step ``fast_step`` at ``x``.
+    """Central-difference Jacobian of the fast engine's step (``fast_stepper``) at ``x``.
 
     Returns ``A`` (n, n), or ``(A, B)`` with ``B`` (n, 15) w.r.t. the exogenous inputs when
     ``inputs``. Steps are ``eps * max(1, |x_i|)``.
@@ -170,9 +221,7 @@ def fast_jacobian(controller: str, settings: Settings, case: Case,
     n = x.size
     exo0 = np.zeros(N_EXO)
 
-    def f(xx, ee):
-        return fast.fast_step(controller, settings, case, xx, ee)
-
+    f = fast_stepper(controller, settings, case)
     A = np.zeros((n, n))
     for i in range(n):
         h = eps * max(1.0, abs(x[i]))

@@ -402,3 +402,15 @@ def test_write_section(tmp_path, small_summary):
     path = lin.write_section(tmp_path, small_summary)
     assert path == tmp_path / "linear.md"
     assert path.read_text().startswith("## Closed-loop linearisation")
+
+
+@pytest.mark.parametrize("controller", LAWS)
+def test_fast_stepper_equals_fast_step(controller):
+    # the packed step the Jacobians use is the fast engine's step, bitwise
+    case = lin.hover_case(0.1, -0.1)
+    rng = np.random.default_rng(1)
+    x = lin.hover_equilibrium(controller, HS, case)
+    x = x + 1e-3 * rng.normal(size=x.size)
+    exo = 1e-2 * rng.normal(size=lin.N_EXO)
+    np.testing.assert_array_equal(lin.fast_stepper(controller, HS, case)(x, exo),
+                                  lin.fast.fast_step(controller, HS, case, x, exo))
