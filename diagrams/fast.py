@@ -21,6 +21,15 @@ the same chunk), the S12 metric sums are accumulated while stepping, ``RMS_dw`` 
 for every pair (reference controller, other controller) of a realisation, and full
 trajectories are kept only for the lanes that ask for them. A lane whose state turns
 non-finite or leaves the 100 m box is stopped and marked diverged; the others go on.
+
+The realistic-vehicle options (``Settings.vehicle``, MODEL.md S16) live in the shared
+step, as in ``diagrams.loops``: the IMU (paper or specific force, then its delay line and
+the conversion ``a = R f - g e3``), the laws' applied wrench from the rotor-speed
+feedback, the allocation (``F^-1 w`` or ``box_allocate``), the command delay line and the
+rotors (``rotor_step``, the model's ``rotor_model_step``). Their states follow the
+plant's in the lane state (the loop's order); the delay lines are shift registers,
+oldest sample first, like ``blocks.vehicle.delay_line``. With every option off the step
+runs today's code path, operation for operation.
 """
 
 from __future__ import annotations
@@ -48,14 +57,19 @@ from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import (N_HELD, N_STATE, RigidBody, plant_step,
                                   translational_acceleration)
 from indindo.blocks.reference import lissajous, reference_arrays
-from indindo.blocks.sensors import imu_measure
+from indindo.blocks.rotors import (BoxAllocator, box_allocate, rotor_constants, rotor_input,
+                                   rotor_model_step, rotor_step)
+from indindo.blocks.sensors import imu_measure, specific_force_measure, world_acceleration
 from indindo.blocks.tracking import gain_arrays, tracking_law
+from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 
 from . import registry
-from .loops import _SHARED_SOURCES, build_chain, first_samples, loop_outputs, make_loop
+from .loops import (VEHICLE_BLOCKS, build_chain, first_samples, loop_outputs, make_loop,
+                    shared_sources, vehicle_blocks)
 from .metrics import N_SUMS, accumulate_step, metrics_from_sums, wrench_difference_sq
 from .registry import (N_COMMON, S_ACC, S_ACC_MEAS, S_EP, S_ER, S_NU, S_OMEGA, S_OMEGA_FB,
-                       S_OMEGA_MEAS, S_OWN, S_P, S_R, S_REF, S_U, S_V, S_W, S_W_APPLIED, Controller)
+                       S_OMEGA_MEAS, S_OWN, S_P, S_R, S_REF, S_U, S_V, S_VEHICLE, S_W,
+                       S_W_APPLIED, Controller)
 from .simulate import DIVERGENCE_RADIUS, Run
 
 N_EXO = 15        # v_wind (3), d_ext (6), n_acc (3), n_gyro (3)
@@ -64,8 +78,17 @@ N_EXO = 15        # v_wind (3), d_ext (6), n_acc (3), n_gyro (3)
 W_HELD, WIND_HELD, DEXT_HELD = N_STATE, N_STATE + 6, N_STATE + 9
 N_PLANT = N_STATE + N_HELD
 
-#: Parameters shared by every lane of a batch (one ``Settings``).
-Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains reference r_cp F F_inv")
+#: Parameters shared by every lane of a batch (one ``Settings``); after ``F_inv`` the
+#: vehicle options (S16): flags, box-allocation constants, delays in samples, rotor
+#: constants ``(phi, m1, m2, tau/Ts)`` of the true (row 0) and the modelled (row 1)
+#: rotors, the feedback code (index in ``ROTOR_FEEDBACKS``) and the lane-state offsets of the
+#: vehicle blocks (-1 when absent).
+Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains reference r_cp F F_inv "
+                              "vehicle limits box_A box_weights box_lower box_upper "
+                              "specific_force d_imu d_cmd dynamics feedback rotor "
+                              "o_acc_delay o_gyro_delay o_cmd o_rotors o_model o_memory")
+#: box-allocation scratch per lane: ``work`` rows and ``status`` entries of ``box_allocate``
+BOX_WORK, BOX_STATUS = 10, 12
 #: Per-lane arrays: controller index (registry order), true plant, sensor biases.
 Lanes = namedtuple("Lanes", "controller mass inertia inertia_inv drag bias_acc bias_gyro")
 
@@ -74,13 +97,48 @@ def shared_parameters(settings: Settings) -> Shared:
     """Pack the settings into the compiled step's shared parameters."""
     Ts = settings.sample_time
     F = allocation_matrix(settings.platform)
+    vehicle = settings.vehicle
+    offsets = vehicle_offsets(settings)
+    if vehicle.rotor_limits is not None:
+        box = BoxAllocator(settings.platform, vehicle.rotor_limits)
+        box_A, box_w, box_lo, box_hi = box.A, box.weights, box.lower, box.upper
+    else:
+        box_A, box_w, box_lo, box_hi = np.zeros((6, 6)), np.ones(6), np.zeros(6), np.zeros(6)
+    dynamics = vehicle.rotor_dynamics
+    rotor = np.ones((2, 4))
+    feedback = 0
+    if dynamics is not None:
+        rotor[0] = rotor_constants(dynamics.time_constant, Ts)
+        rotor[1] = rotor_constants(dynamics.model_time_constant, Ts)
+        feedback = ROTOR_FEEDBACKS.index(dynamics.feedback)
     return Shared(
         noisy_feedback=bool(settings.options.noisy_state_feedback),
         sample_time=float(Ts), gravity=float(settings.platform.gravity),
         gains=np.array(gain_arrays(settings.gains)),
         reference=np.array(reference_arrays(settings.reference)),
         r_cp=np.asarray(settings.options.center_of_pressure, dtype=float),
-        F=F, F_inv=allocation_inverse(F))
+        F=F, F_inv=allocation_inverse(F),
+        vehicle=not vehicle.is_paper_model, limits=vehicle.rotor_limits is not None,
+        box_A=np.ascontiguousarray(box_A), box_weights=np.ascontiguousarray(box_w),
+        box_lower=np.ascontiguousarray(box_lo), box_upper=np.ascontiguousarray(box_hi),
+        specific_force=bool(vehicle.specific_force),
+        d_imu=int(vehicle.latency.imu_samples), d_cmd=int(vehicle.latency.command_samples),
+        dynamics=dynamics is not None, feedback=feedback, rotor=rotor,
+        o_acc_delay=offsets.get("imu_acc_delay", -1),
+        o_gyro_delay=offsets.get("imu_gyro_delay", -1),
+        o_cmd=offsets.get("command_delay", -1), o_rotors=offsets.get("rotors", -1),
+        o_model=offsets.get("rotor_model", -1), o_memory=offsets.get("command_memory", -1))
+
+
+def vehicle_offsets(settings: Settings) -> dict[str, int]:
+    """Lane-state offset of each vehicle block with states (S16), read off
+    ``loops.vehicle_blocks``: they follow the plant, in that order."""
+    offsets, offset = {}, N_PLANT
+    for block, _ in vehicle_blocks(settings)[0]:
+        if block.nstates:
+            offsets[block.name] = offset
+            offset += block.nstates
+    return offsets
 
 
 def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
@@ -103,23 +161,87 @@ def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
 
 # ---------------------------------------------------------------- the shared step
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, y):
+def delay_shift(x, x_next, offset, n, d, new, out):
+    """A delay line of ``d >= 1`` samples of ``n`` channels at ``x[offset:offset + d n]``
+    (oldest first, as ``blocks.vehicle.delay_line``): ``out`` the oldest, then shift and
+    append ``new`` in ``x_next``."""
+    for i in range(n):
+        out[i] = x[offset + i]
+    for i in range(n * (d - 1)):
+        x_next[offset + i] = x[offset + n + i]
+    for i in range(n):
+        x_next[offset + n * (d - 1) + i] = new[i]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
+    """The IMU under the vehicle options (S16): raw measurement (paper or specific force),
+    its delay line, then ``a = R f - g e3`` with the attitude of step k; the laws' applied
+    wrench from the rotor-speed feedback."""
+    body = x[0:N_STATE]
+    raw = y[S_VEHICLE:S_VEHICLE + 6]
+    if c.specific_force:
+        specific_force_measure(acc, body[6:15], body[15:18], exo[9:12], exo[12:15], bias_acc,
+                               bias_gyro, c.gravity, raw[0:3], raw[3:6])
+    else:
+        imu_measure(acc, body[15:18], exo[9:12], exo[12:15], bias_acc, bias_gyro, raw[0:3],
+                    raw[3:6])
+    meas = y[S_VEHICLE + 6:S_VEHICLE + 12]
+    if c.d_imu > 0:
+        delay_shift(x, x_next, c.o_acc_delay, 3, c.d_imu, raw[0:3], meas[0:3])
+        delay_shift(x, x_next, c.o_gyro_delay, 3, c.d_imu, raw[3:6], meas[3:6])
+    else:
+        for i in range(6):
+            meas[i] = raw[i]
+    if c.specific_force:
+        a0, a1, a2 = world_acceleration(body, meas[0], meas[1], meas[2], c.gravity, 6)
+        y[S_ACC_MEAS] = a0
+        y[S_ACC_MEAS + 1] = a1
+        y[S_ACC_MEAS + 2] = a2
+    else:
+        for i in range(3):
+            y[S_ACC_MEAS + i] = meas[i]
+    for i in range(3):
+        y[S_OMEGA_MEAS + i] = meas[3 + i]
+    w_applied = y[S_W_APPLIED:S_W_APPLIED + 6]
+    if c.dynamics:
+        u_fb = y[S_VEHICLE + 18:S_VEHICLE + 24]
+        if c.feedback == 0:      # measured: the rotor state at t_k
+            rotor_input(x[c.o_rotors:c.o_rotors + 6], u_fb)
+        elif c.feedback == 1:    # modelled: the controller's rotor model at t_k
+            rotor_input(x[c.o_model:c.o_model + 6], u_fb)
+        else:                    # commanded: u_k-1
+            for i in range(6):
+                u_fb[i] = x[c.o_memory + i]
+        matvec(c.F, u_fb, w_applied)
+    else:
+        for i in range(6):
+            w_applied[i] = x[W_HELD + i]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
     """S10 steps 1-2: IMU from ``x_k`` and the held inputs, reference, outer loop.
 
     Fills the shared signals of ``y`` (``registry.S_*``): state, applied wrench, IMU,
-    fed-back rate, ``nu``, ``e_p``, ``e_R``.
+    fed-back rate, ``nu``, ``e_p``, ``e_R``; with the vehicle options, also the next
+    state of the IMU delay lines in ``x_next``.
     """
     body = x[0:N_STATE]
     acc = y[S_ACC:S_ACC + 3]
     translational_acceleration(body, x[W_HELD:W_HELD + 3], x[WIND_HELD:WIND_HELD + 3],
                                x[DEXT_HELD:DEXT_HELD + 6], mass, drag, c.gravity, acc)
-    imu_measure(acc, body[15:18], exo[9:12], exo[12:15], bias_acc, bias_gyro,
-                y[S_ACC_MEAS:S_ACC_MEAS + 3], y[S_OMEGA_MEAS:S_OMEGA_MEAS + 3])
-    # the state at t_k and the wrench held over the last step are signals of step k
+    if c.vehicle:
+        vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y)
+    else:
+        imu_measure(acc, body[15:18], exo[9:12], exo[12:15], bias_acc, bias_gyro,
+                    y[S_ACC_MEAS:S_ACC_MEAS + 3], y[S_OMEGA_MEAS:S_OMEGA_MEAS + 3])
+        # the wrench held over the last step is a signal of step k
+        for i in range(6):
+            y[S_W_APPLIED + i] = x[W_HELD + i]
+    # the state at t_k is a signal of step k
     for i in range(N_STATE):
         y[S_P + i] = body[i]
-    for i in range(6):
-        y[S_W_APPLIED + i] = x[W_HELD + i]
     fb = S_OMEGA_MEAS if c.noisy_feedback else S_OMEGA
     for i in range(3):
         y[S_OMEGA_FB + i] = y[fb + i]
@@ -132,13 +254,54 @@ def sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, y):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, x_next, y):
-    """S10 steps 4-5: ``u = F^-1 w``, applied wrench ``F u``, plant step, held inputs."""
+def vehicle_actuate(x, c, box_work, box_status, x_next, y):
+    """Allocation, command delay and rotors under the vehicle options (S16); writes the
+    wrench the plant holds over the step into ``x_next``."""
     w = y[S_W:S_W + 6]
     u = y[S_U:S_U + 6]
-    matvec(c.F_inv, w, u)
+    if c.limits:
+        box_allocate(c.F_inv, c.box_A, c.box_weights, c.box_lower, c.box_upper, w, u,
+                     box_work, box_status)
+    else:
+        matvec(c.F_inv, w, u)
+    command = y[S_VEHICLE + 12:S_VEHICLE + 18]
+    if c.d_cmd > 0:
+        delay_shift(x, x_next, c.o_cmd, 6, c.d_cmd, u, command)
+    else:
+        for i in range(6):
+            command[i] = u[i]
     w_applied = x_next[W_HELD:W_HELD + 6]
-    matvec(c.F, u, w_applied)
+    if c.dynamics:
+        u_mean = y[S_VEHICLE + 18:S_VEHICLE + 24]
+        o = c.o_rotors
+        k = c.rotor
+        rotor_step(x[o:o + 6], command, k[0, 0], k[0, 1], k[0, 2], k[0, 3], x_next[o:o + 6],
+                   u_mean)
+        if c.feedback == 1:
+            o = c.o_model
+            rotor_model_step(x[o:o + 6], command, k[1, 0], k[1, 1], k[1, 2], k[1, 3],
+                             x_next[o:o + 6], y[S_VEHICLE:S_VEHICLE + 6])
+        elif c.feedback == 2:
+            for i in range(6):
+                x_next[c.o_memory + i] = u[i]
+        matvec(c.F, u_mean, w_applied)
+    else:
+        matvec(c.F, command, w_applied)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
+                     x_next, y):
+    """S10 steps 4-5: ``u = F^-1 w``, applied wrench ``F u``, plant step, held inputs
+    (with the vehicle options: ``vehicle_actuate``)."""
+    w_applied = x_next[W_HELD:W_HELD + 6]
+    if c.vehicle:
+        vehicle_actuate(x, c, box_work, box_status, x_next, y)
+    else:
+        w = y[S_W:S_W + 6]
+        u = y[S_U:S_U + 6]
+        matvec(c.F_inv, w, u)
+        matvec(c.F, u, w_applied)
     plant_step(x[0:N_STATE], w_applied, exo[0:3], exo[3:9], mass, inertia, inertia_inv, drag,
                c.r_cp, c.gravity, c.sample_time, work, x_next[0:N_STATE])
     for i in range(3):
@@ -197,7 +360,8 @@ from {module} import {name} as law_step
 
 @njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, lanes, c, p, active,
-            diverged_step, sums, k_ss, w_hist, record_slot, record_every, records, works):
+            diverged_step, sums, k_ss, w_hist, record_slot, record_every, records, works,
+            box_works, box_status):
     """Step the group's active lanes through n steps from step k0 (lanes in parallel)."""
     for g in prange(members.shape[0]):
         lane = members[g]
@@ -213,10 +377,10 @@ def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, lanes, 
             yl = y[lane]
             ex = exo[e, j]
             sense_and_track(k * c.sample_time, xl, ex, mass, drag, lanes.bias_acc[lane],
-                            lanes.bias_gyro[lane], c, yl)
+                            lanes.bias_gyro[lane], c, xn, yl)
             law_step(xl[c0:c1], xn[c0:c1], yl, p, yl[S_W:S_W + 6], yl[S_OWN:])
             allocate_and_fly(xl, ex, mass, lanes.inertia[lane], lanes.inertia_inv[lane], drag,
-                             c, works[lane], xn, yl)
+                             c, works[lane], box_works[lane], box_status[lane], xn, yl)
             if finish_step(k, k_ss, j, c1, n_own, xn, yl, sums[lane], w_hist[lane], slot,
                            record_every, records):
                 active[lane] = False
@@ -228,11 +392,12 @@ def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, lanes, 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def step(c0, c1, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyro, c, p, work,
-         x_next, y):
+         box_work, box_status, x_next, y):
     """One control step of one lane from x to x_next (y: the signals of the step)."""
-    sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, y)
+    sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y)
     law_step(x[c0:c1], x_next[c0:c1], y, p, y[S_W:S_W + 6], y[S_OWN:])
-    allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, x_next, y)
+    allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
+                     x_next, y)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -242,6 +407,8 @@ def run_from(c0, c1, x0, d_ext, mass, inertia, inertia_inv, drag, c, p, record_e
     x = x0.copy()
     xn = np.zeros_like(x)
     work = np.zeros((5, 18))
+    box_work = np.zeros((10, 6))
+    box_status = np.zeros(12, dtype=np.int64)
     exo = np.zeros(15)
     for k in range(d_ext.shape[0]):
         for i in range(6):
@@ -249,7 +416,7 @@ def run_from(c0, c1, x0, d_ext, mass, inertia, inertia_inv, drag, c, p, record_e
         if k % record_every == 0:
             states[k // record_every, :] = x[:]
         step(c0, c1, k * c.sample_time, x, exo, mass, inertia, inertia_inv, drag, 0.0, 0.0, c,
-             p, work, xn, y)
+             p, work, box_work, box_status, xn, y)
         for i in range(x.shape[0]):
             x[i] = xn[i]
 '''
@@ -360,7 +527,14 @@ def _layout(entry: Controller, settings: Settings) -> LaneLayout:
     other = [b.name for b in loop.syslist if b.nstates and b.name in shared - {"plant"}]
     if other:
         raise ValueError(f"loop of {entry.key!r}: shared block {other[0]!r} has states")
-    return LaneLayout(entry.key, offset, slice(N_PLANT, offset), blocks)
+    # the vehicle blocks (S16) follow the plant, where shared_parameters expects them
+    start = N_PLANT
+    for name, where in vehicle_offsets(settings).items():
+        if blocks.get(name) is None or blocks[name].start != where:
+            raise ValueError(f"loop of {entry.key!r}: vehicle block {name!r} must start at "
+                             f"state {where}, got {blocks.get(name)}")
+        start = blocks[name].stop
+    return LaneLayout(entry.key, offset, slice(start, offset), blocks)
 
 
 def lane_layout(controller: str, settings: Settings) -> LaneLayout:
@@ -370,12 +544,14 @@ def lane_layout(controller: str, settings: Settings) -> LaneLayout:
 
 @functools.lru_cache(maxsize=None)
 def _initialisers(entry: Controller, settings: Settings, case: Case) -> tuple:
-    _, _, _, inits = build_chain(entry, settings, case, _SHARED_SOURCES.__getitem__)
+    _, _, _, inits = build_chain(entry, settings, case, shared_sources(settings).__getitem__)
     layout = _layout(entry, settings)
-    if set(inits) != set(layout.blocks) - {"plant"}:
+    if set(inits) != set(layout.blocks) - {"plant"} - set(VEHICLE_BLOCKS):
         raise ValueError(f"controller {entry.key!r}: blocks with states {sorted(inits)} do "
                          f"not match its loop's {sorted(layout.blocks)}")
-    return tuple((layout.blocks[name], init) for name, init in inits.items())
+    vehicle = [(layout.blocks[b.name], init) for b, init in vehicle_blocks(settings)[0]
+               if b.nstates]
+    return tuple(vehicle) + tuple((layout.blocks[name], init) for name, init in inits.items())
 
 
 def initial_loop_state(controller: str, settings: Settings, case: Case,
@@ -524,6 +700,8 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     x_next = np.zeros_like(x)
     y = np.zeros((n_lanes, n_y))
     works = np.zeros((n_lanes, 5, 18))
+    box_works = np.zeros((n_lanes, BOX_WORK, 6))
+    box_status = np.zeros((n_lanes, BOX_STATUS), dtype=np.int64)
     active = np.ones(n_lanes, dtype=np.bool_)
     diverged_step = np.full(n_lanes, -1, np.int64)
     sums = np.zeros((n_lanes, N_SUMS))
@@ -555,7 +733,8 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         for key, (entry, _, layout, p, kernels) in groups.items():
             kernels.advance(members[key], layout.c0, layout.c1, entry.n_out, done, n, x,
                             x_next, y, exo, exo_index, params, c, p, active, diverged_step,
-                            sums, k_ss, w_hist, record_slot, record_every, records, works)
+                            sums, k_ss, w_hist, record_slot, record_every, records, works,
+                            box_works, box_status)
         _accumulate_pairs(n, pairs, w_hist, pair_sums)
         done += n
         if progress is not None:
@@ -632,7 +811,8 @@ def fast_step(controller: str, settings: Settings, case: Case, x: np.ndarray,
     engine(entry).step(layout.c0, layout.c1, float(t), np.asarray(x, dtype=float).copy(), exo,
                        p.mass[0], p.inertia[0], p.inertia_inv[0], p.drag[0], p.bias_acc[0],
                        p.bias_gyro[0], shared_parameters(settings), entry.pack(settings),
-                       np.zeros((5, 18)), xn, y)
+                       np.zeros((5, 18)), np.zeros((BOX_WORK, 6)),
+                       np.zeros(BOX_STATUS, dtype=np.int64), xn, y)
     return xn
 
 

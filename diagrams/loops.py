@@ -14,6 +14,33 @@ wrench. The paper's pair::
 Exogenous inputs: ``v_wind`` (3) [m/s], ``d_ext`` (6) external wrench at the centre of
 mass [force (world) N; torque (body) N m] (zero in the paper's cases; for disturbance
 responses), ``n_acc`` (3) [m/s^2], ``n_gyro`` (3) [rad/s].
+
+The realistic-vehicle options (``Settings.vehicle``, MODEL.md S16) change the shared
+part only, so no law is edited; with every option off the diagram is the paper's::
+
+    plant -> imu -> [imu_acc_delay, imu_gyro_delay] -> [acc_world] -> acc_meas, Omega_meas
+    w -> allocation (F^-1 w, or box_allocate under limits) -> u -> [command_delay]
+      -> [rotors] -> plant (which holds F u_mean over the step)
+    w_applied = [applied_wrench] F u_rotor | F u_model | F u_k-1   (else the plant's F u_k-1)
+
+- rotor limits: ``blocks.rotors.limited_allocation`` replaces ``allocation``;
+- rotor dynamics: the ``rotors`` block between the (delayed) command and the plant; the
+  laws' applied wrench ``w_applied`` (INDI's synchronised filter, the NDO / MBO / ESO
+  residuals) is ``F u`` of the rotor-speed feedback: the rotor state at t_k
+  (``"measured"``), a nominal rotor model run in the controller on the commands the
+  rotors receive (``"modelled"``, block ``rotor_model``), or the command of the last
+  step ``u_k-1`` (``"commanded"``, block ``command_memory``: the paper's assumption);
+- specific-force IMU: the accelerometer reads the body-frame ``f`` and ``acc_world``
+  turns it into the world acceleration ``a = R f - g e3`` with the fed-back attitude
+  ``R`` of step k (S5 state feedback): every law reads ``acc_meas`` as before, so the
+  NDO residual and INDI's increment are written for the specific force through this
+  one conversion;
+- latency: whole-sample delay lines on the IMU outputs (before the conversion, so the
+  delayed ``f`` is converted with the current attitude) and on the rotor commands
+  (between the allocation and the rotors); 0 samples adds no block.
+
+Their blocks sit after the shared blocks and before the controller's, so their states
+follow the plant's in the loop state.
 """
 
 from __future__ import annotations
@@ -23,15 +50,18 @@ from typing import Callable
 import control as ct
 import numpy as np
 
-from indindo.blocks.allocation import allocation
+from indindo.blocks.allocation import allocation, allocation_inverse, allocation_matrix, matvec
 from indindo.blocks.filters import filter_pole, low_pass_step
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import (RigidBody, initial_state, plant, plant_initial_state,
                                   translational_acceleration)
 from indindo.blocks.reference import reference
-from indindo.blocks.sensors import imu
+from indindo.blocks.rotors import BoxAllocator, limited_allocation, rotor_speed, rotors
+from indindo.blocks.sensors import (imu, specific_force_imu, specific_force_measure,
+                                    world_acceleration)
 from indindo.blocks.signals import signals, vec
 from indindo.blocks.tracking import tracking
+from indindo.blocks.vehicle import RotorDynamics, delay_line
 
 from . import registry
 from .controllers import PAPER_CONTROLLERS  # importing it registers the built-in laws
@@ -54,12 +84,15 @@ NDO_OUTPUTS = loop_outputs("ndi_ndo")
 def _shared_blocks(settings: Settings, case: Case) -> list[ct.NonlinearIOSystem]:
     Ts = settings.sample_time
     body = RigidBody.from_case(settings.platform, case, settings.options)
+    vehicle = settings.vehicle
     return [
         plant(settings.platform, body, Ts),
         reference(settings.reference, Ts),
-        imu(case.sensor, Ts),
+        specific_force_imu(case.sensor, settings.platform.gravity, Ts)
+        if vehicle.specific_force else imu(case.sensor, Ts),
         tracking(settings.gains, Ts),
-        allocation(settings.platform, Ts),
+        allocation(settings.platform, Ts) if vehicle.rotor_limits is None
+        else limited_allocation(settings.platform, vehicle.rotor_limits, Ts),
     ]
 
 
@@ -68,17 +101,127 @@ def _fed_back_rate(settings: Settings) -> str:
     return "Omega_meas" if settings.options.noisy_state_feedback else "Omega"
 
 
+def shared_sources(settings: Settings) -> dict[str, str]:
+    """Where each shared signal comes from in a loop under ``settings`` (S16 options)."""
+    sources = dict(_SHARED_SOURCES)
+    vehicle = settings.vehicle
+    delayed = vehicle.latency.imu_samples > 0
+    if vehicle.specific_force:
+        sources["acc_meas"] = "acc_world.acc_meas"
+    elif delayed:
+        sources["acc_meas"] = "imu_acc_delay.y"
+    if delayed:
+        sources["Omega_meas"] = "imu_gyro_delay.y"
+    if vehicle.rotor_dynamics is not None:
+        sources["w_applied"] = "applied_wrench.w"
+    return sources
+
+
 def _shared_connections(settings: Settings) -> list[list[str]]:
-    return [
+    connections = [
         ["imu.acc", "plant.acc"], ["imu.Omega", "plant.Omega"],
         ["tracking.p", "plant.p"], ["tracking.v", "plant.v"], ["tracking.R", "plant.R"],
-        ["tracking.Omega", _SHARED_SOURCES[_fed_back_rate(settings)]],
+        ["tracking.Omega", shared_sources(settings)[_fed_back_rate(settings)]],
         ["tracking.p_r", "reference.p_r"], ["tracking.v_r", "reference.v_r"],
         ["tracking.a_r", "reference.a_r"], ["tracking.R_r", "reference.R_r"],
         ["tracking.Omega_r", "reference.Omega_r"],
         ["tracking.Omega_r_dot", "reference.Omega_r_dot"],
-        ["plant.u", "allocation.u"],
     ]
+    if settings.vehicle.specific_force:
+        connections.append(["imu.R", "plant.R"])
+    return connections
+
+
+# ---------------------------------------------------------------- vehicle blocks (S16)
+def _acc_world(gravity: float, sample_time: float) -> ct.NonlinearIOSystem:
+    """Static block ``acc_meas = R f_meas - g e3`` (``sensors.world_acceleration``)."""
+    g = float(gravity)
+
+    def output(t, x, u, params):
+        return np.array(world_acceleration(np.asarray(u[3:12], dtype=float), u[0], u[1], u[2],
+                                           g), dtype=float)
+
+    return ct.nlsys(None, output, name="acc_world", dt=sample_time,
+                    inputs=signals(("f_meas", 3), ("R", 9)), outputs=vec("acc_meas", 3))
+
+
+def _applied_wrench(platform, sample_time: float) -> ct.NonlinearIOSystem:
+    """Static block ``w = F u``: the laws' applied wrench from the rotor-speed feedback."""
+    F = allocation_matrix(platform)
+
+    def output(t, x, u, params):
+        w = np.empty(6)
+        matvec(F, np.asarray(u, dtype=float), w)
+        return w
+
+    return ct.nlsys(None, output, name="applied_wrench", dt=sample_time,
+                    inputs=vec("u", F.shape[1]), outputs=vec("w", 6))
+
+
+def _tile(name: str, d: int):
+    return lambda s, _: np.tile(s[name], d)
+
+
+def _rotor_speeds(s, _):
+    omega = np.empty(s["u_hover"].size)
+    rotor_speed(s["u_hover"], omega)
+    return omega
+
+
+def vehicle_blocks(settings: Settings):
+    """The blocks the vehicle options add to the shared part of every loop (S16).
+
+    Returns
+    -------
+    blocks : list of ``(system, init)``, ``init(samples, settings)`` the block's initial
+        state from ``first_samples`` (None for a static block); in loop-state order.
+    connections : ``[input, source]`` pairs, the plant's input ``u`` included.
+    ignored : outputs nothing reads (the rotor model's mean input, say).
+    """
+    vehicle, Ts = settings.vehicle, settings.sample_time
+    d_imu, d_cmd = vehicle.latency.imu_samples, vehicle.latency.command_samples
+    n_u = allocation_matrix(settings.platform).shape[1]
+    blocks, connections, ignored = [], [], []
+    raw_acc = "imu.f_meas" if vehicle.specific_force else "imu.acc_meas"
+    if d_imu:
+        blocks += [(delay_line(d_imu, 3, Ts, name="imu_acc_delay"), _tile("imu_acc0", d_imu)),
+                   (delay_line(d_imu, 3, Ts, name="imu_gyro_delay"),
+                    _tile("omega_meas0", d_imu))]
+        connections += [["imu_acc_delay.x", raw_acc], ["imu_gyro_delay.x", "imu.Omega_meas"]]
+        raw_acc = "imu_acc_delay.y"
+    if vehicle.specific_force:
+        blocks.append((_acc_world(settings.platform.gravity, Ts), None))
+        connections += [["acc_world.f_meas", raw_acc], ["acc_world.R", "plant.R"]]
+    command = "allocation.u"
+    if d_cmd:
+        blocks.append((delay_line(d_cmd, n_u, Ts, name="command_delay"),
+                       _tile("u_hover", d_cmd)))
+        connections.append(["command_delay.x", command])
+        command = "command_delay.y"
+    dynamics = vehicle.rotor_dynamics
+    if dynamics is None:
+        connections.append(["plant.u", command])
+        return blocks, connections, ignored
+    blocks.append((rotors(dynamics, n_u, Ts), _rotor_speeds))
+    connections += [["rotors.u_cmd", command], ["plant.u", "rotors.u"]]
+    ignored.append("plant.w_applied")  # the laws read the rotor-speed feedback's F u
+    if dynamics.feedback == "measured":
+        feedback = "rotors.u_rotor"
+    else:
+        ignored.append("rotors.u_rotor")
+    if dynamics.feedback == "modelled":
+        model = RotorDynamics(time_constant=dynamics.model_time_constant)
+        blocks.append((rotors(model, n_u, Ts, name="rotor_model"), _rotor_speeds))
+        connections.append(["rotor_model.u_cmd", command])
+        ignored.append("rotor_model.u")
+        feedback = "rotor_model.u_rotor"
+    elif dynamics.feedback == "commanded":
+        blocks.append((delay_line(1, n_u, Ts, name="command_memory"), _tile("u_hover", 1)))
+        connections.append(["command_memory.x", "allocation.u"])
+        feedback = "command_memory.y"
+    blocks.append((_applied_wrench(settings.platform, Ts), None))
+    connections.append(["applied_wrench.u", feedback])
+    return blocks, connections, ignored
 
 
 _SHARED_INPUTS = ["plant.v_wind", "plant.d_ext", "imu.n_acc", "imu.n_gyro"]
@@ -172,17 +315,21 @@ def make_loop(controller: str, settings: Settings, case: Case, *,
     -------
     ct.InterconnectedSystem
         Inputs ``EXOGENOUS_INPUTS``; outputs ``loop_outputs(controller)``; the states of
-        the shared blocks (the plant) first, then the controller's blocks in order.
+        the shared blocks (the plant) first, then the vehicle blocks of the S16 options
+        (``vehicle_blocks``), then the controller's blocks in order.
     """
     entry = registry.get(controller)
-    blocks, connections, sources, _ = build_chain(entry, settings, case,
-                                                  _SHARED_SOURCES.__getitem__)
-    connections = _shared_connections(settings) + connections + [["allocation.w", sources["w"]]]
-    outlist, names = _outlist(dict(_SHARED_SOURCES, **sources), loop_outputs(controller))
-    return ct.interconnect(_shared_blocks(settings, case) + blocks, connections=connections,
-                           inplist=_SHARED_INPUTS, outlist=outlist, inputs=EXOGENOUS_INPUTS,
-                           outputs=names, dt=settings.sample_time,
-                           name=name or f"{controller}_loop", check_unused=True)
+    shared = shared_sources(settings)
+    blocks, connections, sources, _ = build_chain(entry, settings, case, shared.__getitem__)
+    vehicle, vehicle_connections, ignored = vehicle_blocks(settings)
+    connections = (_shared_connections(settings) + vehicle_connections + connections
+                   + [["allocation.w", sources["w"]]])
+    outlist, names = _outlist(dict(shared, **sources), loop_outputs(controller))
+    return ct.interconnect(_shared_blocks(settings, case) + [b for b, _ in vehicle] + blocks,
+                           connections=connections, inplist=_SHARED_INPUTS, outlist=outlist,
+                           inputs=EXOGENOUS_INPUTS, outputs=names, dt=settings.sample_time,
+                           name=name or f"{controller}_loop", check_unused=True,
+                           ignore_outputs=ignored or None)
 
 
 def make_indi_loop(settings: Settings, case: Case, *,
@@ -203,10 +350,13 @@ def make_ndi_ndo_loop(settings: Settings, case: Case, *,
 
 def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
                   d_ext_0=None) -> dict:
-    """Signals at k = 0 that initialise the filter states (S6, S10).
+    """Signals at k = 0 that initialise the filter states (S6, S10, S16).
 
     The true acceleration at t_0 is the one under ``w_-1 = w_hover`` and
-    ``v_wind,-1 = v_wind,0``.
+    ``v_wind,-1 = v_wind,0``. ``imu_acc0`` is the accelerometer's own output (the
+    body-frame specific force with that option), ``acc_meas0`` what the laws read at
+    k = 0 (its world-frame acceleration; the IMU delay lines start full of the first
+    sample); ``u_hover`` the allocation of ``w_hover`` (under the limits when set).
     """
     body = RigidBody.from_case(settings.platform, case, settings.options)
     mass, _, _, drag, _, g = body.arrays()
@@ -216,16 +366,35 @@ def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
     acc0 = np.empty(3)
     translational_acceleration(x0, w_hover[:3], np.asarray(v_wind_0, float), d_ext_0, mass, drag,
                                g, acc0)
-    acc_meas0 = acc0 + case.sensor.bias_acc + np.asarray(n_acc_0, float)
-    omega_meas0 = x0[15:18] + case.sensor.bias_gyro + np.asarray(n_gyro_0, float)
+    if settings.vehicle.specific_force:
+        imu_acc0, omega_meas0 = np.empty(3), np.empty(3)
+        specific_force_measure(acc0, x0[6:15], x0[15:18], np.asarray(n_acc_0, float),
+                               np.asarray(n_gyro_0, float), float(case.sensor.bias_acc),
+                               float(case.sensor.bias_gyro), float(g), imu_acc0, omega_meas0)
+        acc_meas0 = np.array(world_acceleration(x0[6:15], imu_acc0[0], imu_acc0[1],
+                                                imu_acc0[2], float(g)), dtype=float)
+    else:
+        acc_meas0 = acc0 + case.sensor.bias_acc + np.asarray(n_acc_0, float)
+        omega_meas0 = x0[15:18] + case.sensor.bias_gyro + np.asarray(n_gyro_0, float)
+        imu_acc0 = acc_meas0
+    F = allocation_matrix(settings.platform)
+    u_hover = np.empty(F.shape[1])
+    if settings.vehicle.rotor_limits is not None:
+        BoxAllocator(settings.platform, settings.vehicle.rotor_limits).allocate(w_hover, u_hover)
+    else:
+        matvec(allocation_inverse(F), w_hover, u_hover)
     omega_f0 = np.empty(3)
     phi_rot = filter_pole(settings.filters.rotational_cutoff_hz, settings.sample_time)
     low_pass_step(omega_meas0, omega_meas0, phi_rot, omega_f0)
     return dict(x0=x0, w_hover=w_hover, v_wind0=np.asarray(v_wind_0, float), d_ext0=d_ext_0,
-                acc_meas0=acc_meas0, omega_meas0=omega_meas0, omega_f0=omega_f0)
+                acc_meas0=acc_meas0, omega_meas0=omega_meas0, omega_f0=omega_f0,
+                imu_acc0=imu_acc0, u_hover=u_hover)
 
 
 _SHARED_BLOCKS = {"plant", "reference", "imu", "tracking", "allocation"}
+#: blocks the vehicle options may add (``vehicle_blocks``)
+VEHICLE_BLOCKS = ("imu_acc_delay", "imu_gyro_delay", "acc_world", "command_delay", "rotors",
+                  "rotor_model", "command_memory", "applied_wrench")
 
 
 def _controller_of(loop: ct.InterconnectedSystem, settings: Settings, case: Case) -> str:
@@ -233,7 +402,7 @@ def _controller_of(loop: ct.InterconnectedSystem, settings: Settings, case: Case
     key = loop.name[:-len("_loop")] if loop.name.endswith("_loop") else loop.name
     if key in registry.keys():
         return key
-    blocks = {b.name for b in loop.syslist} - _SHARED_BLOCKS
+    blocks = {b.name for b in loop.syslist} - _SHARED_BLOCKS - set(VEHICLE_BLOCKS)
     for entry in registry.entries():
         if {p.system.name for p in entry.chain(settings, case).parts} == blocks:
             return entry.key
@@ -252,7 +421,10 @@ def loop_initial_state(loop: ct.InterconnectedSystem, settings: Settings, case: 
     """
     key = controller or _controller_of(loop, settings, case)
     s = first_samples(settings, case, v_wind_0, n_acc_0, n_gyro_0, d_ext_0)
-    _, _, _, inits = build_chain(registry.get(key), settings, case, _SHARED_SOURCES.__getitem__)
+    _, _, _, inits = build_chain(registry.get(key), settings, case,
+                                 shared_sources(settings).__getitem__)
+    inits = dict(inits, **{b.name: init for b, init in vehicle_blocks(settings)[0]
+                           if b.nstates})
     parts = []
     for block in loop.syslist:
         if not block.nstates:

@@ -71,7 +71,8 @@ N_COMMON = sum(n for _, n in COMMON_OUTPUTS)
 S_OMEGA_FB = N_COMMON            # (3) the body rate the outer loop and the laws feed back
 S_ACC = S_OMEGA_FB + 3           # (3) engine scratch: true acceleration
 S_REF = S_ACC + 3                # (24) engine scratch: reference
-S_OWN = S_REF + 24               # the law's ``out``
+S_VEHICLE = S_REF + 24           # (24) engine scratch: the vehicle options' signals (S16)
+S_OWN = S_VEHICLE + 24           # the law's ``out``
 
 #: decorator for law steps: compiled like the block kernels and inlined into the engine
 law = njit(inline="always", cache=True, nogil=True, error_model="numpy")
