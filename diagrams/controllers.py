@@ -20,6 +20,12 @@ wrench ``F u_k-1``. Their gains are the NDO's ``lambda_F``, ``lambda_tau``
 Each entry is the python-control chain (blocks of ``indindo.blocks``) and the compiled
 law step that calls the same block kernels in the same order, so both engines compute
 the same numbers.
+
+The vehicle options (MODEL.md S16) need no change here: the laws read ``acc_meas`` and
+``w_applied`` from the shared path, which turns a specific-force accelerometer into the
+world acceleration ``R f - g e3`` and the rotor-speed feedback into ``F u``
+(``diagrams.loops``). So INDI's increment and synchronised filter and the NDO, MBO and
+ESO residuals all use the same applied-wrench source.
 """
 
 from __future__ import annotations

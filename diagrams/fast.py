@@ -133,12 +133,17 @@ def shared_parameters(settings: Settings) -> Shared:
 def vehicle_offsets(settings: Settings) -> dict[str, int]:
     """Lane-state offset of each vehicle block with states (S16), read off
     ``loops.vehicle_blocks``: they follow the plant, in that order."""
-    offsets, offset = {}, N_PLANT
+    return dict(_vehicle_offsets(settings))
+
+
+@functools.lru_cache(maxsize=None)
+def _vehicle_offsets(settings: Settings) -> tuple[tuple[str, int], ...]:
+    offsets, offset = [], N_PLANT
     for block, _ in vehicle_blocks(settings)[0]:
         if block.nstates:
-            offsets[block.name] = offset
+            offsets.append((block.name, offset))
             offset += block.nstates
-    return offsets
+    return tuple(offsets)
 
 
 def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],

@@ -180,7 +180,7 @@ def vehicle_blocks(settings: Settings):
     """
     vehicle, Ts = settings.vehicle, settings.sample_time
     d_imu, d_cmd = vehicle.latency.imu_samples, vehicle.latency.command_samples
-    n_u = allocation_matrix(settings.platform).shape[1]
+    n_u = int(settings.platform.n_rotors)
     blocks, connections, ignored = [], [], []
     raw_acc = "imu.f_meas" if vehicle.specific_force else "imu.acc_meas"
     if d_imu:

@@ -49,7 +49,12 @@ READS = ("accelerometer", "gyro", "differentiated gyro", "true velocity or rate"
 #: signals of the shared loop a controller's blocks may read, by name (size): the
 #: outer loop's virtual accelerations, the true state, the fed-back body rate (true
 #: Omega, or the gyro with ``noisy_state_feedback``), the IMU and the wrench applied
-#: over the last step ``F u_k-1``.
+#: over the last step ``F u_k-1``. Under the vehicle options (``Settings.vehicle``,
+#: MODEL.md S16) the shared path supplies them, so no law changes: ``acc_meas`` is
+#: always a world-frame acceleration (with the specific-force IMU, ``R f - g e3`` of
+#: the possibly delayed ``f``), ``Omega_meas`` the possibly delayed gyro, and
+#: ``w_applied`` ``F u`` of the rotor-speed feedback (measured, modelled or commanded)
+#: when the rotors have dynamics.
 SHARED_SIGNALS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("Omega_fb", 3), ("nu", 6),
                   ("acc_meas", 3), ("Omega_meas", 3), ("w_applied", 6))
 
