@@ -293,6 +293,56 @@ def fig_energy(summary: Sequence[dict], cases: Sequence[str], *,
     return fig
 
 
+# ------------------------------------------------------------ wrench vs capability
+def fig_vehicle_demand(summary: Sequence[dict], cases: Sequence[str], capability: dict, *,
+                       controllers: Sequence[str] = PAPER_CONTROLLERS) -> Figure:
+    """Demanded wrench per case against what the reference vehicle can produce (S16).
+
+    Left: peak (solid bars) and steady-state mean (hatched) of ``|F_b|`` per case and
+    controller, with the largest thrust along body z (``capability["thrust_max"]``) and
+    the hover thrust ``m_n g`` as lines. Right: the same for ``|tau_b|``, with the
+    smallest largest torque about a body axis at hover (``capability["torque_min"]``).
+    Log scale; a missing column leaves its bars out.
+
+    Parameters
+    ----------
+    summary : summary rows with ``force_peak``, ``force_ss``, ``torque_peak``, ``torque_ss``.
+    cases : case names in plotting order.
+    capability : ``analysis.report.vehicle_capability`` of the platform.
+    controllers : registry keys, bars side by side in this order.
+    """
+    controllers = _checked(controllers)
+    fig = Figure(figsize=(_bars_width(10, len(controllers)), 3.8), layout="constrained")
+    axes = fig.subplots(1, 2)
+    x = np.arange(len(cases))
+    width = GROUP_WIDTH / len(controllers)
+    panels = (("force", "$|F_b|$ [N]", (("thrust_max", "largest thrust along body z", "-"),
+                                         ("hover_thrust", "hover thrust $m_n g$", ":"))),
+              ("torque", r"$|\tau_b|$ [N m]",
+               (("torque_min", "largest torque about every axis at hover", "-"),)))
+    for ax, (what, unit, lines) in zip(axes, panels):
+        for j, ctrl in enumerate(controllers):
+            pos = x + (j - (len(controllers) - 1) / 2) * width
+            peak, _ = _summary_values(summary, cases, ctrl, f"{what}_peak")
+            steady, _ = _summary_values(summary, cases, ctrl, f"{what}_ss")
+            ax.bar(pos, peak, width, color=colour(ctrl), alpha=0.45,
+                   label=f"{label(ctrl)} peak")
+            ax.bar(pos, steady, width * 0.6, color=colour(ctrl), hatch="///",
+                   edgecolor="white", label=f"{label(ctrl)} steady state")
+        for key, text, style in lines:
+            ax.axhline(capability[key], color="black", ls=style, lw=1.0, label=text)
+        ax.set_xticks(x, [case_label(c) for c in cases], rotation=30, ha="right", fontsize=7)
+        ax.tick_params(axis="y", labelsize=7)
+        ax.set_yscale("log")
+        ax.grid(axis="y", alpha=0.3)
+        ax.set_ylabel(f"demanded {unit}", fontsize=8)
+        ax.legend(fontsize=6)
+    tw = capability["thrust_to_weight"]
+    axes[0].set_title(f"Body force demanded vs a thrust-to-weight {tw:g} vehicle", fontsize=9)
+    axes[1].set_title("Body torque demanded vs the same vehicle", fontsize=9)
+    return fig
+
+
 # ------------------------------------------------------------ time histories
 def true_disturbance(run: Run, case: Case, settings: Settings, v_wind: np.ndarray) -> np.ndarray:
     """The lumped disturbance the NDO estimates, from the recorded state and wind, (n, 6).

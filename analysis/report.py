@@ -42,9 +42,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from indindo.blocks.allocation import allocation_inverse, allocation_matrix
 from indindo.blocks.exogenous import exogenous_sequences
 from indindo.blocks.parameters import (DEFAULT_SETTINGS, WIND_MODELS, Case, ObserverGains,
-                                       Settings)
+                                       Platform, Settings)
+from indindo.blocks.vehicle import RotorLimits
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.loops import make_loop
@@ -72,16 +74,29 @@ METRIC_NAMES = {"rms_p": "RMS_p [m]", "rms_R": "RMS_R", "rms_p_ss": "RMS_p_ss [m
 LAW_METRICS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy")
 #: metrics whose lowest value per case the comparison names
 LAW_RANKED = ("rms_p", "rms_R")
+#: per-run columns of the realistic-vehicle metrics the section on a real vehicle reads
+VEHICLE_COLUMNS = ("force_peak", "force_ss", "torque_peak", "torque_ss",
+                   "frac_negative_thrust", "frac_beyond_limits", "u_peak_over_max",
+                   "asked_beyond_limits")
+#: metrics of the laws under the realistic vehicle beside the base
+REALISTIC_METRICS = ("rms_p", "rms_R", "energy", "frac_at_limit")
+#: the ablation that runs every law of the comparison
+REALISTIC_VARIANT = "realistic_vehicle"
 LINE_STYLE_NAMES = {"-": "solid", "--": "dashed", "-.": "dash-dotted", ":": "dotted"}
 
 
 @dataclass(frozen=True)
 class Variant:
-    """An ablation: the base settings with one modelling choice changed."""
+    """An ablation: the base settings with one modelling choice changed.
+
+    ``every_law``: run every law of the comparison too (else the paper's figures'
+    controllers only).
+    """
 
     key: str
     label: str
     apply: Callable[[Settings], Settings]
+    every_law: bool = False
 
 
 VARIANTS: tuple[Variant, ...] = (
@@ -93,6 +108,11 @@ VARIANTS: tuple[Variant, ...] = (
     Variant("noisy_feedback",
             "noisy_state_feedback = true (gyro in MODEL.md S7 and the model terms, S5)",
             lambda s: s.with_options(noisy_state_feedback=True)),
+    Variant(REALISTIC_VARIANT,
+            "realistic vehicle: rotor limits at thrust-to-weight 2.5, rotor lag with measured "
+            "speed, specific-force accelerometer, one sample of IMU and command latency "
+            "(MODEL.md S16)",
+            lambda s: s.with_vehicle("realistic"), every_law=True),
 )
 
 #: (module, title, file it writes) of the other analyses included when present
@@ -424,6 +444,193 @@ def laws_markdown(ls: dict) -> str:
     return "\n".join(L)
 
 
+# ------------------------------------------------------------------ a real vehicle
+def vehicle_capability(platform: Platform, limits: RotorLimits | None = None) -> dict:
+    """What a vehicle with rotor limits ``limits`` can produce (MODEL.md S16).
+
+    Closed forms on the box ``lower <= u <= upper`` of ``limits.bounds(platform)``
+    (default ``RotorLimits()``: thrust-to-weight 2.5, unidirectional, idle 0):
+
+    - ``thrust_max``: the largest force along body z, ``sum_i max(F_zi lower, F_zi upper)``
+      (a linear function is largest at a vertex of the box, chosen row entry by row entry);
+      ``TW m_n g`` for the default box;
+    - ``torque_pos`` / ``torque_neg``: per body axis ``a``, the largest torque of either sign
+      the rotors give while they hold the hover force ``m_n g e3`` and no torque about the
+      other two axes. Those five equalities leave the line ``u = F^-1 (w_hover + t e_3+a)``,
+      so ``t`` runs over the interval where every ``u_i`` stays in its bounds;
+    - ``torque_min``: the smallest of those six: every torque of at most this norm about a
+      body axis can be held at hover.
+
+    Returns a dict of floats (per-axis values as 3-lists; NaN torques when the hover input
+    ``F^-1 w_hover`` is itself outside the box).
+    """
+    limits = RotorLimits() if limits is None else limits
+    F = allocation_matrix(platform)
+    low, up = limits.bounds(platform)
+    thrust_max = float(np.sum(np.maximum(F[2] * low, F[2] * up)))
+    f_inv = allocation_inverse(F)
+    u_hover = f_inv @ platform.hover_wrench
+    pos, neg = [], []
+    hover_inside = bool(np.all(u_hover >= low) and np.all(u_hover <= up))
+    for axis in range(3):
+        col = f_inv[:, 3 + axis]
+        moves = np.abs(col) > 0
+        to_up = (up - u_hover)[moves] / col[moves]     # t at which u_i reaches its upper bound
+        to_low = (low - u_hover)[moves] / col[moves]   # ... its lower bound
+        t_hi = float(np.min(np.maximum(to_up, to_low))) if hover_inside else math.nan
+        t_lo = float(np.max(np.minimum(to_up, to_low))) if hover_inside else math.nan
+        pos.append(t_hi)
+        neg.append(-t_lo)
+    return {"thrust_to_weight": float(limits.thrust_to_weight),
+            "u_max": float(up[0]), "u_min": float(low[0]),
+            "hover_thrust": float(platform.mass * platform.gravity),
+            "thrust_max": thrust_max, "torque_pos": pos, "torque_neg": neg,
+            "torque_min": float(min(pos + neg))}
+
+
+def _runs_beyond(row: dict) -> tuple[int, int]:
+    """(runs that asked beyond the limits, runs that completed) of a summary row."""
+    done = int(row["n_reps"]) - int(row["n_diverged"])
+    asked = float(row.get("asked_beyond_limits", math.nan))
+    return (int(round(asked * done)) if math.isfinite(asked) else -1), done
+
+
+def vehicle_summary(summary: Sequence[dict], controllers: Sequence[str],
+                    platform: Platform, *, paper_model: bool = True) -> dict:
+    """Everything the section "Could a real vehicle fly these cases?" prints.
+
+    Parameters
+    ----------
+    summary : base campaign summary rows (paper model); the columns of ``VEHICLE_COLUMNS``
+        are read when present (NaN when absent).
+    controllers : the controllers shown, in this order.
+    platform : the nominal platform (the capability of its thrust-to-weight-2.5 version).
+    paper_model : whether the base campaign ran the paper's model (every vehicle option
+        off); the text says which model the demanded wrench comes from.
+
+    Returns
+    -------
+    dict with ``capability`` (``vehicle_capability``) and ``rows``: per case and
+    controller the columns, their ratios to the capability, and the verdict
+    (``"within"``, ``"beyond"``, ``"diverged"`` or ``"not measured"``) with the counts
+    of runs behind it.
+    """
+    cap = vehicle_capability(platform)
+    keep = set(controllers)
+    order = {k: i for i, k in enumerate(controllers)}
+    rows = []
+    for r in summary:
+        if r["controller"] not in keep:
+            continue
+        row = {"case": r["case"], "controller": r["controller"], "n_reps": int(r["n_reps"]),
+               "n_diverged": int(r["n_diverged"]),
+               **{c: float(r.get(c, math.nan)) for c in VEHICLE_COLUMNS}}
+        row["force_peak_ratio"] = row["force_peak"] / cap["thrust_max"]
+        row["force_ss_ratio"] = row["force_ss"] / cap["thrust_max"]
+        row["torque_peak_ratio"] = row["torque_peak"] / cap["torque_min"]
+        beyond, done = _runs_beyond(row)
+        row["runs_beyond"], row["runs_done"] = beyond, done
+        if done == 0:
+            row["verdict"] = "diverged"
+        elif beyond < 0:
+            row["verdict"] = "not measured"
+        else:
+            row["verdict"] = "beyond" if beyond > 0 else "within"
+        rows.append(row)
+    cases = list(dict.fromkeys(r["case"] for r in rows))
+    rows.sort(key=lambda r: (cases.index(r["case"]), order[r["controller"]]))
+    return {"capability": cap, "rows": rows, "paper_model": paper_model}
+
+
+def _verdict_text(row: dict) -> str:
+    done, n = row["runs_done"], row["n_reps"]
+    if row["verdict"] == "diverged":
+        return f"diverged ({row['n_diverged']} of {n} runs)"
+    if row["verdict"] == "not measured":
+        return "not measured"
+    extra = f"; {row['n_diverged']} of {n} runs diverged" if row["n_diverged"] else ""
+    if row["verdict"] == "within":
+        return f"yes: within the limits in all {done} run(s){extra}"
+    return f"no: beyond the limits in {row['runs_beyond']} of {done} run(s){extra}"
+
+
+def vehicle_markdown(vs: dict) -> str:
+    """The section "Could a real vehicle fly these cases?" (``vehicle_summary``)."""
+    cap = vs["capability"]
+    axes = "xyz"
+    torques = ", ".join(f"{axes[a]} +{_fmt(cap['torque_pos'][a])} / "
+                        f"-{_fmt(cap['torque_neg'][a])}" for a in range(3))
+    model = ("the paper's model: unlimited, signed rotor inputs" if vs["paper_model"] else
+             "the vehicle options in force (see the settings above)")
+    L = [f"The base campaign runs {model}. Its commanded wrench is set against a "
+         "version of the platform whose rotors give a "
+         f"thrust-to-weight ratio of {_fmt(cap['thrust_to_weight'])} (an assumption, "
+         f"MODEL.md S16): unidirectional rotors, {_fmt(cap['u_min'])} <= u_i <= u_max = "
+         f"{_fmt(cap['u_max'])} (rad/s)^2. All rotors at u_max give "
+         f"{_fmt(cap['thrust_max'])} N along body z (the hover thrust m_n g is "
+         f"{_fmt(cap['hover_thrust'])} N). Holding the hover force and no torque about the "
+         f"other two axes, the rotors can give a torque [N m] about body {torques}; the "
+         f"smallest, {_fmt(cap['torque_min'])} N m, is the torque-capability line below "
+         "(closed forms in `analysis.report.vehicle_capability`).\n",
+         "Per run: the peak and the steady-state mean (t >= t_ss) of |F_b| and |tau_b| of "
+         "the commanded wrench; the fraction of steps at which u = F^-1 w has a negative "
+         "component (a rotor asked for negative thrust); the fraction of steps at which u "
+         "leaves the box; the peak |u_i| / u_max; whether the run ever left the box. Means "
+         "over the runs that completed; the verdict counts runs.\n",
+         "| case | controller | F peak [N] | F ss [N] | F peak / F max | F ss / F max | "
+         "tau peak [N m] | tau ss [N m] | tau peak / tau max | negative thrust (steps) | "
+         "beyond limits (steps) | peak u / u_max | could fly? |",
+         "|" + "---|" * 13]
+    for r in vs["rows"]:
+        cells = [r["force_peak"], r["force_ss"], r["force_peak_ratio"], r["force_ss_ratio"],
+                 r["torque_peak"], r["torque_ss"], r["torque_peak_ratio"],
+                 r["frac_negative_thrust"], r["frac_beyond_limits"], r["u_peak_over_max"]]
+        L.append(f"| {r['case']} | {registry.get(r['controller']).label} | "
+                 + " | ".join(_fmt(c) for c in cells) + f" | {_verdict_text(r)} |")
+    return "\n".join(L)
+
+
+def realistic_rows(base: Sequence[dict], realistic: Sequence[dict],
+                   laws: Sequence[str]) -> list[dict]:
+    """Per case and law: the metrics of ``REALISTIC_METRICS`` under the base and the
+    realistic vehicle, and the divergences of both (pairs the realistic run lacks: NaN)."""
+    real = {(r["case"], r["controller"]): r for r in realistic}
+    rows = []
+    order = {k: i for i, k in enumerate(laws)}
+    for b in base:
+        if b["controller"] not in order:
+            continue
+        v = real.get((b["case"], b["controller"]), {})
+        row = {"case": b["case"], "controller": b["controller"], "n_reps": int(b["n_reps"]),
+               "n_diverged_base": int(b["n_diverged"]),
+               "n_diverged": int(v.get("n_diverged", b["n_reps"]))}
+        for m in REALISTIC_METRICS:
+            row[f"{m}_base"] = float(b.get(m, math.nan))
+            row[m] = float(v.get(m, math.nan))
+        rows.append(row)
+    cases = list(dict.fromkeys(r["case"] for r in rows))
+    rows.sort(key=lambda r: (cases.index(r["case"]), order[r["controller"]]))
+    return rows
+
+
+def realistic_markdown(rows: Sequence[dict]) -> str:
+    """Table of the laws under the realistic vehicle beside the base (``realistic_rows``)."""
+    names = {"rms_p": "RMS_p [m]", "rms_R": "RMS_R", "energy": "E_w [N^2 s]"}
+    head = ["case", "law", "runs", "diverged base", "diverged realistic"]
+    for m in ("rms_p", "rms_R", "energy"):
+        head += [f"{names[m]} base", f"{names[m]} realistic"]
+    head.append("rotor at a limit (steps)")
+    L = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [r["case"], registry.get(r["controller"]).label, str(r["n_reps"]),
+                 str(r["n_diverged_base"]), str(r["n_diverged"])]
+        for m in ("rms_p", "rms_R", "energy"):
+            cells += [_fmt(r[f"{m}_base"]), _fmt(r[m])]
+        cells.append(_fmt(r["frac_at_limit"]))
+        L.append("| " + " | ".join(cells) + " |")
+    return "\n".join(L)
+
+
 # ------------------------------------------------------------------ sections
 def _include(md: str, prefix: str) -> str:
     """Demote headings one level and prefix relative links, for inclusion in report.md."""
@@ -659,7 +866,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
             if s_v == settings:
                 skipped[v.key] = "identical to the base settings"
                 continue
-            variants[v.key] = run_campaign(cases, s_v, controllers=controllers,
+            ctrl_v = tuple(dict.fromkeys((*controllers, *laws))) if v.every_law \
+                else controllers
+            variants[v.key] = run_campaign(cases, s_v, controllers=ctrl_v,
                                            reference=ablation_reference, reps=reps, seed=seed,
                                            engine=engine,
                                            progress=bar(f"report: ablation {v.key}"),
@@ -684,6 +893,12 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     info = write_figures(out, base, cases, settings, history_case, seed,
                          controllers=controllers, laws=laws, reference=reference)
     ls = laws_summary(base.summary, laws, [cc.case for cc in cases], settings, reference)
+    vs = vehicle_summary(base.summary, controllers, settings.platform,
+                         paper_model=settings.vehicle.is_paper_model)
+    from .figures import fig_vehicle_demand
+    info["vehicle"] = _save(fig_vehicle_demand(base.summary, names, vs["capability"],
+                                               controllers=controllers),
+                            out / "figures" / "vehicle_demand")
     t_fig = time.perf_counter() - t_fig
     secs = write_sections(out, settings, sections)
 
@@ -834,6 +1049,13 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     L.append(claims_markdown(claims))
     L.append("")
 
+    L.append("## Could a real vehicle fly these cases?\n")
+    L.append(vehicle_markdown(vs))
+    L.append("")
+    L.append(_img(out, info["vehicle"], "demanded wrench vs capability"))
+    L.append("\nBars: peak (light) and steady-state mean (hatched) of the demanded |F_b| and "
+             "|tau_b|, mean over realisations, log scale; lines: the capability above.\n")
+
     L.append("## Ablations: one modelling choice changed at a time\n")
     if variants:
         L.append("The same campaign (cases, seed, realisations) with one setting changed "
@@ -852,6 +1074,19 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
                  f"[ablations.csv]({abl_csv.relative_to(out).as_posix()}); per-variant "
                  "`metrics.csv` / `summary.csv` in `data/ablation_*`.\n")
         L.append(ablation_markdown(base, variants, labels))
+        if REALISTIC_VARIANT in variants:
+            real = variants[REALISTIC_VARIANT]
+            L.append("### Every law under the realistic vehicle\n")
+            L.append(f"`{REALISTIC_VARIANT}` ran every law of the comparison ("
+                     + ", ".join(f"`{k}`" for k in real.controllers) + ") on the same wind "
+                     "and noise as the base. Means over the runs that completed; a run that "
+                     "left the 100 m box counts as diverged (saturation alone does not); the "
+                     "fraction of steps with a rotor on a bound is that of the realistic "
+                     "runs (the base has no bounds). Files: "
+                     f"`data/ablation_{REALISTIC_VARIANT}/`.\n")
+            L.append(realistic_markdown(realistic_rows(base.summary, real.summary,
+                                                       real.controllers)))
+            L.append("")
     else:
         L.append("Not run (" + ("; ".join(f"{k}: {v}" for k, v in skipped.items())
                                  or "--no-ablations") + ").\n")
