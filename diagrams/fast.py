@@ -66,7 +66,9 @@ from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 from . import registry
 from .loops import (VEHICLE_BLOCKS, build_chain, first_samples, loop_outputs, make_loop,
                     shared_sources, vehicle_blocks)
-from .metrics import N_SUMS, accumulate_step, metrics_from_sums, wrench_difference_sq
+from .metrics import (N_SUMS, N_VEHICLE_SUMS, accumulate_step, accumulate_vehicle_step,
+                      metrics_from_sums, rotor_box, vehicle_metrics_from_sums,
+                      wrench_difference_sq)
 from .registry import (N_COMMON, S_ACC, S_ACC_MEAS, S_EP, S_ER, S_NU, S_OMEGA, S_OMEGA_FB,
                        S_OMEGA_MEAS, S_OWN, S_P, S_R, S_REF, S_U, S_V, S_VEHICLE, S_W,
                        S_W_APPLIED, Controller)
@@ -81,12 +83,14 @@ N_PLANT = N_STATE + N_HELD
 #: Parameters shared by every lane of a batch (one ``Settings``); after ``F_inv`` the
 #: vehicle options (S16): flags, box-allocation constants, delays in samples, rotor
 #: constants ``(phi, m1, m2, tau/Ts)`` of the true (row 0) and the modelled (row 1)
-#: rotors, the feedback code (index in ``ROTOR_FEEDBACKS``) and the lane-state offsets of the
-#: vehicle blocks (-1 when absent).
+#: rotors, the feedback code (index in ``ROTOR_FEEDBACKS``), the lane-state offsets of the
+#: vehicle blocks (-1 when absent), and the box of the rotor-input metrics
+#: (``metrics.rotor_box``: the limits in force, else the reference box).
 Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains reference r_cp F F_inv "
                               "vehicle limits box_A box_weights box_lower box_upper "
                               "specific_force d_imu d_cmd dynamics feedback rotor "
-                              "o_acc_delay o_gyro_delay o_cmd o_rotors o_model o_memory")
+                              "o_acc_delay o_gyro_delay o_cmd o_rotors o_model o_memory "
+                              "metric_lower metric_upper metric_u_max")
 #: box-allocation scratch per lane: ``work`` rows and ``status`` entries of ``box_allocate``
 BOX_WORK, BOX_STATUS = 10, 12
 #: Per-lane arrays: controller index (registry order), true plant, sensor biases.
@@ -99,6 +103,7 @@ def shared_parameters(settings: Settings) -> Shared:
     F = allocation_matrix(settings.platform)
     vehicle = settings.vehicle
     offsets = vehicle_offsets(settings)
+    metric_box = rotor_box(settings)
     if vehicle.rotor_limits is not None:
         box = BoxAllocator(settings.platform, vehicle.rotor_limits)
         box_A, box_w, box_lo, box_hi = box.A, box.weights, box.lower, box.upper
@@ -127,7 +132,9 @@ def shared_parameters(settings: Settings) -> Shared:
         o_acc_delay=offsets.get("imu_acc_delay", -1),
         o_gyro_delay=offsets.get("imu_gyro_delay", -1),
         o_cmd=offsets.get("command_delay", -1), o_rotors=offsets.get("rotors", -1),
-        o_model=offsets.get("rotor_model", -1), o_memory=offsets.get("command_memory", -1))
+        o_model=offsets.get("rotor_model", -1), o_memory=offsets.get("command_memory", -1),
+        metric_lower=metric_box.lower, metric_upper=metric_box.upper,
+        metric_u_max=metric_box.u_max)
 
 
 def vehicle_offsets(settings: Settings) -> dict[str, int]:
@@ -316,13 +323,18 @@ def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def finish_step(k, k_ss, j, n_states, n_own, x_next, y, sums, w_hist, slot, record_every,
+def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, sums, w_hist, slot, record_every,
                 records):
     """Metric sums, wrench history, recording; True when the lane diverged at step k.
+
+    ``sums`` holds the S12 sums, then the rotor-input sums (``metrics``): the demand is
+    ``F^-1 w``, the applied input ``u`` (the limited allocation's output under limits).
 
     Divergence: non-finite state or wrench, or ``|p| > 100 m`` (checked every step: cheap).
     """
     accumulate_step(sums, k, k_ss, y[S_EP:S_EP + 3], y[S_ER:S_ER + 3], y[S_W:S_W + 6])
+    accumulate_vehicle_step(sums[N_SUMS:], k, k_ss, y[S_W:S_W + 6], y[S_U:S_U + 6], c.F_inv,
+                            c.metric_lower, c.metric_upper, c.metric_u_max, c.limits)
     for i in range(6):
         w_hist[j, i] = y[S_W + i]
     if slot >= 0 and k % record_every == 0:
@@ -386,7 +398,7 @@ def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, lanes, 
             law_step(xl[c0:c1], xn[c0:c1], yl, p, yl[S_W:S_W + 6], yl[S_OWN:])
             allocate_and_fly(xl, ex, mass, lanes.inertia[lane], lanes.inertia_inv[lane], drag,
                              c, works[lane], box_works[lane], box_status[lane], xn, yl)
-            if finish_step(k, k_ss, j, c1, n_own, xn, yl, sums[lane], w_hist[lane], slot,
+            if finish_step(k, k_ss, j, c1, n_own, c, xn, yl, sums[lane], w_hist[lane], slot,
                            record_every, records):
                 active[lane] = False
                 diverged_step[lane] = k
@@ -709,7 +721,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     box_status = np.zeros((n_lanes, BOX_STATUS), dtype=np.int64)
     active = np.ones(n_lanes, dtype=np.bool_)
     diverged_step = np.full(n_lanes, -1, np.int64)
-    sums = np.zeros((n_lanes, N_SUMS))
+    sums = np.zeros((n_lanes, N_SUMS + N_VEHICLE_SUMS))
     pair_sums = np.zeros(len(pairs))
     record_slot = np.full(n_lanes, -1, np.int64)
     recorded = [i for i, ln in enumerate(lanes) if ln.record]
@@ -749,6 +761,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     metrics = []
     for i in range(n_lanes):
         m = metrics_from_sums(sums[i], n_total, k_ss, Ts)
+        m.update(vehicle_metrics_from_sums(sums[i, N_SUMS:], n_total, k_ss, c.limits))
         if diverged_at[i] is not None:
             m = {k: math.nan for k in m}
         metrics.append(m)

@@ -8,11 +8,28 @@ the metrics. ``run_metrics`` feeds a recorded trajectory through the same kernel
     RMS_*_ss = the same over k >= round(t_ss / Ts)
     E_w      = Ts * sum_k |w_k|^2
     RMS_dw   = sqrt(mean_k |w_INDI,k - w_NDO,k|^2)
+
+What the rotors were asked for (MODEL.md S16), one kernel too: ``accumulate_vehicle_step``
+(the fast engine calls it while stepping, ``vehicle_run_metrics`` feeds it a recorded
+run), ``vehicle_metrics_from_sums`` turns its sums into ``VEHICLE_METRICS``. With
+``u_dem = F^-1 w_k`` the demanded and ``u_k`` the applied rotor inputs:
+
+    frac_negative_thrust = mean_k [any_i u_dem,i < 0]
+    frac_beyond_limits   = mean_k [any_i u_dem,i outside [lower_i, upper_i]]
+    frac_at_limit        = mean_k [any_i |u_i - bound| <= 1e-9 u_max]   (NaN, limits off)
+    u_peak_over_max      = max_k,i |u_dem,i| / u_max
+    asked_beyond_limits  = 1 if frac_beyond_limits > 0 else 0
+    force_peak, torque_peak = max_k |F_b,k|, max_k |tau_b,k|
+    force_ss, torque_ss     = the same means over k >= k_ss
+
+The box is that of the rotor limits in force, or the reference ``RotorLimits()``
+(thrust-to-weight 2.5, ``u_min = 0``) when they are off (``rotor_box``).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -106,3 +123,139 @@ def rms_wrench_difference(w_indi: np.ndarray, w_ndo: np.ndarray) -> float:
     if w_a.shape != w_b.shape or w_a.ndim != 2 or w_a.shape[1] != 6:
         raise ValueError(f"w_indi and w_ndo must both be (n, 6), got {w_a.shape}, {w_b.shape}")
     return math.sqrt(_sum_wrench_difference_sq(w_a, w_b) / w_a.shape[0])
+
+
+# ------------------------------------------------ what the rotors were asked for (S16)
+#: running sums of the rotor-input and wrench metrics (after the S12 ones in the fast
+#: engine's sums): steps with a negative demanded input, steps with the demand outside
+#: the box, steps with an applied input on a bound, peak |u_dem,i| / u_max, peak |F_b|,
+#: peak |tau_b|, and the sums of |F_b|, |tau_b| from k_ss on
+(VSUM_NEGATIVE, VSUM_BEYOND, VSUM_AT_LIMIT, VMAX_U, VMAX_FORCE, VMAX_TORQUE, VSUM_FORCE_SS,
+ VSUM_TORQUE_SS) = range(8)
+N_VEHICLE_SUMS = 8
+VEHICLE_METRICS = ("frac_negative_thrust", "frac_beyond_limits", "frac_at_limit",
+                   "u_peak_over_max", "asked_beyond_limits", "force_peak", "torque_peak",
+                   "force_ss", "torque_ss")
+#: an applied input within this fraction of u_max of a bound sits on it
+AT_LIMIT_TOLERANCE = 1e-9
+
+
+class RotorBox(NamedTuple):
+    """The box the rotor-input metrics measure against (S16).
+
+    ``F_inv`` (6, 6) gives the demanded input ``u_dem = F^-1 w``; ``lower``, ``upper`` (6,)
+    and ``u_max`` are those of the rotor limits in force, or of the reference box
+    ``RotorLimits()`` (thrust-to-weight 2.5, ``u_min = 0``) when the limits are off
+    (``limits`` False: no applied input is ever on a bound).
+    """
+
+    F_inv: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    u_max: float
+    limits: bool
+
+
+def rotor_box(settings) -> RotorBox:
+    """The ``RotorBox`` of a ``blocks.parameters.Settings``."""
+    from indindo.blocks.allocation import allocation_inverse, allocation_matrix
+    from indindo.blocks.vehicle import RotorLimits
+
+    limits = settings.vehicle.rotor_limits
+    box = RotorLimits() if limits is None else limits
+    lower, upper = box.bounds(settings.platform)
+    return RotorBox(np.ascontiguousarray(allocation_inverse(allocation_matrix(settings.platform))),
+                    np.ascontiguousarray(lower, dtype=float),
+                    np.ascontiguousarray(upper, dtype=float),
+                    float(box.upper(settings.platform)), limits is not None)
+
+
+@kernel
+def accumulate_vehicle_step(vsums, k, k_ss, w, u, F_inv, lower, upper, u_max, limits):
+    """Add step k's rotor-input and wrench terms to ``vsums`` (8,).
+
+    ``w`` (6,) the commanded wrench, ``u`` (6,) the rotor inputs applied (the limited
+    allocation's output); the demand ``u_dem = F^-1 w`` is formed here.
+    """
+    negative = False
+    beyond = False
+    at_limit = False
+    peak = 0.0
+    tol = AT_LIMIT_TOLERANCE * u_max
+    for i in range(F_inv.shape[0]):
+        u_dem = 0.0
+        for j in range(6):
+            u_dem += F_inv[i, j] * w[j]
+        if u_dem < 0.0:
+            negative = True
+        if u_dem < lower[i] or u_dem > upper[i]:
+            beyond = True
+        if abs(u_dem) > peak:
+            peak = abs(u_dem)
+        if limits and (abs(u[i] - lower[i]) <= tol or abs(u[i] - upper[i]) <= tol):
+            at_limit = True
+    force = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    torque = math.sqrt(w[3] * w[3] + w[4] * w[4] + w[5] * w[5])
+    if negative:
+        vsums[VSUM_NEGATIVE] += 1.0
+    if beyond:
+        vsums[VSUM_BEYOND] += 1.0
+    if at_limit:
+        vsums[VSUM_AT_LIMIT] += 1.0
+    if peak / u_max > vsums[VMAX_U]:
+        vsums[VMAX_U] = peak / u_max
+    if force > vsums[VMAX_FORCE]:
+        vsums[VMAX_FORCE] = force
+    if torque > vsums[VMAX_TORQUE]:
+        vsums[VMAX_TORQUE] = torque
+    if k >= k_ss:
+        vsums[VSUM_FORCE_SS] += force
+        vsums[VSUM_TORQUE_SS] += torque
+
+
+@kernel
+def accumulate_vehicle_run(w, u, k_ss, F_inv, lower, upper, u_max, limits, vsums):
+    """``accumulate_vehicle_step`` over a whole (n, 6), (n, 6) trajectory."""
+    for k in range(w.shape[0]):
+        accumulate_vehicle_step(vsums, k, k_ss, w[k], u[k], F_inv, lower, upper, u_max, limits)
+
+
+def vehicle_metrics_from_sums(vsums: np.ndarray, n_steps: int, k_ss: int,
+                              limits: bool) -> dict[str, float]:
+    """The rotor-input and wrench metrics (``VEHICLE_METRICS``) of one run from its sums.
+
+    ``frac_at_limit`` is NaN when the limits are off, ``force_ss`` / ``torque_ss`` when the
+    steady-state window is empty.
+    """
+    n_ss = n_steps - k_ss
+    beyond = vsums[VSUM_BEYOND] / n_steps
+    return {
+        "frac_negative_thrust": float(vsums[VSUM_NEGATIVE] / n_steps),
+        "frac_beyond_limits": float(beyond),
+        "frac_at_limit": float(vsums[VSUM_AT_LIMIT] / n_steps) if limits else math.nan,
+        "u_peak_over_max": float(vsums[VMAX_U]),
+        "asked_beyond_limits": 1.0 if beyond > 0.0 else 0.0,
+        "force_peak": float(vsums[VMAX_FORCE]),
+        "torque_peak": float(vsums[VMAX_TORQUE]),
+        "force_ss": float(vsums[VSUM_FORCE_SS] / n_ss) if n_ss > 0 else math.nan,
+        "torque_ss": float(vsums[VSUM_TORQUE_SS] / n_ss) if n_ss > 0 else math.nan,
+    }
+
+
+def vehicle_run_metrics(w: np.ndarray, u: np.ndarray, box: RotorBox, *, sample_time: float,
+                        steady_state_start: float = 2.5) -> dict[str, float]:
+    """Rotor-input and wrench metrics (``VEHICLE_METRICS``) of a recorded run.
+
+    Parameters
+    ----------
+    w : (n, 6) commanded wrench [N, N m].   u : (n, 6) applied rotor inputs [(rad/s)^2].
+    box : ``rotor_box(settings)``.   sample_time : Ts [s].   steady_state_start : t_ss [s].
+    """
+    w, u = (np.ascontiguousarray(a, dtype=float) for a in (w, u))
+    if w.ndim != 2 or w.shape[1] != 6 or u.shape != w.shape:
+        raise ValueError(f"w and u must both be (n, 6), got {w.shape}, {u.shape}")
+    k_ss = steady_state_index(steady_state_start, sample_time)
+    vsums = np.zeros(N_VEHICLE_SUMS)
+    accumulate_vehicle_run(w, u, k_ss, box.F_inv, box.lower, box.upper, box.u_max, box.limits,
+                           vsums)
+    return vehicle_metrics_from_sums(vsums, w.shape[0], k_ss, box.limits)

@@ -229,3 +229,44 @@ def test_initial_lane_state_is_the_python_control_initial_state(controller, sync
     expected = loop_initial_state(loop, settings, case, exo0[0:3], exo0[9:12], exo0[12:15])
     lane_state = initial_loop_state(controller, settings, case, exo0)
     np.testing.assert_array_equal(lane_state, expected)
+
+
+# ------------------------------------------------ rotor-input metrics in both engines (S16)
+@pytest.fixture(scope="module")
+def vehicle_metric_pairs():
+    """(control engine's recorded-run metrics, fast engine's stepping metrics) by
+    (vehicle, case, controller), 0.05 s with a steady-state window from 0.02 s."""
+    from dataclasses import replace
+
+    from indindo.diagrams.metrics import rotor_box, vehicle_run_metrics
+
+    out = {}
+    for vehicle in ("paper", "realistic"):
+        settings = replace(DEFAULT_SETTINGS.with_vehicle(vehicle), steady_state_start=0.02)
+        box = rotor_box(settings)
+        for index in (0, 4):  # nominal, extreme_wind
+            case = PAPER_CASES[index]
+            lanes = [Lane(c, case, index) for c in ("indi", "ndi_ndo")]
+            fast = run_lanes(lanes, settings, n_steps=N_AGREE)
+            for lane, metrics in zip(lanes, fast.metrics):
+                run = simulate_control(lane.controller, case, settings, case_index=index,
+                                       n_steps=N_AGREE)
+                control = vehicle_run_metrics(run["w"], run["u"], box,
+                                              sample_time=settings.sample_time,
+                                              steady_state_start=settings.steady_state_start)
+                out[(vehicle, case.name, lane.controller)] = (control, metrics)
+    return out
+
+
+def test_both_engines_give_the_same_rotor_input_metrics(vehicle_metric_pairs):
+    control = np.array([[c[k] for k in sorted(c)] for c, _ in vehicle_metric_pairs.values()])
+    fast = np.array([[f[k] for k in sorted(c)] for c, f in vehicle_metric_pairs.values()])
+    same_nan = np.array_equal(np.isnan(control), np.isnan(fast))
+    finite = np.isfinite(control)
+    assert same_nan and _rel_err(control[finite], fast[finite]) <= RTOL
+
+
+def test_the_realistic_vehicle_reaches_a_limit_within_the_agreement_runs(vehicle_metric_pairs):
+    # the agreement above covers saturated steps, not only free ones
+    assert max(fast["frac_at_limit"] for (vehicle, _, _), (_, fast)
+               in vehicle_metric_pairs.items() if vehicle == "realistic") > 0.0

@@ -1,11 +1,14 @@
-"""S12 metrics against closed forms."""
+"""S12 metrics and the rotor-input metrics (S16) against closed forms and numpy."""
 
 import math
 
 import numpy as np
 import pytest
 
-from indindo.diagrams.metrics import rms_wrench_difference, run_metrics, steady_state_index
+from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES
+from indindo.blocks.vehicle import RotorLimits, VehicleOptions
+from indindo.diagrams.metrics import (VEHICLE_METRICS, rms_wrench_difference, rotor_box,
+                                      run_metrics, steady_state_index, vehicle_run_metrics)
 
 TS = 1e-4
 
@@ -69,3 +72,126 @@ def test_rms_wrench_difference_of_a_constant_offset():
 def test_rms_wrench_difference_rejects_mismatched_shapes():
     with pytest.raises(ValueError, match="w_indi"):
         rms_wrench_difference(np.zeros((10, 6)), np.zeros((9, 6)))
+
+
+# ------------------------------------------------ what the rotors were asked for (S16)
+def _numpy_vehicle_columns(w, u, box, k_ss):
+    """The rotor-input columns computed directly with numpy (independent of the kernel)."""
+    u_dem = w @ box.F_inv.T
+    on_bound = ((np.abs(u - box.lower) <= 1e-9 * box.u_max)
+                | (np.abs(u - box.upper) <= 1e-9 * box.u_max)).any(axis=1)
+    force, torque = np.linalg.norm(w[:, :3], axis=1), np.linalg.norm(w[:, 3:], axis=1)
+    beyond = ((u_dem < box.lower) | (u_dem > box.upper)).any(axis=1).mean()
+    return {"frac_negative_thrust": (u_dem < 0).any(axis=1).mean(),
+            "frac_beyond_limits": beyond,
+            "frac_at_limit": on_bound.mean() if box.limits else math.nan,
+            "u_peak_over_max": np.abs(u_dem).max() / box.u_max,
+            "asked_beyond_limits": float(beyond > 0),
+            "force_peak": force.max(), "torque_peak": torque.max(),
+            "force_ss": force[k_ss:].mean(), "torque_ss": torque[k_ss:].mean()}
+
+
+@pytest.fixture(scope="module")
+def full_runs():
+    """Nominal, the paper's model and the realistic vehicle, the whole horizon, recorded:
+    (settings, the fast engine's metrics, the recorded run) by vehicle."""
+    from indindo.diagrams.fast import Lane, run_lanes
+
+    out = {}
+    for vehicle in ("paper", "realistic"):
+        settings = DEFAULT_SETTINGS.with_vehicle(vehicle)
+        res = run_lanes([Lane("indi", PAPER_CASES[0], 0, record=True)], settings)
+        out[vehicle] = (settings, res.metrics[0], res.runs[0])
+    return out
+
+
+@pytest.mark.parametrize("vehicle", ["paper", "realistic"])
+def test_vehicle_columns_of_the_fast_engine_equal_numpy_on_its_recorded_run(full_runs, vehicle):
+    settings, metrics, run = full_runs[vehicle]
+    expected = _numpy_vehicle_columns(run["w"], run["u"], rotor_box(settings),
+                                      steady_state_index(settings.steady_state_start,
+                                                         settings.sample_time))
+    got = {k: metrics[k] for k in VEHICLE_METRICS}
+    # running sums over 1e5 steps against numpy's pairwise sums: rtol 1e-12
+    assert got == pytest.approx(expected, rel=1e-12, nan_ok=True)
+
+
+def test_the_paper_model_commands_negative_thrust_in_the_nominal_case(full_runs):
+    assert full_runs["paper"][1]["frac_negative_thrust"] > 0.0
+
+
+def test_the_paper_model_has_no_applied_input_on_a_bound(full_runs):
+    assert math.isnan(full_runs["paper"][1]["frac_at_limit"])
+
+
+def test_the_realistic_vehicle_saturates_in_the_nominal_case(full_runs):
+    assert full_runs["realistic"][1]["frac_at_limit"] > 0.0
+
+
+def test_saturation_is_not_divergence(full_runs):
+    assert full_runs["realistic"][2].diverged_at is None
+
+
+def test_the_paper_model_metrics_are_those_of_run_metrics(full_runs):
+    settings, metrics, run = full_runs["paper"]
+    m = run_metrics(run["e_p"], run["e_R"], run["w"], sample_time=settings.sample_time,
+                    steady_state_start=settings.steady_state_start)
+    # the same kernel on the same numbers: bitwise
+    assert {k: metrics[k] for k in m} == m
+
+
+def _hover(n):
+    box = rotor_box(DEFAULT_SETTINGS)
+    p = DEFAULT_SETTINGS.platform
+    w = np.tile([0.0, 0.0, p.mass * p.gravity, 0.0, 0.0, 0.0], (n, 1))
+    return w, w @ box.F_inv.T, box
+
+
+def test_hover_demand_is_one_over_the_thrust_to_weight_ratio_of_u_max():
+    w, u, box = _hover(10)
+    m = vehicle_run_metrics(w, u, box, sample_time=TS, steady_state_start=0.0)
+    # u_max = TW u_hover for the paper's platform (RotorLimits), TW = 2.5
+    assert m["u_peak_over_max"] == pytest.approx(1 / 2.5, rel=1e-12)
+
+
+def test_hover_asks_nothing_beyond_the_reference_box():
+    w, u, box = _hover(10)
+    m = vehicle_run_metrics(w, u, box, sample_time=TS, steady_state_start=0.0)
+    assert (m["frac_negative_thrust"], m["frac_beyond_limits"], m["asked_beyond_limits"]) == (
+        0.0, 0.0, 0.0)
+
+
+def test_hover_force_is_the_weight_peak_and_steady_state():
+    w, u, box = _hover(10)
+    m = vehicle_run_metrics(w, u, box, sample_time=TS, steady_state_start=0.0)
+    weight = DEFAULT_SETTINGS.platform.mass * DEFAULT_SETTINGS.platform.gravity
+    assert (m["force_peak"], m["force_ss"]) == pytest.approx((weight, weight), rel=1e-12)
+
+
+def test_one_reversed_step_in_four_is_a_quarter_of_negative_thrust():
+    w, u, box = _hover(4)
+    w[2] *= -1.0  # every rotor asked for -u_hover
+    m = vehicle_run_metrics(w, u, box, sample_time=TS, steady_state_start=0.0)
+    assert m["frac_negative_thrust"] == pytest.approx(0.25, rel=1e-15)
+
+
+def test_applied_inputs_on_the_upper_bound_count_under_limits():
+    limits = RotorLimits()
+    settings = DEFAULT_SETTINGS.with_vehicle(VehicleOptions(rotor_limits=limits))
+    box = rotor_box(settings)
+    w, u, _ = _hover(5)
+    u[1:3] = box.upper  # two steps of five with every rotor at u_max
+    m = vehicle_run_metrics(w, u, box, sample_time=TS, steady_state_start=0.0)
+    assert m["frac_at_limit"] == pytest.approx(0.4, rel=1e-15)
+
+
+def test_empty_steady_state_window_gives_nan_steady_state_force():
+    w, u, box = _hover(10)
+    m = vehicle_run_metrics(w, u, box, sample_time=TS, steady_state_start=1.0)
+    assert math.isnan(m["force_ss"])
+
+
+def test_vehicle_run_metrics_rejects_mismatched_shapes():
+    box = rotor_box(DEFAULT_SETTINGS)
+    with pytest.raises(ValueError, match="w and u"):
+        vehicle_run_metrics(np.zeros((10, 6)), np.zeros((9, 6)), box, sample_time=TS)
