@@ -247,3 +247,36 @@ def test_true_torque_disturbance_matches_the_residual_to_differencing_error(idea
     # there the difference is 0 by its initialisation (Omega_meas,-1 = Omega_meas,0, S9).
     scale = np.abs(d[1:, 3:]).max()
     np.testing.assert_allclose(d[1:, 3:], r[1:, 3:], rtol=0, atol=0.05 * scale)
+
+
+# ------------------------------------------------------------ wrench vs capability
+CAPABILITY = {"thrust_to_weight": 2.5, "thrust_max": 22.9, "hover_thrust": 9.17,
+              "torque_min": 0.6}
+
+
+@pytest.fixture(scope="module")
+def vehicle_summary(summary):
+    rows = []
+    for k, r in enumerate(summary):
+        rows.append(dict(r, force_peak=10.0 + k, force_ss=9.0 + k, torque_peak=0.1 * (k + 1),
+                         torque_ss=0.01 * (k + 1)))
+    return rows
+
+
+def test_vehicle_demand_bars_are_the_peak_and_steady_means(vehicle_summary):
+    fig = fg.fig_vehicle_demand(vehicle_summary, NAMES, CAPABILITY)
+    heights = [p.get_height() for p in fig.axes[0].patches]
+    # per law: the peak bars of the three cases, then the steady bars (rtol 0: copied values)
+    indi = [r for r in vehicle_summary if r["controller"] == "indi"]
+    assert heights[:6] == [r["force_peak"] for r in indi] + [r["force_ss"] for r in indi]
+
+
+def test_vehicle_demand_draws_the_capability_lines(vehicle_summary):
+    fig = fg.fig_vehicle_demand(vehicle_summary, NAMES, CAPABILITY)
+    levels = [line.get_ydata()[0] for line in fig.axes[0].lines]
+    assert levels == [CAPABILITY["thrust_max"], CAPABILITY["hover_thrust"]]
+
+
+def test_vehicle_demand_is_log_scale_and_renders(vehicle_summary):
+    fig = fg.fig_vehicle_demand(vehicle_summary, NAMES, CAPABILITY)
+    assert [ax.get_yscale() for ax in fig.axes] == ["log", "log"] and _renders(fig)

@@ -27,7 +27,7 @@ FIGURES = ("fig1_block_diagrams", "fig2_wind", "fig3_trajectories", "fig4_rms_fu
            "fig5_rms_steady", "fig6_wrench_difference", "fig7_energy",
            "history_extreme_wind_errors", "history_extreme_wind_wrench",
            "history_extreme_wind_disturbance", "laws_rms", "laws_wrench_difference",
-           "laws_energy")
+           "laws_energy", "vehicle_demand")
 
 
 QUICK_ARGS = ["report", "--quick", "--no-sections", "--case", "extreme_wind"]
@@ -468,3 +468,126 @@ def test_unknown_law_is_an_error_naming_it(tmp_path):
 def test_unknown_law_on_the_command_line_is_an_error(tmp_path, capsys):
     code = main(["report", "--quick", "--laws", "indi,pid", "--out", str(tmp_path)])
     assert code == 2 and "--laws: unknown controller 'pid'" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------ could a real vehicle fly
+def _vehicle_row(case, ctrl, k, j, *, n_reps=3, n_diverged=0):
+    """A summary row with the realistic-vehicle columns; the values say (case k, law j)."""
+    row = {"case": case, "controller": ctrl, "n_reps": n_reps, "n_diverged": n_diverged}
+    for i, c in enumerate(report.VEHICLE_COLUMNS):
+        row[c] = (1.0 + k) * (2.0 + j) * 0.137 * (i + 1)
+    row["asked_beyond_limits"] = (k % 2) * 2.0 / 3.0  # two of three runs in odd cases
+    return row
+
+
+@pytest.fixture(scope="module")
+def vehicle_summary():
+    rows = [_vehicle_row(c.name, ctrl, k, j) for k, c in enumerate(PAPER_CASES)
+            for j, ctrl in enumerate(PAPER_CONTROLLERS)]
+    return report.vehicle_summary(rows, PAPER_CONTROLLERS, DEFAULT_SETTINGS.platform)
+
+
+def test_every_number_in_the_vehicle_section_is_computed(vehicle_summary, printed_numbers,
+                                                         summary_values):
+    allowed = {report._fmt(v, d) for v in summary_values(vehicle_summary) for d in (2, 4)}
+    allowed |= {str(int(v)) for v in summary_values(vehicle_summary) if v == int(v)}
+    allowed |= {"2", "16", "-1"}  # (rad/s)^2, MODEL.md S16, F^-1
+    text = report.vehicle_markdown(vehicle_summary)
+    assert [t for t in printed_numbers(text) if t not in allowed] == []
+
+
+def test_vehicle_table_cells_are_the_summary_means(vehicle_summary):
+    text = report.vehicle_markdown(vehicle_summary)
+    r = vehicle_summary["rows"][0]
+    assert f"| nominal | INDI | {report._fmt(r['force_peak'])} | {report._fmt(r['force_ss'])} |" \
+        in text
+
+
+def test_vehicle_verdict_counts_the_runs_that_asked_beyond_the_limits(vehicle_summary):
+    # light_model (k = 1): asked_beyond_limits = 2/3 of three runs
+    row = vehicle_summary["rows"][2]
+    assert (row["case"], report._verdict_text(row)) == \
+        ("light_model", "no: beyond the limits in 2 of 3 run(s)")
+
+
+def test_a_case_whose_runs_all_diverged_is_reported_as_diverged():
+    row = _vehicle_row("nominal", "indi", 0, 0, n_reps=2, n_diverged=2)
+    vs = report.vehicle_summary([row], ("indi",), DEFAULT_SETTINGS.platform)
+    assert "| diverged (2 of 2 runs) |" in report.vehicle_markdown(vs)
+
+
+def test_a_summary_without_the_vehicle_columns_says_not_measured():
+    row = {"case": "nominal", "controller": "indi", "n_reps": 1, "n_diverged": 0}
+    vs = report.vehicle_summary([row], ("indi",), DEFAULT_SETTINGS.platform)
+    assert vs["rows"][0]["verdict"] == "not measured"
+
+
+def test_largest_thrust_is_thrust_to_weight_times_weight():
+    p = DEFAULT_SETTINGS.platform
+    cap = report.vehicle_capability(p)
+    assert cap["thrust_max"] == pytest.approx(2.5 * p.mass * p.gravity, rel=1e-12)
+
+
+def _linprog_torque(axis: int, sign: float) -> float:
+    """Largest sign * tau_axis over the box holding the hover force, no other torque."""
+    import numpy as np
+    from scipy.optimize import linprog
+
+    from indindo.blocks.allocation import allocation_matrix
+    from indindo.blocks.vehicle import RotorLimits
+    p = DEFAULT_SETTINGS.platform
+    F = allocation_matrix(p)
+    low, up = RotorLimits().bounds(p)
+    res = linprog(-sign * F[3 + axis], A_eq=np.delete(F, 3 + axis, axis=0),
+                  b_eq=np.delete(p.hover_wrench, 3 + axis), bounds=list(zip(low, up)),
+                  method="highs")
+    assert res.status == 0
+    return float(sign * F[3 + axis] @ res.x)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_torque_capability_at_hover_matches_a_linear_program(axis, sign):
+    cap = report.vehicle_capability(DEFAULT_SETTINGS.platform)
+    closed = cap["torque_pos" if sign > 0 else "torque_neg"][axis]
+    assert closed == pytest.approx(_linprog_torque(axis, sign), rel=1e-7)
+
+
+# ------------------------------------------------------------ the realistic-vehicle ablation
+def test_realistic_vehicle_ablation_runs_every_registered_law(quick):
+    rows = _csv(quick / "data" / f"ablation_{report.REALISTIC_VARIANT}" / "summary.csv")
+    assert {r["controller"] for r in rows} == set(registry.keys())
+
+
+def test_claims_grid_has_the_realistic_vehicle_column(quick):
+    md = (quick / "report.md").read_text()
+    grid = md.split("## Ablations", 1)[1].split("Deciding numbers", 1)[0]
+    header = next(line for line in grid.splitlines() if line.startswith("| # | claim |"))
+    assert f"| {report.REALISTIC_VARIANT} |" in header
+
+
+def test_realistic_table_has_a_row_per_case_and_law(quick):
+    md = (quick / "report.md").read_text()
+    section = md.split("### Every law under the realistic vehicle", 1)[1].split("\n## ", 1)[0]
+    rows = [line.split("|")[1:3] for line in section.splitlines()
+            if line.startswith("| ") and not line.startswith("| case")]
+    shown = {(c.strip(), lbl.strip()) for c, lbl in rows}
+    assert shown == {(c.name, e.label) for c in PAPER_CASES for e in registry.entries()}
+
+
+def test_quick_report_has_the_real_vehicle_section(quick):
+    md = (quick / "report.md").read_text()
+    section = md.split("## Could a real vehicle fly these cases?", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in section.splitlines()
+            if line.startswith("| ") and not line.startswith("| case")]
+    assert len(rows) == len(PAPER_CASES) * len(PAPER_CONTROLLERS)
+
+
+def test_a_diverged_realistic_run_is_shown_as_diverged():
+    base = [{"case": "nominal", "controller": "indi", "n_reps": 2, "n_diverged": 0,
+             "rms_p": 0.1, "rms_R": 0.2, "energy": 3.0, "frac_at_limit": math.nan}]
+    real = [{"case": "nominal", "controller": "indi", "n_reps": 2, "n_diverged": 2,
+             "rms_p": math.nan, "rms_R": math.nan, "energy": math.nan,
+             "frac_at_limit": math.nan}]
+    table = report.realistic_markdown(report.realistic_rows(base, real, ("indi",)))
+    assert "| nominal | INDI | 2 | 0 | 2 | 0.1 | nan | 0.2 | nan | 3 | nan | nan |" in table
