@@ -10,6 +10,13 @@ Two wrench differences are tabulated. ``rms_dw`` keeps its S12 meaning, RMS(w_IN
 w_NDO) of the realisation, on the rows of those two controllers (NaN on the others, and
 when the pair is not both in the run). ``rms_dw_vs_<reference>`` is RMS(w_X - w_ref) on
 controller X's row against the reference controller of the run (0 on the reference's row).
+
+Then what the rotors were asked for (``diagrams.metrics.VEHICLE_METRICS``, MODEL.md S16):
+the fractions of steps whose demanded input ``F^-1 w`` has a negative component or leaves
+the box of the rotor limits in force (the reference box ``RotorLimits()`` when they are
+off), the fraction with an applied input on a bound (NaN without limits), the peak demand
+over ``u_max``, whether the run ever asked beyond the box, and the peak and steady-state
+force and torque of the commanded wrench. Saturation is not divergence.
 """
 
 from __future__ import annotations
@@ -38,8 +45,9 @@ from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.loops import make_loop
-from indindo.diagrams.metrics import (METRICS, rms_wrench_difference, run_metrics,
-                                      steady_state_index)
+from indindo.diagrams.metrics import (METRICS, N_SUMS, N_VEHICLE_SUMS, VEHICLE_METRICS,
+                                      rms_wrench_difference, rotor_box, run_metrics,
+                                      steady_state_index, vehicle_run_metrics)
 from indindo.diagrams.registry import N_COMMON
 from indindo.diagrams.simulate import Run, simulate_control
 
@@ -58,12 +66,14 @@ def reference_column(reference: str = DEFAULT_REFERENCE) -> str:
 
 
 def value_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
-    """The numeric columns summarised per (case, controller)."""
-    return PAPER_VALUE_COLUMNS + (reference_column(reference),)
+    """The numeric columns summarised per (case, controller): the S14 ones, the
+    reference's, then the rotor-input ones (``VEHICLE_METRICS``)."""
+    return PAPER_VALUE_COLUMNS + (reference_column(reference),) + VEHICLE_METRICS
 
 
 def metric_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
-    """Columns of ``metrics.csv``: the S14 ones, the reference's, the divergence time."""
+    """Columns of ``metrics.csv``: the S14 ones, the reference's, the rotor-input ones,
+    the divergence time."""
     return ("case", "controller", "rep") + value_columns(reference) + ("diverged",
                                                                        "diverged_at")
 
@@ -321,10 +331,14 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
             runs[(lanes[i].case.name, lanes[i].controller)] = run
     else:
         wrenches: dict[tuple[str, int, str], np.ndarray | None] = {}
+        box = rotor_box(settings)
         for j, (cc, r, s, ctrl) in enumerate(plan):
             run = simulate_control(ctrl, cc.case, settings, seed=s, case_index=cc.index, rep=r)
             m = run_metrics(run["e_p"], run["e_R"], run["w"], sample_time=settings.sample_time,
                             steady_state_start=settings.steady_state_start)
+            m.update(vehicle_run_metrics(run["w"], run["u"], box,
+                                         sample_time=settings.sample_time,
+                                         steady_state_start=settings.steady_state_start))
             if run.diverged_at is not None:
                 m = {k: math.nan for k in m}
             per_lane.append((m, run.diverged_at))
@@ -353,6 +367,7 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
                          if ctrl in PAPER_PAIR else math.nan)
         row[ref_col] = (_reference_row(t_div is not None) if ctrl == reference
                         else float(vs_reference.get((cc.case.name, r, ctrl), math.nan)))
+        row.update({k: float(m[k]) for k in VEHICLE_METRICS})
         row["diverged"] = t_div is not None
         row["diverged_at"] = math.nan if t_div is None else float(t_div)
         rows.append(row)
@@ -403,8 +418,11 @@ def state_floats(controllers: Sequence[str] | None = None,
 
 
 def _lane_floats(signals: int, states: int) -> int:
-    # fast engine, per lane: state and next state, the step's signals and scratch, work
-    return 2 * states + 2 * signals + 5 * 18 + 16
+    # fast engine, per lane: state and next state, the step's signals and scratch, the
+    # plant's work, the box allocation's work and status, the metric sums, the lane's
+    # parameters
+    return (2 * states + 2 * signals + 5 * 18 + 10 * 6 + 12 + N_SUMS + N_VEHICLE_SUMS
+            + 23)
 
 
 def physical_memory() -> int | None:
@@ -562,6 +580,9 @@ def summarise(rows: Sequence[dict], reference: str | None = None) -> list[dict]:
     """
     reference = row_reference(rows) if reference is None else reference
     columns = PAPER_VALUE_COLUMNS if reference is None else value_columns(reference)
+    if rows and not all(c in rows[0] for c in VEHICLE_METRICS):
+        # rows of a table written before the rotor-input columns existed
+        columns = tuple(c for c in columns if c not in VEHICLE_METRICS)
     groups: dict[tuple[str, str], list[dict]] = {}
     for row in rows:
         groups.setdefault((row["case"], row["controller"]), []).append(row)

@@ -17,9 +17,11 @@ from indindo.analysis.campaign import (METRIC_COLUMNS, CampaignCase, campaign_ma
                                        steady_state_note, summarise, summary_columns,
                                        write_tables)
 from indindo.analysis.cli import main
-from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case
+from indindo.blocks.dryden import DrydenTurbulence
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case, WindModel
 from indindo.diagrams import registry
 from indindo.diagrams.fast import lane_layout, simulate_fast
+from indindo.diagrams.metrics import VEHICLE_METRICS
 
 SHORT = replace(DEFAULT_SETTINGS, duration=0.03)
 
@@ -87,13 +89,13 @@ def test_summary_counts_diverged_runs():
 S14_VALUES = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")
 
 
-def test_metrics_csv_has_the_s14_columns_the_reference_one_then_divergence(small_campaign,
-                                                                           tmp_path):
+def test_metrics_csv_has_the_s14_reference_rotor_and_divergence_columns(small_campaign,
+                                                                         tmp_path):
     metrics_path, _ = write_tables(small_campaign, tmp_path)
     with metrics_path.open() as fh:
         assert tuple(next(csv.reader(fh))) == (
-            ("case", "controller", "rep") + S14_VALUES
-            + ("rms_dw_vs_indi", "diverged", "diverged_at")) == METRIC_COLUMNS
+            ("case", "controller", "rep") + S14_VALUES + ("rms_dw_vs_indi",)
+            + VEHICLE_METRICS + ("diverged", "diverged_at")) == METRIC_COLUMNS
 
 
 def test_energy_is_written_as_a_plain_number_at_full_precision(small_campaign, tmp_path):
@@ -271,11 +273,14 @@ def test_cli_refuses_a_non_positive_memory_limit(tmp_path, capsys):
     assert code == 2 and "--max-memory-gb" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("engine, names, reps, duration", [
-    ("fast", ["nominal", "bad_sensors"], 4, 0.5), ("control", ["bad_sensors"], 2, 0.01)])
+@pytest.mark.parametrize("engine, names, reps, duration, vehicle", [
+    ("fast", ["nominal", "bad_sensors"], 4, 0.5, "paper"),
+    ("fast", ["nominal", "bad_sensors"], 4, 0.5, "realistic"),
+    ("control", ["bad_sensors"], 2, 0.01, "paper"),
+    ("control", ["bad_sensors"], 2, 0.01, "realistic")])
 def test_the_memory_estimate_bounds_the_measured_peak_within_twice(engine, names, reps,
-                                                                   duration):
-    settings = replace(DEFAULT_SETTINGS, duration=duration)
+                                                                   duration, vehicle):
+    settings = replace(DEFAULT_SETTINGS, duration=duration).with_vehicle(vehicle)
     cases = paper_cases(names)
     run_campaign(cases, replace(settings, duration=0.001), reps=1, engine=engine,
                  record=True, record_every=1)  # warm-up: compile outside the measurement
@@ -287,7 +292,7 @@ def test_the_memory_estimate_bounds_the_measured_peak_within_twice(engine, names
     finally:
         tracemalloc.stop()
     estimate = campaign_memory(settings.n_steps, sum(res.case_reps.values()), 2 * len(names),
-                               engine=engine, record_every=1)
+                               engine=engine, record_every=1, settings=settings)
     assert peak <= estimate <= 2 * peak
 
 
@@ -546,3 +551,72 @@ def test_cli_reference_defaults_to_the_first_controller_without_indi(tmp_path, c
     main(["campaign", "--cases", "nominal", "--controllers", "ndi_mbo,ndi", "--duration", "0.01",
           "--out", str(tmp_path)])
     assert json.loads((tmp_path / "manifest.json").read_text())["reference"] == "ndi_mbo"
+
+
+# ---------------------------------------------------------------- the rotor-input columns
+REALISTIC_SHORT = replace(SHORT, duration=0.01, steady_state_start=0.005).with_vehicle(
+    "realistic")
+
+
+@pytest.fixture(scope="module")
+def realistic_pair():
+    """The realistic vehicle, both engines, 0.01 s: (control, fast) campaign results."""
+    cases = paper_cases(["nominal", "extreme_wind"])
+    return tuple(run_campaign(cases, REALISTIC_SHORT, reps=1, engine=e)
+                 for e in ("control", "fast"))
+
+
+def test_control_engine_gives_the_same_rotor_input_columns(realistic_pair):
+    ctrl, fast = realistic_pair
+    a = np.array([[row[k] for k in VEHICLE_METRICS] for row in ctrl.rows])
+    b = np.array([[row[k] for k in VEHICLE_METRICS] for row in fast.rows])
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=0.0)
+
+
+def test_the_rotor_input_columns_have_a_mean_in_the_summary(realistic_pair):
+    _, fast = realistic_pair
+    s = fast.summary_for("nominal", "indi")
+    row = next(r for r in fast.rows if r["case"] == "nominal" and r["controller"] == "indi")
+    # one realisation: the mean is the row's value
+    assert [s[k] for k in VEHICLE_METRICS] == [row[k] for k in VEHICLE_METRICS]
+
+
+def test_the_summary_has_the_standard_deviation_of_the_rotor_input_columns(small_campaign):
+    values = [r["force_peak"] for r in small_campaign.rows
+              if r["case"] == "bad_sensors" and r["controller"] == "indi"]
+    s = small_campaign.summary_for("bad_sensors", "indi")
+    assert s["force_peak_std"] == pytest.approx(np.std(values, ddof=1), rel=1e-12)
+
+
+def test_without_limits_no_input_is_at_a_limit(small_campaign):
+    assert all(math.isnan(r["frac_at_limit"]) for r in small_campaign.rows)
+
+
+def test_manifest_holds_the_vehicle_options(realistic_pair):
+    vehicle = campaign_manifest(realistic_pair[1])["settings"]["vehicle"]
+    assert (vehicle["rotor_limits"]["thrust_to_weight"], vehicle["rotor_dynamics"]["feedback"],
+            vehicle["specific_force"], vehicle["latency"]) == (
+        2.5, "measured", True, {"imu_samples": 1, "command_samples": 1})
+
+
+def test_manifest_holds_the_paper_model_as_options_off(small_campaign):
+    vehicle = campaign_manifest(small_campaign)["settings"]["vehicle"]
+    assert (vehicle["rotor_limits"], vehicle["rotor_dynamics"]) == (None, None)
+
+
+def test_manifest_holds_a_dryden_turbulence_as_strict_json():
+    wind = WindModel("gusty", drag=0.2, process="dryden",
+                     turbulence=DrydenTurbulence(intensity="moderate"))
+    result = run_campaign([CampaignCase(Case("dryden", wind=wind, reps=1), 0)],
+                          replace(SHORT, duration=0.002), reps=1)
+    manifest = json.loads(json.dumps(campaign_manifest(result), allow_nan=False))
+    assert manifest["cases"][0]["wind"]["turbulence"] == {
+        "altitude": DrydenTurbulence().altitude, "intensity": "moderate",
+        "wind_speed_20ft": None, "airspeed": None, "airspeed_floor": 1.0,
+        "direction_deg": 0.0, "add_mean_wind": True}
+
+
+def test_summary_of_rows_without_rotor_input_columns_keeps_the_s14_ones():
+    rows = [dict(case="c", controller="indi", rep=0, rms_p=1.0, rms_R=1.0, rms_p_ss=1.0,
+                 rms_R_ss=1.0, energy=1.0, rms_dw=1.0, rms_dw_vs_indi=0.0, diverged=False)]
+    assert "force_peak" not in summarise(rows)[0]
