@@ -336,7 +336,13 @@ def fig_vehicle_demand(summary: Sequence[dict], cases: Sequence[str], capability
         ax.set_yscale("log")
         ax.grid(axis="y", alpha=0.3)
         ax.set_ylabel(f"demanded {unit}", fontsize=8)
-        ax.legend(fontsize=6)
+        # three decades below the capability: a demand at rounding level (a nominal torque)
+        # would otherwise stretch the axis over fifteen; room above for the legend
+        line = capability[lines[0][0]]
+        tallest = np.nanmax([line] + [float(r.get(f"{what}_peak", math.nan)) for r in summary
+                                      if r["controller"] in controllers and r["case"] in cases])
+        ax.set_ylim(line * 1e-3, tallest * 30.0)
+        ax.legend(fontsize=6, ncol=2, loc="upper left")
     tw = capability["thrust_to_weight"]
     axes[0].set_title(f"Body force demanded vs a thrust-to-weight {tw:g} vehicle", fontsize=9)
     axes[1].set_title("Body torque demanded vs the same vehicle", fontsize=9)

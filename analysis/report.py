@@ -558,8 +558,8 @@ def vehicle_markdown(vs: dict) -> str:
     """The section "Could a real vehicle fly these cases?" (``vehicle_summary``)."""
     cap = vs["capability"]
     axes = "xyz"
-    torques = ", ".join(f"{axes[a]} +{_fmt(cap['torque_pos'][a])} / "
-                        f"-{_fmt(cap['torque_neg'][a])}" for a in range(3))
+    torques = ", ".join(f"{axes[a]} up to {_fmt(cap['torque_pos'][a])} positive and "
+                        f"{_fmt(cap['torque_neg'][a])} negative" for a in range(3))
     model = ("the paper's model: unlimited, signed rotor inputs" if vs["paper_model"] else
              "the vehicle options in force (see the settings above)")
     L = [f"The base campaign runs {model}. Its commanded wrench is set against a "
@@ -1054,7 +1054,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     L.append("")
     L.append(_img(out, info["vehicle"], "demanded wrench vs capability"))
     L.append("\nBars: peak (light) and steady-state mean (hatched) of the demanded |F_b| and "
-             "|tau_b|, mean over realisations, log scale; lines: the capability above.\n")
+             "|tau_b|, mean over realisations, log scale; lines: the capability above. The "
+             "axes start three decades below the capability line; a smaller demand (the "
+             "table gives it) falls below the axis.\n")
 
     L.append("## Ablations: one modelling choice changed at a time\n")
     if variants:
