@@ -490,7 +490,8 @@ def vehicle_summary():
 def test_every_number_in_the_vehicle_section_is_computed(vehicle_summary, printed_numbers,
                                                          summary_values):
     allowed = {report._fmt(v, d) for v in summary_values(vehicle_summary) for d in (2, 4)}
-    allowed |= {str(int(v)) for v in summary_values(vehicle_summary) if v == int(v)}
+    allowed |= {str(int(v)) for v in summary_values(vehicle_summary)
+                if math.isfinite(v) and v == int(v)}
     allowed |= {"2", "16", "-1"}  # (rad/s)^2, MODEL.md S16, F^-1
     text = report.vehicle_markdown(vehicle_summary)
     assert [t for t in printed_numbers(text) if t not in allowed] == []
@@ -591,3 +592,52 @@ def test_a_diverged_realistic_run_is_shown_as_diverged():
              "frac_at_limit": math.nan}]
     table = report.realistic_markdown(report.realistic_rows(base, real, ("indi",)))
     assert "| nominal | INDI | 2 | 0 | 2 | 0.1 | nan | 0.2 | nan | 3 | nan | nan |" in table
+
+
+def _section_rows(md: str, heading: str) -> list[list[str]]:
+    """Cells of the table rows (not the header) of the section under ``heading``."""
+    section = md.split(heading, 1)[1].split("\n## ", 1)[0].split("\n### ", 1)[0]
+    return [[c.strip() for c in line.strip("|").split("|")] for line in section.splitlines()
+            if line.startswith("| ") and not line.startswith("| case")]
+
+
+def test_vehicle_table_of_the_quick_report_is_summary_csv(quick):
+    by_label = {e.label: e.key for e in registry.entries()}
+    summary = {(r["case"], r["controller"]): r for r in _csv(quick / "data" / "summary.csv")}
+    columns = ("force_peak", "force_ss")
+    wrong = [row[:2] for row in _section_rows((quick / "report.md").read_text(),
+                                              "## Could a real vehicle fly these cases?")
+             if row[2:4] != [report._fmt(float(summary[(row[0], by_label[row[1]])][c]))
+                             for c in columns]]
+    assert wrong == []
+
+
+def test_realistic_table_of_the_quick_report_is_the_ablation_summary(quick):
+    by_label = {e.label: e.key for e in registry.entries()}
+    real = {(r["case"], r["controller"]): r for r in
+            _csv(quick / "data" / f"ablation_{report.REALISTIC_VARIANT}" / "summary.csv")}
+    wrong = []
+    for row in _section_rows((quick / "report.md").read_text(),
+                             "### Every law under the realistic vehicle"):
+        s = real[(row[0], by_label[row[1]])]
+        if [row[4], row[6], row[11]] != [s["n_diverged"], report._fmt(float(s["rms_p"])),
+                                         report._fmt(float(s["frac_at_limit"]))]:
+            wrong.append(row[:2])
+    assert wrong == []
+
+
+def test_every_number_in_the_realistic_table_is_computed(printed_numbers, summary_values):
+    base, real = [], []
+    for k, case in enumerate(PAPER_CASES):
+        for j, ctrl in enumerate(FIVE):
+            values = {m: (1.0 + k) * 0.173 * (j + 2) for m in report.REALISTIC_METRICS}
+            base.append({"case": case.name, "controller": ctrl, "n_reps": 3, "n_diverged": 0,
+                         **values, "frac_at_limit": math.nan})
+            real.append({"case": case.name, "controller": ctrl, "n_reps": 3,
+                         "n_diverged": k % 2, **{m: 1.7 * v for m, v in values.items()}})
+    rows = report.realistic_rows(base, real, FIVE)
+    allowed = {report._fmt(v) for v in summary_values(rows)}
+    allowed |= {str(int(v)) for v in summary_values(rows) if math.isfinite(v) and v == int(v)}
+    allowed.add("2")  # N^2 s
+    text = report.realistic_markdown(rows)
+    assert [t for t in printed_numbers(text) if t not in allowed] == []
