@@ -69,6 +69,16 @@ def check_controller_arguments(args: argparse.Namespace) -> None:
         controllers_from_args(args)
 
 
+def check_vehicle_arguments(args: argparse.Namespace) -> None:
+    """Check ``--vehicle`` and the vehicle part options (MODEL.md S16) before any work."""
+    if hasattr(args, "vehicle"):
+        from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+        from .campaign import vehicle_from_args
+
+        vehicle_from_args(args, DEFAULT_SETTINGS)
+
+
 def check_output_paths(args: argparse.Namespace) -> None:
     """Check ``--out`` (a writable folder) and ``--json`` (a writable file) before any work."""
     from .outputs import check_out_dir, check_out_file
@@ -108,6 +118,7 @@ def _main(argv: list[str] | None) -> int:
     try:
         check_output_paths(args)
         check_controller_arguments(args)
+        check_vehicle_arguments(args)
         return int(_command(args._module).run(args) or 0)
     except ValueError as exc:  # bad input: a clear message, no traceback
         print(f"indindo {args.command}: error: {_one_line(exc)}", file=sys.stderr)

@@ -10,37 +10,41 @@ from typing import Sequence
 
 import numpy as np
 
-from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Settings
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
-from indindo.diagrams.metrics import rms_wrench_difference, run_metrics
+from indindo.diagrams.metrics import (rms_wrench_difference, rotor_box, run_metrics,
+                                      vehicle_run_metrics)
 
-from .campaign import (add_controller_arguments, check_horizon, check_limits, control_memory,
-                       controllers_from_args, fast_memory, limits_from_args, signal_floats,
-                       steady_state_note)
+from .campaign import (add_controller_arguments, add_vehicle_arguments, check_horizon,
+                       check_limits, control_memory, controllers_from_args, fast_memory,
+                       limits_from_args, signal_floats, steady_state_note, vehicle_from_args)
 from .outputs import atomic_file
 
 
 def simulate_memory(n_steps: int, engine: str,
-                    controllers: Sequence[str] = PAPER_CONTROLLERS) -> int:
+                    controllers: Sequence[str] = PAPER_CONTROLLERS,
+                    settings: Settings = DEFAULT_SETTINGS) -> int:
     """Estimated peak bytes of the command: every run is kept, one is simulated at a time.
 
     Every step of every trajectory is recorded (all signals, 8 bytes each), so the
     memory grows with the horizon: ``n_steps x signals x 8 bytes`` for each finished
     run and the buffers of the run in progress (signals of the largest loop among
-    ``controllers``).
+    ``controllers``; ``settings`` decide the loops' states).
     """
     kept = len(controllers) - 1  # finished runs held while the last one runs
     if engine == "fast":
         return (kept * n_steps * (signal_floats(controllers) + 1) * 8
-                + fast_memory(n_steps, 1, 1, 1, 1, controllers=controllers))
+                + fast_memory(n_steps, 1, 1, 1, 1, controllers=controllers,
+                              settings=settings))
     # a finished run is smaller than the peak of one
-    return (kept + 1) * control_memory(n_steps, controllers)
+    return (kept + 1) * control_memory(n_steps, controllers, settings)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--case", default="nominal", choices=list(CASES),
                         help="paper case (default nominal)")
     add_controller_arguments(parser)
+    add_vehicle_arguments(parser)
     parser.add_argument("--engine", choices=("fast", "control"), default="fast",
                         help="fast: numba lanes (default); control: python-control's "
                              "input_output_response, the slow reference")
@@ -65,12 +69,14 @@ def run(args: argparse.Namespace) -> int:
         settings = replace(settings, duration=args.duration)
     settings = settings.with_options(synchronize=not args.no_sync,
                                      noisy_state_feedback=args.noisy_feedback)
+    settings = vehicle_from_args(args, settings)
     if args.seed < 0:
         raise ValueError(f"--seed must be a non-negative integer, got {args.seed!r}")
     if args.rep < 0:
         raise ValueError(f"--rep must be a non-negative integer, got {args.rep!r}")
     n_steps = check_horizon(settings)
-    check_limits(simulate_memory(n_steps, args.engine, controllers), len(controllers), n_steps,
+    check_limits(simulate_memory(n_steps, args.engine, controllers, settings), len(controllers),
+                 n_steps,
                  engine=args.engine, max_memory=limits_from_args(args)["max_memory"],
                  what="simulate (every step of every run recorded)", options="--duration")
     case = CASES[args.case]
@@ -83,11 +89,16 @@ def run(args: argparse.Namespace) -> int:
             for c in controllers}
     print(f"case {case.name}, realisation {args.rep}, seed {args.seed}, engine {args.engine}, "
           f"{settings.n_steps} steps of {settings.sample_time} s")
+    box = rotor_box(settings)
     for controller, r in runs.items():
         m = run_metrics(r["e_p"], r["e_R"], r["w"], sample_time=settings.sample_time,
                         steady_state_start=settings.steady_state_start)
         values = "  ".join(f"{k}={v:.5g}" for k, v in m.items())
         print(f"  {controller:8s} {r.status:10s} {values}")
+        rotors = vehicle_run_metrics(r["w"], r["u"], box, sample_time=settings.sample_time,
+                                     steady_state_start=settings.steady_state_start)
+        print(f"  {'':8s} {'rotors':10s} "
+              + "  ".join(f"{k}={v:.5g}" for k, v in rotors.items()))
     ref = runs[reference]
     for controller, r in runs.items():
         if controller == reference:

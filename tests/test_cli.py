@@ -131,3 +131,84 @@ def test_an_unknown_controller_is_refused_in_one_line_before_the_command_runs(
     err = capsys.readouterr().err.splitlines()
     assert (code, ran, len(err), "unknown controller 'pid'; known: indi," in err[0]) == (
         2, [], 1, True)
+
+
+# ---------------------------------------------------------------- vehicle options (S16)
+def _settings(command, options):
+    """The settings a command builds from its options (campaign / report: through
+    ``cases_and_settings``; simulate: ``vehicle_from_args`` on its base settings)."""
+    from indindo.analysis import campaign
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+    parser = argparse.ArgumentParser()
+    importlib.import_module(cli.COMMANDS[command][0]).configure(parser)
+    args = parser.parse_args(options)
+    if command == "simulate":
+        return campaign.vehicle_from_args(args, DEFAULT_SETTINGS)
+    return campaign.cases_and_settings(args)[1]
+
+
+def _vehicles():
+    from dataclasses import replace
+
+    from indindo.blocks.vehicle import (REALISTIC_VEHICLE, Latency, RotorDynamics, RotorLimits,
+                                        VehicleOptions)
+
+    return [
+        ([], VehicleOptions()),
+        (["--vehicle", "paper"], VehicleOptions()),
+        (["--vehicle", "realistic"], REALISTIC_VEHICLE),
+        (["--thrust-to-weight", "3"], VehicleOptions(rotor_limits=RotorLimits(3.0))),
+        (["--rotor-tau", "0.05"], VehicleOptions(rotor_dynamics=RotorDynamics(0.05))),
+        (["--rotor-feedback", "commanded"],
+         VehicleOptions(rotor_dynamics=RotorDynamics(feedback="commanded"))),
+        (["--imu-latency", "2"], VehicleOptions(latency=Latency(imu_samples=2))),
+        (["--command-latency", "3"], VehicleOptions(latency=Latency(command_samples=3))),
+        (["--specific-force"], VehicleOptions(specific_force=True)),
+        (["--vehicle", "realistic", "--rotor-feedback", "modelled", "--imu-latency", "0"],
+         replace(REALISTIC_VEHICLE, rotor_dynamics=RotorDynamics(feedback="modelled"),
+                 latency=Latency(imu_samples=0, command_samples=1))),
+        (["--vehicle", "realistic", "--thrust-to-weight", "4", "--rotor-tau", "0.01"],
+         replace(REALISTIC_VEHICLE, rotor_limits=RotorLimits(4.0),
+                 rotor_dynamics=RotorDynamics(0.01))),
+    ]
+
+
+@pytest.mark.parametrize("command", ["campaign", "simulate", "report"])
+@pytest.mark.parametrize("options, expected", _vehicles(), ids=lambda v: " ".join(v)
+                         if isinstance(v, list) else "")
+def test_vehicle_options_set_the_vehicle_of_the_settings(command, options, expected):
+    assert _settings(command, options).vehicle == expected
+
+
+@pytest.mark.parametrize("command", ["campaign", "simulate", "report"])
+@pytest.mark.parametrize("options, named", [
+    (["--thrust-to-weight", "0.5"], "--thrust-to-weight"),
+    (["--thrust-to-weight", "nan"], "--thrust-to-weight"),
+    (["--rotor-tau", "-0.01"], "--rotor-tau"),
+    (["--rotor-tau", "0"], "--rotor-tau"),
+    (["--imu-latency", "-1"], "--imu-latency"),
+    (["--command-latency", "-2"], "--command-latency"),
+    (["--command-latency", "100000"], "--command-latency"),
+])
+def test_a_bad_vehicle_option_is_refused_in_one_line_before_the_command_runs(
+        command, options, named, tmp_path, monkeypatch, capsys):
+    module = importlib.import_module(cli.COMMANDS[command][0])
+    ran = []
+    monkeypatch.setattr(module, "run", lambda args: ran.append(args) or 0)
+    code = cli.main([command, *options, "--out", str(tmp_path)])
+    err = capsys.readouterr().err.splitlines()
+    assert (code, ran, len(err), named in err[0]) == (2, [], 1, True)
+
+
+@pytest.mark.parametrize("options", [["--rotor-feedback", "guessed"], ["--vehicle", "toy"]])
+def test_an_unknown_vehicle_choice_is_refused_by_the_parser(options, tmp_path, capsys):
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["campaign", *options, "--out", str(tmp_path)])
+    assert (stop.value.code, options[0] in capsys.readouterr().err) == (2, True)
+
+
+def test_simulate_prints_the_rotor_input_metrics_of_the_realistic_vehicle(capsys):
+    code = cli.main(["simulate", "--vehicle", "realistic", "--duration", "0.002"])
+    out = capsys.readouterr().out
+    assert (code, out.count("frac_at_limit=")) == (0, 2)
