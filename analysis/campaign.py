@@ -204,7 +204,8 @@ def steady_state_note(settings: Settings) -> str | None:
     n_steps = check_horizon(settings)
     if n_steps > steady_state_index(settings.steady_state_start, settings.sample_time):
         return None
-    return (f"rms_p_ss and rms_R_ss are NaN: the horizon T = {settings.duration!r} s ends "
+    return (f"rms_p_ss and rms_R_ss are NaN (force_ss and torque_ss too): the horizon "
+            f"T = {settings.duration!r} s ends "
             f"before the steady-state window starts (t_ss = {settings.steady_state_start!r} s)")
 
 

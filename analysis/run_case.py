@@ -89,15 +89,17 @@ def run(args: argparse.Namespace) -> int:
             for c in controllers}
     print(f"case {case.name}, realisation {args.rep}, seed {args.seed}, engine {args.engine}, "
           f"{settings.n_steps} steps of {settings.sample_time} s")
-    box = rotor_box(settings)
     for controller, r in runs.items():
         m = run_metrics(r["e_p"], r["e_R"], r["w"], sample_time=settings.sample_time,
                         steady_state_start=settings.steady_state_start)
         values = "  ".join(f"{k}={v:.5g}" for k, v in m.items())
         print(f"  {controller:8s} {r.status:10s} {values}")
+    # what the rotors were asked for (S16), against the limits in force or the reference box
+    box = rotor_box(settings)
+    for controller, r in runs.items():
         rotors = vehicle_run_metrics(r["w"], r["u"], box, sample_time=settings.sample_time,
                                      steady_state_start=settings.steady_state_start)
-        print(f"  {'':8s} {'rotors':10s} "
+        print(f"  rotors {controller:8s} "
               + "  ".join(f"{k}={v:.5g}" for k, v in rotors.items()))
     ref = runs[reference]
     for controller, r in runs.items():
