@@ -4,7 +4,10 @@ Every figure is measured on the machine that runs it; nothing here is asserted i
 test. The full campaign runs in child processes so that its peak memory (max RSS) and
 its cold start (an empty numba cache) are measured on their own: once for the paper's
 pair and once for every registered law. The fast engine is registry-driven, so the speed
-per lane-step is measured for the paper's pair at 40 lanes and for each law alone.
+per lane-step is measured for the paper's pair at 40 lanes and for each law alone, and
+the cost of the realistic-vehicle options (MODEL.md S16) per lane-step: every option off
+(the paper's model) against every option on (the realistic preset), and each option alone,
+in the same process, interleaved.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Sequence
 
-from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Settings
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
@@ -71,24 +74,64 @@ def _speed_case(case_name: str):
 
 
 def per_lane_step(controllers: Sequence[str] = PAPER_CONTROLLERS, n_lanes: int = 40,
-                  n_steps: int = 10000, case_name: str = SPEED_CASE) -> dict:
-    """Fast-engine seconds per lane-step of ``n_lanes`` lanes (the controllers in turn).
+                  n_steps: int = 10000, case_name: str = SPEED_CASE,
+                  settings: Settings = DEFAULT_SETTINGS) -> dict:
+    """Fast-engine microseconds per lane-step of ``n_lanes`` lanes (the controllers in turn).
 
     The lanes are realisations of one case, every controller on each (common random
-    numbers, as in a campaign); the kernels are compiled before the clock starts.
+    numbers, as in a campaign), under ``settings`` (the vehicle options among them); the
+    kernels are compiled before the clock starts. ``diverged`` counts the lanes that
+    stopped early (their remaining steps cost nothing, so the figure is then low).
     """
     from indindo.diagrams.fast import Lane, run_lanes
 
     case, index = _speed_case(case_name)
     lanes = [Lane(controllers[i % len(controllers)], case, index, i // len(controllers))
              for i in range(n_lanes)]
-    run_lanes(lanes, DEFAULT_SETTINGS, n_steps=2)  # JIT warm-up
+    run_lanes(lanes, settings, n_steps=2)  # JIT warm-up
     t = time.perf_counter()
-    run_lanes(lanes, DEFAULT_SETTINGS, n_steps=n_steps,
-              reference=controllers[0])
+    res = run_lanes(lanes, settings, n_steps=n_steps, reference=controllers[0])
     wall = time.perf_counter() - t
     return {"controllers": list(controllers), "lanes": n_lanes, "n_steps": n_steps,
-            "wall_s": wall, "us_per_lane_step": wall / (n_lanes * n_steps) * 1e6}
+            "wall_s": wall, "us_per_lane_step": wall / (n_lanes * n_steps) * 1e6,
+            "diverged": sum(d is not None for d in res.diverged_at)}
+
+
+def vehicle_variants() -> dict[str, Settings]:
+    """The settings whose cost ``vehicle_cost`` measures: every option off, every option on
+    (the realistic preset), and each option of the preset alone."""
+    from indindo.blocks.vehicle import REALISTIC_VEHICLE, VehicleOptions
+
+    v = REALISTIC_VEHICLE
+    return {"all off (paper)": DEFAULT_SETTINGS.with_vehicle("paper"),
+            "all on (realistic)": DEFAULT_SETTINGS.with_vehicle("realistic"),
+            "rotor limits": DEFAULT_SETTINGS.with_vehicle(
+                VehicleOptions(rotor_limits=v.rotor_limits)),
+            "rotor dynamics": DEFAULT_SETTINGS.with_vehicle(
+                VehicleOptions(rotor_dynamics=v.rotor_dynamics)),
+            "specific force": DEFAULT_SETTINGS.with_vehicle(VehicleOptions(specific_force=True)),
+            "latency": DEFAULT_SETTINGS.with_vehicle(VehicleOptions(latency=v.latency))}
+
+
+def vehicle_cost(controllers: Sequence[str] = PAPER_CONTROLLERS, n_lanes: int = 40,
+                 n_steps: int = 10000, case_name: str = SPEED_CASE,
+                 repeats: int = 3) -> dict:
+    """Microseconds per lane-step under each of ``vehicle_variants``, measured in turn
+    ``repeats`` times (the fastest of each kept: the least disturbed by other load).
+
+    Returns ``{"variants": {name: per_lane_step figures}, "on_over_off": ratio}``.
+    """
+    variants = vehicle_variants()
+    best: dict[str, dict] = {}
+    for _ in range(repeats):
+        for name, settings in variants.items():
+            row = per_lane_step(controllers, n_lanes, n_steps, case_name, settings)
+            if name not in best or row["us_per_lane_step"] < best[name]["us_per_lane_step"]:
+                best[name] = row
+    off = best["all off (paper)"]["us_per_lane_step"]
+    return {"case": case_name, "lanes": n_lanes, "n_steps": n_steps, "repeats": repeats,
+            "variants": best,
+            "on_over_off": best["all on (realistic)"]["us_per_lane_step"] / off}
 
 
 def per_law(controllers: Sequence[str] | None = None, n_lanes: int = 40,
@@ -203,6 +246,17 @@ def run(args: argparse.Namespace) -> int:
     print("   fast engine, 40 lanes of one law:")
     for key, us in each.items():
         print(f"     {key:<10} {us:9.3f} us")
+
+    cost = vehicle_cost()
+    info["vehicle_cost"] = cost
+    off = cost["variants"]["all off (paper)"]["us_per_lane_step"]
+    print(f"\n   vehicle options (MODEL.md S16), paper pair, {cost['lanes']} lanes, "
+          f"{cost['n_steps']} steps, fastest of {cost['repeats']}:")
+    for name, row in cost["variants"].items():
+        note = f"  ({row['diverged']} lanes diverged)" if row["diverged"] else ""
+        print(f"     {name:<20} {row['us_per_lane_step']:9.3f} us   "
+              f"x{row['us_per_lane_step'] / off:5.2f}{note}")
+    print(f"     all on / all off: x{cost['on_over_off']:.2f}")
 
     scaling = lane_scaling()
     info["lane_scaling"] = scaling

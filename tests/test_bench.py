@@ -61,3 +61,44 @@ def test_the_child_campaign_runs_every_registered_law():
     assert ((out["lanes"], out["controllers"]) == (6 * len(registry.keys()),
                                                     list(registry.keys()))
             and _positive_finite([float(out["campaign_s"]), float(out["max_rss_kib"])]))
+
+
+@pytest.fixture(scope="module")
+def vehicle_cost():
+    return bench.vehicle_cost(n_lanes=2, n_steps=20, repeats=1)
+
+
+def test_vehicle_cost_measures_all_off_all_on_and_each_option(vehicle_cost):
+    assert list(vehicle_cost["variants"]) == list(bench.vehicle_variants())
+
+
+def test_vehicle_cost_figures_are_positive_and_finite(vehicle_cost):
+    assert _positive_finite([r["us_per_lane_step"] for r in vehicle_cost["variants"].values()]
+                            + [vehicle_cost["on_over_off"]])
+
+
+def test_vehicle_cost_ratio_is_all_on_over_all_off(vehicle_cost):
+    v = vehicle_cost["variants"]
+    # closed form of the ratio it reports
+    assert vehicle_cost["on_over_off"] == pytest.approx(
+        v["all on (realistic)"]["us_per_lane_step"] / v["all off (paper)"]["us_per_lane_step"],
+        rel=1e-12)
+
+
+def test_the_all_on_variant_is_the_realistic_preset():
+    from indindo.blocks.vehicle import REALISTIC_VEHICLE
+
+    assert bench.vehicle_variants()["all on (realistic)"].vehicle == REALISTIC_VEHICLE
+
+
+def test_the_all_off_variant_is_the_paper_model():
+    assert bench.vehicle_variants()["all off (paper)"].vehicle.is_paper_model
+
+
+def test_per_lane_step_runs_under_the_given_settings():
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+    # the realistic vehicle on 2 lanes of 20 steps: nothing diverges this early
+    row = bench.per_lane_step(("indi",), n_lanes=2, n_steps=20,
+                              settings=DEFAULT_SETTINGS.with_vehicle("realistic"))
+    assert (row["diverged"], _positive_finite([row["us_per_lane_step"]])) == (0, True)
