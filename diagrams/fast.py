@@ -17,7 +17,8 @@ edit here.
 
 ``run_lanes`` steps all lanes through the horizon in chunks: wind and noise are streamed
 per realisation (common random numbers: every controller's lane of one realisation reads
-the same chunk), the S12 metric sums are accumulated while stepping, ``RMS_dw`` is summed
+the same chunk), the S12 metric sums and the rotor-input sums (``metrics.accumulate_step``,
+``metrics.accumulate_vehicle_step``) are accumulated while stepping, ``RMS_dw`` is summed
 for every pair (reference controller, other controller) of a realisation, and full
 trajectories are kept only for the lanes that ask for them. A lane whose state turns
 non-finite or leaves the 100 m box is stopped and marked diverged; the others go on.
