@@ -628,6 +628,14 @@ def bode_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
         ax_p.semilogx(omega, np.degrees(np.unwrap(np.angle(g))), color=color, ls=ls)
         bw = bandwidth(tf)
         ax_m.axvline(bw, color=color, ls=ls, lw=0.6)
+    _finish_bode(fig, ax_m, ax_p, top_db=3, legend_size=8,
+                 title="Residual to disturbance estimate (dt = Ts)")
+    return fig
+
+
+def _finish_bode(fig: Figure, ax_m, ax_p, *, top_db: float, legend_size: float,
+                 title: str) -> None:
+    """Trajectory frequencies, the half-power line, labels, legend and title of a Bode plot."""
     for w in TRAJECTORY_FREQUENCIES:
         for ax in (ax_m, ax_p):
             ax.axvline(w, color="k", lw=0.6, ls=":")
@@ -635,11 +643,10 @@ def bode_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
     ax_m.set_ylabel("gain [dB]")
     ax_p.set_ylabel("phase [deg]")
     ax_p.set_xlabel("frequency [rad/s]")
-    ax_m.set_ylim(-40, 3)
-    ax_m.legend(fontsize=8)
-    ax_m.set_title("Residual to disturbance estimate (dt = Ts)")
+    ax_m.set_ylim(-40, top_db)
+    ax_m.legend(fontsize=legend_size)
+    ax_m.set_title(title)
     fig.tight_layout()
-    return fig
 
 
 def law_bode_figure(settings: Settings = DEFAULT_SETTINGS, controllers=None) -> Figure:
@@ -656,17 +663,8 @@ def law_bode_figure(settings: Settings = DEFAULT_SETTINGS, controllers=None) -> 
             ax_m.semilogx(omega, 20 * np.log10(np.abs(g)), color=entry.colour, ls=ls,
                           label=f"{entry.label}: {ESTIMATOR_LABELS[est]}, {ch}")
             ax_p.semilogx(omega, np.degrees(np.unwrap(np.angle(g))), color=entry.colour, ls=ls)
-    for w in TRAJECTORY_FREQUENCIES:
-        for ax in (ax_m, ax_p):
-            ax.axvline(w, color="k", lw=0.6, ls=":")
-    ax_m.axhline(20 * math.log10(HALF_POWER), color="gray", lw=0.6)
-    ax_m.set_ylabel("gain [dB]")
-    ax_p.set_ylabel("phase [deg]")
-    ax_p.set_xlabel("frequency [rad/s]")
-    ax_m.set_ylim(-40, 6)
-    ax_m.legend(fontsize=6)
-    ax_m.set_title("External wrench to estimate, every law (dt = Ts)")
-    fig.tight_layout()
+    _finish_bode(fig, ax_m, ax_p, top_db=6, legend_size=6,
+                 title="External wrench to estimate, every law (dt = Ts)")
     return fig
 
 

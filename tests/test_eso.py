@@ -199,33 +199,11 @@ def test_block_rejects_non_positive_sample_time():
 
 
 
-def _gyroscopic_run_inputs(n):
-    """Omega = Omega_0 + c t and the held torques that make the rate exact.
-
-    tau_b,k-1 = J c + (1/Ts) int G dt - d over each step (Simpson: exact for the quadratic
-    G(t) = Omega x J Omega); expected steady estimate ``d + Ts^2 G'' / 12 = d + Ts^2 (c x J c)
-    / 6``, the trapezoid's error on G.
-    """
-    om0, c, d = np.array([0.5, -0.3, 0.8]), np.array([20.0, 10.0, -15.0]), \
-        np.array([0.01, -0.02, 0.005])
-    t = np.arange(n) * TS
-    om = om0 + t[:, None] * c
-
-    def gyro(w):
-        return np.cross(w, w @ J.T)
-
-    mid = gyro(om0 + (t[1:, None] - TS / 2) * c)
-    tau = np.empty((n, 3))
-    tau[0] = gyro(om0) - d
-    tau[1:] = J @ c + (gyro(om[:-1]) + 4 * mid + gyro(om[1:])) / 6 - d
-    return om, np.hstack([np.tile(HOVER[:3], (n, 1)), tau]), d + TS**2 * np.cross(c, J @ c) / 6
-
-
-def test_gyroscopic_term_error_is_the_trapezoid_error():
+def test_gyroscopic_term_error_is_the_trapezoid_error(gyroscopic_run):
     # the rate is linear in time (first-order hold exact), so the steady estimate carries the
     # trapezoid's error on G alone (6e-10 N m here; the end-point rule G(Omega_k) would err by
     # Ts/2 |G'| ~ 1e-5 N m). atol 1e-12 N m: rounding at |Omega| = 20 rad/s, transient e^-60
     n = 10001
-    om, w_applied, expected = _gyroscopic_run_inputs(n)
+    om, w_applied, expected = gyroscopic_run(n, J, TS, HOVER)
     got = _run(np.zeros((n, 3)), om, _level(n), w_applied)
     np.testing.assert_allclose(got[-1, 3:], expected, rtol=0, atol=1e-12)
