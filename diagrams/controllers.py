@@ -139,7 +139,8 @@ def ndi_ndo_chain(settings: Settings, case: Case) -> Chain:
 
 
 def ndi_ndo_pack(settings: Settings) -> tuple:
-    """``(Ts, m_n, J_n, g, exp(-lambda Ts))``."""
+    """``(Ts, m_n, J_n, g, exp(-lambda Ts))``; the MBO packs the same (its gains are the
+    NDO's ``lambda`` per channel)."""
     P, Ts = settings.platform, settings.sample_time
     return (float(Ts), float(P.mass), P.inertia_matrix, float(P.gravity),
             observer_decay(settings.observer, Ts))
@@ -222,13 +223,6 @@ def ndi_mbo_chain(settings: Settings, case: Case) -> Chain:
     return Chain(parts, wrench="ndi.w", outputs={"d_hat": "mbo.d_hat"})
 
 
-def ndi_mbo_pack(settings: Settings) -> tuple:
-    """``(Ts, m_n, J_n, g, exp(-K Ts))`` with ``K`` = the NDO's ``lambda`` per channel."""
-    P, Ts = settings.platform, settings.sample_time
-    return (float(Ts), float(P.mass), P.inertia_matrix, float(P.gravity),
-            observer_decay(settings.observer, Ts))
-
-
 @law
 def ndi_mbo_step(xc, xc_next, s, p, w, out):
     """NDI + momentum observer. ``xc``: v, Omega, R of k-1 and d_hat_k-1 (21); ``out``: d_hat."""
@@ -300,7 +294,7 @@ NDI = register(Controller(
 NDI_MBO = register(Controller(
     key="ndi_mbo", label="NDI+MBO", colour="tab:green",
     reads=("true velocity or rate", "applied wrench"),
-    chain=ndi_mbo_chain, outputs=(("d_hat", 6),), law_step=ndi_mbo_step, pack=ndi_mbo_pack,
+    chain=ndi_mbo_chain, outputs=(("d_hat", 6),), law_step=ndi_mbo_step, pack=ndi_ndo_pack,
     description="NDI with a momentum-based wrench observer, first order (S15)"))
 
 NDI_ESO = register(Controller(
