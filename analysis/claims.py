@@ -481,20 +481,25 @@ def _ndo_peaks(metric: str, tops: Sequence[str] = ("light_model", "combined_stre
     return check
 
 
-def _largest_both(metric: str, top: str) -> _Check:
-    """``top``'s mean above the largest other case, for each controller of the pair."""
+def _largest_bar(metric: str, top: str) -> _Check:
+    """``top``'s tallest bar of the pair above the tallest bar of every other case (Welch)."""
     def check(s, th, values, _duration):
-        parts = []
-        for ctrl in PAPER_CONTROLLERS:
-            samples = {}
-            for case in s.cases():
+        samples, names = {}, {}
+        for case in s.cases():
+            best = None
+            for ctrl in PAPER_CONTROLLERS:
                 try:
-                    samples[case] = s.finite(case, ctrl, metric)
+                    v = s.finite(case, ctrl, metric)
                 except _Missing:
                     continue
-            parts.append(_largest_part(samples, top, f"{ctrl}.{metric}", th, values,
-                                       name=f"{_label(ctrl)} {metric}"))
-        return parts
+                if best is None or v[0].mean() > best[0].mean():
+                    best, names[case] = v, ctrl
+            if best is not None:
+                samples[case] = best
+        part = _largest_part(samples, top, f"tallest.{metric}", th, values,
+                             name=f"tallest bar of the pair, {metric}")
+        values.update({f"{c}.tallest_is_{k}": 1.0 for c, k in names.items()})
+        return [part]
     return check
 
 
@@ -737,9 +742,9 @@ CLAIMS: tuple[tuple[str, str, str, str, _Check], ...] = (
     ("largest_position_ss_combined",
      "The largest steady-state position error occurs under combined stress.",
      "Sec. V-C, Fig. 5",
-     "for each controller, mean RMS_p_ss of combined stress against the largest other case's, "
-     f"{_WELCH}; effect: the margin relative to the runner-up",
-     _largest_both("rms_p_ss", "combined_stress")),
+     "the taller of the two controllers' mean RMS_p_ss in combined stress against the tallest "
+     f"of every other case, {_WELCH}; effect: the margin relative to that runner-up",
+     _largest_bar("rms_p_ss", "combined_stress")),
     ("indi_near_nominal_ss",
      "Once converged, INDI stays near its nominal performance.", "Sec. V-C, Sec. V-F",
      "near nominal: in each non-nominal case INDI's mean RMS_p_ss and RMS_R_ss comparable to "
@@ -797,8 +802,9 @@ def evaluate_claims(rows: Sequence[dict], *, practical_threshold: float | None =
         ``controller`` or ``rep`` (e.g. a summary row).
     """
     th = _thresholds(thresholds, practical_threshold, confidence)
-    if duration is not None and not (isinstance(duration, (int, float))
-                                     and math.isfinite(duration) and duration > 0):
+    if duration is not None and (isinstance(duration, bool)
+                                 or not isinstance(duration, (int, float))
+                                 or not (math.isfinite(duration) and duration > 0)):
         raise ValueError(f"duration must be a finite number > 0, got {duration!r}")
     seen = set()
     for i, row in enumerate(rows):

@@ -1,167 +1,450 @@
-"""Claims table (analysis.claims): verdicts follow the summary numbers, including false claims."""
+"""Claims table (analysis.claims): paired / Welch statistics and verdicts on per-realisation
+rows built so that the answer is known, false claims included."""
 
 import copy
 import math
 
+import numpy as np
 import pytest
+from scipy import stats
 
-from indindo.analysis.claims import (CLAIM_KEYS, EQUIVALENCE_TOLERANCE, FAILS, HOLDS, NOT_EVALUATED,
-                             claims_markdown, evaluate_claims)
+from indindo.analysis.claims import (CLAIM_KEYS, EQUIVALENCE_TOLERANCE, FAILS, HOLDS, NEGLIGIBLE,
+                                     NOT_EVALUATED, REVERSED, VERDICT_CODES, VERDICTS,
+                                     ClaimThresholds, claims_markdown, claims_rows,
+                                     evaluate_claims)
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 CASES = ("nominal", "light_model", "heavy_model", "bad_sensors", "extreme_wind",
          "combined_stress")
+METRICS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy")
+REPS = 20
+DURATION = 10.0
+#: the claims added to the original eleven
+NEW_KEYS = CLAIM_KEYS[11:]
+
+# Means per case: (INDI, NDI+NDO) per metric, then RMS_dw. Built so that every claim of the
+# paper holds with margin: e.g. the NDO - INDI gaps of light and heavy are equal (mirror)
+# while NDO's light RMS_R is 8.7 % above heavy's; INDI's RMS_p_ss stays at nominal while
+# NDO's combined-stress bar is 12.6 % above the tallest other one.
+MEANS = {
+    "nominal": {"rms_p": (0.15, 0.15), "rms_R": (1e-14, 1e-14), "rms_p_ss": (0.0100, 0.0100),
+                "rms_R_ss": (1e-14, 1e-14), "energy": (900.0, 900.0), "rms_dw": 5e-15},
+    "light_model": {"rms_p": (0.15, 0.16), "rms_R": (0.010, 0.050),
+                    "rms_p_ss": (0.0100, 0.0110), "rms_R_ss": (0.008, 0.048),
+                    "energy": (650.0, 655.0), "rms_dw": 0.3},
+    "heavy_model": {"rms_p": (0.15, 0.16), "rms_R": (0.006, 0.046),
+                    "rms_p_ss": (0.0100, 0.0111), "rms_R_ss": (0.005, 0.044),
+                    "energy": (1370.0, 1372.0), "rms_dw": 0.4},
+    "bad_sensors": {"rms_p": (0.18, 0.18), "rms_R": (0.006, 0.010),
+                    "rms_p_ss": (0.0100, 0.0100), "rms_R_ss": (0.001, 0.009),
+                    "energy": (970.0, 971.0), "rms_dw": 0.3},
+    "extreme_wind": {"rms_p": (0.15, 0.15), "rms_R": (0.010, 0.020),
+                     "rms_p_ss": (0.0100, 0.0100), "rms_R_ss": (0.002, 0.018),
+                     "energy": (25000.0, 30000.0), "rms_dw": 13.0},
+    "combined_stress": {"rms_p": (0.18, 0.25), "rms_R": (0.014, 0.080),
+                        "rms_p_ss": (0.0100, 0.0125), "rms_R_ss": (0.005, 0.072),
+                        "energy": (2040.0, 2050.0), "rms_dw": 1.5},
+}
+#: relative spread over the realisations: common to both controllers (the shared wind and
+#: noise) and each controller's own
+COMMON, OWN = 0.01, 0.001
 
 
-def _row(case, ctrl, rms_p, rms_R, energy, rms_dw, reps=20, std=0.0):
-    row = {"case": case, "controller": ctrl, "rms_p": rms_p, "rms_R": rms_R,
-           "rms_p_ss": rms_p / 10, "rms_R_ss": rms_R * 0.9, "energy": energy,
-           "rms_dw": rms_dw, "n_reps": 1 if case == "nominal" else reps, "n_diverged": 0}
-    row.update({f"{k}_std": std for k in ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy",
-                                          "rms_dw")})
-    return row
-
-
-def paper_like_summary() -> list[dict]:
-    """A summary in which every claim of the paper is true."""
-    # case: (INDI rms_p, NDO rms_p, INDI rms_R, NDO rms_R, INDI energy, NDO energy, rms_dw)
-    table = {
-        "nominal": (0.15, 0.15, 1e-14, 1e-14, 900.0, 900.0, 5e-15),
-        "light_model": (0.15, 0.16, 0.006, 0.050, 650.0, 655.0, 0.3),
-        "heavy_model": (0.15, 0.155, 0.006, 0.040, 1370.0, 1372.0, 0.4),
-        "bad_sensors": (0.18, 0.18, 0.006, 0.010, 970.0, 971.0, 0.3),
-        "extreme_wind": (0.15, 0.15, 0.05, 0.020, 25000.0, 30000.0, 13.0),
-        "combined_stress": (0.18, 0.25, 0.014, 0.080, 2040.0, 2050.0, 1.5),
-    }
+def paper_like_rows(reps: int = REPS, seed: int = 0) -> list[dict]:
+    """Per-realisation rows (nominal: one deterministic realisation) where every claim holds."""
+    rng = np.random.default_rng(seed)
     rows = []
-    for case, (pi, pn, ri, rn, ei, en, dw) in table.items():
-        rows.append(_row(case, "indi", pi, ri, ei, dw))
-        rows.append(_row(case, "ndi_ndo", pn, rn, en, dw))
+    for case, means in MEANS.items():
+        n = 1 if case == "nominal" else reps
+        common = rng.normal(0.0, COMMON, n) if n > 1 else np.zeros(1)
+        for i, ctrl in enumerate(PAPER_CONTROLLERS):
+            own = {m: rng.normal(0.0, OWN, n) if n > 1 else np.zeros(1) for m in METRICS}
+            for r in range(n):
+                row = {"case": case, "controller": ctrl, "rep": r, "diverged": False}
+                for m in METRICS:
+                    row[m] = means[m][i] * (1.0 + common[r] + own[m][r])
+                row["rms_dw"] = means["rms_dw"] * (1.0 + common[r])
+                rows.append(row)
     return rows
 
 
-def _set(rows, case, ctrl, **values):
+def _series(rows, case, ctrl, metric):
+    return np.array([r[metric] for r in sorted(rows, key=lambda r: r["rep"])
+                     if r["case"] == case and r["controller"] == ctrl])
+
+
+def _set_series(rows, case, ctrl, metric, values):
+    """A copy of ``rows`` with ``metric`` of (case, ctrl) replaced rep by rep."""
     rows = copy.deepcopy(rows)
     for r in rows:
         if r["case"] == case and r["controller"] == ctrl:
-            r.update(values)
+            r[metric] = float(values[r["rep"]])
     return rows
 
 
-def _verdicts(rows) -> dict[str, str]:
-    return {r.key: r.verdict for r in evaluate_claims(rows)}
+def _scale(rows, case, ctrl, metric, factor):
+    return _set_series(rows, case, ctrl, metric, _series(rows, case, ctrl, metric) * factor)
 
 
+def _results(rows, **kw):
+    return {r.key: r for r in evaluate_claims(rows, duration=DURATION, **kw)}
+
+
+def _verdicts(rows, **kw) -> dict[str, str]:
+    return {k: r.verdict for k, r in _results(rows, **kw).items()}
+
+
+# ------------------------------------------------------------------- the list
 def test_one_result_per_claim_in_order():
-    assert [r.key for r in evaluate_claims(paper_like_summary())] == list(CLAIM_KEYS)
+    assert [r.key for r in evaluate_claims(paper_like_rows())] == list(CLAIM_KEYS)
 
 
-def test_paper_like_summary_makes_every_claim_hold():
-    assert set(_verdicts(paper_like_summary()).values()) == {HOLDS}
+def test_the_original_eleven_keys_come_first():
+    assert CLAIM_KEYS[:11] == (
+        "nominal_equivalence", "position_worse_mismatch", "position_worse_mismatch_ss",
+        "largest_position_gap_combined", "orientation_indi_lower", "orientation_indi_lower_ss",
+        "orientation_light_worse_than_heavy", "orientation_ndo_lower_without_mismatch",
+        "extreme_wind_largest_dw", "extreme_wind_ndo_energy", "all_stable")
 
 
-def test_nominal_gap_above_tolerance_breaks_equivalence():
-    rows = paper_like_summary()
-    for ctrl in ("indi", "ndi_ndo"):
-        rows = _set(rows, "nominal", ctrl, rms_dw=EQUIVALENCE_TOLERANCE * 10)
-    assert _verdicts(rows)["nominal_equivalence"] == FAILS
+def test_paper_like_rows_make_every_claim_hold():
+    assert set(_verdicts(paper_like_rows()).values()) == {HOLDS}
 
 
-def test_better_ndo_position_with_light_model_is_reported_false():
-    rows = _set(paper_like_summary(), "light_model", "ndi_ndo", rms_p=0.14)
+def test_every_claim_states_its_reading_and_source():
+    assert all(r.reading and r.source and r.statement for r in evaluate_claims(paper_like_rows()))
+
+
+def test_verdict_codes_number_the_verdicts_in_order():
+    assert [VERDICT_CODES[v] for v in VERDICTS] == list(range(len(VERDICTS)))
+
+
+# ------------------------------------------------------------------- the statistics
+def test_paired_t_equals_scipy_ttest_rel():
+    rows = paper_like_rows()
+    r = _results(rows)["position_worse_mismatch"]
+    expected = stats.ttest_rel(_series(rows, "light_model", "ndi_ndo", "rms_p"),
+                               _series(rows, "light_model", "indi", "rms_p")).statistic
+    assert r.values["light_model.rms_p.t"] == pytest.approx(expected, rel=1e-12, abs=0)
+
+
+def test_unpaired_t_across_cases_equals_scipy_welch():
+    rows = paper_like_rows()
+    r = _results(rows)["orientation_light_worse_than_heavy"]
+    expected = stats.ttest_ind(_series(rows, "light_model", "ndi_ndo", "rms_R"),
+                               _series(rows, "heavy_model", "ndi_ndo", "rms_R"),
+                               equal_var=False).statistic
+    assert r.t == pytest.approx(expected, rel=1e-12, abs=0)
+
+
+def test_effect_is_the_relative_difference_of_the_means():
+    rows = paper_like_rows()
+    r = _results(rows)["extreme_wind_ndo_energy"]
+    ndo = _series(rows, "extreme_wind", "ndi_ndo", "energy").mean()
+    indi = _series(rows, "extreme_wind", "indi", "energy").mean()
+    assert r.effect == pytest.approx((ndo - indi) / indi, rel=1e-12, abs=0)
+
+
+def test_small_significant_effect_is_negligible():
+    rows = paper_like_rows()
+    indi = _series(rows, "extreme_wind", "indi", "energy")
+    rows = _set_series(rows, "extreme_wind", "ndi_ndo", "energy", indi * 1.01)  # +1 % < 5 %
+    assert _verdicts(rows)["extreme_wind_ndo_energy"] == NEGLIGIBLE
+
+
+def test_significant_opposite_effect_is_reversed():
+    rows = paper_like_rows()
+    indi = _series(rows, "light_model", "indi", "rms_p")
+    rows = _set_series(rows, "light_model", "ndi_ndo", "rms_p", indi * 0.9)
+    assert _verdicts(rows)["position_worse_mismatch"] == REVERSED
+
+
+def test_small_opposite_effect_does_not_hold():
+    rows = paper_like_rows()
+    indi = _series(rows, "light_model", "indi", "rms_p")
+    rows = _set_series(rows, "light_model", "ndi_ndo", "rms_p", indi * 0.99)
     assert _verdicts(rows)["position_worse_mismatch"] == FAILS
 
 
-def test_largest_position_gap_elsewhere_is_reported_false():
-    rows = _set(paper_like_summary(), "extreme_wind", "ndi_ndo", rms_p=0.5)
-    assert _verdicts(rows)["largest_position_gap_combined"] == FAILS
+def test_noisy_difference_is_not_significant_and_does_not_hold():
+    rows = paper_like_rows()
+    indi = _series(rows, "extreme_wind", "indi", "energy")
+    # +10 % on average, +-50 % from one realisation to the next: t ~ 0.9
+    swing = np.where(np.arange(REPS) % 2 == 0, 0.5, -0.5)
+    rows = _set_series(rows, "extreme_wind", "ndi_ndo", "energy", indi * (1.10 + swing))
+    assert _verdicts(rows)["extreme_wind_ndo_energy"] == FAILS
 
 
-def test_heavy_worse_than_light_is_reported_false():
-    rows = _set(paper_like_summary(), "heavy_model", "ndi_ndo", rms_R=0.06)
-    assert _verdicts(rows)["orientation_light_worse_than_heavy"] == FAILS
+def test_pairing_makes_a_difference_hidden_by_the_shared_spread_significant():
+    rows = paper_like_rows()
+    rng = np.random.default_rng(1)
+    common = 1.0 + rng.normal(0.0, 0.3, REPS)   # the shared wind: 30 % spread
+    indi = 25000.0 * common
+    ndo = indi * 1.10 * (1.0 + rng.normal(0.0, 0.001, REPS))  # +10 %, tiny own spread
+    rows = _set_series(rows, "extreme_wind", "indi", "energy", indi)
+    rows = _set_series(rows, "extreme_wind", "ndi_ndo", "energy", ndo)
+    # the construction: the same numbers read unpaired are not significant
+    assert stats.ttest_ind(ndo, indi, equal_var=False).pvalue > 0.05
+    assert _verdicts(rows)["extreme_wind_ndo_energy"] == HOLDS
 
 
-def test_ndo_orientation_without_mismatch_above_mismatch_cases_is_false():
-    rows = _set(paper_like_summary(), "extreme_wind", "ndi_ndo", rms_R=0.3)
-    assert _verdicts(rows)["orientation_ndo_lower_without_mismatch"] == FAILS
+def _diverge(rows, case, ctrl, rep):
+    rows = copy.deepcopy(rows)
+    for r in rows:
+        if (r["case"], r["controller"], r["rep"]) == (case, ctrl, rep):
+            r.update({m: math.nan for m in METRICS + ("rms_dw",)}, diverged=True)
+    return rows
 
 
-def test_largest_wrench_difference_elsewhere_is_reported_false():
-    rows = paper_like_summary()
-    for ctrl in ("indi", "ndi_ndo"):
-        rows = _set(rows, "combined_stress", ctrl, rms_dw=20.0)
-    assert _verdicts(rows)["extreme_wind_largest_dw"] == FAILS
+def test_diverged_realisation_drops_out_of_both_sides_of_the_pair():
+    rows = _diverge(paper_like_rows(), "light_model", "ndi_ndo", 3)
+    keep = np.arange(REPS) != 3
+    expected = stats.ttest_rel(_series(rows, "light_model", "ndi_ndo", "rms_p")[keep],
+                               _series(rows, "light_model", "indi", "rms_p")[keep]).statistic
+    r = _results(rows)["position_worse_mismatch"]
+    assert r.values["light_model.rms_p.t"] == pytest.approx(expected, rel=1e-12, abs=0)
+
+
+def test_evidence_counts_the_dropped_realisations():
+    rows = _diverge(paper_like_rows(), "light_model", "ndi_ndo", 3)
+    r = _results(rows)["position_worse_mismatch"]
+    assert "n = 19, 1 realisation(s) dropped" in r.evidence
 
 
 def test_a_diverged_run_breaks_stability():
-    rows = _set(paper_like_summary(), "bad_sensors", "indi", n_diverged=1)
+    rows = _diverge(paper_like_rows(), "bad_sensors", "indi", 0)
     assert _verdicts(rows)["all_stable"] == FAILS
 
 
+def test_deterministic_single_realisation_decides_by_the_sign():
+    r = _results(paper_like_rows(reps=1))["position_worse_mismatch"]
+    assert (r.verdict, r.t) == (HOLDS, math.inf)
+
+
+def test_deterministic_zero_difference_does_not_hold():
+    rows = paper_like_rows(reps=1)
+    rows = _set_series(rows, "light_model", "ndi_ndo", "rms_p",
+                       _series(rows, "light_model", "indi", "rms_p"))
+    assert _verdicts(rows)["position_worse_mismatch"] == FAILS
+
+
+def test_weakest_part_decides_and_reports_the_smallest_effect():
+    rows = paper_like_rows()
+    indi = _series(rows, "heavy_model", "indi", "rms_p")
+    rows = _set_series(rows, "heavy_model", "ndi_ndo", "rms_p", indi * 1.02)  # heavy: +2 %
+    r = _results(rows)["position_worse_mismatch"]
+    assert (r.verdict, r.effect) == (NEGLIGIBLE, r.values["heavy_model.rms_p.effect"])
+
+
+def test_practical_threshold_is_a_parameter():
+    # light and heavy: NDI+NDO ~ +6.7 % above INDI; a 10 % threshold makes it negligible
+    assert _verdicts(paper_like_rows(), practical_threshold=0.10)[
+        "position_worse_mismatch"] == NEGLIGIBLE
+
+
+def test_thresholds_object_gives_the_same_as_keywords():
+    a = _results(paper_like_rows(), practical_threshold=0.10, confidence=0.99)
+    b = _results(paper_like_rows(),
+                 thresholds=ClaimThresholds(practical_threshold=0.10, confidence=0.99))
+    assert [(r.verdict, r.evidence) for r in a.values()] == [
+        (r.verdict, r.evidence) for r in b.values()]
+
+
+# ------------------------------------------------------------------- each claim can fail
+def _nominal_apart(rows):
+    rows = copy.deepcopy(rows)
+    for r in rows:
+        if r["case"] == "nominal":
+            r["rms_dw"] = EQUIVALENCE_TOLERANCE * 10
+    return rows
+
+
+def _peak_heavy(rows):
+    return _scale(rows, "heavy_model", "ndi_ndo", "rms_R", 2.0)
+
+
+FAILING = {
+    "nominal_equivalence": _nominal_apart,
+    "largest_position_gap_combined": lambda r: _scale(r, "extreme_wind", "ndi_ndo", "rms_p", 3),
+    "orientation_light_worse_than_heavy": _peak_heavy,
+    "orientation_ndo_lower_without_mismatch":
+        lambda r: _scale(r, "extreme_wind", "ndi_ndo", "rms_R", 15.0),
+    "extreme_wind_largest_dw": lambda r: _scale(_scale(r, "combined_stress", "indi", "rms_dw", 20),
+                                                "combined_stress", "ndi_ndo", "rms_dw", 20),
+    "comparable_position_bad_sensors_wind":
+        lambda r: _scale(r, "bad_sensors", "ndi_ndo", "rms_p", 1.2),
+    "comparable_position_bad_sensors_wind_ss":
+        lambda r: _scale(r, "extreme_wind", "ndi_ndo", "rms_p_ss", 2.0),
+    "ndo_orientation_peaks_light_combined": _peak_heavy,
+    "ndo_orientation_peaks_light_combined_ss":
+        lambda r: _scale(r, "extreme_wind", "ndi_ndo", "rms_R_ss", 5.0),
+    "indi_orientation_ss_near_zero":
+        lambda r: _scale(r, "bad_sensors", "indi", "rms_R_ss", 4.0),
+    "orientation_light_worse_than_heavy_ss":
+        lambda r: _scale(r, "heavy_model", "ndi_ndo", "rms_R_ss", 1.2),
+    "orientation_ndo_lower_without_mismatch_ss":
+        lambda r: _scale(r, "bad_sensors", "ndi_ndo", "rms_R_ss", 10.0),
+    "largest_position_ss_combined": lambda r: _scale(r, "bad_sensors", "ndi_ndo", "rms_p_ss", 2),
+    "indi_near_nominal_ss": lambda r: _scale(r, "bad_sensors", "indi", "rms_p_ss", 2.0),
+    "light_heavy_mirror": lambda r: _scale(r, "heavy_model", "ndi_ndo", "rms_p", 1.5),
+    "wrench_differs_tracking_comparable":
+        lambda r: _scale(_scale(r, "extreme_wind", "indi", "rms_dw", 0.1),
+                         "extreme_wind", "ndi_ndo", "rms_dw", 0.1),
+}
+
+
+def test_every_new_claim_has_a_failing_case():
+    assert set(NEW_KEYS) <= set(FAILING)
+
+
+@pytest.mark.parametrize("key", sorted(FAILING))
+def test_claim_is_reported_false_when_the_numbers_say_so(key):
+    assert _verdicts(FAILING[key](paper_like_rows()))[key] in (FAILS, REVERSED)
+
+
+def test_mirror_reads_magnitudes_of_the_gaps():
+    rows = paper_like_rows()
+    # light's position gap flipped in sign, same magnitude: still mirrored
+    indi = _series(rows, "light_model", "indi", "rms_p")
+    ndo = _series(rows, "light_model", "ndi_ndo", "rms_p")
+    rows = _set_series(rows, "light_model", "ndi_ndo", "rms_p", 2 * indi - ndo)
+    assert _verdicts(rows)["light_heavy_mirror"] == HOLDS
+
+
+def test_near_zero_ratio_is_indi_over_ndo():
+    rows = paper_like_rows()
+    r = _results(rows)["indi_orientation_ss_near_zero"]
+    ratio = (_series(rows, "bad_sensors", "indi", "rms_R_ss").mean()
+             / _series(rows, "bad_sensors", "ndi_ndo", "rms_R_ss").mean())
+    assert r.values["bad_sensors.rms_R_ss.ratio"] == pytest.approx(ratio, rel=1e-12, abs=0)
+
+
+def test_wrench_scale_is_the_rms_commanded_wrench():
+    rows = paper_like_rows()
+    r = _results(rows)["wrench_differs_tracking_comparable"]
+    dw = _series(rows, "extreme_wind", "indi", "rms_dw")
+    energy = _series(rows, "extreme_wind", "indi", "energy")
+    assert r.values["extreme_wind.rms_dw_over_rms_w"] == pytest.approx(
+        np.mean(dw / np.sqrt(energy / DURATION)), rel=1e-12, abs=0)
+
+
+# ------------------------------------------------------------------- not evaluated
 def test_missing_case_gives_not_evaluated():
-    rows = [r for r in paper_like_summary() if r["case"] != "extreme_wind"]
-    v = _verdicts(rows)
-    assert v["extreme_wind_ndo_energy"] == NOT_EVALUATED
+    rows = [r for r in paper_like_rows() if r["case"] != "extreme_wind"]
+    assert _verdicts(rows)["extreme_wind_ndo_energy"] == NOT_EVALUATED
 
 
-def test_nan_metric_gives_not_evaluated():
-    rows = _set(paper_like_summary(), "heavy_model", "ndi_ndo", rms_R=math.nan)
+def test_not_evaluated_has_no_effect():
+    rows = [r for r in paper_like_rows() if r["case"] != "extreme_wind"]
+    assert math.isnan(_results(rows)["extreme_wind_ndo_energy"].effect)
+
+
+def test_all_realisations_diverged_gives_not_evaluated():
+    rows = paper_like_rows()
+    for rep in range(REPS):
+        rows = _diverge(rows, "heavy_model", "ndi_ndo", rep)
     assert _verdicts(rows)["orientation_indi_lower"] == NOT_EVALUATED
 
 
-def test_evidence_carries_the_deciding_numbers():
-    rows = _set(paper_like_summary(), "extreme_wind", "indi", energy=31234.5)
-    r = next(r for r in evaluate_claims(rows) if r.key == "extreme_wind_ndo_energy")
-    assert r.verdict == FAILS
-    assert "3.123e+04" in r.evidence
-    assert r.values["extreme_wind.indi.energy"] == pytest.approx(31234.5, rel=0, abs=0)
+def test_wrench_claim_needs_the_horizon():
+    r = next(r for r in evaluate_claims(paper_like_rows())
+             if r.key == "wrench_differs_tracking_comparable")
+    assert r.verdict == NOT_EVALUATED
 
 
-def test_standard_error_appears_when_realisations_spread():
-    rows = paper_like_summary()
-    rows = _set(rows, "heavy_model", "ndi_ndo", rms_p_std=0.01)
-    r = next(r for r in evaluate_claims(rows) if r.key == "position_worse_mismatch")
-    # (0.155 - 0.15) / (0.01 / sqrt(20)) = 2.2 standard errors
-    assert "+2.2 s.e." in r.evidence
+# ------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("kw, name", [({"practical_threshold": 0.0}, "practical_threshold"),
+                                      ({"confidence": 1.0}, "confidence"),
+                                      ({"duration": -1.0}, "duration"),
+                                      ({"thresholds": 0.05}, "thresholds")])
+def test_bad_parameter_is_named(kw, name):
+    with pytest.raises(ValueError, match=name):
+        evaluate_claims(paper_like_rows(), **kw)
 
 
-def test_markdown_has_one_row_per_claim_with_its_verdict():
-    md = claims_markdown(evaluate_claims(paper_like_summary())).splitlines()
-    assert len(md) == 2 + len(CLAIM_KEYS)
-    assert all("**holds**" in line for line in md[2:])
+def test_summary_rows_are_refused():
+    with pytest.raises(ValueError, match="'rep'"):
+        evaluate_claims([{"case": "nominal", "controller": "indi", "n_reps": 1}])
 
 
-# ------------------------------------------------------------ the paper's pair only
-def five_law_summary() -> list[dict]:
-    """The paper-like summary plus three laws whose numbers would change every claim
-    that read them: huge errors, energy and wrench difference, and a diverged run."""
-    rows = paper_like_summary()
-    for case in CASES:
-        for ctrl in ("ndi", "ndi_mbo", "ndi_eso"):
-            rows.append(_row(case, ctrl, rms_p=9.0, rms_R=9.0, energy=1e9, rms_dw=math.nan))
-    return _set(rows, "extreme_wind", "ndi", n_diverged=1)
+def test_duplicate_realisation_is_refused():
+    rows = paper_like_rows()
+    with pytest.raises(ValueError, match="appears twice"):
+        evaluate_claims(rows + [dict(rows[0])])
+
+
+def test_threshold_out_of_range_is_named():
+    with pytest.raises(ValueError, match="near_zero_fraction"):
+        ClaimThresholds(near_zero_fraction=-0.1)
+
+
+# ------------------------------------------------------------------- the paper's pair only
+def five_law_rows() -> list[dict]:
+    """The paper-like rows plus three laws whose numbers would change every claim that read
+    them: huge errors and energy, NaN wrench difference, a diverged run."""
+    rows = paper_like_rows()
+    extra = []
+    for r in rows:
+        if r["controller"] == "indi":
+            for ctrl in ("ndi", "ndi_mbo", "ndi_eso"):
+                extra.append({**r, "controller": ctrl, "rms_p": 9.0, "rms_R": 9.0,
+                              "rms_p_ss": 9.0, "rms_R_ss": 9.0, "energy": 1e9,
+                              "rms_dw": math.nan, "diverged": r["rep"] == 1})
+    return rows + extra
 
 
 def test_other_laws_change_no_verdict():
-    assert _verdicts(five_law_summary()) == _verdicts(paper_like_summary())
+    assert _verdicts(five_law_rows()) == _verdicts(paper_like_rows())
 
 
 def test_other_laws_change_no_deciding_number():
-    five = [(r.key, r.evidence, r.values) for r in evaluate_claims(five_law_summary())]
-    two = [(r.key, r.evidence, r.values) for r in evaluate_claims(paper_like_summary())]
+    five = [(r.key, r.evidence, r.values) for r in _results(five_law_rows()).values()]
+    two = [(r.key, r.evidence, r.values) for r in _results(paper_like_rows()).values()]
     assert five == two
 
 
 def test_stability_counts_the_runs_of_the_pair_only():
-    r = next(r for r in evaluate_claims(five_law_summary()) if r.key == "all_stable")
+    r = _results(five_law_rows())["all_stable"]
     # 1 nominal + 5 x 20 stochastic realisations, per controller of the pair
-    assert r.values == {"n_runs": 2.0 * (1 + 5 * 20), "n_diverged": 0.0}
+    assert (r.values["n_runs"], r.values["n_diverged"]) == (2.0 * (1 + 5 * REPS), 0.0)
 
 
 def test_evidence_names_the_pair_by_its_registry_labels():
-    r = next(r for r in evaluate_claims(paper_like_summary())
-             if r.key == "largest_position_gap_combined")
+    r = _results(paper_like_rows())["position_worse_mismatch"]
     labels = [registry.get(k).label for k in PAPER_CONTROLLERS]
-    assert r.evidence.startswith(f"RMS_p({labels[1]}) - RMS_p({labels[0]})")
+    assert r.evidence.startswith(f"light_model: {labels[1]} ")
+
+
+# ------------------------------------------------------------------- rendering
+def test_markdown_has_one_row_per_claim():
+    md = claims_markdown(evaluate_claims(paper_like_rows(), duration=DURATION)).splitlines()
+    assert len(md) == 2 + len(CLAIM_KEYS)
+
+
+def test_markdown_rows_have_the_eight_columns():
+    md = claims_markdown(evaluate_claims(paper_like_rows(), duration=DURATION)).splitlines()
+    assert {line.replace("\\|", "").count("|") for line in md} == {9}
+
+
+def test_claims_rows_carry_plain_floats():
+    rows = claims_rows(evaluate_claims(paper_like_rows(), duration=DURATION))
+    assert all(type(r["effect"]) is float and type(r["t"]) is float for r in rows)
+
+
+def test_claims_rows_code_matches_verdict():
+    rows = claims_rows(evaluate_claims(paper_like_rows()))
+    assert all(VERDICTS[r["verdict_code"]] == r["verdict"] for r in rows)
+
+
+# ------------------------------------------------------------------- a real campaign
+def test_every_claim_gets_a_verdict_on_a_tiny_campaign():
+    from dataclasses import replace
+
+    from indindo.analysis.campaign import paper_cases, run_campaign
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+    settings = replace(DEFAULT_SETTINGS, duration=0.05, steady_state_start=0.02)
+    result = run_campaign(paper_cases(), settings, reps=2)
+    verdicts = [r.verdict for r in evaluate_claims(result.rows, duration=settings.duration)]
+    assert len(verdicts) == len(CLAIM_KEYS) and set(verdicts) <= set(VERDICTS)
