@@ -705,7 +705,7 @@ CLAIMS: tuple[tuple[str, str, str, str, _Check], ...] = (
      _all_stable),
     ("comparable_position_bad_sensors_wind",
      "With bad sensors and in extreme wind the two laws track position comparably "
-     "(full horizon).", "Sec. V-A, V-B, Fig. 4",
+     "(full horizon).", "Sec. V-A, V-B, Fig. 3, 4",
      "paired relative difference of RMS_p (NDI+NDO - INDI, relative to INDI) in bad sensors "
      "and extreme wind: comparable when its confidence interval lies within +- the practical "
      "threshold; the largest difference decides",
@@ -751,7 +751,7 @@ CLAIMS: tuple[tuple[str, str, str, str, _Check], ...] = (
      f"its nominal value ({_WELCH}, relative to nominal); a nominal value at the zero floor "
      "makes the part the near-zero reading", _indi_near_nominal),
     ("light_heavy_mirror",
-     "The light and the heavy model affect NDI+NDO in a mirrored way.", "Sec. V-A",
+     "The light and the heavy model affect NDI+NDO in a mirrored way.", "Sec. V-A, Fig. 3",
      "mirrored: the magnitudes of the paired gaps NDI+NDO - INDI of light and heavy (RMS_p, "
      f"RMS_R) comparable, relative to the larger, {_WELCH}", _mirror),
     ("wrench_differs_tracking_comparable",
