@@ -1,0 +1,151 @@
+"""Sweeps on Dask (MODEL.md S17): identical whatever the workers and task size, a point is
+the campaign, an interrupted sweep resumes with the missing tasks only."""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from indindo.analysis.campaign import metric_columns, run_campaign
+from indindo.analysis.sweep import (STORE_NAME, plan_sweep, run_sweep, sweep_client,
+                                    variables)
+from indindo.analysis.sweep_file import (design_points, parse_sweep, point_controllers,
+                                         point_settings)
+
+# two cases (one deterministic), 2 reps, a 0.01 s horizon: 4 points of 3 realisations
+SPEC_TEXT = """
+[sweep]
+cases = ["nominal", "light_model"]
+reps = 2
+seed = 3
+duration = 0.01
+
+[[factor]]
+path = "observer.bandwidth_factor"
+levels = [0.5, 1.0]
+
+[[factor]]
+path = "controllers"
+levels = ["indi,ndi_ndo", "indi,ndi,ndi_ndo"]
+"""
+SPEC = parse_sweep(SPEC_TEXT)
+
+
+def _results(ds: xr.Dataset) -> xr.Dataset:
+    """What a sweep computes: without the task layout and the timestamps."""
+    out = ds.drop_dims("task")
+    out.attrs = {k: v for k, v in ds.attrs.items()
+                 if k not in ("started", "finished", "task_lanes", "n_tasks", "git_commit")}
+    return out
+
+
+@pytest.fixture(scope="module")
+def in_process() -> xr.Dataset:
+    return run_sweep(SPEC, workers=0, progress=False)
+
+
+@pytest.fixture(scope="module")
+def client():
+    with sweep_client(workers=2) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def one_worker_small_tasks(client) -> xr.Dataset:
+    return run_sweep(SPEC, client=client, workers=1, task_lanes=3, progress=False)
+
+
+@pytest.fixture(scope="module")
+def two_workers_stored(client, tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep")
+    return run_sweep(SPEC, out, client=client, workers=2, progress=False), out
+
+
+def test_small_tasks_cut_realisations_apart():
+    # the test of task-size independence needs a layout that differs: 3 lanes a task holds
+    # one realisation of two or three controllers, the default holds a whole point
+    assert (len(plan_sweep(SPEC, 3).tasks), len(plan_sweep(SPEC).tasks)) == (12, 4)
+
+
+def test_one_worker_and_small_tasks_equal_in_process(in_process, one_worker_small_tasks):
+    xr.testing.assert_identical(_results(one_worker_small_tasks), _results(in_process))
+
+
+def test_two_workers_equal_in_process(in_process, two_workers_stored):
+    xr.testing.assert_identical(_results(two_workers_stored[0]), _results(in_process))
+
+
+def test_store_holds_the_returned_dataset(two_workers_stored):
+    ds, out = two_workers_stored
+    stored = xr.open_zarr(out / STORE_NAME, consolidated=False).load()
+    for name in variables(SPEC.reference) + ("claim_verdict", "claim_effect", "claim_t"):
+        np.testing.assert_array_equal(stored[name].values, ds[name].values, err_msg=name)
+
+
+def test_store_is_marked_complete_with_every_task_done(two_workers_stored):
+    stored = xr.open_zarr(two_workers_stored[1] / STORE_NAME, consolidated=False)
+    assert stored.attrs["complete"] and bool(stored["done"].all())
+
+
+@pytest.mark.parametrize("p", [0, 3])
+def test_a_point_equals_the_campaign_bitwise(in_process, p):
+    point = design_points(SPEC)[p]
+    settings, cases = point_settings(SPEC, point)
+    result = run_campaign(cases, settings, controllers=point_controllers(SPEC, point),
+                          reps=SPEC.reps, seed=SPEC.seed)
+    mismatches = []
+    for row in result.rows:
+        at = in_process.sel(point=p, case=row["case"], controller=row["controller"],
+                            rep=row["rep"])
+        for column in metric_columns(SPEC.reference)[3:]:
+            got, want = float(at[column]), float(row[column])
+            if not (got == want or (math.isnan(got) and math.isnan(want))):  # rtol = 0
+                mismatches.append((row["case"], row["controller"], row["rep"], column))
+    assert mismatches == []
+
+
+def test_a_controller_not_run_at_a_point_is_nan(in_process):
+    # ndi runs at points 1 and 3 only (the controllers factor varies fastest)
+    assert bool(np.isnan(in_process["rms_p"].sel(controller="ndi", point=[0, 2])).all())
+
+
+def test_interrupted_sweep_resumes_with_the_missing_tasks_only(in_process, tmp_path):
+    n_tasks = len(plan_sweep(SPEC, 3).tasks)
+
+    def interrupt(index):
+        interrupt.count += 1
+        if interrupt.count == 5:
+            raise KeyboardInterrupt
+    interrupt.count = 0
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(SPEC, tmp_path, workers=0, task_lanes=3, progress=False, on_task=interrupt)
+    again = []
+    ds = run_sweep(SPEC, tmp_path, workers=0, progress=False, on_task=again.append)
+    assert len(again) == n_tasks - 5
+    xr.testing.assert_identical(_results(ds), _results(in_process))
+
+
+def test_another_spec_in_the_same_folder_is_one_line_naming_it(two_workers_stored):
+    other = parse_sweep(SPEC_TEXT.replace("seed = 3", "seed = 4"))
+    with pytest.raises(ValueError, match=r"^--out: .*sweep\.zarr' holds another sweep "
+                                         r"\(spec digest [0-9a-f]{12}, this file's [0-9a-f]{12}\)"):
+        run_sweep(other, two_workers_stored[1], workers=0, progress=False)
+
+
+def test_task_size_below_a_realisation_is_refused():
+    with pytest.raises(ValueError, match=r"^task_lanes: .* needs at least 3 lanes, got 2$"):
+        run_sweep(SPEC, workers=0, task_lanes=2, progress=False)
+
+
+def test_lane_step_bound_is_checked_before_any_work():
+    with pytest.raises(ValueError, match=r"the sweep is .* lane-steps .* above the bound"):
+        run_sweep(SPEC, workers=0, progress=False, max_lane_steps=10)
+
+
+def test_claims_are_not_evaluated_at_points_of_the_pair_without_its_cases(in_process):
+    # nominal and light_model only: a claim about extreme wind cannot be decided
+    from indindo.analysis.claims import NOT_EVALUATED, VERDICT_CODES
+
+    at = in_process["claim_verdict"].sel(claim="extreme_wind_largest_dw")
+    assert (at.values == VERDICT_CODES[NOT_EVALUATED]).all()
