@@ -24,6 +24,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "linear": ("indindo.analysis.linear", "closed-loop linearisation and mismatch stability map"),
     "report": ("indindo.analysis.report", "run everything and write the report"),
     "bench": ("indindo.analysis.bench", "measure engine speed, campaign wall time and memory"),
+    "sweep": ("indindo.analysis.sweep",
+              "run a sweep file (factors x design) on Dask into a resumable Zarr store"),
     "controllers": ("indindo.analysis.cli:ListControllers",
                     "list the registered controllers: key, label, the signals each reads"),
 }

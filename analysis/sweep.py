@@ -725,13 +725,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
     add_limit_arguments(parser)
 
 
+#: one character per verdict in the command's table
+VERDICT_MARKS = {"holds": "+", "holds but negligible": "~", "does not hold": "-",
+                 "reversed": "!", "not evaluated": "."}
+
+
 def format_claims(dataset) -> str:
     """Per point its label and the verdict of every claim, as a fixed-width table."""
     inverse = {c: v for v, c in verdict_codes().items()}
-    short = {"holds": "+", "does not hold": "-", "not evaluated": "."}
     keys = [str(k) for k in dataset["claim"].values]
     lines = [f"claims: {', '.join(f'{i + 1} {k}' for i, k in enumerate(keys))}",
-             "verdicts: + holds, - does not hold, . not evaluated (other codes: their number)"]
+             "verdicts: " + ", ".join(f"{m} {v}" for v, m in VERDICT_MARKS.items())
+             + " (other codes: their number)"]
+    short = VERDICT_MARKS
     factors = [n for n in dataset.coords if dataset[n].dims == ("point",) and n != "point"]
     for p in range(dataset.sizes["point"]):
         marks = "".join(short.get(inverse.get(int(c), ""), str(int(c)))
