@@ -496,7 +496,7 @@ def grid_map(x: Sequence[float], y: Sequence[float], values: Sequence[float]
     for xi, yi, vi in zip(x, y, v):
         i, j = int(np.searchsorted(xs, xi)), int(np.searchsorted(ys, yi))
         if seen[j, i]:
-            raise ValueError(f"two points at x = {xi!r}, y = {yi!r}")
+            raise ValueError(f"two points at x = {float(xi)!r}, y = {float(yi)!r}")
         seen[j, i] = True
         z[j, i] = vi
     return xs, ys, z

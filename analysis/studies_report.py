@@ -1,0 +1,440 @@
+"""The three studies' report sections: prose, figures and tables (MODEL.md S17).
+
+Each writer takes a study's result (``analysis.studies.StudyResult``) and the report
+folder, writes its figures (``figures/study_*.png``, ``atomic_savefig``) and plain-number
+CSV tables (``data/study_*.csv``, ``atomic_write``), and returns its Markdown lines. Every
+number and verdict in the text is computed from the result; nothing is typed in.
+
+Use::
+
+    results = studies.run_studies(out / "sweeps", client=client, preset="report")
+    lines = write_study_sections(results, out)      # or the three writers one by one
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
+from matplotlib.figure import Figure
+
+from indindo.diagrams import registry
+
+from . import studies as S
+from .campaign import csv_text
+from .claims import VERDICTS
+from .outputs import atomic_savefig, atomic_write
+
+DPI = 120
+#: a verdict's symbol in the table and its colour in the heat map (order of VERDICTS)
+VERDICT_SYMBOLS = {"holds": "✔", "holds but negligible": "≈", "does not hold": "✘",
+                   "reversed": "⇄", "not evaluated": "–"}
+VERDICT_COLOURS = {"holds": "#4daf4a", "holds but negligible": "#c7e9c0",
+                   "does not hold": "#fdae61", "reversed": "#d7191c",
+                   "not evaluated": "#d9d9d9"}
+METRIC_TEXT = {"rms_R": "RMS_R", "rms_p_ss": "RMS_p_ss", "rms_p": "RMS_p",
+               "rms_R_ss": "RMS_R_ss"}
+
+
+def _label(key: str) -> str:
+    return registry.get(key).label
+
+
+def _fmt(x: float, digits: int = 3) -> str:
+    if x is None or not math.isfinite(x):
+        return "n/a"
+    if x == 0:
+        return "0"
+    return f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e5 else f"{x:.{digits - 1}e}"
+
+
+def _pct(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{100 * x:+.1f} %"
+
+
+def _join(items: Sequence[str]) -> str:
+    items = list(items)
+    if not items:
+        return "none"
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _save(fig: Figure, out: Path, name: str) -> str:
+    path = atomic_savefig(fig, Path(out) / "figures" / f"{name}.png", dpi=DPI)
+    fig.clear()
+    return path.relative_to(out).as_posix()
+
+
+def _table(out: Path, name: str, rows: Sequence[dict], columns: Sequence[str]) -> str:
+    path = atomic_write(Path(out) / "data" / f"{name}.csv", csv_text(rows, columns))
+    return path.relative_to(out).as_posix()
+
+
+def _size_line(result: S.StudyResult) -> str:
+    ds = result.dataset
+    runs = int(np.sum(ds["n_realisations"].values)) * int(ds.sizes["controller"])
+    return (f"Sweep size: {ds.sizes['point']} points, {ds.sizes['case']} case(s), "
+            f"{ds.sizes['controller']} controllers, {runs} runs of "
+            f"T = {_fmt(result.size.duration)} s; wall time {result.wall_time:.1f} s.")
+
+
+# ====================================================================== study 1
+def _panel(fig, ax, xs, ys, z, title, *, centre=None, log=False, cmap="viridis"):
+    """One map: bandwidth factor (x) against cut-off scale (y), one cell per level (the
+    levels are geometric, so cells in index space)."""
+    finite = z[np.isfinite(z)]
+    kwargs: dict = {"cmap": cmap, "shading": "nearest"}
+    if centre is not None and finite.size and finite.min() < centre < finite.max():
+        kwargs["norm"] = TwoSlopeNorm(vcenter=centre, vmin=finite.min(), vmax=finite.max())
+        kwargs["cmap"] = "RdBu_r"
+    shown = np.log10(np.where(z > 0, z, np.nan)) if log else z
+    ix, iy = np.arange(xs.size), np.arange(ys.size)
+    im = ax.pcolormesh(ix, iy, shown, **kwargs)
+    for j in iy:
+        for i in ix:
+            if np.isfinite(z[j, i]):
+                ax.text(i, j, _fmt(z[j, i], 2), ha="center", va="center", fontsize=5.5)
+    ax.set_xticks(ix, [f"{x:.2g}" for x in xs], fontsize=6)
+    ax.set_yticks(iy, [f"{y:g}" for y in ys], fontsize=6)
+    ax.set_title(title, fontsize=7)
+    fig.colorbar(im, ax=ax).ax.tick_params(labelsize=6)
+
+
+def tradeoff_map_figure(tables: S.TradeoffTables, case: str) -> Figure:
+    """Per law (rows): RMS_R and RMS_p_ss ratios to the reference, RMS_dw against it, the
+    noise-induced variance of its estimate, over bandwidth factor x cut-off scale."""
+    laws = tables.laws
+    fig = Figure(figsize=(12, 2.6 * len(laws)), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(laws), 4))
+    ref = _label(tables.reference)
+    columns = (("ratio_rms_R", f"RMS_R / {ref}", 1.0, False),
+               ("ratio_rms_p_ss", f"RMS_p_ss / {ref}", 1.0, False),
+               ("rms_dw_vs_ref", f"RMS_dw vs {ref} (log10)", None, True),
+               ("noise_variance", "noise-induced variance [N², (N m)²]", None, False))
+    for row, law in zip(axes, laws):
+        for ax, (col, title, centre, log) in zip(row, columns):
+            xs, ys, z = S.tradeoff_map(tables, case, law, col)
+            _panel(fig, ax, xs, ys, z, f"{_label(law)}: {title}", centre=centre, log=log)
+        row[0].set_ylabel("cut-off scale s", fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("bandwidth factor k = λ / (2π f_c)", fontsize=7)
+    fig.suptitle(f"{case}: each law against {ref}", fontsize=9)
+    return fig
+
+
+def tradeoff_front_figure(tables: S.TradeoffTables) -> Figure:
+    """Per case: tracking error against the noise-induced variance and against energy,
+    every law and grid point; the trade-off front filled, the rest hollow."""
+    cases = tables.cases
+    fig = Figure(figsize=(10, 3.2 * len(cases)), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(cases), 2))
+    metric = METRIC_TEXT[tables.front_metric]
+    for row, case in zip(axes, cases):
+        for ax, xcol, xlabel in ((row[0], "noise_variance", "noise-induced variance"),
+                                 (row[1], "energy", "energy E_w")):
+            for law in (tables.reference,) + tables.laws:
+                mine = [r for r in tables.rows if r["case"] == case and r["controller"] == law]
+                x = np.array([r[xcol] for r in mine])
+                y = np.array([r[tables.front_metric] for r in mine])
+                on = np.array([r["on_front"] for r in mine], dtype=bool)
+                colour = registry.get(law).colour
+                ax.scatter(x[~on], y[~on], s=18, facecolors="none", edgecolors=colour)
+                ax.scatter(x[on], y[on], s=24, color=colour, label=_label(law))
+            ax.set_xscale("symlog", linthresh=1e-6) if xcol == "noise_variance" else None
+            ax.set_xlabel(xlabel, fontsize=7)
+            ax.set_ylabel(metric, fontsize=7)
+            ax.tick_params(labelsize=6)
+            ax.set_title(f"{case}", fontsize=8)
+        row[0].legend(fontsize=6)
+    return fig
+
+
+def _law_sentences(tables: S.TradeoffTables, case: str, law: str) -> str:
+    rows = [r for r in tables.rows if r["case"] == case and r["controller"] == law]
+    ref = _label(tables.reference)
+    parts = []
+    for col, name in (("ratio_rms_R", "RMS_R"), ("ratio_rms_p_ss", "RMS_p_ss")):
+        vals = np.array([r[col] for r in rows])
+        ok = np.isfinite(vals)
+        if not ok.any():
+            parts.append(f"{name}: not available")
+            continue
+        best = rows[int(np.nanargmin(vals))]
+        worst = rows[int(np.nanargmax(vals))]
+        below = int(np.sum(vals[ok] < 1.0))
+        parts.append(f"{name} / {ref} from {_fmt(best[col])} (k = {_fmt(best[S.BANDWIDTH])}, "
+                     f"s = {_fmt(best[S.CUTOFF])}) to {_fmt(worst[col])} (k = "
+                     f"{_fmt(worst[S.BANDWIDTH])}, s = {_fmt(worst[S.CUTOFF])}), below 1 at "
+                     f"{below} of {int(ok.sum())} points")
+    default = [r for r in rows if math.isclose(r[S.BANDWIDTH], S.DEFAULT_BANDWIDTH_FACTOR,
+                                               rel_tol=1e-9) and r[S.CUTOFF] == 1.0]
+    if default:
+        d = default[0]
+        parts.append(f"at the default (k = {_fmt(S.DEFAULT_BANDWIDTH_FACTOR)}, s = 1) "
+                     f"{_fmt(d['ratio_rms_R'])} and {_fmt(d['ratio_rms_p_ss'])}")
+    div = sum(r["n_diverged"] for r in rows)
+    if div:
+        parts.append(f"{div} diverged runs")
+    return f"- {_label(law)}, {case}: " + "; ".join(parts) + "."
+
+
+def write_tradeoff_section(result: S.StudyResult, out: Path | str) -> list[str]:
+    """The robustness-bandwidth section: maps per case, the front, the tables.
+
+    Writes ``figures/study_tradeoff_<case>.png``, ``figures/study_tradeoff_front.png``,
+    ``data/study_tradeoff.csv`` (every law and grid point) and
+    ``data/study_tradeoff_front.csv``; returns the Markdown lines.
+    """
+    out = Path(out)
+    t: S.TradeoffTables = result.tables
+    size: S.TradeoffSize = result.size
+    ref = _label(t.reference)
+    lines = ["## Robustness-bandwidth trade-off", "",
+             f"The observer-based laws ({_join([_label(x) for x in t.laws])}) against {ref} "
+             f"over the observer bandwidth factor k = λ / (2π f_c) (levels "
+             f"{', '.join(_fmt(k) for k in t.bandwidth_factors)}; the default observer is "
+             f"k = {_fmt(S.DEFAULT_BANDWIDTH_FACTOR)}, the matched one k = 1) and the filter "
+             f"cut-off scale s (both cut-offs times s, levels "
+             f"{', '.join(_fmt(x) for x in t.cutoff_scales)}; s = 1 is 30 Hz and 60 Hz), "
+             f"in {_join(t.cases)}, {size.reps} realisations each, paired over "
+             f"realisations (common random numbers). Ratios are the law's mean over "
+             f"{ref}'s on the realisations both completed; RMS_dw is against {ref}. The "
+             f"noise-induced variance of each estimate is computed from the frequency "
+             f"analysis (H2 gains of the noise paths times the case's sensor variances for "
+             f"the signals the law reads: the momentum and extended-state observers read "
+             f"the true velocity and rate here, so their variance is 0), not simulated.",
+             "", _size_line(result), ""]
+    for case in t.cases:
+        path = _save(tradeoff_map_figure(t, case), out, f"study_tradeoff_{case}")
+        lines += [f"![trade-off maps, {case}]({path})", ""]
+        lines += [_law_sentences(t, case, law) for law in t.laws] + [""]
+    path = _save(tradeoff_front_figure(t), out, "study_tradeoff_front")
+    lines += [f"Trade-off front: the grid points (every law, and {ref} once per cut-off, "
+              f"since it does not read the observer bandwidth) not dominated in "
+              f"{METRIC_TEXT[t.front_metric]}, noise-induced variance and energy together.",
+              "", f"![trade-off front]({path})", ""]
+    for case in t.cases:
+        front = [r for r in t.front if r["case"] == case]
+        total = sum(1 for r in t.rows if r["case"] == case)
+        counts = {law: sum(1 for r in front if r["controller"] == law)
+                  for law in (t.reference,) + t.laws}
+        members = _join([f"{_label(k)} {n}" for k, n in counts.items() if n])
+        lines.append(f"- {case}: {len(front)} of {total} points on the front ({members}).")
+    rows_path = _table(out, "study_tradeoff", t.rows, S.TRADEOFF_COLUMNS)
+    front_path = _table(out, "study_tradeoff_front", t.front, S.TRADEOFF_COLUMNS)
+    lines += ["", f"Tables: [{rows_path}]({rows_path}), [{front_path}]({front_path}).", ""]
+    return lines
+
+
+# ====================================================================== study 2
+def verdict_markdown(table: S.VerdictTable) -> str:
+    """The claims x points table: verdict symbol and effect per cell, points as P0..Pn."""
+    head = "| claim | " + " | ".join(f"P{j}" for j in range(len(table.labels))) + " |"
+    lines = [head, "|---|" + "---|" * len(table.labels)]
+    for i, claim in enumerate(table.claims):
+        cells = []
+        for j in range(len(table.labels)):
+            verdict = VERDICTS[int(table.codes[i, j])]
+            eff = table.effects[i, j]
+            cells.append(VERDICT_SYMBOLS[verdict] + ("" if not math.isfinite(eff)
+                                                     else f" {100 * eff:+.0f}%"))
+        lines.append(f"| `{claim}` | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def verdict_figure(table: S.VerdictTable) -> Figure:
+    """Heat map of the verdicts (claims x points), each cell annotated with the effect."""
+    n_c, n_p = table.codes.shape
+    fig = Figure(figsize=(2.5 + 0.55 * n_p, 1.2 + 0.28 * n_c), layout="constrained")
+    ax = fig.add_subplot()
+    cmap = ListedColormap([VERDICT_COLOURS[v] for v in VERDICTS])
+    norm = BoundaryNorm(np.arange(len(VERDICTS) + 1) - 0.5, cmap.N)
+    im = ax.imshow(table.codes, cmap=cmap, norm=norm, aspect="auto")
+    for i in range(n_c):
+        for j in range(n_p):
+            eff = table.effects[i, j]
+            if math.isfinite(eff):
+                ax.text(j, i, f"{100 * eff:+.0f}", ha="center", va="center", fontsize=5)
+    ax.set_xticks(range(n_p), table.labels, rotation=60, ha="right", fontsize=6)
+    ax.set_yticks(range(n_c), table.claims, fontsize=6)
+    bar = fig.colorbar(im, ax=ax, ticks=range(len(VERDICTS)))
+    bar.ax.set_yticklabels(VERDICTS, fontsize=6)
+    ax.set_title("Verdict of each claim at each point (effect in %)", fontsize=8)
+    return fig
+
+
+def claim_sentence(table: S.VerdictTable, claim: str) -> str:
+    """Where a claim holds, is negligible, fails, flips (computed from the table)."""
+    w = S.claim_where(table, claim)
+    parts = [f"`{claim}`: {w['base'] or 'no base point'} at the base"]
+    for verdict, text in (("holds", "holds at"), ("holds but negligible", "negligible at"),
+                          ("does not hold", "does not hold at"), ("reversed", "reversed at"),
+                          ("not evaluated", "not evaluated at")):
+        where = [lab for lab in w["by_verdict"][verdict] if lab != "base"]
+        if where and verdict != w["base"]:
+            parts.append(f"{text} {_join(where)}")
+    parts.append("no factor changes its verdict" if not w["flips"] else
+                 f"{len(w['flips'])} of {len(table.labels) - 1} points change it")
+    return "- " + "; ".join(parts) + "."
+
+
+def write_verdict_section(result: S.StudyResult, out: Path | str) -> list[str]:
+    """The what-decides-each-verdict section: table, heat map, one sentence per claim.
+
+    Writes ``figures/study_verdicts.png`` and ``data/study_verdicts.csv``.
+    """
+    out = Path(out)
+    table: S.VerdictTable = result.tables
+    size: S.VerdictSize = result.size
+    lines = ["## What decides each verdict", "",
+             f"One factor at a time around the defaults, on {_join(list(size.cases))} with "
+             f"the paper's pair, {size.reps} realisations per stochastic case: the observer "
+             f"bandwidth (times {', '.join(_fmt(x) for x in size.bandwidth_scales)} of its "
+             f"default" + (", and matched to the cut-offs" if size.matched else "") +
+             f"), the centre of pressure r_cp (times "
+             f"{', '.join(_fmt(x) for x in size.cp_scales)}), the wind correlation time "
+             f"tau_w (times {', '.join(_fmt(x) for x in size.tau_scales)})"
+             + (", noisy state feedback on" if size.noisy_state_feedback else "")
+             + (", INDI's synchronisation off" if size.no_synchronisation else "")
+             + (f", and the realistic-vehicle options one by one "
+                f"({_join(list(size.vehicle_options))})" if size.vehicle_options else "")
+             + ". Symbols: " + ", ".join(f"{VERDICT_SYMBOLS[v]} {v}" for v in VERDICTS)
+             + "; the number is the claim's effect (relative, in the claimed direction).",
+             "", _size_line(result), "",
+             "Points: " + "; ".join(f"P{j} {lab}" for j, lab in enumerate(table.labels)) + ".",
+             "", verdict_markdown(table), ""]
+    path = _save(verdict_figure(table), out, "study_verdicts")
+    lines += [f"![verdicts of every claim at every point]({path})", ""]
+    lines += [claim_sentence(table, c) for c in table.claims]
+    n_fixed = sum(1 for c in table.claims if not S.claim_where(table, c)["flips"])
+    lines += ["", f"{n_fixed} of {len(table.claims)} claims keep their base verdict at every "
+                  f"point."]
+    rows = [{"claim": c, "point": j, "label": lab,
+             "verdict": VERDICTS[int(table.codes[i, j])],
+             "verdict_code": int(table.codes[i, j]), "effect": float(table.effects[i, j]),
+             "t": float(table.t[i, j])}
+            for i, c in enumerate(table.claims) for j, lab in enumerate(table.labels)]
+    csv = _table(out, "study_verdicts", rows, ("claim", "point", "label", "verdict",
+                                                "verdict_code", "effect", "t"))
+    lines += ["", f"Table: [{csv}]({csv}).", ""]
+    return lines
+
+
+# ====================================================================== study 3
+def mismatch_figure(maps: S.MismatchMaps, linear: dict | None) -> Figure:
+    """Relative INDI - NDI+NDO of RMS_p and RMS_R over mass x inertia variation, the
+    zero contour dashed, the linear stability boundary (rho = 1) of each law solid."""
+    fig = Figure(figsize=(10, 4), layout="constrained")
+    axes = fig.subplots(1, len(maps.relative))
+    dm, dJ = 100 * maps.dm, 100 * maps.dJ
+    for ax, (metric, rel) in zip(np.atleast_1d(axes), maps.relative.items()):
+        finite = rel[np.isfinite(rel)]
+        lim = float(np.max(np.abs(finite))) if finite.size else 1.0
+        im = ax.pcolormesh(dm, dJ, 100 * rel, cmap="RdBu_r", shading="nearest",
+                           vmin=-100 * lim, vmax=100 * lim)
+        if finite.size and finite.min() < 0 < finite.max():
+            ax.contour(dm, dJ, rel, levels=[0.0], colors="k", linestyles="--", linewidths=1)
+        if linear is not None:
+            for ctrl, rho in linear["rho"].items():
+                if np.nanmin(rho) < 1.0 < np.nanmax(rho):
+                    ax.contour(dm, dJ, rho, levels=[1.0], colors=registry.get(ctrl).colour,
+                               linewidths=1.5)
+        ax.set_xlabel("mass variation [%]", fontsize=8)
+        ax.set_ylabel("inertia variation [%]", fontsize=8)
+        ax.set_title(f"({METRIC_TEXT[metric]}(INDI) - {METRIC_TEXT[metric]}(NDI+NDO)) / "
+                     f"NDI+NDO [%]", fontsize=8)
+        fig.colorbar(im, ax=ax)
+    return fig
+
+
+def _changes(values) -> str:
+    if values is None:
+        return "not on the grid"
+    return "none" if not values else _join([f"{100 * v:+.1f} %" for v in values])
+
+
+def write_mismatch_section(result: S.StudyResult, out: Path | str) -> list[str]:
+    """The mass x inertia mismatch section. Writes ``figures/study_mismatch.png`` and
+    ``data/study_mismatch.csv``."""
+    out = Path(out)
+    maps: S.MismatchMaps = result.tables
+    size: S.MismatchSize = result.size
+    linear = result.extra.get("linear")
+    n = f"{maps.dm.size} x {maps.dJ.size}"
+    lines = ["## Mass x inertia mismatch map", "",
+             f"INDI - NDI+NDO over mass and inertia variation from {100 * size.low:+.0f} % "
+             f"to {100 * size.high:+.0f} % ({n} grid"
+             + ("; the cluster preset takes 21 x 21" if maps.dm.size < 21 else "")
+             + f"), on the wind and sensors of {size.case}"
+             + (" (no wind, ideal sensors: deterministic, one realisation)"
+                if S.CASES[size.case].is_deterministic else f", {size.reps} realisations")
+             + ". Relative differences at most "
+             f"{S.ZERO_RELATIVE:.0e} count as zero (the two laws agree to rounding without "
+             f"mismatch).", "", _size_line(result), ""]
+    path = _save(mismatch_figure(maps, linear), out, "study_mismatch")
+    lines += [f"![mismatch map]({path})", ""]
+    for metric in maps.relative:
+        s = S.sign_summary(maps, metric)
+        rel = maps.relative[metric]
+        k = int(np.nanargmax(np.abs(rel)))
+        j, i = np.unravel_index(k, rel.shape)
+        lines.append(
+            f"- {METRIC_TEXT[metric]}: INDI lower at {s['negative']}, NDI+NDO lower at "
+            f"{s['positive']}, equal at {s['zero']} of {rel.size} points; largest relative "
+            f"difference {_pct(float(rel[j, i]))} at dm = {100 * maps.dm[i]:+.0f} %, dJ = "
+            f"{100 * maps.dJ[j]:+.0f} %. Sign changes along the mass axis (dJ = 0): "
+            f"{_changes(s['along_mass'])}; along the inertia axis (dm = 0): "
+            f"{_changes(s['along_inertia'])}; along dm = dJ: "
+            f"{_changes(s['along_diagonal'])}.")
+        rows_with = {dj: c for dj, c in s["rows"].items() if c}
+        if rows_with:
+            lines.append("  Per inertia row, the mass variations of a sign change: "
+                         + "; ".join(f"dJ = {100 * dj:+.0f} %: {_changes(c)}"
+                                     for dj, c in rows_with.items()) + ".")
+    if linear is not None:
+        lines.append("")
+        for ctrl, rho in linear["rho"].items():
+            b = linear["boundary"].get(ctrl, {})
+            inside = bool(np.nanmax(rho) >= 1.0)
+            lines.append(
+                f"- Linear stability, {_label(ctrl)}: spectral radius of the linearised hover "
+                f"step from {np.nanmin(rho):.6f} to {np.nanmax(rho):.6f} on the grid ("
+                + ("the boundary rho = 1 crosses the grid, drawn in the figure"
+                   if inside else "stable everywhere on it, so no boundary is drawn")
+                + "); boundary along the mass " + _changes_one(b.get("mass"))
+                + ", the inertia " + _changes_one(b.get("inertia")) + ", both "
+                + _changes_one(b.get("both")) + ".")
+    rows = []
+    rho = (linear or {}).get("rho", {})
+    for j, dj in enumerate(maps.dJ):
+        for i, dmv in enumerate(maps.dm):
+            row = {"mass_variation": float(dmv), "inertia_variation": float(dj)}
+            for m in maps.maps:
+                row[f"{m}_indi"] = float(maps.indi[m][j, i])
+                row[f"{m}_ndi_ndo"] = float(maps.ndo[m][j, i])
+                row[f"{m}_difference"] = float(maps.maps[m][j, i])
+                row[f"{m}_relative"] = float(maps.relative[m][j, i])
+            for c, r in rho.items():
+                row[f"rho_{c}"] = float(r[j, i])
+            rows.append(row)
+    csv = _table(out, "study_mismatch", rows, list(rows[0]) if rows else [])
+    lines += ["", f"Table: [{csv}]({csv}).", ""]
+    return lines
+
+
+def _changes_one(v) -> str:
+    return "not found in the search range" if v is None else f"at {100 * v:+.1f} %"
+
+
+def write_study_sections(results: dict, out: Path | str) -> list[str]:
+    """The three sections (``run_studies``'s result) in order, and the total time."""
+    lines = write_tradeoff_section(results["tradeoff"], out)
+    lines += write_verdict_section(results["verdicts"], out)
+    lines += write_mismatch_section(results["mismatch"], out)
+    if "wall_time" in results:
+        lines += [f"The three studies ran in {results['wall_time']:.1f} s on one Dask "
+                  f"client.", ""]
+    return lines
