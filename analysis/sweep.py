@@ -63,6 +63,8 @@ STORE_NAME = "sweep.zarr"
 #: lanes per task by default: about 1e6 lane-steps (a few tenths of a second) at 10 s
 #: horizons per 16 lanes... enough work per task that Dask's overhead stays small
 DEFAULT_TASK_LANES = 64
+#: finished tasks go to the store at most this often [s] (and when the sweep stops)
+DEFAULT_CHECKPOINT_SECONDS = 5.0
 #: elements per chunk of a data variable in the store (64 kB of floats)
 _CHUNK_ELEMENTS = 8192
 
@@ -371,13 +373,19 @@ def sweep_attributes(plan: Plan) -> dict:
 
 # ---------------------------------------------------------------- the store
 class Store:
-    """The Zarr store of one sweep: created NaN-filled, written one task region at a time."""
+    """The Zarr store of one sweep: created NaN-filled, then finished tasks' regions."""
 
     def __init__(self, path: Path):
         import zarr
 
         self.path = path
         self.group = zarr.open_group(str(path), mode="r+")
+        self._arrays: dict = {}
+
+    def array(self, name: str):
+        if name not in self._arrays:  # opening reads its metadata: once
+            self._arrays[name] = self.group[name]
+        return self._arrays[name]
 
     @staticmethod
     def create(path: Path, dataset) -> "Store":
@@ -400,24 +408,31 @@ class Store:
         return dict(self.group.attrs)
 
     def read(self, name: str) -> np.ndarray:
-        return np.asarray(self.group[name][...])
+        return np.asarray(self.array(name)[...])
 
-    def write_task(self, plan: Plan, task: Task, data: np.ndarray) -> None:
-        """The task's region of every variable, then its ``done`` flag."""
-        names = variables(plan.spec.reference)
-        p = task.point
-        segments: dict[int, list[int]] = {}
-        for c, r in task.realisations:
-            segments.setdefault(c, []).append(r)
-        for c, reps in segments.items():
-            r0, r1 = min(reps), max(reps) + 1
-            for i, name in enumerate(names):
-                self.group[name][p, c, :, r0:r1] = data[i, p, c, :, r0:r1]
-        self.group["done"][task.index] = True
+    def write_tasks(self, plan: Plan, tasks: Sequence[Task], data: np.ndarray,
+                    done: np.ndarray) -> None:
+        """The points of finished tasks, every variable, then the ``done`` flags.
+
+        The points are written whole, in runs of consecutive points: what the arrays hold
+        there is what the store held plus the finished tasks, so a point's other tasks
+        keep their values (or their NaN).
+        """
+        points = sorted({t.point for t in tasks})
+        runs: list[list[int]] = []
+        for p in points:
+            if runs and p == runs[-1][1]:
+                runs[-1][1] = p + 1
+            else:
+                runs.append([p, p + 1])
+        for i, name in enumerate(variables(plan.spec.reference)):
+            for lo, hi in runs:
+                self.array(name)[lo:hi] = data[i, lo:hi]
+        self.array("done")[...] = done
 
     def finish(self, claims: tuple[np.ndarray, ...], finished: str) -> None:
         for name, values in zip(("claim_verdict", "claim_effect", "claim_t"), claims):
-            self.group[name][...] = values
+            self.array(name)[...] = values
         self.group.attrs.update({"finished": finished, "complete": True})
 
 
@@ -503,6 +518,7 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
               scheduler: str | None = None, workers: int | None = None,
               task_lanes: int | None = None, progress: bool | Callable = True,
               max_memory: float | None = None, max_lane_steps: float | None = None,
+              checkpoint_seconds: float = DEFAULT_CHECKPOINT_SECONDS,
               on_task: Callable[[int], None] | None = None):
     """Run every task of a sweep and return its Dataset.
 
@@ -521,7 +537,10 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
     progress : True for a bar with ETA on stderr, a ``progress(done, total)`` callable
         (lane-steps), or False.
     max_memory, max_lane_steps : limits of ``check_limits`` (defaults as the campaign's).
-    on_task : called with the task index after each task's region is written.
+    checkpoint_seconds : finished tasks are written to the store at most this often (and
+        whenever the sweep ends or is interrupted): a killed process loses at most this
+        much of the work.
+    on_task : called with the task index after each task has finished.
 
     Raises
     ------
@@ -532,6 +551,8 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
     if not isinstance(spec, SweepSpec):
         raise ValueError(f"spec must be a SweepSpec (parse_sweep), got {type(spec).__name__}")
     _check_workers(workers)
+    if not (isinstance(checkpoint_seconds, (int, float)) and checkpoint_seconds >= 0):
+        raise ValueError(f"checkpoint_seconds must be a number >= 0, got {checkpoint_seconds!r}")
     if client is not None and scheduler is not None:
         raise ValueError("give either client or scheduler, not both")
     stored_lanes = None
@@ -577,31 +598,44 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
     total = sum(t.lane_steps for t in todo)
     progressed = 0
 
+    pending: list[Task] = []   # finished, not yet in the store
+    last_write = time.perf_counter()
+
+    def write() -> None:
+        nonlocal last_write
+        if store is not None and pending:
+            store.write_tasks(plan, pending, data, done)
+        pending.clear()
+        last_write = time.perf_counter()
+
     def finished(task: Task, block: np.ndarray) -> None:
         nonlocal progressed
         ctrl_index = [plan.controller_union.index(c) for c in plan.controllers[task.point]]
         for j, (c, r) in enumerate(task.realisations):
             data[:, task.point, c, ctrl_index, r] = block[j].T
-        if store is not None:
-            store.write_task(plan, task, data)
         done[task.index] = True
+        pending.append(task)
+        if time.perf_counter() - last_write >= checkpoint_seconds:
+            write()
         progressed += task.lane_steps
         if report is not None:
             report(progressed, total)
         if on_task is not None:
             on_task(task.index)
 
-    if todo:
-        if local and workers == 0:
+    try:
+        if todo and local and workers == 0:
             for task in todo:
                 finished(task, run_task(*_task_arguments(plan, task)))
-        elif client is not None:
+        elif todo and client is not None:
             _run_on(client, plan, todo, workers, finished)
-        else:
+        elif todo:
             with sweep_client(scheduler=scheduler,
                               workers=None if scheduler is not None else workers) as own:
                 _run_on(own, plan, todo, workers if scheduler is not None else None,
                         finished)
+    finally:  # an interrupted sweep keeps every task that finished
+        write()
     if claims is None:
         per_point = [evaluate_point_claims(plan, data, p) for p in range(len(plan.points))]
         claims = tuple(np.array([c[i] for c in per_point]).reshape(len(plan.points), -1)
