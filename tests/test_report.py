@@ -12,6 +12,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -641,3 +642,82 @@ def test_every_number_in_the_realistic_table_is_computed(printed_numbers, summar
     allowed.add("2")  # N^2 s
     text = report.realistic_markdown(rows)
     assert [t for t in printed_numbers(text) if t not in allowed] == []
+
+
+# ------------------------------------------------------------ the section writers
+def test_disturbance_rms_of_a_constant_error_is_its_norm():
+    t = np.linspace(0.0, 1.0, 11)
+    d_true = np.tile([1.0, 2.0, 3.0, 0.5, 0.25, 0.0], (11, 1))
+    d_hat = d_true + np.array([3.0, 4.0, 0.0, 0.0, 0.0, 12.0])
+    d = report.disturbance_rms(d_hat, d_true, t, 0.5)
+    assert (d["force_err"], d["torque_err"]) == pytest.approx((5.0, 12.0), rel=1e-12)
+
+
+def test_disturbance_rms_reads_only_the_steady_state_window():
+    # the error is 1 before t_ss and 2 after it: the RMS over t >= t_ss is 2
+    t = np.linspace(0.0, 1.0, 11)
+    err = np.where(t[:, None] >= 0.5, 2.0, 1.0) * np.array([1.0, 0, 0, 0, 0, 0])
+    d = report.disturbance_rms(err, np.zeros((11, 6)), t, 0.5)
+    assert d["force_err"] == pytest.approx(2.0, rel=1e-12)
+
+
+def test_disturbance_rms_without_a_window_reads_the_whole_horizon():
+    t = np.linspace(0.0, 1.0, 11)
+    assert report.disturbance_rms(np.zeros((11, 6)), np.zeros((11, 6)), t, 2.0)["window"] == \
+        "whole horizon"
+
+
+def _writer(key, lines):
+    return report.ReportSection(key, lambda ctx: report.SectionOutput(tuple(lines)))
+
+
+def test_writers_run_in_order_and_keep_their_lines():
+    outputs, _ = report.run_writers(None, [_writer("b", ["2"]), _writer("a", ["1", "3"])])
+    assert [line for o in outputs.values() for line in o.lines] == ["2", "1", "3"]
+
+
+def test_a_writer_that_returns_no_section_output_is_an_error_naming_it():
+    bad = report.ReportSection("bad", lambda ctx: ["a line"])
+    with pytest.raises(TypeError, match="writer 'bad' returned list"):
+        report.run_writers(None, [bad])
+
+
+def test_two_writers_with_one_key_are_an_error():
+    with pytest.raises(ValueError, match="writers: keys must be distinct"):
+        report.run_writers(None, [_writer("a", []), _writer("a", [])])
+
+
+def test_the_registered_writers_have_distinct_keys():
+    keys = [w.key for w in report.WRITERS]
+    assert len(set(keys)) == len(keys)
+
+
+@pytest.fixture(scope="module")
+def small_context(tmp_path_factory):
+    """A report context on a tiny campaign (two cases, 0.04 s, one realisation), no
+    ablations, no laws compared, no other analyses."""
+    settings = replace(DEFAULT_SETTINGS, duration=0.04, steady_state_start=0.02)
+    cases = tuple(campaign.paper_cases(["nominal", "bad_sensors"]))
+    base = campaign.run_campaign(cases, settings, controllers=PAPER_CONTROLLERS, reps=1)
+    return report.ReportContext(
+        out=tmp_path_factory.mktemp("writers"), cases=cases, settings=settings,
+        controllers=PAPER_CONTROLLERS, laws=(), reference="indi", reps=1, seed=0,
+        engine="fast", history_case="bad_sensors", command="indindo report", base=base,
+        variants={}, skipped={}, labels={v.key: v.label for v in report.VARIANTS},
+        claims=tuple(evaluate_claims(base.summary)), variant_claims={})
+
+
+def test_the_table_writers_name_every_file_they_write(small_context):
+    named = [f for w in (report.write_summary, report.write_claims)
+             for f in w(small_context).files]
+    written = [p for p in small_context.out.rglob("*") if p.is_file()]
+    assert sorted(named) == sorted(written)
+
+
+def test_ablations_not_run_say_so(small_context):
+    assert report.write_ablations(small_context).lines[-1] == "Not run (--no-ablations).\n"
+
+
+@pytest.mark.parametrize("name", ["write_laws", "write_realistic_vehicle"])
+def test_a_section_with_nothing_to_show_writes_no_line(small_context, name):
+    assert getattr(report, name)(small_context).lines == ()

@@ -1,0 +1,75 @@
+"""The end of the report: ``run_info.md`` (what varies between runs) and the list of files."""
+
+from __future__ import annotations
+
+import shlex
+import subprocess
+from pathlib import Path
+from typing import Mapping
+
+from .outputs import atomic_write
+from .report_context import RUN_INFO, ReportContext, SectionOutput, section
+
+
+def git_commit() -> str:
+    """Short commit of the code at run time ("unknown" outside a git checkout)."""
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, timeout=10, cwd=Path(__file__).parent)
+        return rev.stdout.strip() or "unknown"
+    except Exception:
+        return "unknown"
+
+
+def files_markdown(out: Path, since: float) -> list[str]:
+    """The list of files of ``out`` written since ``since`` (``time.time()``), with sizes.
+
+    A file an earlier run left in the folder (e.g. a figure since renamed) is counted,
+    not listed as part of this report; ``report.md`` itself and hidden files are skipped.
+    """
+    files = [p for p in sorted(out.rglob("*"))
+             if p.is_file() and p.name != "report.md" and not p.name.startswith(".")]
+    lines, n_stale = [], 0
+    for p in files:
+        if p.stat().st_mtime < since:
+            n_stale += 1
+            continue
+        rel = p.relative_to(out).as_posix()
+        size = "varies between runs" if rel == RUN_INFO else f"{p.stat().st_size / 1024:.0f} kB"
+        lines.append(f"- [{rel}]({rel}) ({size})")
+    if n_stale:
+        lines.append(f"\n{n_stale} other file(s) in this folder were not written by this run "
+                     "and are not part of this report.")
+    return lines
+
+
+def run_info_markdown(command: str, out: Path, commit: str, wall: Mapping[str, float]) -> str:
+    """``run_info.md``: what varies between two runs of the same code, settings and seed.
+
+    Parameters
+    ----------
+    command : the command of the run (without ``--out``).
+    out : the output folder, as given.
+    commit : git commit of the code at run time.
+    wall : wall time [s] per stage.
+    """
+    lines = ["# Run information (varies between runs)\n",
+             "Wall times, the git commit and the output folder of the run that wrote this "
+             "folder. No other file of the folder holds a time, a date, a host name or an "
+             "absolute path.\n",
+             "| item | value |", "|---|---|",
+             f"| command | `{command} --out {shlex.quote(str(out))}` |",
+             f"| git commit (at run time) | {commit} |"]
+    lines += [f"| wall time: {k} | {v:.1f} s |" for k, v in wall.items()]
+    return "\n".join(lines) + "\n"
+
+
+def write_files(ctx: ReportContext, since: float, wall: Mapping[str, float]) -> SectionOutput:
+    """``run_info.md``, then the list of the files this run wrote (which names it).
+
+    ``since``: the ``time.time()`` before which a file is an earlier run's; ``wall``: the
+    wall time [s] per stage, for ``run_info.md``.
+    """
+    info = atomic_write(ctx.out / RUN_INFO,
+                        run_info_markdown(ctx.command, ctx.out, git_commit(), wall))
+    return section(["## Files\n", *files_markdown(ctx.out, since)], [info])
