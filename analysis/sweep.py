@@ -20,10 +20,11 @@ Results: an ``xarray.Dataset`` with dims ``point``, ``case``, ``controller``, ``
 (every metric column of the campaign, ``diverged`` as 1 / 0, NaN where a (point, case,
 controller, rep) was not run) and per (point, claim) the verdict code, the effect and t
 of every claim. With ``out`` it is kept as Zarr in ``out/sweep.zarr``: the store is
-created first, NaN-filled, with a ``done`` flag per task; each finished task's region is
-written from the client (data, then its flag), so a sweep run again with the same file
-and folder computes only the tasks not done. The claims are computed when every task is
-done and the store is then marked complete.
+created first, NaN-filled, with a ``done`` flag per task; finished tasks are written from
+the client, the one writer (their points' data, then their flags), in checkpoints at
+most ``checkpoint_seconds`` apart and whenever the sweep stops, so a sweep run again with
+the same file and folder computes only the tasks not done. The claims are computed when
+every task is done and the store is then marked complete.
 """
 
 from __future__ import annotations
@@ -54,14 +55,15 @@ from .sweep_file import (SweepError, SweepSpec, design_points, parse_sweep, poin
                          point_label, point_settings)
 
 __all__ = ["SweepSpec", "SweepError", "parse_sweep", "design_points", "point_settings",
-           "point_label",
+           "point_label", "dataset_rows",
            "point_controllers", "run_sweep", "sweep_client", "benchmark_overhead",
            "STORE_NAME", "DEFAULT_TASK_LANES"]
 
 #: the Zarr store under the output folder
 STORE_NAME = "sweep.zarr"
-#: lanes per task by default: about 1e6 lane-steps (a few tenths of a second) at 10 s
-#: horizons per 16 lanes... enough work per task that Dask's overhead stays small
+#: lanes per task by default: at 10 s horizons 6.4e6 lane-steps, seconds of work, so that
+#: Dask's few milliseconds per task do not count; small enough to spread a point's
+#: realisations over the workers
 DEFAULT_TASK_LANES = 64
 #: finished tasks go to the store at most this often [s] (and when the sweep stops)
 DEFAULT_CHECKPOINT_SECONDS = 5.0
@@ -260,6 +262,33 @@ def point_rows(plan: Plan, data: np.ndarray, p: int) -> list[dict]:
                 values = data[:, p, c, ctrl_index[ctrl], r]
                 row = {"case": name, "controller": ctrl, "rep": r}
                 row.update({k: float(v) for k, v in zip(names, values)})
+                row["diverged"] = bool(row["diverged"] == 1.0)
+                rows.append(row)
+    return rows
+
+
+def dataset_rows(dataset, point: int) -> list[dict]:
+    """One point of a sweep's Dataset (or its store) as ``CampaignResult.rows``: one row
+    per (case, rep, controller) that ran, in the campaign's order, with every metric
+    column (``diverged`` a bool), e.g. to evaluate the claims with other thresholds."""
+    reference = str(dataset.attrs["reference"])
+    names = variables(reference)
+    at = dataset.isel(point=point)
+    values = {name: np.asarray(at[name].values) for name in names}
+    n_real = np.asarray(at["n_realisations"].values)
+    union = [str(c) for c in dataset["controller"].values]
+    spec = json.loads(dataset.attrs["spec_json"])
+    controllers = spec["controllers"]
+    for f in spec["factors"]:
+        if f["path"] == "controllers":  # the point's own set, in its order
+            controllers = str(at[f["name"]].values).split(",")
+    rows = []
+    for c, case in enumerate(str(x) for x in dataset["case"].values):
+        for r in range(int(n_real[c])):
+            for ctrl in controllers:
+                k = union.index(ctrl)
+                row = {"case": case, "controller": ctrl, "rep": r}
+                row.update({n: float(values[n][c, k, r]) for n in names})
                 row["diverged"] = bool(row["diverged"] == 1.0)
                 rows.append(row)
     return rows
@@ -678,7 +707,7 @@ def _run_on(client, plan: Plan, todo: list[Task], workers: int | None,
 BENCH_CASES = ("light_model", "extreme_wind")
 
 
-def benchmark_spec(n_points: int = 40, *, duration: float = 1.0, reps: int = 4) -> SweepSpec:
+def benchmark_spec(n_points: int = 40, *, duration: float = 3.0, reps: int = 4) -> SweepSpec:
     """A grid of ``n_points`` observer bandwidth factors from 0.25 to 4 on two stochastic
     cases with the paper pair (``reps`` realisations each: 4 reps lanes a point)."""
     levels = ", ".join(repr(float(v)) for v in np.geomspace(0.25, 4.0, n_points))
@@ -687,7 +716,7 @@ def benchmark_spec(n_points: int = 40, *, duration: float = 1.0, reps: int = 4) 
                        f'path = "observer.bandwidth_factor"\nlevels = [{levels}]\n')
 
 
-def benchmark_overhead(n_points: int = 40, *, duration: float = 1.0, reps: int = 4,
+def benchmark_overhead(n_points: int = 40, *, duration: float = 3.0, reps: int = 4,
                        workers: int = 1, task_lanes: int | None = None,
                        client=None) -> dict:
     """Lane-steps per second of the same sweep in-process (``run_lanes`` per point, numba

@@ -8,8 +8,8 @@ import pytest
 import xarray as xr
 
 from indindo.analysis.campaign import metric_columns, run_campaign
-from indindo.analysis.sweep import (STORE_NAME, plan_sweep, run_sweep, sweep_client,
-                                    variables)
+from indindo.analysis.sweep import (STORE_NAME, dataset_rows, plan_sweep, run_sweep,
+                                    sweep_client, variables)
 from indindo.analysis.sweep_file import (design_points, parse_sweep, point_controllers,
                                          point_settings)
 
@@ -149,3 +149,16 @@ def test_claims_are_not_evaluated_at_points_of_the_pair_without_its_cases(in_pro
 
     at = in_process["claim_verdict"].sel(claim="extreme_wind_largest_dw")
     assert (at.values == VERDICT_CODES[NOT_EVALUATED]).all()
+
+
+@pytest.mark.parametrize("p", [1, 2])
+def test_dataset_rows_of_a_point_are_the_campaigns_rows(in_process, p):
+    point = design_points(SPEC)[p]
+    settings, cases = point_settings(SPEC, point)
+    result = run_campaign(cases, settings, controllers=point_controllers(SPEC, point),
+                          reps=SPEC.reps, seed=SPEC.seed)
+    got = [tuple(row[k] for k in ("case", "controller", "rep", "rms_p", "diverged"))
+           for row in dataset_rows(in_process, p)]
+    want = [tuple(row[k] for k in ("case", "controller", "rep", "rms_p", "diverged"))
+            for row in result.rows]
+    assert got == want  # rms_p bitwise (no NaN: the horizon has no divergence)
