@@ -25,7 +25,7 @@ from indindo.diagrams import registry
 
 from . import studies as S
 from .campaign import csv_text
-from .claims import VERDICTS
+from .claims import DEFAULT_THRESHOLDS, VERDICTS
 from .outputs import atomic_savefig, atomic_write
 
 DPI = 120
@@ -35,6 +35,8 @@ VERDICT_SYMBOLS = {"holds": "✔", "holds but negligible": "≈", "does not hold
 VERDICT_COLOURS = {"holds": "#4daf4a", "holds but negligible": "#c7e9c0",
                    "does not hold": "#fdae61", "reversed": "#d7191c",
                    "not evaluated": "#d9d9d9"}
+#: inertia rows whose sign changes are listed one by one (more: counted)
+MAX_ROWS_LISTED = 4
 METRIC_TEXT = {"rms_R": "RMS_R", "rms_p_ss": "RMS_p_ss", "rms_p": "RMS_p",
                "rms_R_ss": "RMS_R_ss"}
 
@@ -78,7 +80,7 @@ def _size_line(result: S.StudyResult) -> str:
     runs = int(np.sum(ds["n_realisations"].values)) * int(ds.sizes["controller"])
     return (f"Sweep size: {ds.sizes['point']} points, {ds.sizes['case']} case(s), "
             f"{ds.sizes['controller']} controllers, {runs} runs of "
-            f"T = {_fmt(result.size.duration)} s; wall time {result.wall_time:.1f} s.")
+            f"T = {_fmt(result.size.duration)} s.")
 
 
 # ====================================================================== study 1
@@ -389,11 +391,18 @@ def write_mismatch_section(result: S.StudyResult, out: Path | str) -> list[str]:
             f"{_changes(s['along_mass'])}; along the inertia axis (dm = 0): "
             f"{_changes(s['along_inertia'])}; along dm = dJ: "
             f"{_changes(s['along_diagonal'])}.")
+        practical = DEFAULT_THRESHOLDS.practical_threshold
+        n_large = int(np.sum(np.abs(rel[np.isfinite(rel)]) >= practical))
+        lines.append(f"  At {n_large} of {rel.size} points the difference reaches the claims' "
+                     f"practical threshold ({100 * practical:g} %).")
         rows_with = {dj: c for dj, c in s["rows"].items() if c}
-        if rows_with:
+        if 0 < len(rows_with) <= MAX_ROWS_LISTED:
             lines.append("  Per inertia row, the mass variations of a sign change: "
                          + "; ".join(f"dJ = {100 * dj:+.0f} %: {_changes(c)}"
                                      for dj, c in rows_with.items()) + ".")
+        elif rows_with:
+            lines.append(f"  {len(rows_with)} of {len(s['rows'])} inertia rows change sign "
+                         f"along the mass axis (each point's difference: the table).")
     if linear is not None:
         lines.append("")
         for ctrl, rho in linear["rho"].items():
@@ -430,11 +439,18 @@ def _changes_one(v) -> str:
 
 
 def write_study_sections(results: dict, out: Path | str) -> list[str]:
-    """The three sections (``run_studies``'s result) in order, and the total time."""
+    """The three sections (``run_studies``'s result) in order. The text holds no wall
+    time (the report keeps those in its run information: ``study_wall_times``)."""
     lines = write_tradeoff_section(results["tradeoff"], out)
     lines += write_verdict_section(results["verdicts"], out)
     lines += write_mismatch_section(results["mismatch"], out)
-    if "wall_time" in results:
-        lines += [f"The three studies ran in {results['wall_time']:.1f} s on one Dask "
-                  f"client.", ""]
     return lines
+
+
+def study_wall_times(results: dict) -> dict[str, float]:
+    """Wall time [s] of each study and of all three (``run_studies``'s result)."""
+    out = {f"study_{k}": float(results[k].wall_time)
+           for k in ("tradeoff", "verdicts", "mismatch") if k in results}
+    if "wall_time" in results:
+        out["studies"] = float(results["wall_time"])
+    return out
