@@ -53,7 +53,8 @@ from .report_ablations import (ABLATION_COLUMNS, REALISTIC_METRICS, REALISTIC_VA
                                realistic_markdown, realistic_rows, run_ablations,
                                write_ablations, write_realistic_vehicle)
 from .report_analyses import SECTIONS, write_analyses, write_sections
-from .report_claims import CLAIMS_COLUMNS, claims_csv_rows, claims_grid, write_claims
+from .report_claims import (CLAIMS_COLUMNS, claim_count_sentence, claims_csv_rows, claims_grid,
+                            write_claims)
 from .report_context import (DPI, METRIC_NAMES, MODEL_REFERENCE, RUN_INFO, ReportContext,
                              ReportSection, SectionOutput, SectionWriter, fmt)
 from .report_files import files_markdown, run_info_markdown, write_files
@@ -74,7 +75,8 @@ __all__ = [
     "QUICK_REPS", "REALISTIC_METRICS", "REALISTIC_VARIANT", "RECORD_EVERY", "RUN_INFO",
     "SECTIONS", "VARIANTS", "VEHICLE_COLUMNS", "WRITERS", "ReportContext", "ReportSection",
     "SectionOutput", "SectionWriter", "Variant", "ablation_markdown", "ablation_rows",
-    "build_report", "claims_csv_rows", "claims_grid", "command_line", "configure",
+    "build_report", "claim_count_sentence", "claims_csv_rows", "claims_grid", "command_line",
+    "configure",
     "disturbance_rms", "exposure", "exposure_sentence", "files_markdown", "laws_markdown",
     "laws_summary", "quick_settings", "realistic_markdown", "realistic_rows", "run",
     "run_info_markdown", "run_writers", "seed_rows", "settings_rows", "summary_markdown",
@@ -218,8 +220,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         reference=reference, reps=reps, seed=seed, engine=engine, history_case=history_case,
         command=command, base=base, variants=variants, skipped=skipped,
         labels={v.key: v.label for v in VARIANTS},
-        claims=tuple(evaluate_claims(base.summary)),
-        variant_claims={k: tuple(evaluate_claims(r.summary)) for k, r in variants.items()},
+        claims=tuple(evaluate_claims(base.rows, duration=settings.duration)),
+        variant_claims={k: tuple(evaluate_claims(r.rows, duration=r.settings.duration))
+                        for k, r in variants.items()},
         analyses=tuple(analyses), progress=progress, limits=limits)
     outputs, seconds = run_writers(ctx, WRITERS)
 

@@ -198,7 +198,8 @@ def write_ablations(ctx: ReportContext) -> SectionOutput:
     for k, r in ctx.variants.items():
         files += write_tables(r, ctx.data / f"ablation_{k}")
     L.append("The same campaign (cases, seed, realisations) with one setting changed "
-             "from the base. Verdicts of every claim:\n")
+             "from the base. Verdict and effect of every claim (effect: the relative difference "
+             "in the claimed direction, as in the claims table):\n")
     for k in ctx.variants:
         L.append(f"- `{k}`: {ctx.labels[k]}")
     L.append("")

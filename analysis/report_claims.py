@@ -2,19 +2,54 @@
 
 from __future__ import annotations
 
+import math
 from typing import Mapping, Sequence
 
 from .campaign import write_csv
-from .claims import ClaimResult, claims_markdown
-from .report_context import ReportContext, SectionOutput, section
+from .claims import (CLAIMS_ROW_COLUMNS, DEFAULT_THRESHOLDS, HOLDS, VERDICTS, ClaimResult,
+                     ClaimThresholds, claims_markdown, claims_rows)
+from .report_context import ReportContext, SectionOutput, fmt, section
 
-CLAIMS_COLUMNS = ("variant", "key", "verdict", "statement", "source", "evidence")
+#: ``data/claims.csv``: the variant (``base`` or an ablation's key), then ``claims_rows``
+CLAIMS_COLUMNS = ("variant", *CLAIMS_ROW_COLUMNS)
+
+
+# ------------------------------------------------------------------ tables
+def effect_text(effect: float) -> str:
+    """A claim's effect as a signed percentage, as the claims table prints it (empty when
+    not evaluated)."""
+    if math.isnan(effect):
+        return ""
+    x = 100 * effect
+    return f"{x:+.2f} %" if abs(x) >= 1e-2 or x == 0 or math.isinf(x) else f"{x:+.1e} %"
+
+
+def verdict_cell(result: ClaimResult) -> str:
+    """``verdict, effect`` of one claim (the verdict alone when it has no effect)."""
+    effect = effect_text(result.effect)
+    return result.verdict + (f", {effect}" if effect else "")
+
+
+def claim_counts(claims: Sequence[ClaimResult]) -> dict[str, int]:
+    """How many claims got each verdict (``VERDICTS`` order, zeros kept) and ``total``."""
+    counts = {v: sum(r.verdict == v for r in claims) for v in VERDICTS}
+    return {**counts, "total": len(claims)}
+
+
+def claim_count_sentence(claims: Sequence[ClaimResult]) -> str:
+    """``**7 of 20 checked claims of the paper hold** in this run; the other verdicts: ...``
+    with every verdict other than ``holds`` that some claim got and its count."""
+    n = claim_counts(claims)
+    others = [f"{v} {n[v]}" for v in VERDICTS if v != HOLDS and n[v]]
+    return (f"**{n[HOLDS]} of {n['total']} checked claims of the paper hold** in this run"
+            + (f"; the other verdicts: {', '.join(others)}" if others else ""))
 
 
 # ------------------------------------------------------------------ tables
 def claims_grid(base: Sequence[ClaimResult],
                 variants: Mapping[str, Sequence[ClaimResult]]) -> str:
-    """Verdict of every claim under the base settings and each ablation."""
+    """Verdict and effect of every claim under the base settings and each ablation; a
+    verdict that differs from the base's is marked ``(changed)``."""
     keys = list(variants)
     lines = ["| # | claim | base | " + " | ".join(keys) + " |",
              "|---|---|---|" + "---|" * len(keys)]
@@ -22,20 +57,33 @@ def claims_grid(base: Sequence[ClaimResult],
         cells = []
         for k in keys:
             v = variants[k][i]
-            cells.append(v.verdict + (" (changed)" if v.verdict != b.verdict else ""))
-        lines.append(f"| {i + 1} | `{b.key}` | {b.verdict} | " + " | ".join(cells) + " |")
+            cells.append(verdict_cell(v) + (" (changed)" if v.verdict != b.verdict else ""))
+        lines.append(f"| {i + 1} | `{b.key}` | {verdict_cell(b)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
 def claims_csv_rows(base: Sequence[ClaimResult],
                     variants: Mapping[str, Sequence[ClaimResult]]) -> list[dict]:
-    """One row per (variant, claim), the base first, in ``CLAIMS_COLUMNS``."""
-    rows = []
-    for name, results in {"base": base, **variants}.items():
-        for r in results:
-            rows.append({"variant": name, "key": r.key, "verdict": r.verdict,
-                         "statement": r.statement, "source": r.source, "evidence": r.evidence})
-    return rows
+    """One row per (variant, claim), the base first, in ``CLAIMS_COLUMNS`` (plain numbers:
+    ``verdict_code``, ``effect``, ``t``)."""
+    return [{"variant": name, **row}
+            for name, results in {"base": base, **variants}.items()
+            for row in claims_rows(results)]
+
+
+def reading_sentence(thresholds: ClaimThresholds = DEFAULT_THRESHOLDS) -> str:
+    """How the verdicts are read, with the thresholds in force."""
+    return ("A claim holds when its effect (the relative difference of the means in the "
+            "claimed direction) is at least the practical threshold "
+            f"{fmt(100 * thresholds.practical_threshold)} % and significant at "
+            f"{fmt(100 * thresholds.confidence)} % confidence (two-sided Student t); it holds "
+            "but is negligible when significant in the claimed direction but smaller; it is "
+            "reversed when significant the other way by at least the threshold; otherwise "
+            "it does not hold. A claim read as a bound (comparable, near zero, near "
+            "nominal, substantial) holds when the confidence interval lies inside the "
+            "bound and is reversed when it lies wholly outside. A claim over several cases "
+            "or metrics takes the weakest verdict of its parts and the effect and t of the "
+            "least favourable one.")
 
 
 # ------------------------------------------------------------------ the section
@@ -46,11 +94,13 @@ def write_claims(ctx: ReportContext) -> SectionOutput:
     own = ctx.claim_number.get("orientation_ndo_lower_without_mismatch")
     L = ["## Claims\n",
          "Each claim is a paraphrase of a result stated in the paper, checked by "
-         "`analysis.claims` against the summary above. Where two means are compared, "
-         "'s.e.' is the difference in units of its unpaired standard error over "
-         "realisations (conservative: both controllers see the same wind and noise). "
+         "`analysis.claims` against the runs' per-realisation metrics (`metrics.csv`). Both "
+         "controllers of a realisation see the same wind and noise, so a comparison of the "
+         "two in one case is paired over the realisations; a comparison across cases "
+         "(other streams) is Welch's unpaired one; 't' is the deciding t statistic. "
+         + reading_sentence() + " "
          + (f"Claim {own} reads the paper as comparing NDI+NDO with itself across cases "
-            "(see the claim's wording). " if own else "")
+            "(see the claim's reading). " if own else "")
          + f"File: [claims.csv]({ctx.rel(claims_csv)}).\n",
          claims_markdown(ctx.claims), ""]
     return section(L, [claims_csv])

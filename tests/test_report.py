@@ -17,7 +17,8 @@ import pandas as pd
 import pytest
 
 from indindo.analysis import campaign, report
-from indindo.analysis.claims import CLAIM_KEYS, FAILS, HOLDS, evaluate_claims
+from indindo.analysis.claims import (CLAIM_KEYS, HOLDS, NEGLIGIBLE, NOT_EVALUATED, REVERSED,
+                                     VERDICTS, ClaimResult, evaluate_claims)
 from indindo.analysis.cli import main
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 from indindo.diagrams import registry
@@ -34,7 +35,7 @@ FIGURES = ("fig1_block_diagrams", "fig2_wind", "fig3_trajectories", "fig4_rms_fu
 QUICK_ARGS = ["report", "--quick", "--no-sections", "--case", "extreme_wind"]
 #: columns of the report's tables that hold text; every other column holds numbers
 TEXT_COLUMNS = set(campaign.TEXT_COLUMNS) | {"variant", "key", "verdict", "statement",
-                                             "source", "evidence", "metric"}
+                                             "source", "evidence", "metric", "reading"}
 #: every table a report with ablations writes
 TABLES = ["data/metrics.csv", "data/summary.csv", "data/claims.csv", "data/ablations.csv"] + [
     f"data/ablation_{v.key}/{name}.csv" for v in report.VARIANTS
@@ -75,7 +76,7 @@ def test_report_embeds_every_figure(quick):
 def test_claims_csv_has_a_verdict_per_claim(quick):
     base = [r for r in _csv(quick / "data" / "claims.csv") if r["variant"] == "base"]
     assert [r["key"] for r in base] == list(CLAIM_KEYS) and \
-        all(r["verdict"] in (HOLDS, FAILS) for r in base)
+        all(r["verdict"] in VERDICTS for r in base)
 
 
 def test_claims_table_in_report_has_a_verdict_per_claim(quick):
@@ -83,7 +84,8 @@ def test_claims_table_in_report_has_a_verdict_per_claim(quick):
     section = md.split("## Claims", 1)[1].split("## Ablations", 1)[0]
     rows = [line for line in section.splitlines() if re.match(r"\| \d+ \|", line)]
     assert len(rows) == len(CLAIM_KEYS) and \
-        all("**holds**" in r or "**does not hold**" in r for r in rows)
+        all(sum(f"| **{v}** |" in r for v in VERDICTS) + (f"| {NOT_EVALUATED} |" in r) == 1
+            for r in rows)
 
 
 def test_ablations_cover_each_variant_and_claim(quick):
@@ -359,7 +361,8 @@ def test_claims_of_the_five_law_report_are_those_of_a_two_law_campaign(quick):
     # common random numbers: the pair's numbers do not depend on the other laws run
     pair = campaign.run_campaign(campaign.paper_cases(), report.quick_settings(DEFAULT_SETTINGS),
                                  controllers=PAPER_CONTROLLERS, reps=report.QUICK_REPS)
-    two = [(r.key, r.verdict, r.evidence) for r in evaluate_claims(pair.summary)]
+    two = [(r.key, r.verdict, r.evidence)
+           for r in evaluate_claims(pair.rows, duration=pair.settings.duration)]
     five = [(r["key"], r["verdict"], r["evidence"])
             for r in _csv(quick / "data" / "claims.csv") if r["variant"] == "base"]
     assert five == two
@@ -704,7 +707,7 @@ def small_context(tmp_path_factory):
         controllers=PAPER_CONTROLLERS, laws=(), reference="indi", reps=1, seed=0,
         engine="fast", history_case="bad_sensors", command="indindo report", base=base,
         variants={}, skipped={}, labels={v.key: v.label for v in report.VARIANTS},
-        claims=tuple(evaluate_claims(base.summary)), variant_claims={})
+        claims=tuple(evaluate_claims(base.rows, duration=settings.duration)), variant_claims={})
 
 
 def test_the_table_writers_name_every_file_they_write(small_context):
@@ -721,3 +724,33 @@ def test_ablations_not_run_say_so(small_context):
 @pytest.mark.parametrize("name", ["write_laws", "write_realistic_vehicle"])
 def test_a_section_with_nothing_to_show_writes_no_line(small_context, name):
     assert getattr(report, name)(small_context).lines == ()
+
+
+# ------------------------------------------------------------ the verdicts in the report
+def _claim(key: str, verdict: str, effect: float) -> ClaimResult:
+    return ClaimResult(key, "a statement", "Sec. V", verdict, "numbers", effect=effect)
+
+
+def test_claims_grid_gives_each_verdict_with_its_effect_and_marks_a_change():
+    grid = report.claims_grid([_claim("k", HOLDS, 0.12)],
+                              {"v": [_claim("k", REVERSED, -0.3)]})
+    assert grid.splitlines()[-1] == "| 1 | `k` | holds, +12.00 % | reversed, -30.00 % (changed) |"
+
+
+def test_a_claim_not_evaluated_shows_no_effect_in_the_grid():
+    grid = report.claims_grid([_claim("k", NOT_EVALUATED, math.nan)], {})
+    assert grid.splitlines()[-1] == "| 1 | `k` | not evaluated |  |"
+
+
+def test_claim_count_names_every_other_verdict_with_its_count():
+    claims = [_claim("a", HOLDS, 0.1), _claim("b", REVERSED, -0.1),
+              _claim("c", HOLDS, 0.2), _claim("d", NEGLIGIBLE, 0.01)]
+    assert report.claim_count_sentence(claims) == (
+        "**2 of 4 checked claims of the paper hold** in this run; "
+        "the other verdicts: holds but negligible 1, reversed 1")
+
+
+def test_claims_csv_rows_give_the_verdict_code_and_effect_as_numbers():
+    row = report.claims_csv_rows([_claim("k", REVERSED, -0.3)], {})[0]
+    assert (row["variant"], row["verdict_code"], row["effect"]) == \
+        ("base", VERDICTS.index(REVERSED), -0.3)
