@@ -6,6 +6,7 @@ rotor speeds ``u``. Both controllers compute a wrench and command ``u = F^-1 w``
 
 from __future__ import annotations
 
+import functools
 import math
 
 import control as ct
@@ -67,6 +68,8 @@ def allocation_matrix(platform: Platform, *, check_rank: bool = True) -> np.ndar
     """The (6, N) allocation matrix ``F`` with ``w = F u`` (S2).
 
     Column i: ``F[:3, i] = c_f v_i``, ``F[3:, i] = c_t k_i v_i + p_i x (c_f v_i)``.
+    Computed once per platform (a batch of many lanes asks for it per lane); every call
+    returns its own copy.
 
     Raises
     ------
@@ -74,6 +77,11 @@ def allocation_matrix(platform: Platform, *, check_rank: bool = True) -> np.ndar
         If ``check_rank`` and ``rank F < 6``: the platform is under-actuated and
         neither inversion law is defined.
     """
+    return _allocation_matrix(platform, check_rank).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _allocation_matrix(platform: Platform, check_rank: bool) -> np.ndarray:
     positions, directions, spins = rotor_geometry(platform)
     cf, ct_ = platform.thrust_coefficient, platform.torque_coefficient
     F = np.zeros((6, len(spins)))

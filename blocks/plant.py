@@ -5,6 +5,7 @@ State ``x = (p, v, R, Omega)``: 18 numbers, ``R`` row-major (body to world).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import control as ct
@@ -40,19 +41,25 @@ class RigidBody:
     @classmethod
     def from_case(cls, platform: Platform, case: Case,
                   options: ModelOptions | None = None) -> "RigidBody":
-        """``m = m_n (1 + dm)``, ``J = J_n (1 + dJ)``, drag of the case's wind."""
-        options = options or ModelOptions()
-        return cls(mass=platform.mass * (1.0 + case.mass_variation),
-                   inertia=tuple(j * (1.0 + case.inertia_variation) for j in platform.inertia),
-                   drag=case.wind.drag,
-                   center_of_pressure=options.center_of_pressure,
-                   gravity=platform.gravity)
+        """``m = m_n (1 + dm)``, ``J = J_n (1 + dJ)``, drag of the case's wind.
+
+        Built (and checked) once per (platform, case, options): the body is immutable.
+        """
+        return _rigid_body(cls, platform, case, options or ModelOptions())
 
     def arrays(self):
         """``(mass, J, J^-1, drag, r_cp, g)`` as the kernels take them."""
         J = np.diag(np.asarray(self.inertia, dtype=float))
         return (float(self.mass), J, np.linalg.inv(J), float(self.drag),
                 np.asarray(self.center_of_pressure, dtype=float), float(self.gravity))
+
+
+@functools.lru_cache(maxsize=256)
+def _rigid_body(cls, platform: Platform, case: Case, options: ModelOptions) -> RigidBody:
+    return cls(mass=platform.mass * (1.0 + case.mass_variation),
+               inertia=tuple(j * (1.0 + case.inertia_variation) for j in platform.inertia),
+               drag=case.wind.drag, center_of_pressure=options.center_of_pressure,
+               gravity=platform.gravity)
 
 
 def initial_state(position=(1.0, 0.2, 0.1)) -> np.ndarray:

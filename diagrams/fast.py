@@ -45,6 +45,7 @@ import sys
 import tempfile
 import time
 from collections import namedtuple
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
@@ -68,14 +69,20 @@ from . import registry
 from .loops import (VEHICLE_BLOCKS, build_chain, first_samples, loop_outputs, make_loop,
                     shared_sources, vehicle_blocks)
 from .metrics import (N_SUMS, N_VEHICLE_SUMS, accumulate_step, accumulate_vehicle_step,
-                      metrics_from_sums, rotor_box, vehicle_metrics_from_sums,
+                      demanded_input, metrics_from_sums, rotor_box, vehicle_metrics_from_sums,
                       wrench_difference_sq)
 from .registry import (N_COMMON, S_ACC, S_ACC_MEAS, S_EP, S_ER, S_NU, S_OMEGA, S_OMEGA_FB,
-                       S_OMEGA_MEAS, S_OWN, S_P, S_R, S_REF, S_U, S_V, S_VEHICLE, S_W,
+                       S_OMEGA_MEAS, S_OWN, S_P, S_R, S_U, S_V, S_VEHICLE, S_W,
                        S_W_APPLIED, Controller)
 from .simulate import DIVERGENCE_RADIUS, Run
 
 N_EXO = 15        # v_wind (3), d_ext (6), n_acc (3), n_gyro (3)
+#: steps per chunk of streamed wind and noise, unless the buffers would exceed CHUNK_BYTES
+DEFAULT_CHUNK = 2000
+#: bound of the per-chunk buffers of ``run_lanes`` [bytes] (``chunk_steps``)
+CHUNK_BYTES = 2**28
+#: floats per step ``ExogenousSource.take`` allocates while it draws (draws, wind, noise)
+DRAW_FLOATS = 21
 
 # ---- the plant block's own states (blocks.plant): body, then what it holds over a step
 W_HELD, WIND_HELD, DEXT_HELD = N_STATE, N_STATE + 6, N_STATE + 9
@@ -161,10 +168,12 @@ def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
     lanes = Lanes(np.zeros(n, np.int64), np.zeros(n), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)),
                   np.zeros(n), np.zeros(n), np.zeros(n))
     order = registry.keys()
+    bodies = {}  # the arrays of each case, computed once
     for i, (controller, case) in enumerate(zip(controllers, cases)):
         registry.get(controller)
-        mass, J, J_inv, drag, _, _ = RigidBody.from_case(settings.platform, case,
-                                                         settings.options).arrays()
+        if case not in bodies:
+            bodies[case] = RigidBody.from_case(settings.platform, case, settings.options).arrays()
+        mass, J, J_inv, drag, _, _ = bodies[case]
         lanes.controller[i] = order.index(controller)
         lanes.mass[i], lanes.inertia[i], lanes.inertia_inv[i] = mass, J, J_inv
         lanes.drag[i] = drag
@@ -233,12 +242,14 @@ def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
-    """S10 steps 1-2: IMU from ``x_k`` and the held inputs, reference, outer loop.
+def sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
+    """S10 steps 1-2: IMU from ``x_k`` and the held inputs, outer loop on the reference.
 
-    Fills the shared signals of ``y`` (``registry.S_*``): state, applied wrench, IMU,
-    fed-back rate, ``nu``, ``e_p``, ``e_R``; with the vehicle options, also the next
-    state of the IMU delay lines in ``x_next``.
+    ``ref`` is the reference block's (24,) output at ``t_k`` (``reference_chunk``: the
+    same for every lane, computed once per step). Fills the shared signals of ``y``
+    (``registry.S_*``): state, applied wrench, IMU, fed-back rate, ``nu``, ``e_p``,
+    ``e_R``; with the vehicle options, also the next state of the IMU delay lines in
+    ``x_next``.
     """
     body = x[0:N_STATE]
     acc = y[S_ACC:S_ACC + 3]
@@ -258,9 +269,6 @@ def sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
     fb = S_OMEGA_MEAS if c.noisy_feedback else S_OMEGA
     for i in range(3):
         y[S_OMEGA_FB + i] = y[fb + i]
-    ref = y[S_REF:S_REF + 24]
-    rp = c.reference
-    lissajous(t, rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], ref)
     tracking_law(y[S_P:S_P + 3], y[S_V:S_V + 3], y[S_R:S_R + 9],
                  y[S_OMEGA_FB:S_OMEGA_FB + 3], ref, c.gains[0], c.gains[1], c.gains[2],
                  c.gains[3], y[S_NU:S_NU + 6], y[S_EP:S_EP + 3], y[S_ER:S_ER + 3])
@@ -324,20 +332,35 @@ def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, sums, w_hist, slot, record_every,
-                records):
-    """Metric sums, wrench history, recording; True when the lane diverged at step k.
+def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, work, sums, ref_slot, pair,
+                w_ref, pair_sums, slot, record_every, records):
+    """Metric sums, ``RMS_dw`` sums, recording; True when the lane diverged at step k.
 
     ``sums`` holds the S12 sums, then the rotor-input sums (``metrics``): the demand is
-    ``F^-1 w``, the applied input ``u`` (the limited allocation's output under limits).
+    ``F^-1 w`` (the allocation's own ``u`` when the limits are off: the same numbers),
+    the applied input ``u`` (the limited allocation's output under limits); ``work`` is
+    the plant's scratch, free again after its step.
+
+    A reference lane (``ref_slot >= 0``) keeps its wrench of the chunk in
+    ``w_ref[ref_slot]``; the other lane of pair ``pair >= 0`` adds ``|w_ref - w|^2`` to
+    ``pair_sums[pair]`` (its reference lane stepped the chunk before it).
 
     Divergence: non-finite state or wrench, or ``|p| > 100 m`` (checked every step: cheap).
     """
-    accumulate_step(sums, k, k_ss, y[S_EP:S_EP + 3], y[S_ER:S_ER + 3], y[S_W:S_W + 6])
-    accumulate_vehicle_step(sums[N_SUMS:], k, k_ss, y[S_W:S_W + 6], y[S_U:S_U + 6], c.F_inv,
-                            c.metric_lower, c.metric_upper, c.metric_u_max, c.limits)
-    for i in range(6):
-        w_hist[j, i] = y[S_W + i]
+    w = y[S_W:S_W + 6]
+    accumulate_step(sums, k, k_ss, y[S_EP:S_EP + 3], y[S_ER:S_ER + 3], w)
+    if c.limits:
+        u_dem = work[0, 0:6]
+        demanded_input(c.F_inv, w, u_dem)
+    else:
+        u_dem = y[S_U:S_U + 6]
+    accumulate_vehicle_step(sums[N_SUMS:], k, k_ss, w, u_dem, y[S_U:S_U + 6], c.metric_lower,
+                            c.metric_upper, c.metric_u_max, c.limits)
+    if pair >= 0:
+        pair_sums[pair] += wrench_difference_sq(w_ref[ref_slot, j], w)
+    elif ref_slot >= 0:
+        for i in range(6):
+            w_ref[ref_slot, j, i] = w[i]
     if slot >= 0 and k % record_every == 0:
         row = k // record_every
         for i in range(N_COMMON):
@@ -353,13 +376,14 @@ def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, sums, w_hist, slot, r
     return not math.isfinite(s) or p2 > DIVERGENCE_RADIUS ** 2
 
 
-@njit(cache=True, nogil=True)
-def _accumulate_pairs(n, pairs, w_hist, pair_sums):
-    """Add ``|w_ref,k - w_other,k|^2`` of each lane pair over a chunk (S12 RMS_dw)."""
-    for p in range(pairs.shape[0]):
-        a, b = pairs[p, 0], pairs[p, 1]
-        for j in range(n):
-            pair_sums[p] += wrench_difference_sq(w_hist[a, j], w_hist[b, j])
+@njit(cache=True, nogil=True, error_model="numpy")
+def reference_chunk(k0, n, c, out):
+    """The reference (S7) of steps ``k0 .. k0 + n - 1`` into ``out[:n]`` (n, 24): the
+    kernel every lane would call, at the same ``t_k = k Ts``, so the same numbers."""
+    rp = c.reference
+    for j in range(n):
+        k = k0 + j
+        lissajous(k * c.sample_time, rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], out[j])
 
 
 # ---------------------------------------------------------------- one kernel per law
@@ -371,22 +395,25 @@ Do not edit: rewritten whenever the sources it compiles change (digest {digest})
 import numpy as np
 from numba import njit, prange
 
+from indindo.blocks.reference import lissajous
 from indindo.diagrams.fast import allocate_and_fly, finish_step, sense_and_track
-from indindo.diagrams.registry import S_OWN, S_W
+from indindo.diagrams.registry import S_OWN, S_REF, S_W
 from {module} import {name} as law_step
 
 
 @njit(cache=True, nogil=True, parallel=True, error_model="numpy")
-def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, lanes, c, p, active,
-            diverged_step, sums, k_ss, w_hist, record_slot, record_every, records, works,
-            box_works, box_status):
-    """Step the group's active lanes through n steps from step k0 (lanes in parallel)."""
+def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, ref, lanes, c, p,
+            active, diverged_step, sums, k_ss, ref_slot, pair_index, w_ref, pair_sums,
+            record_slot, record_every, records, works, box_works, box_status):
+    """Step the group's active lanes through n steps from step k0 (lanes in parallel);
+    ``ref`` (n, 24) is the reference of the chunk's steps."""
     for g in prange(members.shape[0]):
         lane = members[g]
         if not active[lane]:
             continue
         e = exo_index[lane]
         slot = record_slot[lane]
+        r_slot, pair = ref_slot[lane], pair_index[lane]
         mass, drag = lanes.mass[lane], lanes.drag[lane]
         for j in range(n):
             k = k0 + j
@@ -394,13 +421,13 @@ def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, lanes, 
             xn = x_next[lane]
             yl = y[lane]
             ex = exo[e, j]
-            sense_and_track(k * c.sample_time, xl, ex, mass, drag, lanes.bias_acc[lane],
+            sense_and_track(ref[j], xl, ex, mass, drag, lanes.bias_acc[lane],
                             lanes.bias_gyro[lane], c, xn, yl)
             law_step(xl[c0:c1], xn[c0:c1], yl, p, yl[S_W:S_W + 6], yl[S_OWN:])
             allocate_and_fly(xl, ex, mass, lanes.inertia[lane], lanes.inertia_inv[lane], drag,
                              c, works[lane], box_works[lane], box_status[lane], xn, yl)
-            if finish_step(k, k_ss, j, c1, n_own, c, xn, yl, sums[lane], w_hist[lane], slot,
-                           record_every, records):
+            if finish_step(k, k_ss, j, c1, n_own, c, xn, yl, works[lane], sums[lane], r_slot,
+                           pair, w_ref, pair_sums, slot, record_every, records):
                 active[lane] = False
                 diverged_step[lane] = k
                 break
@@ -412,7 +439,10 @@ def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, lanes, 
 def step(c0, c1, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyro, c, p, work,
          box_work, box_status, x_next, y):
     """One control step of one lane from x to x_next (y: the signals of the step)."""
-    sense_and_track(t, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y)
+    rp = c.reference
+    ref = y[S_REF:S_REF + 24]
+    lissajous(t, rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], ref)
+    sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y)
     law_step(x[c0:c1], x_next[c0:c1], y, p, y[S_W:S_W + 6], y[S_OWN:])
     allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
                      x_next, y)
@@ -579,9 +609,17 @@ def initial_loop_state(controller: str, settings: Settings, case: Case,
     The same values, in the same order, as ``diagrams.loops.loop_initial_state`` gives the
     python-control loop (the tests check the two engines step for step).
     """
-    entry = registry.get(controller)
+    return _initial_state(registry.get(controller), settings, case,
+                          _first_samples(settings, case, exo_0))
+
+
+def _first_samples(settings: Settings, case: Case, exo_0: np.ndarray) -> dict:
+    return first_samples(settings, case, exo_0[0:3], exo_0[9:12], exo_0[12:15], exo_0[3:9])
+
+
+def _initial_state(entry: Controller, settings: Settings, case: Case, s: dict) -> np.ndarray:
+    """The lane state from the first samples ``s`` (``loops.first_samples``)."""
     layout = _layout(entry, settings)
-    s = first_samples(settings, case, exo_0[0:3], exo_0[9:12], exo_0[12:15], exo_0[3:9])
     x = np.zeros(layout.n_states)
     x[0:N_STATE] = s["x0"]
     x[W_HELD:W_HELD + 6] = s["w_hover"]
@@ -614,7 +652,9 @@ class BatchResult:
     """What ``run_lanes`` returns: per-lane metrics, status and optional trajectories.
 
     ``pair_rms_dw[(a, b)]`` is ``RMS_dw`` between lane ``a`` (the reference controller)
-    and lane ``b`` (another controller) of the same realisation.
+    and lane ``b`` (another controller) of the same realisation. ``wall_time`` [s] is the
+    whole call, ``setup_time`` [s] its part before the first step (the lanes' parameters,
+    streams, first chunk and initial states); ``chunk`` the steps per chunk it used.
     """
 
     lanes: list[Lane]
@@ -625,6 +665,8 @@ class BatchResult:
     wall_time: float = 0.0
     n_steps: int = 0
     reference: str = "indi"
+    setup_time: float = 0.0
+    chunk: int = 0
 
     def rms_dw(self, other: str) -> dict[tuple[str, int, int, int], float]:
         """``RMS_dw`` of ``other`` against the reference, by (case, case_index, rep, seed)."""
@@ -638,6 +680,33 @@ class BatchResult:
 
 def _exogenous_key(lane: Lane) -> tuple:
     return (lane.seed, lane.case_index, lane.rep, lane.case.wind, lane.case.sensor)
+
+
+def chunk_steps(n_sources: int, n_reference_lanes: int, n_steps: int,
+                chunk: int | None = None) -> int:
+    """Steps per chunk of ``run_lanes``: ``chunk`` when given, else ``DEFAULT_CHUNK``
+    shortened so that the per-chunk buffers stay within ``CHUNK_BYTES`` (never above the
+    horizon, at least 1).
+
+    The buffers per step of a chunk: two chunks of wind and noise per realisation
+    (``N_EXO`` floats each), the wrench of every reference lane (6), the reference (24),
+    and the draws of the realisation being drawn (``DRAW_FLOATS``).
+    """
+    if chunk is None:
+        per_step = 8 * (2 * N_EXO * n_sources + 6 * n_reference_lanes + 24 + DRAW_FLOATS)
+        chunk = max(1, min(DEFAULT_CHUNK, CHUNK_BYTES // per_step))
+    return max(1, min(int(chunk), int(n_steps)))
+
+
+def _draw_chunk(sources: Sequence[ExogenousSource], exo: np.ndarray, k0: int, n: int,
+                d_ext: np.ndarray | None) -> None:
+    """The next ``n`` samples of every realisation's wind and noise into ``exo[:, :n]``
+    (each source draws its chunks in order, so the numbers do not depend on the chunk)."""
+    for s, src in enumerate(sources):
+        v_wind, n_acc, n_gyro = src.take(n)
+        exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15] = v_wind, n_acc, n_gyro
+    if d_ext is not None:
+        exo[:, :n, 3:9] = d_ext[k0:k0 + n]
 
 
 def _pairs(lanes: Sequence[Lane], reference: str) -> np.ndarray:
@@ -663,14 +732,16 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     settings : shared model settings.
     n_steps : horizon in steps (default ``settings.n_steps``).
     record_every : keep every m-th step of the recorded lanes' signals.
-    chunk : steps per chunk of streamed wind / noise (default 2000; the results do not
-        depend on it).
+    chunk : steps per chunk of streamed wind / noise (default ``DEFAULT_CHUNK``, shortened
+        so the chunk buffers stay within ``CHUNK_BYTES``: ``chunk_steps``); the results do
+        not depend on it.
     d_ext : optional (n_steps, 6) external wrench applied to every lane.
     progress : called as ``progress(steps_done, n_steps)`` after each chunk.
     reference : the controller every other one of a realisation is compared with
         (``RMS_dw``).
     """
     lanes = list(lanes)
+    n_lanes = len(lanes)
     entries = [registry.get(ln.controller) for ln in lanes]
     registry.get(reference)
     n_total = settings.n_steps if n_steps is None else int(n_steps)
@@ -682,18 +753,19 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         d_ext = np.asarray(d_ext, dtype=float)
         if d_ext.shape != (n_total, 6):
             raise ValueError(f"d_ext must have shape ({n_total}, 6), got {d_ext.shape}")
-    chunk = min(2000 if chunk is None else int(chunk), n_total)
-    if chunk < 1:
-        raise ValueError(f"chunk must be >= 1, got {chunk!r}")
+    if chunk is not None and (int(chunk) != chunk or chunk < 1):
+        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     t0 = time.perf_counter()
     Ts = settings.sample_time
     c = shared_parameters(settings)
     params = lane_parameters([ln.controller for ln in lanes], [ln.case for ln in lanes], settings)
-    n_lanes = len(lanes)
 
     # one group per controller: its lanes, layout, packed parameters and kernels
+    # one group per controller: its lanes, layout, packed parameters and kernels; the
+    # reference's group steps each chunk first (the others read its wrench for RMS_dw)
     groups = {}
-    for i, entry in enumerate(entries):
+    for i in sorted(range(n_lanes), key=lambda i: entries[i].key != reference):
+        entry = entries[i]
         if entry.key not in groups:
             groups[entry.key] = (entry, [], _layout(entry, settings), entry.pack(settings),
                                  engine(entry))
@@ -711,6 +783,15 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
                                            ln.case_index, ln.rep))
         exo_index[i] = keys[key]
     pairs = _pairs(lanes, reference)
+
+    # the reference lane of each pair keeps its wrench of the chunk, the other lane sums
+    # its distance to it
+    ref_lanes = np.unique(pairs[:, 0])
+    ref_slot = np.full(n_lanes, -1, np.int64)
+    ref_slot[ref_lanes] = np.arange(ref_lanes.size)
+    pair_index = np.full(n_lanes, -1, np.int64)
+    pair_index[pairs[:, 1]] = np.arange(len(pairs))
+    ref_slot[pairs[:, 1]] = ref_slot[pairs[:, 0]]
 
     n_x = max(g[2].n_states for g in groups.values()) if groups else N_PLANT
     n_y = S_OWN + max((g[0].n_out + g[0].n_scratch for g in groups.values()), default=0)
@@ -733,30 +814,47 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     k_ss = int(round(settings.steady_state_start / Ts))
     members = {key: np.array(g[1], dtype=np.int64) for key, g in groups.items()}
 
-    # buffers reused by every chunk; the kernels read the first n steps of them
-    exo = np.zeros((len(sources), chunk, N_EXO))
-    w_hist = np.zeros((n_lanes, chunk, 6))
-    done = 0
-    while done < n_total:
-        n = min(chunk, n_total - done)
-        for s, src in enumerate(sources):
-            v_wind, n_acc, n_gyro = src.take(n)
-            exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15] = v_wind, n_acc, n_gyro
-        if d_ext is not None:
-            exo[:, :n, 3:9] = d_ext[done:done + n]
-        if done == 0:
-            for i, ln in enumerate(lanes):
-                x0 = initial_loop_state(ln.controller, settings, ln.case, exo[exo_index[i], 0])
-                x[i, :x0.size] = x0
-        for key, (entry, _, layout, p, kernels) in groups.items():
-            kernels.advance(members[key], layout.c0, layout.c1, entry.n_out, done, n, x,
-                            x_next, y, exo, exo_index, params, c, p, active, diverged_step,
-                            sums, k_ss, w_hist, record_slot, record_every, records, works,
-                            box_works, box_status)
-        _accumulate_pairs(n, pairs, w_hist, pair_sums)
-        done += n
-        if progress is not None:
-            progress(done, n_total)
+    # buffers reused by every chunk (the kernels read the first n steps of them): the
+    # wind and noise of two chunks (the next one is drawn while the lanes step this one),
+    # the reference lanes' wrench, the reference trajectory
+    chunk = chunk_steps(len(sources), ref_lanes.size, n_total, chunk)
+    exo = [np.zeros((len(sources), chunk, N_EXO)) for _ in range(2)]
+    w_ref = np.zeros((ref_lanes.size, chunk, 6))
+    ref = np.zeros((chunk, 24))
+    starts = list(range(0, n_total, chunk))
+    _draw_chunk(sources, exo[0], 0, min(chunk, n_total), d_ext)
+    samples = {}  # the first samples of a realisation, shared by its controllers' lanes
+    for lane, ln in enumerate(lanes):
+        key = (int(exo_index[lane]), ln.case)
+        if key not in samples:
+            samples[key] = _first_samples(settings, ln.case, exo[0][key[0], 0])
+        x0 = _initial_state(entries[lane], settings, ln.case, samples[key])
+        x[lane, :x0.size] = x0
+    setup_time = time.perf_counter() - t0
+    drawer = ThreadPoolExecutor(max_workers=1) if len(starts) > 1 else None
+    try:
+        for i, done in enumerate(starts):
+            n = min(chunk, n_total - done)
+            buf = exo[i % 2]
+            pending = None
+            if i + 1 < len(starts):
+                k1 = starts[i + 1]
+                pending = drawer.submit(_draw_chunk, sources, exo[(i + 1) % 2], k1,
+                                        min(chunk, n_total - k1), d_ext)
+            reference_chunk(done, n, c, ref)
+            for key, (entry, _, layout, p, kernels) in groups.items():
+                kernels.advance(members[key], layout.c0, layout.c1, entry.n_out, done, n, x,
+                                x_next, y, buf, exo_index, ref, params, c, p, active,
+                                diverged_step, sums, k_ss, ref_slot, pair_index, w_ref,
+                                pair_sums, record_slot, record_every, records, works,
+                                box_works, box_status)
+            if pending is not None:
+                pending.result()
+            if progress is not None:
+                progress(done + n, n_total)
+    finally:
+        if drawer is not None:
+            drawer.shutdown(wait=True, cancel_futures=True)
 
     diverged_at = [None if d < 0 else float(d * Ts) for d in diverged_step]
     metrics = []
@@ -787,7 +885,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             run.signals = {k: v[keep] for k, v in run.signals.items()}
         runs[i] = run
     return BatchResult(lanes, metrics, diverged_at, pair_rms, runs,
-                       time.perf_counter() - t0, n_total, reference)
+                       time.perf_counter() - t0, n_total, reference, setup_time, chunk)
 
 
 def simulate_fast(controller: str, case: Case, settings: Settings, *, seed: int = 0,

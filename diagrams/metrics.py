@@ -11,7 +11,9 @@ the metrics. ``run_metrics`` feeds a recorded trajectory through the same kernel
 
 What the rotors were asked for (MODEL.md S16), one kernel too: ``accumulate_vehicle_step``
 (the fast engine calls it while stepping, ``vehicle_run_metrics`` feeds it a recorded
-run), ``vehicle_metrics_from_sums`` turns its sums into ``VEHICLE_METRICS``. With
+run; the demand ``F^-1 w`` comes from ``demanded_input``, or is the unlimited
+allocation's ``u`` itself), ``vehicle_metrics_from_sums`` turns its sums into
+``VEHICLE_METRICS``. With
 ``u_dem = F^-1 w_k`` the demanded and ``u_k`` the applied rotor inputs:
 
     frac_negative_thrust = mean_k [any_i u_dem,i < 0]
@@ -171,27 +173,36 @@ def rotor_box(settings) -> RotorBox:
 
 
 @kernel
-def accumulate_vehicle_step(vsums, k, k_ss, w, u, F_inv, lower, upper, u_max, limits):
+def demanded_input(F_inv, w, u_dem):
+    """``u_dem = F^-1 w`` (6,), each entry summed ``j = 0..5`` in order, like
+    ``allocation.matvec``: the unlimited allocation's ``u`` is the demand to the last bit."""
+    for i in range(F_inv.shape[0]):
+        s = 0.0
+        for j in range(6):
+            s += F_inv[i, j] * w[j]
+        u_dem[i] = s
+
+
+@kernel
+def accumulate_vehicle_step(vsums, k, k_ss, w, u_dem, u, lower, upper, u_max, limits):
     """Add step k's rotor-input and wrench terms to ``vsums`` (8,).
 
-    ``w`` (6,) the commanded wrench, ``u`` (6,) the rotor inputs applied (the limited
-    allocation's output); the demand ``u_dem = F^-1 w`` is formed here.
+    ``w`` (6,) the commanded wrench, ``u_dem`` (6,) the demand ``F^-1 w``
+    (``demanded_input``; without limits it is the allocation's ``u``), ``u`` (6,) the rotor
+    inputs applied (the limited allocation's output).
     """
     negative = False
     beyond = False
     at_limit = False
     peak = 0.0
     tol = AT_LIMIT_TOLERANCE * u_max
-    for i in range(F_inv.shape[0]):
-        u_dem = 0.0
-        for j in range(6):
-            u_dem += F_inv[i, j] * w[j]
-        if u_dem < 0.0:
+    for i in range(u_dem.shape[0]):
+        if u_dem[i] < 0.0:
             negative = True
-        if u_dem < lower[i] or u_dem > upper[i]:
+        if u_dem[i] < lower[i] or u_dem[i] > upper[i]:
             beyond = True
-        if abs(u_dem) > peak:
-            peak = abs(u_dem)
+        if abs(u_dem[i]) > peak:
+            peak = abs(u_dem[i])
         if limits and (abs(u[i] - lower[i]) <= tol or abs(u[i] - upper[i]) <= tol):
             at_limit = True
     force = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
@@ -216,8 +227,10 @@ def accumulate_vehicle_step(vsums, k, k_ss, w, u, F_inv, lower, upper, u_max, li
 @kernel
 def accumulate_vehicle_run(w, u, k_ss, F_inv, lower, upper, u_max, limits, vsums):
     """``accumulate_vehicle_step`` over a whole (n, 6), (n, 6) trajectory."""
+    u_dem = np.empty(F_inv.shape[0])
     for k in range(w.shape[0]):
-        accumulate_vehicle_step(vsums, k, k_ss, w[k], u[k], F_inv, lower, upper, u_max, limits)
+        demanded_input(F_inv, w[k], u_dem)
+        accumulate_vehicle_step(vsums, k, k_ss, w[k], u_dem, u[k], lower, upper, u_max, limits)
 
 
 def vehicle_metrics_from_sums(vsums: np.ndarray, n_steps: int, k_ss: int,

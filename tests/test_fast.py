@@ -270,3 +270,55 @@ def test_the_realistic_vehicle_reaches_a_limit_within_the_agreement_runs(vehicle
     # the agreement above covers saturated steps, not only free ones
     assert max(fast["frac_at_limit"] for (vehicle, _, _), (_, fast)
                in vehicle_metric_pairs.items() if vehicle == "realistic") > 0.0
+
+
+def test_pair_rms_dw_with_the_reference_lane_last_and_several_chunks():
+    # the reference's group steps each chunk first whatever the lane order
+    case = PAPER_CASES[3]
+    lanes = [Lane(c, case, 3, 0, record=True) for c in ("ndi_ndo", "ndi", "indi")]
+    res = run_lanes(lanes, DEFAULT_SETTINGS, n_steps=800, chunk=300)
+    rms = [np.sqrt(np.mean(np.sum((res.runs[2]["w"] - res.runs[i]["w"]) ** 2, axis=1)))
+           for i in (0, 1)]
+    assert [res.pair_rms_dw[(2, 0)], res.pair_rms_dw[(2, 1)]] == pytest.approx(rms, rel=1e-12)
+
+
+def test_the_reference_of_a_chunk_is_lissajous_at_each_step():
+    from indindo.blocks.reference import lissajous
+    from indindo.diagrams.fast import reference_chunk, shared_parameters
+
+    c = shared_parameters(DEFAULT_SETTINGS)
+    out = np.zeros((5, 24))
+    reference_chunk(7, 5, c, out)
+    expected = np.zeros((5, 24))
+    for j in range(5):
+        lissajous((7 + j) * c.sample_time, *c.reference, expected[j])
+    assert np.array_equal(out, expected)
+
+
+def test_a_small_batch_keeps_the_default_chunk():
+    from indindo.diagrams.fast import DEFAULT_CHUNK, chunk_steps
+
+    assert chunk_steps(10, 10, 10**5) == DEFAULT_CHUNK
+
+
+def test_the_chunk_buffers_of_ten_thousand_lanes_stay_within_the_bound():
+    from indindo.diagrams.fast import CHUNK_BYTES, DEFAULT_CHUNK, DRAW_FLOATS, N_EXO, chunk_steps
+
+    # two laws: 5000 realisations, each with a reference lane
+    chunk = chunk_steps(5000, 5000, 10**5)
+    per_step = 8 * (2 * N_EXO * 5000 + 6 * 5000 + 24 + DRAW_FLOATS)
+    assert chunk < DEFAULT_CHUNK and chunk * per_step <= CHUNK_BYTES
+
+
+def test_a_given_chunk_is_kept_up_to_the_horizon():
+    from indindo.diagrams.fast import chunk_steps
+
+    assert (chunk_steps(10**6, 10**6, 500, 100), chunk_steps(1, 1, 50, 100)) == (100, 50)
+
+
+def test_the_set_up_is_part_of_the_wall_time_and_the_chunk_is_reported():
+    from indindo.diagrams.fast import chunk_steps
+
+    lanes = [Lane(c, PAPER_CASES[1], 1, 0) for c in ("indi", "ndi_ndo")]
+    res = run_lanes(lanes, DEFAULT_SETTINGS, n_steps=30)
+    assert 0 < res.setup_time <= res.wall_time and res.chunk == chunk_steps(1, 1, 30)

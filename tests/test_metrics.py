@@ -195,3 +195,15 @@ def test_vehicle_run_metrics_rejects_mismatched_shapes():
     box = rotor_box(DEFAULT_SETTINGS)
     with pytest.raises(ValueError, match="w and u"):
         vehicle_run_metrics(np.zeros((10, 6)), np.zeros((9, 6)), box, sample_time=TS)
+
+
+def test_the_demanded_input_is_the_allocation_to_the_last_bit():
+    from indindo.blocks.allocation import allocation_inverse, allocation_matrix, matvec
+    from indindo.diagrams.metrics import demanded_input
+
+    F_inv = allocation_inverse(allocation_matrix(DEFAULT_SETTINGS.platform))
+    w = np.random.default_rng(5).normal(size=6)
+    u_dem, u = np.empty(6), np.empty(6)
+    demanded_input(F_inv, w, u_dem)
+    matvec(F_inv, w, u)
+    assert np.array_equal(u_dem, u) and np.allclose(u_dem, F_inv @ w, rtol=1e-12, atol=0)
