@@ -504,9 +504,14 @@ def sweep_client(*, scheduler: str | None = None, workers: int | None = None
         finally:
             client.close()
         return
+    import dask
+
     n = (os.cpu_count() or 1) if workers is None else int(workers)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR)
+    # the workers' statistical profiler samples every thread each 10 ms: about a sixth of
+    # the engine's own time on short tasks, for a profile nobody reads here
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.ERROR)
     client = Client(cluster)
     try:
         yield client
@@ -597,6 +602,9 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
                          f"{stored_lanes} lanes, got {task_lanes!r} (give the same or none)")
     plan = plan_sweep(spec, stored_lanes if task_lanes is None else task_lanes)
     local = client is None and scheduler is None
+    if workers == 0 and not local:
+        raise ValueError("--workers: 0 runs the tasks in this process, without a cluster; "
+                         "give no scheduler or client with it, got 0")
     concurrent = (workers if workers else os.cpu_count() or 1) if local else 1
     total_lanes = sum(t.n_lanes for t in plan.tasks)
     max_steps = max(t.n_steps for t in plan.tasks)
@@ -707,7 +715,7 @@ def _run_on(client, plan: Plan, todo: list[Task], workers: int | None,
 BENCH_CASES = ("light_model", "extreme_wind")
 
 
-def benchmark_spec(n_points: int = 40, *, duration: float = 3.0, reps: int = 4) -> SweepSpec:
+def benchmark_spec(n_points: int = 40, *, duration: float = 1.5, reps: int = 4) -> SweepSpec:
     """A grid of ``n_points`` observer bandwidth factors from 0.25 to 4 on two stochastic
     cases with the paper pair (``reps`` realisations each: 4 reps lanes a point)."""
     levels = ", ".join(repr(float(v)) for v in np.geomspace(0.25, 4.0, n_points))
@@ -716,16 +724,19 @@ def benchmark_spec(n_points: int = 40, *, duration: float = 3.0, reps: int = 4) 
                        f'path = "observer.bandwidth_factor"\nlevels = [{levels}]\n')
 
 
-def benchmark_overhead(n_points: int = 40, *, duration: float = 3.0, reps: int = 4,
+def benchmark_overhead(n_points: int = 40, *, duration: float = 1.5, reps: int = 4,
                        workers: int = 1, task_lanes: int | None = None,
                        client=None) -> dict:
-    """Lane-steps per second of the same sweep in-process (``run_lanes`` per point, numba
-    on one thread) and on a ``LocalCluster`` of ``workers`` processes (Zarr store
-    included), and the overhead in %.
+    """Lane-steps per second of the same sweep in-process and on a ``LocalCluster``.
 
-    The overhead is ``100 (workers * rate_in_process / rate_cluster - 1)``: what the
-    cluster loses per worker against the engine alone. The cluster is started and its
-    workers have loaded the compiled code before the clock starts.
+    In-process: ``run_lanes`` once per point (numba on one thread), no store. Cluster:
+    ``run_sweep`` on ``workers`` worker processes (or on ``client``) with its Zarr store,
+    started and with the compiled code loaded in the workers before the clock starts.
+    The overhead is ``100 (workers * rate_in_process / rate_cluster - 1)`` % on the wall
+    clock, what the cluster loses per worker against the engine alone; the CPU overhead
+    compares the CPU seconds of the workers and of this process (the client, the
+    scheduler of a ``LocalCluster`` and the store's writer) with those of the in-process
+    run, a figure that other load on the machine changes little.
     """
     import tempfile
 
@@ -739,35 +750,40 @@ def benchmark_overhead(n_points: int = 40, *, duration: float = 3.0, reps: int =
     numba.set_num_threads(1)
     try:
         run_sweep(warm, workers=0, progress=False)  # compile / load the kernels here
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for p in range(len(plan.points)):
             whole = Task(-1, p, tuple(r for t in plan.tasks if t.point == p
                                       for r in t.realisations), 0, 0)
             run_task(*_task_arguments(plan, whole))
-        in_process = time.perf_counter() - t0
+        in_process, in_process_cpu = time.perf_counter() - t0, time.process_time() - c0
     finally:
         numba.set_num_threads(threads)
 
-    def on_cluster(c) -> float:
+    def on_cluster(c) -> tuple[float, float, int]:
         run_sweep(warm, client=c, progress=False)  # the workers load the kernels
         with tempfile.TemporaryDirectory() as tmp:
-            t1 = time.perf_counter()
+            before = c.run(time.process_time)
+            t1, c1 = time.perf_counter(), time.process_time()
             run_sweep(spec, tmp, client=c, task_lanes=task_lanes, progress=False)
-            return time.perf_counter() - t1
+            wall, own = time.perf_counter() - t1, time.process_time() - c1
+            after = c.run(time.process_time)
+        return wall, own, sum(after[w] - before.get(w, 0.0) for w in after), len(after)
 
     if client is not None:
-        n_workers = len(client.scheduler_info()["workers"])
-        cluster = on_cluster(client)
+        cluster, client_cpu, worker_cpu, n_workers = on_cluster(client)
     else:
-        n_workers = workers
         with sweep_client(workers=workers) as own:
-            cluster = on_cluster(own)
+            cluster, client_cpu, worker_cpu, n_workers = on_cluster(own)
+    cluster_cpu = client_cpu + worker_cpu
     rate_in, rate_cluster = lane_steps / in_process, lane_steps / cluster
     return {"n_points": len(plan.points), "n_tasks": len(plan.tasks),
             "task_lanes": plan.task_lanes, "lane_steps": lane_steps, "workers": n_workers,
             "in_process_s": in_process, "cluster_s": cluster,
+            "in_process_cpu_s": in_process_cpu, "cluster_cpu_s": cluster_cpu,
+            "worker_cpu_s": worker_cpu, "client_cpu_s": client_cpu,
             "in_process_lane_steps_per_s": rate_in, "cluster_lane_steps_per_s": rate_cluster,
-            "overhead_pct": 100.0 * (n_workers * rate_in / rate_cluster - 1.0)}
+            "overhead_pct": 100.0 * (n_workers * rate_in / rate_cluster - 1.0),
+            "cpu_overhead_pct": 100.0 * (cluster_cpu / in_process_cpu - 1.0)}
 
 
 # ---------------------------------------------------------------- the CLI
@@ -814,8 +830,6 @@ def run(args: argparse.Namespace) -> int:
     spec = parse_sweep(args.file)
     _check_workers(args.workers)
     limits = limits_from_args(args)
-    if args.workers is not None and args.workers == 0 and args.scheduler:
-        raise ValueError("--workers 0 runs in this process: give no --scheduler with it")
     t0 = time.perf_counter()
     ds = run_sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers,
                    task_lanes=args.task_lanes, **limits)
