@@ -8,13 +8,25 @@ per lane-step is measured for the paper's pair at 40 lanes and for each law alon
 the cost of the realistic-vehicle options (MODEL.md S16) per lane-step: every option off
 (the paper's model) against every option on (the realistic preset), and each option alone,
 in the same process, interleaved.
+
+How the cost scales with the batch: microseconds per lane-step at 1, 64, 1000 and 10^4
+lanes (about 10^7 lane-steps each, so fewer steps for the larger batches), split into the
+lanes' set-up and the stepping. Floating-point operations per lane-step are counted by
+executing one step of the very kernels in plain Python (numba's ``DISABLE_JIT``) on floats
+that count every add, subtract, multiply, divide, square root and transcendental call
+(``flop_count``; a transcendental weighs ``TRANSCENDENTAL_FLOPS``); the achieved GFLOP/s
+are that count over the measured time, against the machine's peak: a large numpy matrix
+product (the practical peak) and cores x clock x double-precision flops per cycle from the
+CPU flags (``machine_peak``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import re
 import platform
 import resource
 import subprocess
@@ -36,6 +48,15 @@ from .outputs import atomic_write
 BASELINE_US_PER_LANE_STEP_40 = 0.28
 BASELINE_PAPER_CAMPAIGN_S = 6.5
 SPEED_CASE = "combined_stress"
+#: the batch sizes of ``lane_counts`` and the lane-steps each one runs
+LANE_COUNTS = (1, 64, 1000, 10**4)
+LANE_STEPS = 10**7
+#: flops one transcendental call (sin, cos, exp, log, ...) is counted as: a libm
+#: evaluation is a polynomial of about ten fused multiply-adds
+TRANSCENDENTAL_FLOPS = 20
+#: double-precision flops per cycle and core by the widest vector unit in the CPU flags,
+#: two fused multiply-add units assumed (AVX-512: 2 x 8 x 2)
+FLOPS_PER_CYCLE = (("avx512f", 32), ("fma", 16), ("avx", 8), ("sse2", 4))
 
 # the child process: the full campaign of the given controllers, timed, printing JSON
 _CHILD = """
@@ -54,6 +75,146 @@ t2 = time.perf_counter()
 print(json.dumps({"import_s": t1 - t0, "campaign_s": t2 - t1, "lanes": res.n_lanes,
                   "controllers": list(res.controllers),
                   "max_rss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
+"""
+
+
+# the child process: one lane-step of the kernels in plain Python on counting floats
+_FLOP_CHILD = r"""
+import json
+import math
+import sys
+
+import numba
+import numba.core.config
+
+numba.core.config.DISABLE_JIT = True
+_njit = numba.njit
+
+
+def _mark(f):
+    if callable(f) and not hasattr(f, "py_func"):
+        f.py_func = f
+    return f
+
+
+def _plain_njit(*args, **kws):
+    if len(args) == 1 and callable(args[0]) and not kws:
+        return _mark(_njit(args[0]))
+    dec = _njit(*args, **kws)
+    return lambda f: _mark(dec(f))
+
+
+numba.njit = _plain_njit
+COUNT = dict.fromkeys(("add", "mul", "div", "sqrt", "transcendental"), 0)
+
+
+class Counted(float):
+    '''A float that counts the arithmetic done on it.'''
+
+    __slots__ = ()
+
+
+def _op(name, kind):
+    base = getattr(float, name)
+
+    def op(a, b):
+        r = base(a, b)
+        if r is NotImplemented:
+            return r
+        COUNT[kind] += 1
+        return Counted(r)
+    return op
+
+
+for _name, _kind in (("add", "add"), ("sub", "add"), ("mul", "mul"), ("truediv", "div"),
+                     ("pow", "mul")):
+    setattr(Counted, f"__{_name}__", _op(f"__{_name}__", _kind))
+    setattr(Counted, f"__r{_name}__", _op(f"__r{_name}__", _kind))
+Counted.__neg__ = lambda a: Counted(-float(a))
+Counted.__abs__ = lambda a: Counted(abs(float(a)))
+
+
+def _math(name, kind):
+    base = getattr(math, name)
+
+    def f(*a):
+        COUNT[kind] += 1
+        return Counted(base(*(float(v) for v in a)))
+    return f
+
+
+math.sqrt = _math("sqrt", "sqrt")
+for _name in ("sin", "cos", "tan", "exp", "log", "atan2", "acos", "asin", "atan", "tanh"):
+    setattr(math, _name, _math(_name, "transcendental"))
+
+import numpy as np  # noqa: E402
+
+
+def counted(v):
+    if isinstance(v, np.ndarray) and v.dtype == float:
+        out = np.empty(v.shape, dtype=object)
+        out.flat[:] = [Counted(e) for e in v.flat]
+        return out
+    if isinstance(v, float) and not isinstance(v, bool):
+        return Counted(v)
+    if isinstance(v, tuple) and not hasattr(v, "_fields"):
+        return tuple(counted(e) for e in v)
+    if hasattr(v, "_fields"):
+        return type(v)(*(counted(e) for e in v))
+    return v
+
+
+from indindo.blocks.exogenous import ExogenousSource  # noqa: E402
+from indindo.blocks.parameters import CASES, PAPER_CASES, DEFAULT_SETTINGS  # noqa: E402
+from indindo.blocks.reference import lissajous  # noqa: E402
+from indindo.diagrams import fast, registry  # noqa: E402
+from indindo.diagrams.registry import S_OWN, S_W  # noqa: E402
+
+controller, case_name, vehicle, n_warm = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+settings = DEFAULT_SETTINGS.with_vehicle(vehicle)
+case = CASES[case_name]
+index = [c.name for c in PAPER_CASES].index(case_name)
+entry = registry.get(controller)
+layout = fast._layout(entry, settings)
+src = ExogenousSource(case.wind, case.sensor, settings.sample_time, 0, index, 0)
+v_wind, n_acc, n_gyro = src.take(n_warm + 1)
+exo_all = np.zeros((n_warm + 1, fast.N_EXO))
+exo_all[:, 0:3], exo_all[:, 9:12], exo_all[:, 12:15] = v_wind, n_acc, n_gyro
+x = counted(fast.initial_loop_state(controller, settings, case, exo_all[0]))
+lanes = fast.lane_parameters([controller], [case], settings)
+c = counted(fast.shared_parameters(settings))
+p = counted(entry.pack(settings))
+z = lambda *shape: counted(np.zeros(shape))  # noqa: E731
+xn = z(layout.n_states)
+y = z(S_OWN + entry.n_out + entry.n_scratch)
+work, box_work = z(5, 18), z(fast.BOX_WORK, 6)
+box_status = np.zeros(fast.BOX_STATUS, dtype=np.int64)
+sums = z(fast.N_SUMS + fast.N_VEHICLE_SUMS)
+w_ref, pair_sums = z(1, 1, 6), z(1)
+ref = z(24)
+mass, drag = Counted(lanes.mass[0]), Counted(lanes.drag[0])
+inertia, inertia_inv = counted(lanes.inertia[0]), counted(lanes.inertia_inv[0])
+bias_acc, bias_gyro = Counted(lanes.bias_acc[0]), Counted(lanes.bias_gyro[0])
+c0, c1 = layout.c0, layout.c1
+per_step = []
+reference = None
+for k in range(n_warm + 1):
+    exo = counted(exo_all[k])
+    before = dict(COUNT)
+    rp = c.reference
+    lissajous(k * c.sample_time, rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], ref)
+    mid = dict(COUNT)
+    fast.sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, xn, y)
+    entry.law_step(x[c0:c1], xn[c0:c1], y, p, y[S_W:S_W + 6], y[S_OWN:])
+    fast.allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work,
+                          box_status, xn, y)
+    fast.finish_step(k, 0, 0, c1, entry.n_out, c, xn, y, work, sums, 0, 0, w_ref, pair_sums, -1,
+                     1, None)
+    for i in range(c1):
+        x[i] = xn[i]
+    reference = {key: mid[key] - before[key] for key in COUNT}
+    per_step.append({key: COUNT[key] - mid[key] for key in COUNT})
+print(json.dumps({"lane": per_step[-1], "reference": reference, "steps": n_warm + 1}))
 """
 
 
@@ -83,11 +244,9 @@ def per_lane_step(controllers: Sequence[str] = PAPER_CONTROLLERS, n_lanes: int =
     kernels are compiled before the clock starts. ``diverged`` counts the lanes that
     stopped early (their remaining steps cost nothing, so the figure is then low).
     """
-    from indindo.diagrams.fast import Lane, run_lanes
+    from indindo.diagrams.fast import run_lanes
 
-    case, index = _speed_case(case_name)
-    lanes = [Lane(controllers[i % len(controllers)], case, index, i // len(controllers))
-             for i in range(n_lanes)]
+    lanes = _lanes_of(controllers, n_lanes, case_name)
     run_lanes(lanes, settings, n_steps=2)  # JIT warm-up
     t = time.perf_counter()
     res = run_lanes(lanes, settings, n_steps=n_steps, reference=controllers[0])
@@ -95,6 +254,150 @@ def per_lane_step(controllers: Sequence[str] = PAPER_CONTROLLERS, n_lanes: int =
     return {"controllers": list(controllers), "lanes": n_lanes, "n_steps": n_steps,
             "wall_s": wall, "us_per_lane_step": wall / (n_lanes * n_steps) * 1e6,
             "diverged": sum(d is not None for d in res.diverged_at)}
+
+
+def _lanes_of(controllers: Sequence[str], n_lanes: int, case_name: str) -> list:
+    from indindo.diagrams.fast import Lane
+
+    case, index = _speed_case(case_name)
+    return [Lane(controllers[i % len(controllers)], case, index, i // len(controllers))
+            for i in range(n_lanes)]
+
+
+def lane_counts(counts: Sequence[int] = LANE_COUNTS, lane_steps: int = LANE_STEPS,
+                controllers: Sequence[str] = PAPER_CONTROLLERS, case_name: str = SPEED_CASE,
+                settings: Settings = DEFAULT_SETTINGS) -> list[dict]:
+    """Microseconds per lane-step at each batch size of ``counts``, ``lane_steps`` each.
+
+    The lanes are realisations of one case, every controller on each (as in
+    ``per_lane_step``); ``n_steps = max(1, round(lane_steps / lanes))``. Besides the whole
+    wall time (``us_per_lane_step``) each row gives the lanes' set-up (parameters,
+    streams, initial states: ``setup_s``) and the stepping alone
+    (``step_us_per_lane_step``), and the chunk length the engine chose.
+    """
+    from indindo.diagrams.fast import run_lanes
+
+    run_lanes(_lanes_of(controllers, 2 * len(controllers), case_name), settings,
+              n_steps=2)  # JIT warm-up
+    rows = []
+    for n in counts:
+        n_steps = max(1, round(lane_steps / n))
+        lanes = _lanes_of(controllers, n, case_name)
+        t = time.perf_counter()
+        res = run_lanes(lanes, settings, n_steps=n_steps, reference=controllers[0])
+        wall = time.perf_counter() - t
+        step_s = wall - res.setup_time
+        rows.append({"lanes": n, "n_steps": n_steps, "wall_s": wall, "setup_s": res.setup_time,
+                     "chunk": res.chunk,
+                     "us_per_lane_step": wall / (n * n_steps) * 1e6,
+                     "step_us_per_lane_step": step_s / (n * n_steps) * 1e6,
+                     "diverged": sum(d is not None for d in res.diverged_at)})
+    return rows
+
+
+def flop_count(controller: str, case_name: str = SPEED_CASE, vehicle: str = "paper",
+               warm_steps: int = 3) -> dict:
+    """Floating-point operations of one lane-step of ``controller``, counted.
+
+    A child process runs the engine's step (``sense_and_track``, the law step,
+    ``allocate_and_fly``, ``finish_step``, as ``advance`` calls them for a paired lane)
+    in plain Python on floats that count their operations, for ``warm_steps + 1`` steps
+    from the initial state, and reports the last step. ``lane`` holds the counts by kind
+    (add: additions and subtractions, mul, div, sqrt, transcendental), ``flops`` their sum
+    with a transcendental weighing ``TRANSCENDENTAL_FLOPS``; ``reference`` is the
+    reference trajectory's step, computed once per step for all lanes.
+    """
+    cmd = [sys.executable, "-c", _FLOP_CHILD, controller, case_name, vehicle, str(warm_steps)]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    counts = json.loads(out.stdout.strip().splitlines()[-1])
+
+    def flops(c):
+        return (c["add"] + c["mul"] + c["div"] + c["sqrt"]
+                + TRANSCENDENTAL_FLOPS * c["transcendental"])
+    return {"controller": controller, "vehicle": vehicle, "lane": counts["lane"],
+            "flops": flops(counts["lane"]), "reference": counts["reference"],
+            "reference_flops": flops(counts["reference"])}
+
+
+def ir_flops(ir: str) -> dict:
+    """Floating-point instructions of an LLVM IR text, each counted once.
+
+    ``counts``: ``fadd``, ``fsub``, ``fmul``, ``fdiv`` on doubles (a ``<n x double>``
+    vector instruction counts n) and calls of ``llvm.sqrt`` / ``sin`` / ``cos`` / ``exp`` /
+    ``log`` / ``pow``; ``flops``: their sum, a transcendental call weighing
+    ``TRANSCENDENTAL_FLOPS``.
+    """
+    counts: dict[str, int] = {}
+    for m in re.finditer(r"= (fadd|fsub|fmul|fdiv)(?: [a-z]+)* (?:<(\d+) x double>|double) ", ir):
+        counts[m.group(1)] = counts.get(m.group(1), 0) + int(m.group(2) or 1)
+    for m in re.finditer(r"call [^@\n]*@(?:llvm\.)?(sqrt|sin|cos|exp|log|pow)(?:\.f64)?\(", ir):
+        counts[m.group(1)] = counts.get(m.group(1), 0) + 1
+    arith = sum(counts.get(k, 0) for k in ("fadd", "fsub", "fmul", "fdiv", "sqrt"))
+    calls = sum(counts.get(k, 0) for k in ("sin", "cos", "exp", "log", "pow"))
+    return {"counts": counts, "flops": arith + TRANSCENDENTAL_FLOPS * calls}
+
+
+# the child process: compile one lane-step function afresh and count its IR
+_IR_CHILD = """
+import json, sys
+import numpy as np
+from indindo.analysis.bench import ir_flops
+from indindo.blocks.parameters import Case, DEFAULT_SETTINGS
+from indindo.diagrams import registry
+from indindo.diagrams.fast import engine, fast_step, lane_layout
+controller = sys.argv[1]
+n = lane_layout(controller, DEFAULT_SETTINGS).n_states
+fast_step(controller, DEFAULT_SETTINGS, Case("ir"), np.ones(n), np.zeros(15))
+ir = "\\n".join(engine(registry.get(controller)).step.inspect_llvm().values())
+print(json.dumps(ir_flops(ir)))
+"""
+
+
+def ir_flop_count(controller: str) -> dict:
+    """``ir_flops`` of numba's LLVM IR of ``engine(entry).step`` (one lane-step, the
+    paper's model): a static figure, every instruction once, that includes the branches
+    a run does not take (the vehicle options) and counts a loop body once. Compiled
+    afresh in a child process with an empty numba cache (cached code has no IR).
+    """
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        out = subprocess.run([sys.executable, "-c", _IR_CHILD, controller], env=env,
+                             capture_output=True, text=True, check=True)
+    return {"controller": controller, **json.loads(out.stdout.strip().splitlines()[-1])}
+
+
+def machine_peak(matmul_size: int = 2048, repeats: int = 3) -> dict:
+    """The machine's double-precision peak [GFLOP/s], two ways.
+
+    ``matmul_gflops``: ``2 n^3`` over the fastest of ``repeats`` numpy ``n x n`` matrix
+    products (BLAS on every core: the practical peak). ``nominal_gflops``: cores x clock
+    (``/proc/cpuinfo``) x flops per cycle of the widest vector unit among the CPU flags
+    (``FLOPS_PER_CYCLE``); None when the system does not say.
+    """
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((2, matmul_size, matmul_size))
+    best = math.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        a @ b
+        best = min(best, time.perf_counter() - t)
+    out = {"matmul_size": matmul_size, "matmul_gflops": 2 * matmul_size**3 / best / 1e9,
+           "cores": os.cpu_count(), "ghz": None, "flops_per_cycle": None,
+           "nominal_gflops": None}
+    try:
+        info = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return out
+    mhz = re.findall(r"^cpu MHz\s*:\s*([0-9.]+)", info, re.M)
+    flags = set(next(iter(re.findall(r"^flags\s*:(.*)$", info, re.M)), "").split())
+    per_cycle = next((n for flag, n in FLOPS_PER_CYCLE if flag in flags), None)
+    if mhz and per_cycle:
+        ghz = max(float(m) for m in mhz) / 1000
+        out.update(ghz=ghz, flops_per_cycle=per_cycle,
+                   nominal_gflops=out["cores"] * ghz * per_cycle)
+    return out
 
 
 def vehicle_variants() -> dict[str, Settings]:
@@ -265,7 +568,40 @@ def run(args: argparse.Namespace) -> int:
         print(f"   {row['lanes']:5d} lanes: {row['wall_s']:7.3f} s   "
               f"{row['us_per_lane_step']:.3f} us per lane-step")
 
-    print("\n4. registry-driven engine, measured in this run, against the paper pair's "
+    counts = lane_counts()
+    info["lane_counts"] = counts
+    flops = {k: flop_count(k) for k in PAPER_CONTROLLERS}
+    static = {k: ir_flop_count(k) for k in PAPER_CONTROLLERS}  # compiles afresh
+    info["flops_per_lane_step"] = flops
+    info["ir_flops_per_lane_step"] = static
+    pair_flops = sum(f["flops"] for f in flops.values()) / len(flops)
+    peak = machine_peak()
+    info["machine_peak"] = peak
+    print(f"\n4. batch size, paper pair, case {SPEED_CASE}, about {LANE_STEPS:.0e} lane-steps "
+          f"each (set-up: the lanes' parameters, streams and initial states):")
+    for row in counts:
+        gflops = pair_flops / (row["us_per_lane_step"] * 1e3)
+        row["gflops"] = gflops
+        print(f"   {row['lanes']:6d} lanes x {row['n_steps']:8d} steps: "
+              f"{row['us_per_lane_step']:7.3f} us per lane-step ({row['step_us_per_lane_step']:.3f}"
+              f" stepping, {row['setup_s']:.2f} s set-up, chunk {row['chunk']}), "
+              f"{gflops:6.2f} GFLOP/s")
+    for key, f in flops.items():
+        c = f["lane"]
+        print(f"   flops per lane-step, {key}: {f['flops']} counted (add/sub {c['add']}, mul "
+              f"{c['mul']}, div {c['div']}, sqrt {c['sqrt']}, transcendental "
+              f"{c['transcendental']} x {TRANSCENDENTAL_FLOPS}); static LLVM IR of the step: "
+              f"{static[key]['flops']}; the reference, once per step for all lanes: "
+              f"{f['reference_flops']}")
+    nominal = ("" if peak["nominal_gflops"] is None else
+               f"; nominal {peak['cores']} cores x {peak['ghz']:.2f} GHz x "
+               f"{peak['flops_per_cycle']} flops/cycle = {peak['nominal_gflops']:.0f} GFLOP/s")
+    best = max(row["gflops"] for row in counts)
+    print(f"   machine peak: numpy {peak['matmul_size']}^2 matmul "
+          f"{peak['matmul_gflops']:.1f} GFLOP/s{nominal}; the engine reaches {best:.2f} "
+          f"GFLOP/s, {100 * best / peak['matmul_gflops']:.1f} % of the matmul figure")
+
+    print("\n5. registry-driven engine, measured in this run, against the paper pair's "
           "quiet-machine baseline:")
     print(f"   40 lanes, paper pair: {ratio['fast_batch40_us_per_lane_step']:.3f} us per "
           f"lane-step (baseline {BASELINE_US_PER_LANE_STEP_40} us)")

@@ -387,8 +387,8 @@ SECONDS_PER_LANE_STEP = {"fast": 1e-6, "control": 3.5e-3}
 _EXO_FLOATS = 15  # exogenous inputs of a step: wind, external wrench, IMU noise
 _FLOAT = 8  # bytes
 _LANE_OBJECTS = 4096  # Python objects per lane: lane, parameters, metric and table rows
-_CHUNK = 2000  # steps of wind and noise streamed at a time by the fast engine
 _CONTROL_RUN_OBJECTS = 512 * 1024  # the loop and python-control's response of a control run
+_CAMPAIGN_OBJECTS = 1024 * 1024  # the campaign's own tables, summary and bookkeeping
 
 
 def signal_floats(controllers: Sequence[str] | None = None) -> int:
@@ -447,18 +447,25 @@ def fast_memory(n_steps: int, n_lanes: int, n_sources: int, n_recorded: int,
     """Bytes ``run_lanes`` allocates: per-lane state, streamed chunks, trajectories.
 
     A recorded lane holds its step buffer (every signal, every ``record_every``-th step)
-    and the copy handed out as a ``Run``; wind and noise are streamed in chunks of
-    2000 steps per realisation, so they do not grow with the horizon. The signals and
-    states per lane are those of the largest loop among ``controllers``.
+    and the copy handed out as a ``Run``; wind and noise are streamed in chunks
+    (``fast.chunk_steps``: at most ``fast.DEFAULT_CHUNK`` steps, shorter when the chunk
+    buffers would exceed ``fast.CHUNK_BYTES``), so they grow neither with the horizon nor
+    beyond that bound: two chunks of wind and noise per realisation (the next one is drawn
+    while the lanes step), the wrench of its reference lane, the reference trajectory and
+    the draws of one realisation. The signals and states per lane are those of the largest
+    loop among ``controllers``.
     """
+    from indindo.diagrams.fast import DRAW_FLOATS, chunk_steps
+
     signals = signal_floats(controllers)
-    chunk = min(_CHUNK, n_steps)
+    chunk = chunk_steps(n_sources, n_sources, n_steps)  # a reference lane per realisation
     states = state_floats(controllers, settings)
-    per_lane = _lane_floats(signals, states) * _FLOAT + chunk * 6 * _FLOAT  # + wrench chunk
-    per_source = chunk * (_EXO_FLOATS + 18) * _FLOAT  # the chunk and the generator's draws
+    per_lane = _lane_floats(signals, states) * _FLOAT
+    per_source = chunk * (2 * _EXO_FLOATS + 6) * _FLOAT
+    per_chunk = chunk * (24 + DRAW_FLOATS) * _FLOAT
     n_records = -(-n_steps // record_every)
     per_record = n_records * (2 * signals + 1) * _FLOAT
-    return int(n_lanes * (per_lane + _LANE_OBJECTS) + n_sources * per_source
+    return int(n_lanes * (per_lane + _LANE_OBJECTS) + n_sources * per_source + per_chunk
                + n_recorded * per_record)
 
 
@@ -497,7 +504,7 @@ def campaign_memory(n_steps: int, n_realisations: int, n_recorded: int, *,
     n_lanes = len(controllers) * n_realisations
     if engine == "fast":
         return fast_memory(n_steps, n_lanes, n_realisations, n_recorded, record_every,
-                           controllers=controllers, settings=settings)
+                           controllers=controllers, settings=settings) + _CAMPAIGN_OBJECTS
     # one run at a time; every lane's wrench is kept for RMS_dw, recorded runs whole
     run_floats = control_run_floats(controllers, settings)
     return int(control_memory(n_steps, controllers, settings)

@@ -102,3 +102,53 @@ def test_per_lane_step_runs_under_the_given_settings():
     row = bench.per_lane_step(("indi",), n_lanes=2, n_steps=20,
                               settings=DEFAULT_SETTINGS.with_vehicle("realistic"))
     assert (row["diverged"], _positive_finite([row["us_per_lane_step"]])) == (0, True)
+
+
+def test_lane_counts_divide_the_lane_steps_among_the_lanes():
+    rows = bench.lane_counts(counts=(1, 3), lane_steps=30)
+    assert [(r["lanes"], r["n_steps"]) for r in rows] == [(1, 30), (3, 10)]
+
+
+def test_lane_counts_split_the_wall_time_into_set_up_and_stepping():
+    row = bench.lane_counts(counts=(2,), lane_steps=40)[0]
+    # closed forms of the two figures from the wall and set-up times
+    assert (row["us_per_lane_step"] == pytest.approx(row["wall_s"] / 40 * 1e6, rel=1e-12)
+            and row["step_us_per_lane_step"] == pytest.approx(
+                (row["wall_s"] - row["setup_s"]) / 40 * 1e6, rel=1e-12))
+
+
+@pytest.fixture(scope="module")
+def indi_flops():
+    return bench.flop_count("indi", warm_steps=1)
+
+
+def test_the_counted_reference_step_is_the_lissajous_closed_form(indi_flops):
+    # k Ts (1 mul), the two phases a_x t + delta_x (2 mul, 2 add), a_y t (2 mul), then
+    # A s, A s, A a c, A a c, -A a a s, -A a a s (1 + 1 + 2 + 2 + 3 + 3 mul), 4 sin/cos
+    assert indi_flops["reference"] == {"add": 2, "mul": 17, "div": 0, "sqrt": 0,
+                                       "transcendental": 4}
+
+
+def test_the_flops_of_a_lane_step_are_the_weighted_sum_of_the_counts(indi_flops):
+    c = indi_flops["lane"]
+    assert indi_flops["flops"] == (c["add"] + c["mul"] + c["div"] + c["sqrt"]
+                                   + bench.TRANSCENDENTAL_FLOPS * c["transcendental"]) > 0
+
+
+def test_the_ir_count_weighs_vectors_by_width_and_calls_as_stated():
+    ir = ("  %a = fadd double %x, %y\n  %b = fmul fast <4 x double> %u, %v\n"
+          "  %c = fsub double %a, 1.0\n  %d = fadd i64 %i, %j\n"
+          "  %e = tail call double @llvm.sqrt.f64(double %c)\n"
+          "  %f = call double @llvm.sin.f64(double %e)\n"
+          "  %g = call double @cos(double %f)\n")
+    # 1 fadd + 4 fmul lanes + 1 fsub + 1 sqrt; a sin and a cos; the integer add is no flop
+    assert bench.ir_flops(ir) == {"counts": {"fadd": 1, "fmul": 4, "fsub": 1, "sqrt": 1,
+                                             "sin": 1, "cos": 1},
+                                  "flops": 7 + 2 * bench.TRANSCENDENTAL_FLOPS}
+
+
+def test_the_machine_peak_is_positive_and_the_nominal_one_its_closed_form():
+    peak = bench.machine_peak(matmul_size=64, repeats=1)
+    nominal_ok = peak["nominal_gflops"] is None or peak["nominal_gflops"] == pytest.approx(
+        peak["cores"] * peak["ghz"] * peak["flops_per_cycle"], rel=1e-12)
+    assert peak["matmul_gflops"] > 0 and nominal_ok
