@@ -55,7 +55,7 @@ from .sweep_file import (SweepError, SweepSpec, design_points, parse_sweep, poin
                          point_label, point_settings)
 
 __all__ = ["SweepSpec", "SweepError", "parse_sweep", "design_points", "point_settings",
-           "point_label", "dataset_rows",
+           "point_label", "dataset_rows", "warm_up",
            "point_controllers", "run_sweep", "sweep_client", "benchmark_overhead",
            "STORE_NAME", "DEFAULT_TASK_LANES"]
 
@@ -67,6 +67,14 @@ STORE_NAME = "sweep.zarr"
 DEFAULT_TASK_LANES = 64
 #: finished tasks go to the store at most this often [s] (and when the sweep stops)
 DEFAULT_CHECKPOINT_SECONDS = 5.0
+#: Dask settings of the sweeps' own LocalCluster. The workers' statistical profiler samples
+#: every thread each 10 ms (measured here: 17 % of the engine's CPU time on short tasks),
+#: and the event-loop tick (20 ms) and the monitors (0.1 s and 0.5 s) cost an idle worker
+#: 2.1 % of a core and the scheduler 3.5 % (0.5 % and 0.8 % at 1 s): nobody reads them here
+QUIET_CLUSTER = {"distributed.worker.profile.enabled": False,
+                 "distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "1s",
+                 "distributed.worker.memory.monitor-interval": "1s"}
 #: elements per chunk of a data variable in the store (64 kB of floats)
 _CHUNK_ELEMENTS = 8192
 
@@ -507,9 +515,7 @@ def sweep_client(*, scheduler: str | None = None, workers: int | None = None
     import dask
 
     n = (os.cpu_count() or 1) if workers is None else int(workers)
-    # the workers' statistical profiler samples every thread each 10 ms: about a sixth of
-    # the engine's own time on short tasks, for a profile nobody reads here
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
+    with dask.config.set(QUIET_CLUSTER):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=logging.ERROR)
     client = Client(cluster)
@@ -518,6 +524,27 @@ def sweep_client(*, scheduler: str | None = None, workers: int | None = None
     finally:
         client.close()
         cluster.close()
+
+
+def _load_kernels(controllers: Sequence[str]) -> float:
+    """Run one step of every controller (compiles or loads the engine's code); its time."""
+    import numba
+
+    from indindo.blocks.parameters import CASES
+    from indindo.diagrams.fast import Lane, run_lanes
+
+    t0 = time.perf_counter()
+    numba.set_num_threads(1)
+    run_lanes([Lane(c, CASES["nominal"]) for c in controllers], DEFAULT_SETTINGS, n_steps=1,
+              reference=controllers[0])
+    return time.perf_counter() - t0
+
+
+def warm_up(client, controllers: Sequence[str] = PAPER_PAIR) -> dict[str, float]:
+    """Load the fast engine's compiled code for ``controllers`` on every worker at once
+    (seconds per worker process, paid once per process): the first sweep on a new
+    cluster then starts at full speed. Returns the seconds each worker took."""
+    return client.run(_load_kernels, tuple(controllers))
 
 
 def _check_workers(workers) -> None:
@@ -760,7 +787,7 @@ def benchmark_overhead(n_points: int = 40, *, duration: float = 1.5, reps: int =
         numba.set_num_threads(threads)
 
     def on_cluster(c) -> tuple[float, float, int]:
-        run_sweep(warm, client=c, progress=False)  # the workers load the kernels
+        warm_up(c)  # the workers load the kernels before the clock starts
         with tempfile.TemporaryDirectory() as tmp:
             before = c.run(time.process_time)
             t1, c1 = time.perf_counter(), time.process_time()

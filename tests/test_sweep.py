@@ -9,7 +9,7 @@ import xarray as xr
 
 from indindo.analysis.campaign import metric_columns, run_campaign
 from indindo.analysis.sweep import (STORE_NAME, dataset_rows, plan_sweep, run_sweep,
-                                    sweep_client, variables)
+                                    sweep_client, variables, warm_up)
 from indindo.analysis.sweep_file import (design_points, parse_sweep, point_controllers,
                                          point_settings)
 
@@ -48,6 +48,7 @@ def in_process() -> xr.Dataset:
 @pytest.fixture(scope="module")
 def client():
     with sweep_client(workers=2) as c:
+        warm_up(c)  # both workers load the compiled code at once
         yield c
 
 
@@ -78,13 +79,13 @@ def test_two_workers_equal_in_process(in_process, two_workers_stored):
 
 def test_store_holds_the_returned_dataset(two_workers_stored):
     ds, out = two_workers_stored
-    stored = xr.open_zarr(out / STORE_NAME, consolidated=False).load()
+    stored = xr.open_zarr(out / STORE_NAME, consolidated=False, chunks=None).load()
     for name in variables(SPEC.reference) + ("claim_verdict", "claim_effect", "claim_t"):
         np.testing.assert_array_equal(stored[name].values, ds[name].values, err_msg=name)
 
 
 def test_store_is_marked_complete_with_every_task_done(two_workers_stored):
-    stored = xr.open_zarr(two_workers_stored[1] / STORE_NAME, consolidated=False)
+    stored = xr.open_zarr(two_workers_stored[1] / STORE_NAME, consolidated=False, chunks=None)
     assert stored.attrs["complete"] and bool(stored["done"].all())
 
 
@@ -162,3 +163,21 @@ def test_dataset_rows_of_a_point_are_the_campaigns_rows(in_process, p):
     want = [tuple(row[k] for k in ("case", "controller", "rep", "rms_p", "diverged"))
             for row in result.rows]
     assert got == want  # rms_p bitwise (no NaN: the horizon has no divergence)
+
+
+def test_command_writes_a_complete_store(tmp_path, capsys):
+    from indindo.analysis.cli import main
+
+    path = tmp_path / "tiny.toml"
+    path.write_text(SPEC_TEXT.replace('levels = [0.5, 1.0]', 'levels = [0.5]')
+                    .replace('levels = ["indi,ndi_ndo", "indi,ndi,ndi_ndo"]',
+                             'levels = ["indi,ndi_ndo"]'))
+    code = main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "0"])
+    stored = xr.open_zarr(tmp_path / "out" / STORE_NAME, consolidated=False, chunks=None)
+    assert (code, bool(stored.attrs["complete"]), stored.sizes["point"]) == (0, True, 1)
+
+
+def test_benchmark_sweep_has_the_points_asked_for():
+    from indindo.analysis.sweep import benchmark_spec
+
+    assert len(design_points(benchmark_spec())) == 40

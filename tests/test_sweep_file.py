@@ -372,3 +372,14 @@ def test_fuzz_any_document_is_a_spec_or_one_line_naming_a_key(document):
 def test_toml_dates_are_refused_as_levels():
     text = "factor = " + toml_value([{"path": "duration", "levels": [datetime.date(2020, 1, 1)]}])
     assert _message(text).endswith("got 2020-01-01")
+
+
+def test_command_with_a_bad_file_is_one_line_and_exit_code_2(tmp_path, capsys):
+    from indindo.analysis.cli import main
+
+    path = tmp_path / "bad.toml"
+    path.write_text("[sweep]\nreps = -1\n")
+    code = main(["sweep", str(path), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert (code, err) == (2, "indindo sweep: error: sweep key 'reps': expected an integer "
+                              "from 1 to 100000, got -1\n")
