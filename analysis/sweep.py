@@ -517,7 +517,7 @@ def sweep_client(*, scheduler: str | None = None, workers: int | None = None
     n = (os.cpu_count() or 1) if workers is None else int(workers)
     with dask.config.set(QUIET_CLUSTER):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR)
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
     client = Client(cluster)
     try:
         yield client
