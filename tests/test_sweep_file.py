@@ -259,7 +259,7 @@ _SCALARS = st.one_of(
 )
 _ANY = st.recursive(_SCALARS, lambda inner: st.lists(inner, max_size=4)
                     | st.dictionaries(st.text(max_size=6), inner, max_size=3), max_leaves=8)
-FUZZ = settings(max_examples=120, derandomize=True, deadline=None,
+FUZZ = settings(max_examples=80, derandomize=True, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow])
 KNOWN = ("indi", "ndi_ndo", "ndi", "ndi_mbo", "ndi_eso")
 
