@@ -17,7 +17,8 @@
    and RMS_R, with the linear stability boundary of ``analysis.linear`` beside it.
 
 A study's sizes are a frozen dataclass with a ``"report"`` preset (sized for the report on
-a two-core machine) and a ``"cluster"`` preset; its sweep is TOML text for
+a two-core machine), a ``"cluster"`` preset and a ``"quick"`` one (tiny grids on the quick
+horizon, for ``indindo report --quick`` and the tests); its sweep is TOML text for
 ``analysis.sweep_file.parse_sweep``. The reductions are pure functions of the sweep's
 ``xarray.Dataset`` (dimensions ``point``, ``case``, ``controller``, ``rep``; one coordinate
 per factor along ``point``; the metrics as variables; the claims' ``claim_verdict``,
@@ -68,7 +69,9 @@ MASS, INERTIA = "mass_variation", "inertia_variation"
 VERDICT_VAR, EFFECT_VAR, T_VAR = "claim_verdict", "claim_effect", "claim_t"
 #: a relative INDI - NDI+NDO difference at most this is rounding (the nominal point)
 ZERO_RELATIVE = 1e-9
-PRESETS = ("report", "cluster")
+PRESETS = ("report", "cluster", "quick")
+#: [s] the horizon of the quick presets (that of ``indindo report --quick``)
+QUICK_DURATION = 0.5
 
 
 # --------------------------------------------------------------------------- checks
@@ -77,9 +80,10 @@ def _where(obj) -> str:
 
 
 def _reals(obj, name: str, *, positive: bool = False, nonnegative: bool = False,
-           low: float | None = None, high: float | None = None) -> tuple[float, ...]:
+           low: float | None = None, high: float | None = None,
+           empty: bool = False) -> tuple[float, ...]:
     value = getattr(obj, name)
-    ok = isinstance(value, tuple) and len(value) > 0 and all(
+    ok = isinstance(value, tuple) and (empty or len(value) > 0) and all(
         is_real(v) and math.isfinite(v) for v in value)
     if ok and positive:
         ok = all(v > 0 for v in value)
@@ -94,8 +98,8 @@ def _reals(obj, name: str, *, positive: bool = False, nonnegative: bool = False,
     if not ok:
         bound = (" > 0" if positive else " >= 0" if nonnegative else
                  f" in ({low:g}, {high:g}]" if low is not None else "")
-        raise ValueError(f"{_where(obj)}.{name} must be a non-empty tuple of distinct finite "
-                         f"real numbers{bound}, got {value!r}")
+        raise ValueError(f"{_where(obj)}.{name} must be a {'' if empty else 'non-empty '}"
+                         f"tuple of distinct finite real numbers{bound}, got {value!r}")
     return tuple(float(v) for v in value)
 
 
@@ -213,6 +217,12 @@ TRADEOFF_PRESETS = {
     "cluster": TradeoffSize(
         bandwidth_factors=tuple(float(x) for x in np.geomspace(0.02, 2.0, 11)),
         cutoff_scales=(0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0), reps=20),
+    # 2 x 2 points (the default and the matched observer), 1 case, 2 realisations, NDI+NDO
+    # alone against INDI (one row of maps: the figures cost more than the runs): 16 lane
+    # runs of the quick horizon, to cover the section end to end in tests
+    "quick": TradeoffSize(bandwidth_factors=_default_bandwidths((1.0,), True),
+                          cutoff_scales=(1.0, 2.0), cases=("combined_stress",), reps=2,
+                          duration=QUICK_DURATION, laws=(NDO,)),
 }
 
 
@@ -286,9 +296,10 @@ class VerdictSize:
     seed: int = 0
 
     def __post_init__(self):
-        _reals(self, "bandwidth_scales", positive=True)
-        _reals(self, "cp_scales", nonnegative=True)
-        _reals(self, "tau_scales", positive=True)
+        # a factor with no level is left out of the sweep (the quick preset has two)
+        _reals(self, "bandwidth_scales", positive=True, empty=True)
+        _reals(self, "cp_scales", nonnegative=True, empty=True)
+        _reals(self, "tau_scales", positive=True, empty=True)
         for name in ("matched", "noisy_state_feedback", "no_synchronisation"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"VerdictSize.{name} must be True or False, "
@@ -298,10 +309,21 @@ class VerdictSize:
                 o not in VEHICLE_OPTIONS for o in opts):
             raise ValueError(f"VerdictSize.vehicle_options must be distinct keys of "
                              f"{', '.join(VEHICLE_OPTIONS)}, got {opts!r}")
+        if self.n_factors == 0:
+            raise ValueError("VerdictSize: give at least one factor (bandwidth_scales, "
+                             "matched, cp_scales, tau_scales, noisy_state_feedback, "
+                             "no_synchronisation or vehicle_options), got none")
         _cases(self, "cases")
         _count(self, "reps", 2)  # the paired claims need a standard error
         _positive(self, "duration")
         _seed(self)
+
+    @property
+    def n_factors(self) -> int:
+        """Factors of the one-at-a-time sweep (a factor with no level is left out)."""
+        return (bool(self.bandwidth_scales or self.matched) + bool(self.cp_scales)
+                + bool(self.tau_scales) + self.noisy_state_feedback + self.no_synchronisation
+                + len(self.vehicle_options))
 
 
 VERDICT_PRESETS = {
@@ -310,6 +332,11 @@ VERDICT_PRESETS = {
     "cluster": VerdictSize(bandwidth_scales=(0.125, 0.25, 0.5, 2.0, 4.0, 8.0),
                            cp_scales=(0.0, 0.5, 2.0, 4.0), tau_scales=(0.25, 0.5, 2.0, 4.0),
                            reps=20),
+    # 2 factors of one level (3 points), 6 cases (11 realisations), 2 laws: 66 lane runs
+    # of the quick horizon
+    "quick": VerdictSize(bandwidth_scales=(2.0,), matched=False, cp_scales=(0.0,),
+                         tau_scales=(), noisy_state_feedback=False, no_synchronisation=False,
+                         vehicle_options=(), reps=2, duration=QUICK_DURATION),
 }
 
 
@@ -337,11 +364,15 @@ def verdict_sweep_text(size: VerdictSize) -> str:
         lines.extend(["[[factor]]", f'path = "{path}"', f'name = "{name}"',
                       f"levels = [{levels}]", ""])
 
-    factor("observer.bandwidth_factor", BANDWIDTH, ", ".join(_level(k) for k in bw))
-    factor("options.center_of_pressure", "center_of_pressure",
-           ", ".join("[" + ", ".join(_level(s * c) for c in cp) + "]" for s in size.cp_scales))
-    factor("case.wind_correlation_time", "wind_correlation_time",
-           ", ".join(_level(s * tau) for s in size.tau_scales))
+    if bw:
+        factor("observer.bandwidth_factor", BANDWIDTH, ", ".join(_level(k) for k in bw))
+    if size.cp_scales:
+        factor("options.center_of_pressure", "center_of_pressure",
+               ", ".join("[" + ", ".join(_level(s * c) for c in cp) + "]"
+                         for s in size.cp_scales))
+    if size.tau_scales:
+        factor("case.wind_correlation_time", "wind_correlation_time",
+               ", ".join(_level(s * tau) for s in size.tau_scales))
     if size.noisy_state_feedback:
         factor("options.noisy_state_feedback", "noisy_state_feedback", "true")
     if size.no_synchronisation:
@@ -403,6 +434,8 @@ MISMATCH_PRESETS = {
     # 11 x 11 points, one deterministic realisation, 2 laws: 242 lane runs of 10 s
     "report": MismatchSize(n=11),
     "cluster": MismatchSize(n=21),
+    # 3 x 3 points: 18 lane runs of the quick horizon
+    "quick": MismatchSize(n=3, duration=QUICK_DURATION),
 }
 
 
@@ -421,7 +454,7 @@ def mismatch_sweep_text(size: MismatchSize) -> str:
 
 # --------------------------------------------------------------------------- presets
 def preset(kind: str, name: str):
-    """The ``name`` preset (``"report"`` or ``"cluster"``) of study ``kind``
+    """The ``name`` preset (``"report"``, ``"cluster"`` or ``"quick"``) of study ``kind``
     (``"tradeoff"``, ``"verdicts"``, ``"mismatch"``)."""
     table = {"tradeoff": TRADEOFF_PRESETS, "verdicts": VERDICT_PRESETS,
              "mismatch": MISMATCH_PRESETS}
@@ -430,6 +463,9 @@ def preset(kind: str, name: str):
     if name not in table[kind]:
         raise ValueError(f"preset must be one of {', '.join(PRESETS)}, got {name!r}")
     return table[kind][name]
+
+
+_preset = preset  # run_studies' argument ``preset`` hides the function
 
 
 # ====================================================================== reductions
@@ -939,18 +975,23 @@ def run_mismatch(size: MismatchSize, out: Path | None = None, *, client=None,
 
 
 def run_studies(out: Path | str | None = None, *, client=None, preset: str = "report",
-                progress: bool = True, sizes: dict | None = None) -> dict[str, StudyResult]:
+                progress: bool = True, sizes: dict | None = None,
+                workers: int | None = None) -> dict[str, StudyResult]:
     """Run the three studies on one Dask client and return what their writers need.
 
     Parameters
     ----------
     out : directory for the sweeps' Zarr stores (None: kept in memory only).
-    client : a ``dask.distributed.Client`` shared by the sweeps (None: the sweep module's
-        default, a LocalCluster sized to the machine, started once here and closed after).
-    preset : ``"report"`` or ``"cluster"`` (sizes of every study).
+    client : a ``dask.distributed.Client`` shared by the sweeps (None: a LocalCluster of
+        ``workers`` processes, started once here and closed after).
+    preset : ``"report"``, ``"cluster"`` or ``"quick"`` (sizes of every study).
     progress : progress with ETA on stderr.
     sizes : per study (``"tradeoff"``, ``"verdicts"``, ``"mismatch"``) a size replacing the
         preset's (tests, custom runs).
+    workers : with a client, how many of its workers to use (default all); without one,
+        the LocalCluster's worker processes (default one per core), 0 running the tasks in
+        this process without a cluster (no start-up: the cheapest for tiny sweeps). The
+        results do not depend on it.
 
     Returns
     -------
@@ -958,10 +999,13 @@ def run_studies(out: Path | str | None = None, *, client=None, preset: str = "re
     """
     if preset not in PRESETS:
         raise ValueError(f"preset must be one of {', '.join(PRESETS)}, got {preset!r}")
-    chosen = {k: globals()[f"{k.upper()}_PRESETS"][preset]
-              for k in ("tradeoff", "verdict", "mismatch")}
-    chosen = {"tradeoff": chosen["tradeoff"], "verdicts": chosen["verdict"],
-              "mismatch": chosen["mismatch"]}
+    if workers is not None and (isinstance(workers, bool) or not is_integer(workers)
+                                or workers < 0):
+        raise ValueError(f"workers must be an integer >= 0, got {workers!r}")
+    if workers == 0 and client is not None:
+        raise ValueError("workers: 0 runs the tasks in this process, without a cluster; "
+                         "give no client with it, got 0")
+    chosen = {k: _preset(k, preset) for k in ("tradeoff", "verdicts", "mismatch")}
     kinds = {"tradeoff": TradeoffSize, "verdicts": VerdictSize, "mismatch": MismatchSize}
     for key, value in (sizes or {}).items():
         if key not in kinds:
@@ -972,13 +1016,21 @@ def run_studies(out: Path | str | None = None, *, client=None, preset: str = "re
     out = None if out is None else Path(out)
     t0 = time.perf_counter()
     with contextlib.ExitStack() as stack:
-        if client is None:
-            from .sweep import sweep_client
-            client = stack.enter_context(sweep_client())
+        from .sweep import run_sweep, sweep_client
+        if client is None and workers != 0:
+            client = stack.enter_context(sweep_client(workers=workers))
+            workers = None  # every worker of the cluster started for these sweeps
+
+        def runner(spec, sub, client, progress):
+            return run_sweep(spec, sub, client=client, workers=workers, progress=progress)
+
         results = {
-            "tradeoff": run_tradeoff(chosen["tradeoff"], out, client=client, progress=progress),
-            "verdicts": run_verdicts(chosen["verdicts"], out, client=client, progress=progress),
-            "mismatch": run_mismatch(chosen["mismatch"], out, client=client, progress=progress),
+            "tradeoff": run_tradeoff(chosen["tradeoff"], out, client=client,
+                                     progress=progress, runner=runner),
+            "verdicts": run_verdicts(chosen["verdicts"], out, client=client,
+                                     progress=progress, runner=runner),
+            "mismatch": run_mismatch(chosen["mismatch"], out, client=client,
+                                     progress=progress, runner=runner),
         }
     results["wall_time"] = time.perf_counter() - t0
     return results

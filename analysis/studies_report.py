@@ -75,9 +75,16 @@ def _table(out: Path, name: str, rows: Sequence[dict], columns: Sequence[str]) -
     return path.relative_to(out).as_posix()
 
 
+def study_runs(result: S.StudyResult) -> int:
+    """The runs (lanes) of a study's sweep: realisations of every (point, case) times the
+    controllers."""
+    ds = result.dataset
+    return int(np.sum(ds["n_realisations"].values)) * int(ds.sizes["controller"])
+
+
 def _size_line(result: S.StudyResult) -> str:
     ds = result.dataset
-    runs = int(np.sum(ds["n_realisations"].values)) * int(ds.sizes["controller"])
+    runs = study_runs(result)
     return (f"Sweep size: {ds.sizes['point']} points, {ds.sizes['case']} case(s), "
             f"{ds.sizes['controller']} controllers, {runs} runs of "
             f"T = {_fmt(result.size.duration)} s.")
@@ -283,6 +290,30 @@ def claim_sentence(table: S.VerdictTable, claim: str) -> str:
     return "- " + "; ".join(parts) + "."
 
 
+def verdict_factors(size: S.VerdictSize) -> list[str]:
+    """The factors of the verdict sweep as the section names them (those with levels)."""
+    out = []
+    if size.bandwidth_scales or size.matched:
+        levels = ([f"times {', '.join(_fmt(x) for x in size.bandwidth_scales)} of its default"]
+                  if size.bandwidth_scales else []) + (
+                     ["matched to the cut-offs"] if size.matched else [])
+        out.append(f"the observer bandwidth ({_join(levels)})")
+    if size.cp_scales:
+        out.append(f"the centre of pressure r_cp (times "
+                   f"{', '.join(_fmt(x) for x in size.cp_scales)})")
+    if size.tau_scales:
+        out.append(f"the wind correlation time tau_w (times "
+                   f"{', '.join(_fmt(x) for x in size.tau_scales)})")
+    if size.noisy_state_feedback:
+        out.append("noisy state feedback on")
+    if size.no_synchronisation:
+        out.append("INDI's synchronisation off")
+    if size.vehicle_options:
+        out.append(f"the realistic-vehicle options one by one "
+                   f"({_join(list(size.vehicle_options))})")
+    return out
+
+
 def write_verdict_section(result: S.StudyResult, out: Path | str) -> list[str]:
     """The what-decides-each-verdict section: table, heat map, one sentence per claim.
 
@@ -293,16 +324,8 @@ def write_verdict_section(result: S.StudyResult, out: Path | str) -> list[str]:
     size: S.VerdictSize = result.size
     lines = ["## What decides each verdict", "",
              f"One factor at a time around the defaults, on {_join(list(size.cases))} with "
-             f"the paper's pair, {size.reps} realisations per stochastic case: the observer "
-             f"bandwidth (times {', '.join(_fmt(x) for x in size.bandwidth_scales)} of its "
-             f"default" + (", and matched to the cut-offs" if size.matched else "") +
-             f"), the centre of pressure r_cp (times "
-             f"{', '.join(_fmt(x) for x in size.cp_scales)}), the wind correlation time "
-             f"tau_w (times {', '.join(_fmt(x) for x in size.tau_scales)})"
-             + (", noisy state feedback on" if size.noisy_state_feedback else "")
-             + (", INDI's synchronisation off" if size.no_synchronisation else "")
-             + (f", and the realistic-vehicle options one by one "
-                f"({_join(list(size.vehicle_options))})" if size.vehicle_options else "")
+             f"the paper's pair, {size.reps} realisations per stochastic case: "
+             + _join(verdict_factors(size))
              + ". Symbols: " + ", ".join(f"{VERDICT_SYMBOLS[v]} {v}" for v in VERDICTS)
              + "; the number is the claim's effect (relative, in the claimed direction).",
              "", _size_line(result), "",

@@ -224,6 +224,13 @@ def test_mismatch_section_states_the_computed_sign_change(tmp_path):
     (lambda: S.MismatchSize(n=1), "MismatchSize.n must be an integer >= 2, got 1"),
     (lambda: S.MismatchSize(low=0.5, high=0.1), "MismatchSize.high must be above low"),
     (lambda: S.preset("mismatch", "huge"), "preset must be one of report, cluster"),
+    (lambda: S.VerdictSize(bandwidth_scales=(), matched=False, cp_scales=(), tau_scales=(),
+                           noisy_state_feedback=False, no_synchronisation=False,
+                           vehicle_options=()), "VerdictSize: give at least one factor"),
+    (lambda: S.run_studies(preset="huge"), "preset must be one of report, cluster, quick"),
+    (lambda: S.run_studies(preset="quick", workers=-1), "workers must be an integer >= 0"),
+    (lambda: S.run_studies(preset="quick", workers=0, client=object()),
+     "workers: 0 runs the tasks in this process"),
 ])
 def test_bad_size_is_a_one_line_error(make, message):
     with pytest.raises(ValueError, match=message) as info:
@@ -233,3 +240,25 @@ def test_bad_size_is_a_one_line_error(make, message):
 
 def test_cluster_mismatch_preset_is_21_by_21():
     assert S.MISMATCH_PRESETS["cluster"].variations.size == 21
+
+
+@pytest.mark.parametrize("kind", ["tradeoff", "verdicts", "mismatch"])
+def test_quick_presets_run_the_quick_report_horizon(kind):
+    from indindo.analysis.report import QUICK_DURATION
+    assert S.preset(kind, "quick").duration == QUICK_DURATION
+
+
+def test_a_verdict_factor_without_levels_is_left_out_of_the_sweep():
+    # quick: the bandwidth (one level) and the centre of pressure (one level) only
+    spec = parse_sweep(S.verdict_sweep_text(S.preset("verdicts", "quick")))
+    assert [f.name for f in spec.factors] == [S.BANDWIDTH, "center_of_pressure"]
+
+
+def test_the_verdict_section_names_only_the_factors_swept():
+    assert R.verdict_factors(S.preset("verdicts", "quick")) == [
+        "the observer bandwidth (times 2 of its default)", "the centre of pressure r_cp (times 0)"]
+
+
+def test_the_report_verdict_preset_counts_its_factors():
+    # bandwidth (with matched), r_cp, tau_w, noisy feedback, synchronisation, 5 vehicle options
+    assert S.preset("verdicts", "report").n_factors == 10
