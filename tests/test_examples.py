@@ -12,10 +12,13 @@ from pathlib import Path
 import pytest
 
 from indindo.analysis.scenarios import load_scenarios
+from indindo.analysis.sweep import plan_sweep
+from indindo.analysis.sweep_file import design_points, parse_sweep
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
-SCENARIOS = sorted(EXAMPLES.glob("*.toml"))
+SCENARIOS = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.endswith("_sweep.toml"))
+SWEEPS = sorted(EXAMPLES.glob("*_sweep.toml"))
 TIMEOUT_S = 300  # a first run compiles the numba kernels (cached afterwards)
 
 
@@ -26,7 +29,7 @@ def _run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
 
 
 def test_there_are_examples():
-    assert SCRIPTS and SCENARIOS  # the globs below would otherwise test nothing
+    assert SCRIPTS and SCENARIOS and SWEEPS  # the globs below would otherwise test nothing
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
@@ -56,3 +59,9 @@ def test_scenario_file_runs_a_campaign(path, tmp_path):
     assert sorted({r["case"] for r in rows}) == sorted(c.name for c in load_scenarios(path))
     assert len(rows) == 2 * len(load_scenarios(path))
     assert (out / "summary.csv").is_file()
+
+
+@pytest.mark.parametrize("path", SWEEPS, ids=lambda p: p.name)
+def test_sweep_file_plans_every_point(path):
+    spec = parse_sweep(path)
+    assert len(plan_sweep(spec).points) == len(design_points(spec)) > 1
