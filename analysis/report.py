@@ -3,15 +3,19 @@
 It runs the campaign once (six cases x realisations) with the paper's controllers
 (``--controllers``, default the paper's pair) and every law compared (``--laws``, default
 every registered controller) on the same wind and noise, the campaign once per ablation
-(one modelling choice changed at a time, the paper's controllers only), the analyses of
-the other modules that exist (``analysis.symbolic``, ``analysis.frequency``,
-``analysis.linear``), and writes a self-contained Markdown report::
+(one modelling choice changed at a time, the paper's controllers only), the three sweep
+studies (``analysis.studies``, MODEL.md S17: the robustness-bandwidth trade-off, what
+decides each verdict, the mass x inertia mismatch map; ``--studies`` picks their sizes,
+on one Dask client), the analyses of the other modules that exist
+(``analysis.symbolic``, ``analysis.frequency``, ``analysis.linear``), and writes a
+self-contained Markdown report::
 
     OUT/report.md            links everything below
     OUT/data/                metrics.csv, summary.csv (S14), summary.md, claims.csv,
-                             ablations.csv, ablation_<variant>/ (each variant's tables)
-    OUT/figures/             fig1 ... fig7 (the paper's numbers), the time histories and
-                             laws_* (every law compared) (PNG, some SVG)
+                             ablations.csv, ablation_<variant>/ (each variant's tables),
+                             study_*.csv (the studies' tables)
+    OUT/figures/             fig1 ... fig7 (the paper's numbers), the time histories,
+                             laws_* (every law compared) and study_* (PNG, some SVG)
     OUT/diagrams/            connection tables of both loops
     OUT/analyses/            the sections written by the other analysis modules
     OUT/run_info.md          wall times, git commit, output folder: the only file that
@@ -19,8 +23,14 @@ the other modules that exist (``analysis.symbolic``, ``analysis.frequency``,
 
 Every number in the report is computed by this run. The paper's claims are checked on
 the paper's pair only (``analysis.claims``); with common random numbers its numbers are
-those of a campaign of the pair alone. ``--quick`` (0.5 s horizon, two realisations)
-exists for tests.
+those of a campaign of the pair alone. ``--quick`` (0.5 s horizon, two realisations, the
+studies' ``quick`` preset run in this process) exists for tests.
+
+The studies' sweeps are bitwise the same whatever the number of workers or the order in
+which tasks finish (``analysis.sweep``), so the options that say where they run
+(``--scheduler``, ``--workers``) and where their resumable Zarr stores go (``--sweep-dir``;
+default: in memory only) change no byte of the report: they are shown in ``run_info.md``
+only.
 
 ``build_report`` is the orchestrator: it runs the campaigns and the other modules'
 analyses once, freezes their results in a ``ReportContext`` (``analysis.report_context``)
@@ -33,6 +43,7 @@ is one such function and one ``ReportSection`` entry in ``WRITERS``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import shlex
 import time
 from dataclasses import replace
@@ -46,8 +57,9 @@ from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from .campaign import (DEFAULT_REFERENCE, CampaignCase, Progress, add_campaign_arguments,
                        add_limit_arguments, cases_and_settings, controllers_from_args,
                        limits_from_args, run_campaign)
+from . import studies as S
 from .claims import evaluate_claims
-from .outputs import atomic_write
+from .outputs import atomic_write, check_out_dir
 from .report_ablations import (ABLATION_COLUMNS, REALISTIC_METRICS, REALISTIC_VARIANT,
                                VARIANTS, Variant, ablation_markdown, ablation_rows,
                                realistic_markdown, realistic_rows, run_ablations,
@@ -65,6 +77,8 @@ from .report_paper import (LINE_STYLE_NAMES, disturbance_rms, summary_markdown,
                            write_figures_section, write_summary)
 from .report_paper import _nominal_dw_sentence as _nominal_dw_sentence
 from .report_setup import seed_rows, settings_rows, write_setup
+from .report_studies import write_study_mismatch, write_study_tradeoff, write_study_verdicts
+from .studies_report import study_wall_times
 from .report_vehicle import (VEHICLE_COLUMNS, vehicle_capability, vehicle_markdown,
                              vehicle_summary, write_vehicle)
 from .report_vehicle import _verdict_text as _verdict_text
@@ -76,6 +90,7 @@ __all__ = [
     "SECTIONS", "VARIANTS", "VEHICLE_COLUMNS", "WRITERS", "ReportContext", "ReportSection",
     "SectionOutput", "SectionWriter", "Variant", "ablation_markdown", "ablation_rows",
     "build_report", "claim_count_sentence", "claims_csv_rows", "claims_grid", "command_line",
+    "execution_line", "run_report_studies", "workers_option", "EXECUTION_OPTIONS",
     "configure",
     "disturbance_rms", "exposure", "exposure_sentence", "files_markdown", "laws_markdown",
     "laws_summary", "quick_settings", "realistic_markdown", "realistic_rows", "run",
@@ -83,12 +98,15 @@ __all__ = [
     "vehicle_capability", "vehicle_markdown", "vehicle_summary", "worst_sensor",
     "write_ablations", "write_analyses", "write_claims", "write_figures_section", "write_files",
     "write_laws", "write_realistic_vehicle", "write_sections", "write_setup", "write_summary",
-    "write_vehicle",
+    "write_vehicle", "STUDY_CHOICES", "write_study_tradeoff", "write_study_verdicts",
+    "write_study_mismatch", "check_study_options",
 ]
 
 RECORD_EVERY = 10    # recorded trajectories keep every 10th step (1 ms)
 QUICK_DURATION = 0.5     # [s] horizon of --quick
 QUICK_REPS = 2
+#: ``--studies``: a preset of ``analysis.studies`` (their sizes), or none
+STUDY_CHOICES = (*S.PRESETS, "none")
 DEFAULT_HISTORY_CASE = "combined_stress"
 #: the report's number format (``analysis.report_context.fmt``)
 _fmt = fmt
@@ -105,6 +123,9 @@ WRITERS: tuple[ReportSection, ...] = (
     ReportSection("ablations", write_ablations),
     ReportSection("realistic_vehicle", write_realistic_vehicle),
     ReportSection("laws", write_laws),
+    ReportSection("study_tradeoff", write_study_tradeoff),
+    ReportSection("study_verdicts", write_study_verdicts),
+    ReportSection("study_mismatch", write_study_mismatch),
     ReportSection("analyses", write_analyses),
 )
 
@@ -143,6 +164,74 @@ def _keys(name: str, keys: Sequence[str]) -> tuple[str, ...]:
     return chosen
 
 
+def check_study_options(studies: str | None, *, scheduler: str | None = None,
+                        workers: int | None = None, sweep_dir: Path | None = None,
+                        out: Path | None = None) -> tuple[str | None, int | None]:
+    """The studies' preset (None: no studies) and the workers to run them on.
+
+    ``workers`` None with no ``scheduler`` becomes 0 (in this process) for the quick
+    preset: its sweeps take less time than a cluster takes to start.
+
+    Raises
+    ------
+    ValueError
+        One line naming the option: ``--studies`` not in ``STUDY_CHOICES``, ``--workers``
+        not an integer >= 0 (or 0 with a scheduler), ``--scheduler`` not a non-empty
+        string, ``--sweep-dir`` not a writable folder or inside the report folder (its
+        stores would be listed in the report and vary between runs).
+    """
+    if studies is not None and studies not in STUDY_CHOICES:
+        raise ValueError(f"--studies must be one of {', '.join(STUDY_CHOICES)}, "
+                         f"got {studies!r}")
+    preset = None if studies in (None, "none") else studies
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 0):
+        raise ValueError(f"--workers must be an integer >= 0, got {workers!r}")
+    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+        raise ValueError(f"--scheduler must be a scheduler address (tcp://host:8786), "
+                         f"got {scheduler!r}")
+    if scheduler is not None and workers == 0:
+        raise ValueError("--workers: 0 runs the studies in this process, without a "
+                         "cluster; give no --scheduler with it, got 0")
+    if sweep_dir is not None:
+        sweep_dir = check_out_dir(sweep_dir, "--sweep-dir")
+        if out is not None and Path(sweep_dir).resolve().is_relative_to(Path(out).resolve()):
+            raise ValueError(f"--sweep-dir: {str(sweep_dir)!r} lies inside the report folder "
+                             f"{str(out)!r}; give a folder outside it")
+    if workers is None and scheduler is None and preset == "quick":
+        workers = 0
+    return preset, workers
+
+
+def run_report_studies(preset: str, *, scheduler: str | None = None,
+                       workers: int | None = None, sweep_dir: Path | None = None,
+                       progress: bool = True) -> tuple[dict, dict[str, float]]:
+    """Run the three studies once on one Dask client; their results and wall times [s].
+
+    The client is connected to ``scheduler`` (``workers``: how many of its workers, default
+    all), else a new ``LocalCluster`` of ``workers`` processes (default one per core);
+    ``workers=0`` runs the sweeps in this process, without a client. ``sweep_dir`` holds
+    the sweeps' resumable Zarr stores (None: in memory only).
+    """
+    from .sweep import sweep_client
+
+    t0 = time.perf_counter()
+    seconds: dict[str, float] = {}
+    with contextlib.ExitStack() as stack:
+        client, use = None, 0
+        if workers != 0:
+            client = stack.enter_context(sweep_client(
+                scheduler=scheduler, workers=None if scheduler is not None else workers))
+            use = workers if scheduler is not None else None
+            seconds["studies: Dask client start"] = time.perf_counter() - t0
+        results = S.run_studies(sweep_dir, client=client, preset=preset,
+                                progress=progress, workers=use)
+    seconds.update({f"study `{k.removeprefix('study_')}`": t
+                    for k, t in study_wall_times(results).items() if k != "studies"})
+    seconds["studies, all three"] = time.perf_counter() - t0
+    return results, seconds
+
+
 def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *,
                  controllers: Sequence[str] = PAPER_CONTROLLERS,
                  laws: Sequence[str] | None = None, reference: str = DEFAULT_REFERENCE,
@@ -150,8 +239,10 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
                  history_case: str | None = None, ablations: bool = True,
                  sections: Sequence[tuple[str, str, str]] = SECTIONS,
                  command: str = "indindo report", progress: bool = True,
-                 limits: dict | None = None) -> Path:
-    """Run the campaign, the ablations and the analyses; write ``out/report.md``.
+                 limits: dict | None = None, studies: str | None = "report",
+                 scheduler: str | None = None, workers: int | None = None,
+                 sweep_dir: Path | None = None, execution: str = "") -> Path:
+    """Run the campaign, the ablations, the studies and the analyses; write ``out/report.md``.
 
     Everything that varies between two runs of the same code, settings and seed (wall
     times, the git commit, the output folder) goes to ``out/run_info.md`` only; every
@@ -178,6 +269,15 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         which is in ``run_info.md``).
     progress : show progress bars on stderr.
     limits : ``max_memory`` / ``max_lane_steps`` for every campaign (``run_campaign``).
+    studies : the preset of the three studies (``analysis.studies``: ``"report"``,
+        ``"cluster"``, ``"quick"``); None or ``"none"``: no studies.
+    scheduler : address of a running Dask scheduler for the studies (default: a
+        ``LocalCluster`` on this machine, started only when studies run).
+    workers : the LocalCluster's worker processes (default one per core; for the quick
+        preset 0, in this process), or with ``scheduler`` how many of its workers to use.
+    sweep_dir : folder of the studies' resumable Zarr stores, outside ``out`` (default
+        None: in memory only, nothing written).
+    execution : the execution options as the command line gives them, for ``run_info.md``.
 
     Returns
     -------
@@ -187,6 +287,8 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     # files older than this are an earlier run's (one second of slack for coarse mtimes)
     t_files = time.time() - 1.0
     out = Path(out)
+    study_preset, workers = check_study_options(studies, scheduler=scheduler, workers=workers,
+                                                sweep_dir=sweep_dir, out=out)
     controllers = _keys("controllers", controllers)
     laws = registry.keys() if laws is None else (_keys("laws", laws) if len(laws) else ())
     registry.get(reference)
@@ -214,6 +316,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     variants, skipped = ({}, {}) if not ablations else run_ablations(
         cases, settings, controllers=controllers, laws=laws, reference=ablation_reference,
         reps=reps, seed=seed, engine=engine, progress=bar, limits=limits)
+    study_results, study_seconds = ({}, {}) if study_preset is None else run_report_studies(
+        study_preset, scheduler=scheduler, workers=workers, sweep_dir=sweep_dir,
+        progress=progress)
     analyses = write_sections(out, settings, sections)
     ctx = ReportContext(
         out=out, cases=tuple(cases), settings=settings, controllers=controllers, laws=laws,
@@ -223,12 +328,14 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         claims=tuple(evaluate_claims(base.rows, duration=settings.duration)),
         variant_claims={k: tuple(evaluate_claims(r.rows, duration=r.settings.duration))
                         for k, r in variants.items()},
-        analyses=tuple(analyses), progress=progress, limits=limits)
+        analyses=tuple(analyses), progress=progress, limits=limits, studies=study_results,
+        studies_preset=study_preset, execution=execution)
     outputs, seconds = run_writers(ctx, WRITERS)
 
     # the run information is written before the file list, so that the list names it
     wall = {"base campaign": base.wall_time}
     wall.update({f"ablation `{k}`": r.wall_time for k, r in variants.items()})
+    wall.update(study_seconds)
     wall.update({f"section `{s['module']}`": s["seconds"] for s in analyses})
     wall.update({f"report section `{k}`": t for k, t in seconds.items()})
     wall["total, this report"] = time.perf_counter() - t_start
@@ -256,6 +363,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--laws", default=None,
                         help="comma-separated controllers of the comparison of every law "
                              "(default: every registered one, `indindo controllers`)")
+    parser.add_argument("--studies", default=None, metavar="{" + ",".join(STUDY_CHOICES) + "}",
+                        help="sizes of the three sweep studies (trade-off, verdicts, "
+                             "mismatch map; MODEL.md S17): the report preset (default), the "
+                             "cluster preset, the quick one (the default with --quick) or "
+                             "none")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="address of a running Dask scheduler for the studies "
+                             "(tcp://host:8786); default: a LocalCluster on this machine")
+    parser.add_argument("--workers", default=None, metavar="N",
+                        help="the studies' LocalCluster worker processes (default: one per "
+                             "core; with --quick 0: in this process), or with --scheduler "
+                             "how many of its workers; the results do not depend on it")
+    parser.add_argument("--sweep-dir", type=Path, default=None, metavar="DIR",
+                        help="folder (outside --out) of the studies' resumable Zarr stores; "
+                             "default: kept in memory, nothing written")
 
 
 def quick_settings(settings: Settings) -> Settings:
@@ -275,23 +397,58 @@ def _shown(value: object) -> str:
     return str(value)
 
 
-def command_line(args: argparse.Namespace, command: str = "report") -> str:
-    """The options in force as one command line, ``--out`` left out.
+#: options that say where and how the run ran, not what it computed (run_info.md only)
+EXECUTION_OPTIONS = ("scheduler", "workers", "sweep_dir")
 
-    Built from the parsed options (not ``sys.argv``), so the report reads the same
-    whether it was started from a shell or through ``main([...])``.
-    """
-    parts = ["indindo", command]
+
+def _options(args: argparse.Namespace, keep) -> list[str]:
+    parts = []
     for name, value in vars(args).items():
-        if name.startswith("_") or name in ("command", "out") or value is None or value is False:
+        if name.startswith("_") or not keep(name) or value is None or value is False:
             continue
         parts.append("--" + name.replace("_", "-"))
         if value is not True:
             parts.append(shlex.quote(_shown(value)))
-    return " ".join(parts)
+    return parts
+
+
+def command_line(args: argparse.Namespace, command: str = "report") -> str:
+    """The options in force as one command line, ``--out`` and ``EXECUTION_OPTIONS`` left
+    out (they change no number of the report; ``execution_line`` gives them).
+
+    Built from the parsed options (not ``sys.argv``), so the report reads the same
+    whether it was started from a shell or through ``main([...])``.
+    """
+    skip = ("command", "out", *EXECUTION_OPTIONS)
+    return " ".join(["indindo", command, *_options(args, lambda n: n not in skip)])
+
+
+def execution_line(args: argparse.Namespace) -> str:
+    """The ``EXECUTION_OPTIONS`` given, as command-line options (for ``run_info.md``)."""
+    return " ".join(_options(args, lambda n: n in EXECUTION_OPTIONS))
+
+
+def workers_option(text: str | int | None) -> int | None:
+    """``--workers`` as an integer >= 0 (None: not given); else a one-line ValueError."""
+    if text is None or (isinstance(text, int) and not isinstance(text, bool)):
+        value = text
+    else:
+        try:
+            value = int(str(text).strip())
+        except ValueError:
+            raise ValueError(f"--workers must be an integer >= 0, got {text!r}") from None
+    if value is not None and value < 0:
+        raise ValueError(f"--workers must be an integer >= 0, got {text!r}")
+    return value
 
 
 def run(args: argparse.Namespace) -> int:
+    # the studies' options first: a bad one is refused before any campaign runs
+    studies = args.studies if args.studies is not None else (
+        "quick" if args.quick else "report")
+    workers = workers_option(args.workers)
+    check_study_options(studies, scheduler=args.scheduler, workers=workers,
+                        sweep_dir=args.sweep_dir, out=args.out)
     controllers, reference = controllers_from_args(args)
     laws = None
     if args.laws is not None:
@@ -309,7 +466,9 @@ def run(args: argparse.Namespace) -> int:
                         engine=args.engine, history_case=args.case,
                         ablations=not args.no_ablations,
                         sections=() if args.no_sections else SECTIONS,
-                        command=command_line(args), limits=limits_from_args(args))
+                        command=command_line(args), limits=limits_from_args(args),
+                        studies=studies, scheduler=args.scheduler, workers=workers,
+                        sweep_dir=args.sweep_dir, execution=execution_line(args))
     size = sum(p.stat().st_size for p in Path(args.out).rglob("*") if p.is_file())
     print(f"wrote {path} ({size / 1e6:.2f} MB in {args.out})")
     return 0

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from indindo.blocks.parameters import Settings
 
@@ -59,6 +59,11 @@ class ReportContext:
     analyses : one dict per other module's analysis (``report_analyses.run_analyses``).
     progress : whether writers that run more campaigns show progress bars.
     limits : ``max_memory`` / ``max_lane_steps`` for any further campaign.
+    studies : the three studies' results (``analysis.studies.run_studies``: ``tradeoff``,
+        ``verdicts``, ``mismatch``, ``wall_time``); empty when they were not run.
+    studies_preset : the studies' preset (``report``, ``cluster``, ``quick``), None: none.
+    execution : the options that say where and how the run ran but change no number
+        (``--scheduler``, ``--workers``, ``--sweep-dir``), for ``run_info.md`` only.
     """
 
     out: Path
@@ -81,6 +86,9 @@ class ReportContext:
     analyses: tuple[dict, ...] = ()
     progress: bool = True
     limits: Mapping[str, object] = field(default_factory=dict)
+    studies: Mapping[str, Any] = field(default_factory=dict)
+    studies_preset: str | None = None
+    execution: str = ""
 
     @property
     def case_names(self) -> list[str]:

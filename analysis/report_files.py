@@ -70,6 +70,8 @@ def write_files(ctx: ReportContext, since: float, wall: Mapping[str, float]) -> 
     ``since``: the ``time.time()`` before which a file is an earlier run's; ``wall``: the
     wall time [s] per stage, for ``run_info.md``.
     """
+    # the execution options (where the studies ran) change no number: named here only
+    command = " ".join(c for c in (ctx.command, ctx.execution) if c)
     info = atomic_write(ctx.out / RUN_INFO,
-                        run_info_markdown(ctx.command, ctx.out, git_commit(), wall))
+                        run_info_markdown(command, ctx.out, git_commit(), wall))
     return section(["## Files\n", *files_markdown(ctx.out, since)], [info])

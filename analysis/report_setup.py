@@ -11,6 +11,7 @@ from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 
 from .report_claims import claim_count_sentence
 from .report_context import MODEL_REFERENCE, RUN_INFO, ReportContext, SectionOutput, fmt, section
+from .studies_report import study_runs
 
 
 # ------------------------------------------------------------------ numbers
@@ -82,6 +83,11 @@ def run_rows(ctx: ReportContext) -> list[tuple[str, object]]:
         rows.append((f"runs of ablation `{k}`", r.n_lanes))
     for k, why in ctx.skipped.items():
         rows.append((f"ablation `{k}`", f"skipped: {why}"))
+    rows.append(("sweep studies (MODEL.md S17)",
+                 f"`{ctx.studies_preset}` preset" if ctx.studies_preset else "not run"))
+    for key in ("tradeoff", "verdicts", "mismatch"):
+        if key in ctx.studies:
+            rows.append((f"runs of study `{key}`", study_runs(ctx.studies[key])))
     for s in ctx.analyses:
         rows.append((f"section `{s['module']}`", s["status"]))
     rows += [(f"version: {k}", v) for k, v in versions().items()]

@@ -17,6 +17,7 @@ import pandas as pd
 import pytest
 
 from indindo.analysis import campaign, report
+from indindo.analysis import studies as S
 from indindo.analysis.claims import (CLAIM_KEYS, HOLDS, NEGLIGIBLE, NOT_EVALUATED, REVERSED,
                                      VERDICTS, ClaimResult, evaluate_claims)
 from indindo.analysis.cli import main
@@ -30,16 +31,27 @@ FIGURES = ("fig1_block_diagrams", "fig2_wind", "fig3_trajectories", "fig4_rms_fu
            "history_extreme_wind_errors", "history_extreme_wind_wrench",
            "history_extreme_wind_disturbance", "laws_rms", "laws_wrench_difference",
            "laws_energy", "vehicle_demand")
+#: the figures of the three studies (quick preset: the trade-off in combined_stress only)
+STUDY_FIGURES = ("study_tradeoff_combined_stress", "study_tradeoff_front", "study_verdicts",
+                 "study_mismatch")
+#: the studies' sections: writer key, heading
+STUDY_SECTIONS = (("study_tradeoff", "## Robustness-bandwidth trade-off"),
+                  ("study_verdicts", "## What decides each verdict"),
+                  ("study_mismatch", "## Mass x inertia mismatch map"))
 
 
 QUICK_ARGS = ["report", "--quick", "--no-sections", "--case", "extreme_wind"]
 #: columns of the report's tables that hold text; every other column holds numbers
 TEXT_COLUMNS = set(campaign.TEXT_COLUMNS) | {"variant", "key", "verdict", "statement",
-                                             "source", "evidence", "metric", "reading"}
+                                             "source", "evidence", "metric", "reading",
+                                             "claim", "label"}
+#: the tables of the three studies
+STUDY_TABLES = ["data/study_tradeoff.csv", "data/study_tradeoff_front.csv",
+                "data/study_verdicts.csv", "data/study_mismatch.csv"]
 #: every table a report with ablations writes
 TABLES = ["data/metrics.csv", "data/summary.csv", "data/claims.csv", "data/ablations.csv"] + [
     f"data/ablation_{v.key}/{name}.csv" for v in report.VARIANTS
-    for name in ("metrics", "summary")]
+    for name in ("metrics", "summary")] + STUDY_TABLES
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +68,7 @@ def _csv(path: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
-@pytest.mark.parametrize("name", FIGURES)
+@pytest.mark.parametrize("name", FIGURES + STUDY_FIGURES)
 def test_every_figure_is_written_as_png(quick, name):
     assert (quick / "figures" / f"{name}.png").stat().st_size > 0
 
@@ -70,7 +82,7 @@ def test_every_link_of_report_md_resolves(quick):
 
 def test_report_embeds_every_figure(quick):
     md = (quick / "report.md").read_text()
-    assert all(f"figures/{name}.png" in md for name in FIGURES)
+    assert all(f"figures/{name}.png" in md for name in FIGURES + STUDY_FIGURES)
 
 
 def test_claims_csv_has_a_verdict_per_claim(quick):
@@ -721,7 +733,8 @@ def test_ablations_not_run_say_so(small_context):
     assert report.write_ablations(small_context).lines[-1] == "Not run (--no-ablations).\n"
 
 
-@pytest.mark.parametrize("name", ["write_laws", "write_realistic_vehicle"])
+@pytest.mark.parametrize("name", ["write_laws", "write_realistic_vehicle", "write_study_tradeoff",
+                                  "write_study_verdicts", "write_study_mismatch"])
 def test_a_section_with_nothing_to_show_writes_no_line(small_context, name):
     assert getattr(report, name)(small_context).lines == ()
 
@@ -754,3 +767,101 @@ def test_claims_csv_rows_give_the_verdict_code_and_effect_as_numbers():
     row = report.claims_csv_rows([_claim("k", REVERSED, -0.3)], {})[0]
     assert (row["variant"], row["verdict_code"], row["effect"]) == \
         ("base", VERDICTS.index(REVERSED), -0.3)
+
+
+# ------------------------------------------------------------ the sweep studies
+def test_the_study_sections_come_after_the_laws_and_before_the_analyses():
+    keys = [w.key for w in report.WRITERS]
+    assert keys[keys.index("laws") + 1:keys.index("analyses")] == \
+        [key for key, _ in STUDY_SECTIONS]
+
+
+def test_quick_report_has_the_study_sections_in_order(quick):
+    md = (quick / "report.md").read_text()
+    headings = ["## Every registered law", *(h for _, h in STUDY_SECTIONS), "## Files"]
+    at = [md.find("\n" + h) for h in headings]
+    assert -1 not in at and at == sorted(at)
+
+
+@pytest.mark.parametrize("item", [f"study `{k}`" for k in ("tradeoff", "verdicts", "mismatch")]
+                         + [f"report section `{k}`" for k, _ in STUDY_SECTIONS])
+def test_run_info_gives_the_wall_time_of_each_study(quick, item):
+    info = (quick / report.RUN_INFO).read_text()
+    assert re.search(rf"\| wall time: {re.escape(item)} \| [0-9.]+ s \|", info)
+
+
+def test_quick_report_runs_the_quick_mismatch_grid(quick):
+    # n x n points, one deterministic realisation, two controllers
+    n = S.preset("mismatch", "quick").n
+    assert f"| runs of study `mismatch` | {n * n * 2} |" in (quick / "report.md").read_text()
+
+
+def test_quick_report_lists_every_study_file(quick):
+    md = (quick / "report.md").read_text()
+    files = md.split("## Files", 1)[1]
+    wanted = STUDY_TABLES + [f"figures/{f}.png" for f in STUDY_FIGURES]
+    assert [f for f in wanted if f"- [{f}]({f})" not in files] == []
+
+
+@pytest.fixture(scope="module")
+def no_studies(tmp_path_factory) -> Path:
+    """A report of a tiny campaign with ``studies="none"``, only the opening and the
+    study sections written (the other writers are not what is checked)."""
+    out = tmp_path_factory.mktemp("no_studies")
+    settings = replace(DEFAULT_SETTINGS, duration=0.04, steady_state_start=0.02)
+    writers = (report.WRITERS[0], *(w for w in report.WRITERS if w.key.startswith("study_")))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(report, "WRITERS", writers)
+        mp.setattr(report, "run_report_studies", lambda *a, **k: pytest.fail("studies ran"))
+        report.build_report(campaign.paper_cases(["nominal"]), settings, out, laws=(),
+                            ablations=False, sections=(), progress=False, studies="none")
+    return out
+
+
+def test_no_studies_write_no_study_file(no_studies):
+    assert sorted(p.name for p in no_studies.rglob("study_*")) == []
+
+
+def test_no_studies_write_no_study_section(no_studies):
+    md = (no_studies / "report.md").read_text()
+    assert [h for _, h in STUDY_SECTIONS if h in md] == []
+
+
+def test_no_studies_say_so_in_the_run_table(no_studies):
+    assert "| sweep studies (MODEL.md S17) | not run |" in (no_studies / "report.md").read_text()
+
+
+def test_no_studies_give_no_study_wall_time(no_studies):
+    assert "wall time: study `" not in (no_studies / report.RUN_INFO).read_text()
+
+
+@pytest.mark.parametrize("options, named", [
+    (["--studies", "all"], "--studies"),
+    (["--workers", "two"], "--workers"),
+    (["--workers", "-1"], "--workers"),
+    (["--workers", "0", "--scheduler", "tcp://127.0.0.1:1"], "--workers"),
+    (["--sweep-dir", "{out}/sweeps"], "--sweep-dir"),
+])
+def test_a_bad_study_option_is_one_line_naming_it_before_any_run(options, named, tmp_path,
+                                                                 monkeypatch, capsys):
+    ran = []
+    monkeypatch.setattr(report, "run_campaign", lambda *a, **k: ran.append(a))
+    argv = [o.format(out=tmp_path) for o in options]
+    code = main(["report", "--quick", *argv, "--out", str(tmp_path)])
+    err = capsys.readouterr().err.splitlines()
+    assert (code, ran, len(err), named in err[0]) == (2, [], 1, True)
+
+
+def test_command_line_leaves_out_where_the_studies_ran():
+    args = argparse.Namespace(quick=True, scheduler="tcp://host:8786", workers="2",
+                              sweep_dir=Path("sweeps"))
+    assert (report.command_line(args), report.execution_line(args)) == (
+        "indindo report --quick", "--scheduler tcp://host:8786 --workers 2 --sweep-dir sweeps")
+
+
+def test_the_quick_preset_runs_in_this_process_unless_told_otherwise():
+    assert [report.check_study_options("quick"),
+            report.check_study_options("quick", workers=2),
+            report.check_study_options("report"),
+            report.check_study_options("none")] == [("quick", 0), ("quick", 2),
+                                                    ("report", None), (None, None)]

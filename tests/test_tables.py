@@ -11,7 +11,7 @@ from indindo.analysis.cli import main
 REPO = Path(__file__).resolve().parents[1]
 #: the columns of the output tables that hold text; every other column holds numbers
 TEXT_COLUMNS = {"case", "controller", "variant", "metric", "key", "verdict", "statement",
-                "source", "evidence", "reading"}
+                "source", "evidence", "reading", "claim", "label"}
 COMMITTED = sorted((REPO / "reports" / "data").rglob("*.csv"))
 
 
