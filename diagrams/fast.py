@@ -20,7 +20,14 @@ per realisation (common random numbers: every controller's lane of one realisati
 the same chunk), the S12 metric sums and the rotor-input sums (``metrics.accumulate_step``,
 ``metrics.accumulate_vehicle_step``) are accumulated while stepping, ``RMS_dw`` is summed
 for every pair (reference controller, other controller) of a realisation, and full
-trajectories are kept only for the lanes that ask for them. A lane whose state turns
+trajectories are kept only for the lanes that ask for them. What does not depend on the
+lane is done once per step: the reference of the chunk (``reference_chunk``, the same
+kernel at the same ``t_k``) is read by every lane. The reference controller's group steps
+each chunk first and keeps its lanes' wrench; the other lanes of the realisation add their
+``RMS_dw`` terms while they step. The next chunk of wind and noise is drawn in a
+background thread while the (nogil) kernels step this one. A chunk is ``DEFAULT_CHUNK``
+steps, shorter when its buffers would exceed ``CHUNK_BYTES`` (``chunk_steps``), so memory
+does not grow with lanes x steps. A lane whose state turns
 non-finite or leaves the 100 m box is stopped and marked diverged; the others go on.
 
 The realistic-vehicle options (``Settings.vehicle``, MODEL.md S16) live in the shared
@@ -50,6 +57,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -832,6 +840,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         x[lane, :x0.size] = x0
     setup_time = time.perf_counter() - t0
     drawer = ThreadPoolExecutor(max_workers=1) if len(starts) > 1 else None
+    n_threads = numba.get_num_threads()
     try:
         for i, done in enumerate(starts):
             n = min(chunk, n_total - done)
@@ -843,6 +852,8 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
                                         min(chunk, n_total - k1), d_ext)
             reference_chunk(done, n, c, ref)
             for key, (entry, _, layout, p, kernels) in groups.items():
+                # no more threads than lanes: an idle thread would spin at the barrier
+                numba.set_num_threads(max(1, min(n_threads, members[key].size)))
                 kernels.advance(members[key], layout.c0, layout.c1, entry.n_out, done, n, x,
                                 x_next, y, buf, exo_index, ref, params, c, p, active,
                                 diverged_step, sums, k_ss, ref_slot, pair_index, w_ref,
@@ -853,6 +864,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             if progress is not None:
                 progress(done + n, n_total)
     finally:
+        numba.set_num_threads(n_threads)
         if drawer is not None:
             drawer.shutdown(wait=True, cancel_futures=True)
 
