@@ -327,8 +327,9 @@ class VerdictSize:
 
 
 VERDICT_PRESETS = {
-    # 17 points, 6 cases (21 realisations), 2 laws: 714 lane runs of 10 s
-    "report": VerdictSize(),
+    # 17 points, 6 cases (16 realisations: 3 per stochastic case), 2 laws: 544 lane runs of
+    # 10 s (with 4 per case, 714 runs, the three studies took about 220 s of two cores)
+    "report": VerdictSize(reps=3),
     "cluster": VerdictSize(bandwidth_scales=(0.125, 0.25, 0.5, 2.0, 4.0, 8.0),
                            cp_scales=(0.0, 0.5, 2.0, 4.0), tau_scales=(0.25, 0.5, 2.0, 4.0),
                            reps=20),
