@@ -499,6 +499,21 @@ def lane_scaling(counts=(1, 10, 100, 1000), duration: float = 1.0) -> list[dict]
     return out
 
 
+#: the sweep of the Dask overhead figure: 40 points of the paper pair on two stochastic
+#: cases at half the paper's horizon, so that a task carries the work of a real sweep's
+SWEEP_BENCH_POINTS = 40
+SWEEP_BENCH_DURATION = 5.0
+
+
+def sweep_overhead(n_points: int = SWEEP_BENCH_POINTS,
+                   duration: float = SWEEP_BENCH_DURATION, **kwargs) -> dict:
+    """Lane-steps per second of one sweep on a ``LocalCluster`` against the in-process
+    engine on the same work (``sweep.benchmark_overhead``)."""
+    from .sweep import benchmark_overhead
+
+    return benchmark_overhead(n_points, duration=duration, **kwargs)
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     parser.add_argument("--skip-cold", action="store_true",
@@ -608,6 +623,17 @@ def run(args: argparse.Namespace) -> int:
     print(f"   full paper campaign:  {warm['campaign_s']:.2f} s "
           f"(baseline {BASELINE_PAPER_CAMPAIGN_S} s); all {len(laws)} laws: "
           f"{every['campaign_s']:.2f} s")
+    sweep = sweep_overhead()
+    info["sweep_overhead"] = sweep
+    print(f"\n6. a sweep on Dask against the in-process engine, the same work measured in this "
+          f"run: {sweep['n_points']} points, {sweep['lane_steps']:.2e} lane-steps, "
+          f"{sweep['n_tasks']} tasks of <= {sweep['task_lanes']} lanes")
+    print(f"   in-process (run_lanes, one thread): {sweep['in_process_lane_steps_per_s']:.3e} "
+          f"lane-steps/s")
+    print(f"   LocalCluster, {sweep['workers']} worker(s), Zarr store: "
+          f"{sweep['cluster_lane_steps_per_s']:.3e} lane-steps/s")
+    print(f"   overhead per worker: {sweep['overhead_pct']:+.1f} % wall clock "
+          f"(target <= 15 %), {sweep['cpu_overhead_pct']:+.1f} % CPU")
     info["bench_process_max_rss_kib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     if args.json:
         atomic_write(args.json, json.dumps(info, indent=2))

@@ -181,3 +181,12 @@ def test_benchmark_sweep_has_the_points_asked_for():
     from indindo.analysis.sweep import benchmark_spec
 
     assert len(design_points(benchmark_spec())) == 40
+
+
+def test_benchmark_overhead_counts_the_lane_steps_of_its_sweep(client):
+    from indindo.analysis.sweep import benchmark_overhead, benchmark_spec, plan_sweep
+
+    figures = benchmark_overhead(2, duration=0.002, reps=1, client=client)
+    plan = plan_sweep(benchmark_spec(2, duration=0.002, reps=1))
+    # 2 points x 2 cases x 1 realisation x 2 controllers x 20 steps
+    assert figures["lane_steps"] == sum(t.lane_steps for t in plan.tasks) == 160
