@@ -134,15 +134,17 @@ def toml_value(value) -> str:
     return " ".join(repr(value).splitlines())
 
 
-def _error(where: str, key: str, problem: str, value=_NOT_GIVEN) -> ScenarioError:
-    """``<where> key '<key>': <problem>, got <value>``, on one line."""
+def _error(where: str, key: str, problem: str, value=_NOT_GIVEN, *,
+           error: type[ValueError] = ScenarioError) -> ValueError:
+    """``<where> key '<key>': <problem>, got <value>``, on one line, as ``error`` (the
+    sweep files share these checks with their own error class)."""
     got = "not given" if value is _NOT_GIVEN else f"got {toml_value(value)}"
-    return ScenarioError(f"{where} key {key!r}: {problem}, {got}")
+    return error(f"{where} key {key!r}: {problem}, {got}")
 
 
 # --------------------------------------------------------------------------- values
 def _real(where: str, key: str, value, *, low: float | None = None, high: float | None = None,
-          low_open: bool = False) -> float:
+          low_open: bool = False, error: type[ValueError] = ScenarioError) -> float:
     """A finite real number (not a boolean) in the given bounds."""
     bounds = []
     if low is not None:
@@ -151,25 +153,27 @@ def _real(where: str, key: str, value, *, low: float | None = None, high: float 
         bounds.append(f"<= {high:g}")
     problem = "expected a finite real number" + (" " + " and ".join(bounds) if bounds else "")
     if not is_real(value):
-        raise _error(where, key, problem, value)
+        raise _error(where, key, problem, value, error=error)
     try:
         number = float(value)
     except OverflowError:  # an integer beyond the float range
-        raise _error(where, key, problem, value) from None
+        raise _error(where, key, problem, value, error=error) from None
     if not math.isfinite(number):
-        raise _error(where, key, problem, value)
+        raise _error(where, key, problem, value, error=error)
     if low is not None and (number <= low if low_open else number < low):
-        raise _error(where, key, problem, value)
+        raise _error(where, key, problem, value, error=error)
     if high is not None and number > high:
-        raise _error(where, key, problem, value)
+        raise _error(where, key, problem, value, error=error)
     return number
 
 
-def _integer(where: str, key: str, value, low: int, high: int) -> int:
+def _integer(where: str, key: str, value, low: int, high: int, *,
+             error: type[ValueError] = ScenarioError) -> int:
     """An integer (not a float, not a boolean) in ``[low, high]``."""
     if not is_integer(value) or not low <= value <= high:
         high_text = "2**63 - 1" if high == SEED_LIMIT - 1 else str(high)
-        raise _error(where, key, f"expected an integer from {low} to {high_text}", value)
+        raise _error(where, key, f"expected an integer from {low} to {high_text}", value,
+                     error=error)
     return int(value)
 
 

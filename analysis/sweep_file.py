@@ -71,6 +71,9 @@ from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 from .campaign import DEFAULT_REFERENCE, CampaignCase, paper_cases
+from .scenarios import _error as _scenario_error
+from .scenarios import _integer as _scenario_integer
+from .scenarios import _real as _scenario_real
 from .scenarios import toml_value
 
 SWEEP_KEYS = ("cases", "reps", "seed", "controllers", "reference", "duration", "vehicle",
@@ -93,9 +96,10 @@ class SweepError(ValueError):
 
 
 def _error(where: str, key: str, problem: str, value=_NOT_GIVEN) -> SweepError:
-    """``<where> key '<key>': <problem>, got <value>``, on one line."""
-    got = "not given" if value is _NOT_GIVEN else f"got {toml_value(value)}"
-    return SweepError(f"{where} key {key!r}: {problem}, {got}")
+    """``<where> key '<key>': <problem>, got <value>``, on one line (as scenario files)."""
+    if value is _NOT_GIVEN:
+        return _scenario_error(where, key, problem, error=SweepError)
+    return _scenario_error(where, key, problem, value, error=SweepError)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -343,29 +347,14 @@ class SweepSpec:
         raise KeyError(name)
 
 
-def _real(where: str, key: str, value, *, low: float | None = None, high: float | None = None,
-          low_open: bool = False) -> float:
-    bounds = []
-    if low is not None:
-        bounds.append(f"{'>' if low_open else '>='} {low:g}")
-    if high is not None:
-        bounds.append(f"<= {high:g}")
-    problem = "expected a finite real number" + (" " + " and ".join(bounds) if bounds else "")
-    if not is_real(value) or not _finite(value):
-        raise _error(where, key, problem, value)
-    number = float(value)
-    if low is not None and (number <= low if low_open else number < low):
-        raise _error(where, key, problem, value)
-    if high is not None and number > high:
-        raise _error(where, key, problem, value)
-    return number
+def _real(where: str, key: str, value, **bounds) -> float:
+    """A finite real number in the given bounds (the scenario files' check)."""
+    return _scenario_real(where, key, value, error=SweepError, **bounds)
 
 
 def _integer(where: str, key: str, value, low: int, high: int) -> int:
-    if not is_integer(value) or not low <= value <= high:
-        high_text = "2**63 - 1" if high == SEED_LIMIT - 1 else str(high)
-        raise _error(where, key, f"expected an integer from {low} to {high_text}", value)
-    return int(value)
+    """An integer in ``[low, high]`` (the scenario files' check)."""
+    return _scenario_integer(where, key, value, low, high, error=SweepError)
 
 
 def _choice(where: str, key: str, value, options) -> str:
