@@ -15,8 +15,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --no-compile --disable-pip-version-check -e ".[test]"
 	touch $(STAMP)
 
+# the test modules run in parallel, one module per worker process (pytest-xdist, loadfile:
+# a module's fixtures are built once)
 test: $(STAMP)
-	MPLBACKEND=Agg $(PY) -m pytest
+	MPLBACKEND=Agg $(PY) -m pytest -n auto --dist loadfile
 
 report: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/indindo report --out reports
