@@ -16,8 +16,9 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # the test modules run in parallel, one module per worker process (pytest-xdist, loadfile:
-# a module's fixtures are built once)
+# a module's fixtures are built once), after the shared kernels are compiled once
 test: $(STAMP)
+	$(PY) tests/warm_numba_cache.py
 	MPLBACKEND=Agg $(PY) -m pytest -n auto --dist loadfile
 
 report: $(STAMP)

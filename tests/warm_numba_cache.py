@@ -1,0 +1,40 @@
+"""Compile the kernels every test module needs into numba's on-disk cache, once, before the
+parallel test workers start (``make test``): otherwise each worker compiles them again.
+
+The laws are split between two processes that compile at the same time (one core each);
+each runs a few steps of a tiny campaign per law on the paper's and the realistic vehicle,
+and the second also runs the python-control engine, which compiles the block kernels.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+_CHILD = """
+import sys
+from dataclasses import replace
+from indindo.analysis.campaign import paper_cases, run_campaign
+from indindo.blocks.parameters import DEFAULT_SETTINGS
+laws, control = sys.argv[1].split(","), sys.argv[2] == "control"
+settings = replace(DEFAULT_SETTINGS, duration=0.002, steady_state_start=0.001)
+for vehicle in ("paper", "realistic"):
+    s = settings.with_vehicle(vehicle)
+    run_campaign(paper_cases(["bad_sensors"]), s, controllers=laws, reference=laws[0], reps=1,
+                 record=True)
+    if control:
+        run_campaign(paper_cases(["bad_sensors"]), replace(s, duration=0.0005),
+                     controllers=laws, reference=laws[0], reps=1, engine="control")
+"""
+
+GROUPS = (("indi,ndi_ndo,ndi", "fast"), ("ndi_mbo,ndi_eso", "control"))
+
+
+def main() -> int:
+    children = [subprocess.Popen([sys.executable, "-c", _CHILD, laws, engine])
+                for laws, engine in GROUPS]
+    return max(child.wait() for child in children)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
