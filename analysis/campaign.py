@@ -387,8 +387,7 @@ SECONDS_PER_LANE_STEP = {"fast": 1e-6, "control": 3.5e-3}
 _EXO_FLOATS = 15  # exogenous inputs of a step: wind, external wrench, IMU noise
 _FLOAT = 8  # bytes
 _LANE_OBJECTS = 4096  # Python objects per lane: lane, parameters, metric and table rows
-_CONTROL_RUN_OBJECTS = 768 * 1024  # the loop and python-control's response of a control run
-# (measured up to ~0.6 MiB in a fresh process, where the first runs also fill its caches)
+_CONTROL_RUN_OBJECTS = 512 * 1024  # the loop and python-control's response of a control run
 _CAMPAIGN_OBJECTS = 1024 * 1024  # the campaign's own tables, summary and bookkeeping
 
 

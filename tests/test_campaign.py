@@ -282,8 +282,9 @@ def test_the_memory_estimate_bounds_the_measured_peak_within_twice(engine, names
                                                                    duration, vehicle):
     settings = replace(DEFAULT_SETTINGS, duration=duration).with_vehicle(vehicle)
     cases = paper_cases(names)
-    run_campaign(cases, replace(settings, duration=0.001), reps=1, engine=engine,
-                 record=True, record_every=1)  # warm-up: compile outside the measurement
+    # warm-up: the same campaign once, so that compiling and the libraries' first-run caches
+    # (python-control's, in a fresh process) fall outside the measurement
+    run_campaign(cases, settings, reps=reps, engine=engine, record=True, record_every=1)
     tracemalloc.start()
     try:
         res = run_campaign(cases, settings, reps=reps, engine=engine, record=True,
