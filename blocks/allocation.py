@@ -12,7 +12,7 @@ import math
 import control as ct
 import numpy as np
 
-from ._jit import kernel
+from ._jit import small_kernel
 from .parameters import Platform
 from .signals import vec
 
@@ -106,7 +106,7 @@ def allocation_inverse(F: np.ndarray) -> np.ndarray:
     return np.linalg.pinv(F)
 
 
-@kernel
+@small_kernel
 def matvec(M, x, out):
     """``out = M x`` for a small dense matrix (no allocation)."""
     for i in range(M.shape[0]):

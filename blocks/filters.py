@@ -7,7 +7,7 @@ import math
 import control as ct
 import numpy as np
 
-from ._jit import kernel
+from ._jit import kernel, small_kernel
 from .signals import vec
 
 
@@ -31,7 +31,7 @@ def filter_pole(cutoff_hz: float, sample_time: float) -> float:
     return math.exp(-2.0 * math.pi * cutoff_hz * sample_time)
 
 
-@kernel
+@small_kernel
 def low_pass_step(previous, x, phi, out):
     """``y_k = phi y_k-1 + (1 - phi) x_k``, i.e. ``G(z) = (1-phi)/(1 - phi z^-1)`` (S6)."""
     for i in range(x.shape[0]):

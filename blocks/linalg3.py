@@ -14,7 +14,7 @@ results bitwise equal to the element-by-element formulas they replace.
 from numba import njit
 
 #: like ``_jit.kernel`` (IEEE-exact, cached), and inlined at numba-IR level into the caller
-inline = njit(inline="always", cache=True, error_model="numpy")
+inline = njit(inline="always", cache=True, error_model="numpy", _nrt=False)
 
 
 @inline

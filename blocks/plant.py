@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from ._jit import kernel
+from ._jit import kernel, small_kernel
 from .linalg3 import cross, gyroscopic, mat3_vec, rot_t_vec, rot_vec
 from .allocation import allocation_matrix, matvec
 from .parameters import Case, ModelOptions, Platform, Vec3, _finite, _nonnegative, _positive
@@ -86,7 +86,7 @@ def translational_acceleration(x, force_b, v_wind, d_ext, mass, drag, gravity, o
     out[2] -= gravity
 
 
-@kernel
+@small_kernel
 def rigid_body_derivative(x, force_b, torque_b, v_wind, d_ext, mass, inertia, inertia_inv,
                           drag, r_cp, gravity, dx):
     """Newton-Euler equations of S3, ``dx = f(x, w, v_wind, d_ext)`` (all 18 numbers).

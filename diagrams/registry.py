@@ -80,7 +80,7 @@ S_VEHICLE = S_REF + 24           # (24) engine scratch: the vehicle options' sig
 S_OWN = S_VEHICLE + 24           # the law's ``out``
 
 #: decorator for law steps: compiled like the block kernels and inlined into the engine
-law = njit(inline="always", cache=True, nogil=True, error_model="numpy")
+law = njit(inline="always", cache=True, nogil=True, error_model="numpy", _nrt=False)
 
 _KEY = re.compile(r"^[a-z][a-z0-9_]*$")
 
