@@ -225,9 +225,9 @@ def accumulate_vehicle_step(vsums, k, k_ss, w, u_dem, u, lower, upper, u_max, li
 
 
 @kernel
-def accumulate_vehicle_run(w, u, k_ss, F_inv, lower, upper, u_max, limits, vsums):
-    """``accumulate_vehicle_step`` over a whole (n, 6), (n, 6) trajectory."""
-    u_dem = np.empty(F_inv.shape[0])
+def accumulate_vehicle_run(w, u, k_ss, F_inv, lower, upper, u_max, limits, vsums, u_dem):
+    """``accumulate_vehicle_step`` over a whole (n, 6), (n, 6) trajectory (``u_dem``: a
+    scratch row of ``F_inv.shape[0]``)."""
     for k in range(w.shape[0]):
         demanded_input(F_inv, w[k], u_dem)
         accumulate_vehicle_step(vsums, k, k_ss, w[k], u_dem, u[k], lower, upper, u_max, limits)
@@ -270,5 +270,5 @@ def vehicle_run_metrics(w: np.ndarray, u: np.ndarray, box: RotorBox, *, sample_t
     k_ss = steady_state_index(steady_state_start, sample_time)
     vsums = np.zeros(N_VEHICLE_SUMS)
     accumulate_vehicle_run(w, u, k_ss, box.F_inv, box.lower, box.upper, box.u_max, box.limits,
-                           vsums)
+                           vsums, np.empty(box.F_inv.shape[0]))
     return vehicle_metrics_from_sums(vsums, w.shape[0], k_ss, box.limits)
