@@ -47,6 +47,9 @@ from .outputs import atomic_write
 #: registry: the registry-driven engine is to be no slower
 BASELINE_US_PER_LANE_STEP_40 = 0.28
 BASELINE_PAPER_CAMPAIGN_S = 6.5
+#: python-control's step of the paper pair measured with that baseline (section 2's
+#: figure then): the speed of the machine at the time, for comparing across machines
+BASELINE_CONTROL_US_PER_STEP = 514.0
 SPEED_CASE = "combined_stress"
 #: the batch sizes of ``lane_counts`` and the lane-steps each one runs
 LANE_COUNTS = (1, 64, 1000, 10**4)
@@ -623,6 +626,13 @@ def run(args: argparse.Namespace) -> int:
     print(f"   full paper campaign:  {warm['campaign_s']:.2f} s "
           f"(baseline {BASELINE_PAPER_CAMPAIGN_S} s); all {len(laws)} laws: "
           f"{every['campaign_s']:.2f} s")
+    machine = ratio["control_us_per_lane_step"] / BASELINE_CONTROL_US_PER_STEP
+    info["baseline_machine_factor"] = machine
+    print(f"   the same figures with the machine's speed taken out: python-control's step "
+          f"took {ratio['control_us_per_lane_step']:.0f} us in this run against "
+          f"{BASELINE_CONTROL_US_PER_STEP:.0f} us with the baseline (x{machine:.2f}), so the "
+          f"baseline stands here for {BASELINE_US_PER_LANE_STEP_40 * machine:.3f} us per "
+          f"lane-step and {BASELINE_PAPER_CAMPAIGN_S * machine:.1f} s per campaign")
     sweep = sweep_overhead()
     info["sweep_overhead"] = sweep
     print(f"\n6. a sweep on Dask against the in-process engine, the same work measured in this "
