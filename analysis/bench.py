@@ -638,12 +638,16 @@ def run(args: argparse.Namespace) -> int:
     print(f"\n6. a sweep on Dask against the in-process engine, the same work measured in this "
           f"run: {sweep['n_points']} points, {sweep['lane_steps']:.2e} lane-steps, "
           f"{sweep['n_tasks']} tasks of <= {sweep['task_lanes']} lanes")
+    print(f"   {sweep['passes_per_side']} passes of each, alternating in-process, cluster, "
+          f"cluster, in-process (a drifting machine speed slows both alike):")
     print(f"   in-process (run_lanes, one thread): {sweep['in_process_lane_steps_per_s']:.3e} "
           f"lane-steps/s")
     print(f"   LocalCluster, {sweep['workers']} worker(s), Zarr store: "
           f"{sweep['cluster_lane_steps_per_s']:.3e} lane-steps/s")
     print(f"   overhead per worker: {sweep['overhead_pct']:+.1f} % wall clock "
           f"(target <= 15 %), {sweep['cpu_overhead_pct']:+.1f} % CPU")
+    for ph in sweep["phases"]:
+        print(f"     {ph['side']:<10} {ph['wall_s']:7.2f} s wall, {ph['cpu_s']:7.2f} s CPU")
     info["bench_process_max_rss_kib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     if args.json:
         atomic_write(args.json, json.dumps(info, indent=2))

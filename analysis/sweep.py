@@ -753,64 +753,100 @@ def benchmark_spec(n_points: int = 40, *, duration: float = 1.5, reps: int = 4) 
 
 def benchmark_overhead(n_points: int = 40, *, duration: float = 1.5, reps: int = 4,
                        workers: int = 1, task_lanes: int | None = None,
-                       client=None) -> dict:
+                       client=None, rounds: int = 2) -> dict:
     """Lane-steps per second of the same sweep in-process and on a ``LocalCluster``.
 
-    In-process: ``run_lanes`` once per point (numba on one thread), no store. Cluster:
+    In-process: ``run_task`` once per point (numba on one thread), no store. Cluster:
     ``run_sweep`` on ``workers`` worker processes (or on ``client``) with its Zarr store,
     started and with the compiled code loaded in the workers before the clock starts.
-    The overhead is ``100 (workers * rate_in_process / rate_cluster - 1)`` % on the wall
-    clock, what the cluster loses per worker against the engine alone; the CPU overhead
-    compares the CPU seconds of the workers and of this process (the client, the
-    scheduler of a ``LocalCluster`` and the store's writer) with those of the in-process
-    run, a figure that other load on the machine changes little.
+    The two alternate, ``rounds`` times in the order in-process, cluster, cluster,
+    in-process (ABBA), and each side's rate is its lane-steps over its total time: a
+    machine whose speed drifts over the minutes (a shared host does) then slows both
+    sides alike instead of one of them. The overhead is
+    ``100 (workers * rate_in_process / rate_cluster - 1)`` % on the wall clock, what the
+    cluster loses per worker against the engine alone; the CPU overhead compares the CPU
+    seconds of the workers and of this process (the client, the scheduler of a
+    ``LocalCluster`` and the store's writer) with those of the in-process runs.
+    ``phases`` lists every timed pass in the order run.
     """
     import tempfile
 
     import numba
 
+    if not (isinstance(rounds, int) and rounds >= 1):
+        raise ValueError(f"rounds must be an integer >= 1, got {rounds!r}")
     spec = benchmark_spec(n_points, duration=duration, reps=reps)
     plan = plan_sweep(spec, task_lanes)
     lane_steps = sum(t.lane_steps for t in plan.tasks)
     warm = benchmark_spec(2, duration=0.001, reps=1)
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        run_sweep(warm, workers=0, progress=False)  # compile / load the kernels here
-        t0, c0 = time.perf_counter(), time.process_time()
-        for p in range(len(plan.points)):
-            whole = Task(-1, p, tuple(r for t in plan.tasks if t.point == p
-                                      for r in t.realisations), 0, 0)
-            run_task(*_task_arguments(plan, whole))
-        in_process, in_process_cpu = time.perf_counter() - t0, time.process_time() - c0
-    finally:
-        numba.set_num_threads(threads)
+    wholes = [Task(-1, p, tuple(r for t in plan.tasks if t.point == p
+                                for r in t.realisations), 0, 0)
+              for p in range(len(plan.points))]
 
-    def on_cluster(c) -> tuple[float, float, int]:
-        warm_up(c)  # the workers load the kernels before the clock starts
+    def in_process() -> tuple[float, float]:
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            t0, c0 = time.perf_counter(), time.process_time()
+            for whole in wholes:
+                run_task(*_task_arguments(plan, whole))
+            return time.perf_counter() - t0, time.process_time() - c0
+        finally:
+            numba.set_num_threads(threads)
+
+    def on_cluster(c) -> tuple[float, float, float]:
         with tempfile.TemporaryDirectory() as tmp:
             before = c.run(time.process_time)
             t1, c1 = time.perf_counter(), time.process_time()
             run_sweep(spec, tmp, client=c, task_lanes=task_lanes, progress=False)
             wall, own = time.perf_counter() - t1, time.process_time() - c1
             after = c.run(time.process_time)
-        return wall, own, sum(after[w] - before.get(w, 0.0) for w in after), len(after)
+        return wall, own, sum(after[w] - before.get(w, 0.0) for w in after)
+
+    def measure(c) -> tuple[list[dict], int]:
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            run_sweep(warm, workers=0, progress=False)  # compile / load the kernels here
+        finally:
+            numba.set_num_threads(threads)
+        warm_up(c)  # the workers load the kernels before the clock starts
+        phases = []
+        for _ in range(rounds):
+            for side in ("in_process", "cluster", "cluster", "in_process"):
+                if side == "in_process":
+                    wall, cpu = in_process()
+                    phases.append({"side": side, "wall_s": wall, "cpu_s": cpu})
+                else:
+                    wall, client_cpu, worker_cpu = on_cluster(c)
+                    phases.append({"side": side, "wall_s": wall, "client_cpu_s": client_cpu,
+                                   "worker_cpu_s": worker_cpu,
+                                   "cpu_s": client_cpu + worker_cpu})
+        return phases, len(c.scheduler_info()["workers"])
 
     if client is not None:
-        cluster, client_cpu, worker_cpu, n_workers = on_cluster(client)
+        phases, n_workers = measure(client)
     else:
         with sweep_client(workers=workers) as own:
-            cluster, client_cpu, worker_cpu, n_workers = on_cluster(own)
-    cluster_cpu = client_cpu + worker_cpu
-    rate_in, rate_cluster = lane_steps / in_process, lane_steps / cluster
+            phases, n_workers = measure(own)
+
+    def total(side: str, key: str) -> float:
+        return sum(ph[key] for ph in phases if ph["side"] == side)
+
+    n_pass = 2 * rounds  # passes per side
+    in_wall, cl_wall = total("in_process", "wall_s"), total("cluster", "wall_s")
+    in_cpu, cl_cpu = total("in_process", "cpu_s"), total("cluster", "cpu_s")
+    rate_in, rate_cluster = n_pass * lane_steps / in_wall, n_pass * lane_steps / cl_wall
     return {"n_points": len(plan.points), "n_tasks": len(plan.tasks),
             "task_lanes": plan.task_lanes, "lane_steps": lane_steps, "workers": n_workers,
-            "in_process_s": in_process, "cluster_s": cluster,
-            "in_process_cpu_s": in_process_cpu, "cluster_cpu_s": cluster_cpu,
-            "worker_cpu_s": worker_cpu, "client_cpu_s": client_cpu,
+            "rounds": rounds, "passes_per_side": n_pass, "phases": phases,
+            "in_process_s": in_wall / n_pass, "cluster_s": cl_wall / n_pass,
+            "in_process_cpu_s": in_cpu / n_pass, "cluster_cpu_s": cl_cpu / n_pass,
+            "worker_cpu_s": total("cluster", "worker_cpu_s") / n_pass,
+            "client_cpu_s": total("cluster", "client_cpu_s") / n_pass,
             "in_process_lane_steps_per_s": rate_in, "cluster_lane_steps_per_s": rate_cluster,
             "overhead_pct": 100.0 * (n_workers * rate_in / rate_cluster - 1.0),
-            "cpu_overhead_pct": 100.0 * (cluster_cpu / in_process_cpu - 1.0)}
+            "cpu_overhead_pct": 100.0 * (cl_cpu / in_cpu - 1.0)}
 
 
 # ---------------------------------------------------------------- the CLI
