@@ -25,6 +25,7 @@ Wind processes, with ``xi_k`` the k-th draw of the wind stream and ``L L^T = Sig
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -46,20 +47,33 @@ def _index(name: str, value) -> int:
     raise ValueError(f"{name} must be a non-negative integer, got {show(value)}")
 
 
+def _realisation_key(seed, case_index, rep) -> list[int]:
+    return [_index(name, value) for name, value in
+            (("seed", seed), ("case_index", case_index), ("rep", rep))]
+
+
 def stream(seed: int, case_index: int, rep: int, j: int) -> np.random.Generator:
     """The generator of stream j for realisation ``rep`` of case ``case_index`` (S11)."""
-    key = [_index(name, value) for name, value in
-           (("seed", seed), ("case_index", case_index), ("rep", rep), ("stream", j))]
-    return np.random.default_rng(key)
+    return np.random.default_rng(_realisation_key(seed, case_index, rep)
+                                 + [_index("stream", j)])
 
 
 def wind_cholesky(wind: WindModel) -> np.ndarray:
     """``L`` with ``L L^T = Sigma`` (S4): Cholesky when positive definite, 0 for Sigma = 0.
 
     A singular but non-zero positive semi-definite Sigma (which docs/MODEL.md S4 leaves
-    open) uses the symmetric square root from its eigen-decomposition.
+    open) uses the symmetric square root from its eigen-decomposition. A new array each
+    call (computed once per covariance).
     """
-    cov = np.asarray(wind.covariance, dtype=float)
+    try:
+        return _cholesky(wind.covariance).copy()
+    except TypeError:  # an unhashable covariance (a list or an array): not cached
+        return _cholesky.__wrapped__(wind.covariance)
+
+
+@functools.lru_cache(maxsize=256)
+def _cholesky(covariance) -> np.ndarray:
+    cov = np.asarray(covariance, dtype=float)
     if not np.any(cov):
         return np.zeros((3, 3))
     try:
@@ -112,7 +126,8 @@ class ExogenousSource:
     rep: int
 
     def __post_init__(self):
-        self._rngs = [stream(self.seed, self.case_index, self.rep, j) for j in range(3)]
+        key = _realisation_key(self.seed, self.case_index, self.rep)  # checked once
+        self._rngs = [np.random.default_rng(key + [j]) for j in range(3)]
         self._mean = np.asarray(self.wind.mean, dtype=float)
         self._chol = wind_cholesky(self.wind)
         self._phi = wind_pole(self.wind, self.sample_time)

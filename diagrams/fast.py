@@ -625,15 +625,20 @@ def _first_samples(settings: Settings, case: Case, exo_0: np.ndarray) -> dict:
     return first_samples(settings, case, exo_0[0:3], exo_0[9:12], exo_0[12:15], exo_0[3:9])
 
 
-def _initial_state(entry: Controller, settings: Settings, case: Case, s: dict) -> np.ndarray:
-    """The lane state from the first samples ``s`` (``loops.first_samples``)."""
-    layout = _layout(entry, settings)
+def _initial_state(entry: Controller, settings: Settings, case: Case, s: dict,
+                   layout: LaneLayout | None = None,
+                   initialisers: tuple | None = None) -> np.ndarray:
+    """The lane state from the first samples ``s`` (``loops.first_samples``); ``layout``
+    and ``initialisers`` are ``_layout`` and ``_initialisers`` when the caller has them."""
+    layout = _layout(entry, settings) if layout is None else layout
+    if initialisers is None:
+        initialisers = _initialisers(entry, settings, case)
     x = np.zeros(layout.n_states)
     x[0:N_STATE] = s["x0"]
     x[W_HELD:W_HELD + 6] = s["w_hover"]
     x[WIND_HELD:WIND_HELD + 3] = s["v_wind0"]
     x[DEXT_HELD:DEXT_HELD + 6] = s["d_ext0"]
-    for where, init in _initialisers(entry, settings, case):
+    for where, init in initialisers:
         x[where] = np.asarray(init(s, settings), dtype=float).reshape(where.stop - where.start)
     return x
 
@@ -783,13 +788,18 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     keys: dict[tuple, int] = {}
     sources: list[ExogenousSource] = []
     exo_index = np.zeros(n_lanes, np.int64)
+    known: dict[tuple, int] = {}  # (id(case), seed, case index, rep) -> its source
     for i, ln in enumerate(lanes):
-        key = _exogenous_key(ln)
-        if key not in keys:
-            keys[key] = len(sources)
-            sources.append(ExogenousSource(ln.case.wind, ln.case.sensor, Ts, ln.seed,
-                                           ln.case_index, ln.rep))
-        exo_index[i] = keys[key]
+        fast_key = (id(ln.case), ln.seed, ln.case_index, ln.rep)
+        source = known.get(fast_key)
+        if source is None:
+            key = _exogenous_key(ln)
+            if key not in keys:
+                keys[key] = len(sources)
+                sources.append(ExogenousSource(ln.case.wind, ln.case.sensor, Ts, ln.seed,
+                                               ln.case_index, ln.rep))
+            source = known[fast_key] = keys[key]
+        exo_index[i] = source
     pairs = _pairs(lanes, reference)
 
     # the reference lane of each pair keeps its wrench of the chunk, the other lane sums
@@ -831,12 +841,19 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     ref = np.zeros((chunk, 24))
     starts = list(range(0, n_total, chunk))
     _draw_chunk(sources, exo[0], 0, min(chunk, n_total), d_ext)
+    # keyed by object identity (the objects live through this call): hashing a case or
+    # the settings, nested frozen dataclasses, once per lane would cost more than the rest
     samples = {}  # the first samples of a realisation, shared by its controllers' lanes
+    starts_of = {}  # layout and initialisers of a (controller, case)
     for lane, ln in enumerate(lanes):
-        key = (int(exo_index[lane]), ln.case)
+        key = (int(exo_index[lane]), id(ln.case))
         if key not in samples:
             samples[key] = _first_samples(settings, ln.case, exo[0][key[0], 0])
-        x0 = _initial_state(entries[lane], settings, ln.case, samples[key])
+        entry = entries[lane]
+        which = (entry.key, id(ln.case))
+        if which not in starts_of:
+            starts_of[which] = (groups[entry.key][2], _initialisers(entry, settings, ln.case))
+        x0 = _initial_state(entry, settings, ln.case, samples[key], *starts_of[which])
         x[lane, :x0.size] = x0
     setup_time = time.perf_counter() - t0
     drawer = ThreadPoolExecutor(max_workers=1) if len(starts) > 1 else None

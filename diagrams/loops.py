@@ -45,6 +45,7 @@ follow the plant's in the loop state.
 
 from __future__ import annotations
 
+import functools
 from typing import Callable
 
 import control as ct
@@ -359,7 +360,7 @@ def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
     sample); ``u_hover`` the allocation of ``w_hover`` (under the limits when set).
     """
     body = RigidBody.from_case(settings.platform, case, settings.options)
-    mass, _, _, drag, _, g = body.arrays()
+    mass, drag, g = float(body.mass), float(body.drag), float(body.gravity)  # as arrays()
     x0 = initial_state(settings.initial_position)
     w_hover = settings.platform.hover_wrench
     d_ext_0 = np.zeros(6) if d_ext_0 is None else np.asarray(d_ext_0, dtype=float)
@@ -377,18 +378,27 @@ def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
         acc_meas0 = acc0 + case.sensor.bias_acc + np.asarray(n_acc_0, float)
         omega_meas0 = x0[15:18] + case.sensor.bias_gyro + np.asarray(n_gyro_0, float)
         imu_acc0 = acc_meas0
-    F = allocation_matrix(settings.platform)
-    u_hover = np.empty(F.shape[1])
-    if settings.vehicle.rotor_limits is not None:
-        BoxAllocator(settings.platform, settings.vehicle.rotor_limits).allocate(w_hover, u_hover)
-    else:
-        matvec(allocation_inverse(F), w_hover, u_hover)
+    u_hover = _hover_input(settings.platform, settings.vehicle.rotor_limits).copy()
     omega_f0 = np.empty(3)
     phi_rot = filter_pole(settings.filters.rotational_cutoff_hz, settings.sample_time)
     low_pass_step(omega_meas0, omega_meas0, phi_rot, omega_f0)
     return dict(x0=x0, w_hover=w_hover, v_wind0=np.asarray(v_wind_0, float), d_ext0=d_ext_0,
                 acc_meas0=acc_meas0, omega_meas0=omega_meas0, omega_f0=omega_f0,
                 imu_acc0=imu_acc0, u_hover=u_hover)
+
+
+@functools.lru_cache(maxsize=64)
+def _hover_input(platform, rotor_limits) -> np.ndarray:
+    """``u_hover``, the allocation of ``w_hover`` (under the limits when set), once per
+    platform and limits."""
+    w_hover = platform.hover_wrench
+    F = allocation_matrix(platform)
+    u_hover = np.empty(F.shape[1])
+    if rotor_limits is not None:
+        BoxAllocator(platform, rotor_limits).allocate(w_hover, u_hover)
+    else:
+        matvec(allocation_inverse(F), w_hover, u_hover)
+    return u_hover
 
 
 _SHARED_BLOCKS = {"plant", "reference", "imu", "tracking", "allocation"}
