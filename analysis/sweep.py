@@ -783,16 +783,21 @@ def benchmark_overhead(n_points: int = 40, *, duration: float = 1.5, reps: int =
                                 for r in t.realisations), 0, 0)
               for p in range(len(plan.points))]
 
-    def in_process() -> tuple[float, float]:
+    @contextmanager
+    def one_numba_thread():  # as in a worker: one thread per process
         threads = numba.get_num_threads()
         numba.set_num_threads(1)
         try:
+            yield
+        finally:
+            numba.set_num_threads(threads)
+
+    def in_process() -> tuple[float, float]:
+        with one_numba_thread():
             t0, c0 = time.perf_counter(), time.process_time()
             for whole in wholes:
                 run_task(*_task_arguments(plan, whole))
             return time.perf_counter() - t0, time.process_time() - c0
-        finally:
-            numba.set_num_threads(threads)
 
     def on_cluster(c) -> tuple[float, float, float]:
         with tempfile.TemporaryDirectory() as tmp:
@@ -804,12 +809,8 @@ def benchmark_overhead(n_points: int = 40, *, duration: float = 1.5, reps: int =
         return wall, own, sum(after[w] - before.get(w, 0.0) for w in after)
 
     def measure(c) -> tuple[list[dict], int]:
-        threads = numba.get_num_threads()
-        numba.set_num_threads(1)
-        try:
+        with one_numba_thread():
             run_sweep(warm, workers=0, progress=False)  # compile / load the kernels here
-        finally:
-            numba.set_num_threads(threads)
         warm_up(c)  # the workers load the kernels before the clock starts
         phases = []
         for _ in range(rounds):
