@@ -11,10 +11,10 @@ run left to right, ``(a + b) + c``. A kernel rewritten with them therefore gives
 results bitwise equal to the element-by-element formulas they replace.
 """
 
-from ._jit import small_kernel
+from numba import njit
 
 #: like ``_jit.kernel`` (IEEE-exact, cached), and inlined at numba-IR level into the caller
-inline = small_kernel
+inline = njit(inline="always", cache=True, error_model="numpy", _nrt=False)
 
 
 @inline

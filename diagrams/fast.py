@@ -59,8 +59,8 @@ from typing import Callable, Sequence
 
 import numba
 import numpy as np
+from numba import njit
 
-from indindo.blocks._jit import kernel, small_kernel
 from indindo.blocks.allocation import allocation_inverse, allocation_matrix, matvec
 from indindo.blocks.exogenous import ExogenousSource
 from indindo.blocks.parameters import Case, Settings
@@ -190,7 +190,7 @@ def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
 
 
 # ---------------------------------------------------------------- the shared step
-@small_kernel
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
 def delay_shift(x, x_next, offset, n, d, new, out):
     """A delay line of ``d >= 1`` samples of ``n`` channels at ``x[offset:offset + d n]``
     (oldest first, as ``blocks.vehicle.delay_line``): ``out`` the oldest, then shift and
@@ -203,7 +203,7 @@ def delay_shift(x, x_next, offset, n, d, new, out):
         x_next[offset + n * (d - 1) + i] = new[i]
 
 
-@small_kernel
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
 def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
     """The IMU under the vehicle options (S16): raw measurement (paper or specific force),
     its delay line, then ``a = R f - g e3`` with the attitude of step k; the laws' applied
@@ -249,7 +249,7 @@ def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
             w_applied[i] = x[W_HELD + i]
 
 
-@small_kernel
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
 def sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
     """S10 steps 1-2: IMU from ``x_k`` and the held inputs, outer loop on the reference.
 
@@ -282,7 +282,7 @@ def sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
                  c.gains[3], y[S_NU:S_NU + 6], y[S_EP:S_EP + 3], y[S_ER:S_ER + 3])
 
 
-@small_kernel
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
 def vehicle_actuate(x, c, box_work, box_status, x_next, y):
     """Allocation, command delay and rotors under the vehicle options (S16); writes the
     wrench the plant holds over the step into ``x_next``."""
@@ -318,7 +318,7 @@ def vehicle_actuate(x, c, box_work, box_status, x_next, y):
         matvec(c.F, command, w_applied)
 
 
-@small_kernel
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
 def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
                      x_next, y):
     """S10 steps 4-5: ``u = F^-1 w``, applied wrench ``F u``, plant step, held inputs
@@ -339,7 +339,7 @@ def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work
         x_next[DEXT_HELD + i] = exo[3 + i]
 
 
-@small_kernel
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
 def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, work, sums, ref_slot, pair,
                 w_ref, pair_sums, slot, record_every, records):
     """Metric sums, ``RMS_dw`` sums, recording; True when the lane diverged at step k.
@@ -384,7 +384,7 @@ def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, work, sums, ref_slot,
     return not math.isfinite(s) or p2 > DIVERGENCE_RADIUS ** 2
 
 
-@kernel
+@njit(cache=True, nogil=True, error_model="numpy")
 def reference_chunk(k0, n, c, out):
     """The reference (S7) of steps ``k0 .. k0 + n - 1`` into ``out[:n]`` (n, 24): the
     kernel every lane would call, at the same ``t_k = k Ts``, so the same numbers."""
