@@ -78,7 +78,7 @@ from indindo.blocks.tracking import gain_arrays, tracking_law
 from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 
 from . import registry
-from .lanes import LANE_BLOCK, lane_view, vectoriser_budget
+from .lanes import LANE_BLOCK, lane_view
 from .loops import (VEHICLE_BLOCKS, build_chain, first_samples, loop_outputs, make_loop,
                     shared_sources, vehicle_blocks)
 from .metrics import (N_SUMS, N_VEHICLE_SUMS, accumulate_step, accumulate_vehicle_step,
@@ -480,7 +480,7 @@ from indindo.blocks.reference import lissajous
 from indindo.diagrams.fast import (allocate_and_actuate, allocate_and_fly, finish_step,
                                    fly_block, gather_body, gather_plant, scatter_plant,
                                    sense_and_track)
-from indindo.diagrams.lanes import LANE_BLOCK, MIN_BLOCK_LANES
+from indindo.diagrams.lanes import LANE_BLOCK
 from indindo.diagrams.registry import S_OWN, S_REF, S_W
 from {module} import {name} as law_step
 
@@ -499,8 +499,6 @@ def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, ref, la
         n_block = min(B, members.shape[0] - first)
         plants = (blocks[0][g], blocks[1][g], blocks[2][g], blocks[3][g], blocks[4][g],
                   blocks[5][g], blocks[6][g], blocks[7][g], blocks[8][g], blocks[9][g])
-        # fewer lanes than a vector holds step their plants one by one
-        together = n_block >= MIN_BLOCK_LANES
         live = False
         for m in range(n_block):
             lane = members[first + m]
@@ -519,23 +517,16 @@ def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, ref, la
                 sense_and_track(ref[j], xl, ex, lanes.mass[lane], lanes.drag[lane],
                                 lanes.bias_acc[lane], lanes.bias_gyro[lane], c, xn, yl)
                 law_step(xl[c0:c1], xn[c0:c1], yl, p, yl[S_W:S_W + 6], yl[S_OWN:])
-                if together:
-                    allocate_and_actuate(xl, c, box_works[lane], box_status[lane], xn, yl)
-                    gather_plant(m, xl, xn, ex, plants)
-                else:
-                    allocate_and_fly(xl, ex, lanes.mass[lane], lanes.inertia[lane],
-                                     lanes.inertia_inv[lane], lanes.drag[lane], c, works[lane],
-                                     box_works[lane], box_status[lane], xn, yl)
-            if together:
-                fly_block(n_block, c, plants)
+                allocate_and_actuate(xl, c, box_works[lane], box_status[lane], xn, yl)
+                gather_plant(m, xl, xn, ex, plants)
+            fly_block(n_block, c, plants)
             live = False
             for m in range(n_block):
                 lane = members[first + m]
                 if not active[lane]:
                     continue
                 xl, xn, yl = x[lane], x_next[lane], y[lane]
-                if together:
-                    scatter_plant(m, plants, exo[exo_index[lane], j], xn)
+                scatter_plant(m, plants, exo[exo_index[lane], j], xn)
                 if finish_step(k, k_ss, j, c1, n_own, c, xn, yl, works[lane], sums[lane],
                                ref_slot[lane], pair_index[lane], w_ref, pair_sums,
                                record_slot[lane], record_every, records):
@@ -806,18 +797,6 @@ def plant_blocks(n_blocks: int) -> tuple[np.ndarray, ...]:
     return tuple(np.zeros((n_blocks, rows * LANE_BLOCK)) for rows in PLANT_BLOCK_ROWS)
 
 
-def compile_fly_block(c: Shared) -> None:
-    """Compile (or load from the cache) ``fly_block`` for the engine's argument types,
-    with LLVM's budget of overlap checks raised for it alone (``lanes.vectoriser_budget``);
-    the law kernels, compiled next, then call this very code."""
-    row = numba.typeof(np.zeros(LANE_BLOCK))
-    signature = (numba.types.intp, numba.typeof(c),
-                 numba.types.UniTuple(row, len(PLANT_BLOCK_ROWS)))
-    if signature not in fly_block.overloads:
-        with vectoriser_budget():
-            fly_block.compile(signature)
-
-
 def _exogenous_key(lane: Lane) -> tuple:
     return (lane.seed, lane.case_index, lane.rep, lane.case.wind, lane.case.sensor)
 
@@ -958,7 +937,6 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     records = np.zeros((len(recorded), n_records, n_rec))
     k_ss = int(round(settings.steady_state_start / Ts))
     members = {key: np.array(g[1], dtype=np.int64) for key, g in groups.items()}
-    compile_fly_block(c)
     # the plant arrays of the blocks of the largest group (groups step in turn)
     plants = plant_blocks(max((-(-m.size // LANE_BLOCK) for m in members.values()), default=0))
 

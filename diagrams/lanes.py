@@ -16,13 +16,12 @@ scalar kernel (no fast-math): the results are bit for bit the same.
 
 LLVM vectorises the loop behind run-time overlap checks between the block's arrays, made
 once per loop entry; its default budget for them is too small for the plant's RK4 step, so
-the block kernel compiles inside ``vectoriser_budget``. The budget only lets LLVM
-vectorise more loops; it changes no result.
+importing this module raises it (``VECTORISER_OPTIONS``). The options only let LLVM
+vectorise more loops; they change no result.
 """
 
 from __future__ import annotations
 
-import contextlib
 import operator
 
 import llvmlite.binding as llvm
@@ -32,33 +31,12 @@ from numba.extending import intrinsic, models, overload, register_model
 
 #: lanes per block: 16 or more, or LLVM will not pay for run-time checks on the lane loop
 LANE_BLOCK = 16
-#: fewest lanes worth a block step: one AVX2 vector of doubles (fewer run lane by lane)
-MIN_BLOCK_LANES = 4
 
-#: LLVM's budget of run-time overlap checks for one vectorised loop: its defaults, and the
-#: budget an RK4 step over a block needs (``vectoriser_budget``)
-DEFAULT_CHECK_BUDGET = ("-runtime-memory-check-threshold=8", "-memory-check-merge-threshold=100")
-BLOCK_CHECK_BUDGET = ("-runtime-memory-check-threshold=100000",
+#: LLVM options set on import: the budget of run-time overlap checks of the vectoriser
+VECTORISER_OPTIONS = ("-runtime-memory-check-threshold=100000",
                       "-memory-check-merge-threshold=100000")
-
-
-@contextlib.contextmanager
-def vectoriser_budget():
-    """Compile inside this block with LLVM's large budget of run-time overlap checks.
-
-    LLVM vectorises a lane loop behind checks that the block's arrays do not overlap, made
-    once per loop entry; an RK4 step over a block needs far more of them than LLVM allows
-    by default. The budget is a process-wide LLVM option, so it is raised only while the
-    block kernels compile (elsewhere the checks would cost more than the small loops they
-    guard) and set back to LLVM's defaults afterwards. It changes no result.
-    """
-    for option in BLOCK_CHECK_BUDGET:
-        llvm.set_option("indindo", option)
-    try:
-        yield
-    finally:
-        for option in DEFAULT_CHECK_BUDGET:
-            llvm.set_option("indindo", option)
+for _option in VECTORISER_OPTIONS:
+    llvm.set_option("indindo", _option)
 
 
 class LaneViewType(types.Type):

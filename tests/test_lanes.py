@@ -4,8 +4,7 @@ import numpy as np
 from numba import njit
 
 from indindo.blocks.plant import plant_step
-from indindo.diagrams.fast import (PLANT_BLOCK_ROWS, compile_fly_block, fly_block, plant_blocks,
-                                   shared_parameters)
+from indindo.diagrams.fast import PLANT_BLOCK_ROWS, fly_block, plant_blocks, shared_parameters
 from indindo.diagrams.lanes import LANE_BLOCK, lane_view
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 
@@ -68,14 +67,8 @@ def test_a_lane_view_writes_only_its_lane():
     assert np.array_equal(block, expected)
 
 
-def _shared():
-    c = shared_parameters(DEFAULT_SETTINGS)
-    compile_fly_block(c)  # as the engine compiles it: vectorised
-    return c
-
-
 def test_the_block_plant_step_is_bitwise_the_scalar_plant_step_of_every_lane():
-    c = _shared()
+    c = shared_parameters(DEFAULT_SETTINGS)
     plants, lanes = _random_block(B)
     fly_block(B, c, plants)
     got = np.array([plants[5][lane::B] for lane in range(B)])
@@ -83,7 +76,7 @@ def test_the_block_plant_step_is_bitwise_the_scalar_plant_step_of_every_lane():
 
 
 def test_a_partial_block_steps_its_first_lanes_bitwise_and_no_other():
-    c = _shared()
+    c = shared_parameters(DEFAULT_SETTINGS)
     plants, lanes = _random_block(5, seed=1)
     fly_block(5, c, plants)
     got = np.array([plants[5][lane::B] for lane in range(B)])
