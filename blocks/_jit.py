@@ -19,6 +19,5 @@ from numba import njit
 kernel = njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 #: ``small_kernel(f)``: a ``kernel`` that numba inlines into every caller (the few
 #: kernels of the step that LLVM leaves as calls: the rigid-body derivative, ``M x``,
-#: the low-pass step; and the plant's acceleration and SO(3) projection, which the
-#: fast engine's vectorised plant loop needs inline)
+#: the low-pass step)
 small_kernel = njit(cache=True, nogil=True, error_model="numpy", _nrt=False, inline="always")

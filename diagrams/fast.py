@@ -6,11 +6,7 @@ loop, then allocation and plant) calls the very same block kernels as the python
 blocks, and between them the controller's compiled law step (``registry.Controller``)
 turns ``nu`` into the wrench. The lane state is laid out exactly like the python-control
 loop's (``loop.syslist`` order, each block's states), so the two engines can be compared
-state for state; the layout is read off the loop, never kept by hand. The lanes of a
-group step in blocks of ``LANE_BLOCK``: every lane's sensors, outer loop, law and
-allocation, then the block's plants together (``fly_block``: the same ``plant_step`` on
-lane views of component-major block arrays, which LLVM vectorises across the lanes,
-``diagrams.lanes``), then every lane's sums and checks.
+state for state; the layout is read off the loop, never kept by hand.
 
 Lanes are grouped by controller and each group is stepped by a kernel specialised for
 its law: a small module generated from ``_ENGINE_TEMPLATE`` that imports the law step
