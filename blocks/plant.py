@@ -71,7 +71,7 @@ def initial_state(position=(1.0, 0.2, 0.1)) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ kernels
-@small_kernel
+@kernel
 def translational_acceleration(x, force_b, v_wind, d_ext, mass, drag, gravity, out):
     """World-frame acceleration ``v_dot = -g e3 + (R F_b + d_F + d_ext,F) / m`` (S3).
 
@@ -116,7 +116,7 @@ def rigid_body_derivative(x, force_b, torque_b, v_wind, d_ext, mass, inertia, in
     dx[15], dx[16], dx[17] = mat3_vec(inertia_inv, t0, t1, t2)
 
 
-@small_kernel
+@kernel
 def project_to_so3(x):
     """One Newton step back onto SO(3): ``R <- 1.5 R - 0.5 R R^T R`` (S3), in place on x[6:15]."""
     # M = R R^T (symmetric), then R <- 1.5 R - 0.5 M R

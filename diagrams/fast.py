@@ -74,7 +74,6 @@ from indindo.blocks.tracking import gain_arrays, tracking_law
 from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 
 from . import registry
-from .lanes import LANE_BLOCK, lane_view
 from .loops import (VEHICLE_BLOCKS, build_chain, first_samples, loop_outputs, make_loop,
                     shared_sources, vehicle_blocks)
 from .metrics import (N_SUMS, N_VEHICLE_SUMS, accumulate_step, accumulate_vehicle_step,
@@ -320,92 +319,24 @@ def vehicle_actuate(x, c, box_work, box_status, x_next, y):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
-def allocate_and_actuate(x, c, box_work, box_status, x_next, y):
-    """S10 steps 4-5 up to the plant: ``u = F^-1 w`` and the applied wrench ``F u``, which
-    the plant holds over the step, into ``x_next`` (with the vehicle options:
-    ``vehicle_actuate``)."""
-    if c.vehicle:
-        vehicle_actuate(x, c, box_work, box_status, x_next, y)
-    else:
-        matvec(c.F_inv, y[S_W:S_W + 6], y[S_U:S_U + 6])
-        matvec(c.F, y[S_U:S_U + 6], x_next[W_HELD:W_HELD + 6])
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
-def hold_inputs(exo, x_next):
-    """The wind and external wrench of the step, which the plant holds (its states)."""
-    for i in range(3):
-        x_next[WIND_HELD + i] = exo[i]
-    for i in range(6):
-        x_next[DEXT_HELD + i] = exo[3 + i]
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
 def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
                      x_next, y):
     """S10 steps 4-5: ``u = F^-1 w``, applied wrench ``F u``, plant step, held inputs
     (with the vehicle options: ``vehicle_actuate``)."""
-    allocate_and_actuate(x, c, box_work, box_status, x_next, y)
-    plant_step(x[0:N_STATE], x_next[W_HELD:W_HELD + 6], exo[0:3], exo[3:9], mass, inertia,
-               inertia_inv, drag, c.r_cp, c.gravity, c.sample_time, work, x_next[0:N_STATE])
-    hold_inputs(exo, x_next)
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
-def gather_plant(lane, x, x_next, exo, plants):
-    """Lane ``lane`` of a block: its plant state, held wrench, wind and external wrench
-    into the block's plant arrays (``PlantBlocks``, component-major)."""
-    B = LANE_BLOCK
-    state, wrench, wind, d_ext = plants[0], plants[1], plants[2], plants[3]
-    for i in range(N_STATE):
-        state[i * B + lane] = x[i]
-    for i in range(6):
-        wrench[i * B + lane] = x_next[W_HELD + i]
+    w_applied = x_next[W_HELD:W_HELD + 6]
+    if c.vehicle:
+        vehicle_actuate(x, c, box_work, box_status, x_next, y)
+    else:
+        w = y[S_W:S_W + 6]
+        u = y[S_U:S_U + 6]
+        matvec(c.F_inv, w, u)
+        matvec(c.F, u, w_applied)
+    plant_step(x[0:N_STATE], w_applied, exo[0:3], exo[3:9], mass, inertia, inertia_inv, drag,
+               c.r_cp, c.gravity, c.sample_time, work, x_next[0:N_STATE])
     for i in range(3):
-        wind[i * B + lane] = exo[i]
+        x_next[WIND_HELD + i] = exo[i]
     for i in range(6):
-        d_ext[i * B + lane] = exo[3 + i]
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
-def gather_body(lane, mass, drag, inertia, inertia_inv, plants):
-    """Lane ``lane``'s true rigid body into the block's plant arrays."""
-    B = LANE_BLOCK
-    plants[6][lane] = mass
-    plants[7][lane] = drag
-    for a in range(3):
-        for b in range(3):
-            plants[8][(3 * a + b) * B + lane] = inertia[a, b]
-            plants[9][(3 * a + b) * B + lane] = inertia_inv[a, b]
-
-
-#: ``blocks.plant.plant_step`` itself, compiled to be inlined into ``fly_block``'s loop
-_plant_step_inline = njit(nogil=True, error_model="numpy", _nrt=False,
-                          inline="always")(plant_step.py_func)
-
-
-@njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
-def fly_block(n_lanes, c, plants):
-    """The plant step (``plant_step``, S3) of a block's first ``n_lanes`` lanes: the one
-    loop LLVM runs several lanes per instruction (``lanes``). One compiled function for
-    every controller's engine."""
-    state, wrench, wind, d_ext, work, state_next, mass, drag, inertia, inertia_inv = plants
-    for lane in range(n_lanes):
-        _plant_step_inline(lane_view(state, lane), lane_view(wrench, lane),
-                           lane_view(wind, lane), lane_view(d_ext, lane), mass[lane],
-                           lane_view(inertia, lane, 3), lane_view(inertia_inv, lane, 3),
-                           drag[lane], c.r_cp, c.gravity, c.sample_time,
-                           lane_view(work, lane, N_STATE), lane_view(state_next, lane))
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
-def scatter_plant(lane, plants, exo, x_next):
-    """Lane ``lane``'s next plant state from the block, and the inputs it holds."""
-    B = LANE_BLOCK
-    state_next = plants[5]
-    for i in range(N_STATE):
-        x_next[i] = state_next[i * B + lane]
-    hold_inputs(exo, x_next)
+        x_next[DEXT_HELD + i] = exo[3 + i]
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
@@ -473,10 +404,7 @@ import numpy as np
 from numba import njit, prange
 
 from indindo.blocks.reference import lissajous
-from indindo.diagrams.fast import (allocate_and_actuate, allocate_and_fly, finish_step,
-                                   fly_block, gather_body, gather_plant, scatter_plant,
-                                   sense_and_track)
-from indindo.diagrams.lanes import LANE_BLOCK
+from indindo.diagrams.fast import allocate_and_fly, finish_step, sense_and_track
 from indindo.diagrams.registry import S_OWN, S_REF, S_W
 from {module} import {name} as law_step
 
@@ -484,54 +412,35 @@ from {module} import {name} as law_step
 @njit(cache=True, nogil=True, parallel=True, error_model="numpy", _nrt=False)
 def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, ref, lanes, c, p,
             active, diverged_step, sums, k_ss, ref_slot, pair_index, w_ref, pair_sums,
-            record_slot, record_every, records, works, box_works, box_status, blocks):
-    """Step the group's active lanes through n steps from step k0, in blocks of
-    LANE_BLOCK lanes (blocks in parallel); ``ref`` (n, 24) is the reference of the chunk's
-    steps. Each step runs every lane's sensors, outer loop, law and allocation, then the
-    block's plants together (``fly_block``), then every lane's sums and checks."""
-    B = LANE_BLOCK
-    for g in prange((members.shape[0] + B - 1) // B):
-        first = g * B
-        n_block = min(B, members.shape[0] - first)
-        plants = (blocks[0][g], blocks[1][g], blocks[2][g], blocks[3][g], blocks[4][g],
-                  blocks[5][g], blocks[6][g], blocks[7][g], blocks[8][g], blocks[9][g])
-        live = False
-        for m in range(n_block):
-            lane = members[first + m]
-            gather_body(m, lanes.mass[lane], lanes.drag[lane], lanes.inertia[lane],
-                        lanes.inertia_inv[lane], plants)
-            live = live or active[lane]
+            record_slot, record_every, records, works, box_works, box_status):
+    """Step the group's active lanes through n steps from step k0 (lanes in parallel);
+    ``ref`` (n, 24) is the reference of the chunk's steps."""
+    for g in prange(members.shape[0]):
+        lane = members[g]
+        if not active[lane]:
+            continue
+        e = exo_index[lane]
+        slot = record_slot[lane]
+        r_slot, pair = ref_slot[lane], pair_index[lane]
+        mass, drag = lanes.mass[lane], lanes.drag[lane]
         for j in range(n):
-            if not live:
-                break
             k = k0 + j
-            for m in range(n_block):
-                lane = members[first + m]
-                if not active[lane]:
-                    continue
-                xl, xn, yl, ex = x[lane], x_next[lane], y[lane], exo[exo_index[lane], j]
-                sense_and_track(ref[j], xl, ex, lanes.mass[lane], lanes.drag[lane],
-                                lanes.bias_acc[lane], lanes.bias_gyro[lane], c, xn, yl)
-                law_step(xl[c0:c1], xn[c0:c1], yl, p, yl[S_W:S_W + 6], yl[S_OWN:])
-                allocate_and_actuate(xl, c, box_works[lane], box_status[lane], xn, yl)
-                gather_plant(m, xl, xn, ex, plants)
-            fly_block(n_block, c, plants)
-            live = False
-            for m in range(n_block):
-                lane = members[first + m]
-                if not active[lane]:
-                    continue
-                xl, xn, yl = x[lane], x_next[lane], y[lane]
-                scatter_plant(m, plants, exo[exo_index[lane], j], xn)
-                if finish_step(k, k_ss, j, c1, n_own, c, xn, yl, works[lane], sums[lane],
-                               ref_slot[lane], pair_index[lane], w_ref, pair_sums,
-                               record_slot[lane], record_every, records):
-                    active[lane] = False
-                    diverged_step[lane] = k
-                    continue
-                live = True
-                for i in range(c1):
-                    xl[i] = xn[i]
+            xl = x[lane]
+            xn = x_next[lane]
+            yl = y[lane]
+            ex = exo[e, j]
+            sense_and_track(ref[j], xl, ex, mass, drag, lanes.bias_acc[lane],
+                            lanes.bias_gyro[lane], c, xn, yl)
+            law_step(xl[c0:c1], xn[c0:c1], yl, p, yl[S_W:S_W + 6], yl[S_OWN:])
+            allocate_and_fly(xl, ex, mass, lanes.inertia[lane], lanes.inertia_inv[lane], drag,
+                             c, works[lane], box_works[lane], box_status[lane], xn, yl)
+            if finish_step(k, k_ss, j, c1, n_own, c, xn, yl, works[lane], sums[lane], r_slot,
+                           pair, w_ref, pair_sums, slot, record_every, records):
+                active[lane] = False
+                diverged_step[lane] = k
+                break
+            for i in range(c1):
+                xl[i] = xn[i]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -782,17 +691,6 @@ class BatchResult:
         return out
 
 
-#: A block's plant arrays (``fly_block``), component-major (``lanes``), by rows of a
-#: lane: state, held wrench, wind, external wrench, RK4 scratch (5 x 18), next state, then
-#: the true body: mass, drag coefficient, inertia and its inverse (3 x 3, row-major).
-PLANT_BLOCK_ROWS = (N_STATE, 6, 3, 6, 5 * N_STATE, N_STATE, 1, 1, 9, 9)
-
-
-def plant_blocks(n_blocks: int) -> tuple[np.ndarray, ...]:
-    """The plant arrays of ``n_blocks`` blocks: ``(n_blocks, rows * LANE_BLOCK)`` each."""
-    return tuple(np.zeros((n_blocks, rows * LANE_BLOCK)) for rows in PLANT_BLOCK_ROWS)
-
-
 def _exogenous_key(lane: Lane) -> tuple:
     return (lane.seed, lane.case_index, lane.rep, lane.case.wind, lane.case.sensor)
 
@@ -933,8 +831,6 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     records = np.zeros((len(recorded), n_records, n_rec))
     k_ss = int(round(settings.steady_state_start / Ts))
     members = {key: np.array(g[1], dtype=np.int64) for key, g in groups.items()}
-    # the plant arrays of the blocks of the largest group (groups step in turn)
-    plants = plant_blocks(max((-(-m.size // LANE_BLOCK) for m in members.values()), default=0))
 
     # buffers reused by every chunk (the kernels read the first n steps of them): the
     # wind and noise of two chunks (the next one is drawn while the lanes step this one),
@@ -979,7 +875,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
                                 x_next, y, buf, exo_index, ref, params, c, p, active,
                                 diverged_step, sums, k_ss, ref_slot, pair_index, w_ref,
                                 pair_sums, record_slot, record_every, records, works,
-                                box_works, box_status, plants)
+                                box_works, box_status)
             if pending is not None:
                 pending.result()
             if progress is not None:
