@@ -73,7 +73,8 @@ from indindo.blocks.sensors import imu_measure, specific_force_measure, world_ac
 from indindo.blocks.tracking import gain_arrays, tracking_law
 from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 
-from . import registry
+from . import block_engine, registry
+from .lanes import LANE_BLOCK
 from .loops import (VEHICLE_BLOCKS, build_chain, first_samples, loop_outputs, make_loop,
                     shared_sources, vehicle_blocks)
 from .metrics import (N_SUMS, N_VEHICLE_SUMS, accumulate_step, accumulate_vehicle_step,
@@ -250,6 +251,37 @@ def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def track(ref, x, noisy_feedback, gains, y):
+    """S10 step 2: the state at ``t_k`` and the fed-back rate as signals, then the outer
+    loop on the reference ``ref`` (24,) with the gains ``(K_p, K_v, K_R, K_Omega)`` (4, 3)."""
+    for i in range(N_STATE):
+        y[S_P + i] = x[i]
+    for i in range(3):
+        # both read, then a choice of value: no branch around a load, so the lanes of a
+        # block (diagrams.block_engine) stay one vector
+        measured, true = y[S_OMEGA_MEAS + i], y[S_OMEGA + i]
+        y[S_OMEGA_FB + i] = measured if noisy_feedback else true
+    tracking_law(y[S_P:S_P + 3], y[S_V:S_V + 3], y[S_R:S_R + 9],
+                 y[S_OMEGA_FB:S_OMEGA_FB + 3], ref, gains[0], gains[1], gains[2], gains[3],
+                 y[S_NU:S_NU + 6], y[S_EP:S_EP + 3], y[S_ER:S_ER + 3])
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def paper_sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, gravity,
+                          noisy_feedback, gains, y):
+    """S10 steps 1-2 on the paper's vehicle: IMU from ``x_k`` and the held inputs, the
+    wrench held over the last step as a signal of step k, outer loop (``track``)."""
+    acc = y[S_ACC:S_ACC + 3]
+    translational_acceleration(x[0:N_STATE], x[W_HELD:W_HELD + 3], x[WIND_HELD:WIND_HELD + 3],
+                               x[DEXT_HELD:DEXT_HELD + 6], mass, drag, gravity, acc)
+    imu_measure(acc, x[15:18], exo[9:12], exo[12:15], bias_acc, bias_gyro,
+                y[S_ACC_MEAS:S_ACC_MEAS + 3], y[S_OMEGA_MEAS:S_OMEGA_MEAS + 3])
+    for i in range(6):
+        y[S_W_APPLIED + i] = x[W_HELD + i]
+    track(ref, x, noisy_feedback, gains, y)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
 def sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
     """S10 steps 1-2: IMU from ``x_k`` and the held inputs, outer loop on the reference.
 
@@ -259,27 +291,16 @@ def sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
     ``e_R``; with the vehicle options, also the next state of the IMU delay lines in
     ``x_next``.
     """
-    body = x[0:N_STATE]
-    acc = y[S_ACC:S_ACC + 3]
-    translational_acceleration(body, x[W_HELD:W_HELD + 3], x[WIND_HELD:WIND_HELD + 3],
-                               x[DEXT_HELD:DEXT_HELD + 6], mass, drag, c.gravity, acc)
     if c.vehicle:
+        acc = y[S_ACC:S_ACC + 3]
+        translational_acceleration(x[0:N_STATE], x[W_HELD:W_HELD + 3],
+                                   x[WIND_HELD:WIND_HELD + 3], x[DEXT_HELD:DEXT_HELD + 6],
+                                   mass, drag, c.gravity, acc)
         vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y)
+        track(ref, x, c.noisy_feedback, c.gains, y)
     else:
-        imu_measure(acc, body[15:18], exo[9:12], exo[12:15], bias_acc, bias_gyro,
-                    y[S_ACC_MEAS:S_ACC_MEAS + 3], y[S_OMEGA_MEAS:S_OMEGA_MEAS + 3])
-        # the wrench held over the last step is a signal of step k
-        for i in range(6):
-            y[S_W_APPLIED + i] = x[W_HELD + i]
-    # the state at t_k is a signal of step k
-    for i in range(N_STATE):
-        y[S_P + i] = body[i]
-    fb = S_OMEGA_MEAS if c.noisy_feedback else S_OMEGA
-    for i in range(3):
-        y[S_OMEGA_FB + i] = y[fb + i]
-    tracking_law(y[S_P:S_P + 3], y[S_V:S_V + 3], y[S_R:S_R + 9],
-                 y[S_OMEGA_FB:S_OMEGA_FB + 3], ref, c.gains[0], c.gains[1], c.gains[2],
-                 c.gains[3], y[S_NU:S_NU + 6], y[S_EP:S_EP + 3], y[S_ER:S_ER + 3])
+        paper_sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c.gravity,
+                              c.noisy_feedback, c.gains, y)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
@@ -319,20 +340,11 @@ def vehicle_actuate(x, c, box_work, box_status, x_next, y):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
-def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
-                     x_next, y):
-    """S10 steps 4-5: ``u = F^-1 w``, applied wrench ``F u``, plant step, held inputs
-    (with the vehicle options: ``vehicle_actuate``)."""
-    w_applied = x_next[W_HELD:W_HELD + 6]
-    if c.vehicle:
-        vehicle_actuate(x, c, box_work, box_status, x_next, y)
-    else:
-        w = y[S_W:S_W + 6]
-        u = y[S_U:S_U + 6]
-        matvec(c.F_inv, w, u)
-        matvec(c.F, u, w_applied)
-    plant_step(x[0:N_STATE], w_applied, exo[0:3], exo[3:9], mass, inertia, inertia_inv, drag,
-               c.r_cp, c.gravity, c.sample_time, work, x_next[0:N_STATE])
+def fly(x, exo, mass, inertia, inertia_inv, drag, r_cp, gravity, sample_time, work, x_next):
+    """S10 step 5: the plant step under the wrench ``x_next[W_HELD:]``, and the wind and
+    external wrench it held."""
+    plant_step(x[0:N_STATE], x_next[W_HELD:W_HELD + 6], exo[0:3], exo[3:9], mass, inertia,
+               inertia_inv, drag, r_cp, gravity, sample_time, work, x_next[0:N_STATE])
     for i in range(3):
         x_next[WIND_HELD + i] = exo[i]
     for i in range(6):
@@ -340,30 +352,73 @@ def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
-def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, work, sums, ref_slot, pair,
-                w_ref, pair_sums, slot, record_every, records):
-    """Metric sums, ``RMS_dw`` sums, recording; True when the lane diverged at step k.
+def paper_allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, F_inv, F, r_cp, gravity,
+                           sample_time, work, x_next, y):
+    """S10 steps 4-5 on the paper's vehicle: ``u = F^-1 w``, applied wrench ``F u``, plant
+    step (``fly``)."""
+    matvec(F_inv, y[S_W:S_W + 6], y[S_U:S_U + 6])
+    matvec(F, y[S_U:S_U + 6], x_next[W_HELD:W_HELD + 6])
+    fly(x, exo, mass, inertia, inertia_inv, drag, r_cp, gravity, sample_time, work, x_next)
 
-    ``sums`` holds the S12 sums, then the rotor-input sums (``metrics``): the demand is
-    ``F^-1 w`` (the allocation's own ``u`` when the limits are off: the same numbers),
-    the applied input ``u`` (the limited allocation's output under limits); ``work`` is
-    the plant's scratch, free again after its step.
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
+                     x_next, y):
+    """S10 steps 4-5: ``u = F^-1 w``, applied wrench ``F u``, plant step, held inputs
+    (with the vehicle options: ``vehicle_actuate``)."""
+    if c.vehicle:
+        vehicle_actuate(x, c, box_work, box_status, x_next, y)
+        fly(x, exo, mass, inertia, inertia_inv, drag, c.r_cp, c.gravity, c.sample_time, work,
+            x_next)
+    else:
+        paper_allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c.F_inv, c.F, c.r_cp,
+                               c.gravity, c.sample_time, work, x_next, y)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def accumulate_metrics(k, k_ss, c, y, u_dem, sums):
+    """Add step k to the lane's metric sums ``sums``: the S12 sums, then the rotor-input
+    sums (``metrics``) of the demand ``u_dem`` and the applied input ``y[S_U:]``."""
+    w = y[S_W:S_W + 6]
+    accumulate_step(sums, k, k_ss, y[S_EP:S_EP + 3], y[S_ER:S_ER + 3], w)
+    accumulate_vehicle_step(sums[N_SUMS:], k, k_ss, w, u_dem, y[S_U:S_U + 6], c.metric_lower,
+                            c.metric_upper, c.metric_u_max, c.limits)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def accumulate_lane(k, k_ss, c, y, work, sums):
+    """``accumulate_metrics`` with the demand ``F^-1 w``: the allocation's own ``u`` when
+    the limits are off (the same numbers), else computed into ``work`` (scratch: the
+    plant's, free again after its step)."""
+    if c.limits:
+        u_dem = work[0, 0:6]
+        demanded_input(c.F_inv, y[S_W:S_W + 6], u_dem)
+        accumulate_metrics(k, k_ss, c, y, u_dem, sums)
+    else:
+        accumulate_metrics(k, k_ss, c, y, y[S_U:S_U + 6], sums)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def divergence_sum(x_next, n_states, y):
+    """The sum of the next state and the wrench: not finite when one of them is not."""
+    s = 0.0
+    for i in range(n_states):
+        s += x_next[i]
+    for i in range(6):
+        s += y[S_W + i]
+    return s
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def pair_and_record(k, j, n_own, y, ref_slot, pair, w_ref, pair_sums, slot, record_every,
+                    records):
+    """``RMS_dw`` sums and recording of step k (chunk step j).
 
     A reference lane (``ref_slot >= 0``) keeps its wrench of the chunk in
     ``w_ref[ref_slot]``; the other lane of pair ``pair >= 0`` adds ``|w_ref - w|^2`` to
     ``pair_sums[pair]`` (its reference lane stepped the chunk before it).
-
-    Divergence: non-finite state or wrench, or ``|p| > 100 m`` (checked every step: cheap).
     """
     w = y[S_W:S_W + 6]
-    accumulate_step(sums, k, k_ss, y[S_EP:S_EP + 3], y[S_ER:S_ER + 3], w)
-    if c.limits:
-        u_dem = work[0, 0:6]
-        demanded_input(c.F_inv, w, u_dem)
-    else:
-        u_dem = y[S_U:S_U + 6]
-    accumulate_vehicle_step(sums[N_SUMS:], k, k_ss, w, u_dem, y[S_U:S_U + 6], c.metric_lower,
-                            c.metric_upper, c.metric_u_max, c.limits)
     if pair >= 0:
         pair_sums[pair] += wrench_difference_sq(w_ref[ref_slot, j], w)
     elif ref_slot >= 0:
@@ -375,13 +430,25 @@ def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, work, sums, ref_slot,
             records[slot, row, i] = y[i]
         for i in range(n_own):
             records[slot, row, N_COMMON + i] = y[S_OWN + i]
-    s = 0.0
-    for i in range(n_states):
-        s += x_next[i]
-    for i in range(6):
-        s += y[S_W + i]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def is_diverged(s, y):
+    """Divergence: a non-finite ``divergence_sum`` ``s``, or ``|p| > 100 m``."""
     p2 = y[S_P] ** 2 + y[S_P + 1] ** 2 + y[S_P + 2] ** 2
     return not math.isfinite(s) or p2 > DIVERGENCE_RADIUS ** 2
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, work, sums, ref_slot, pair,
+                w_ref, pair_sums, slot, record_every, records):
+    """Metric sums (``accumulate_lane``), ``RMS_dw`` sums and recording
+    (``pair_and_record``); True when the lane diverged at step k (``is_diverged``,
+    checked every step: cheap)."""
+    accumulate_lane(k, k_ss, c, y, work, sums)
+    pair_and_record(k, j, n_own, y, ref_slot, pair, w_ref, pair_sums, slot, record_every,
+                    records)
+    return is_diverged(divergence_sum(x_next, n_states, y), y)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -736,7 +803,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
               record_every: int = 1, chunk: int | None = None,
               d_ext: np.ndarray | None = None,
               progress: Callable[[int, int], None] | None = None,
-              reference: str = "indi") -> BatchResult:
+              reference: str = "indi", lane_blocks: bool | None = None) -> BatchResult:
     """Simulate many lanes with the fast engine.
 
     Parameters
@@ -752,6 +819,10 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     progress : called as ``progress(steps_done, n_steps)`` after each chunk.
     reference : the controller every other one of a realisation is compared with
         (``RMS_dw``).
+    lane_blocks : step a law's lanes in blocks of ``LANE_BLOCK`` (``diagrams.block_engine``,
+        the paper's vehicle only) or lane by lane (False); the default (None) uses blocks
+        for every law with at least ``MIN_BLOCK_LANES`` lanes. The results do not depend
+        on it, bit for bit.
     """
     lanes = list(lanes)
     n_lanes = len(lanes)
@@ -768,6 +839,11 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             raise ValueError(f"d_ext must have shape ({n_total}, 6), got {d_ext.shape}")
     if chunk is not None and (int(chunk) != chunk or chunk < 1):
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    if lane_blocks not in (None, True, False):
+        raise ValueError(f"lane_blocks must be None, True or False, got {lane_blocks!r}")
+    if lane_blocks and not settings.vehicle.is_paper_model:
+        raise ValueError("lane_blocks=True needs the paper's vehicle, got settings.vehicle="
+                         f"{settings.vehicle!r}")
     t0 = time.perf_counter()
     Ts = settings.sample_time
     c = shared_parameters(settings)
@@ -855,6 +931,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             starts_of[which] = (groups[entry.key][2], _initialisers(entry, settings, ln.case))
         x0 = _initial_state(entry, settings, ln.case, samples[key], *starts_of[which])
         x[lane, :x0.size] = x0
+    blocked = _block_groups(groups, members, lane_blocks, c, x, params)
     setup_time = time.perf_counter() - t0
     drawer = ThreadPoolExecutor(max_workers=1) if len(starts) > 1 else None
     n_threads = numba.get_num_threads()
@@ -869,6 +946,14 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
                                         min(chunk, n_total - k1), d_ext)
             reference_chunk(done, n, c, ref)
             for key, (entry, _, layout, p, kernels) in groups.items():
+                if key in blocked:
+                    kernel, blocks, uniform, block_lanes, _ = blocked[key]
+                    numba.set_num_threads(max(1, min(n_threads, blocks.shape[0])))
+                    kernel.advance(blocks, uniform, block_lanes, entry.n_out, done, n, buf,
+                                   exo_index, ref, c, p, active, diverged_step, k_ss, ref_slot,
+                                   pair_index, w_ref, pair_sums, record_slot, record_every,
+                                   records)
+                    continue
                 # no more threads than lanes: an idle thread would spin at the barrier
                 numba.set_num_threads(max(1, min(n_threads, members[key].size)))
                 kernels.advance(members[key], layout.c0, layout.c1, entry.n_out, done, n, x,
@@ -885,6 +970,10 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         if drawer is not None:
             drawer.shutdown(wait=True, cancel_futures=True)
 
+    for _, blocks, _, block_lanes, layout in blocked.values():
+        in_block = block_lanes >= 0  # the lanes' metric sums, kept in their blocks
+        block_sums = layout.lane(blocks, "sums", sums.shape[1]).transpose(0, 2, 1)
+        sums[block_lanes[in_block]] = block_sums[in_block]
     diverged_at = [None if d < 0 else float(d * Ts) for d in diverged_step]
     metrics = []
     for i in range(n_lanes):
@@ -915,6 +1004,72 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         runs[i] = run
     return BatchResult(lanes, metrics, diverged_at, pair_rms, runs,
                        time.perf_counter() - t0, n_total, reference, setup_time, chunk)
+
+
+def prepare_lane_blocks(controllers: Sequence[str], settings: Settings) -> dict[str, bool]:
+    """Compile the block kernels (``diagrams.block_engine``) of ``controllers`` under
+    ``settings`` into numba's cache, if they are not there yet; whether each law has them.
+
+    ``run_lanes`` does this by itself when it first needs them; calling it first moves the
+    compilation (once per machine) out of the first run.
+    """
+    entries = [registry.get(name) for name in controllers]
+    if not settings.vehicle.is_paper_model:
+        return {entry.key: False for entry in entries}
+    n_u = allocation_matrix(settings.platform).shape[1]
+    layouts = [block_engine.block_layout(entry, _layout(entry, settings).n_states,
+                                         _layout(entry, settings).c0,
+                                         _layout(entry, settings).c1, n_u)
+               for entry in entries]
+    kernels = block_engine.block_engines(entries, layouts)
+    return {entry.key: kernel is not None for entry, kernel in zip(entries, kernels)}
+
+
+def _block_groups(groups: dict, members: dict, lane_blocks: bool | None, c: Shared,
+                  x: np.ndarray, params: Lanes) -> dict:
+    """The groups that step in blocks: key -> (block kernels, block arrays (n_blocks,
+    size), uniform array, lane of each block slot (n_blocks, LANE_BLOCK; -1 a filler),
+    block layout).
+
+    A block's filler slots copy its first lane, so that they compute ordinary numbers.
+    """
+    if c.vehicle or lane_blocks is False:
+        return {}
+    keys = [key for key in groups
+            if lane_blocks or members[key].size >= block_engine.MIN_BLOCK_LANES]
+    layouts = [block_engine.block_layout(groups[k][0], groups[k][2].n_states, groups[k][2].c0,
+                                         groups[k][2].c1, c.F.shape[1]) for k in keys]
+    kernels = block_engine.block_engines([groups[k][0] for k in keys], layouts)
+    out = {}
+    B = LANE_BLOCK
+    for key, layout, kernel in zip(keys, layouts, kernels):
+        if kernel is None:
+            continue
+        lanes = members[key]
+        n_blocks = -(-lanes.size // B)
+        block_lanes = np.full(n_blocks * B, -1, np.int64)
+        block_lanes[:lanes.size] = lanes
+        block_lanes = block_lanes.reshape(n_blocks, B)
+        source = np.where(block_lanes >= 0, block_lanes, block_lanes[:, :1])  # fillers
+        blocks = np.zeros((n_blocks, layout.size))
+
+        def put(region, values):  # values (n_blocks, B, n)
+            n = values.shape[2]
+            layout.lane(blocks, region, n)[:] = values.transpose(0, 2, 1)
+
+        put("x", x[source, :layout.n_x])
+        put("mass", params.mass[source][..., None])
+        put("drag", params.drag[source][..., None])
+        put("bias_acc", params.bias_acc[source][..., None])
+        put("bias_gyro", params.bias_gyro[source][..., None])
+        put("inertia", params.inertia[source].reshape(n_blocks, B, 9))
+        put("inertia_inv", params.inertia_inv[source].reshape(n_blocks, B, 9))
+        uniform = np.zeros(layout.uniform_size)
+        for region, value in (("gains", c.gains), ("r_cp", c.r_cp), ("F", c.F),
+                              ("F_inv", c.F_inv)):
+            layout.uniform(uniform, region)[:] = np.asarray(value).ravel()
+        out[key] = (kernel, blocks, uniform, block_lanes, layout)
+    return out
 
 
 def simulate_fast(controller: str, case: Case, settings: Settings, *, seed: int = 0,

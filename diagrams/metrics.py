@@ -191,34 +191,33 @@ def accumulate_vehicle_step(vsums, k, k_ss, w, u_dem, u, lower, upper, u_max, li
     (``demanded_input``; without limits it is the allocation's ``u``), ``u`` (6,) the rotor
     inputs applied (the limited allocation's output).
     """
+    # written without branches around loads and stores (choices of values only), so that
+    # the fast engine's blocks of lanes run it as one vector loop (diagrams.block_engine);
+    # a count adds 0.0 or 1.0 to a non-negative sum, a peak keeps the larger of two values
+    # (the old one when the new is NaN): the numbers of the plain ``if`` form, bit for bit
     negative = False
     beyond = False
     at_limit = False
     peak = 0.0
     tol = AT_LIMIT_TOLERANCE * u_max
     for i in range(u_dem.shape[0]):
-        if u_dem[i] < 0.0:
-            negative = True
-        if u_dem[i] < lower[i] or u_dem[i] > upper[i]:
-            beyond = True
-        if abs(u_dem[i]) > peak:
-            peak = abs(u_dem[i])
-        if limits and (abs(u[i] - lower[i]) <= tol or abs(u[i] - upper[i]) <= tol):
-            at_limit = True
+        d, a = u_dem[i], u[i]
+        negative = negative | (d < 0.0)
+        beyond = beyond | (d < lower[i]) | (d > upper[i])
+        magnitude = abs(d)
+        peak = magnitude if magnitude > peak else peak
+        at_limit = at_limit | (limits & ((abs(a - lower[i]) <= tol) | (abs(a - upper[i]) <= tol)))
     force = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     torque = math.sqrt(w[3] * w[3] + w[4] * w[4] + w[5] * w[5])
-    if negative:
-        vsums[VSUM_NEGATIVE] += 1.0
-    if beyond:
-        vsums[VSUM_BEYOND] += 1.0
-    if at_limit:
-        vsums[VSUM_AT_LIMIT] += 1.0
-    if peak / u_max > vsums[VMAX_U]:
-        vsums[VMAX_U] = peak / u_max
-    if force > vsums[VMAX_FORCE]:
-        vsums[VMAX_FORCE] = force
-    if torque > vsums[VMAX_TORQUE]:
-        vsums[VMAX_TORQUE] = torque
+    vsums[VSUM_NEGATIVE] += 1.0 if negative else 0.0
+    vsums[VSUM_BEYOND] += 1.0 if beyond else 0.0
+    vsums[VSUM_AT_LIMIT] += 1.0 if at_limit else 0.0
+    ratio, old = peak / u_max, vsums[VMAX_U]
+    vsums[VMAX_U] = ratio if ratio > old else old
+    old = vsums[VMAX_FORCE]
+    vsums[VMAX_FORCE] = force if force > old else old
+    old = vsums[VMAX_TORQUE]
+    vsums[VMAX_TORQUE] = torque if torque > old else old
     if k >= k_ss:
         vsums[VSUM_FORCE_SS] += force
         vsums[VSUM_TORQUE_SS] += torque

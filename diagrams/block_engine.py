@@ -1,0 +1,385 @@
+"""The fast engine's block step: ``LANE_BLOCK`` lanes of one law per vector loop (MODEL.md S10).
+
+On the paper's vehicle a law's lanes are stepped in blocks. A block is one flat array
+(``BlockLayout``): lane regions for each lane's state, next state, signals, wind and
+noise, body and plant scratch (component ``i`` of lane ``l`` at ``offset + i * LANE_BLOCK
++ l``), and uniform regions for what every lane reads alike (the reference of the step,
+the gains, ``r_cp``, ``F`` and ``F^-1``). ``block_step`` runs the shared step of
+``diagrams.fast`` (``paper_sense_and_track``, the law step, ``paper_allocate_and_fly``:
+the very functions the lane-by-lane step calls) on lane views (``diagrams.lanes``) in a
+loop over the block's lanes, which LLVM vectorises once every kernel is inlined into it;
+``advance`` steps the blocks of a group through a chunk (blocks in parallel), then gives
+each lane its metric sums, ``RMS_dw`` terms, records and divergence check
+(``fast.finish_step``) lane by lane. The results are bitwise those of the lane-by-lane
+step: the same operations in the same order on every lane.
+
+The block kernels are generated per law and layout (the region offsets are constants of
+the generated module, so every address is a constant plus the lane) and compiled in a
+child process (``compile_blocks``) with LLVM options that let it inline the kernels, unroll
+their small loops, pay for a few run-time overlap checks and use the widest vectors. The
+options are process-wide, so they never touch the caller; the caller loads the compiled
+block kernels from numba's on-disk cache. Where a block engine cannot be had (a law
+defined in ``__main__``, numba's JIT disabled, a failed compile), the lanes step one by
+one: the same numbers, more slowly.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from indindo.blocks.plant import N_STATE
+
+from . import registry
+from .lanes import LANE_BLOCK
+from .metrics import N_SUMS, N_VEHICLE_SUMS
+from .registry import S_OWN, Controller
+
+#: a group of fewer lanes steps lane by lane: a block computes all its LANE_BLOCK lanes,
+#: which costs about as much as this many lanes one by one
+MIN_BLOCK_LANES = 8
+#: numbers of the wind / noise / external wrench sample of a step (``fast.N_EXO``)
+N_EXO = 15
+#: LLVM options of the compile child: inline every kernel into the lane loop (cold call
+#: sites included); unroll the kernels' small loops fully (runtime unrolling would hide
+#: their constant trip counts), but not the lane loop, far larger; allow the few run-time
+#: overlap checks the lane loop needs. Only the inner loops left, the lane loop is the
+#: innermost one, which is what LLVM vectorises.
+LLVM_OPTIONS = ("-inline-threshold=100000", "-inline-cold-callsite-threshold=100000",
+                "-unroll-runtime=false", "-unroll-threshold=2000",
+                "-runtime-memory-check-threshold=1000", "-memory-check-merge-threshold=1000",
+                "-vectorizer-min-trip-count=4")
+#: doubles per vector on a CPU with AVX-512 (LLVM's x86 default prefers 256-bit vectors)
+AVX512_VECTOR_WIDTH = 8
+
+
+@dataclass(frozen=True)
+class BlockLayout:
+    """The regions of a block array of one law's lanes.
+
+    A block array holds the ``lane`` regions, ``LANE_BLOCK`` copies of each component
+    (component-major); the uniform array of the law's blocks holds the ``uniform``
+    regions, one copy each (an array of its own: LLVM vectorises the lane loop only if
+    what the lanes read alike is not in the array they write). ``offsets`` gives the first
+    element of each region in its array, ``size`` and ``uniform_size`` the two lengths.
+    """
+
+    n_x: int
+    c0: int
+    c1: int
+    n_y: int
+    n_u: int
+
+    @property
+    def lane_regions(self) -> tuple[tuple[str, int], ...]:
+        return (("x", self.n_x), ("x_next", self.n_x), ("y", self.n_y), ("exo", N_EXO),
+                ("mass", 1), ("drag", 1), ("bias_acc", 1), ("bias_gyro", 1), ("inertia", 9),
+                ("inertia_inv", 9), ("work", 5 * N_STATE), ("sums", N_SUMS + N_VEHICLE_SUMS),
+                ("check", 1))
+
+    @property
+    def uniform_regions(self) -> tuple[tuple[str, int], ...]:
+        return (("gains", 12), ("r_cp", 3), ("F", 6 * self.n_u), ("F_inv", 6 * self.n_u))
+
+    @property
+    def offsets(self) -> dict[str, int]:
+        out, offset = {}, 0
+        for name, n in self.lane_regions:
+            out[name], offset = offset, offset + n * LANE_BLOCK
+        offset = 0
+        for name, n in self.uniform_regions:
+            out[name], offset = offset, offset + n
+        return out
+
+    @property
+    def size(self) -> int:
+        return sum(n for _, n in self.lane_regions) * LANE_BLOCK
+
+    @property
+    def uniform_size(self) -> int:
+        return sum(n for _, n in self.uniform_regions)
+
+    def lane(self, blocks: np.ndarray, region: str, n: int) -> np.ndarray:
+        """The (n_blocks, n, LANE_BLOCK) array view of lane region ``region`` (n components)."""
+        o = self.offsets[region]
+        return blocks[:, o:o + n * LANE_BLOCK].reshape(blocks.shape[0], n, LANE_BLOCK)
+
+    def uniform(self, uniform: np.ndarray, region: str) -> np.ndarray:
+        """The (n,) view of uniform region ``region`` of the uniform array."""
+        o = self.offsets[region]
+        return uniform[o:o + dict(self.uniform_regions)[region]]
+
+
+_TEMPLATE = '''\
+"""Block kernels of controller {key!r}, generated by indindo.diagrams.block_engine.
+
+Do not edit: rewritten whenever the sources it compiles change (digest {digest}).
+"""
+from numba import njit, prange
+
+from indindo.diagrams.fast import (accumulate_metrics, divergence_sum, is_diverged,
+                                   pair_and_record, paper_allocate_and_fly,
+                                   paper_sense_and_track)
+from indindo.diagrams.lanes import (LANE_BLOCK, lane_matrix, lane_vector, uniform_matrix,
+                                    uniform_vector)
+from indindo.diagrams.registry import S_OWN, S_U, S_W
+from {module} import {name} as law_step
+
+B = LANE_BLOCK
+N_X, C0, C1, N_Y, N_U, N_EXO = {n_x}, {c0}, {c1}, {n_y}, {n_u}, {n_exo}
+N_METRIC_SUMS = {n_sums}
+{offsets}
+
+
+@njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+def block_step(blk, uniform, ref, k, k_ss, c, p):
+    """Control step k (S10, the paper's vehicle) of the block's lanes, in ``blk``: the
+    step, the lanes' metric sums and their divergence sums; ``ref`` (24,) is the
+    reference of the step."""
+    gains = uniform_matrix(uniform, O_GAINS, 4, 3)
+    r_cp = uniform_vector(uniform, O_R_CP, 3)
+    F = uniform_matrix(uniform, O_F, 6, N_U)
+    F_inv = uniform_matrix(uniform, O_F_INV, N_U, 6)
+    for lane in range(B):
+        x = lane_vector(blk, O_X + lane, N_X)
+        xn = lane_vector(blk, O_X_NEXT + lane, N_X)
+        y = lane_vector(blk, O_Y + lane, N_Y)
+        exo = lane_vector(blk, O_EXO + lane, N_EXO)
+        mass, drag = blk[O_MASS + lane], blk[O_DRAG + lane]
+        paper_sense_and_track(ref, x, exo, mass, drag, blk[O_BIAS_ACC + lane],
+                              blk[O_BIAS_GYRO + lane], c.gravity, c.noisy_feedback, gains, y)
+        law_step(x[C0:C1], xn[C0:C1], y, p, y[S_W:S_W + 6], y[S_OWN:])
+        work = lane_matrix(blk, O_WORK + lane, 5, 18)
+        paper_allocate_and_fly(x, exo, mass, lane_matrix(blk, O_INERTIA + lane, 3, 3),
+                               lane_matrix(blk, O_INERTIA_INV + lane, 3, 3), drag, F_inv, F,
+                               r_cp, c.gravity, c.sample_time, work, xn, y)
+        finish_lane(blk, lane, k, k_ss, c)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def finish_lane(blk, lane, k, k_ss, c):
+    """The lane's metric sums of step k and its divergence sum (``blk[O_CHECK + lane]``);
+    the paper's vehicle has no rotor limits: the demand is the allocation's ``u``."""
+    xn = lane_vector(blk, O_X_NEXT + lane, N_X)
+    y = lane_vector(blk, O_Y + lane, N_Y)
+    accumulate_metrics(k, k_ss, c, y, y[S_U:S_U + 6],
+                       lane_vector(blk, O_SUMS + lane, N_METRIC_SUMS))
+    blk[O_CHECK + lane] = divergence_sum(xn, C1, y)
+
+
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy", _nrt=False)
+def advance(blocks, uniform, block_lanes, n_own, k0, n, exo, exo_index, ref, c, p, active,
+            diverged_step, k_ss, ref_slot, pair_index, w_ref, pair_sums, record_slot,
+            record_every, records):
+    """Step the blocks through n steps from step k0 (blocks in parallel); lane ``l`` of
+    block ``b`` is lane ``block_lanes[b, l]`` of the batch (-1: a filler). The lanes'
+    metric sums stay in the blocks (``sums`` region)."""
+    for b in prange(blocks.shape[0]):
+        blk = blocks[b]
+        lanes = block_lanes[b]
+        for j in range(n):
+            k = k0 + j
+            live = False
+            for l in range(B):
+                lane = lanes[l]
+                if lane >= 0 and active[lane]:
+                    live = True
+                    e = exo_index[lane]
+                    for i in range(N_EXO):
+                        blk[O_EXO + i * B + l] = exo[e, j, i]
+            if not live:
+                break
+            block_step(blk, uniform, ref[j], k, k_ss, c, p)
+            for l in range(B):
+                lane = lanes[l]
+                if lane < 0 or not active[lane]:
+                    continue
+                y = lane_vector(blk, O_Y + l, N_Y)
+                pair_and_record(k, j, n_own, y, ref_slot[lane], pair_index[lane], w_ref,
+                                pair_sums, record_slot[lane], record_every, records)
+                if is_diverged(blk[O_CHECK + l], y):
+                    active[lane] = False
+                    diverged_step[lane] = k
+            for i in range(C1 * B):
+                blk[O_X + i] = blk[O_X_NEXT + i]
+'''
+
+# the compile child: LLVM options first, then the block kernels of the given jobs
+_CHILD = """
+import json, sys
+import llvmlite.binding as llvm
+for option in json.loads(sys.argv[1]):
+    llvm.set_option("indindo", option)
+from indindo.diagrams.block_engine import compile_here
+sys.exit(compile_here(json.loads(sys.argv[2])))
+"""
+
+
+def _engine_dir() -> Path:
+    from .fast import _engine_dir as folder
+
+    return folder()
+
+
+def _source(entry: Controller, layout: BlockLayout) -> tuple[str, str]:
+    """The generated module's text and file name for ``entry`` under ``layout``."""
+    from .fast import _source_digest
+
+    py_func = entry.law_step.py_func
+    offsets = "\n".join(f"O_{name.upper()} = {o}" for name, o in layout.offsets.items())
+    # the digest of what the text compiles and how: the sources, the layout, the options
+    digest = hashlib.sha256((_source_digest(entry.law_step) + repr(layout)
+                             + repr(llvm_options()) + _TEMPLATE).encode()).hexdigest()[:16]
+    text = _TEMPLATE.format(key=entry.key, module=py_func.__module__, name=py_func.__qualname__,
+                            digest=digest, n_x=layout.n_x, c0=layout.c0, c1=layout.c1,
+                            n_y=layout.n_y, n_u=layout.n_u, n_exo=N_EXO,
+                            n_sums=N_SUMS + N_VEHICLE_SUMS, offsets=offsets)
+    return text, f"blocks_{entry.key}_{digest}"
+
+
+def _write(text: str, name: str) -> Path:
+    folder = _engine_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.py"
+    if not path.exists() or path.read_text() != text:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(text)
+        os.replace(tmp, path)  # atomic: concurrent processes see a whole file
+    return path
+
+
+def _import(name: str, path: Path):
+    module_name = f"indindo_engine_{name}"
+    if module_name in sys.modules:
+        return sys.modules[module_name]
+    spec = importlib.util.spec_from_file_location(module_name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[module_name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _compiled_mark(path: Path) -> Path:
+    return path.with_suffix(".compiled")
+
+
+def llvm_options() -> list[str]:
+    """The compile child's LLVM options on this CPU (``LLVM_OPTIONS``, plus the vector
+    width of AVX-512 where the CPU has it)."""
+    import llvmlite.binding as llvm
+
+    options = list(LLVM_OPTIONS)
+    if llvm.get_host_cpu_features().get("avx512f", False):
+        options.append(f"-force-vector-width={AVX512_VECTOR_WIDTH}")
+    return options
+
+
+_MODULES: dict[tuple, object] = {}
+
+
+def block_engines(entries: list[Controller], layouts: list[BlockLayout]) -> list:
+    """The compiled block kernels of each (law, layout), or None where there are none.
+
+    Compiles the missing ones first, all in one child process (``compile_blocks``).
+    """
+    out: list = [None] * len(entries)
+    if numba.config.DISABLE_JIT:
+        return out
+    jobs, pending = [], {}
+    for i, (entry, layout) in enumerate(zip(entries, layouts)):
+        ident = (entry.key, id(entry.law_step), layout)
+        if ident in _MODULES:
+            out[i] = _MODULES[ident]
+        elif entry.law_step.py_func.__module__ != "__main__":  # else no child can import it
+            text, name = _source(entry, layout)
+            path = _write(text, name)
+            pending[i] = (ident, name, path)
+            if not _compiled_mark(path).exists():
+                jobs.append({"key": entry.key, "module": entry.law_step.py_func.__module__,
+                             "name": name, "path": str(path), "layout": layout.__dict__})
+    if jobs:
+        compile_blocks(jobs)
+    for i, (ident, name, path) in pending.items():
+        if _compiled_mark(path).exists():  # else its compile failed: lane by lane
+            out[i] = _MODULES[ident] = _import(name, path)
+    return out
+
+
+def compile_blocks(jobs: list[dict]) -> bool:
+    """Compile the block kernels of ``jobs`` into numba's cache in a child process (the
+    LLVM options of ``llvm_options`` stay in it); True when it succeeded."""
+    cmd = [sys.executable, "-c", _CHILD, json.dumps(llvm_options()), json.dumps(jobs)]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    return done.returncode == 0
+
+
+def _uncache(dispatcher, seen: set) -> None:
+    """Compile ``dispatcher`` and every kernel it calls afresh, without numba's on-disk
+    cache: a kernel loaded from the cache is machine code, which LLVM cannot inline."""
+    from numba.core.caching import NullCache
+    from numba.core.dispatcher import Dispatcher
+
+    if id(dispatcher) in seen:
+        return
+    seen.add(id(dispatcher))
+    dispatcher._cache = NullCache()
+    py_func = dispatcher.py_func
+    codes = [py_func.__code__]
+    names = set()
+    while codes:
+        code = codes.pop()
+        names.update(code.co_names)
+        codes.extend(c for c in code.co_consts if hasattr(c, "co_names"))
+    for name in names:
+        value = py_func.__globals__.get(name)
+        if isinstance(value, Dispatcher):
+            _uncache(value, seen)
+
+
+def compile_here(jobs: list[dict]) -> int:
+    """The compile child's work: each job's block kernels, typed as ``run_lanes`` calls
+    them, into numba's cache; then the job's mark. Returns the exit status."""
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+    from .fast import shared_parameters
+
+    for job in jobs:
+        if job["key"] not in registry.keys():
+            importlib.import_module(job["module"])  # registers the law
+        entry = registry.get(job["key"])
+        layout = BlockLayout(**job["layout"])
+        path = Path(job["path"])
+        mod = _import(job["name"], path)
+        seen = {id(mod.advance), id(mod.block_step)}
+        for name in ("accumulate_metrics", "divergence_sum", "is_diverged", "pair_and_record",
+                     "paper_sense_and_track", "paper_allocate_and_fly"):
+            _uncache(getattr(importlib.import_module("indindo.diagrams.fast"), name), seen)
+        _uncache(entry.law_step, seen)
+        c = shared_parameters(DEFAULT_SETTINGS)
+        p = entry.pack(DEFAULT_SETTINGS)
+        i64 = np.int64
+        mod.advance(np.zeros((1, layout.size)), np.zeros(layout.uniform_size),
+                    np.full((1, LANE_BLOCK), -1, i64), 0, 0, 0,
+                    np.zeros((1, 1, N_EXO)), np.zeros(1, i64), np.zeros((1, 24)), c, p,
+                    np.zeros(1, np.bool_), np.zeros(1, i64), 0, np.zeros(1, i64),
+                    np.zeros(1, i64), np.zeros((1, 1, 6)), np.zeros(1), np.zeros(1, i64), 1,
+                    np.zeros((1, 1, 1)))
+        _compiled_mark(path).write_text(job["key"])
+    return 0
+
+
+def block_layout(entry: Controller, n_x: int, c0: int, c1: int, n_u: int) -> BlockLayout:
+    """The block layout of a law with ``n_x`` lane states (its own at ``[c0, c1)``) on a
+    vehicle of ``n_u`` rotors."""
+    return BlockLayout(n_x=n_x, c0=c0, c1=c1, n_y=S_OWN + entry.n_out + entry.n_scratch,
+                       n_u=n_u)

@@ -1,0 +1,103 @@
+"""The fast engine's lane blocks (MODEL.md S10): bit for bit the lane-by-lane step."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
+from indindo.diagrams import registry
+from indindo.diagrams.block_engine import BlockLayout
+from indindo.diagrams.fast import Lane, prepare_lane_blocks, run_lanes
+from indindo.diagrams.lanes import LANE_BLOCK
+
+N_STEPS = 300
+CASE = CASES["combined_stress"]
+CASE_INDEX = [c.name for c in PAPER_CASES].index("combined_stress")
+
+
+def _lanes(laws, n_per_law):
+    """``n_per_law`` realisations of the case, every law on each; the first two recorded."""
+    return [Lane(law, CASE, CASE_INDEX, rep, 5, record=rep < 2)
+            for rep in range(n_per_law) for law in laws]
+
+
+@pytest.fixture(scope="module")
+def both_ways():
+    """Every registered law, a block and a half of lanes each, stepped both ways."""
+    laws = list(registry.keys())
+    lanes = _lanes(laws, LANE_BLOCK + LANE_BLOCK // 2)
+    return {blocks: run_lanes(lanes, DEFAULT_SETTINGS, n_steps=N_STEPS, chunk=120,
+                              lane_blocks=blocks)
+            for blocks in (True, False)}
+
+
+def _by_law(result, law):
+    return [i for i, ln in enumerate(result.lanes) if ln.controller == law]
+
+
+@pytest.mark.parametrize("law", registry.keys())
+def test_the_blocks_give_the_lane_by_lane_metrics_bit_for_bit(both_ways, law):
+    a, b = both_ways[True], both_ways[False]
+    for i in _by_law(a, law):
+        np.testing.assert_array_equal(list(a.metrics[i].values()),
+                                      list(b.metrics[i].values()))  # atol = rtol = 0
+
+
+@pytest.mark.parametrize("law", registry.keys())
+def test_the_blocks_record_the_lane_by_lane_signals_bit_for_bit(both_ways, law):
+    a, b = both_ways[True], both_ways[False]
+    for i in _by_law(a, law):
+        if i in a.runs:
+            for name, signal in a.runs[i].signals.items():
+                np.testing.assert_array_equal(signal, b.runs[i].signals[name])
+
+
+def test_the_blocks_give_the_lane_by_lane_rms_dw_bit_for_bit(both_ways):
+    a, b = both_ways[True], both_ways[False]
+    assert a.pair_rms_dw == b.pair_rms_dw
+
+
+def test_the_blocks_report_a_diverging_lane_at_the_same_step():
+    """A push far beyond the vehicle's authority: lanes diverge, some steps in."""
+    lanes = _lanes(["indi", "ndi_ndo"], 9)
+    d_ext = np.zeros((N_STEPS, 6))
+    d_ext[:, 0] = 1e6
+    res = {blocks: run_lanes(lanes, DEFAULT_SETTINGS, n_steps=N_STEPS, d_ext=d_ext,
+                             lane_blocks=blocks).diverged_at for blocks in (True, False)}
+    assert res[True] == res[False] and any(t is not None for t in res[True])
+
+
+def test_prepare_lane_blocks_has_the_block_kernels_of_the_registered_laws():
+    assert all(prepare_lane_blocks(list(registry.keys()), DEFAULT_SETTINGS).values())
+
+
+def test_prepare_lane_blocks_has_none_for_the_realistic_vehicle():
+    realistic = DEFAULT_SETTINGS.with_vehicle("realistic")
+    assert not any(prepare_lane_blocks(["indi"], realistic).values())
+
+
+def test_lane_blocks_on_the_realistic_vehicle_is_refused_naming_the_setting():
+    with pytest.raises(ValueError, match="lane_blocks=True needs the paper's vehicle"):
+        run_lanes(_lanes(["indi"], 1), DEFAULT_SETTINGS.with_vehicle("realistic"), n_steps=2,
+                  lane_blocks=True)
+
+
+def test_lane_blocks_must_be_none_true_or_false():
+    with pytest.raises(ValueError, match="lane_blocks must be None, True or False, got 'yes'"):
+        run_lanes(_lanes(["indi"], 1), DEFAULT_SETTINGS, n_steps=2, lane_blocks="yes")
+
+
+def test_a_block_layout_packs_its_regions_without_overlap():
+    layout = BlockLayout(n_x=40, c0=33, c1=40, n_y=150, n_u=6)
+    spans = sorted((layout.offsets[name], layout.offsets[name] + n * LANE_BLOCK)
+                   for name, n in layout.lane_regions)
+    assert all(a[1] == b[0] for a, b in zip(spans, spans[1:])) and spans[-1][1] == layout.size
+
+
+def test_a_short_horizon_steps_the_same_in_blocks_and_lane_by_lane():
+    """One step, one chunk: the smallest run."""
+    lanes = _lanes(["ndi"], LANE_BLOCK)
+    settings = replace(DEFAULT_SETTINGS, duration=0.01)
+    a, b = (run_lanes(lanes, settings, n_steps=1, lane_blocks=blocks) for blocks in (True, False))
+    assert [list(m.values()) for m in a.metrics] == [list(m.values()) for m in b.metrics]
