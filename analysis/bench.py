@@ -17,7 +17,8 @@ that count every add, subtract, multiply, divide, square root and transcendental
 (``flop_count``; a transcendental weighs ``TRANSCENDENTAL_FLOPS``); the achieved GFLOP/s
 are that count over the measured time, against the machine's peak: a large numpy matrix
 product (the practical peak) and cores x clock x double-precision flops per cycle from the
-CPU flags (``machine_peak``).
+CPU flags (``machine_peak``). The same 64 lanes stepped in lane blocks and lane by lane,
+alternated, show what the vector loop buys (``blocks_against_lanes``).
 """
 
 from __future__ import annotations
@@ -296,6 +297,29 @@ def lane_counts(counts: Sequence[int] = LANE_COUNTS, lane_steps: int = LANE_STEP
                      "step_us_per_lane_step": step_s / (n * n_steps) * 1e6,
                      "diverged": sum(d is not None for d in res.diverged_at)})
     return rows
+
+
+def blocks_against_lanes(n_lanes: int = 64, n_steps: int = 20000, rounds: int = 3,
+                         controllers: Sequence[str] = PAPER_CONTROLLERS,
+                         case_name: str = SPEED_CASE) -> dict:
+    """Microseconds per lane-step of the same batch stepped in lane blocks and lane by lane
+    (``run_lanes(lane_blocks=...)``), the two alternating ``rounds`` times (a drifting
+    machine slows both alike); the fastest of each, and the ratio."""
+    from indindo.diagrams.fast import run_lanes
+
+    lanes = _lanes_of(controllers, n_lanes, case_name)
+    for blocks in (True, False):  # JIT warm-up
+        run_lanes(lanes, DEFAULT_SETTINGS, n_steps=2, lane_blocks=blocks)
+    times: dict[bool, list[float]] = {True: [], False: []}
+    for _ in range(rounds):
+        for blocks in (True, False):
+            res = run_lanes(lanes, DEFAULT_SETTINGS, n_steps=n_steps, lane_blocks=blocks,
+                            reference=controllers[0])
+            times[blocks].append((res.wall_time - res.setup_time) / (n_lanes * n_steps) * 1e6)
+    best = {k: min(v) for k, v in times.items()}
+    return {"lanes": n_lanes, "n_steps": n_steps, "rounds": rounds,
+            "blocks_us_per_lane_step": best[True], "lanes_us_per_lane_step": best[False],
+            "speedup": best[False] / best[True]}
 
 
 def flop_count(controller: str, case_name: str = SPEED_CASE, vehicle: str = "paper",
@@ -618,6 +642,13 @@ def run(args: argparse.Namespace) -> int:
     print(f"   machine peak: numpy {peak['matmul_size']}^2 matmul "
           f"{peak['matmul_gflops']:.1f} GFLOP/s{nominal}; the engine reaches {best:.2f} "
           f"GFLOP/s, {100 * best / peak['matmul_gflops']:.1f} % of the matmul figure")
+
+    versus = blocks_against_lanes()
+    info["blocks_against_lanes"] = versus
+    print(f"   {versus['lanes']} lanes in lane blocks against lane by lane, alternated "
+          f"{versus['rounds']} times, fastest of each: {versus['blocks_us_per_lane_step']:.3f}"
+          f" against {versus['lanes_us_per_lane_step']:.3f} us per lane-step "
+          f"(x{versus['speedup']:.2f})")
 
     print("\n5. registry-driven engine, measured in this run, against the paper pair's "
           "quiet-machine baseline:")

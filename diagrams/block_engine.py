@@ -1,26 +1,26 @@
-"""The fast engine's block step: ``LANE_BLOCK`` lanes of one law per vector loop (MODEL.md S10).
+"""The fast engine's lane blocks: ``LANE_BLOCK`` lanes of one law per vector loop (MODEL.md S10).
 
-On the paper's vehicle a law's lanes are stepped in blocks. A block is one flat array
-(``BlockLayout``): lane regions for each lane's state, next state, signals, wind and
-noise, body and plant scratch (component ``i`` of lane ``l`` at ``offset + i * LANE_BLOCK
-+ l``), and uniform regions for what every lane reads alike (the reference of the step,
-the gains, ``r_cp``, ``F`` and ``F^-1``). ``block_step`` runs the shared step of
-``diagrams.fast`` (``paper_sense_and_track``, the law step, ``paper_allocate_and_fly``:
-the very functions the lane-by-lane step calls) on lane views (``diagrams.lanes``) in a
-loop over the block's lanes, which LLVM vectorises once every kernel is inlined into it;
-``advance`` steps the blocks of a group through a chunk (blocks in parallel), then gives
-each lane its metric sums, ``RMS_dw`` terms, records and divergence check
-(``fast.finish_step``) lane by lane. The results are bitwise those of the lane-by-lane
-step: the same operations in the same order on every lane.
+On the paper's vehicle a law's lanes step in blocks. A block is one flat array
+(``BlockLayout``) of lane regions: each lane's state, next state, signals, wind and noise
+of the step, body, plant scratch and metric sums, component ``i`` of lane ``l`` at
+``offset + i * LANE_BLOCK + l``. What every lane reads alike (the gains, ``r_cp``, ``F``,
+``F^-1``; the reference of the step) sits in arrays of its own. ``block_step`` runs the
+step functions of ``diagrams.fast`` (``paper_sense_and_track``, the law step,
+``paper_allocate_and_fly``, ``accumulate_metrics``, ``divergence_sum``: the very functions
+the lane-by-lane step calls) on lane views (``diagrams.lanes``) in one loop over the
+block's lanes, which LLVM vectorises once every kernel is inlined into it. ``advance``
+steps a group's blocks through a chunk (blocks in parallel) and then, lane by lane, the
+``RMS_dw`` pairs, the records and the divergence decision. The results are bitwise those
+of the lane-by-lane step: the same operations in the same order on every lane.
 
 The block kernels are generated per law and layout (the region offsets are constants of
 the generated module, so every address is a constant plus the lane) and compiled in a
 child process (``compile_blocks``) with LLVM options that let it inline the kernels, unroll
 their small loops, pay for a few run-time overlap checks and use the widest vectors. The
-options are process-wide, so they never touch the caller; the caller loads the compiled
-block kernels from numba's on-disk cache. Where a block engine cannot be had (a law
-defined in ``__main__``, numba's JIT disabled, a failed compile), the lanes step one by
-one: the same numbers, more slowly.
+options are process-wide, so they stay in the child; the caller loads the compiled block
+kernels from numba's on-disk cache. Where a law has no block kernels (it is defined in
+``__main__``, numba's JIT is disabled, its compile failed) its lanes step one by one: the
+same numbers, more slowly.
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ import json
 import os
 import subprocess
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -308,19 +309,26 @@ def block_engines(entries: list[Controller], layouts: list[BlockLayout]) -> list
                 jobs.append({"key": entry.key, "module": entry.law_step.py_func.__module__,
                              "name": name, "path": str(path), "layout": layout.__dict__})
     if jobs:
-        compile_blocks(jobs)
+        problem = compile_blocks(jobs)
+        if problem:
+            warnings.warn(f"lane blocks unavailable, stepping lane by lane: {problem}",
+                          RuntimeWarning, stacklevel=3)
     for i, (ident, name, path) in pending.items():
         if _compiled_mark(path).exists():  # else its compile failed: lane by lane
             out[i] = _MODULES[ident] = _import(name, path)
     return out
 
 
-def compile_blocks(jobs: list[dict]) -> bool:
+def compile_blocks(jobs: list[dict]) -> str:
     """Compile the block kernels of ``jobs`` into numba's cache in a child process (the
-    LLVM options of ``llvm_options`` stay in it); True when it succeeded."""
+    LLVM options of ``llvm_options`` stay in it); the child's last error line if it
+    failed, else ``""``."""
     cmd = [sys.executable, "-c", _CHILD, json.dumps(llvm_options()), json.dumps(jobs)]
     done = subprocess.run(cmd, capture_output=True, text=True)
-    return done.returncode == 0
+    if done.returncode == 0:
+        return ""
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    return lines[-1] if lines else f"compile child exited with {done.returncode}"
 
 
 def _uncache(dispatcher, seen: set) -> None:
