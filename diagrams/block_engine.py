@@ -286,6 +286,8 @@ def llvm_options() -> list[str]:
 
 
 _MODULES: dict[tuple, object] = {}
+#: the generated modules whose compile failed in this process (not tried again)
+_FAILED: set[str] = set()
 
 
 def block_engines(entries: list[Controller], layouts: list[BlockLayout]) -> list:
@@ -304,6 +306,8 @@ def block_engines(entries: list[Controller], layouts: list[BlockLayout]) -> list
         elif entry.law_step.py_func.__module__ != "__main__":  # else no child can import it
             text, name = _source(entry, layout)
             path = _write(text, name)
+            if name in _FAILED:
+                continue
             pending[i] = (ident, name, path)
             if not _compiled_mark(path).exists():
                 jobs.append({"key": entry.key, "module": entry.law_step.py_func.__module__,
@@ -314,8 +318,10 @@ def block_engines(entries: list[Controller], layouts: list[BlockLayout]) -> list
             warnings.warn(f"lane blocks unavailable, stepping lane by lane: {problem}",
                           RuntimeWarning, stacklevel=3)
     for i, (ident, name, path) in pending.items():
-        if _compiled_mark(path).exists():  # else its compile failed: lane by lane
+        if _compiled_mark(path).exists():
             out[i] = _MODULES[ident] = _import(name, path)
+        else:  # its compile failed: lane by lane
+            _FAILED.add(name)
     return out
 
 
@@ -386,8 +392,9 @@ def compile_here(jobs: list[dict]) -> int:
     return 0
 
 
-def block_layout(entry: Controller, n_x: int, c0: int, c1: int, n_u: int) -> BlockLayout:
-    """The block layout of a law with ``n_x`` lane states (its own at ``[c0, c1)``) on a
-    vehicle of ``n_u`` rotors."""
-    return BlockLayout(n_x=n_x, c0=c0, c1=c1, n_y=S_OWN + entry.n_out + entry.n_scratch,
-                       n_u=n_u)
+def block_layout(entry: Controller, lanes, n_u: int) -> BlockLayout:
+    """The block layout of a law whose lane state is laid out as ``lanes``
+    (``fast.LaneLayout``: its states, its own at ``[c0, c1)``) on a vehicle of ``n_u``
+    rotors."""
+    return BlockLayout(n_x=lanes.n_states, c0=lanes.c0, c1=lanes.c1,
+                       n_y=S_OWN + entry.n_out + entry.n_scratch, n_u=n_u)

@@ -30,6 +30,12 @@ steps, shorter when its buffers would exceed ``CHUNK_BYTES`` (``chunk_steps``), 
 does not grow with lanes x steps. A lane whose state turns
 non-finite or leaves the 100 m box is stopped and marked diverged; the others go on.
 
+On the paper's vehicle a law's lanes step in blocks of ``lanes.LANE_BLOCK``, one vector
+loop over the block's lanes (``diagrams.block_engine``) that calls the step functions
+below on lane views (``paper_sense_and_track``, ``paper_allocate_and_fly``,
+``accumulate_metrics``, ``divergence_sum``): the same numbers, bit for bit, several lanes
+per instruction. ``run_lanes(..., lane_blocks=False)`` steps lane by lane.
+
 The realistic-vehicle options (``Settings.vehicle``, MODEL.md S16) live in the shared
 step, as in ``diagrams.loops``: the IMU (paper or specific force, then its delay line and
 the conversion ``a = R f - g e3``), the laws' applied wrench from the rotor-speed
@@ -1017,9 +1023,7 @@ def prepare_lane_blocks(controllers: Sequence[str], settings: Settings) -> dict[
     if not settings.vehicle.is_paper_model:
         return {entry.key: False for entry in entries}
     n_u = allocation_matrix(settings.platform).shape[1]
-    layouts = [block_engine.block_layout(entry, _layout(entry, settings).n_states,
-                                         _layout(entry, settings).c0,
-                                         _layout(entry, settings).c1, n_u)
+    layouts = [block_engine.block_layout(entry, _layout(entry, settings), n_u)
                for entry in entries]
     kernels = block_engine.block_engines(entries, layouts)
     return {entry.key: kernel is not None for entry, kernel in zip(entries, kernels)}
@@ -1037,8 +1041,8 @@ def _block_groups(groups: dict, members: dict, lane_blocks: bool | None, c: Shar
         return {}
     keys = [key for key in groups
             if lane_blocks or members[key].size >= block_engine.MIN_BLOCK_LANES]
-    layouts = [block_engine.block_layout(groups[k][0], groups[k][2].n_states, groups[k][2].c0,
-                                         groups[k][2].c1, c.F.shape[1]) for k in keys]
+    layouts = [block_engine.block_layout(groups[k][0], groups[k][2], c.F.shape[1])
+               for k in keys]
     kernels = block_engine.block_engines([groups[k][0] for k in keys], layouts)
     out = {}
     B = LANE_BLOCK

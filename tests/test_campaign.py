@@ -1,6 +1,7 @@
 """Campaign: realisations, common random numbers, tables, CLI."""
 
 import csv
+import gc
 import json
 import math
 import os
@@ -285,6 +286,7 @@ def test_the_memory_estimate_bounds_the_measured_peak_within_twice(engine, names
     # warm-up: the same campaign once, so that compiling and the libraries' first-run caches
     # (python-control's, in a fresh process) fall outside the measurement
     run_campaign(cases, settings, reps=reps, engine=engine, record=True, record_every=1)
+    gc.collect()  # the garbage of earlier tests would otherwise be collected, or not, inside
     tracemalloc.start()
     try:
         res = run_campaign(cases, settings, reps=reps, engine=engine, record=True,
@@ -302,6 +304,7 @@ def test_the_memory_estimate_of_every_registered_law_bounds_the_measured_peak_wi
     cases, laws = paper_cases(["nominal", "bad_sensors"]), registry.keys()
     run_campaign(cases, replace(settings, duration=0.001), controllers=laws, reps=1,
                  record=True, record_every=1)  # warm-up: compile outside the measurement
+    gc.collect()
     tracemalloc.start()
     try:
         res = run_campaign(cases, settings, controllers=laws, reps=4, record=True,
