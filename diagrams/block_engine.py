@@ -27,9 +27,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib
-import importlib.util
 import json
-import os
 import subprocess
 import sys
 import warnings
@@ -226,12 +224,6 @@ sys.exit(compile_here(json.loads(sys.argv[2])))
 """
 
 
-def _engine_dir() -> Path:
-    from .fast import _engine_dir as folder
-
-    return folder()
-
-
 def _source(entry: Controller, layout: BlockLayout) -> tuple[str, str]:
     """The generated module's text and file name for ``entry`` under ``layout``."""
     from .fast import _source_digest
@@ -249,25 +241,18 @@ def _source(entry: Controller, layout: BlockLayout) -> tuple[str, str]:
 
 
 def _write(text: str, name: str) -> Path:
-    folder = _engine_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{name}.py"
-    if not path.exists() or path.read_text() != text:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)  # atomic: concurrent processes see a whole file
-    return path
+    from .fast import write_generated
+
+    return write_generated(text, name)
 
 
 def _import(name: str, path: Path):
+    from .fast import exec_generated
+
     module_name = f"indindo_engine_{name}"
-    if module_name in sys.modules:
+    if module_name in sys.modules:  # the name carries the digest of the text
         return sys.modules[module_name]
-    spec = importlib.util.spec_from_file_location(module_name, path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[module_name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return exec_generated(module_name, path)
 
 
 def _compiled_mark(path: Path) -> Path:

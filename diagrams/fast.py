@@ -602,19 +602,30 @@ def engine(entry: Controller):
     src = _ENGINE_TEMPLATE.format(key=entry.key, module=py_func.__module__,
                                   name=py_func.__qualname__,
                                   digest=_source_digest(entry.law_step))
+    path = write_generated(src, f"law_{entry.key}")
+    mod = _ENGINES[ident] = exec_generated(f"indindo_engine_law_{entry.key}", path)
+    return mod
+
+
+def write_generated(text: str, stem: str) -> Path:
+    """Write a generated kernel module ``<stem>.py`` into ``_engine_dir`` (atomically, and
+    only when its text changed: numba's cache keys on the file) and return its path."""
     folder = _engine_dir()
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"law_{entry.key}.py"
-    if not path.exists() or path.read_text() != src:
+    path = folder / f"{stem}.py"
+    if not path.exists() or path.read_text() != text:
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(src)
+        tmp.write_text(text)
         os.replace(tmp, path)  # atomic: concurrent processes see a whole file
-    name = f"indindo_engine_law_{entry.key}"
-    spec = importlib.util.spec_from_file_location(name, path)
+    return path
+
+
+def exec_generated(module_name: str, path: Path):
+    """Import the generated module at ``path`` as ``module_name``."""
+    spec = importlib.util.spec_from_file_location(module_name, path)
     mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
+    sys.modules[module_name] = mod
     spec.loader.exec_module(mod)
-    _ENGINES[ident] = mod
     return mod
 
 
