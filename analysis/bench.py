@@ -322,6 +322,36 @@ def blocks_against_lanes(n_lanes: int = 64, n_steps: int = 20000, rounds: int = 
             "speedup": best[False] / best[True]}
 
 
+def draw_cost(n_steps: int = 100_000, rounds: int = 3, case_name: str = SPEED_CASE) -> dict:
+    """Microseconds per step of one realisation's wind and noise (9 standard normals and
+    the wind process): ``ExogenousSource.take_into``, the compiled PCG64 streams the engine
+    draws from, against NumPy's own generators drawing the same normals alone (no wind
+    process), alternated ``rounds`` times; the fastest of each."""
+    import numpy as np
+
+    from indindo.blocks.exogenous import ExogenousSource
+
+    case, index = _speed_case(case_name)
+    exo = np.zeros((n_steps, 15))
+    times: dict[str, list[float]] = {"compiled": [], "numpy": []}
+    for r in range(rounds + 1):  # the first round compiles and warms up
+        src = ExogenousSource(case.wind, case.sensor, DEFAULT_SETTINGS.sample_time, 0, index, r)
+        t = time.perf_counter()
+        src.take_into(exo[:, 0:3], exo[:, 9:12], exo[:, 12:15])
+        compiled = time.perf_counter() - t
+        rngs = [np.random.default_rng([0, index, r, j]) for j in range(3)]
+        t = time.perf_counter()
+        for rng in rngs:
+            rng.standard_normal((n_steps, 3))
+        numpy_s = time.perf_counter() - t
+        if r:
+            times["compiled"].append(compiled / n_steps * 1e6)
+            times["numpy"].append(numpy_s / n_steps * 1e6)
+    best = {k: min(v) for k, v in times.items()}
+    return {"n_steps": n_steps, "rounds": rounds, "compiled_us_per_step": best["compiled"],
+            "numpy_us_per_step": best["numpy"], "speedup": best["numpy"] / best["compiled"]}
+
+
 def flop_count(controller: str, case_name: str = SPEED_CASE, vehicle: str = "paper",
                warm_steps: int = 3) -> dict:
     """Floating-point operations of one lane-step of ``controller``, counted.
@@ -649,6 +679,14 @@ def run(args: argparse.Namespace) -> int:
           f"{versus['rounds']} times, fastest of each: {versus['blocks_us_per_lane_step']:.3f}"
           f" against {versus['lanes_us_per_lane_step']:.3f} us per lane-step "
           f"(x{versus['speedup']:.2f})")
+
+    draws = draw_cost()
+    info["draw_cost"] = draws
+    print(f"   wind and noise of one realisation (9 normals and the wind process), "
+          f"{draws['n_steps']} steps, fastest of {draws['rounds']}: "
+          f"{draws['compiled_us_per_step']:.3f} us per step from the compiled PCG64 streams "
+          f"(the same numbers) against {draws['numpy_us_per_step']:.3f} us for NumPy's "
+          f"generators to draw the normals alone (x{draws['speedup']:.2f})")
 
     print("\n5. registry-driven engine, measured in this run, against the paper pair's "
           "quiet-machine baseline:")

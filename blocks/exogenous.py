@@ -34,12 +34,15 @@ import numpy as np
 from ._jit import kernel
 from .dryden import DrydenProcess, dryden_wind
 from .parameters import SensorQuality, WindModel, is_integer, is_real, show
+from .pcg64 import normals, stream_states
 
 WIND_STREAM, ACC_STREAM, GYRO_STREAM, DRYDEN_START_STREAM = 0, 1, 2, 3
 
 
 def _index(name: str, value) -> int:
     """A non-negative integer (an integral float too); otherwise a one-line ValueError."""
+    if type(value) is int and value >= 0:  # the common case, before the generic checks
+        return value
     if is_integer(value) and value >= 0:
         return int(value)
     if is_real(value) and math.isfinite(value) and value >= 0 and float(value).is_integer():
@@ -127,7 +130,8 @@ class ExogenousSource:
 
     def __post_init__(self):
         key = _realisation_key(self.seed, self.case_index, self.rep)  # checked once
-        self._rngs = [np.random.default_rng(key + [j]) for j in range(3)]
+        # the states of default_rng(key + [j]), drawn from by the compiled PCG64 (S11)
+        self._states = stream_states(key, 3)
         self._mean = np.asarray(self.wind.mean, dtype=float)
         self._chol = wind_cholesky(self.wind)
         self._phi = wind_pole(self.wind, self.sample_time)
@@ -144,8 +148,15 @@ class ExogenousSource:
 
     def take(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The next ``n`` samples of ``(v_wind, n_acc, n_gyro)``, each (n, 3)."""
-        xi = self._rngs[WIND_STREAM].standard_normal((n, 3))
-        v_wind = np.empty((n, 3))
+        v_wind, n_acc, n_gyro = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        self.take_into(v_wind, n_acc, n_gyro)
+        return v_wind, n_acc, n_gyro
+
+    def take_into(self, v_wind: np.ndarray, n_acc: np.ndarray, n_gyro: np.ndarray) -> None:
+        """The next ``n = len(v_wind)`` samples into three (n, 3) arrays (views allowed)."""
+        n = v_wind.shape[0]
+        xi = np.empty((n, 3))
+        normals(self._states[WIND_STREAM], 1.0, xi)
         if self.wind.process == "constant":
             # one draw per realisation: v_k = v_0 = mu + L xi_0, by the kernel that gives
             # the "ou" process its v_0, so the two share it to the last bit
@@ -164,9 +175,9 @@ class ExogenousSource:
         if n:
             self._last = v_wind[-1].copy()
             self._started = True
-        n_acc = self._sd_acc * self._rngs[ACC_STREAM].standard_normal((n, 3))
-        n_gyro = self._sd_gyro * self._rngs[GYRO_STREAM].standard_normal((n, 3))
-        return v_wind, n_acc, n_gyro
+        # sd * z, the product NumPy's ``sd * standard_normal`` forms
+        normals(self._states[ACC_STREAM], self._sd_acc, n_acc)
+        normals(self._states[GYRO_STREAM], self._sd_gyro, n_gyro)
 
 
 def exogenous_sequences(wind: WindModel, sensor: SensorQuality, sample_time: float,

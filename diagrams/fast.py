@@ -96,8 +96,8 @@ N_EXO = 15        # v_wind (3), d_ext (6), n_acc (3), n_gyro (3)
 DEFAULT_CHUNK = 2000
 #: bound of the per-chunk buffers of ``run_lanes`` [bytes] (``chunk_steps``)
 CHUNK_BYTES = 2**28
-#: floats per step ``ExogenousSource.take`` allocates while it draws (draws, wind, noise)
-DRAW_FLOATS = 21
+#: floats per step ``ExogenousSource.take_into`` allocates while it draws (the wind's normals)
+DRAW_FLOATS = 3
 
 # ---- the plant block's own states (blocks.plant): body, then what it holds over a step
 W_HELD, WIND_HELD, DEXT_HELD = N_STATE, N_STATE + 6, N_STATE + 9
@@ -183,13 +183,17 @@ def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
     lanes = Lanes(np.zeros(n, np.int64), np.zeros(n), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)),
                   np.zeros(n), np.zeros(n), np.zeros(n))
     order = registry.keys()
-    bodies = {}  # the arrays of each case, computed once
+    bodies = {}  # the arrays of each case, computed once (by identity: hashing a case,
+    index = {}   # nested frozen dataclasses, once per lane would cost more than the rest)
     for i, (controller, case) in enumerate(zip(controllers, cases)):
-        registry.get(controller)
-        if case not in bodies:
-            bodies[case] = RigidBody.from_case(settings.platform, case, settings.options).arrays()
-        mass, J, J_inv, drag, _, _ = bodies[case]
-        lanes.controller[i] = order.index(controller)
+        if controller not in index:
+            registry.get(controller)
+            index[controller] = order.index(controller)
+        if id(case) not in bodies:
+            bodies[id(case)] = RigidBody.from_case(settings.platform, case,
+                                                   settings.options).arrays()
+        mass, J, J_inv, drag, _, _ = bodies[id(case)]
+        lanes.controller[i] = index[controller]
         lanes.mass[i], lanes.inertia[i], lanes.inertia_inv[i] = mass, J, J_inv
         lanes.drag[i] = drag
         lanes.bias_acc[i], lanes.bias_gyro[i] = case.sensor.bias_acc, case.sensor.bias_gyro
@@ -800,8 +804,7 @@ def _draw_chunk(sources: Sequence[ExogenousSource], exo: np.ndarray, k0: int, n:
     """The next ``n`` samples of every realisation's wind and noise into ``exo[:, :n]``
     (each source draws its chunks in order, so the numbers do not depend on the chunk)."""
     for s, src in enumerate(sources):
-        v_wind, n_acc, n_gyro = src.take(n)
-        exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15] = v_wind, n_acc, n_gyro
+        src.take_into(exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15])
     if d_ext is not None:
         exo[:, :n, 3:9] = d_ext[k0:k0 + n]
 

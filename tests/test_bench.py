@@ -152,3 +152,9 @@ def test_the_machine_peak_is_positive_and_the_nominal_one_its_closed_form():
     nominal_ok = peak["nominal_gflops"] is None or peak["nominal_gflops"] == pytest.approx(
         peak["cores"] * peak["ghz"] * peak["flops_per_cycle"], rel=1e-12)
     assert peak["matmul_gflops"] > 0 and nominal_ok
+
+
+def test_draw_cost_gives_both_figures_and_their_ratio():
+    cost = bench.draw_cost(n_steps=2000, rounds=1)
+    assert cost["speedup"] == pytest.approx(cost["numpy_us_per_step"]
+                                            / cost["compiled_us_per_step"], rel=1e-12)
