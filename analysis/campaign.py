@@ -451,20 +451,21 @@ def fast_memory(n_steps: int, n_lanes: int, n_sources: int, n_recorded: int,
     (``fast.chunk_steps``: at most ``fast.DEFAULT_CHUNK`` steps, shorter when the chunk
     buffers would exceed ``fast.CHUNK_BYTES``), so they grow neither with the horizon nor
     beyond that bound: two chunks of wind and noise per realisation (the next one is drawn
-    while the lanes step), the wrench of its reference lane, the reference trajectory and
-    the draws of one realisation. The signals and states per lane are those of the largest
+    while the lanes step), the wrench of every lane of an ``RMS_dw`` pair (at most every
+    lane), the reference trajectory and the draws of one realisation. The signals and states per lane are those of the largest
     loop among ``controllers``.
     """
     from indindo.diagrams.fast import DRAW_FLOATS, chunk_steps
 
     signals = signal_floats(controllers)
-    chunk = chunk_steps(n_sources, n_sources, n_steps)  # a reference lane per realisation
+    chunk = chunk_steps(n_sources, n_lanes, n_steps)  # every lane in a pair, at most
     states = state_floats(controllers, settings)
     per_lane = _lane_floats(signals, states) * _FLOAT
-    per_source = chunk * (2 * _EXO_FLOATS + 6) * _FLOAT
+    per_source = chunk * 2 * _EXO_FLOATS * _FLOAT
     per_chunk = chunk * (24 + DRAW_FLOATS) * _FLOAT
     n_records = -(-n_steps // record_every)
     per_record = n_records * (2 * signals + 1) * _FLOAT
+    per_lane += chunk * 6 * _FLOAT  # its wrench of the chunk
     return int(n_lanes * (per_lane + _LANE_OBJECTS) + n_sources * per_source + per_chunk
                + n_recorded * per_record)
 

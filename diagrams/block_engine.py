@@ -9,9 +9,12 @@ step functions of ``diagrams.fast`` (``paper_sense_and_track``, the law step,
 ``paper_allocate_and_fly``, ``accumulate_metrics``, ``divergence_sum``: the very functions
 the lane-by-lane step calls) on lane views (``diagrams.lanes``) in one loop over the
 block's lanes, which LLVM vectorises once every kernel is inlined into it. ``advance``
-steps a group's blocks through a chunk (blocks in parallel) and then, lane by lane, the
-``RMS_dw`` pairs, the records and the divergence decision. The results are bitwise those
-of the lane-by-lane step: the same operations in the same order on every lane.
+steps a range of a group's blocks through a chunk: after each block step, lane by lane,
+the wrench kept for ``RMS_dw``, the records and the divergence decision. It holds no
+lock and reads no other law's lanes (the ``RMS_dw`` sums of the chunk follow it,
+``fast.chunk_pair_sums``), so ``run_lanes`` steps the block ranges of all laws at once
+on its threads. The results are bitwise those of the lane-by-lane step: the same
+operations in the same order on every lane.
 
 The block kernels are generated per law and layout (the region offsets are constants of
 the generated module, so every address is a constant plus the lane) and compiled in a
@@ -44,8 +47,9 @@ from .lanes import LANE_BLOCK
 from .metrics import N_SUMS, N_VEHICLE_SUMS
 from .registry import S_OWN, Controller
 
-#: a group of fewer lanes steps lane by lane: a block computes all its LANE_BLOCK lanes,
-#: which costs about as much as this many lanes one by one
+#: a group of fewer lanes steps lane by lane, and so do fewer lanes beyond a group's last
+#: full block: a block computes all its LANE_BLOCK lanes, which costs about as much as
+#: this many lanes one by one
 MIN_BLOCK_LANES = 8
 #: numbers of the wind / noise / external wrench sample of a step (``fast.N_EXO``)
 N_EXO = 15
@@ -124,11 +128,11 @@ _TEMPLATE = '''\
 
 Do not edit: rewritten whenever the sources it compiles change (digest {digest}).
 """
-from numba import njit, prange
+from numba import njit
 
 from indindo.diagrams.fast import (accumulate_metrics, divergence_sum, is_diverged,
-                                   pair_and_record, paper_allocate_and_fly,
-                                   paper_sense_and_track)
+                                   keep_wrench, paper_allocate_and_fly, paper_sense_and_track,
+                                   record_step)
 from indindo.diagrams.lanes import (LANE_BLOCK, lane_matrix, lane_vector, uniform_matrix,
                                     uniform_vector)
 from indindo.diagrams.registry import S_OWN, S_U, S_W
@@ -176,14 +180,14 @@ def finish_lane(blk, lane, k, k_ss, c):
     blk[O_CHECK + lane] = divergence_sum(xn, C1, y)
 
 
-@njit(cache=True, nogil=True, parallel=True, error_model="numpy", _nrt=False)
-def advance(blocks, uniform, block_lanes, n_own, k0, n, exo, exo_index, ref, c, p, active,
-            diverged_step, k_ss, ref_slot, pair_index, w_ref, pair_sums, record_slot,
-            record_every, records):
-    """Step the blocks through n steps from step k0 (blocks in parallel); lane ``l`` of
-    block ``b`` is lane ``block_lanes[b, l]`` of the batch (-1: a filler). The lanes'
-    metric sums stay in the blocks (``sums`` region)."""
-    for b in prange(blocks.shape[0]):
+@njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+def advance(blocks, b0, b1, uniform, block_lanes, n_own, k0, n, exo, exo_index, ref, c, p,
+            active, diverged_step, k_ss, w_slot, w_chunk, record_slot, record_every, records):
+    """Step blocks ``b0 .. b1 - 1`` through n steps from step k0; lane ``l`` of block ``b``
+    is lane ``block_lanes[b, l]`` of the batch (-1: a filler). The lanes' metric sums stay
+    in the blocks (``sums`` region); a lane with a wrench slot (``w_slot >= 0``) keeps its
+    wrench of the chunk in ``w_chunk`` for the ``RMS_dw`` sums."""
+    for b in range(b0, b1):
         blk = blocks[b]
         lanes = block_lanes[b]
         for j in range(n):
@@ -204,8 +208,9 @@ def advance(blocks, uniform, block_lanes, n_own, k0, n, exo, exo_index, ref, c, 
                 if lane < 0 or not active[lane]:
                     continue
                 y = lane_vector(blk, O_Y + l, N_Y)
-                pair_and_record(k, j, n_own, y, ref_slot[lane], pair_index[lane], w_ref,
-                                pair_sums, record_slot[lane], record_every, records)
+                if w_slot[lane] >= 0:
+                    keep_wrench(j, y, w_slot[lane], w_chunk)
+                record_step(k, n_own, y, record_slot[lane], record_every, records)
                 if is_diverged(blk[O_CHECK + l], y):
                     active[lane] = False
                     diverged_step[lane] = k
@@ -360,19 +365,18 @@ def compile_here(jobs: list[dict]) -> int:
         path = Path(job["path"])
         mod = _import(job["name"], path)
         seen = {id(mod.advance), id(mod.block_step)}
-        for name in ("accumulate_metrics", "divergence_sum", "is_diverged", "pair_and_record",
-                     "paper_sense_and_track", "paper_allocate_and_fly"):
+        for name in ("accumulate_metrics", "divergence_sum", "is_diverged", "keep_wrench",
+                     "record_step", "paper_sense_and_track", "paper_allocate_and_fly"):
             _uncache(getattr(importlib.import_module("indindo.diagrams.fast"), name), seen)
         _uncache(entry.law_step, seen)
         c = shared_parameters(DEFAULT_SETTINGS)
         p = entry.pack(DEFAULT_SETTINGS)
         i64 = np.int64
-        mod.advance(np.zeros((1, layout.size)), np.zeros(layout.uniform_size),
-                    np.full((1, LANE_BLOCK), -1, i64), 0, 0, 0,
-                    np.zeros((1, 1, N_EXO)), np.zeros(1, i64), np.zeros((1, 24)), c, p,
-                    np.zeros(1, np.bool_), np.zeros(1, i64), 0, np.zeros(1, i64),
-                    np.zeros(1, i64), np.zeros((1, 1, 6)), np.zeros(1), np.zeros(1, i64), 1,
-                    np.zeros((1, 1, 1)))
+        mod.advance(np.zeros((1, layout.size)), 0, 1, np.zeros(layout.uniform_size),
+                    np.full((1, LANE_BLOCK), -1, i64), 0, 0, 0, np.zeros((1, 1, N_EXO)),
+                    np.zeros(1, i64), np.zeros((1, 24)), c, p, np.zeros(1, np.bool_),
+                    np.zeros(1, i64), 0, np.zeros(1, i64), np.zeros((1, 1, 6)),
+                    np.zeros(1, i64), 1, np.zeros((1, 1, 1)))
         _compiled_mark(path).write_text(job["key"])
     return 0
 

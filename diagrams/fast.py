@@ -420,6 +420,25 @@ def divergence_sum(x_next, n_states, y):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def keep_wrench(j, y, w_slot, w_chunk):
+    """The lane's wrench of chunk step j into ``w_chunk[w_slot, j]`` (``w_slot >= 0``)."""
+    for i in range(6):
+        w_chunk[w_slot, j, i] = y[S_W + i]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
+def record_step(k, n_own, y, slot, record_every, records):
+    """The lane's signals of step k into its record ``slot`` (``>= 0``), every
+    ``record_every``-th step."""
+    if slot >= 0 and k % record_every == 0:
+        row = k // record_every
+        for i in range(N_COMMON):
+            records[slot, row, i] = y[i]
+        for i in range(n_own):
+            records[slot, row, N_COMMON + i] = y[S_OWN + i]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
 def pair_and_record(k, j, n_own, y, ref_slot, pair, w_ref, pair_sums, slot, record_every,
                     records):
     """``RMS_dw`` sums and recording of step k (chunk step j).
@@ -428,18 +447,27 @@ def pair_and_record(k, j, n_own, y, ref_slot, pair, w_ref, pair_sums, slot, reco
     ``w_ref[ref_slot]``; the other lane of pair ``pair >= 0`` adds ``|w_ref - w|^2`` to
     ``pair_sums[pair]`` (its reference lane stepped the chunk before it).
     """
-    w = y[S_W:S_W + 6]
     if pair >= 0:
-        pair_sums[pair] += wrench_difference_sq(w_ref[ref_slot, j], w)
+        pair_sums[pair] += wrench_difference_sq(w_ref[ref_slot, j], y[S_W:S_W + 6])
     elif ref_slot >= 0:
-        for i in range(6):
-            w_ref[ref_slot, j, i] = w[i]
-    if slot >= 0 and k % record_every == 0:
-        row = k // record_every
-        for i in range(N_COMMON):
-            records[slot, row, i] = y[i]
-        for i in range(n_own):
-            records[slot, row, N_COMMON + i] = y[S_OWN + i]
+        keep_wrench(j, y, ref_slot, w_ref)
+    record_step(k, n_own, y, slot, record_every, records)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+def chunk_pair_sums(k0, n, lanes, ref_slot, w_slot, pair_index, w_chunk, diverged_step,
+                    pair_sums):
+    """``RMS_dw`` sums of a chunk's n steps from step k0 for ``lanes``, the other lanes of
+    pairs that kept their wrench in ``w_chunk[w_slot]`` (lane blocks): ``|w_ref - w|^2``
+    step by step, as ``pair_and_record`` adds them, up to the lane's diverging step."""
+    for q in range(lanes.shape[0]):
+        lane = lanes[q]
+        last = diverged_step[lane]
+        for j in range(n):
+            if last >= 0 and k0 + j > last:
+                break
+            pair_sums[pair_index[lane]] += wrench_difference_sq(w_chunk[ref_slot[lane], j],
+                                                                w_chunk[w_slot[lane], j])
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
@@ -783,18 +811,19 @@ def _exogenous_key(lane: Lane) -> tuple:
     return (lane.seed, lane.case_index, lane.rep, lane.case.wind, lane.case.sensor)
 
 
-def chunk_steps(n_sources: int, n_reference_lanes: int, n_steps: int,
+def chunk_steps(n_sources: int, n_wrench_lanes: int, n_steps: int,
                 chunk: int | None = None) -> int:
     """Steps per chunk of ``run_lanes``: ``chunk`` when given, else ``DEFAULT_CHUNK``
     shortened so that the per-chunk buffers stay within ``CHUNK_BYTES`` (never above the
     horizon, at least 1).
 
     The buffers per step of a chunk: two chunks of wind and noise per realisation
-    (``N_EXO`` floats each), the wrench of every reference lane (6), the reference (24),
-    and the draws of the realisation being drawn (``DRAW_FLOATS``).
+    (``N_EXO`` floats each), the wrench of every lane of an ``RMS_dw`` pair (6 each,
+    ``n_wrench_lanes``), the reference (24), and the draws of the realisation being drawn
+    (``DRAW_FLOATS``).
     """
     if chunk is None:
-        per_step = 8 * (2 * N_EXO * n_sources + 6 * n_reference_lanes + 24 + DRAW_FLOATS)
+        per_step = 8 * (2 * N_EXO * n_sources + 6 * n_wrench_lanes + 24 + DRAW_FLOATS)
         chunk = max(1, min(DEFAULT_CHUNK, CHUNK_BYTES // per_step))
     return max(1, min(int(chunk), int(n_steps)))
 
@@ -899,12 +928,15 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     pairs = _pairs(lanes, reference)
 
     # the reference lane of each pair keeps its wrench of the chunk, the other lane sums
-    # its distance to it
+    # its distance to it (a lane in a block keeps its wrench too, in its own slot
+    # ``w_slot``: the sums of block lanes follow the chunk, ``chunk_pair_sums``)
     ref_lanes = np.unique(pairs[:, 0])
     ref_slot = np.full(n_lanes, -1, np.int64)
     ref_slot[ref_lanes] = np.arange(ref_lanes.size)
     pair_index = np.full(n_lanes, -1, np.int64)
     pair_index[pairs[:, 1]] = np.arange(len(pairs))
+    w_slot = ref_slot.copy()
+    w_slot[pairs[:, 1]] = ref_lanes.size + np.arange(len(pairs))
     ref_slot[pairs[:, 1]] = ref_slot[pairs[:, 0]]
 
     n_x = max(g[2].n_states for g in groups.values()) if groups else N_PLANT
@@ -931,9 +963,9 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     # buffers reused by every chunk (the kernels read the first n steps of them): the
     # wind and noise of two chunks (the next one is drawn while the lanes step this one),
     # the reference lanes' wrench, the reference trajectory
-    chunk = chunk_steps(len(sources), ref_lanes.size, n_total, chunk)
+    chunk = chunk_steps(len(sources), ref_lanes.size + len(pairs), n_total, chunk)
     exo = [np.zeros((len(sources), chunk, N_EXO)) for _ in range(2)]
-    w_ref = np.zeros((ref_lanes.size, chunk, 6))
+    w_chunk = np.zeros((ref_lanes.size + len(pairs), chunk, 6))  # reference lanes first
     ref = np.zeros((chunk, 24))
     starts = list(range(0, n_total, chunk))
     _draw_chunk(sources, exo[0], 0, min(chunk, n_total), d_ext)
@@ -952,9 +984,16 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         x0 = _initial_state(entry, settings, ln.case, samples[key], *starts_of[which])
         x[lane, :x0.size] = x0
     blocked = _block_groups(groups, members, lane_blocks, c, x, params)
+    n_threads = numba.get_num_threads()
+    tasks = _block_tasks(blocked, n_threads)
+    # lanes stepped one by one: groups without blocks, and what did not fill a block
+    one_by_one = {key: blocked[key][5] if key in blocked else members[key] for key in groups}
+    block_pairs = np.array([lane for key in blocked for lane in blocked[key][3].ravel()
+                            if lane >= 0 and pair_index[lane] >= 0], np.int64)
     setup_time = time.perf_counter() - t0
     drawer = ThreadPoolExecutor(max_workers=1) if len(starts) > 1 else None
-    n_threads = numba.get_num_threads()
+    stepper = (ThreadPoolExecutor(max_workers=n_threads) if len(tasks) > 1 and n_threads > 1
+               else None)
     try:
         for i, done in enumerate(starts):
             n = min(chunk, n_total - done)
@@ -965,32 +1004,46 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
                 pending = drawer.submit(_draw_chunk, sources, exo[(i + 1) % 2], k1,
                                         min(chunk, n_total - k1), d_ext)
             reference_chunk(done, n, c, ref)
+
+            def step_blocks(key, b0, b1):
+                entry, p = groups[key][0], groups[key][3]
+                kernel, blocks, uniform, block_lanes = blocked[key][:4]
+                kernel.advance(blocks, b0, b1, uniform, block_lanes, entry.n_out, done, n, buf,
+                               exo_index, ref, c, p, active, diverged_step, k_ss, w_slot,
+                               w_chunk, record_slot, record_every, records)
+
+            # every law's blocks at once (they read no other lane), then the lanes one by
+            # one (the reference's first), then the RMS_dw sums of the block lanes
+            if stepper is None:
+                for task in tasks:
+                    step_blocks(*task)
+            else:
+                for future in [stepper.submit(step_blocks, *task) for task in tasks]:
+                    future.result()
             for key, (entry, _, layout, p, kernels) in groups.items():
-                if key in blocked:
-                    kernel, blocks, uniform, block_lanes, _ = blocked[key]
-                    numba.set_num_threads(max(1, min(n_threads, blocks.shape[0])))
-                    kernel.advance(blocks, uniform, block_lanes, entry.n_out, done, n, buf,
-                                   exo_index, ref, c, p, active, diverged_step, k_ss, ref_slot,
-                                   pair_index, w_ref, pair_sums, record_slot, record_every,
-                                   records)
+                if not one_by_one[key].size:
                     continue
                 # no more threads than lanes: an idle thread would spin at the barrier
-                numba.set_num_threads(max(1, min(n_threads, members[key].size)))
-                kernels.advance(members[key], layout.c0, layout.c1, entry.n_out, done, n, x,
-                                x_next, y, buf, exo_index, ref, params, c, p, active,
-                                diverged_step, sums, k_ss, ref_slot, pair_index, w_ref,
+                numba.set_num_threads(max(1, min(n_threads, one_by_one[key].size)))
+                kernels.advance(one_by_one[key], layout.c0, layout.c1, entry.n_out, done, n,
+                                x, x_next, y, buf, exo_index, ref, params, c, p, active,
+                                diverged_step, sums, k_ss, ref_slot, pair_index, w_chunk,
                                 pair_sums, record_slot, record_every, records, works,
                                 box_works, box_status)
+            if block_pairs.size:
+                chunk_pair_sums(done, n, block_pairs, ref_slot, w_slot, pair_index, w_chunk,
+                                diverged_step, pair_sums)
             if pending is not None:
                 pending.result()
             if progress is not None:
                 progress(done + n, n_total)
     finally:
         numba.set_num_threads(n_threads)
-        if drawer is not None:
-            drawer.shutdown(wait=True, cancel_futures=True)
+        for pool in (drawer, stepper):
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
 
-    for _, blocks, _, block_lanes, layout in blocked.values():
+    for _, blocks, _, block_lanes, layout, _ in blocked.values():
         in_block = block_lanes >= 0  # the lanes' metric sums, kept in their blocks
         block_sums = layout.lane(blocks, "sums", sums.shape[1]).transpose(0, 2, 1)
         sums[block_lanes[in_block]] = block_sums[in_block]
@@ -1047,9 +1100,12 @@ def _block_groups(groups: dict, members: dict, lane_blocks: bool | None, c: Shar
                   x: np.ndarray, params: Lanes) -> dict:
     """The groups that step in blocks: key -> (block kernels, block arrays (n_blocks,
     size), uniform array, lane of each block slot (n_blocks, LANE_BLOCK; -1 a filler),
-    block layout).
+    block layout, the group's lanes that step one by one).
 
-    A block's filler slots copy its first lane, so that they compute ordinary numbers.
+    A block's filler slots copy its first lane, so that they compute ordinary numbers. By
+    default (``lane_blocks`` None) the lanes beyond the last full block step one by one
+    when they are fewer than ``MIN_BLOCK_LANES`` (a block of them would cost more);
+    ``lane_blocks=True`` puts every lane in a block.
     """
     if c.vehicle or lane_blocks is False:
         return {}
@@ -1063,7 +1119,10 @@ def _block_groups(groups: dict, members: dict, lane_blocks: bool | None, c: Shar
     for key, layout, kernel in zip(keys, layouts, kernels):
         if kernel is None:
             continue
-        lanes = members[key]
+        lanes, rest = members[key], members[key][:0]
+        extra = lanes.size % B
+        if not lane_blocks and lanes.size > B and extra < block_engine.MIN_BLOCK_LANES:
+            lanes, rest = lanes[:lanes.size - extra], lanes[lanes.size - extra:]
         n_blocks = -(-lanes.size // B)
         block_lanes = np.full(n_blocks * B, -1, np.int64)
         block_lanes[:lanes.size] = lanes
@@ -1086,8 +1145,19 @@ def _block_groups(groups: dict, members: dict, lane_blocks: bool | None, c: Shar
         for region, value in (("gains", c.gains), ("r_cp", c.r_cp), ("F", c.F),
                               ("F_inv", c.F_inv)):
             layout.uniform(uniform, region)[:] = np.asarray(value).ravel()
-        out[key] = (kernel, blocks, uniform, block_lanes, layout)
+        out[key] = (kernel, blocks, uniform, block_lanes, layout, rest)
     return out
+
+
+def _block_tasks(blocked: dict, n_threads: int) -> list[tuple[str, int, int]]:
+    """(group, first block, end block) ranges of every blocked group: about two per
+    thread and group, so that ``n_threads`` threads share them evenly."""
+    tasks = []
+    for key, (_, blocks, *_) in blocked.items():
+        n_blocks = blocks.shape[0]
+        size = max(1, -(-n_blocks // (2 * n_threads)))
+        tasks.extend((key, b, min(b + size, n_blocks)) for b in range(0, n_blocks, size))
+    return tasks
 
 
 def simulate_fast(controller: str, case: Case, settings: Settings, *, seed: int = 0,

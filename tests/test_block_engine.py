@@ -58,6 +58,32 @@ def test_the_blocks_give_the_lane_by_lane_rms_dw_bit_for_bit(both_ways):
     assert a.pair_rms_dw == b.pair_rms_dw
 
 
+@pytest.fixture(scope="module")
+def with_a_remainder():
+    """The paper pair, a full block and 5 lanes each: by default the 5 step one by one."""
+    lanes = _lanes(["indi", "ndi_ndo"], LANE_BLOCK + 5)
+    return {blocks: run_lanes(lanes, DEFAULT_SETTINGS, n_steps=N_STEPS, chunk=120,
+                              lane_blocks=blocks)
+            for blocks in (None, False)}
+
+
+def test_lanes_beyond_the_last_full_block_give_the_lane_by_lane_metrics(with_a_remainder):
+    a, b = with_a_remainder[None], with_a_remainder[False]
+    np.testing.assert_array_equal([list(m.values()) for m in a.metrics],
+                                  [list(m.values()) for m in b.metrics])  # atol = rtol = 0
+
+
+def test_lanes_beyond_the_last_full_block_give_the_lane_by_lane_rms_dw(with_a_remainder):
+    assert with_a_remainder[None].pair_rms_dw == with_a_remainder[False].pair_rms_dw
+
+
+def test_block_tasks_cover_every_block_once_about_two_per_thread():
+    from indindo.diagrams.fast import _block_tasks
+
+    blocked = {"a": (None, np.zeros((9, 1))), "b": (None, np.zeros((1, 1)))}
+    assert _block_tasks(blocked, 2) == [("a", 0, 3), ("a", 3, 6), ("a", 6, 9), ("b", 0, 1)]
+
+
 def test_the_blocks_report_a_diverging_lane_at_the_same_step():
     """A push far beyond the vehicle's authority: lanes diverge, some steps in."""
     lanes = _lanes(["indi", "ndi_ndo"], 9)
