@@ -113,6 +113,57 @@ def gauss_markov(xi, mean, chol, phi, v_prev, has_prev, out):
                 out[k, i] = mean[i] + phi * (last - mean[i]) + gain * noise
 
 
+#: wind process codes of the compiled draw (``draw_source``): Gauss-Markov ("ou", and
+#: "white" with pole 0), constant, Dryden (drawn by its ``ExogenousSource``)
+WIND_PROCESS_CODES = {"ou": 0, "white": 0, "constant": 1, "dryden": 2}
+GAUSS_MARKOV, CONSTANT, DRYDEN = 0, 1, 2
+
+
+@kernel
+def draw_source(kind, states, mean, chol, phi, last, started, sd_acc, sd_gyro, xi, v_wind,
+                n_acc, n_gyro):
+    """The next ``n = len(v_wind)`` samples of one realisation's wind (S4) and noise (S5).
+
+    ``kind`` : ``GAUSS_MARKOV`` or ``CONSTANT`` (``WIND_PROCESS_CODES``); ``states`` (3, 4)
+    the wind, accelerometer and gyro streams (``pcg64``); ``last`` (3,) the last wind
+    sample and ``started`` (1,) whether there is one, both updated; ``xi`` (>= n, 3)
+    scratch for the wind's normals; ``v_wind``, ``n_acc``, ``n_gyro`` (n, 3) the samples.
+    The noise is ``sd * z``, the product NumPy's ``sd * standard_normal`` forms.
+    """
+    n = v_wind.shape[0]
+    z = xi[:n]
+    normals(states[WIND_STREAM], 1.0, z)
+    if kind == CONSTANT:
+        # one draw per realisation: v_k = v_0 = mu + L xi_0, by the kernel that gives the
+        # "ou" process its v_0, so the two share it to the last bit
+        if n > 0 and not started[0]:
+            gauss_markov(z[:1], mean, chol, 0.0, last, False, v_wind[:1])
+            for i in range(3):
+                last[i] = v_wind[0, i]
+        for k in range(n):
+            for i in range(3):
+                v_wind[k, i] = last[i]
+    else:
+        gauss_markov(z, mean, chol, phi, last, started[0], v_wind)
+    if n > 0:
+        for i in range(3):
+            last[i] = v_wind[n - 1, i]
+        started[0] = True
+    normals(states[ACC_STREAM], sd_acc, n_acc)
+    normals(states[GYRO_STREAM], sd_gyro, n_gyro)
+
+
+@kernel
+def draw_sources(kinds, states, means, chols, phis, lasts, started, sds, xi, exo, n):
+    """``draw_source`` for every realisation but the Dryden ones, into ``exo[s, :n]``
+    (wind at columns 0-2, accelerometer noise 9-11, gyro noise 12-14)."""
+    for s in range(kinds.shape[0]):
+        if kinds[s] != DRYDEN:
+            draw_source(kinds[s], states[s], means[s], chols[s], phis[s], lasts[s],
+                        started[s:s + 1], sds[s, 0], sds[s, 1], xi, exo[s, :n, 0:3],
+                        exo[s, :n, 9:12], exo[s, :n, 12:15])
+
+
 @dataclass
 class ExogenousSource:
     """Streams the wind and noise of one realisation, chunk by chunk.
@@ -132,14 +183,14 @@ class ExogenousSource:
         key = _realisation_key(self.seed, self.case_index, self.rep)  # checked once
         # the states of default_rng(key + [j]), drawn from by the compiled PCG64 (S11)
         self._states = stream_states(key, 3)
+        self._kind = WIND_PROCESS_CODES[self.wind.process]
         self._mean = np.asarray(self.wind.mean, dtype=float)
         self._chol = wind_cholesky(self.wind)
         self._phi = wind_pole(self.wind, self.sample_time)
-        self._sd_acc = math.sqrt(self.sensor.var_acc)
-        self._sd_gyro = math.sqrt(self.sensor.var_gyro)
+        self._sd = np.array([math.sqrt(self.sensor.var_acc), math.sqrt(self.sensor.var_gyro)])
         self._last = np.zeros(3)
-        self._started = False
-        if self.wind.process == "dryden":
+        self._started = np.zeros(1, np.bool_)
+        if self._kind == DRYDEN:
             self._dryden = DrydenProcess(self.wind.turbulence, self.sample_time)
             zeta = stream(self.seed, self.case_index, self.rep,
                           DRYDEN_START_STREAM).standard_normal(6)
@@ -156,28 +207,57 @@ class ExogenousSource:
         """The next ``n = len(v_wind)`` samples into three (n, 3) arrays (views allowed)."""
         n = v_wind.shape[0]
         xi = np.empty((n, 3))
+        if self._kind != DRYDEN:
+            draw_source(self._kind, self._states, self._mean, self._chol, self._phi,
+                        self._last, self._started, self._sd[0], self._sd[1], xi, v_wind,
+                        n_acc, n_gyro)
+            return
         normals(self._states[WIND_STREAM], 1.0, xi)
-        if self.wind.process == "constant":
-            # one draw per realisation: v_k = v_0 = mu + L xi_0, by the kernel that gives
-            # the "ou" process its v_0, so the two share it to the last bit
-            if n and not self._started:
-                gauss_markov(xi[:1], self._mean, self._chol, 0.0, self._last, False,
-                             v_wind[:1])
-                self._last = v_wind[0].copy()
-            v_wind[:] = self._last
-        elif self.wind.process == "dryden":
-            d = self._dryden
-            dryden_wind(xi, d.phi, d.gain, d.out, d.sd, d.axes, self._dryden_mean,
-                        self._dryden_state, v_wind)
-        else:
-            gauss_markov(xi, self._mean, self._chol, self._phi, self._last, self._started,
-                         v_wind)
+        d = self._dryden
+        dryden_wind(xi, d.phi, d.gain, d.out, d.sd, d.axes, self._dryden_mean,
+                    self._dryden_state, v_wind)
         if n:
-            self._last = v_wind[-1].copy()
-            self._started = True
-        # sd * z, the product NumPy's ``sd * standard_normal`` forms
-        normals(self._states[ACC_STREAM], self._sd_acc, n_acc)
-        normals(self._states[GYRO_STREAM], self._sd_gyro, n_gyro)
+            self._last[:] = v_wind[-1]
+            self._started[0] = True
+        normals(self._states[ACC_STREAM], self._sd[0], n_acc)
+        normals(self._states[GYRO_STREAM], self._sd[1], n_gyro)
+
+
+class ExogenousBatch:
+    """The wind and noise of many realisations, chunk by chunk, in one compiled call.
+
+    The sources' states move into arrays of the batch (each source keeps views of its
+    rows), so a source drawn through the batch or alone continues the same streams.
+    ``take_into(exo, n)`` fills ``exo[s, :n]`` for every source ``s``: wind at columns
+    0-2, accelerometer noise 9-11, gyro noise 12-14 (the fast engine's layout).
+    """
+
+    def __init__(self, sources: list[ExogenousSource]):
+        self.sources = list(sources)
+        m = len(self.sources)
+        self._kinds = np.array([src._kind for src in self.sources], np.int64)
+        self._phis = np.array([src._phi for src in self.sources], dtype=float)
+        self._means = np.zeros((m, 3))
+        self._chols = np.zeros((m, 3, 3))
+        self._states = np.zeros((m, 3, 4), np.uint64)
+        self._lasts = np.zeros((m, 3))
+        self._started = np.zeros(m, np.bool_)
+        self._sds = np.zeros((m, 2))
+        for s, src in enumerate(self.sources):
+            self._means[s], self._chols[s], self._states[s] = src._mean, src._chol, src._states
+            self._lasts[s], self._sds[s], self._started[s] = src._last, src._sd, src._started[0]
+            # the source keeps views of its rows: drawn alone, it continues the same streams
+            src._mean, src._chol, src._states = self._means[s], self._chols[s], self._states[s]
+            src._last, src._sd = self._lasts[s], self._sds[s]
+            src._started = self._started[s:s + 1]
+        self._dryden = [s for s, src in enumerate(self.sources) if src._kind == DRYDEN]
+
+    def take_into(self, exo: np.ndarray, n: int) -> None:
+        """The next ``n`` samples of every source into ``exo[:, :n]`` (m, >= n, >= 15)."""
+        draw_sources(self._kinds, self._states, self._means, self._chols, self._phis,
+                     self._lasts, self._started, self._sds, np.empty((n, 3)), exo, n)
+        for s in self._dryden:
+            self.sources[s].take_into(exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15])
 
 
 def exogenous_sequences(wind: WindModel, sensor: SensorQuality, sample_time: float,

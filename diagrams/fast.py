@@ -68,7 +68,7 @@ import numpy as np
 from numba import njit
 
 from indindo.blocks.allocation import allocation_inverse, allocation_matrix, matvec
-from indindo.blocks.exogenous import ExogenousSource
+from indindo.blocks.exogenous import ExogenousBatch, ExogenousSource
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import (N_HELD, N_STATE, RigidBody, plant_step,
                                   translational_acceleration)
@@ -81,8 +81,8 @@ from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 
 from . import block_engine, registry
 from .lanes import LANE_BLOCK
-from .loops import (VEHICLE_BLOCKS, build_chain, first_samples, loop_outputs, make_loop,
-                    shared_sources, vehicle_blocks)
+from .loops import (VEHICLE_BLOCKS, build_chain, first_sample_constants, first_samples,
+                    loop_outputs, make_loop, shared_sources, vehicle_blocks)
 from .metrics import (N_SUMS, N_VEHICLE_SUMS, accumulate_step, accumulate_vehicle_step,
                       demanded_input, metrics_from_sums, rotor_box, vehicle_metrics_from_sums,
                       wrench_difference_sq)
@@ -96,7 +96,7 @@ N_EXO = 15        # v_wind (3), d_ext (6), n_acc (3), n_gyro (3)
 DEFAULT_CHUNK = 2000
 #: bound of the per-chunk buffers of ``run_lanes`` [bytes] (``chunk_steps``)
 CHUNK_BYTES = 2**28
-#: floats per step ``ExogenousSource.take_into`` allocates while it draws (the wind's normals)
+#: floats per step ``ExogenousBatch.take_into`` allocates while it draws (the wind's normals)
 DRAW_FLOATS = 3
 
 # ---- the plant block's own states (blocks.plant): body, then what it holds over a step
@@ -737,8 +737,10 @@ def initial_loop_state(controller: str, settings: Settings, case: Case,
                           _first_samples(settings, case, exo_0))
 
 
-def _first_samples(settings: Settings, case: Case, exo_0: np.ndarray) -> dict:
-    return first_samples(settings, case, exo_0[0:3], exo_0[9:12], exo_0[12:15], exo_0[3:9])
+def _first_samples(settings: Settings, case: Case, exo_0: np.ndarray,
+                   constants: dict | None = None) -> dict:
+    return first_samples(settings, case, exo_0[0:3], exo_0[9:12], exo_0[12:15], exo_0[3:9],
+                         constants)
 
 
 def _initial_state(entry: Controller, settings: Settings, case: Case, s: dict,
@@ -828,12 +830,11 @@ def chunk_steps(n_sources: int, n_wrench_lanes: int, n_steps: int,
     return max(1, min(int(chunk), int(n_steps)))
 
 
-def _draw_chunk(sources: Sequence[ExogenousSource], exo: np.ndarray, k0: int, n: int,
+def _draw_chunk(streams: ExogenousBatch, exo: np.ndarray, k0: int, n: int,
                 d_ext: np.ndarray | None) -> None:
     """The next ``n`` samples of every realisation's wind and noise into ``exo[:, :n]``
     (each source draws its chunks in order, so the numbers do not depend on the chunk)."""
-    for s, src in enumerate(sources):
-        src.take_into(exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15])
+    streams.take_into(exo, n)
     if d_ext is not None:
         exo[:, :n, 3:9] = d_ext[k0:k0 + n]
 
@@ -898,9 +899,8 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     c = shared_parameters(settings)
     params = lane_parameters([ln.controller for ln in lanes], [ln.case for ln in lanes], settings)
 
-    # one group per controller: its lanes, layout, packed parameters and kernels
     # one group per controller: its lanes, layout, packed parameters and kernels; the
-    # reference's group steps each chunk first (the others read its wrench for RMS_dw)
+    # reference's group steps its lanes one by one first (the others read its wrench)
     groups = {}
     for i in sorted(range(n_lanes), key=lambda i: entries[i].key != reference):
         entry = entries[i]
@@ -965,18 +965,23 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     # the reference lanes' wrench, the reference trajectory
     chunk = chunk_steps(len(sources), ref_lanes.size + len(pairs), n_total, chunk)
     exo = [np.zeros((len(sources), chunk, N_EXO)) for _ in range(2)]
+    streams = ExogenousBatch(sources)  # every realisation drawn in one compiled call
     w_chunk = np.zeros((ref_lanes.size + len(pairs), chunk, 6))  # reference lanes first
     ref = np.zeros((chunk, 24))
     starts = list(range(0, n_total, chunk))
-    _draw_chunk(sources, exo[0], 0, min(chunk, n_total), d_ext)
+    _draw_chunk(streams, exo[0], 0, min(chunk, n_total), d_ext)
     # keyed by object identity (the objects live through this call): hashing a case or
     # the settings, nested frozen dataclasses, once per lane would cost more than the rest
     samples = {}  # the first samples of a realisation, shared by its controllers' lanes
+    case_constants = {}  # what they read of a case (``first_sample_constants``)
     starts_of = {}  # layout and initialisers of a (controller, case)
     for lane, ln in enumerate(lanes):
         key = (int(exo_index[lane]), id(ln.case))
         if key not in samples:
-            samples[key] = _first_samples(settings, ln.case, exo[0][key[0], 0])
+            if id(ln.case) not in case_constants:
+                case_constants[id(ln.case)] = first_sample_constants(settings, ln.case)
+            samples[key] = _first_samples(settings, ln.case, exo[0][key[0], 0],
+                                          case_constants[id(ln.case)])
         entry = entries[lane]
         which = (entry.key, id(ln.case))
         if which not in starts_of:
@@ -1001,7 +1006,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             pending = None
             if i + 1 < len(starts):
                 k1 = starts[i + 1]
-                pending = drawer.submit(_draw_chunk, sources, exo[(i + 1) % 2], k1,
+                pending = drawer.submit(_draw_chunk, streams, exo[(i + 1) % 2], k1,
                                         min(chunk, n_total - k1), d_ext)
             reference_chunk(done, n, c, ref)
 

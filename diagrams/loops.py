@@ -350,7 +350,7 @@ def make_ndi_ndo_loop(settings: Settings, case: Case, *,
 
 
 def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
-                  d_ext_0=None) -> dict:
+                  d_ext_0=None, constants: dict | None = None) -> dict:
     """Signals at k = 0 that initialise the filter states (S6, S10, S16).
 
     The true acceleration at t_0 is the one under ``w_-1 = w_hover`` and
@@ -358,15 +358,15 @@ def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
     body-frame specific force with that option), ``acc_meas0`` what the laws read at
     k = 0 (its world-frame acceleration; the IMU delay lines start full of the first
     sample); ``u_hover`` the allocation of ``w_hover`` (under the limits when set).
+    ``constants`` is ``first_sample_constants(settings, case)`` when the caller has it
+    (the realisations of a case share it).
     """
-    body = RigidBody.from_case(settings.platform, case, settings.options)
-    mass, drag, g = float(body.mass), float(body.drag), float(body.gravity)  # as arrays()
-    x0 = initial_state(settings.initial_position)
-    w_hover = settings.platform.hover_wrench
+    k = first_sample_constants(settings, case) if constants is None else constants
+    x0, w_hover, g = k["x0"], k["w_hover"], k["gravity"]
     d_ext_0 = np.zeros(6) if d_ext_0 is None else np.asarray(d_ext_0, dtype=float)
     acc0 = np.empty(3)
-    translational_acceleration(x0, w_hover[:3], np.asarray(v_wind_0, float), d_ext_0, mass, drag,
-                               g, acc0)
+    translational_acceleration(x0, w_hover[:3], np.asarray(v_wind_0, float), d_ext_0,
+                               k["mass"], k["drag"], g, acc0)
     if settings.vehicle.specific_force:
         imu_acc0, omega_meas0 = np.empty(3), np.empty(3)
         specific_force_measure(acc0, x0[6:15], x0[15:18], np.asarray(n_acc_0, float),
@@ -378,13 +378,24 @@ def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
         acc_meas0 = acc0 + case.sensor.bias_acc + np.asarray(n_acc_0, float)
         omega_meas0 = x0[15:18] + case.sensor.bias_gyro + np.asarray(n_gyro_0, float)
         imu_acc0 = acc_meas0
-    u_hover = _hover_input(settings.platform, settings.vehicle.rotor_limits).copy()
     omega_f0 = np.empty(3)
-    phi_rot = filter_pole(settings.filters.rotational_cutoff_hz, settings.sample_time)
-    low_pass_step(omega_meas0, omega_meas0, phi_rot, omega_f0)
-    return dict(x0=x0, w_hover=w_hover, v_wind0=np.asarray(v_wind_0, float), d_ext0=d_ext_0,
-                acc_meas0=acc_meas0, omega_meas0=omega_meas0, omega_f0=omega_f0,
-                imu_acc0=imu_acc0, u_hover=u_hover)
+    low_pass_step(omega_meas0, omega_meas0, k["phi_rot"], omega_f0)
+    return dict(x0=x0.copy(), w_hover=w_hover.copy(), v_wind0=np.asarray(v_wind_0, float),
+                d_ext0=d_ext_0, acc_meas0=acc_meas0, omega_meas0=omega_meas0,
+                omega_f0=omega_f0, imu_acc0=imu_acc0, u_hover=k["u_hover"].copy())
+
+
+def first_sample_constants(settings: Settings, case: Case) -> dict:
+    """What ``first_samples`` reads of a case, the same for all its realisations: the
+    body's mass, drag and gravity, ``x_0``, ``w_hover``, ``u_hover``, the rotational
+    filter's pole."""
+    body = RigidBody.from_case(settings.platform, case, settings.options)
+    return dict(mass=float(body.mass), drag=float(body.drag), gravity=float(body.gravity),
+                x0=initial_state(settings.initial_position),
+                w_hover=settings.platform.hover_wrench,
+                u_hover=_hover_input(settings.platform, settings.vehicle.rotor_limits),
+                phi_rot=filter_pole(settings.filters.rotational_cutoff_hz,
+                                    settings.sample_time))
 
 
 @functools.lru_cache(maxsize=64)

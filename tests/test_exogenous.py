@@ -6,8 +6,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from indindo.blocks.exogenous import (ExogenousSource, exogenous_sequences, stream,
-                                      wind_cholesky, wind_pole)
+from indindo.blocks.exogenous import (ExogenousBatch, ExogenousSource, exogenous_sequences,
+                                      stream, wind_cholesky, wind_pole)
 from indindo.blocks.parameters import CASES, SENSOR_QUALITIES, WIND_MODELS, Case, WindModel
 
 TS = 1e-4
@@ -275,3 +275,47 @@ def test_dryden_wind_in_chunks_equals_the_whole_horizon():
     src = ExogenousSource(wind, IDEAL, TS, 9, 0, 0)
     pieces = np.vstack([src.take(n)[0] for n in (1, 299, 400)])
     assert np.array_equal(whole, pieces)
+
+
+# ------------------------------------------------------------------ batches of realisations
+def _batch_winds():
+    return [GUSTY, replace(GUSTY, process="white"), WIND_MODELS["light_breeze"],
+            replace(GUSTY, process="constant"), WIND_MODELS["no_wind"],
+            _dryden_wind(intensity="moderate")]
+
+
+def _batch_sources():
+    low = SENSOR_QUALITIES["low_quality"]
+    return [ExogenousSource(w, low, TS, 3, c, 1) for c, w in enumerate(_batch_winds())]
+
+
+def _batch_draw(chunks):
+    batch = ExogenousBatch(_batch_sources())
+    exo = np.zeros((len(batch.sources), sum(chunks), 15))
+    k = 0
+    for n in chunks:
+        part = np.zeros((len(batch.sources), n, 15))
+        batch.take_into(part, n)
+        exo[:, k:k + n] = part
+        k += n
+    return exo
+
+
+def test_a_batch_draws_what_each_source_draws_alone():
+    exo = _batch_draw([70, 1, 129])
+    alone = [np.hstack(src.take(200)) for src in _batch_sources()]
+    expect = np.stack([np.hstack([a[:, 0:3], a[:, 3:6], a[:, 6:9]]) for a in alone])
+    np.testing.assert_array_equal(exo[:, :, [0, 1, 2, 9, 10, 11, 12, 13, 14]], expect)
+
+
+def test_a_batch_leaves_the_external_wrench_columns_alone():
+    assert not _batch_draw([50])[:, :, 3:9].any()
+
+
+def test_a_source_continues_its_streams_after_a_batch_drew_from_it():
+    sources = _batch_sources()
+    ExogenousBatch(sources).take_into(np.zeros((len(sources), 40, 15)), 40)
+    after = [src.take(10) for src in sources]
+    fresh = [src.take(50) for src in _batch_sources()]
+    for a, f in zip(after, fresh):
+        np.testing.assert_array_equal(np.hstack(a), np.hstack(f)[40:])

@@ -253,3 +253,13 @@ def test_unsynchronised_indi_has_no_wrench_filters():
 def test_unknown_controller_is_rejected():
     with pytest.raises(ValueError, match=r"unknown controller 'pid'; known: indi, ndi_ndo"):
         make_loop("pid", S, NOMINAL)
+
+
+def test_first_samples_from_the_case_constants_equal_the_first_samples_alone():
+    from indindo.diagrams.loops import first_sample_constants, first_samples
+
+    case = CASES["combined_stress"]
+    args = (DEFAULT_SETTINGS, case, [1.0, -0.5, 0.2], [0.01, 0.02, -0.03], [0.1, 0.0, -0.1])
+    alone = first_samples(*args)
+    shared = first_samples(*args, constants=first_sample_constants(DEFAULT_SETTINGS, case))
+    assert all(np.array_equal(alone[k], shared[k]) for k in alone)  # atol = rtol = 0
