@@ -513,7 +513,8 @@ def speed_ratio(case_name: str = SPEED_CASE, n_steps: int = 10000,
     from indindo.diagrams.simulate import simulate_control
 
     case, index = _speed_case(case_name)
-    simulate_fast("indi", case, DEFAULT_SETTINGS, case_index=index, n_steps=10)  # JIT warm-up
+    for controller in PAPER_CONTROLLERS:  # JIT warm-up: each law's kernels loaded
+        simulate_fast(controller, case, DEFAULT_SETTINGS, case_index=index, n_steps=10)
     simulate_control("indi", case, DEFAULT_SETTINGS, case_index=index, n_steps=5)
     t = time.perf_counter()
     for controller in PAPER_CONTROLLERS:

@@ -969,34 +969,24 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     w_chunk = np.zeros((ref_lanes.size + len(pairs), chunk, 6))  # reference lanes first
     ref = np.zeros((chunk, 24))
     starts = list(range(0, n_total, chunk))
-    _draw_chunk(streams, exo[0], 0, min(chunk, n_total), d_ext)
-    # keyed by object identity (the objects live through this call): hashing a case or
-    # the settings, nested frozen dataclasses, once per lane would cost more than the rest
-    samples = {}  # the first samples of a realisation, shared by its controllers' lanes
-    case_constants = {}  # what they read of a case (``first_sample_constants``)
-    starts_of = {}  # layout and initialisers of a (controller, case)
-    for lane, ln in enumerate(lanes):
-        key = (int(exo_index[lane]), id(ln.case))
-        if key not in samples:
-            if id(ln.case) not in case_constants:
-                case_constants[id(ln.case)] = first_sample_constants(settings, ln.case)
-            samples[key] = _first_samples(settings, ln.case, exo[0][key[0], 0],
-                                          case_constants[id(ln.case)])
-        entry = entries[lane]
-        which = (entry.key, id(ln.case))
-        if which not in starts_of:
-            starts_of[which] = (groups[entry.key][2], _initialisers(entry, settings, ln.case))
-        x0 = _initial_state(entry, settings, ln.case, samples[key], *starts_of[which])
-        x[lane, :x0.size] = x0
-    blocked = _block_groups(groups, members, lane_blocks, c, x, params)
-    n_threads = numba.get_num_threads()
-    tasks = _block_tasks(blocked, n_threads)
-    # lanes stepped one by one: groups without blocks, and what did not fill a block
-    one_by_one = {key: blocked[key][5] if key in blocked else members[key] for key in groups}
-    block_pairs = np.array([lane for key in blocked for lane in blocked[key][3].ravel()
-                            if lane >= 0 and pair_index[lane] >= 0], np.int64)
+    # the first samples initialise the lanes; the rest of the first chunk is drawn in the
+    # background meanwhile (each stream continues in order: the same numbers)
+    _draw_chunk(streams, exo[0], 0, 1, d_ext)
+    drawer = ThreadPoolExecutor(max_workers=1)
+    first = min(chunk, n_total)
+    rest_of_first = (drawer.submit(_draw_chunk, streams, exo[0][:, 1:], 1, first - 1, d_ext)
+                     if first > 1 else None)
+    try:
+        blocked, tasks, one_by_one, block_pairs = _set_up_lanes(
+            lanes, entries, settings, groups, members, exo[0], exo_index, x, c, params,
+            lane_blocks, pair_index)
+        if rest_of_first is not None:
+            rest_of_first.result()
+    except BaseException:
+        drawer.shutdown(wait=True, cancel_futures=True)
+        raise
     setup_time = time.perf_counter() - t0
-    drawer = ThreadPoolExecutor(max_workers=1) if len(starts) > 1 else None
+    n_threads = numba.get_num_threads()
     stepper = (ThreadPoolExecutor(max_workers=n_threads) if len(tasks) > 1 and n_threads > 1
                else None)
     try:
@@ -1099,6 +1089,39 @@ def prepare_lane_blocks(controllers: Sequence[str], settings: Settings) -> dict[
                for entry in entries]
     kernels = block_engine.block_engines(entries, layouts)
     return {entry.key: kernel is not None for entry, kernel in zip(entries, kernels)}
+
+
+def _set_up_lanes(lanes, entries, settings, groups, members, exo_0, exo_index, x, c, params,
+                  lane_blocks, pair_index):
+    """The lanes' initial states into ``x`` (from the first samples ``exo_0[:, 0]`` of their
+    realisations), then the groups' blocks: (``_block_groups``, ``_block_tasks``, the lanes
+    of each group that step one by one, the block lanes of ``RMS_dw`` pairs)."""
+    # keyed by object identity (the objects live through this call): hashing a case or
+    # the settings, nested frozen dataclasses, once per lane would cost more than the rest
+    samples = {}  # the first samples of a realisation, shared by its controllers' lanes
+    case_constants = {}  # what they read of a case (``first_sample_constants``)
+    starts_of = {}  # layout and initialisers of a (controller, case)
+    for lane, ln in enumerate(lanes):
+        key = (int(exo_index[lane]), id(ln.case))
+        if key not in samples:
+            if id(ln.case) not in case_constants:
+                case_constants[id(ln.case)] = first_sample_constants(settings, ln.case)
+            samples[key] = _first_samples(settings, ln.case, exo_0[key[0], 0],
+                                          case_constants[id(ln.case)])
+        entry = entries[lane]
+        which = (entry.key, id(ln.case))
+        if which not in starts_of:
+            starts_of[which] = (groups[entry.key][2], _initialisers(entry, settings, ln.case))
+        x0 = _initial_state(entry, settings, ln.case, samples[key], *starts_of[which])
+        x[lane, :x0.size] = x0
+    blocked = _block_groups(groups, members, lane_blocks, c, x, params)
+    n_threads = numba.get_num_threads()
+    tasks = _block_tasks(blocked, n_threads)
+    # lanes stepped one by one: groups without blocks, and what did not fill a block
+    one_by_one = {key: blocked[key][5] if key in blocked else members[key] for key in groups}
+    block_pairs = np.array([lane for key in blocked for lane in blocked[key][3].ravel()
+                            if lane >= 0 and pair_index[lane] >= 0], np.int64)
+    return blocked, tasks, one_by_one, block_pairs
 
 
 def _block_groups(groups: dict, members: dict, lane_blocks: bool | None, c: Shared,
