@@ -745,13 +745,15 @@ def _first_samples(settings: Settings, case: Case, exo_0: np.ndarray,
 
 def _initial_state(entry: Controller, settings: Settings, case: Case, s: dict,
                    layout: LaneLayout | None = None,
-                   initialisers: tuple | None = None) -> np.ndarray:
+                   initialisers: tuple | None = None,
+                   out: np.ndarray | None = None) -> np.ndarray:
     """The lane state from the first samples ``s`` (``loops.first_samples``); ``layout``
-    and ``initialisers`` are ``_layout`` and ``_initialisers`` when the caller has them."""
+    and ``initialisers`` are ``_layout`` and ``_initialisers`` when the caller has them;
+    ``out``, zeros of the state's length, receives it when given."""
     layout = _layout(entry, settings) if layout is None else layout
     if initialisers is None:
         initialisers = _initialisers(entry, settings, case)
-    x = np.zeros(layout.n_states)
+    x = np.zeros(layout.n_states) if out is None else out
     x[0:N_STATE] = s["x0"]
     x[W_HELD:W_HELD + 6] = s["w_hover"]
     x[WIND_HELD:WIND_HELD + 3] = s["v_wind0"]
@@ -1112,8 +1114,9 @@ def _set_up_lanes(lanes, entries, settings, groups, members, exo_0, exo_index, x
         which = (entry.key, id(ln.case))
         if which not in starts_of:
             starts_of[which] = (groups[entry.key][2], _initialisers(entry, settings, ln.case))
-        x0 = _initial_state(entry, settings, ln.case, samples[key], *starts_of[which])
-        x[lane, :x0.size] = x0
+        layout, initialisers = starts_of[which]
+        _initial_state(entry, settings, ln.case, samples[key], layout, initialisers,
+                       x[lane, :layout.n_states])
     blocked = _block_groups(groups, members, lane_blocks, c, x, params)
     n_threads = numba.get_num_threads()
     tasks = _block_tasks(blocked, n_threads)
