@@ -964,7 +964,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
 
     # buffers reused by every chunk (the kernels read the first n steps of them): the
     # wind and noise of two chunks (the next one is drawn while the lanes step this one),
-    # the reference lanes' wrench, the reference trajectory
+    # the wrench of every lane of a pair, the reference trajectory
     chunk = chunk_steps(len(sources), ref_lanes.size + len(pairs), n_total, chunk)
     exo = [np.zeros((len(sources), chunk, N_EXO)) for _ in range(2)]
     streams = ExogenousBatch(sources)  # every realisation drawn in one compiled call
@@ -988,6 +988,15 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         drawer.shutdown(wait=True, cancel_futures=True)
         raise
     setup_time = time.perf_counter() - t0
+
+    def step_blocks(key, b0, b1, k0, n, exo_chunk):
+        """Blocks ``b0 .. b1 - 1`` of law ``key`` through the n steps of the chunk at k0."""
+        entry, p = groups[key][0], groups[key][3]
+        kernel, blocks, uniform, block_lanes = blocked[key][:4]
+        kernel.advance(blocks, b0, b1, uniform, block_lanes, entry.n_out, k0, n, exo_chunk,
+                       exo_index, ref, c, p, active, diverged_step, k_ss, w_slot, w_chunk,
+                       record_slot, record_every, records)
+
     n_threads = numba.get_num_threads()
     stepper = (ThreadPoolExecutor(max_workers=n_threads) if len(tasks) > 1 and n_threads > 1
                else None)
@@ -1001,21 +1010,14 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
                 pending = drawer.submit(_draw_chunk, streams, exo[(i + 1) % 2], k1,
                                         min(chunk, n_total - k1), d_ext)
             reference_chunk(done, n, c, ref)
-
-            def step_blocks(key, b0, b1):
-                entry, p = groups[key][0], groups[key][3]
-                kernel, blocks, uniform, block_lanes = blocked[key][:4]
-                kernel.advance(blocks, b0, b1, uniform, block_lanes, entry.n_out, done, n, buf,
-                               exo_index, ref, c, p, active, diverged_step, k_ss, w_slot,
-                               w_chunk, record_slot, record_every, records)
-
             # every law's blocks at once (they read no other lane), then the lanes one by
             # one (the reference's first), then the RMS_dw sums of the block lanes
             if stepper is None:
                 for task in tasks:
-                    step_blocks(*task)
+                    step_blocks(*task, done, n, buf)
             else:
-                for future in [stepper.submit(step_blocks, *task) for task in tasks]:
+                for future in [stepper.submit(step_blocks, *task, done, n, buf)
+                               for task in tasks]:
                     future.result()
             for key, (entry, _, layout, p, kernels) in groups.items():
                 if not one_by_one[key].size:
