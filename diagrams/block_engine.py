@@ -49,8 +49,8 @@ from .registry import S_OWN, Controller
 
 #: a group of fewer lanes steps lane by lane, and so do fewer lanes beyond a group's last
 #: full block: a block computes all its LANE_BLOCK lanes, which costs about as much as
-#: this many lanes one by one
-MIN_BLOCK_LANES = 8
+#: this many lanes one by one (and a block steps beside the other blocks, on the threads)
+MIN_BLOCK_LANES = 2
 #: numbers of the wind / noise / external wrench sample of a step (``fast.N_EXO``)
 N_EXO = 15
 #: LLVM options of the compile child: inline every kernel into the lane loop (cold call

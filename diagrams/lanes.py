@@ -25,8 +25,10 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic, models, overload, overload_attribute, register_model
 
-#: lanes per block: LLVM pays for a vector loop's run-time checks from 16 iterations on
-LANE_BLOCK = 32
+#: lanes per block: one AVX-512 vector of doubles. A block's lane regions (about 22 KiB) then
+#: stay in a core's L1 data cache through the step; blocks of 32 lanes (89 KiB) spill to L2
+#: and step 1.6-2x slower per lane
+LANE_BLOCK = 8
 
 
 class LaneViewType(types.Type):

@@ -7,7 +7,7 @@ import pytest
 
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 from indindo.diagrams import registry
-from indindo.diagrams.block_engine import BlockLayout
+from indindo.diagrams.block_engine import MIN_BLOCK_LANES, BlockLayout
 from indindo.diagrams.fast import Lane, prepare_lane_blocks, run_lanes
 from indindo.diagrams.lanes import LANE_BLOCK
 
@@ -60,8 +60,9 @@ def test_the_blocks_give_the_lane_by_lane_rms_dw_bit_for_bit(both_ways):
 
 @pytest.fixture(scope="module")
 def with_a_remainder():
-    """The paper pair, a full block and 5 lanes each: by default the 5 step one by one."""
-    lanes = _lanes(["indi", "ndi_ndo"], LANE_BLOCK + 5)
+    """The paper pair, a full block and too few lanes for another each: by default those
+    step one by one."""
+    lanes = _lanes(["indi", "ndi_ndo"], LANE_BLOCK + MIN_BLOCK_LANES - 1)
     return {blocks: run_lanes(lanes, DEFAULT_SETTINGS, n_steps=N_STEPS, chunk=120,
                               lane_blocks=blocks)
             for blocks in (None, False)}
