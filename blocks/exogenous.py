@@ -252,12 +252,22 @@ class ExogenousBatch:
             src._started = self._started[s:s + 1]
         self._dryden = [s for s, src in enumerate(self.sources) if src._kind == DRYDEN]
 
-    def take_into(self, exo: np.ndarray, n: int) -> None:
-        """The next ``n`` samples of every source into ``exo[:, :n]`` (m, >= n, >= 15)."""
-        draw_sources(self._kinds, self._states, self._means, self._chols, self._phis,
-                     self._lasts, self._started, self._sds, np.empty((n, 3)), exo, n)
+    def take_into(self, exo: np.ndarray, n: int, sources: slice = slice(None)) -> None:
+        """The next ``n`` samples of every source into ``exo[:, :n]`` (m, >= n, >= 15), or
+        of the sources ``sources`` (a slice) into their rows: the sources are independent,
+        so the slices of a batch can be drawn at the same time."""
+        a, b, step = sources.indices(len(self.sources))
+        if step != 1:
+            raise ValueError(f"sources must be a slice of step 1, got {sources!r}")
+        if b <= a:
+            return
+        draw_sources(self._kinds[a:b], self._states[a:b], self._means[a:b], self._chols[a:b],
+                     self._phis[a:b], self._lasts[a:b], self._started[a:b], self._sds[a:b],
+                     np.empty((n, 3)), exo[a:b], n)
         for s in self._dryden:
-            self.sources[s].take_into(exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15])
+            if a <= s < b:
+                self.sources[s].take_into(exo[s, :n, 0:3], exo[s, :n, 9:12],
+                                          exo[s, :n, 12:15])
 
 
 def exogenous_sequences(wind: WindModel, sensor: SensorQuality, sample_time: float,

@@ -24,8 +24,9 @@ trajectories are kept only for the lanes that ask for them. What does not depend
 lane is done once per step: the reference of the chunk (``reference_chunk``, the same
 kernel at the same ``t_k``) is read by every lane. The reference controller's group steps
 each chunk first and keeps its lanes' wrench; the other lanes of the realisation add their
-``RMS_dw`` terms while they step. The next chunk of wind and noise is drawn in a
-background thread while the (nogil) kernels step this one. A chunk is ``DEFAULT_CHUNK``
+``RMS_dw`` terms while they step. The next chunk of wind and noise is drawn, in slices of
+the realisations on the engine's threads, while the (nogil) kernels step this one. A chunk
+is ``DEFAULT_CHUNK``
 steps, shorter when its buffers would exceed ``CHUNK_BYTES`` (``chunk_steps``), so memory
 does not grow with lanes x steps. A lane whose state turns
 non-finite or leaves the 100 m box is stopped and marked diverged; the others go on.
@@ -833,12 +834,19 @@ def chunk_steps(n_sources: int, n_wrench_lanes: int, n_steps: int,
 
 
 def _draw_chunk(streams: ExogenousBatch, exo: np.ndarray, k0: int, n: int,
-                d_ext: np.ndarray | None) -> None:
-    """The next ``n`` samples of every realisation's wind and noise into ``exo[:, :n]``
-    (each source draws its chunks in order, so the numbers do not depend on the chunk)."""
-    streams.take_into(exo, n)
+                d_ext: np.ndarray | None, sources: slice = slice(None)) -> None:
+    """The next ``n`` samples of the wind and noise of the realisations ``sources`` into
+    their rows of ``exo[:, :n]`` (each source draws its chunks in order, so the numbers do
+    not depend on the chunk, nor on the slices)."""
+    streams.take_into(exo, n, sources)
     if d_ext is not None:
-        exo[:, :n, 3:9] = d_ext[k0:k0 + n]
+        exo[sources, :n, 3:9] = d_ext[k0:k0 + n]
+
+
+def _source_slices(n_sources: int, n_threads: int) -> list[slice]:
+    """The realisations in slices of about two per thread, drawn side by side."""
+    size = max(1, -(-n_sources // (2 * n_threads)))
+    return [slice(a, min(a + size, n_sources)) for a in range(0, n_sources, size)]
 
 
 def _pairs(lanes: Sequence[Lane], reference: str) -> np.ndarray:
@@ -971,23 +979,15 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     w_chunk = np.zeros((ref_lanes.size + len(pairs), chunk, 6))  # reference lanes first
     ref = np.zeros((chunk, 24))
     starts = list(range(0, n_total, chunk))
-    # the first samples initialise the lanes; the rest of the first chunk is drawn in the
-    # background meanwhile (each stream continues in order: the same numbers)
-    _draw_chunk(streams, exo[0], 0, 1, d_ext)
-    drawer = ThreadPoolExecutor(max_workers=1)
-    first = min(chunk, n_total)
-    rest_of_first = (drawer.submit(_draw_chunk, streams, exo[0][:, 1:], 1, first - 1, d_ext)
-                     if first > 1 else None)
-    try:
-        blocked, tasks, one_by_one, block_pairs = _set_up_lanes(
-            lanes, entries, settings, groups, members, exo[0], exo_index, x, c, params,
-            lane_blocks, pair_index)
-        if rest_of_first is not None:
-            rest_of_first.result()
-    except BaseException:
-        drawer.shutdown(wait=True, cancel_futures=True)
-        raise
-    setup_time = time.perf_counter() - t0
+    # one pool of the engine's threads draws and steps: the realisations are drawn in
+    # slices (``_source_slices``) beside the work of the main thread or of the pool
+    n_threads = numba.get_num_threads()
+    workers = ThreadPoolExecutor(max_workers=n_threads)
+    slices = _source_slices(len(sources), n_threads)
+
+    def draw(k0, n, into):
+        """Start drawing the chunk of n steps at k0 into ``into``; its futures."""
+        return [workers.submit(_draw_chunk, streams, into, k0, n, d_ext, sl) for sl in slices]
 
     def step_blocks(key, b0, b1, k0, n, exo_chunk):
         """Blocks ``b0 .. b1 - 1`` of law ``key`` through the n steps of the chunk at k0."""
@@ -997,28 +997,38 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
                        exo_index, ref, c, p, active, diverged_step, k_ss, w_slot, w_chunk,
                        record_slot, record_every, records)
 
-    n_threads = numba.get_num_threads()
-    stepper = (ThreadPoolExecutor(max_workers=n_threads) if len(tasks) > 1 and n_threads > 1
-               else None)
     try:
+        # the first samples initialise the lanes; the rest of the first chunk is drawn
+        # meanwhile (each stream continues in order: the same numbers)
+        _draw_chunk(streams, exo[0], 0, 1, d_ext)
+        first = min(chunk, n_total)
+        rest_of_first = draw(1, first - 1, exo[0][:, 1:]) if first > 1 else []
+        blocked, tasks, one_by_one, block_pairs = _set_up_lanes(
+            lanes, entries, settings, groups, members, exo[0], exo_index, x, c, params,
+            lane_blocks, pair_index)
+        for future in rest_of_first:
+            future.result()
+        setup_time = time.perf_counter() - t0
+        in_pool = len(tasks) > 1 and n_threads > 1
+
         for i, done in enumerate(starts):
             n = min(chunk, n_total - done)
             buf = exo[i % 2]
-            pending = None
+            reference_chunk(done, n, c, ref)
+            # every law's blocks at once (they read no other lane), the next chunk drawn
+            # beside them; then the lanes one by one (the reference's first), then the
+            # RMS_dw sums of the block lanes
+            stepping = ([workers.submit(step_blocks, *task, done, n, buf) for task in tasks]
+                        if in_pool else [])
+            pending = []
             if i + 1 < len(starts):
                 k1 = starts[i + 1]
-                pending = drawer.submit(_draw_chunk, streams, exo[(i + 1) % 2], k1,
-                                        min(chunk, n_total - k1), d_ext)
-            reference_chunk(done, n, c, ref)
-            # every law's blocks at once (they read no other lane), then the lanes one by
-            # one (the reference's first), then the RMS_dw sums of the block lanes
-            if stepper is None:
+                pending = draw(k1, min(chunk, n_total - k1), exo[(i + 1) % 2])
+            if not in_pool:
                 for task in tasks:
                     step_blocks(*task, done, n, buf)
-            else:
-                for future in [stepper.submit(step_blocks, *task, done, n, buf)
-                               for task in tasks]:
-                    future.result()
+            for future in stepping:
+                future.result()
             for key, (entry, _, layout, p, kernels) in groups.items():
                 if not one_by_one[key].size:
                     continue
@@ -1032,15 +1042,13 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             if block_pairs.size:
                 chunk_pair_sums(done, n, block_pairs, ref_slot, w_slot, pair_index, w_chunk,
                                 diverged_step, pair_sums)
-            if pending is not None:
-                pending.result()
+            for future in pending:
+                future.result()
             if progress is not None:
                 progress(done + n, n_total)
     finally:
         numba.set_num_threads(n_threads)
-        for pool in (drawer, stepper):
-            if pool is not None:
-                pool.shutdown(wait=True, cancel_futures=True)
+        workers.shutdown(wait=True, cancel_futures=True)
 
     for _, blocks, _, block_lanes, layout, _ in blocked.values():
         in_block = block_lanes >= 0  # the lanes' metric sums, kept in their blocks

@@ -319,3 +319,28 @@ def test_a_source_continues_its_streams_after_a_batch_drew_from_it():
     fresh = [src.take(50) for src in _batch_sources()]
     for a, f in zip(after, fresh):
         np.testing.assert_array_equal(np.hstack(a), np.hstack(f)[40:])
+
+
+def test_a_batch_drawn_in_slices_draws_what_it_draws_whole():
+    """Slices of a batch (a Dryden wind among them) drawn in any order: the same numbers."""
+    batch = ExogenousBatch(_batch_sources())
+    exo = np.zeros((len(batch.sources), 90, 15))
+    for n, k in ((50, 0), (40, 50)):
+        part = np.zeros((len(batch.sources), n, 15))
+        for sl in (slice(4, 6), slice(0, 1), slice(1, 4)):
+            batch.take_into(part, n, sl)
+        exo[:, k:k + n] = part
+    np.testing.assert_array_equal(exo, _batch_draw([90]))  # atol = rtol = 0
+
+
+def test_a_batch_slice_leaves_the_other_rows_alone():
+    batch = ExogenousBatch(_batch_sources())
+    exo = np.zeros((len(batch.sources), 30, 15))
+    batch.take_into(exo, 30, slice(2, 4))
+    assert not exo[[0, 1, 4, 5]].any() and exo[2:4].any()
+
+
+def test_a_batch_slice_with_a_step_is_refused_naming_it():
+    batch = ExogenousBatch(_batch_sources())
+    with pytest.raises(ValueError, match=r"sources must be a slice of step 1, got slice\(0, 6, 2\)"):
+        batch.take_into(np.zeros((6, 5, 15)), 5, slice(0, 6, 2))

@@ -322,3 +322,9 @@ def test_the_set_up_is_part_of_the_wall_time_and_the_chunk_is_reported():
     lanes = [Lane(c, PAPER_CASES[1], 1, 0) for c in ("indi", "ndi_ndo")]
     res = run_lanes(lanes, DEFAULT_SETTINGS, n_steps=30)
     assert 0 < res.setup_time <= res.wall_time and res.chunk == chunk_steps(1, 1, 30)
+
+
+def test_source_slices_cover_every_realisation_once_about_two_per_thread():
+    from indindo.diagrams.fast import _source_slices
+
+    assert _source_slices(9, 2) == [slice(0, 3), slice(3, 6), slice(6, 9)]
