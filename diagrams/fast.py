@@ -184,20 +184,23 @@ def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
     lanes = Lanes(np.zeros(n, np.int64), np.zeros(n), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)),
                   np.zeros(n), np.zeros(n), np.zeros(n))
     order = registry.keys()
-    bodies = {}  # the arrays of each case, computed once (by identity: hashing a case,
-    index = {}   # nested frozen dataclasses, once per lane would cost more than the rest)
-    for i, (controller, case) in enumerate(zip(controllers, cases)):
+    index = {}
+    for controller in controllers:
         if controller not in index:
             registry.get(controller)
             index[controller] = order.index(controller)
-        if id(case) not in bodies:
-            bodies[id(case)] = RigidBody.from_case(settings.platform, case,
-                                                   settings.options).arrays()
-        mass, J, J_inv, drag, _, _ = bodies[id(case)]
-        lanes.controller[i] = index[controller]
-        lanes.mass[i], lanes.inertia[i], lanes.inertia_inv[i] = mass, J, J_inv
-        lanes.drag[i] = drag
-        lanes.bias_acc[i], lanes.bias_gyro[i] = case.sensor.bias_acc, case.sensor.bias_gyro
+    lanes.controller[:] = [index[controller] for controller in controllers]
+    # the lanes of each case, its arrays computed once (by identity: hashing a case, nested
+    # frozen dataclasses, once per lane would cost more than the rest)
+    of_case: dict[int, tuple[Case, list[int]]] = {}
+    for i, case in enumerate(cases):
+        of_case.setdefault(id(case), (case, []))[1].append(i)
+    for case, rows in of_case.values():
+        mass, J, J_inv, drag, _, _ = RigidBody.from_case(settings.platform, case,
+                                                         settings.options).arrays()
+        lanes.mass[rows], lanes.inertia[rows], lanes.inertia_inv[rows] = mass, J, J_inv
+        lanes.drag[rows] = drag
+        lanes.bias_acc[rows], lanes.bias_gyro[rows] = case.sensor.bias_acc, case.sensor.bias_gyro
     return lanes
 
 
@@ -760,7 +763,11 @@ def _initial_state(entry: Controller, settings: Settings, case: Case, s: dict,
     x[WIND_HELD:WIND_HELD + 3] = s["v_wind0"]
     x[DEXT_HELD:DEXT_HELD + 6] = s["d_ext0"]
     for where, init in initialisers:
-        x[where] = np.asarray(init(s, settings), dtype=float).reshape(where.stop - where.start)
+        value = init(s, settings)
+        if getattr(value, "shape", None) == (where.stop - where.start,):
+            x[where] = value  # the common case: already the block's state vector
+        else:
+            x[where] = np.asarray(value, dtype=float).reshape(where.stop - where.start)
     return x
 
 
