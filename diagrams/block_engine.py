@@ -147,8 +147,9 @@ N_METRIC_SUMS = {n_sums}
 @njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 def block_step(blk, uniform, ref, k, k_ss, c, p):
     """Control step k (S10, the paper's vehicle) of the block's lanes, in ``blk``: the
-    step, the lanes' metric sums and their divergence sums; ``ref`` (24,) is the
-    reference of the step."""
+    step, the lanes' metric sums and their divergence sums, then each lane's next state
+    becomes its state (in the vector loop: a copy after it stalled the next step's loads);
+    ``ref`` (24,) is the reference of the step."""
     gains = uniform_matrix(uniform, O_GAINS, 4, 3)
     r_cp = uniform_vector(uniform, O_R_CP, 3)
     F = uniform_matrix(uniform, O_F, 6, N_U)
@@ -167,6 +168,8 @@ def block_step(blk, uniform, ref, k, k_ss, c, p):
                                lane_matrix(blk, O_INERTIA_INV + lane, 3, 3), drag, F_inv, F,
                                r_cp, c.gravity, c.sample_time, work, xn, y)
         finish_lane(blk, lane, k, k_ss, c)
+        for i in range(C1):
+            x[i] = xn[i]
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always", _nrt=False)
@@ -214,8 +217,6 @@ def advance(blocks, b0, b1, uniform, block_lanes, n_own, k0, n, exo, exo_index, 
                 if is_diverged(blk[O_CHECK + l], y):
                     active[lane] = False
                     diverged_step[lane] = k
-            for i in range(C1 * B):
-                blk[O_X + i] = blk[O_X_NEXT + i]
 '''
 
 # the compile child: LLVM options first, then the block kernels of the given jobs
