@@ -148,7 +148,8 @@ N_METRIC_SUMS = {n_sums}
 def block_step(blk, uniform, ref, k, k_ss, c, p):
     """Control step k (S10, the paper's vehicle) of the block's lanes, in ``blk``: the
     step, the lanes' metric sums and their divergence sums, then each lane's next state
-    becomes its state (in the vector loop: a copy after it stalled the next step's loads);
+    becomes its state (inside the vector loop: a copy after it would stall the next step's
+    vector loads on its stores);
     ``ref`` (24,) is the reference of the step."""
     gains = uniform_matrix(uniform, O_GAINS, 4, 3)
     r_cp = uniform_vector(uniform, O_R_CP, 3)
