@@ -34,7 +34,7 @@ import numpy as np
 from ._jit import kernel
 from .dryden import DrydenProcess, dryden_wind
 from .parameters import SensorQuality, WindModel, is_integer, is_real, show
-from .pcg64 import normals, stream_states
+from .pcg64 import many_stream_states, normals, stream_states
 
 WIND_STREAM, ACC_STREAM, GYRO_STREAM, DRYDEN_START_STREAM = 0, 1, 2, 3
 
@@ -50,14 +50,16 @@ def _index(name: str, value) -> int:
     raise ValueError(f"{name} must be a non-negative integer, got {show(value)}")
 
 
-def _realisation_key(seed, case_index, rep) -> list[int]:
+def realisation_key(seed, case_index, rep) -> list[int]:
+    """``[seed, case_index, rep]`` as non-negative ints (S11); a one-line ValueError naming
+    the first that is not one."""
     return [_index(name, value) for name, value in
             (("seed", seed), ("case_index", case_index), ("rep", rep))]
 
 
 def stream(seed: int, case_index: int, rep: int, j: int) -> np.random.Generator:
     """The generator of stream j for realisation ``rep`` of case ``case_index`` (S11)."""
-    return np.random.default_rng(_realisation_key(seed, case_index, rep)
+    return np.random.default_rng(realisation_key(seed, case_index, rep)
                                  + [_index("stream", j)])
 
 
@@ -164,6 +166,15 @@ def draw_sources(kinds, states, means, chols, phis, lasts, started, sds, xi, exo
                         exo[s, :n, 9:12], exo[s, :n, 12:15])
 
 
+def _draw_constants(wind: WindModel, sensor: SensorQuality, sample_time: float) -> tuple:
+    """What a realisation's draw reads besides its streams, the same for every realisation
+    of a wind and sensor: its process code (``WIND_PROCESS_CODES``), mean, ``L``, pole and
+    the two noise standard deviations."""
+    return (WIND_PROCESS_CODES[wind.process], np.asarray(wind.mean, dtype=float),
+            wind_cholesky(wind), wind_pole(wind, sample_time),
+            np.array([math.sqrt(sensor.var_acc), math.sqrt(sensor.var_gyro)]))
+
+
 @dataclass
 class ExogenousSource:
     """Streams the wind and noise of one realisation, chunk by chunk.
@@ -180,14 +191,11 @@ class ExogenousSource:
     rep: int
 
     def __post_init__(self):
-        key = _realisation_key(self.seed, self.case_index, self.rep)  # checked once
+        key = realisation_key(self.seed, self.case_index, self.rep)  # checked once
         # the states of default_rng(key + [j]), drawn from by the compiled PCG64 (S11)
         self._states = stream_states(key, 3)
-        self._kind = WIND_PROCESS_CODES[self.wind.process]
-        self._mean = np.asarray(self.wind.mean, dtype=float)
-        self._chol = wind_cholesky(self.wind)
-        self._phi = wind_pole(self.wind, self.sample_time)
-        self._sd = np.array([math.sqrt(self.sensor.var_acc), math.sqrt(self.sensor.var_gyro)])
+        self._kind, self._mean, self._chol, self._phi, self._sd = _draw_constants(
+            self.wind, self.sensor, self.sample_time)
         self._last = np.zeros(3)
         self._started = np.zeros(1, np.bool_)
         if self._kind == DRYDEN:
@@ -226,37 +234,82 @@ class ExogenousSource:
 class ExogenousBatch:
     """The wind and noise of many realisations, chunk by chunk, in one compiled call.
 
-    The sources' states move into arrays of the batch (each source keeps views of its
-    rows), so a source drawn through the batch or alone continues the same streams.
-    ``take_into(exo, n)`` fills ``exo[s, :n]`` for every source ``s``: wind at columns
-    0-2, accelerometer noise 9-11, gyro noise 12-14 (the fast engine's layout).
+    ``ExogenousBatch(sources)`` takes the sources' states into arrays of the batch (each
+    source keeps views of its rows, so a source drawn through the batch or alone continues
+    the same streams); ``ExogenousBatch.of_realisations`` builds the same arrays without a
+    source per realisation. ``take_into(exo, n)`` fills ``exo[s, :n]`` for every
+    realisation ``s``: wind at columns 0-2, accelerometer noise 9-11, gyro noise 12-14 (the
+    fast engine's layout). ``len(batch)`` is the number of realisations.
     """
 
     def __init__(self, sources: list[ExogenousSource]):
-        self.sources = list(sources)
-        m = len(self.sources)
-        self._kinds = np.array([src._kind for src in self.sources], np.int64)
-        self._phis = np.array([src._phi for src in self.sources], dtype=float)
+        sources = list(sources)
+        self._allocate(len(sources))
+        self._kinds[:] = [src._kind for src in sources]
+        self._phis[:] = [src._phi for src in sources]
+        for s, src in enumerate(sources):
+            self._means[s], self._chols[s], self._states[s] = src._mean, src._chol, src._states
+            self._lasts[s], self._sds[s], self._started[s] = src._last, src._sd, src._started[0]
+            self._bind(s, src)
+
+    @classmethod
+    def of_realisations(cls, models: list[tuple[WindModel, SensorQuality]],
+                        sample_time: float, model_of: np.ndarray,
+                        keys: np.ndarray) -> ExogenousBatch:
+        """The batch of realisations ``s``: wind and sensor ``models[model_of[s]]``, streams
+        of ``keys[s] = (seed, case_index, rep)`` (S11), seeded in one compiled call.
+
+        The same numbers as ``ExogenousBatch`` of ``ExogenousSource(*models[model_of[s]],
+        sample_time, *keys[s])``; ``model_of`` (m,) and ``keys`` (m, 3) are integer arrays,
+        the keys in [0, 2^32) (larger keys: build the sources).
+        """
+        model_of = np.asarray(model_of, np.int64)
+        keys = np.asarray(keys)
+        if keys.shape != (model_of.size, 3):
+            raise ValueError(f"keys must have shape ({model_of.size}, 3), got {keys.shape}")
+        batch = cls.__new__(cls)
+        batch._allocate(model_of.size)
+        batch._states[:] = many_stream_states(keys, 3)
+        constants = [_draw_constants(wind, sensor, sample_time) for wind, sensor in models]
+        batch._kinds[:] = np.array([k[0] for k in constants], np.int64)[model_of]
+        batch._phis[:] = np.array([k[3] for k in constants], dtype=float)[model_of]
+        batch._means[:] = np.array([k[1] for k in constants]).reshape(-1, 3)[model_of]
+        batch._chols[:] = np.array([k[2] for k in constants]).reshape(-1, 3, 3)[model_of]
+        batch._sds[:] = np.array([k[4] for k in constants]).reshape(-1, 2)[model_of]
+        for s in np.flatnonzero(batch._kinds == DRYDEN):  # drawn by a source of its own
+            wind, sensor = models[model_of[s]]
+            src = ExogenousSource(wind, sensor, sample_time, *(int(v) for v in keys[s]))
+            batch._bind(int(s), src)
+        return batch
+
+    def _allocate(self, m: int) -> None:
+        self._kinds = np.zeros(m, np.int64)
+        self._phis = np.zeros(m)
         self._means = np.zeros((m, 3))
         self._chols = np.zeros((m, 3, 3))
         self._states = np.zeros((m, 3, 4), np.uint64)
         self._lasts = np.zeros((m, 3))
         self._started = np.zeros(m, np.bool_)
         self._sds = np.zeros((m, 2))
-        for s, src in enumerate(self.sources):
-            self._means[s], self._chols[s], self._states[s] = src._mean, src._chol, src._states
-            self._lasts[s], self._sds[s], self._started[s] = src._last, src._sd, src._started[0]
-            # the source keeps views of its rows: drawn alone, it continues the same streams
-            src._mean, src._chol, src._states = self._means[s], self._chols[s], self._states[s]
-            src._last, src._sd = self._lasts[s], self._sds[s]
-            src._started = self._started[s:s + 1]
-        self._dryden = [s for s, src in enumerate(self.sources) if src._kind == DRYDEN]
+        self._dryden: dict[int, ExogenousSource] = {}  # row -> the source that draws it
+
+    def _bind(self, s: int, src: ExogenousSource) -> None:
+        """Source ``src`` keeps views of row ``s``: drawn alone, it continues the same
+        streams; a Dryden wind's row is drawn by its source."""
+        src._mean, src._chol, src._states = self._means[s], self._chols[s], self._states[s]
+        src._last, src._sd = self._lasts[s], self._sds[s]
+        src._started = self._started[s:s + 1]
+        if src._kind == DRYDEN:
+            self._dryden[s] = src
+
+    def __len__(self) -> int:
+        return self._kinds.size
 
     def take_into(self, exo: np.ndarray, n: int, sources: slice = slice(None)) -> None:
         """The next ``n`` samples of every source into ``exo[:, :n]`` (m, >= n, >= 15), or
         of the sources ``sources`` (a slice) into their rows: the sources are independent,
         so the slices of a batch can be drawn at the same time."""
-        a, b, step = sources.indices(len(self.sources))
+        a, b, step = sources.indices(len(self))
         if step != 1:
             raise ValueError(f"sources must be a slice of step 1, got {sources!r}")
         if b <= a:
@@ -264,10 +317,9 @@ class ExogenousBatch:
         draw_sources(self._kinds[a:b], self._states[a:b], self._means[a:b], self._chols[a:b],
                      self._phis[a:b], self._lasts[a:b], self._started[a:b], self._sds[a:b],
                      np.empty((n, 3)), exo[a:b], n)
-        for s in self._dryden:
+        for s, src in self._dryden.items():
             if a <= s < b:
-                self.sources[s].take_into(exo[s, :n, 0:3], exo[s, :n, 9:12],
-                                          exo[s, :n, 12:15])
+                src.take_into(exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15])
 
 
 def exogenous_sequences(wind: WindModel, sensor: SensorQuality, sample_time: float,

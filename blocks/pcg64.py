@@ -237,6 +237,38 @@ def stream_states(prefix: Sequence[int], n_streams: int) -> np.ndarray:
     return states
 
 
+@_seeding
+def _seeded_stream_states(words, states):
+    """``_seeded_states(words[r], states[r])`` for every row ``r``."""
+    for r in range(words.shape[0]):
+        _seeded_states(words[r], states[r])
+
+
+def many_stream_states(prefixes: np.ndarray, n_streams: int) -> np.ndarray:
+    """(m, n_streams, 4) uint64: ``[r, j]`` the state of ``default_rng(list(prefixes[r]) +
+    [j])``, for an (m, k) integer array of prefixes, in one compiled call.
+
+    Equal to ``stream_states`` row by row; every entry must be in [0, 2^32) (one entropy
+    word each, which keeps the words of all rows the same length).
+    """
+    prefixes = np.asarray(prefixes)
+    if prefixes.ndim != 2 or prefixes.dtype.kind not in "iu":
+        raise ValueError(f"prefixes must be a 2-D integer array, got {prefixes.dtype} of "
+                         f"shape {prefixes.shape}")
+    if prefixes.size and (prefixes.min() < 0 or prefixes.max() > _MASK32):
+        bad = prefixes[(prefixes < 0) | (prefixes > _MASK32)][0]
+        raise ValueError(f"prefixes must be integers in [0, 2^32), got {int(bad)}")
+    words = np.zeros((prefixes.shape[0], prefixes.shape[1] + 1), np.uint32)
+    words[:, :-1] = prefixes
+    states = np.zeros((prefixes.shape[0], n_streams, 4), np.uint64)
+    if numba.config.DISABLE_JIT:
+        with np.errstate(over="ignore"):
+            _seeded_stream_states(words, states)
+    else:
+        _seeded_stream_states(words, states)
+    return states
+
+
 def generator_state(rng: np.random.Generator) -> np.ndarray:
     """The (4,) uint64 state of a NumPy PCG64 generator (high and low words of its state,
     then of its increment)."""

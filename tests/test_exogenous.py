@@ -291,10 +291,10 @@ def _batch_sources():
 
 def _batch_draw(chunks):
     batch = ExogenousBatch(_batch_sources())
-    exo = np.zeros((len(batch.sources), sum(chunks), 15))
+    exo = np.zeros((len(batch), sum(chunks), 15))
     k = 0
     for n in chunks:
-        part = np.zeros((len(batch.sources), n, 15))
+        part = np.zeros((len(batch), n, 15))
         batch.take_into(part, n)
         exo[:, k:k + n] = part
         k += n
@@ -324,9 +324,9 @@ def test_a_source_continues_its_streams_after_a_batch_drew_from_it():
 def test_a_batch_drawn_in_slices_draws_what_it_draws_whole():
     """Slices of a batch (a Dryden wind among them) drawn in any order: the same numbers."""
     batch = ExogenousBatch(_batch_sources())
-    exo = np.zeros((len(batch.sources), 90, 15))
+    exo = np.zeros((len(batch), 90, 15))
     for n, k in ((50, 0), (40, 50)):
-        part = np.zeros((len(batch.sources), n, 15))
+        part = np.zeros((len(batch), n, 15))
         for sl in (slice(4, 6), slice(0, 1), slice(1, 4)):
             batch.take_into(part, n, sl)
         exo[:, k:k + n] = part
@@ -335,7 +335,7 @@ def test_a_batch_drawn_in_slices_draws_what_it_draws_whole():
 
 def test_a_batch_slice_leaves_the_other_rows_alone():
     batch = ExogenousBatch(_batch_sources())
-    exo = np.zeros((len(batch.sources), 30, 15))
+    exo = np.zeros((len(batch), 30, 15))
     batch.take_into(exo, 30, slice(2, 4))
     assert not exo[[0, 1, 4, 5]].any() and exo[2:4].any()
 
@@ -344,3 +344,38 @@ def test_a_batch_slice_with_a_step_is_refused_naming_it():
     batch = ExogenousBatch(_batch_sources())
     with pytest.raises(ValueError, match=r"sources must be a slice of step 1, got slice\(0, 6, 2\)"):
         batch.take_into(np.zeros((6, 5, 15)), 5, slice(0, 6, 2))
+
+
+def _realisation_batch():
+    """The realisations of ``_batch_sources``, built from their keys, without sources."""
+    low = SENSOR_QUALITIES["low_quality"]
+    winds = _batch_winds()
+    keys = np.array([[3, c, 1] for c in range(len(winds))])
+    return ExogenousBatch.of_realisations([(w, low) for w in winds], TS,
+                                          np.arange(len(winds)), keys)
+
+
+def test_a_batch_of_realisations_draws_what_a_batch_of_sources_draws():
+    batch = _realisation_batch()
+    exo = np.zeros((len(batch), 120, 15))
+    for n, k in ((70, 0), (50, 70)):
+        part = np.zeros((len(batch), n, 15))
+        batch.take_into(part, n)
+        exo[:, k:k + n] = part
+    np.testing.assert_array_equal(exo, _batch_draw([120]))  # atol = rtol = 0
+
+
+def test_a_batch_of_realisations_shares_a_model_between_rows():
+    low = SENSOR_QUALITIES["low_quality"]
+    batch = ExogenousBatch.of_realisations([(GUSTY, low)], TS, np.zeros(2, np.int64),
+                                           np.array([[3, 0, 1], [3, 0, 2]]))
+    exo = np.zeros((2, 40, 15))
+    batch.take_into(exo, 40)
+    alone = np.hstack(ExogenousSource(GUSTY, low, TS, 3, 0, 2).take(40))
+    np.testing.assert_array_equal(exo[1][:, [0, 1, 2, 9, 10, 11, 12, 13, 14]], alone)
+
+
+def test_a_batch_of_realisations_refuses_keys_of_the_wrong_shape():
+    with pytest.raises(ValueError, match=r"keys must have shape \(2, 3\), got \(2, 2\)"):
+        ExogenousBatch.of_realisations([(GUSTY, IDEAL)], TS, np.zeros(2, np.int64),
+                                       np.zeros((2, 2), np.int64))

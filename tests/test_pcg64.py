@@ -28,6 +28,19 @@ def test_stream_states_are_the_states_of_each_stream_of_a_key():
     assert np.array_equal(pcg64.stream_states([7, 2, 5], 3), np.array(expect))
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(*[st.integers(min_value=0, max_value=2**32 - 1)] * 3), min_size=1,
+                max_size=6))
+def test_many_stream_states_are_the_stream_states_of_each_prefix(prefixes):
+    expect = np.array([pcg64.stream_states(p, 3) for p in prefixes])
+    assert np.array_equal(pcg64.many_stream_states(np.array(prefixes, np.int64), 3), expect)
+
+
+def test_many_stream_states_refuse_a_prefix_of_two_words():
+    with pytest.raises(ValueError, match=r"prefixes must be integers in \[0, 2\^32\), got 4294967296"):
+        pcg64.many_stream_states(np.array([[1, 2**32, 0]]), 3)
+
+
 def test_lcg_step_is_the_128_bit_multiply_add():
     s, inc = (2**127 + 12345) | 7, (2**100 + 99) | 1
     state = np.array([s >> 64, s & pcg64.MASK64, inc >> 64, inc & pcg64.MASK64], np.uint64)
