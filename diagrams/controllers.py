@@ -46,7 +46,7 @@ from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.signals import vec
 
 from .registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_OMEGA_MEAS, S_R, S_V, S_W_APPLIED,
-                       Chain, Controller, Part, law, register)
+                       Chain, ConstantState, Controller, FirstSample, Part, law, register)
 
 
 # ------------------------------------------------------------------ INDI (S8)
@@ -57,12 +57,12 @@ def indi_chain(settings: Settings, case: Case) -> Chain:
     parts = [
         Part(low_pass(f.translational_cutoff_hz, Ts, 3, name="acc_filter", input="acc_meas",
                       output="acc_f"),
-             {"acc_meas": "acc_meas"}, lambda s, _: s["acc_meas0"]),
+             {"acc_meas": "acc_meas"}, FirstSample("acc_meas0")),
         Part(low_pass(f.rotational_cutoff_hz, Ts, 3, name="gyro_filter", input="Omega_meas",
                       output="Omega_f"),
-             {"Omega_meas": "Omega_meas"}, lambda s, _: s["omega_meas0"]),
+             {"Omega_meas": "Omega_meas"}, FirstSample("omega_meas0")),
         Part(differentiator(Ts, 3, name="gyro_diff", input="Omega_f", output="Omega_dot_f"),
-             {"Omega_f": "gyro_filter.Omega_f"}, lambda s, _: s["omega_f0"]),
+             {"Omega_f": "gyro_filter.Omega_f"}, FirstSample("omega_f0")),
         Part(indi(settings.platform, Ts),
              {"nu": "nu", "R": "R", "acc_f": "acc_filter.acc_f",
               "Omega_dot_f": "gyro_diff.Omega_dot_f",
@@ -73,10 +73,10 @@ def indi_chain(settings: Settings, case: Case) -> Chain:
         parts += [
             Part(low_pass(f.translational_cutoff_hz, Ts, 3, name="force_filter",
                           input="F_applied", output="F_f"),
-                 {"F_applied": "w_applied[0:3]"}, lambda s, _: s["w_hover"][:3]),
+                 {"F_applied": "w_applied[0:3]"}, FirstSample("w_hover", 0, 3)),
             Part(low_pass(f.rotational_cutoff_hz, Ts, 3, name="torque_filter",
                           input="tau_applied", output="tau_f"),
-                 {"tau_applied": "w_applied[3:6]"}, lambda s, _: s["w_hover"][3:]),
+                 {"tau_applied": "w_applied[3:6]"}, FirstSample("w_hover", 3, 6)),
         ]
     w_f = ["force_filter.F_f", "torque_filter.tau_f"] if sync else "w_applied"
     return Chain(tuple(parts), wrench="indi.w",
@@ -126,11 +126,11 @@ def ndi_ndo_chain(settings: Settings, case: Case) -> Chain:
     parts = (
         Part(differentiator(Ts, 3, name="gyro_diff", input="Omega_meas",
                             output="Omega_dot_meas"),
-             {"Omega_meas": "Omega_meas"}, lambda s, _: s["omega_meas0"]),
+             {"Omega_meas": "Omega_meas"}, FirstSample("omega_meas0")),
         Part(disturbance_observer(settings.platform, settings.observer, Ts),
              {"acc_meas": "acc_meas", "Omega_meas": "Omega_meas",
               "Omega_dot_meas": "gyro_diff.Omega_dot_meas", "R": "R", "w_applied": "w_applied"},
-             lambda s, _: np.zeros(6)),
+             ConstantState((0.0,) * 6)),
         Part(ndi(settings.platform, Ts),
              {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "ndo.d_hat"}),
     )

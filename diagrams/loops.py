@@ -52,6 +52,7 @@ import control as ct
 import numpy as np
 
 from indindo.blocks.allocation import allocation, allocation_inverse, allocation_matrix, matvec
+from indindo.blocks._jit import kernel
 from indindo.blocks.filters import filter_pole, low_pass_step
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import (RigidBody, initial_state, plant, plant_initial_state,
@@ -361,28 +362,69 @@ def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
     ``constants`` is ``first_sample_constants(settings, case)`` when the caller has it
     (the realisations of a case share it).
     """
+    exo_0 = np.zeros((1, 15))
+    exo_0[0, 0:3], exo_0[0, 9:12], exo_0[0, 12:15] = v_wind_0, n_acc_0, n_gyro_0
+    if d_ext_0 is not None:
+        exo_0[0, 3:9] = d_ext_0
+    rows = first_sample_rows(settings, case, exo_0, constants)
+    return {name: value[0] if name in REALISATION_SAMPLES else value.copy()
+            for name, value in rows.items()}
+
+
+#: the first samples that differ between the realisations of a case (the others are the
+#: case's constants, ``first_sample_constants``)
+REALISATION_SAMPLES = ("v_wind0", "d_ext0", "acc_meas0", "omega_meas0", "omega_f0",
+                       "imu_acc0")
+
+
+def first_sample_rows(settings: Settings, case: Case, exo_0: np.ndarray,
+                      constants: dict | None = None) -> dict:
+    """``first_samples`` of m realisations of ``case`` at once, from their first exogenous
+    samples ``exo_0`` (m, 15: wind 0-2, external wrench 3-8, noise 9-14, the fast engine's
+    layout): each of ``REALISATION_SAMPLES`` an (m, n) array, row r that of realisation r;
+    ``x0``, ``w_hover`` and ``u_hover`` the case's, one (n,) array each (shared, not copied).
+    """
     k = first_sample_constants(settings, case) if constants is None else constants
-    x0, w_hover, g = k["x0"], k["w_hover"], k["gravity"]
-    d_ext_0 = np.zeros(6) if d_ext_0 is None else np.asarray(d_ext_0, dtype=float)
-    acc0 = np.empty(3)
-    translational_acceleration(x0, w_hover[:3], np.asarray(v_wind_0, float), d_ext_0,
-                               k["mass"], k["drag"], g, acc0)
-    if settings.vehicle.specific_force:
-        imu_acc0, omega_meas0 = np.empty(3), np.empty(3)
-        specific_force_measure(acc0, x0[6:15], x0[15:18], np.asarray(n_acc_0, float),
-                               np.asarray(n_gyro_0, float), float(case.sensor.bias_acc),
-                               float(case.sensor.bias_gyro), float(g), imu_acc0, omega_meas0)
-        acc_meas0 = np.array(world_acceleration(x0[6:15], imu_acc0[0], imu_acc0[1],
-                                                imu_acc0[2], float(g)), dtype=float)
-    else:
-        acc_meas0 = acc0 + case.sensor.bias_acc + np.asarray(n_acc_0, float)
-        omega_meas0 = x0[15:18] + case.sensor.bias_gyro + np.asarray(n_gyro_0, float)
-        imu_acc0 = acc_meas0
-    omega_f0 = np.empty(3)
-    low_pass_step(omega_meas0, omega_meas0, k["phi_rot"], omega_f0)
-    return dict(x0=x0.copy(), w_hover=w_hover.copy(), v_wind0=np.asarray(v_wind_0, float),
-                d_ext0=d_ext_0, acc_meas0=acc_meas0, omega_meas0=omega_meas0,
-                omega_f0=omega_f0, imu_acc0=imu_acc0, u_hover=k["u_hover"].copy())
+    m = exo_0.shape[0]
+    out = {name: np.empty((m, 6 if name == "d_ext0" else 3)) for name in REALISATION_SAMPLES}
+    out["v_wind0"][:] = exo_0[:, 0:3]
+    out["d_ext0"][:] = exo_0[:, 3:9]
+    first_sample_signals(k["x0"], k["w_hover"], np.ascontiguousarray(exo_0, dtype=float),
+                         k["mass"], k["drag"], k["gravity"], float(case.sensor.bias_acc),
+                         float(case.sensor.bias_gyro), k["phi_rot"],
+                         bool(settings.vehicle.specific_force), out["acc_meas0"],
+                         out["omega_meas0"], out["omega_f0"], out["imu_acc0"], np.empty(3))
+    return dict(out, x0=k["x0"], w_hover=k["w_hover"], u_hover=k["u_hover"])
+
+
+@kernel
+def first_sample_signals(x0, w_hover, exo_0, mass, drag, gravity, bias_acc, bias_gyro,
+                         phi_rot, specific_force, acc_meas0, omega_meas0, omega_f0, imu_acc0,
+                         acc0):
+    """The first samples of each realisation r that depend on its wind and noise
+    ``exo_0[r]`` (``first_sample_rows``), into row r of the four (m, 3) outputs.
+
+    ``acc0``, the true acceleration under ``w_hover`` and the first wind (S6); the ideal
+    IMU adds bias and noise to it and to the rate (S5), the specific-force IMU measures it
+    in the body frame (S16), which ``acc_meas0`` turns back into the world frame;
+    ``omega_f0`` is the rotational filter's first step from the first rate (S6). ``acc0``
+    (3,) is scratch.
+    """
+    for r in range(exo_0.shape[0]):
+        e = exo_0[r]
+        translational_acceleration(x0, w_hover[0:3], e[0:3], e[3:9], mass, drag, gravity, acc0)
+        if specific_force:
+            specific_force_measure(acc0, x0[6:15], x0[15:18], e[9:12], e[12:15], bias_acc,
+                                   bias_gyro, gravity, imu_acc0[r], omega_meas0[r])
+            a0, a1, a2 = world_acceleration(x0[6:15], imu_acc0[r, 0], imu_acc0[r, 1],
+                                            imu_acc0[r, 2], gravity)
+            acc_meas0[r, 0], acc_meas0[r, 1], acc_meas0[r, 2] = a0, a1, a2
+        else:
+            for i in range(3):
+                acc_meas0[r, i] = acc0[i] + bias_acc + e[9 + i]
+                omega_meas0[r, i] = x0[15 + i] + bias_gyro + e[12 + i]
+                imu_acc0[r, i] = acc_meas0[r, i]
+        low_pass_step(omega_meas0[r], omega_meas0[r], phi_rot, omega_f0[r])
 
 
 def first_sample_constants(settings: Settings, case: Case) -> dict:

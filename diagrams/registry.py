@@ -88,6 +88,37 @@ Source = Union[str, Sequence[str]]
 
 
 @dataclass(frozen=True)
+class FirstSample:
+    """A block's initial state that is one of the first samples, or a slice of it:
+    ``FirstSample("acc_meas0")``, ``FirstSample("w_hover", 0, 3)`` (S6, S10).
+
+    A ``Part.init`` like any other (``init(samples, settings)``); the fast engine sees what
+    it is and copies it for all the lanes of a batch at once.
+    """
+
+    name: str
+    start: int | None = None
+    stop: int | None = None
+
+    def __call__(self, samples: dict, settings: Settings | None = None) -> np.ndarray:
+        return samples[self.name][self.start:self.stop]
+
+
+@dataclass(frozen=True)
+class ConstantState:
+    """A block's initial state that is the same for every run: ``ConstantState((0.0,) * 6)``.
+
+    A ``Part.init`` like any other; the fast engine writes it for all lanes at once.
+    """
+
+    value: tuple[float, ...]
+
+    def __call__(self, samples: dict | None = None,
+                 settings: Settings | None = None) -> np.ndarray:
+        return np.array(self.value, dtype=float)
+
+
+@dataclass(frozen=True)
 class Part:
     """One python-control block a controller adds to the loop.
 
@@ -100,6 +131,8 @@ class Part:
         ``SHARED_SIGNALS``).
     init : ``init(samples, settings)`` -> the block's initial state (``nstates``,) from
         the first samples of ``diagrams.loops.first_samples``; None for a static block.
+        ``FirstSample`` and ``ConstantState`` say so for the common cases (the fast
+        engine then sets up many lanes at once).
     """
 
     system: ct.NonlinearIOSystem
