@@ -30,6 +30,7 @@ The box is that of the rotor limits in force, or the reference ``RotorLimits()``
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import NamedTuple
 
@@ -74,14 +75,31 @@ def steady_state_index(steady_state_start: float, sample_time: float) -> int:
 def metrics_from_sums(sums: np.ndarray, n_steps: int, k_ss: int,
                       sample_time: float) -> dict[str, float]:
     """The S12 metrics of one run from its running sums over ``n_steps`` samples."""
+    return metrics_of_runs(np.asarray(sums)[None], n_steps, k_ss, sample_time)[0]
+
+
+def metrics_of_runs(sums: np.ndarray, n_steps: int, k_ss: int,
+                    sample_time: float) -> list[dict[str, float]]:
+    """``metrics_from_sums`` of many runs at once: row r of ``sums`` (m, >= N_SUMS) the sums
+    of run r (the same values, computed column by column)."""
     n_ss = n_steps - k_ss
-    return {
-        "rms_p": math.sqrt(sums[SUM_EP] / n_steps),
-        "rms_R": math.sqrt(sums[SUM_ER] / n_steps),
-        "rms_p_ss": math.sqrt(sums[SUM_EP_SS] / n_ss) if n_ss > 0 else math.nan,
-        "rms_R_ss": math.sqrt(sums[SUM_ER_SS] / n_ss) if n_ss > 0 else math.nan,
-        "energy": sample_time * sums[SUM_W],
-    }
+    none = math.nan  # one object, as ``metrics_from_sums`` always gave (equal to itself)
+    return _rows({
+        "rms_p": np.sqrt(sums[:, SUM_EP] / n_steps),
+        "rms_R": np.sqrt(sums[:, SUM_ER] / n_steps),
+        "rms_p_ss": np.sqrt(sums[:, SUM_EP_SS] / n_ss) if n_ss > 0 else none,
+        "rms_R_ss": np.sqrt(sums[:, SUM_ER_SS] / n_ss) if n_ss > 0 else none,
+        "energy": sample_time * sums[:, SUM_W],
+    })
+
+
+def _rows(columns: dict[str, np.ndarray | float]) -> list[dict[str, float]]:
+    """One ``{name: float}`` per row of the equally long ``columns`` (a float: the same
+    value in every row)."""
+    names = list(columns)
+    values = [c.tolist() if isinstance(c, np.ndarray) else itertools.repeat(c)
+              for c in columns.values()]
+    return [dict(zip(names, row)) for row in zip(*values)]
 
 
 def run_metrics(e_p: np.ndarray, e_R: np.ndarray, w: np.ndarray, *, sample_time: float,
@@ -239,19 +257,27 @@ def vehicle_metrics_from_sums(vsums: np.ndarray, n_steps: int, k_ss: int,
     ``frac_at_limit`` is NaN when the limits are off, ``force_ss`` / ``torque_ss`` when the
     steady-state window is empty.
     """
+    return vehicle_metrics_of_runs(np.asarray(vsums)[None], n_steps, k_ss, limits)[0]
+
+
+def vehicle_metrics_of_runs(vsums: np.ndarray, n_steps: int, k_ss: int,
+                            limits: bool) -> list[dict[str, float]]:
+    """``vehicle_metrics_from_sums`` of many runs at once: row r of ``vsums``
+    (m, >= N_VEHICLE_SUMS) the sums of run r."""
     n_ss = n_steps - k_ss
-    beyond = vsums[VSUM_BEYOND] / n_steps
-    return {
-        "frac_negative_thrust": float(vsums[VSUM_NEGATIVE] / n_steps),
-        "frac_beyond_limits": float(beyond),
-        "frac_at_limit": float(vsums[VSUM_AT_LIMIT] / n_steps) if limits else math.nan,
-        "u_peak_over_max": float(vsums[VMAX_U]),
-        "asked_beyond_limits": 1.0 if beyond > 0.0 else 0.0,
-        "force_peak": float(vsums[VMAX_FORCE]),
-        "torque_peak": float(vsums[VMAX_TORQUE]),
-        "force_ss": float(vsums[VSUM_FORCE_SS] / n_ss) if n_ss > 0 else math.nan,
-        "torque_ss": float(vsums[VSUM_TORQUE_SS] / n_ss) if n_ss > 0 else math.nan,
-    }
+    none = math.nan
+    beyond = vsums[:, VSUM_BEYOND] / n_steps
+    return _rows({
+        "frac_negative_thrust": vsums[:, VSUM_NEGATIVE] / n_steps,
+        "frac_beyond_limits": beyond,
+        "frac_at_limit": vsums[:, VSUM_AT_LIMIT] / n_steps if limits else none,
+        "u_peak_over_max": vsums[:, VMAX_U],
+        "asked_beyond_limits": np.where(beyond > 0.0, 1.0, 0.0),
+        "force_peak": vsums[:, VMAX_FORCE],
+        "torque_peak": vsums[:, VMAX_TORQUE],
+        "force_ss": vsums[:, VSUM_FORCE_SS] / n_ss if n_ss > 0 else none,
+        "torque_ss": vsums[:, VSUM_TORQUE_SS] / n_ss if n_ss > 0 else none,
+    })
 
 
 def vehicle_run_metrics(w: np.ndarray, u: np.ndarray, box: RotorBox, *, sample_time: float,
