@@ -53,6 +53,7 @@ import functools
 import hashlib
 import importlib.util
 import inspect
+import itertools
 import math
 import os
 import sys
@@ -69,7 +70,7 @@ import numpy as np
 from numba import njit
 
 from indindo.blocks.allocation import allocation_inverse, allocation_matrix, matvec
-from indindo.blocks.exogenous import ExogenousBatch, ExogenousSource
+from indindo.blocks.exogenous import ExogenousBatch, ExogenousSource, realisation_key
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import (N_HELD, N_STATE, RigidBody, plant_step,
                                   translational_acceleration)
@@ -82,21 +83,21 @@ from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 
 from . import block_engine, registry
 from .lanes import LANE_BLOCK
-from .loops import (VEHICLE_BLOCKS, build_chain, first_sample_constants, first_samples,
+from .loops import (REALISATION_SAMPLES, VEHICLE_BLOCKS, build_chain, first_sample_rows,
                     loop_outputs, make_loop, shared_sources, vehicle_blocks)
 from .metrics import (N_SUMS, N_VEHICLE_SUMS, accumulate_step, accumulate_vehicle_step,
-                      demanded_input, metrics_from_sums, rotor_box, vehicle_metrics_from_sums,
+                      demanded_input, metrics_of_runs, rotor_box, vehicle_metrics_of_runs,
                       wrench_difference_sq)
 from .registry import (N_COMMON, S_ACC, S_ACC_MEAS, S_EP, S_ER, S_NU, S_OMEGA, S_OMEGA_FB,
                        S_OMEGA_MEAS, S_OWN, S_P, S_R, S_U, S_V, S_VEHICLE, S_W,
-                       S_W_APPLIED, Controller)
+                       S_W_APPLIED, ConstantState, Controller, FirstSample)
 from .simulate import DIVERGENCE_RADIUS, Run
 
 N_EXO = 15        # v_wind (3), d_ext (6), n_acc (3), n_gyro (3)
 #: steps per chunk of streamed wind and noise, unless the buffers would exceed CHUNK_BYTES
 DEFAULT_CHUNK = 2000
 #: bound of the per-chunk buffers of ``run_lanes`` [bytes] (``chunk_steps``)
-CHUNK_BYTES = 2**28
+CHUNK_BYTES = 2**27
 #: floats per step ``ExogenousBatch.take_into`` allocates while it draws (the wind's normals)
 DRAW_FLOATS = 3
 
@@ -737,38 +738,54 @@ def initial_loop_state(controller: str, settings: Settings, case: Case,
     The same values, in the same order, as ``diagrams.loops.loop_initial_state`` gives the
     python-control loop (the tests check the two engines step for step).
     """
-    return _initial_state(registry.get(controller), settings, case,
-                          _first_samples(settings, case, exo_0))
+    entry = registry.get(controller)
+    layout = _layout(entry, settings)
+    x = np.zeros((1, layout.n_states))
+    rows = first_sample_rows(settings, case, np.asarray(exo_0, dtype=float).reshape(1, N_EXO))
+    _write_initial_states(layout, _initialisers(entry, settings, case), settings, rows,
+                          np.zeros(1, np.int64), x, np.zeros(1, np.int64))
+    return x[0]
 
 
-def _first_samples(settings: Settings, case: Case, exo_0: np.ndarray,
-                   constants: dict | None = None) -> dict:
-    return first_samples(settings, case, exo_0[0:3], exo_0[9:12], exo_0[12:15], exo_0[3:9],
-                         constants)
+def _write_initial_states(layout: LaneLayout, initialisers: tuple, settings: Settings,
+                          rows: dict, row_of: np.ndarray, x: np.ndarray,
+                          lanes: np.ndarray) -> None:
+    """The initial states of the lanes ``lanes`` of one law and case into their rows of
+    ``x``: lane ``lanes[i]`` starts from realisation ``row_of[i]`` of the first samples
+    ``rows`` (``loops.first_sample_rows``).
 
-
-def _initial_state(entry: Controller, settings: Settings, case: Case, s: dict,
-                   layout: LaneLayout | None = None,
-                   initialisers: tuple | None = None,
-                   out: np.ndarray | None = None) -> np.ndarray:
-    """The lane state from the first samples ``s`` (``loops.first_samples``); ``layout``
-    and ``initialisers`` are ``_layout`` and ``_initialisers`` when the caller has them;
-    ``out``, zeros of the state's length, receives it when given."""
-    layout = _layout(entry, settings) if layout is None else layout
-    if initialisers is None:
-        initialisers = _initialisers(entry, settings, case)
-    x = np.zeros(layout.n_states) if out is None else out
-    x[0:N_STATE] = s["x0"]
-    x[W_HELD:W_HELD + 6] = s["w_hover"]
-    x[WIND_HELD:WIND_HELD + 3] = s["v_wind0"]
-    x[DEXT_HELD:DEXT_HELD + 6] = s["d_ext0"]
+    The plant's part, ``FirstSample`` and ``ConstantState`` initialisers are written for
+    all the lanes at once; any other initialiser is called lane by lane with the
+    realisation's first samples (``loops.first_samples``' dict).
+    """
+    x[lanes, 0:N_STATE] = rows["x0"]
+    x[lanes, W_HELD:W_HELD + 6] = rows["w_hover"]
+    x[lanes, WIND_HELD:WIND_HELD + 3] = rows["v_wind0"][row_of]
+    x[lanes, DEXT_HELD:DEXT_HELD + 6] = rows["d_ext0"][row_of]
+    samples: dict[int, dict] = {}  # realisation -> its first samples, when a call needs them
     for where, init in initialisers:
-        value = init(s, settings)
-        if getattr(value, "shape", None) == (where.stop - where.start,):
-            x[where] = value  # the common case: already the block's state vector
-        else:
-            x[where] = np.asarray(value, dtype=float).reshape(where.stop - where.start)
-    return x
+        size = where.stop - where.start
+        if isinstance(init, (FirstSample, ConstantState)):
+            if isinstance(init, ConstantState):
+                value = np.asarray(init.value, dtype=float)
+            else:
+                value = rows[init.name]
+                value = (value[init.start:init.stop] if value.ndim == 1
+                         else value[row_of, init.start:init.stop])
+            if value.shape[-1] != size:
+                raise ValueError(f"initialiser {init!r} gives {value.shape[-1]} values for a "
+                                 f"block of {size} states")
+            x[lanes, where] = value
+            continue
+        for lane, r in zip(lanes.tolist(), row_of.tolist()):
+            if r not in samples:
+                samples[r] = {name: value[r] if name in REALISATION_SAMPLES else value.copy()
+                              for name, value in rows.items()}
+            value = init(samples[r], settings)
+            if getattr(value, "shape", None) == (size,):
+                x[lane, where] = value  # the common case: already the block's state vector
+            else:
+                x[lane, where] = np.asarray(value, dtype=float).reshape(size)
 
 
 # ---------------------------------------------------------------- the Python API
@@ -819,8 +836,74 @@ class BatchResult:
         return out
 
 
-def _exogenous_key(lane: Lane) -> tuple:
-    return (lane.seed, lane.case_index, lane.rep, lane.case.wind, lane.case.sensor)
+def _realisations(lanes: Sequence[Lane], sample_time: float) -> tuple[
+        ExogenousBatch, np.ndarray, np.ndarray]:
+    """The streams of the lanes' distinct realisations, in the order they first appear, the
+    realisation of each lane (n_lanes,), and a code of each lane's (seed, case index, rep)
+    (n_lanes,: equal codes, equal keys).
+
+    Lanes share a realisation when their (seed, case index, rep) and their case's wind and
+    sensor are equal (S11: the same numbers). Keys are checked once per lane; keys of 2^32
+    or more build a source per realisation (``ExogenousSource``), the same numbers.
+    """
+    # per lane only ints (which the garbage collector does not track): at 10^4 lanes a
+    # tuple per lane would start full collections of the caller's heap
+    seeds, indices, reps = ([ln.seed for ln in lanes], [ln.case_index for ln in lanes],
+                            [ln.rep for ln in lanes])
+    if not all(type(v) is int for v in itertools.chain(seeds, indices, reps)):
+        checked = [realisation_key(*key) for key in zip(seeds, indices, reps)]  # names a bad one
+        seeds, indices, reps = ([k[j] for k in checked] for j in range(3))
+    try:
+        keys = np.array([seeds, indices, reps], np.int64).T.reshape(-1, 3)
+    except OverflowError:
+        keys = None
+    if keys is not None and keys.size and keys.min() < 0:
+        for key in zip(seeds, indices, reps):
+            realisation_key(*key)  # the one-line error of the negative key
+    if keys is None or (keys.size and keys.max() > 2**32 - 1):
+        return _realisations_of_sources(lanes, sample_time)
+    if not lanes:
+        return ExogenousBatch([]), np.zeros(0, np.int64), np.zeros(0, np.int64)
+    cases: dict[int, int] = {}  # id(case) -> its (wind, sensor) model; the cases live
+    models: dict[tuple, int] = {}  # through this call, so their identities are stable
+    for ln in lanes:
+        if id(ln.case) not in cases:
+            cases[id(ln.case)] = models.setdefault((ln.case.wind, ln.case.sensor), len(models))
+    lane_model = np.array([cases[id(ln.case)] for ln in lanes], np.int64)
+    key_code = np.unique(keys, axis=0, return_inverse=True)[1].reshape(-1)
+    first, exo_index = _first_appearance(np.column_stack([lane_model, keys]))
+    batch = ExogenousBatch.of_realisations(list(models), sample_time, lane_model[first],
+                                           keys[first])
+    return batch, exo_index, key_code
+
+
+def _first_appearance(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of ``rows`` (n, k) in the order they first appear: the index of
+    each one's first row, and the number of the distinct row of each row (n,)."""
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    return first[order], rank[inverse.reshape(-1)]
+
+
+def _realisations_of_sources(lanes: Sequence[Lane], sample_time: float) -> tuple[
+        ExogenousBatch, np.ndarray, np.ndarray]:
+    """``_realisations`` with a source per realisation (any size of key)."""
+    sources_of: dict[tuple, int] = {}
+    codes: dict[tuple, int] = {}
+    sources: list[ExogenousSource] = []
+    exo_index = np.zeros(len(lanes), np.int64)
+    key_code = np.zeros(len(lanes), np.int64)
+    for i, ln in enumerate(lanes):
+        key = (ln.seed, ln.case_index, ln.rep)
+        key_code[i] = codes.setdefault(key, len(codes))
+        source = key + (ln.case.wind, ln.case.sensor)
+        if source not in sources_of:
+            sources_of[source] = len(sources)
+            sources.append(ExogenousSource(ln.case.wind, ln.case.sensor, sample_time, *key))
+        exo_index[i] = sources_of[source]
+    return ExogenousBatch(sources), exo_index, key_code
 
 
 def chunk_steps(n_sources: int, n_wrench_lanes: int, n_steps: int,
@@ -856,14 +939,34 @@ def _source_slices(n_sources: int, n_threads: int) -> list[slice]:
     return [slice(a, min(a + size, n_sources)) for a in range(0, n_sources, size)]
 
 
-def _pairs(lanes: Sequence[Lane], reference: str) -> np.ndarray:
-    """(reference lane, other lane) of every realisation that has the reference."""
-    by_real: dict[tuple, dict[str, int]] = {}
-    for i, ln in enumerate(lanes):
-        by_real.setdefault((ln.case.name, ln.case_index, ln.rep, ln.seed), {})[ln.controller] = i
-    pairs = [[d[reference], i] for d in by_real.values() if reference in d
-             for ctrl, i in d.items() if ctrl != reference]
-    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+def _pairs(lanes: Sequence[Lane], reference: str, key_code: np.ndarray) -> np.ndarray:
+    """(reference lane, other lane) of every realisation that has the reference.
+
+    The lanes of a realisation have the same case name and key (``key_code``, from
+    ``_realisations``); of several lanes of one controller on it, the last counts. The
+    realisations come in the order they first appear, on each the controllers in the order
+    they first appear on it.
+    """
+    names: dict[str, int] = {}
+    controllers: dict[str, int] = {}
+    name_code = np.array([names.setdefault(ln.case.name, len(names)) for ln in lanes], np.int64)
+    law = np.array([controllers.setdefault(ln.controller, len(controllers)) for ln in lanes],
+                   np.int64)
+    if reference not in controllers:
+        return np.zeros((0, 2), np.int64)
+    _, real = _first_appearance(np.column_stack([name_code, key_code]))
+    # a cell: one controller on one realisation, its last lane
+    _, cell = _first_appearance(np.column_stack([real, law]))
+    last = np.full(cell.max() + 1, -1, np.int64)
+    np.maximum.at(last, cell, np.arange(len(lanes)))
+    cell_real, cell_law = real[last], law[last]
+    order = np.lexsort((np.arange(last.size), cell_real))  # by realisation, then appearance
+    last, cell_real, cell_law = last[order], cell_real[order], cell_law[order]
+    is_ref = cell_law == controllers[reference]
+    ref_lane = np.full(real.max() + 1, -1, np.int64)
+    ref_lane[cell_real[is_ref]] = last[is_ref]
+    keep = ~is_ref & (ref_lane[cell_real] >= 0)
+    return np.column_stack([ref_lane[cell_real[keep]], last[keep]]).astype(np.int64)
 
 
 def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None = None,
@@ -927,22 +1030,9 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         groups[entry.key][1].append(i)
 
     # one exogenous stream per distinct realisation (common random numbers)
-    keys: dict[tuple, int] = {}
-    sources: list[ExogenousSource] = []
-    exo_index = np.zeros(n_lanes, np.int64)
-    known: dict[tuple, int] = {}  # (id(case), seed, case index, rep) -> its source
-    for i, ln in enumerate(lanes):
-        fast_key = (id(ln.case), ln.seed, ln.case_index, ln.rep)
-        source = known.get(fast_key)
-        if source is None:
-            key = _exogenous_key(ln)
-            if key not in keys:
-                keys[key] = len(sources)
-                sources.append(ExogenousSource(ln.case.wind, ln.case.sensor, Ts, ln.seed,
-                                               ln.case_index, ln.rep))
-            source = known[fast_key] = keys[key]
-        exo_index[i] = source
-    pairs = _pairs(lanes, reference)
+    streams, exo_index, key_code = _realisations(lanes, Ts)
+    n_sources = len(streams)
+    pairs = _pairs(lanes, reference, key_code)
 
     # the reference lane of each pair keeps its wrench of the chunk, the other lane sums
     # its distance to it (a lane in a block keeps its wrench too, in its own slot
@@ -980,9 +1070,8 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     # buffers reused by every chunk (the kernels read the first n steps of them): the
     # wind and noise of two chunks (the next one is drawn while the lanes step this one),
     # the wrench of every lane of a pair, the reference trajectory
-    chunk = chunk_steps(len(sources), ref_lanes.size + len(pairs), n_total, chunk)
-    exo = [np.zeros((len(sources), chunk, N_EXO)) for _ in range(2)]
-    streams = ExogenousBatch(sources)  # every realisation drawn in one compiled call
+    chunk = chunk_steps(n_sources, ref_lanes.size + len(pairs), n_total, chunk)
+    exo = [np.zeros((n_sources, chunk, N_EXO)) for _ in range(2)]
     w_chunk = np.zeros((ref_lanes.size + len(pairs), chunk, 6))  # reference lanes first
     ref = np.zeros((chunk, 24))
     starts = list(range(0, n_total, chunk))
@@ -990,7 +1079,7 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     # slices (``_source_slices``) beside the work of the main thread or of the pool
     n_threads = numba.get_num_threads()
     workers = ThreadPoolExecutor(max_workers=n_threads)
-    slices = _source_slices(len(sources), n_threads)
+    slices = _source_slices(n_sources, n_threads)
 
     def draw(k0, n, into):
         """Start drawing the chunk of n steps at k0 into ``into``; its futures."""
@@ -1011,8 +1100,8 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         first = min(chunk, n_total)
         rest_of_first = draw(1, first - 1, exo[0][:, 1:]) if first > 1 else []
         blocked, tasks, one_by_one, block_pairs = _set_up_lanes(
-            lanes, entries, settings, groups, members, exo[0], exo_index, x, c, params,
-            lane_blocks, pair_index)
+            lanes, settings, groups, members, exo[0], exo_index, x, c, params, lane_blocks,
+            pair_index)
         for future in rest_of_first:
             future.result()
         setup_time = time.perf_counter() - t0
@@ -1062,13 +1151,12 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
         block_sums = layout.lane(blocks, "sums", sums.shape[1]).transpose(0, 2, 1)
         sums[block_lanes[in_block]] = block_sums[in_block]
     diverged_at = [None if d < 0 else float(d * Ts) for d in diverged_step]
-    metrics = []
-    for i in range(n_lanes):
-        m = metrics_from_sums(sums[i], n_total, k_ss, Ts)
-        m.update(vehicle_metrics_from_sums(sums[i, N_SUMS:], n_total, k_ss, c.limits))
+    metrics = metrics_of_runs(sums, n_total, k_ss, Ts)
+    for i, (m, v) in enumerate(zip(metrics, vehicle_metrics_of_runs(sums[:, N_SUMS:], n_total,
+                                                                    k_ss, c.limits))):
+        m.update(v)
         if diverged_at[i] is not None:
-            m = {k: math.nan for k in m}
-        metrics.append(m)
+            metrics[i] = {k: math.nan for k in m}
     pair_rms = {}
     for p, (a, b) in enumerate(pairs):
         bad = diverged_at[a] is not None or diverged_at[b] is not None
@@ -1110,30 +1198,12 @@ def prepare_lane_blocks(controllers: Sequence[str], settings: Settings) -> dict[
     return {entry.key: kernel is not None for entry, kernel in zip(entries, kernels)}
 
 
-def _set_up_lanes(lanes, entries, settings, groups, members, exo_0, exo_index, x, c, params,
+def _set_up_lanes(lanes, settings, groups, members, exo_0, exo_index, x, c, params,
                   lane_blocks, pair_index):
     """The lanes' initial states into ``x`` (from the first samples ``exo_0[:, 0]`` of their
     realisations), then the groups' blocks: (``_block_groups``, ``_block_tasks``, the lanes
     of each group that step one by one, the block lanes of ``RMS_dw`` pairs)."""
-    # keyed by object identity (the objects live through this call): hashing a case or
-    # the settings, nested frozen dataclasses, once per lane would cost more than the rest
-    samples = {}  # the first samples of a realisation, shared by its controllers' lanes
-    case_constants = {}  # what they read of a case (``first_sample_constants``)
-    starts_of = {}  # layout and initialisers of a (controller, case)
-    for lane, ln in enumerate(lanes):
-        key = (int(exo_index[lane]), id(ln.case))
-        if key not in samples:
-            if id(ln.case) not in case_constants:
-                case_constants[id(ln.case)] = first_sample_constants(settings, ln.case)
-            samples[key] = _first_samples(settings, ln.case, exo_0[key[0], 0],
-                                          case_constants[id(ln.case)])
-        entry = entries[lane]
-        which = (entry.key, id(ln.case))
-        if which not in starts_of:
-            starts_of[which] = (groups[entry.key][2], _initialisers(entry, settings, ln.case))
-        layout, initialisers = starts_of[which]
-        _initial_state(entry, settings, ln.case, samples[key], layout, initialisers,
-                       x[lane, :layout.n_states])
+    _initial_states(lanes, settings, groups, members, exo_0[:, 0], exo_index, x)
     blocked = _block_groups(groups, members, lane_blocks, c, x, params)
     n_threads = numba.get_num_threads()
     tasks = _block_tasks(blocked, n_threads)
@@ -1142,6 +1212,33 @@ def _set_up_lanes(lanes, entries, settings, groups, members, exo_0, exo_index, x
     block_pairs = np.array([lane for key in blocked for lane in blocked[key][3].ravel()
                             if lane >= 0 and pair_index[lane] >= 0], np.int64)
     return blocked, tasks, one_by_one, block_pairs
+
+
+def _initial_states(lanes, settings, groups, members, exo_0, exo_index, x) -> None:
+    """Every lane's initial state into its row of ``x``, case by case and law by law: the
+    first samples of a case's realisations at once (``loops.first_sample_rows``, from their
+    first exogenous samples ``exo_0``), then ``_write_initial_states``."""
+    # cases by object identity (the objects live through this call): hashing a case, a
+    # nested frozen dataclass, once per lane would cost more than the rest
+    cases: dict[int, int] = {}
+    case_list: list[Case] = []
+    for ln in lanes:
+        if id(ln.case) not in cases:
+            cases[id(ln.case)] = len(case_list)
+            case_list.append(ln.case)
+    case_of = np.array([cases[id(ln.case)] for ln in lanes], np.int64)
+    law_of = np.empty(len(lanes), np.int64)
+    for g, key in enumerate(groups):
+        law_of[members[key]] = g
+    for ci, case in enumerate(case_list):
+        in_case = np.flatnonzero(case_of == ci)
+        realisations, row_of = np.unique(exo_index[in_case], return_inverse=True)
+        rows = first_sample_rows(settings, case, exo_0[realisations])
+        for g, (entry, _, layout, *_) in enumerate(groups.values()):
+            mine = law_of[in_case] == g
+            if mine.any():
+                _write_initial_states(layout, _initialisers(entry, settings, case), settings,
+                                      rows, row_of.reshape(-1)[mine], x, in_case[mine])
 
 
 def _block_groups(groups: dict, members: dict, lane_blocks: bool | None, c: Shared,

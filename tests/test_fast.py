@@ -99,12 +99,12 @@ def test_unknown_reference_is_rejected():
 
 
 def test_compiled_kernels_load_from_the_disk_cache():
-    # a fresh process finds every registered law's kernel in numba's cache
+    # a fresh process finds every registered law's lane-by-lane kernel in numba's cache
     code = (
         "from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES\n"
         "from indindo.diagrams import fast, registry\n"
         "lanes = [fast.Lane(k, PAPER_CASES[0]) for k in registry.keys()]\n"
-        "fast.run_lanes(lanes, DEFAULT_SETTINGS, n_steps=2)\n"
+        "fast.run_lanes(lanes, DEFAULT_SETTINGS, n_steps=2, lane_blocks=False)\n"
         "a = [fast.engine(e).advance.stats for e in registry.entries()]\n"
         "print(sum(sum(s.cache_misses.values()) for s in a),"
         " sum(sum(s.cache_hits.values()) for s in a))\n")
@@ -328,3 +328,94 @@ def test_source_slices_cover_every_realisation_once_about_two_per_thread():
     from indindo.diagrams.fast import _source_slices
 
     assert _source_slices(9, 2) == [slice(0, 3), slice(3, 6), slice(6, 9)]
+
+
+# ------------------------------------------------------------------ the batch set-up
+def _first_exogenous(streams):
+    exo = np.zeros((len(streams), 1, 15))
+    streams.take_into(exo, 1)
+    return exo[:, 0]
+
+
+def test_lanes_of_equal_keys_and_models_share_a_realisation_in_order_of_appearance():
+    from dataclasses import replace
+
+    from indindo.diagrams.fast import _realisations
+
+    case = PAPER_CASES[3]
+    twin = replace(case, name="twin")  # another case object with the same wind and sensor
+    lanes = [Lane("indi", case, 3, 1), Lane("ndi_ndo", twin, 3, 1), Lane("indi", case, 3, 0),
+             Lane("indi", PAPER_CASES[0], 3, 1)]
+    assert _realisations(lanes, DEFAULT_SETTINGS.sample_time)[1].tolist() == [0, 0, 1, 2]
+
+
+def test_batch_realisations_draw_each_lanes_own_streams():
+    """The realisations built from keys (and from sources, for a key of 2^32 or more)
+    draw what each lane's source draws alone (exact)."""
+    from indindo.blocks.exogenous import ExogenousSource
+    from indindo.diagrams.fast import _realisations
+
+    Ts = DEFAULT_SETTINGS.sample_time
+    for seed in (5, 2**40):
+        lanes = [Lane("indi", PAPER_CASES[i], i, r, seed) for i in (2, 5) for r in (0, 4)]
+        streams, index, _ = _realisations(lanes, Ts)
+        exo = _first_exogenous(streams)
+        for ln, s in zip(lanes, index):
+            alone = ExogenousSource(ln.case.wind, ln.case.sensor, Ts, seed, ln.case_index,
+                                    ln.rep).take(1)
+            np.testing.assert_array_equal(exo[s][[0, 1, 2, 9, 10, 11, 12, 13, 14]],
+                                          np.hstack(alone)[0])
+
+
+def test_an_integral_float_seed_is_that_integer():
+    from indindo.diagrams.fast import _realisations
+
+    Ts = DEFAULT_SETTINGS.sample_time
+    as_float = _first_exogenous(_realisations([Lane("indi", PAPER_CASES[1], 1, 2, 3.0)], Ts)[0])
+    as_int = _first_exogenous(_realisations([Lane("indi", PAPER_CASES[1], 1, 2, 3)], Ts)[0])
+    np.testing.assert_array_equal(as_float, as_int)
+
+
+def test_a_negative_rep_is_refused_naming_it_before_any_step():
+    with pytest.raises(ValueError, match=r"^rep must be a non-negative integer, got -2$"):
+        run_lanes([Lane("indi", PAPER_CASES[0], 0, 0), Lane("indi", PAPER_CASES[0], 0, -2)],
+                  DEFAULT_SETTINGS, n_steps=2)
+
+
+def test_batch_initial_states_are_each_lanes_initial_state():
+    """Every law on several cases and realisations (the MBO and ESO initialisers lane by
+    lane, the others at once): each row is ``initial_loop_state`` of its lane (exact)."""
+    from indindo.diagrams.fast import _initial_states, _layout, _realisations, initial_loop_state
+
+    S = DEFAULT_SETTINGS
+    lanes = [Lane(c, PAPER_CASES[i], i, r) for i in (0, 3, 5) for r in range(2)
+             for c in CONTROLLERS]
+    streams, index, _ = _realisations(lanes, S.sample_time)
+    exo = _first_exogenous(streams)
+    groups = {c: (registry.get(c), None, _layout(registry.get(c), S)) for c in CONTROLLERS}
+    members = {c: np.array([i for i, ln in enumerate(lanes) if ln.controller == c])
+               for c in CONTROLLERS}
+    n_x = max(g[2].n_states for g in groups.values())
+    x = np.zeros((len(lanes), n_x))
+    _initial_states(lanes, S, groups, members, exo, index, x)
+    for i, ln in enumerate(lanes):
+        alone = initial_loop_state(ln.controller, S, ln.case, exo[index[i]])
+        np.testing.assert_array_equal(x[i, :alone.size], alone)
+        assert not x[i, alone.size:].any()
+
+
+def test_pairs_are_the_reference_and_each_other_law_of_a_realisation():
+    """Against a dictionary of realisations (shuffled lanes, a controller twice on one
+    realisation: its last lane counts), order included."""
+    from indindo.diagrams.fast import _pairs, _realisations
+
+    rng = np.random.default_rng(7)
+    lanes = [Lane(str(rng.choice(["indi", "ndi_ndo", "ndi"])), PAPER_CASES[int(rng.integers(2))],
+                  int(rng.integers(2)), int(rng.integers(3))) for _ in range(60)]
+    by_real: dict = {}
+    for i, ln in enumerate(lanes):
+        by_real.setdefault((ln.case.name, ln.case_index, ln.rep, ln.seed), {})[ln.controller] = i
+    expect = [[d["indi"], i] for d in by_real.values() if "indi" in d
+              for c, i in d.items() if c != "indi"]
+    key_code = _realisations(lanes, DEFAULT_SETTINGS.sample_time)[2]
+    assert _pairs(lanes, "indi", key_code).tolist() == expect
