@@ -48,9 +48,10 @@ from .metrics import N_SUMS, N_VEHICLE_SUMS
 from .registry import S_OWN, Controller
 
 #: a group of fewer lanes steps lane by lane, and so do fewer lanes beyond a group's last
-#: full block: a block computes all its LANE_BLOCK lanes, which costs about as much as
-#: this many lanes one by one (and a block steps beside the other blocks, on the threads)
-MIN_BLOCK_LANES = 2
+#: full block: a block computes all its LANE_BLOCK lanes, each about a quarter of a lane
+#: stepped alone, so a block costs about as much as this many lanes one by one (and it
+#: steps beside the other blocks, on the threads, where those lanes would follow them)
+MIN_BLOCK_LANES = max(1, LANE_BLOCK // 4)
 #: numbers of the wind / noise / external wrench sample of a step (``fast.N_EXO``)
 N_EXO = 15
 #: LLVM options of the compile child: inline every kernel into the lane loop (cold call

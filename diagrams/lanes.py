@@ -25,10 +25,21 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic, models, overload, overload_attribute, register_model
 
-#: lanes per block: one AVX-512 vector of doubles. A block's lane regions (about 22 KiB) then
-#: stay in a core's L1 data cache through the step; blocks of 32 lanes (89 KiB) spill to L2
-#: and step 1.6-2x slower per lane
-LANE_BLOCK = 8
+
+
+def vector_doubles() -> int:
+    """Doubles per vector register of this CPU as LLVM compiles for it: 8 with AVX-512,
+    else 4 (AVX2; narrower vectors run a block in several instructions)."""
+    import llvmlite.binding as llvm
+
+    return 8 if llvm.get_host_cpu_features().get("avx512f", False) else 4
+
+
+#: lanes per block: one vector of doubles (8 with AVX-512, 4 with AVX2). A block's lane
+#: regions (about 22 KiB at 8 lanes) then stay in a core's L1 data cache through the step;
+#: wider blocks step slower per lane: 32 lanes (89 KiB) spill to L2 and step 1.6-2x slower
+#: on an AVX-512 CPU, 8 lanes on an AVX2 CPU step 12-18 % slower than 4
+LANE_BLOCK = vector_doubles()
 
 
 class LaneViewType(types.Type):

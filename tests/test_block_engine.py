@@ -60,9 +60,10 @@ def test_the_blocks_give_the_lane_by_lane_rms_dw_bit_for_bit(both_ways):
 
 @pytest.fixture(scope="module")
 def with_a_remainder():
-    """The paper pair, a full block and too few lanes for another each: by default those
-    step one by one."""
-    lanes = _lanes(["indi", "ndi_ndo"], LANE_BLOCK + MIN_BLOCK_LANES - 1)
+    """The paper pair, a full block and a remainder each: by default too few lanes for
+    another block step one by one (fewer than ``MIN_BLOCK_LANES``), else they fill a last
+    block with fillers."""
+    lanes = _lanes(["indi", "ndi_ndo"], LANE_BLOCK + max(1, MIN_BLOCK_LANES - 1))
     return {blocks: run_lanes(lanes, DEFAULT_SETTINGS, n_steps=N_STEPS, chunk=120,
                               lane_blocks=blocks)
             for blocks in (None, False)}
