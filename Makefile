@@ -2,6 +2,9 @@
 # another PyPI project is also called `diagrams`. --no-compile: the packages' bytecode is
 # compiled on first import, only for the modules used (halves the set-up time).
 PYTHON ?= python3
+# the bytecode compiled on first import is kept (a shell may say not to write it: then
+# every process of a run would compile the packages' sources again, seconds each)
+unexport PYTHONDONTWRITEBYTECODE
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed

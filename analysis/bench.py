@@ -24,6 +24,7 @@ alternated, show what the vector loop buys (``blocks_against_lanes``).
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -287,6 +288,7 @@ def lane_counts(counts: Sequence[int] = LANE_COUNTS, lane_steps: int = LANE_STEP
     for n in counts:
         n_steps = max(1, round(lane_steps / n))
         lanes = _lanes_of(controllers, n, case_name)
+        gc.collect()  # not the engine's: the collection the new lanes would start
         t = time.perf_counter()
         res = run_lanes(lanes, settings, n_steps=n_steps, reference=controllers[0])
         wall = time.perf_counter() - t
