@@ -214,27 +214,26 @@ def _seeded_states(words, states):
         seeded_state(words, states[j])
 
 
+def _seed(seeding, words: np.ndarray, states: np.ndarray) -> np.ndarray:
+    """``seeding(words, states)``, then ``states``; in plain Python (numba's
+    ``DISABLE_JIT``) without NumPy's warnings of the intended wrap-around."""
+    if numba.config.DISABLE_JIT:
+        with np.errstate(over="ignore"):
+            seeding(words, states)
+    else:
+        seeding(words, states)
+    return states
+
+
 def stream_state(entropy: Sequence[int]) -> np.ndarray:
     """The (4,) uint64 state of ``numpy.random.default_rng(list(entropy))``, unused."""
-    state = np.zeros(4, np.uint64)
-    if numba.config.DISABLE_JIT:  # plain Python: NumPy would warn of the intended wrap-around
-        with np.errstate(over="ignore"):
-            seeded_state(entropy_words(entropy), state)
-    else:
-        seeded_state(entropy_words(entropy), state)
-    return state
+    return _seed(seeded_state, entropy_words(entropy), np.zeros(4, np.uint64))
 
 
 def stream_states(prefix: Sequence[int], n_streams: int) -> np.ndarray:
     """(n_streams, 4) uint64: row j the state of ``default_rng(list(prefix) + [j])``."""
     words = entropy_words(list(prefix) + [0])  # j < 2^32 is one word, the last
-    states = np.zeros((n_streams, 4), np.uint64)
-    if numba.config.DISABLE_JIT:
-        with np.errstate(over="ignore"):
-            _seeded_states(words, states)
-    else:
-        _seeded_states(words, states)
-    return states
+    return _seed(_seeded_states, words, np.zeros((n_streams, 4), np.uint64))
 
 
 @_seeding
@@ -260,13 +259,8 @@ def many_stream_states(prefixes: np.ndarray, n_streams: int) -> np.ndarray:
         raise ValueError(f"prefixes must be integers in [0, 2^32), got {int(bad)}")
     words = np.zeros((prefixes.shape[0], prefixes.shape[1] + 1), np.uint32)
     words[:, :-1] = prefixes
-    states = np.zeros((prefixes.shape[0], n_streams, 4), np.uint64)
-    if numba.config.DISABLE_JIT:
-        with np.errstate(over="ignore"):
-            _seeded_stream_states(words, states)
-    else:
-        _seeded_stream_states(words, states)
-    return states
+    return _seed(_seeded_stream_states, words,
+                 np.zeros((prefixes.shape[0], n_streams, 4), np.uint64))
 
 
 def generator_state(rng: np.random.Generator) -> np.ndarray:
