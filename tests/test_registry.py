@@ -103,8 +103,12 @@ def _rel_err(a, b):
 @pytest.fixture(scope="module")
 def toy_runs(toy):
     case = PAPER_CASES[5]  # combined stress: wind, mismatch, noisy biased sensors
-    return (simulate_control(toy, case, DEFAULT_SETTINGS, case_index=5, n_steps=N_AGREE),
-            simulate_fast(toy, case, DEFAULT_SETTINGS, case_index=5, n_steps=N_AGREE))
+    control = simulate_control(toy, case, DEFAULT_SETTINGS, case_index=5, n_steps=N_AGREE)
+    # the toy law lives in this test module, which the lane blocks' compile child cannot
+    # import: the fast engine steps it lane by lane and says so
+    with pytest.warns(RuntimeWarning, match="lane blocks unavailable, stepping lane by lane"):
+        fast = simulate_fast(toy, case, DEFAULT_SETTINGS, case_index=5, n_steps=N_AGREE)
+    return control, fast
 
 
 @pytest.mark.parametrize("signal", ["w", "p", "R", "d_hat"])
