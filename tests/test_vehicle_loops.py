@@ -20,10 +20,15 @@ from indindo.blocks.vehicle import Latency, RotorDynamics, RotorLimits, VehicleO
 from indindo.diagrams import registry
 from indindo.diagrams.fast import (N_PLANT, Lane, fast_step, initial_loop_state, lane_layout,
                                    run_lanes, simulate_fast, vehicle_offsets)
+from indindo.diagrams.lanes import vector_doubles
 from indindo.diagrams.registry import Chain, Controller, Part, law
 from indindo.diagrams.simulate import simulate_control
 
-REFERENCE = Path(__file__).parent / "data" / "paper_model_fast_0p05s.npz"
+#: runs of the engine stored before the options entered it, one per kind of CPU: the linear
+#: algebra library picks its kernels by CPU (AVX-512 or not), and they round some last bits
+#: differently, so a stored run is bitwise only on its kind
+REFERENCES = {8: Path(__file__).parent / "data" / "paper_model_fast_0p05s.npz",
+              4: Path(__file__).parent / "data" / "paper_model_fast_0p05s_avx2.npz"}
 #: the laws the stored run covers, in its order
 STORED_LAWS = ("indi", "ndi_ndo", "ndi", "ndi_mbo", "ndi_eso")
 RTOL = 1e-9
@@ -71,12 +76,9 @@ def paper_model_run():
 
 @pytest.mark.parametrize("law_key", STORED_LAWS)
 def test_options_off_is_the_stored_paper_model_bit_for_bit(paper_model_run, law_key):
-    # the stored run was made before the options entered the engines. It is bitwise on a
-    # CPU like the one that stored it (AVX-512); elsewhere the math library's and NumPy's
-    # transcendental functions may round a last bit differently, a few 1e-14 over 0.05 s:
-    # agreement to rtol = atol = 1e-12, far below any change of the model
+    # the stored run was made before the options entered the engines: exact equality
     lanes, result = paper_model_run
-    stored = np.load(REFERENCE)
+    stored = np.load(REFERENCES[vector_doubles()])
     for i, lane in enumerate(lanes):
         if lane.controller != law_key:
             continue
@@ -84,10 +86,8 @@ def test_options_off_is_the_stored_paper_model_bit_for_bit(paper_model_run, law_
         key = f"{lane.controller}__{lane.case.name}"
         last = np.concatenate([run[n][-1] for n in ("p", "v", "R", "Omega", "w_applied",
                                                     "acc_meas")])
-        np.testing.assert_allclose(run["w"][::5], stored[key + "__w"], rtol=1e-12, atol=1e-12,
-                                   err_msg=key)
-        np.testing.assert_allclose(last, stored[key + "__last"], rtol=1e-12, atol=1e-12,
-                                   err_msg=key)
+        assert np.array_equal(run["w"][::5], stored[key + "__w"]), key
+        assert np.array_equal(last, stored[key + "__last"]), key
 
 
 def test_options_off_add_no_state():
