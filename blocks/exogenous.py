@@ -257,19 +257,28 @@ class ExogenousBatch:
                         sample_time: float, model_of: np.ndarray,
                         keys: np.ndarray) -> ExogenousBatch:
         """The batch of realisations ``s``: wind and sensor ``models[model_of[s]]``, streams
-        of ``keys[s] = (seed, case_index, rep)`` (S11), seeded in one compiled call.
+        of ``keys[s] = (seed, case_index, rep)`` (S11), non-negative ints.
 
         The same numbers as ``ExogenousBatch`` of ``ExogenousSource(*models[model_of[s]],
-        sample_time, *keys[s])``; ``model_of`` (m,) and ``keys`` (m, 3) are integer arrays,
-        the keys in [0, 2^32) (larger keys: build the sources).
+        sample_time, *keys[s])``. ``model_of`` is an (m,) integer array, ``keys`` an (m, 3)
+        one (a list of int triples for keys beyond 64 bits): keys below 2^32 are seeded in
+        one compiled call, larger ones one realisation at a time.
         """
         model_of = np.asarray(model_of, np.int64)
-        keys = np.asarray(keys)
-        if keys.shape != (model_of.size, 3):
-            raise ValueError(f"keys must have shape ({model_of.size}, 3), got {keys.shape}")
+        if np.shape(keys) != (model_of.size, 3):
+            raise ValueError(f"keys must have shape ({model_of.size}, 3), got {np.shape(keys)}")
         batch = cls.__new__(cls)
         batch._allocate(model_of.size)
-        batch._states[:] = many_stream_states(keys, 3)
+        try:
+            words = np.asarray(keys, np.int64)
+        except OverflowError:  # beyond 64 bits
+            words = None
+        if words is not None and (not words.size or (words.min() >= 0
+                                                     and words.max() < 2**32)):
+            batch._states[:] = many_stream_states(words, 3)
+        else:
+            for s, key in enumerate(keys):
+                batch._states[s] = stream_states(realisation_key(*key), 3)
         constants = [_draw_constants(wind, sensor, sample_time) for wind, sensor in models]
         batch._kinds[:] = np.array([k[0] for k in constants], np.int64)[model_of]
         batch._phis[:] = np.array([k[3] for k in constants], dtype=float)[model_of]

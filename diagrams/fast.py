@@ -843,9 +843,29 @@ def _realisations(lanes: Sequence[Lane], sample_time: float) -> tuple[
     (n_lanes,: equal codes, equal keys).
 
     Lanes share a realisation when their (seed, case index, rep) and their case's wind and
-    sensor are equal (S11: the same numbers). Keys are checked once per lane; keys of 2^32
-    or more build a source per realisation (``ExogenousSource``), the same numbers.
+    sensor are equal (S11: the same numbers). Keys are checked once per lane.
     """
+    if not lanes:
+        return ExogenousBatch([]), np.zeros(0, np.int64), np.zeros(0, np.int64)
+    key_code, keys = _lane_keys(lanes)
+    cases: dict[int, int] = {}  # id(case) -> its (wind, sensor) model; the cases live
+    models: dict[tuple, int] = {}  # through this call, so their identities are stable
+    for ln in lanes:
+        if id(ln.case) not in cases:
+            cases[id(ln.case)] = models.setdefault((ln.case.wind, ln.case.sensor), len(models))
+    lane_model = np.array([cases[id(ln.case)] for ln in lanes], np.int64)
+    first, exo_index = _first_appearance(np.column_stack([lane_model, key_code]))
+    own = key_code[first]  # the key of each realisation
+    batch = ExogenousBatch.of_realisations(
+        list(models), sample_time, lane_model[first],
+        keys[own] if isinstance(keys, np.ndarray) else [keys[k] for k in own])
+    return batch, exo_index, key_code
+
+
+def _lane_keys(lanes: Sequence[Lane]) -> tuple[np.ndarray, np.ndarray | list]:
+    """The lanes' distinct (seed, case index, rep) in the order they first appear: the
+    number of each lane's key (n_lanes,), and the keys (a (m, 3) int64 array, or a list of
+    int tuples when a key does not fit 64 bits)."""
     # per lane only ints (which the garbage collector does not track): at 10^4 lanes a
     # tuple per lane would start full collections of the caller's heap
     seeds, indices, reps = ([ln.seed for ln in lanes], [ln.case_index for ln in lanes],
@@ -855,26 +875,16 @@ def _realisations(lanes: Sequence[Lane], sample_time: float) -> tuple[
         seeds, indices, reps = ([k[j] for k in checked] for j in range(3))
     try:
         keys = np.array([seeds, indices, reps], np.int64).T.reshape(-1, 3)
-    except OverflowError:
-        keys = None
-    if keys is not None and keys.size and keys.min() < 0:
+    except OverflowError:  # a key beyond 64 bits: numbered one by one
+        codes: dict[tuple, int] = {}
+        key_code = np.array([codes.setdefault(k, len(codes))
+                             for k in zip(seeds, indices, reps)], np.int64)
+        return key_code, list(codes)
+    if keys.min() < 0:
         for key in zip(seeds, indices, reps):
             realisation_key(*key)  # the one-line error of the negative key
-    if keys is None or (keys.size and keys.max() > 2**32 - 1):
-        return _realisations_of_sources(lanes, sample_time)
-    if not lanes:
-        return ExogenousBatch([]), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    cases: dict[int, int] = {}  # id(case) -> its (wind, sensor) model; the cases live
-    models: dict[tuple, int] = {}  # through this call, so their identities are stable
-    for ln in lanes:
-        if id(ln.case) not in cases:
-            cases[id(ln.case)] = models.setdefault((ln.case.wind, ln.case.sensor), len(models))
-    lane_model = np.array([cases[id(ln.case)] for ln in lanes], np.int64)
-    key_code = np.unique(keys, axis=0, return_inverse=True)[1].reshape(-1)
-    first, exo_index = _first_appearance(np.column_stack([lane_model, keys]))
-    batch = ExogenousBatch.of_realisations(list(models), sample_time, lane_model[first],
-                                           keys[first])
-    return batch, exo_index, key_code
+    first_key, key_code = _first_appearance(keys)
+    return key_code, keys[first_key]
 
 
 def _first_appearance(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -885,25 +895,6 @@ def _first_appearance(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     rank = np.empty_like(order)
     rank[order] = np.arange(order.size)
     return first[order], rank[inverse.reshape(-1)]
-
-
-def _realisations_of_sources(lanes: Sequence[Lane], sample_time: float) -> tuple[
-        ExogenousBatch, np.ndarray, np.ndarray]:
-    """``_realisations`` with a source per realisation (any size of key)."""
-    sources_of: dict[tuple, int] = {}
-    codes: dict[tuple, int] = {}
-    sources: list[ExogenousSource] = []
-    exo_index = np.zeros(len(lanes), np.int64)
-    key_code = np.zeros(len(lanes), np.int64)
-    for i, ln in enumerate(lanes):
-        key = (ln.seed, ln.case_index, ln.rep)
-        key_code[i] = codes.setdefault(key, len(codes))
-        source = key + (ln.case.wind, ln.case.sensor)
-        if source not in sources_of:
-            sources_of[source] = len(sources)
-            sources.append(ExogenousSource(ln.case.wind, ln.case.sensor, sample_time, *key))
-        exo_index[i] = sources_of[source]
-    return ExogenousBatch(sources), exo_index, key_code
 
 
 def chunk_steps(n_sources: int, n_wrench_lanes: int, n_steps: int,

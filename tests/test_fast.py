@@ -350,13 +350,13 @@ def test_lanes_of_equal_keys_and_models_share_a_realisation_in_order_of_appearan
 
 
 def test_batch_realisations_draw_each_lanes_own_streams():
-    """The realisations built from keys (and from sources, for a key of 2^32 or more)
-    draw what each lane's source draws alone (exact)."""
+    """The realisations built from keys (below 2^32, above it, beyond 64 bits) draw what
+    each lane's source draws alone (exact)."""
     from indindo.blocks.exogenous import ExogenousSource
     from indindo.diagrams.fast import _realisations
 
     Ts = DEFAULT_SETTINGS.sample_time
-    for seed in (5, 2**40):
+    for seed in (5, 2**40, 2**70):
         lanes = [Lane("indi", PAPER_CASES[i], i, r, seed) for i in (2, 5) for r in (0, 4)]
         streams, index, _ = _realisations(lanes, Ts)
         exo = _first_exogenous(streams)
