@@ -15,7 +15,7 @@ from indindo.blocks.ndo import ndi, ndi_law
 from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES
 from indindo.blocks.signals import signals, vec
 from indindo.diagrams import registry
-from indindo.diagrams.fast import Lane, run_lanes, simulate_fast
+from indindo.diagrams.fast import Lane, run_lanes
 from indindo.diagrams.loops import loop_outputs, make_loop
 from indindo.diagrams.registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_R, S_W_APPLIED, Chain,
                                        Controller, Part, law)
@@ -105,9 +105,11 @@ def toy_runs(toy):
     case = PAPER_CASES[5]  # combined stress: wind, mismatch, noisy biased sensors
     control = simulate_control(toy, case, DEFAULT_SETTINGS, case_index=5, n_steps=N_AGREE)
     # the toy law lives in this test module, which the lane blocks' compile child cannot
-    # import: the fast engine steps it lane by lane and says so
+    # import: asked to step in blocks (one lane is below a block's worth on a wide-vector
+    # CPU, so the request is explicit), the fast engine steps it lane by lane and says so
+    lane = Lane(toy, case, case_index=5, record=True)
     with pytest.warns(RuntimeWarning, match="lane blocks unavailable, stepping lane by lane"):
-        fast = simulate_fast(toy, case, DEFAULT_SETTINGS, case_index=5, n_steps=N_AGREE)
+        fast = run_lanes([lane], DEFAULT_SETTINGS, n_steps=N_AGREE, lane_blocks=True).runs[0]
     return control, fast
 
 
