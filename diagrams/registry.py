@@ -38,8 +38,8 @@ from typing import Callable, Mapping, Sequence, Union
 
 import control as ct
 import numpy as np
-from numba import njit
 
+from indindo.blocks._jit import small_kernel
 from indindo.blocks.parameters import Case, Settings
 
 #: what a law may read, as the report states it
@@ -80,7 +80,7 @@ S_VEHICLE = S_REF + 24           # (24) engine scratch: the vehicle options' sig
 S_OWN = S_VEHICLE + 24           # the law's ``out``
 
 #: decorator for law steps: compiled like the block kernels and inlined into the engine
-law = njit(inline="always", cache=True, nogil=True, error_model="numpy", _nrt=False)
+law = small_kernel
 
 _KEY = re.compile(r"^[a-z][a-z0-9_]*$")
 
