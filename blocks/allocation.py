@@ -9,12 +9,15 @@ from __future__ import annotations
 import functools
 import math
 
-import control as ct
 import numpy as np
 
 from ._jit import small_kernel
-from .parameters import Platform
+from ._lazy import control as ct
+from .airframe import Platform
 from .signals import vec
+
+__all__ = ["rotation_x", "rotation_y", "rotation_z", "rotor_geometry", "allocation_matrix",
+           "allocation_inverse", "matvec", "allocation"]
 
 
 def rotation_x(a: float) -> np.ndarray:

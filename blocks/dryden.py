@@ -47,10 +47,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sl
 
 from ._jit import kernel
-from .parameters import _finite, _positive, show
+from .validators import finite, flag, one_of, positive, positive_argument, show
+
+__all__ = ["FOOT", "KNOT", "INTENSITY_W20_KT", "MIN_ALTITUDE_FT", "MAX_ALTITUDE_FT",
+           "ROUGHNESS_FT", "DrydenTurbulence", "shaping_filters", "DrydenProcess",
+           "dryden_wind"]
 
 FOOT = 0.3048                 # [m]
 KNOT = 1852.0 / 3600.0        # [m/s]
@@ -82,24 +85,20 @@ class DrydenTurbulence:
 
     def __post_init__(self):
         w = "DrydenTurbulence"
-        h = float(_positive(w, "altitude", self.altitude))
+        h = float(positive(w, "altitude", self.altitude))
         if h > MAX_ALTITUDE_FT * FOOT:
             raise ValueError(f"{w}.altitude must be at most {MAX_ALTITUDE_FT * FOOT!r} m "
                              f"(1000 ft, the low-altitude form), got {show(self.altitude)}")
-        if not isinstance(self.intensity, str) or self.intensity not in INTENSITY_W20_KT:
-            raise ValueError(f"{w}.intensity must be one of {tuple(INTENSITY_W20_KT)}, "
-                             f"got {show(self.intensity)}")
+        one_of(w, "intensity", self.intensity, tuple(INTENSITY_W20_KT))
         if self.wind_speed_20ft is not None:
-            if float(_finite(w, "wind_speed_20ft", self.wind_speed_20ft)) < 0:
+            if float(finite(w, "wind_speed_20ft", self.wind_speed_20ft)) < 0:
                 raise ValueError(f"{w}.wind_speed_20ft must be >= 0, "
                                  f"got {show(self.wind_speed_20ft)}")
         if self.airspeed is not None:
-            _positive(w, "airspeed", self.airspeed)
-        _positive(w, "airspeed_floor", self.airspeed_floor)
-        _finite(w, "direction_deg", self.direction_deg)
-        if not isinstance(self.add_mean_wind, (bool, np.bool_)):
-            raise ValueError(f"{w}.add_mean_wind must be True or False, "
-                             f"got {show(self.add_mean_wind)}")
+            positive(w, "airspeed", self.airspeed)
+        positive(w, "airspeed_floor", self.airspeed_floor)
+        finite(w, "direction_deg", self.direction_deg)
+        flag(w, "add_mean_wind", self.add_mean_wind)
 
     @property
     def w20(self) -> float:
@@ -200,6 +199,8 @@ def shaping_filters(turbulence: DrydenTurbulence) -> list[tuple[np.ndarray, np.n
 
 def _discrete(A, B, ts):
     """``(Phi, Q_d)`` by Van Loan: ``expm([[-A, B B^T], [0, A^T]] Ts)``."""
+    import scipy.linalg as sl  # set-up only: a run without Dryden wind never loads it
+
     n = A.shape[0]
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n], M[:n, n:], M[n:, n:] = -A, B @ B.T, A.T
@@ -229,9 +230,9 @@ class DrydenProcess:
     sample_time: float
 
     def __post_init__(self):
-        ts = self.sample_time
-        if not (isinstance(ts, (int, float)) and math.isfinite(ts) and ts > 0):
-            raise ValueError(f"sample_time must be positive and finite, got {show(ts)}")
+        import scipy.linalg as sl  # set-up only: a run without Dryden wind never loads it
+
+        ts = positive_argument("sample_time", self.sample_time)
         self.phi = np.zeros((3, 2, 2))
         self.gain = np.zeros((3, 2))
         self.out = np.zeros((3, 2))

@@ -1,10 +1,12 @@
 """Parameters of the model as frozen dataclasses, with the paper's values as presets.
 
 Every default of the model (docs/MODEL.md) is a field here, with its section number
-in the comment. Each dataclass validates itself on construction: a bad value raises a
-one-line ``ValueError`` naming the parameter and the value, and nothing else escapes
-(a string, a boolean, a table or an integer too large for a float where a number is
-expected are bad values too).
+in the comment; the platform (``blocks.airframe``), the realistic-vehicle options
+(``blocks.vehicle``) and the Dryden turbulence (``blocks.dryden``) have their own modules
+and are gathered here. Each dataclass validates itself on construction with the checks
+of ``blocks.validators``: a bad value raises a one-line ``ValueError`` naming the
+parameter and the value, and nothing else escapes (a string, a boolean, a table or an
+integer too large for a float where a number is expected are bad values too).
 
 Bounds
 ------
@@ -18,24 +20,36 @@ Presets
 -------
 ``PLATFORM`` (Table I), ``GAINS`` (Sec. IV-B), ``FILTERS`` / ``OBSERVER`` (S6, S9),
 ``WIND_MODELS`` (Table II), ``SENSOR_QUALITIES`` (Table III), ``PAPER_CASES``
-(Table IV), ``OBSERVER_MATCHED`` (observer bandwidth equal to the filter cut-off).
+(Table IV), ``OBSERVER_MATCHED`` (observer bandwidth equal to the filter cut-off),
+``DEFAULT_SETTINGS`` (the paper's model) and ``REALISTIC_SETTINGS`` (the same on the
+realistic vehicle, ``blocks.vehicle.REALISTIC_VEHICLE``).
 """
 
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:  # both modules import this one's checks
-    from .dryden import DrydenTurbulence
-    from .vehicle import VehicleOptions
+from .airframe import Platform
+from .dryden import DrydenTurbulence
+from .validators import (Mat3, Vec3, as_mat3, as_vec3, finite, instance_of, integer,
+                         is_integer, is_psd, is_real, nonnegative, one_of, positive, show)
+from .vehicle import REALISTIC_VEHICLE, VehicleOptions
 
-Vec3 = tuple[float, float, float]
-Mat3 = tuple[Vec3, Vec3, Vec3]
+__all__ = [
+    # the parameters of the model
+    "Platform", "TrackingGains", "Lissajous", "FilterSettings", "ObserverGains", "WindModel",
+    "SensorQuality", "Case", "ModelOptions", "Settings",
+    # presets
+    "PLATFORM", "GAINS", "FILTERS", "OBSERVER", "OBSERVER_MATCHED", "WIND_MODELS",
+    "SENSOR_QUALITIES", "PAPER_CASES", "CASES", "DEFAULT_SETTINGS", "REALISTIC_SETTINGS",
+    # bounds and choices
+    "MAX_VARIATION", "MAX_REPS", "SEED_LIMIT", "WIND_PROCESSES", "VEHICLE_PRESETS",
+    # the checks the layers above share (from blocks.validators)
+    "Vec3", "Mat3", "is_real", "is_integer", "is_psd", "as_vec3", "as_mat3",
+]
 
 #: Largest relative mass or inertia variation of a case (S11): ``m = m_n (1 + dm)``.
 MAX_VARIATION = 10.0
@@ -43,162 +57,6 @@ MAX_VARIATION = 10.0
 MAX_REPS = 100_000
 #: Case seeds are integers in ``[0, SEED_LIMIT)`` (S11): they fit a signed 64-bit integer.
 SEED_LIMIT = 2 ** 63
-
-
-# --------------------------------------------------------------------------- checks
-def show(value) -> str:
-    """``repr(value)`` on one line, also for numpy arrays and integers too long to print."""
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    try:
-        text = repr(value)
-    except ValueError:  # an integer beyond sys.get_int_max_str_digits()
-        text = f"<{type(value).__name__} too long to print>"
-    return " ".join(text.splitlines())
-
-
-def is_real(value) -> bool:
-    """True for an int or float (numpy's included); False for booleans and everything else."""
-    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
-
-
-def is_integer(value) -> bool:
-    """True for an int (numpy's included); False for booleans, floats and everything else."""
-    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
-
-
-def _real_array(value, shape: tuple[int, ...]) -> np.ndarray | None:
-    """``value`` as a float array of ``shape`` when every entry is a real number, else None.
-
-    Entries may be non-finite (the caller says why that is wrong); an integer beyond the
-    float range becomes ``inf``.
-    """
-    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf":
-        return value.astype(float) if value.shape == shape else None
-
-    def entries(v, depth: int):
-        if depth == len(shape):
-            if not is_real(v):
-                raise TypeError
-            try:
-                return float(v)
-            except OverflowError:
-                return math.inf if v > 0 else -math.inf
-        if isinstance(v, np.ndarray):
-            v = v.tolist()
-        if not isinstance(v, (list, tuple)) or len(v) != shape[depth]:
-            raise TypeError
-        return [entries(x, depth + 1) for x in v]
-
-    try:
-        return np.array(entries(value, 0), dtype=float).reshape(shape)
-    except TypeError:
-        return None
-
-
-def _describe(shape: tuple[int, ...]) -> str:
-    if shape == ():
-        return "a real number"
-    if len(shape) == 1:
-        return f"{shape[0]} real numbers (shape {shape})"
-    return f"a {'x'.join(map(str, shape))} matrix of real numbers (shape {shape})"
-
-
-def _finite(where: str, name: str, value, shape: tuple[int, ...] = ()) -> np.ndarray:
-    """``value`` as a finite float array of ``shape``; otherwise a ValueError naming it."""
-    arr = _real_array(value, shape)
-    if arr is None:
-        raise ValueError(f"{where}.{name} must be {_describe(shape)}, got {show(value)}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{where}.{name} must be finite, got {show(value)}")
-    return arr
-
-
-def _positive(where: str, name: str, value, shape: tuple[int, ...] = ()) -> np.ndarray:
-    arr = _finite(where, name, value, shape)
-    if np.any(arr <= 0):
-        raise ValueError(f"{where}.{name} must be positive, got {show(value)}")
-    return arr
-
-
-def _nonnegative(where: str, name: str, value, shape: tuple[int, ...] = ()) -> np.ndarray:
-    arr = _finite(where, name, value, shape)
-    if np.any(arr < 0):
-        raise ValueError(f"{where}.{name} must be non-negative, got {show(value)}")
-    return arr
-
-
-def _shape(where: str, name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    return _finite(where, name, value, shape)
-
-
-def _integer(where: str, name: str, value, low: int, high: int | None = None) -> int:
-    """An integer in ``[low, high]`` (no upper bound for None); otherwise a ValueError."""
-    if not is_integer(value) or value < low or (high is not None and value > high):
-        bounds = f">= {low}" if high is None else f"from {low} to {high}"
-        raise ValueError(f"{where}.{name} must be an integer {bounds}, got {show(value)}")
-    return int(value)
-
-
-def is_psd(matrix: np.ndarray, atol: float = 1e-12) -> bool:
-    """True when the symmetric finite ``matrix`` has no eigenvalue below ``-atol``.
-
-    The eigenvalues are computed on ``matrix / max|matrix|`` (and scaled back), so entries
-    near the float range do not overflow.
-    """
-    scale = float(np.max(np.abs(matrix)))
-    if scale == 0.0:
-        return True
-    return float(np.linalg.eigvalsh(matrix / scale).min()) * scale >= -atol
-
-
-def as_vec3(value) -> Vec3:
-    """Convert a length-3 sequence of real numbers to a tuple of floats (for frozen fields)."""
-    return tuple(float(v) for v in _finite("as_vec3", "value", value, (3,)))
-
-
-def as_mat3(value) -> Mat3:
-    """Convert a 3x3 array-like of real numbers to a nested tuple of floats."""
-    arr = _finite("as_mat3", "value", value, (3, 3))
-    return tuple(tuple(float(v) for v in row) for row in arr)
-
-
-# ------------------------------------------------------------------ S2 platform
-@dataclass(frozen=True)
-class Platform:
-    """Tilted-rotor hexarotor (paper Table I, MODEL.md S2)."""
-
-    mass: float = 0.935                          # m_n [kg]
-    inertia: Vec3 = (1.49e-3, 1.71e-3, 2.77e-3)  # diag(J_n) [kg m^2]
-    n_rotors: int = 6                            # N
-    arm_length: float = 0.155                    # l [m]
-    thrust_coefficient: float = 6.7e-5           # c_f [N / (rad/s)^2]
-    torque_coefficient: float = 1.0e-6           # c_t [N m / (rad/s)^2]
-    radial_tilt_deg: float = 26.0                # alpha, alternating sign per rotor
-    tangential_tilt_deg: float = 14.0            # beta
-    gravity: float = 9.81                        # g [m/s^2] (S1)
-
-    def __post_init__(self):
-        w = "Platform"
-        _positive(w, "mass", self.mass)
-        _positive(w, "inertia", self.inertia, (3,))
-        _integer(w, "n_rotors", self.n_rotors, 1)
-        _positive(w, "arm_length", self.arm_length)
-        _positive(w, "thrust_coefficient", self.thrust_coefficient)
-        _nonnegative(w, "torque_coefficient", self.torque_coefficient)
-        _finite(w, "radial_tilt_deg", self.radial_tilt_deg)
-        _finite(w, "tangential_tilt_deg", self.tangential_tilt_deg)
-        _positive(w, "gravity", self.gravity)
-
-    @property
-    def inertia_matrix(self) -> np.ndarray:
-        """J_n as a (3, 3) array [kg m^2]."""
-        return np.diag(np.asarray(self.inertia, dtype=float))
-
-    @property
-    def hover_wrench(self) -> np.ndarray:
-        """w_hover = [0, 0, m_n g, 0, 0, 0] (S10)."""
-        return np.array([0.0, 0.0, self.mass * self.gravity, 0.0, 0.0, 0.0])
 
 
 # --------------------------------------------------------------- S7 outer loop
@@ -213,7 +71,7 @@ class TrackingGains:
 
     def __post_init__(self):
         for name in ("position", "velocity", "attitude", "angular_rate"):
-            _positive("TrackingGains", name, getattr(self, name), (3,))
+            positive("TrackingGains", name, getattr(self, name), (3,))
 
 
 @dataclass(frozen=True)
@@ -230,7 +88,7 @@ class Lissajous:
     def __post_init__(self):
         for name in ("amplitude_x", "amplitude_y", "frequency_x", "frequency_y",
                      "phase_x", "altitude"):
-            _finite("Lissajous", name, getattr(self, name))
+            finite("Lissajous", name, getattr(self, name))
 
 
 # ------------------------------------------------------ S6 filters, S9 observer
@@ -242,8 +100,8 @@ class FilterSettings:
     rotational_cutoff_hz: float = 60.0     # f_c of the gyro / torque path [Hz]
 
     def __post_init__(self):
-        _positive("FilterSettings", "translational_cutoff_hz", self.translational_cutoff_hz)
-        _positive("FilterSettings", "rotational_cutoff_hz", self.rotational_cutoff_hz)
+        positive("FilterSettings", "translational_cutoff_hz", self.translational_cutoff_hz)
+        positive("FilterSettings", "rotational_cutoff_hz", self.rotational_cutoff_hz)
 
 
 @dataclass(frozen=True)
@@ -254,8 +112,8 @@ class ObserverGains:
     torque_bandwidth: float = 60.0  # lambda_tau [rad/s]
 
     def __post_init__(self):
-        _positive("ObserverGains", "force_bandwidth", self.force_bandwidth)
-        _positive("ObserverGains", "torque_bandwidth", self.torque_bandwidth)
+        positive("ObserverGains", "force_bandwidth", self.force_bandwidth)
+        positive("ObserverGains", "torque_bandwidth", self.torque_bandwidth)
 
     @classmethod
     def matched_to(cls, filters: FilterSettings) -> "ObserverGains":
@@ -266,12 +124,6 @@ class ObserverGains:
 
 # -------------------------------------------------------------------- S4 wind
 WIND_PROCESSES = ("ou", "white", "constant", "dryden")
-
-
-def _dryden_kind():
-    # blocks.dryden imports this module's checks: imported on use, not at import time
-    from .dryden import DrydenTurbulence
-    return DrydenTurbulence
 
 
 @dataclass(frozen=True)
@@ -309,23 +161,21 @@ class WindModel:
 
     def __post_init__(self):
         w = f"WindModel({show(self.name)})"
-        mean = _shape(w, "mean", self.mean, (3,))
-        cov = _shape(w, "covariance", self.covariance, (3, 3))
+        mean = finite(w, "mean", self.mean, (3,))
+        cov = finite(w, "covariance", self.covariance, (3, 3))
         if not np.allclose(cov, cov.T, rtol=0, atol=1e-12):
             raise ValueError(f"{w}.covariance must be symmetric, got {show(self.covariance)}")
         if not is_psd(cov):
             raise ValueError(
                 f"{w}.covariance must be positive semi-definite, got {show(self.covariance)}")
-        drag = _nonnegative(w, "drag", self.drag)
+        drag = nonnegative(w, "drag", self.drag)
         if drag == 0 and (np.any(mean) or np.any(cov)):
             raise ValueError(f"{w}.drag must be > 0 when the mean or the covariance is non-zero "
                              f"(the wind would exert no force), got {show(self.drag)}")
-        if not isinstance(self.process, str) or self.process not in WIND_PROCESSES:
-            raise ValueError(f"{w}.process must be one of {WIND_PROCESSES}, "
-                             f"got {show(self.process)}")
-        _positive(w, "correlation_time", self.correlation_time)
+        one_of(w, "process", self.process, WIND_PROCESSES)
+        positive(w, "correlation_time", self.correlation_time)
         if self.process == "dryden":
-            if not isinstance(self.turbulence, _dryden_kind()):
+            if not isinstance(self.turbulence, DrydenTurbulence):
                 raise ValueError(f"{w}.turbulence must be a DrydenTurbulence for the "
                                  f"\"dryden\" process, got {show(self.turbulence)}")
             if np.any(cov):
@@ -378,10 +228,10 @@ class SensorQuality:
 
     def __post_init__(self):
         w = f"SensorQuality({show(self.name)})"
-        _finite(w, "bias_acc", self.bias_acc)
-        _finite(w, "bias_gyro", self.bias_gyro)
-        _nonnegative(w, "var_acc", self.var_acc)
-        _nonnegative(w, "var_gyro", self.var_gyro)
+        finite(w, "bias_acc", self.bias_acc)
+        finite(w, "bias_gyro", self.bias_gyro)
+        nonnegative(w, "var_acc", self.var_acc)
+        nonnegative(w, "var_gyro", self.var_gyro)
 
     @property
     def is_random(self) -> bool:
@@ -422,18 +272,15 @@ class Case:
                              f"got {show(self.name)}")
         w = f"Case({self.name!r})"
         for name, what in (("mass_variation", "mass"), ("inertia_variation", "inertia")):
-            value = float(_finite(w, name, getattr(self, name)))
+            value = float(finite(w, name, getattr(self, name)))
             if not -1.0 < value <= MAX_VARIATION:
                 raise ValueError(f"{w}.{name} must be > -1 (positive {what}) and "
                                  f"<= {MAX_VARIATION:g}, got {show(getattr(self, name))}")
-        for name in ("wind", "sensor"):
-            kind = WindModel if name == "wind" else SensorQuality
-            if not isinstance(getattr(self, name), kind):
-                raise ValueError(f"{w}.{name} must be a {kind.__name__}, "
-                                 f"got {show(getattr(self, name))}")
-        _integer(w, "reps", self.reps, 1, MAX_REPS)
+        instance_of(w, "wind", self.wind, WindModel)
+        instance_of(w, "sensor", self.sensor, SensorQuality)
+        integer(w, "reps", self.reps, 1, MAX_REPS)
         if self.seed is not None:
-            _integer(w, "seed", self.seed, 0, SEED_LIMIT - 1)
+            integer(w, "seed", self.seed, 0, SEED_LIMIT - 1)
 
     @property
     def is_deterministic(self) -> bool:
@@ -475,17 +322,7 @@ class ModelOptions:
     center_of_pressure: Vec3 = (0.0, 0.0, 0.02)  # r_cp, body frame [m] (S3)
 
     def __post_init__(self):
-        _shape("ModelOptions", "center_of_pressure", self.center_of_pressure, (3,))
-
-
-def _vehicle_kind():
-    # blocks.vehicle imports this module's checks: imported on use, not at import time
-    from .vehicle import VehicleOptions
-    return VehicleOptions
-
-
-def _paper_vehicle():
-    return _vehicle_kind()()
+        finite("ModelOptions", "center_of_pressure", self.center_of_pressure, (3,))
 
 
 #: Named vehicle presets of ``Settings.with_vehicle`` (MODEL.md S16).
@@ -516,18 +353,16 @@ class Settings:
     duration: float = 10.0                        # T [s] (S1)
     steady_state_start: float = 2.5               # t_ss [s] (S12)
     initial_position: Vec3 = (1.0, 0.2, 0.1)      # p0 [m] (S3); v0 = 0, R0 = I, Omega0 = 0
-    vehicle: VehicleOptions = field(default_factory=_paper_vehicle)  # S16
+    vehicle: VehicleOptions = field(default_factory=VehicleOptions)  # S16
 
     def __post_init__(self):
         w = "Settings"
         for name, kind in (("platform", Platform), ("gains", TrackingGains),
                            ("reference", Lissajous), ("filters", FilterSettings),
                            ("observer", ObserverGains), ("options", ModelOptions)):
-            if not isinstance(getattr(self, name), kind):
-                raise ValueError(f"{w}.{name} must be a {kind.__name__}, "
-                                 f"got {show(getattr(self, name))}")
-        ts = float(_positive(w, "sample_time", self.sample_time))
-        duration = float(_positive(w, "duration", self.duration))
+            instance_of(w, name, getattr(self, name), kind)
+        ts = float(positive(w, "sample_time", self.sample_time))
+        duration = float(positive(w, "duration", self.duration))
         steps = duration / ts
         if not math.isfinite(steps):
             raise ValueError(f"{w}.duration: {show(self.duration)} s is too many samples "
@@ -536,8 +371,8 @@ class Settings:
             raise ValueError(f"{w}.duration: {show(self.duration)} s is shorter than one sample "
                              f"(sample_time = {show(self.sample_time)} s; "
                              f"n_steps = round(duration / sample_time) = 0)")
-        _nonnegative(w, "steady_state_start", self.steady_state_start)
-        _shape(w, "initial_position", self.initial_position, (3,))
+        nonnegative(w, "steady_state_start", self.steady_state_start)
+        finite(w, "initial_position", self.initial_position, (3,))
         nyquist = 1.0 / (2.0 * self.sample_time)
         for name in ("translational_cutoff_hz", "rotational_cutoff_hz"):
             fc = getattr(self.filters, name)
@@ -545,8 +380,7 @@ class Settings:
                 raise ValueError(
                     f"FilterSettings.{name} = {fc!r} Hz must be below the Nyquist frequency "
                     f"1/(2 Ts) = {nyquist!r} Hz")
-        if not isinstance(self.vehicle, _vehicle_kind()):
-            raise ValueError(f"{w}.vehicle must be a VehicleOptions, got {show(self.vehicle)}")
+        instance_of(w, "vehicle", self.vehicle, VehicleOptions)
         limits = self.vehicle.rotor_limits
         if limits is not None:
             if int(self.platform.n_rotors) != 6:
@@ -572,8 +406,7 @@ class Settings:
             if vehicle not in VEHICLE_PRESETS:
                 raise ValueError(f"vehicle must be a VehicleOptions or one of "
                                  f"{VEHICLE_PRESETS}, got {show(vehicle)}")
-            from .vehicle import REALISTIC_VEHICLE
-            vehicle = REALISTIC_VEHICLE if vehicle == "realistic" else _paper_vehicle()
+            vehicle = REALISTIC_VEHICLE if vehicle == "realistic" else VehicleOptions()
         return replace(self, vehicle=vehicle)
 
 
@@ -584,15 +417,7 @@ OBSERVER = ObserverGains()
 OBSERVER_MATCHED = ObserverGains.matched_to(FILTERS)
 
 
-def __getattr__(name: str):
-    # DEFAULT_SETTINGS and REALISTIC_SETTINGS (blocks.vehicle.REALISTIC_VEHICLE) are built
-    # on first use and then kept: a Settings needs blocks.vehicle, which imports
-    # blocks.allocation, which imports this module, so none can be built while it loads
-    if name == "DEFAULT_SETTINGS":
-        value = Settings()
-    elif name == "REALISTIC_SETTINGS":
-        value = Settings().with_vehicle("realistic")
-    else:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    globals()[name] = value
-    return value
+#: The paper's settings (every vehicle option off).
+DEFAULT_SETTINGS = Settings()
+#: The paper's settings on the realistic vehicle (``blocks.vehicle.REALISTIC_VEHICLE``).
+REALISTIC_SETTINGS = DEFAULT_SETTINGS.with_vehicle("realistic")

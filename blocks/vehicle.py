@@ -17,16 +17,24 @@ Bad values raise a one-line ``ValueError`` naming the field and the value.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel
+from ._lazy import control as ct
+from .airframe import Platform
 from .allocation import rotor_geometry
-from .parameters import Platform, _finite, _integer, _positive, show
 from .signals import vec
+from .validators import (finite, flag, instance_of, integer, one_of, positive, positive_argument,
+                         show)
+
+__all__ = [
+    "RotorLimits", "RotorDynamics", "Latency", "VehicleOptions", "REALISTIC_VEHICLE",
+    "DEFAULT_THRUST_TO_WEIGHT", "DEFAULT_ALLOCATION_WEIGHTS", "DEFAULT_ROTOR_TIME_CONSTANT",
+    "ROTOR_FEEDBACKS", "MAX_DELAY_SAMPLES", "delay_line_step", "delay_line_fill",
+    "delay_line",
+]
 
 #: Thrust-to-weight ratio used when the limits are enabled without a ``u_max`` (S16).
 #: An assumption: the paper gives no rotor limit; 2.5 is a common figure for multirotors.
@@ -42,12 +50,6 @@ DEFAULT_ROTOR_TIME_CONSTANT = 0.03
 ROTOR_FEEDBACKS = ("measured", "modelled", "commanded")
 #: Largest latency of a path, in samples.
 MAX_DELAY_SAMPLES = 10_000
-
-
-def _flag(where: str, name: str, value) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{where}.{name} must be True or False, got {show(value)}")
-    return bool(value)
 
 
 # ------------------------------------------------------------------ rotor limits
@@ -83,21 +85,21 @@ class RotorLimits:
 
     def __post_init__(self):
         w = "RotorLimits"
-        tw = float(_finite(w, "thrust_to_weight", self.thrust_to_weight))
+        tw = float(finite(w, "thrust_to_weight", self.thrust_to_weight))
         if tw <= 1.0:
             raise ValueError(f"{w}.thrust_to_weight must be > 1 (the rotors must lift the "
                              f"vehicle), got {show(self.thrust_to_weight)}")
         if self.u_max is not None:
-            _positive(w, "u_max", self.u_max)
-        u_min = float(_finite(w, "u_min", self.u_min))
+            positive(w, "u_max", self.u_max)
+        u_min = float(finite(w, "u_min", self.u_min))
         if u_min < 0.0:
             raise ValueError(f"{w}.u_min must be >= 0, got {show(self.u_min)}")
         if self.u_max is not None and u_min >= self.u_max:
             raise ValueError(f"{w}.u_min must be below u_max = {show(self.u_max)}, "
                              f"got {show(self.u_min)}")
-        if _flag(w, "reversible", self.reversible) and u_min != 0.0:
+        if flag(w, "reversible", self.reversible) and u_min != 0.0:
             raise ValueError(f"{w}.u_min must be 0 for reversible rotors, got {show(self.u_min)}")
-        _positive(w, "allocation_weights", self.allocation_weights, (6,))
+        positive(w, "allocation_weights", self.allocation_weights, (6,))
 
     def upper(self, platform: Platform) -> float:
         """``u_max`` [(rad/s)^2]: as given, or from the thrust-to-weight ratio (S16).
@@ -157,12 +159,10 @@ class RotorDynamics:
 
     def __post_init__(self):
         w = "RotorDynamics"
-        _positive(w, "time_constant", self.time_constant)
-        if not isinstance(self.feedback, str) or self.feedback not in ROTOR_FEEDBACKS:
-            raise ValueError(f"{w}.feedback must be one of {ROTOR_FEEDBACKS}, "
-                             f"got {show(self.feedback)}")
+        positive(w, "time_constant", self.time_constant)
+        one_of(w, "feedback", self.feedback, ROTOR_FEEDBACKS)
         if self.nominal_time_constant is not None:
-            _positive(w, "nominal_time_constant", self.nominal_time_constant)
+            positive(w, "nominal_time_constant", self.nominal_time_constant)
 
     @property
     def model_time_constant(self) -> float:
@@ -187,8 +187,8 @@ class Latency:
     command_samples: int = 0
 
     def __post_init__(self):
-        _integer("Latency", "imu_samples", self.imu_samples, 0, MAX_DELAY_SAMPLES)
-        _integer("Latency", "command_samples", self.command_samples, 0, MAX_DELAY_SAMPLES)
+        integer("Latency", "imu_samples", self.imu_samples, 0, MAX_DELAY_SAMPLES)
+        integer("Latency", "command_samples", self.command_samples, 0, MAX_DELAY_SAMPLES)
 
 
 # -------------------------------------------------------------------- all of them
@@ -207,14 +207,10 @@ class VehicleOptions:
 
     def __post_init__(self):
         w = "VehicleOptions"
-        for name, kind in (("rotor_limits", RotorLimits), ("rotor_dynamics", RotorDynamics)):
-            value = getattr(self, name)
-            if value is not None and not isinstance(value, kind):
-                raise ValueError(f"{w}.{name} must be None or a {kind.__name__}, "
-                                 f"got {show(value)}")
-        _flag(w, "specific_force", self.specific_force)
-        if not isinstance(self.latency, Latency):
-            raise ValueError(f"{w}.latency must be a Latency, got {show(self.latency)}")
+        instance_of(w, "rotor_limits", self.rotor_limits, RotorLimits, optional=True)
+        instance_of(w, "rotor_dynamics", self.rotor_dynamics, RotorDynamics, optional=True)
+        flag(w, "specific_force", self.specific_force)
+        instance_of(w, "latency", self.latency, Latency)
 
     @property
     def is_paper_model(self) -> bool:
@@ -268,9 +264,8 @@ def delay_line(samples: int, n: int, sample_time: float, *, name: str, input: st
     python-control keeps the state as one vector). Initialise every slot with ``x_0``.
     ``samples = 0`` gives a static block ``y = x``.
     """
-    d = _integer("delay_line", "samples", samples, 0, MAX_DELAY_SAMPLES)
-    if not (math.isfinite(sample_time) and sample_time > 0):
-        raise ValueError(f"sample_time must be positive and finite, got {sample_time!r}")
+    d = integer("delay_line", "samples", samples, 0, MAX_DELAY_SAMPLES)
+    positive_argument("sample_time", sample_time)
     if d == 0:
         return ct.nlsys(None, lambda t, s, x, params: np.array(x, dtype=float), name=name,
                         dt=sample_time, inputs=vec(input, n), outputs=vec(output, n))
