@@ -37,14 +37,17 @@ state: ``z1 = y_prev = `` the first sample of ``v`` and ``Omega`` as read, ``z2 
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
-import scipy.linalg
 
 from ._jit import kernel
+from ._lazy import control as ct
 from .linalg3 import gyroscopic, inline, mat3_vec, rot_vec
 from .parameters import ObserverGains, Platform
 from .signals import signals, vec
+from .validators import positive_argument, signal_name
+
+__all__ = ["N_AXES", "N_STATE", "eso_bandwidths", "eso_matrices", "eso_known_input", "eso_step",
+           "eso_initial_state", "extended_state_observer"]
 
 N_AXES = 6
 N_STATE = 3 * N_AXES + N_AXES + 9  # z per axis, y_prev, R_prev
@@ -62,9 +65,10 @@ def eso_matrices(bandwidths, sample_time: float) -> tuple[np.ndarray, np.ndarray
     over the step and ``y`` linear in time from ``y_k-1`` to ``y_k``: the exponential of the
     observer augmented with ``b' = 0``, ``q' = y'``, ``y'' = 0`` (``q(t_k-1) = y_k-1``).
     """
+    import scipy.linalg  # set-up only: the fast engine's import does not load it
+
     w = np.asarray(bandwidths, dtype=float).reshape(-1)
-    if not (np.isfinite(sample_time) and sample_time > 0):
-        raise ValueError(f"sample_time must be positive and finite, got {sample_time!r}")
+    positive_argument("sample_time", sample_time)
     if not np.all(np.isfinite(w) & (w > 0)):
         raise ValueError(f"bandwidths must be positive and finite, got {w.tolist()!r}")
     phi, gamma = np.empty((w.size, 3, 3)), np.empty((w.size, 3, 3))
@@ -173,8 +177,7 @@ def extended_state_observer(platform: Platform, gains: ObserverGains, sample_tim
     ``eso_initial_state(v_0, Omega_0, R_0)``.
     Outputs: ``d_hat`` (6) = [m_n z2 (world) N; J_n z2 (body) N m].
     """
-    if not (isinstance(omega, str) and omega.isidentifier()):
-        raise ValueError(f"omega must be a signal base name, got {omega!r}")
+    signal_name("omega", omega)
     w = eso_bandwidths(gains) if bandwidths is None else np.asarray(bandwidths, dtype=float)
     if w.shape != (N_AXES,):
         raise ValueError(f"bandwidths must have 6 entries, got {np.shape(bandwidths)!r}")

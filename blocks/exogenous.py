@@ -33,34 +33,31 @@ import numpy as np
 
 from ._jit import kernel
 from .dryden import DrydenProcess, dryden_wind
-from .parameters import SensorQuality, WindModel, is_integer, is_real, show
+from .parameters import SensorQuality, WindModel
 from .pcg64 import many_stream_states, normals, stream_states
+from .validators import nonnegative_integer
+
+__all__ = [
+    "WIND_STREAM", "ACC_STREAM", "GYRO_STREAM", "DRYDEN_START_STREAM", "realisation_key",
+    "stream", "wind_cholesky", "wind_pole", "gauss_markov", "WIND_PROCESS_CODES",
+    "GAUSS_MARKOV", "CONSTANT", "DRYDEN", "draw_source", "draw_sources", "ExogenousSource",
+    "ExogenousBatch", "exogenous_sequences",
+]
 
 WIND_STREAM, ACC_STREAM, GYRO_STREAM, DRYDEN_START_STREAM = 0, 1, 2, 3
-
-
-def _index(name: str, value) -> int:
-    """A non-negative integer (an integral float too); otherwise a one-line ValueError."""
-    if type(value) is int and value >= 0:  # the common case, before the generic checks
-        return value
-    if is_integer(value) and value >= 0:
-        return int(value)
-    if is_real(value) and math.isfinite(value) and value >= 0 and float(value).is_integer():
-        return int(value)
-    raise ValueError(f"{name} must be a non-negative integer, got {show(value)}")
 
 
 def realisation_key(seed, case_index, rep) -> list[int]:
     """``[seed, case_index, rep]`` as non-negative ints (S11); a one-line ValueError naming
     the first that is not one."""
-    return [_index(name, value) for name, value in
+    return [nonnegative_integer(name, value) for name, value in
             (("seed", seed), ("case_index", case_index), ("rep", rep))]
 
 
 def stream(seed: int, case_index: int, rep: int, j: int) -> np.random.Generator:
     """The generator of stream j for realisation ``rep`` of case ``case_index`` (S11)."""
     return np.random.default_rng(realisation_key(seed, case_index, rep)
-                                 + [_index("stream", j)])
+                                 + [nonnegative_integer("stream", j)])
 
 
 def wind_cholesky(wind: WindModel) -> np.ndarray:

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel, small_kernel
+from ._lazy import control as ct
 from .signals import vec
+from .validators import positive_argument
+
+__all__ = ["filter_pole", "low_pass_step", "backward_difference", "low_pass", "differentiator"]
 
 
 def filter_pole(cutoff_hz: float, sample_time: float) -> float:
@@ -20,10 +23,8 @@ def filter_pole(cutoff_hz: float, sample_time: float) -> float:
         For a non-positive or non-finite sample time or cut-off, or a cut-off at or
         above the Nyquist frequency.
     """
-    if not (math.isfinite(sample_time) and sample_time > 0):
-        raise ValueError(f"sample_time must be positive and finite, got {sample_time!r}")
-    if not (math.isfinite(cutoff_hz) and cutoff_hz > 0):
-        raise ValueError(f"cutoff_hz must be positive and finite, got {cutoff_hz!r}")
+    positive_argument("sample_time", sample_time)
+    positive_argument("cutoff_hz", cutoff_hz)
     nyquist = 1.0 / (2.0 * sample_time)
     if cutoff_hz >= nyquist:
         raise ValueError(f"cutoff_hz = {cutoff_hz!r} Hz must be below the Nyquist frequency "
@@ -70,8 +71,7 @@ def differentiator(sample_time: float, n: int, *, name: str, input: str = "x",
 
     Initialise the state with the first input sample (``x_-1 = x_0``): output 0 at k = 0.
     """
-    if not (math.isfinite(sample_time) and sample_time > 0):
-        raise ValueError(f"sample_time must be positive and finite, got {sample_time!r}")
+    positive_argument("sample_time", sample_time)
 
     def out_fn(t, s, x, params):
         y = np.empty(n)

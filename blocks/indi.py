@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel
+from ._lazy import control as ct
 from .linalg3 import add_mat3_vec, add_rot_t_vec
 from .parameters import Platform
 from .signals import signals, vec
+
+__all__ = ["indi_law", "indi"]
 
 
 @kernel

@@ -49,14 +49,18 @@ nominal imbalance of the initial wrench (exactly 0 for the hover start ``R_0 = I
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel
+from ._lazy import control as ct
 from .linalg3 import gyroscopic, inline, mat3_vec, rot_vec
 from .ndo import observer_decay
 from .parameters import ObserverGains, Platform
 from .signals import signals, vec
+from .validators import signal_name
+
+__all__ = ["N_STATE", "V_PREV", "OMEGA_PREV", "R_PREV", "D_HAT_PREV", "momentum_residual",
+           "momentum_observer_step", "momentum_observer_initial_state", "momentum_observer"]
 
 #: sizes of the state parts, in order
 N_STATE = 21
@@ -141,8 +145,7 @@ def momentum_observer(platform: Platform, gains: ObserverGains, sample_time: flo
     value ``momentum_observer_initial_state(v_0, Omega_0, R_0)``.
     Outputs: ``d_hat`` (6) = [force (world) N; torque (body) N m].
     """
-    if not (isinstance(omega, str) and omega.isidentifier()):
-        raise ValueError(f"omega must be a signal base name, got {omega!r}")
+    signal_name("omega", omega)
     m_n, J_n, g = float(platform.mass), platform.inertia_matrix, float(platform.gravity)
     decay = observer_decay(gains, sample_time)
     ts = float(sample_time)

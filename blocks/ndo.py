@@ -4,19 +4,22 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel
+from ._lazy import control as ct
 from .linalg3 import gyroscopic, mat3_vec, rot_t_vec, rot_vec
 from .parameters import ObserverGains, Platform
 from .signals import signals, vec
+from .validators import positive_argument
+
+__all__ = ["observer_decay", "ndo_residual", "observer_step", "ndi_law", "disturbance_observer",
+           "ndi"]
 
 
 def observer_decay(gains: ObserverGains, sample_time: float) -> np.ndarray:
     """``exp(-lambda Ts)`` per channel (6,): exact discretisation of ``d_dot = lambda (r - d)``."""
-    if not (math.isfinite(sample_time) and sample_time > 0):
-        raise ValueError(f"sample_time must be positive and finite, got {sample_time!r}")
+    positive_argument("sample_time", sample_time)
     return np.array([math.exp(-gains.force_bandwidth * sample_time)] * 3
                     + [math.exp(-gains.torque_bandwidth * sample_time)] * 3)
 

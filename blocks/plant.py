@@ -8,14 +8,21 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel, small_kernel
+from ._lazy import control as ct
 from .linalg3 import cross, gyroscopic, mat3_vec, rot_t_vec, rot_vec
 from .allocation import allocation_matrix, matvec
-from .parameters import Case, ModelOptions, Platform, Vec3, _finite, _nonnegative, _positive
+from .parameters import Case, ModelOptions, Platform
 from .signals import signals, vec
+from .validators import Vec3, finite, nonnegative, positive
+
+__all__ = [
+    "N_STATE", "P", "V", "R", "OMEGA", "RigidBody", "initial_state", "translational_acceleration",
+    "rigid_body_derivative", "project_to_so3", "plant_step", "PLANT_STATES", "N_HELD",
+    "PLANT_OUTPUTS", "plant", "plant_initial_state",
+]
 
 N_STATE = 18
 P, V, R, OMEGA = slice(0, 3), slice(3, 6), slice(6, 15), slice(15, 18)
@@ -32,11 +39,11 @@ class RigidBody:
     gravity: float = 9.81                     # g [m/s^2]
 
     def __post_init__(self):
-        _positive("RigidBody", "mass", self.mass)
-        _positive("RigidBody", "inertia", self.inertia, (3,))
-        _nonnegative("RigidBody", "drag", self.drag)
-        _finite("RigidBody", "center_of_pressure", self.center_of_pressure, (3,))
-        _positive("RigidBody", "gravity", self.gravity)
+        positive("RigidBody", "mass", self.mass)
+        positive("RigidBody", "inertia", self.inertia, (3,))
+        nonnegative("RigidBody", "drag", self.drag)
+        finite("RigidBody", "center_of_pressure", self.center_of_pressure, (3,))
+        positive("RigidBody", "gravity", self.gravity)
 
     @classmethod
     def from_case(cls, platform: Platform, case: Case,

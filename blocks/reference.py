@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel
+from ._lazy import control as ct
 from .parameters import Lissajous
 from .signals import signals
+
+__all__ = ["REFERENCE_OUTPUTS", "lissajous", "reference_arrays", "reference"]
 
 REFERENCE_OUTPUTS = signals(("p_r", 3), ("v_r", 3), ("a_r", 3), ("R_r", 9), ("Omega_r", 3),
                             ("Omega_r_dot", 3))

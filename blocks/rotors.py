@@ -32,14 +32,19 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel
+from ._lazy import control as ct
 from .allocation import allocation_inverse, allocation_matrix, matvec
 from .parameters import Platform
 from .signals import vec
+from .validators import positive_argument
 from .vehicle import RotorDynamics, RotorLimits
+
+__all__ = ["MAX_ACTIVE_SET_ITERATIONS", "KKT_TOLERANCE", "box_allocate", "BoxAllocator",
+           "limited_allocation", "rotor_constants", "rotor_speed", "rotor_input", "rotor_step",
+           "rotor_model_step", "rotors"]
 
 #: Iteration cap of the active-set solve: each iteration binds or frees one rotor.
 MAX_ACTIVE_SET_ITERATIONS = 60
@@ -268,9 +273,8 @@ def rotor_constants(time_constant: float, sample_time: float) -> tuple[float, fl
     ``phi = exp(-Ts/tau)``, ``m1 = (tau/Ts)(1 - phi)``, ``m2 = (tau/(2 Ts))(1 - phi^2)``:
     the means over a step of ``exp(-t/tau)`` and ``exp(-2t/tau)``.
     """
-    for label, value in (("time_constant", time_constant), ("sample_time", sample_time)):
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{label} must be positive and finite, got {value!r}")
+    positive_argument("time_constant", time_constant)
+    positive_argument("sample_time", sample_time)
     ratio = time_constant / sample_time
     phi = math.exp(-sample_time / time_constant)
     m1 = -ratio * math.expm1(-sample_time / time_constant)

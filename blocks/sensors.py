@@ -11,13 +11,16 @@ never inside the block, so a realisation is fixed by its seed alone.
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel
+from ._lazy import control as ct
 from .linalg3 import inline, rot_t_vec, rot_vec
 from .parameters import SensorQuality
 from .signals import signals, vec
+
+__all__ = ["imu_measure", "imu", "specific_force_measure", "world_acceleration",
+           "specific_force_imu"]
 
 
 @kernel

@@ -1,5 +1,7 @@
 """Names of vector signals for python-control."""
 
+__all__ = ["vec", "signals"]
+
 
 def vec(base: str, n: int) -> list[str]:
     """Names ``base[0] ... base[n-1]`` of an n-vector signal.

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
 from ._jit import kernel
+from ._lazy import control as ct
 from .linalg3 import rot_t_vec, rot_vec
 from .parameters import TrackingGains
 from .reference import REFERENCE_OUTPUTS
 from .signals import signals
+
+__all__ = ["attitude_error", "tracking_law", "gain_arrays", "tracking"]
 
 
 @kernel
