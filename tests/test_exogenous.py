@@ -342,7 +342,8 @@ def test_a_batch_slice_leaves_the_other_rows_alone():
 
 def test_a_batch_slice_with_a_step_is_refused_naming_it():
     batch = ExogenousBatch(_batch_sources())
-    with pytest.raises(ValueError, match=r"sources must be a slice of step 1, got slice\(0, 6, 2\)"):
+    message = r"sources must be a slice of step 1, got slice\(0, 6, 2\)"
+    with pytest.raises(ValueError, match=message):
         batch.take_into(np.zeros((6, 5, 15)), 5, slice(0, 6, 2))
 
 
