@@ -48,7 +48,7 @@ __all__ = [
     # bounds and choices
     "MAX_VARIATION", "MAX_REPS", "SEED_LIMIT", "WIND_PROCESSES", "VEHICLE_PRESETS",
     # the checks the layers above share (from blocks.validators)
-    "Vec3", "Mat3", "is_real", "is_integer", "is_psd", "as_vec3", "as_mat3",
+    "is_real", "is_integer", "is_psd", "as_vec3", "as_mat3",
 ]
 
 #: Largest relative mass or inertia variation of a case (S11): ``m = m_n (1 + dm)``.

@@ -6,8 +6,8 @@ inside its functions (an import on first use still makes two modules depend on e
 other), and every ``importlib.import_module`` of a literal name. Relative imports are
 resolved against the importing module's package; ``from package import name`` depends on
 the module ``package.name`` when there is one, else on the package. Modules are found on
-disk, subpackages included. A cycle is named with the modules it runs through, an edge
-taken only inside a function marked ``(on use)``.
+disk, subpackages included. A cycle is named with the modules it runs through, an import
+made only inside a function drawn ``-(on use)->``.
 """
 
 from __future__ import annotations
@@ -159,7 +159,7 @@ CYCLES = _cycles(GRAPH)
 
 
 def _spelled(cycle: list[str]) -> str:
-    return "".join(a + (" (on use)" if EDGES[a][b] else "") + " -> "
+    return "".join(a + (" -(on use)-> " if EDGES[a][b] else " -> ")
                    for a, b in zip(cycle, cycle[1:])) + cycle[-1]
 
 
