@@ -31,19 +31,27 @@ LAYERS = {"indindo.blocks": indindo.blocks, "indindo.diagrams": indindo.diagrams
 HEAVY = ("control.iosys", "matplotlib.pyplot", "scipy.signal", "scipy.stats")
 
 
-def _modules(package: str) -> dict[str, Path]:
-    """``{dotted name: file}`` of ``package`` and every module and subpackage under it."""
-    root = Path(LAYERS[package].__file__).parent
+def _modules(package: str, root: Path) -> dict[str, Path]:
+    """``{dotted name: file}`` of ``package`` and every module and subpackage under it (a
+    folder is a subpackage when it has an ``__init__.py``: generated kernels in caches are
+    not modules of the layer)."""
     found = {}
-    for path in sorted(root.rglob("*.py")):
-        parts = path.relative_to(root).with_suffix("").parts
-        if parts[-1] == "__init__":
-            parts = parts[:-1]
-        found[".".join((package, *parts))] = path
+    folders = [root]
+    while folders:
+        folder = folders.pop()
+        for path in sorted(folder.iterdir()):
+            if path.is_dir() and (path / "__init__.py").is_file():
+                folders.append(path)
+            elif path.suffix == ".py":
+                parts = path.relative_to(root).with_suffix("").parts
+                if parts[-1] == "__init__":
+                    parts = parts[:-1]
+                found[".".join((package, *parts))] = path
     return found
 
 
-MODULES = {name: path for package in LAYERS for name, path in _modules(package).items()}
+MODULES = {name: path for package, module in LAYERS.items()
+           for name, path in _modules(package, Path(module.__file__).parent).items()}
 
 
 def _imports(tree: ast.Module):
@@ -166,6 +174,15 @@ def _spelled(cycle: list[str]) -> str:
 def test_every_layer_has_its_modules_found():
     assert {"indindo.blocks.parameters", "indindo.diagrams.registry",
             "indindo.analysis.cli"} <= set(MODULES)
+
+
+def test_subpackages_are_found_and_folders_without_init_are_not(tmp_path):
+    for file in ("__init__.py", "engine.py", "fast/__init__.py", "fast/layout.py",
+                 "__pycache__/engine/generated.py"):
+        (tmp_path / file).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / file).write_text("")
+    assert sorted(_modules("pkg", tmp_path)) == ["pkg", "pkg.engine", "pkg.fast",
+                                                 "pkg.fast.layout"]
 
 
 def test_the_cycle_finder_names_a_circle_of_three():
