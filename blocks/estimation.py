@@ -157,7 +157,16 @@ class PositionFilter:
     acceleration over a step). The default 16 (m/s^2)^2 gives, with the default pose
     sensor (1 mm at 100 Hz) and ``Ts = 1e-4 s``, a filter of bandwidth about 20 rad/s
     (``(q Ts / (sigma_p^2 N Ts))^(1/4)``, the continuous-time limit). The initial
-    covariance is ``diag(initial_position_std^2, initial_velocity_std^2)``.
+    covariance is ``diag(initial_position_std^2, initial_velocity_std^2)`` (eq. E12).
+
+    Steady state (eq. E6, E11). With an update every ``N`` steps the covariance at the
+    update instants is the Riccati fixed point of the lifted system ``A_N = A^N``,
+    ``Q_N = sum_{j<N} A^j q B B^T A^jT``, with the gain ``K = [k_p, k_v]``. A constant
+    accelerometer bias ``b`` enters each prediction as ``B b``, so the posterior error
+    ``e = x_hat - x`` at the updates solves ``e = (I - K H)(A_N e + [T^2/2, T] b)``,
+    ``T = N Ts``::
+
+        e_p = (1 - k_p) T b / k_v,      e_v = (k_p / k_v - T / 2) b
 
     Bounds: ``acc_variance > 0``; the initial standard deviations ``>= 0``; all finite.
     """
@@ -487,7 +496,7 @@ def pose_sensor_initial_state(sensor: PoseSensor, sample_time: float, p0, R0) ->
 
 def estimator_initial_state(p0, v0, R0, omega0, position: PositionFilter) -> np.ndarray:
     """Initial estimate ``(p0, v0, R0)``, covariance ``diag(sigma_p0^2, sigma_v0^2)`` per axis,
-    ``Omega_prev = omega0`` (27,)."""
+    ``Omega_prev = omega0`` (27,) (eq. E12)."""
     x = np.zeros(_N_EST)
     x[_PH:_PH + 3] = np.asarray(p0, dtype=float).reshape(3)
     x[_VH:_VH + 3] = np.asarray(v0, dtype=float).reshape(3)
