@@ -22,16 +22,10 @@ force and torque of the commanded wrench. Saturation is not divergence.
 from __future__ import annotations
 
 import argparse
-import csv
-import dataclasses
 import functools
-import io
-import json
 import math
 import numbers
 import os
-import platform
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field, replace
@@ -51,7 +45,8 @@ from indindo.diagrams.metrics import (METRICS, N_SUMS, N_VEHICLE_SUMS, VEHICLE_M
 from indindo.diagrams.registry import N_COMMON
 from indindo.diagrams.simulate import Run, simulate_control
 
-from .outputs import atomic_write, atomic_write_many
+from .outputs import (MANIFEST_NAME, git_commit, git_tree_clean, json_safe,
+                      package_versions, write_tables_with_manifest)
 
 #: the pair whose wrench difference is the S12 ``rms_dw``
 PAPER_PAIR = ("indi", "ndi_ndo")
@@ -91,7 +86,6 @@ VALUE_COLUMNS = value_columns()
 SUMMARY_COLUMNS = summary_columns()
 #: the columns of the two tables that are not numbers
 TEXT_COLUMNS = ("case", "controller")
-MANIFEST_NAME = "manifest.json"
 
 
 @dataclass(frozen=True)
@@ -609,38 +603,6 @@ def summarise(rows: Sequence[dict], reference: str | None = None) -> list[dict]:
     return out
 
 
-def format_cell(value) -> str:
-    """One CSV cell: a plain number for every numeric value, text as it is.
-
-    Floats (``np.float64`` included) at full precision (``repr(float)``), ``nan`` for a
-    missing value, booleans as 1 / 0, so every value cell parses with ``float()``.
-    """
-    if value is None:
-        return "nan"
-    if isinstance(value, (bool, np.bool_)):
-        return "1" if value else "0"
-    if isinstance(value, numbers.Integral):
-        return str(int(value))
-    if isinstance(value, numbers.Real):
-        return repr(float(value))
-    return str(value)
-
-
-def csv_text(rows: Sequence[dict], columns: Sequence[str]) -> str:
-    """The rows as CSV text with a header line."""
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(columns)
-    for row in rows:
-        writer.writerow([format_cell(row[c]) for c in columns])
-    return buf.getvalue()
-
-
-def write_csv(path: Path, rows: Sequence[dict], columns: Sequence[str]) -> Path:
-    """Write rows with the given columns (floats at full precision), atomically."""
-    return atomic_write(Path(path), csv_text(rows, columns))
-
-
 def write_tables(result: CampaignResult, out: Path, *,
                  manifest: dict | None = None) -> tuple[Path, Path]:
     """``metrics.csv`` and ``summary.csv`` (S14) in ``out``, then ``manifest.json``.
@@ -649,71 +611,11 @@ def write_tables(result: CampaignResult, out: Path, *,
     renamed into place, and the manifest (when given) comes last: a folder whose
     manifest says ``complete`` holds the tables it describes, never a shortened one.
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / MANIFEST_NAME).unlink(missing_ok=True)
-    metrics_path, summary_path = out / "metrics.csv", out / "summary.csv"
-    atomic_write_many({metrics_path: csv_text(result.rows, metric_columns(result.reference)),
-                       summary_path: csv_text(result.summary,
-                                              summary_columns(result.reference))})
-    if manifest is not None:
-        atomic_write(out / MANIFEST_NAME, json.dumps(manifest, indent=2, allow_nan=False) + "\n")
+    metrics_path, summary_path = write_tables_with_manifest(out, {
+        "metrics.csv": (result.rows, metric_columns(result.reference)),
+        "summary.csv": (result.summary, summary_columns(result.reference))},
+        manifest=manifest)
     return metrics_path, summary_path
-
-
-def json_safe(value):
-    """``value`` in JSON types: dataclasses as dicts, tuples as lists, NaN / inf as None."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: json_safe(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    if isinstance(value, dict):
-        return {str(k): json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [json_safe(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, numbers.Integral):
-        return int(value)
-    if isinstance(value, numbers.Real):
-        return float(value) if math.isfinite(value) else None
-    if value is None or isinstance(value, str):
-        return value
-    return str(value)
-
-
-def package_versions() -> dict[str, str | None]:
-    """Versions of the package and of what it runs on (None when not installed)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    out: dict[str, str | None] = {}
-    for name in ("indindo", "control", "numpy", "scipy", "numba"):
-        try:
-            out[name] = version(name)
-        except PackageNotFoundError:
-            out[name] = None
-    out["python"] = platform.python_version()
-    return out
-
-
-def git_commit() -> str | None:
-    """The commit of the source tree the package runs from, or None outside git."""
-    try:
-        done = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent,
-                              capture_output=True, text=True, timeout=10)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    commit = done.stdout.strip()
-    return commit if done.returncode == 0 and commit else None
-
-
-def git_tree_clean() -> bool | None:
-    """Whether the tracked files match ``git_commit()`` (None outside git)."""
-    try:
-        done = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                              cwd=Path(__file__).resolve().parent, capture_output=True,
-                              text=True, timeout=10)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return done.stdout.strip() == "" if done.returncode == 0 else None
 
 
 def campaign_manifest(result: CampaignResult) -> dict:

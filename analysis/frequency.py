@@ -43,8 +43,8 @@ import scipy.linalg
 from matplotlib.figure import Figure
 from numba import njit
 
-from indindo.analysis.outputs import atomic_savefig
-from indindo.analysis.sections import add_output_options, write_json, write_markdown
+from indindo.analysis.outputs import atomic_savefig, write_json
+from indindo.analysis.sections import add_output_options, write_markdown
 from indindo.blocks.eso import eso_bandwidths, eso_initial_state, eso_matrices, eso_step
 from indindo.blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream
 from indindo.blocks.mbo import momentum_observer_initial_state, momentum_observer_step

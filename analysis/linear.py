@@ -43,8 +43,8 @@ from matplotlib.figure import Figure
 
 from indindo.analysis.campaign import Progress
 from indindo.analysis.frequency import estimator_poles
-from indindo.analysis.outputs import atomic_savefig
-from indindo.analysis.sections import add_output_options, write_json, write_markdown
+from indindo.analysis.outputs import atomic_savefig, write_json
+from indindo.analysis.sections import add_output_options, write_markdown
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, ObserverGains, Settings
 from indindo.blocks.tracking import attitude_error
 from indindo.blocks.plant import plant_initial_state

@@ -1,21 +1,45 @@
-"""Output files that are complete or absent: atomic writes, reproducible figures, ``--out``.
+"""Output files that are complete or absent: atomic writes, tables, manifests, ``--out``.
 
 Every file a command writes goes to a temporary name in the same folder and is renamed
 into place (``os.replace`` is atomic on one file system), so an interrupted run never
 leaves a half-written table. Figures are saved without timestamps or random ids, so the
 same figure gives the same bytes on every run.
+
+Tables are CSV with a header line, every value cell a plain number (``format_cell``);
+a folder of tables gets its ``manifest.json`` last (``write_tables_with_manifest``), so a
+manifest that says ``complete`` always describes whole tables. JSON holds no NaN
+(``json_safe``); ``package_versions`` and ``git_commit`` say what a result was computed
+with.
 """
 
 from __future__ import annotations
 
+import csv
+import dataclasses
+import io
+import json
+import math
+import numbers
 import os
+import platform
+import subprocess
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, BinaryIO, Iterator
+from typing import TYPE_CHECKING, Any, BinaryIO, Iterator, Mapping, Sequence
+
+import numpy as np
 
 if TYPE_CHECKING:  # matplotlib is imported only by the commands that draw
     from matplotlib.figure import Figure
+
+__all__ = ["MANIFEST_NAME", "atomic_file", "atomic_savefig", "atomic_write",
+           "atomic_write_many", "check_out_dir", "check_out_file", "csv_text", "format_cell",
+           "git_commit", "git_tree_clean", "json_safe", "package_versions", "write_csv",
+           "write_json", "write_tables_with_manifest"]
+
+#: the manifest of a folder of tables
+MANIFEST_NAME = "manifest.json"
 
 #: figure metadata with every field that varies between runs removed
 _SVG_METADATA = {"Date": None, "Creator": None}
@@ -137,8 +161,6 @@ def atomic_savefig(fig: Figure, path: Path | str, **kwargs) -> Path:
 
     SVG: no date, fixed id salt; PNG: no software tag (matplotlib writes no time there).
     """
-    import io
-
     import matplotlib
 
     path = Path(path)
@@ -149,3 +171,121 @@ def atomic_savefig(fig: Figure, path: Path | str, **kwargs) -> Path:
     with matplotlib.rc_context({"svg.hashsalt": "indindo"}):
         fig.savefig(buf, format=fmt, metadata=meta or None, **kwargs)
     return atomic_write(path, buf.getvalue())
+
+
+# ------------------------------------------------------------------ tables
+def format_cell(value) -> str:
+    """One CSV cell: a plain number for every numeric value, text as it is.
+
+    Floats (``np.float64`` included) at full precision (``repr(float)``), ``nan`` for a
+    missing value, booleans as 1 / 0, so every value cell parses with ``float()``.
+    """
+    if value is None:
+        return "nan"
+    if isinstance(value, (bool, np.bool_)):
+        return "1" if value else "0"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))
+    return str(value)
+
+
+def csv_text(rows: Sequence[dict], columns: Sequence[str]) -> str:
+    """The rows as CSV text with a header line."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow([format_cell(row[c]) for c in columns])
+    return buf.getvalue()
+
+
+def write_csv(path: Path | str, rows: Sequence[dict], columns: Sequence[str]) -> Path:
+    """Write rows with the given columns (floats at full precision), atomically."""
+    return atomic_write(Path(path), csv_text(rows, columns))
+
+
+def write_tables_with_manifest(folder: Path | str,
+                               tables: Mapping[str, tuple[Sequence[dict], Sequence[str]]], *,
+                               manifest: dict | None = None) -> list[Path]:
+    """CSV tables ``{file name: (rows, columns)}`` in ``folder``, then ``manifest.json``.
+
+    An existing manifest is removed first, every table is written to a temporary name and
+    they are renamed into place together, and the manifest (when given, strict JSON) comes
+    last: a folder whose manifest says ``complete`` holds the tables it describes, never a
+    shortened one. Returns the tables' paths, in the order given.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / MANIFEST_NAME).unlink(missing_ok=True)
+    paths = atomic_write_many({folder / name: csv_text(rows, columns)
+                               for name, (rows, columns) in tables.items()})
+    if manifest is not None:
+        atomic_write(folder / MANIFEST_NAME,
+                     json.dumps(manifest, indent=2, allow_nan=False) + "\n")
+    return paths
+
+
+# ------------------------------------------------------------------ JSON and provenance
+def json_safe(value) -> Any:
+    """``value`` in JSON types: dataclasses as dicts, tuples as lists, NaN / inf as None."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: json_safe(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    return str(value)
+
+
+def write_json(path: Path | str | None, data: dict) -> None:
+    """Write ``data`` as indented JSON to ``path`` atomically (nothing when path is None)."""
+    if path is not None:
+        atomic_write(Path(path), json.dumps(data, indent=2))
+
+
+def package_versions() -> dict[str, str | None]:
+    """Versions of the package and of what it runs on (None when not installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out: dict[str, str | None] = {}
+    for name in ("indindo", "control", "numpy", "scipy", "numba"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    out["python"] = platform.python_version()
+    return out
+
+
+def _git(*args: str) -> subprocess.CompletedProcess | None:
+    try:
+        return subprocess.run(["git", *args], cwd=Path(__file__).resolve().parent,
+                              capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def git_commit(*, short: bool = False) -> str | None:
+    """The commit of the source tree the package runs from (abbreviated when ``short``),
+    or None outside git."""
+    done = _git("rev-parse", *(("--short",) if short else ()), "HEAD")
+    commit = done.stdout.strip() if done is not None else ""
+    return commit if done is not None and done.returncode == 0 and commit else None
+
+
+def git_tree_clean() -> bool | None:
+    """Whether the tracked files match ``git_commit()`` (None outside git)."""
+    done = _git("status", "--porcelain", "--untracked-files=no")
+    if done is None or done.returncode != 0:
+        return None
+    return done.stdout.strip() == ""

@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 from typing import Mapping, Sequence
 
-from .campaign import write_csv
 from .claims import (CLAIMS_ROW_COLUMNS, DEFAULT_THRESHOLDS, HOLDS, VERDICTS, ClaimResult,
                      ClaimThresholds, claims_markdown, claims_rows)
+from .outputs import write_csv
 from .report_context import ReportContext, SectionOutput, fmt, section
 
 #: ``data/claims.csv``: the variant (``base`` or an ablation's key), then ``claims_rows``

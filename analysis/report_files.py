@@ -3,22 +3,11 @@
 from __future__ import annotations
 
 import shlex
-import subprocess
 from pathlib import Path
 from typing import Mapping
 
-from .outputs import atomic_write
+from .outputs import atomic_write, git_commit
 from .report_context import RUN_INFO, ReportContext, SectionOutput, section
-
-
-def git_commit() -> str:
-    """Short commit of the code at run time ("unknown" outside a git checkout)."""
-    try:
-        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, timeout=10, cwd=Path(__file__).parent)
-        return rev.stdout.strip() or "unknown"
-    except Exception:
-        return "unknown"
 
 
 def files_markdown(out: Path, since: float) -> list[str]:
@@ -73,5 +62,6 @@ def write_files(ctx: ReportContext, since: float, wall: Mapping[str, float]) -> 
     # the execution options (where the studies ran) change no number: named here only
     command = " ".join(c for c in (ctx.command, ctx.execution) if c)
     info = atomic_write(ctx.out / RUN_INFO,
-                        run_info_markdown(command, ctx.out, git_commit(), wall))
+                        run_info_markdown(command, ctx.out,
+                                          git_commit(short=True) or "unknown", wall))
     return section(["## Files\n", *files_markdown(ctx.out, since)], [info])

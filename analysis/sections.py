@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from .outputs import atomic_write
@@ -25,7 +24,3 @@ def write_markdown(out_dir: Path, name: str, text: str) -> Path:
     return atomic_write(Path(out_dir) / f"{name}.md", text)
 
 
-def write_json(path: Path | None, data: dict) -> None:
-    """Write ``data`` as indented JSON to ``path`` atomically (nothing when path is None)."""
-    if path is not None:
-        atomic_write(Path(path), json.dumps(data, indent=2))

@@ -24,9 +24,8 @@ from matplotlib.figure import Figure
 from indindo.diagrams import registry
 
 from . import studies as S
-from .campaign import csv_text
 from .claims import DEFAULT_THRESHOLDS, VERDICTS
-from .outputs import atomic_savefig, atomic_write
+from .outputs import atomic_savefig, atomic_write, csv_text
 
 DPI = 120
 #: a verdict's symbol in the table and its colour in the heat map (order of VERDICTS)

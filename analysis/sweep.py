@@ -49,8 +49,8 @@ from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, Settings
 from indindo.diagrams.metrics import METRICS, VEHICLE_METRICS
 
 from .campaign import (PAPER_PAIR, Progress, _utc_now, add_limit_arguments, check_limits,
-                       fast_memory, git_commit, limits_from_args, package_versions,
-                       realisations, summarise, value_columns)
+                       fast_memory, limits_from_args, realisations, summarise, value_columns)
+from .outputs import git_commit, package_versions
 from .sweep_file import (SweepError, SweepSpec, design_points, parse_sweep, point_controllers,
                          point_label, point_settings)
 

@@ -13,11 +13,12 @@ import pytest
 
 from indindo.analysis import campaign, outputs
 from indindo.analysis.campaign import (METRIC_COLUMNS, CampaignCase, campaign_manifest,
-                                       campaign_memory, csv_text, format_cell, format_summary,
-                                       metric_columns, paper_cases, realisations, run_campaign,
+                                       campaign_memory, format_summary, metric_columns,
+                                       paper_cases, realisations, run_campaign,
                                        steady_state_note, summarise, summary_columns,
                                        write_tables)
 from indindo.analysis.cli import main
+from indindo.analysis.outputs import csv_text
 from indindo.blocks.dryden import DrydenTurbulence
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case, WindModel
 from indindo.diagrams import registry
@@ -106,19 +107,6 @@ def test_energy_is_written_as_a_plain_number_at_full_precision(small_campaign, t
     assert cells == [r["energy"] for r in small_campaign.rows]  # exact round trip
 
 
-@pytest.mark.parametrize("value, cell", [(np.float64(908.4371557386846), "908.4371557386846"),
-                                         (math.nan, "nan"), (None, "nan"), (True, "1"),
-                                         (np.bool_(False), "0"), (np.int64(3), "3"),
-                                         ("nominal", "nominal")])
-def test_a_cell_is_a_plain_number_or_the_text(value, cell):
-    assert format_cell(value) == cell
-
-
-def test_a_diverged_run_is_written_as_1_with_its_time():
-    rows = [{"case": "c", "controller": "indi", "rep": 0, "diverged": True, "diverged_at": 0.25}]
-    assert csv_text(rows, ("diverged", "diverged_at")) == "diverged,diverged_at\n1,0.25\n"
-
-
 def test_case_seeds_are_the_seeds_actually_used():
     own = Case("own", sensor=CASES["bad_sensors"].sensor, seed=9)
     res = run_campaign([CampaignCase(own, 0), CampaignCase(CASES["nominal"], 1)], SHORT,
@@ -169,14 +157,14 @@ def finished_run(small_campaign, tmp_path):
 
 
 def _interrupt_while_writing_the_summary(monkeypatch):
-    render = campaign.csv_text
+    render = outputs.csv_text
 
     def interrupted(rows, columns):
         if columns == campaign.SUMMARY_COLUMNS:  # metrics.csv has been produced
             raise KeyboardInterrupt
         return render(rows, columns)
 
-    monkeypatch.setattr(campaign, "csv_text", interrupted)
+    monkeypatch.setattr(outputs, "csv_text", interrupted)
 
 
 def _interrupt_between_the_renames(monkeypatch):

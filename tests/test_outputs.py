@@ -1,16 +1,21 @@
 """Output files: atomic writes, reproducible figure bytes, output paths checked first."""
 
+import json
+import math
 import os
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 
 import pytest  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from indindo.analysis.outputs import (atomic_file, atomic_savefig, atomic_write,  # noqa: E402
-                                      atomic_write_many, check_out_dir, check_out_file)
+from indindo.analysis.outputs import (MANIFEST_NAME, atomic_file, atomic_savefig,  # noqa: E402
+                                      atomic_write, atomic_write_many, check_out_dir,
+                                      check_out_file, csv_text, format_cell, json_safe,
+                                      write_json, write_tables_with_manifest)
 
 
 def _figure() -> Figure:
@@ -117,3 +122,51 @@ def test_json_path_under_a_file_is_refused(tmp_path):
 
 def test_json_path_in_a_new_folder_is_accepted(tmp_path):
     assert check_out_file(tmp_path / "new" / "k.json") == tmp_path / "new" / "k.json"
+
+
+# ------------------------------------------------------------------ tables
+@pytest.mark.parametrize("value, cell", [(np.float64(908.4371557386846), "908.4371557386846"),
+                                         (math.nan, "nan"), (None, "nan"), (True, "1"),
+                                         (np.bool_(False), "0"), (np.int64(3), "3"),
+                                         ("nominal", "nominal")])
+def test_a_cell_is_a_plain_number_or_the_text(value, cell):
+    assert format_cell(value) == cell
+
+
+def test_a_diverged_run_is_written_as_1_with_its_time():
+    rows = [{"case": "c", "controller": "indi", "rep": 0, "diverged": True, "diverged_at": 0.25}]
+    assert csv_text(rows, ("diverged", "diverged_at")) == "diverged,diverged_at\n1,0.25\n"
+
+
+def test_tables_without_a_manifest_remove_a_stale_one(tmp_path):
+    (tmp_path / MANIFEST_NAME).write_text('{"complete": true}')
+    write_tables_with_manifest(tmp_path, {"a.csv": ([{"x": 1.5}], ("x",))})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
+
+
+def test_the_manifest_is_written_after_the_tables(tmp_path):
+    with pytest.raises(ValueError):
+        write_tables_with_manifest(tmp_path, {"a.csv": ([{"x": 1.5}], ("x",))},
+                                   manifest={"x": math.nan})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
+
+
+# ------------------------------------------------------------------ JSON
+def test_json_safe_gives_none_for_nan_and_lists_for_tuples():
+    assert json_safe({"a": (1, math.nan), 2: np.float64(0.5)}) == {"a": [1, None], "2": 0.5}
+
+
+def test_write_json_round_trips(tmp_path):
+    write_json(tmp_path / "a" / "k.json", {"x_bandwidth_hz": 30.0})
+    assert json.loads((tmp_path / "a" / "k.json").read_text()) == {"x_bandwidth_hz": 30.0}
+
+
+def test_write_json_without_a_path_writes_nothing(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # a relative default would land here
+    write_json(None, {"x": 1})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_write_json_leaves_no_temporary_file(tmp_path):
+    write_json(tmp_path / "k.json", {"x": 1})
+    assert [p.name for p in tmp_path.iterdir()] == ["k.json"]
