@@ -68,7 +68,8 @@ _CHILD = """
 import json, resource, sys, time
 from dataclasses import replace
 t0 = time.perf_counter()
-from indindo.analysis.campaign import paper_cases, run_campaign
+from indindo.analysis.campaign.cases import paper_cases
+from indindo.analysis.campaign.run import run_campaign
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 t1 = time.perf_counter()
 tiny = sys.argv[1] == "tiny"

@@ -1,9 +1,10 @@
 """``indindo``: the entry point of every job.
 
-Each sub-command lives in its own module, which provides
+Each sub-command lives in its own module (``analysis.commands``), which provides
 ``configure(parser: argparse.ArgumentParser) -> None`` and ``run(args) -> int``
-(``"module:name"`` names an object of a module that provides them). Modules are
-imported only when their command runs, so ``indindo --help`` is quick.
+(``"module:name"`` names an object of a module that provides them). A command's module
+is imported only when that command runs, and imports only what the command uses, so
+``indindo --help`` and ``indindo controllers`` start at once.
 """
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ import sys
 
 #: sub-command -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
-    "simulate": ("indindo.analysis.run_case",
+    "simulate": ("indindo.analysis.commands.simulate",
                  "simulate one case with either engine and print its metrics"),
-    "campaign": ("indindo.analysis.campaign",
+    "campaign": ("indindo.analysis.commands.campaign",
                  "run the Monte Carlo campaign and write metrics.csv, summary.csv"),
     "equivalence": ("indindo.analysis.symbolic",
                     "derive and check the INDI / NDI+NDO equivalence gap (sympy)"),
@@ -26,7 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("indindo.analysis.bench", "measure engine speed, campaign wall time and memory"),
     "sweep": ("indindo.analysis.sweep",
               "run a sweep file (factors x design) on Dask into a resumable Zarr store"),
-    "controllers": ("indindo.analysis.cli:ListControllers",
+    "controllers": ("indindo.analysis.commands.controllers",
                     "list the registered controllers: key, label, the signals each reads"),
 }
 
@@ -38,35 +39,10 @@ def _command(target: str):
     return getattr(loaded, name) if name else loaded
 
 
-class ListControllers:
-    """``indindo controllers``: the registry, one line per controller."""
-
-    @staticmethod
-    def configure(parser: argparse.ArgumentParser) -> None:
-        pass
-
-    @staticmethod
-    def lines() -> list[str]:
-        """``key  label  reads: ...`` for every registered controller, in registry order."""
-        from indindo.diagrams import controllers as _builtin  # noqa: F401  (registers them)
-        from indindo.diagrams import registry
-
-        entries = registry.entries()
-        w_key = max(len(e.key) for e in entries)
-        w_label = max(len(e.label) for e in entries)
-        return [f"{e.key:<{w_key}}  {e.label:<{w_label}}  reads: {', '.join(e.reads)}"
-                for e in entries]
-
-    @staticmethod
-    def run(args: argparse.Namespace) -> int:
-        print("\n".join(ListControllers.lines()))
-        return 0
-
-
 def check_controller_arguments(args: argparse.Namespace) -> None:
     """Check ``--controllers`` / ``--reference`` against the registry before any work."""
     if hasattr(args, "controllers"):
-        from .campaign import controllers_from_args
+        from .campaign.options import controllers_from_args
 
         controllers_from_args(args)
 
@@ -76,7 +52,7 @@ def check_vehicle_arguments(args: argparse.Namespace) -> None:
     if hasattr(args, "vehicle"):
         from indindo.blocks.parameters import DEFAULT_SETTINGS
 
-        from .campaign import vehicle_from_args
+        from .campaign.options import vehicle_from_args
 
         vehicle_from_args(args, DEFAULT_SETTINGS)
 

@@ -24,7 +24,7 @@ from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.simulate import Run
 
-from .campaign import DEFAULT_REFERENCE
+from .campaign.cases import DEFAULT_REFERENCE
 
 REFERENCE_COLOUR = "black"
 #: the law whose disturbance estimate ``true_disturbance`` checks (its residual, S9)

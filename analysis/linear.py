@@ -41,7 +41,7 @@ import control as ct
 import numpy as np
 from matplotlib.figure import Figure
 
-from indindo.analysis.campaign import Progress
+from indindo.analysis.progress import Progress
 from indindo.analysis.frequency import estimator_poles
 from indindo.analysis.outputs import atomic_savefig, write_json
 from indindo.analysis.sections import add_output_options, write_markdown
@@ -566,7 +566,7 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
     grid : points per axis of the stability map.
     simulate : also run the time-simulation checks (boundaries, disturbance gains).
     boundary_tol : bisection tolerance of the stability boundaries.
-    progress : ``progress(done, total)`` callback (e.g. ``campaign.Progress``).
+    progress : ``progress(done, total)`` callback (e.g. ``progress.Progress``).
     controllers : registry keys (default: every registered law).
     """
     laws = list(registry.keys() if controllers is None else controllers)

@@ -25,6 +25,7 @@ import platform
 import subprocess
 import tempfile
 from contextlib import contextmanager
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, BinaryIO, Iterator, Mapping, Sequence
 
@@ -35,8 +36,8 @@ if TYPE_CHECKING:  # matplotlib is imported only by the commands that draw
 
 __all__ = ["MANIFEST_NAME", "atomic_file", "atomic_savefig", "atomic_write",
            "atomic_write_many", "check_out_dir", "check_out_file", "csv_text", "format_cell",
-           "git_commit", "git_tree_clean", "json_safe", "package_versions", "write_csv",
-           "write_json", "write_tables_with_manifest"]
+           "git_commit", "git_tree_clean", "json_safe", "package_versions", "utc_now",
+           "write_csv", "write_json", "write_tables_with_manifest"]
 
 #: the manifest of a folder of tables
 MANIFEST_NAME = "manifest.json"
@@ -289,3 +290,8 @@ def git_tree_clean() -> bool | None:
     if done is None or done.returncode != 0:
         return None
     return done.stdout.strip() == ""
+
+
+def utc_now() -> str:
+    """The time now, ISO 8601 in UTC to the second (a manifest's ``started``, ``finished``)."""
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")

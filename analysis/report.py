@@ -54,9 +54,11 @@ from indindo.blocks.parameters import Settings
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
-from .campaign import (DEFAULT_REFERENCE, CampaignCase, Progress, add_campaign_arguments,
-                       add_limit_arguments, cases_and_settings, controllers_from_args,
-                       limits_from_args, run_campaign)
+from .campaign.cases import DEFAULT_REFERENCE, CampaignCase
+from .campaign.options import (add_campaign_arguments, add_limit_arguments, cases_and_settings,
+                               controllers_from_args, limits_from_args)
+from .campaign.run import run_campaign
+from .progress import Progress
 from . import studies as S
 from .claims import evaluate_claims
 from .outputs import atomic_write, check_out_dir

@@ -13,9 +13,11 @@ from typing import Callable, Mapping, Sequence
 from indindo.blocks.parameters import ObserverGains, Settings
 from indindo.diagrams import registry
 
-from .campaign import CampaignCase, CampaignResult, Progress, run_campaign, write_tables
+from .campaign.cases import CampaignCase
+from .campaign.run import CampaignResult, run_campaign, write_tables
 from .claims import claims_markdown
 from .outputs import write_csv
+from .progress import Progress
 from .report_claims import claims_grid
 from .report_context import METRIC_NAMES, ReportContext, SectionOutput, fmt, section
 

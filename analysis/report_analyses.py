@@ -17,7 +17,7 @@ from typing import Sequence
 
 from indindo.blocks.parameters import Settings
 
-from .campaign import Progress
+from .progress import Progress
 from .report_context import ReportContext, SectionOutput, section
 
 #: (module, title, file it writes) of the other analyses included when present

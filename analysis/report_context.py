@@ -21,9 +21,11 @@ from typing import Any, Callable, Mapping, Sequence
 
 from indindo.blocks.parameters import Settings
 
-from .campaign import CampaignCase, CampaignResult, Progress
+from .campaign.cases import CampaignCase
+from .campaign.run import CampaignResult
 from .claims import ClaimResult
 from .outputs import atomic_savefig
+from .progress import Progress
 
 DPI = 120            # keeps the committed report small (figures ~50-300 kB each)
 RUN_INFO = "run_info.md"  # the one file with what varies between runs (wall times, commit)

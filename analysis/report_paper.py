@@ -13,7 +13,7 @@ from indindo.blocks.parameters import WIND_MODELS
 from indindo.diagrams import registry
 from indindo.diagrams.loops import make_loop
 
-from .campaign import write_tables
+from .campaign.run import write_tables
 from .claims import EQUIVALENCE_TOLERANCE
 from .outputs import atomic_write
 from .report_context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, fmt, img,

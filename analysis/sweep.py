@@ -48,9 +48,12 @@ import numpy as np
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, Settings
 from indindo.diagrams.metrics import METRICS, VEHICLE_METRICS
 
-from .campaign import (PAPER_PAIR, Progress, _utc_now, add_limit_arguments, check_limits,
-                       fast_memory, limits_from_args, realisations, summarise, value_columns)
-from .outputs import git_commit, package_versions
+from .campaign.cases import PAPER_PAIR, realisations
+from .campaign.limits import check_limits, fast_memory
+from .campaign.options import add_limit_arguments, limits_from_args
+from .campaign.run import summarise, value_columns
+from .outputs import git_commit, package_versions, utc_now
+from .progress import Progress
 from .sweep_file import (SweepError, SweepSpec, design_points, parse_sweep, point_controllers,
                          point_label, point_settings)
 
@@ -339,7 +342,7 @@ def _coordinate(plan: Plan, name: str) -> np.ndarray:
     """A factor's values along ``point``: numbers as floats (NaN: the base's own value;
     integers as int64 when always set), booleans as bool when always set, everything else
     (vectors, controller sets, strings) as its TOML text (``default`` when unset)."""
-    from .scenarios import toml_value
+    from .campaign.scenarios import toml_value
 
     f = plan.spec.factor(name)
     values = [pt[name] for pt in plan.points]
@@ -405,7 +408,7 @@ def sweep_attributes(plan: Plan) -> dict:
             "n_tasks": len(plan.tasks),
             "claim_verdicts": json.dumps({str(c): v for v, c in codes.items()}),
             "versions": json.dumps(versions), "git_commit": git_commit() or "",
-            "started": _utc_now(), "finished": "", "complete": False}
+            "started": utc_now(), "finished": "", "complete": False}
 
 
 # ---------------------------------------------------------------- the store
@@ -705,7 +708,7 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
         claims = tuple(np.array([c[i] for c in per_point]).reshape(len(plan.points), -1)
                        for i in range(3))
         claims = (claims[0].astype(np.int8), claims[1], claims[2])
-        attrs = {**attrs, "finished": _utc_now(), "complete": True}
+        attrs = {**attrs, "finished": utc_now(), "complete": True}
         if store is not None:
             store.finish(claims, attrs["finished"])
     return build_dataset(plan, data, claims, done, attrs)

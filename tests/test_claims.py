@@ -441,7 +441,8 @@ def test_claims_rows_code_matches_verdict():
 def test_every_claim_gets_a_verdict_on_a_tiny_campaign():
     from dataclasses import replace
 
-    from indindo.analysis.campaign import paper_cases, run_campaign
+    from indindo.analysis.campaign.cases import paper_cases
+    from indindo.analysis.campaign.run import run_campaign
     from indindo.blocks.parameters import DEFAULT_SETTINGS
 
     settings = replace(DEFAULT_SETTINGS, duration=0.05, steady_state_start=0.02)

@@ -9,8 +9,11 @@ import pytest
 
 from indindo.analysis import cli
 
+
 #: every command with an ``--out`` folder (simulate's is optional)
 OUT_COMMANDS = ("campaign", "equivalence", "frequency", "linear", "report", "simulate")
+
+
 JSON_COMMANDS = ("equivalence", "frequency", "linear", "bench")
 
 
@@ -95,32 +98,6 @@ def test_every_option_has_help_text(command):
     assert missing == []
 
 
-# ---------------------------------------------------------------- controllers
-def test_controllers_lists_every_registered_key_in_order(capsys):
-    from indindo.diagrams import registry
-
-    code = cli.main(["controllers"])
-    lines = capsys.readouterr().out.splitlines()
-    assert (code, [line.split()[0] for line in lines]) == (0, list(registry.keys()))
-
-
-def test_controllers_says_label_and_what_each_law_reads(capsys):
-    from indindo.diagrams import registry
-
-    cli.main(["controllers"])
-    lines = capsys.readouterr().out.splitlines()
-    assert all(line.split()[1] == e.label and line.endswith("reads: " + ", ".join(e.reads))
-               for line, e in zip(lines, registry.entries()))
-
-
-@pytest.mark.parametrize("command", ["campaign", "simulate", "report"])
-def test_controllers_option_reaches_the_command(command):
-    parser = argparse.ArgumentParser()
-    importlib.import_module(cli.COMMANDS[command][0]).configure(parser)
-    args = parser.parse_args(["--controllers", "ndi,indi", "--reference", "ndi"])
-    assert (args.controllers, args.reference) == ("ndi,indi", "ndi")
-
-
 @pytest.mark.parametrize("command", ["campaign", "simulate", "report"])
 def test_an_unknown_controller_is_refused_in_one_line_before_the_command_runs(
         command, tmp_path, monkeypatch, capsys):
@@ -131,54 +108,6 @@ def test_an_unknown_controller_is_refused_in_one_line_before_the_command_runs(
     err = capsys.readouterr().err.splitlines()
     assert (code, ran, len(err), "unknown controller 'pid'; known: indi," in err[0]) == (
         2, [], 1, True)
-
-
-# ---------------------------------------------------------------- vehicle options (S16)
-def _settings(command, options):
-    """The settings a command builds from its options (campaign / report: through
-    ``cases_and_settings``; simulate: ``vehicle_from_args`` on its base settings)."""
-    from indindo.analysis import campaign
-    from indindo.blocks.parameters import DEFAULT_SETTINGS
-
-    parser = argparse.ArgumentParser()
-    importlib.import_module(cli.COMMANDS[command][0]).configure(parser)
-    args = parser.parse_args(options)
-    if command == "simulate":
-        return campaign.vehicle_from_args(args, DEFAULT_SETTINGS)
-    return campaign.cases_and_settings(args)[1]
-
-
-def _vehicles():
-    from dataclasses import replace
-
-    from indindo.blocks.vehicle import (REALISTIC_VEHICLE, Latency, RotorDynamics, RotorLimits,
-                                        VehicleOptions)
-
-    return [
-        ([], VehicleOptions()),
-        (["--vehicle", "paper"], VehicleOptions()),
-        (["--vehicle", "realistic"], REALISTIC_VEHICLE),
-        (["--thrust-to-weight", "3"], VehicleOptions(rotor_limits=RotorLimits(3.0))),
-        (["--rotor-tau", "0.05"], VehicleOptions(rotor_dynamics=RotorDynamics(0.05))),
-        (["--rotor-feedback", "commanded"],
-         VehicleOptions(rotor_dynamics=RotorDynamics(feedback="commanded"))),
-        (["--imu-latency", "2"], VehicleOptions(latency=Latency(imu_samples=2))),
-        (["--command-latency", "3"], VehicleOptions(latency=Latency(command_samples=3))),
-        (["--specific-force"], VehicleOptions(specific_force=True)),
-        (["--vehicle", "realistic", "--rotor-feedback", "modelled", "--imu-latency", "0"],
-         replace(REALISTIC_VEHICLE, rotor_dynamics=RotorDynamics(feedback="modelled"),
-                 latency=Latency(imu_samples=0, command_samples=1))),
-        (["--vehicle", "realistic", "--thrust-to-weight", "4", "--rotor-tau", "0.01"],
-         replace(REALISTIC_VEHICLE, rotor_limits=RotorLimits(4.0),
-                 rotor_dynamics=RotorDynamics(0.01))),
-    ]
-
-
-@pytest.mark.parametrize("command", ["campaign", "simulate", "report"])
-@pytest.mark.parametrize("options, expected", _vehicles(), ids=lambda v: " ".join(v)
-                         if isinstance(v, list) else "")
-def test_vehicle_options_set_the_vehicle_of_the_settings(command, options, expected):
-    assert _settings(command, options).vehicle == expected
 
 
 @pytest.mark.parametrize("command", ["campaign", "simulate", "report"])

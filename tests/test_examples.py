@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from indindo.analysis.scenarios import load_scenarios
+from indindo.analysis.campaign.scenarios import load_scenarios
 from indindo.analysis.sweep import plan_sweep
 from indindo.analysis.sweep_file import design_points, parse_sweep
 

@@ -1,11 +1,14 @@
 """Output files: atomic writes, reproducible figure bytes, output paths checked first."""
 
+import csv
 import json
 import math
 import os
+from pathlib import Path
 
 import matplotlib
 import numpy as np
+import pandas as pd
 
 matplotlib.use("Agg")
 
@@ -15,7 +18,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from indindo.analysis.outputs import (MANIFEST_NAME, atomic_file, atomic_savefig,  # noqa: E402
                                       atomic_write, atomic_write_many, check_out_dir,
                                       check_out_file, csv_text, format_cell, json_safe,
-                                      write_json, write_tables_with_manifest)
+                                      utc_now, write_json, write_tables_with_manifest)
 
 
 def _figure() -> Figure:
@@ -170,3 +173,54 @@ def test_write_json_without_a_path_writes_nothing(tmp_path, monkeypatch):
 def test_write_json_leaves_no_temporary_file(tmp_path):
     write_json(tmp_path / "k.json", {"x": 1})
     assert [p.name for p in tmp_path.iterdir()] == ["k.json"]
+
+
+# ---------------------------------------------------------------- the committed tables
+REPO = Path(__file__).resolve().parents[1]
+
+
+#: the columns of the output tables that hold text; every other column holds numbers
+TEXT_COLUMNS = {"case", "controller", "variant", "metric", "key", "verdict", "statement",
+                "source", "evidence", "reading", "claim", "label"}
+
+
+COMMITTED = sorted((REPO / "reports" / "data").rglob("*.csv"))
+
+
+def _value_cells(path: Path) -> list[tuple[str, str]]:
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return [(col, cell) for row in rows for col, cell in row.items() if col not in TEXT_COLUMNS]
+
+
+def _unparsable(path: Path) -> list[tuple[str, str]]:
+    bad = []
+    for col, cell in _value_cells(path):
+        try:
+            float(cell)
+        except ValueError:
+            bad.append((col, cell))
+    return bad
+
+
+def _non_numeric_columns(path: Path) -> list[str]:
+    frame = pd.read_csv(path)
+    return [c for c in frame.columns
+            if c not in TEXT_COLUMNS and not pd.api.types.is_numeric_dtype(frame[c])]
+
+
+@pytest.mark.parametrize("path", COMMITTED, ids=lambda p: str(p.relative_to(REPO)))
+def test_every_value_cell_of_a_committed_table_parses_as_a_float(path):
+    assert _unparsable(path) == []
+
+
+@pytest.mark.parametrize("path", COMMITTED, ids=lambda p: str(p.relative_to(REPO)))
+def test_pandas_reads_every_value_column_of_a_committed_table_as_numbers(path):
+    assert _non_numeric_columns(path) == []
+
+
+def test_utc_now_is_iso_8601_in_utc_to_the_second():
+    from datetime import datetime
+
+    stamp = utc_now()
+    assert (datetime.fromisoformat(stamp).utcoffset().total_seconds(), len(stamp)) == (0.0, 25)

@@ -16,7 +16,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from indindo.analysis import campaign, report
+from indindo.analysis import report
+from indindo.analysis.campaign.cases import paper_cases
+from indindo.analysis.campaign.run import TEXT_COLUMNS as CAMPAIGN_TEXT_COLUMNS
+from indindo.analysis.campaign.run import run_campaign
 from indindo.analysis import studies as S
 from indindo.analysis.claims import (CLAIM_KEYS, HOLDS, NEGLIGIBLE, NOT_EVALUATED, REVERSED,
                                      VERDICTS, ClaimResult, evaluate_claims)
@@ -42,7 +45,7 @@ STUDY_SECTIONS = (("study_tradeoff", "## Robustness-bandwidth trade-off"),
 
 QUICK_ARGS = ["report", "--quick", "--no-sections", "--case", "extreme_wind"]
 #: columns of the report's tables that hold text; every other column holds numbers
-TEXT_COLUMNS = set(campaign.TEXT_COLUMNS) | {"variant", "key", "verdict", "statement",
+TEXT_COLUMNS = set(CAMPAIGN_TEXT_COLUMNS) | {"variant", "key", "verdict", "statement",
                                              "source", "evidence", "metric", "reading",
                                              "claim", "label"}
 #: the tables of the three studies
@@ -371,7 +374,7 @@ def test_laws_table_means_are_those_of_summary_csv(quick):
 
 def test_claims_of_the_five_law_report_are_those_of_a_two_law_campaign(quick):
     # common random numbers: the pair's numbers do not depend on the other laws run
-    pair = campaign.run_campaign(campaign.paper_cases(), report.quick_settings(DEFAULT_SETTINGS),
+    pair = run_campaign(paper_cases(), report.quick_settings(DEFAULT_SETTINGS),
                                  controllers=PAPER_CONTROLLERS, reps=report.QUICK_REPS)
     two = [(r.key, r.verdict, r.evidence)
            for r in evaluate_claims(pair.rows, duration=pair.settings.duration)]
@@ -477,7 +480,7 @@ def test_differentiated_gyro_noise_is_sqrt_2_var_over_ts():
 
 def test_unknown_law_is_an_error_naming_it(tmp_path):
     with pytest.raises(ValueError, match="laws: unknown controller 'pid'"):
-        report.build_report(campaign.paper_cases(), DEFAULT_SETTINGS, tmp_path,
+        report.build_report(paper_cases(), DEFAULT_SETTINGS, tmp_path,
                             laws=("indi", "pid"))
 
 
@@ -712,8 +715,8 @@ def small_context(tmp_path_factory):
     """A report context on a tiny campaign (two cases, 0.04 s, one realisation), no
     ablations, no laws compared, no other analyses."""
     settings = replace(DEFAULT_SETTINGS, duration=0.04, steady_state_start=0.02)
-    cases = tuple(campaign.paper_cases(["nominal", "bad_sensors"]))
-    base = campaign.run_campaign(cases, settings, controllers=PAPER_CONTROLLERS, reps=1)
+    cases = tuple(paper_cases(["nominal", "bad_sensors"]))
+    base = run_campaign(cases, settings, controllers=PAPER_CONTROLLERS, reps=1)
     return report.ReportContext(
         out=tmp_path_factory.mktemp("writers"), cases=cases, settings=settings,
         controllers=PAPER_CONTROLLERS, laws=(), reference="indi", reps=1, seed=0,
@@ -813,7 +816,7 @@ def no_studies(tmp_path_factory) -> Path:
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(report, "WRITERS", writers)
         mp.setattr(report, "run_report_studies", lambda *a, **k: pytest.fail("studies ran"))
-        report.build_report(campaign.paper_cases(["nominal"]), settings, out, laws=(),
+        report.build_report(paper_cases(["nominal"]), settings, out, laws=(),
                             ablations=False, sections=(), progress=False, studies="none")
     return out
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from indindo.analysis.campaign import metric_columns, run_campaign
+from indindo.analysis.campaign.run import metric_columns, run_campaign
 from indindo.analysis.sweep import (STORE_NAME, dataset_rows, plan_sweep, run_sweep,
                                     sweep_client, variables, warm_up)
 from indindo.analysis.sweep_file import (design_points, parse_sweep, point_controllers,

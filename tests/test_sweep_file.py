@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from indindo.analysis.scenarios import toml_value
+from indindo.analysis.campaign.scenarios import toml_value
 from indindo.analysis.sweep_file import (SWEEP_KEYS, SweepError, design_points, parse_document,
                                          parse_sweep, point_controllers, point_settings)
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES

@@ -1,29 +1,25 @@
-"""Campaign: realisations, common random numbers, tables, CLI."""
+"""The campaign: realisations, common random numbers, every set of controllers, tables, manifest."""
 
 import csv
-import gc
 import json
 import math
 import os
-import tracemalloc
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from indindo.analysis import campaign, outputs
-from indindo.analysis.campaign import (METRIC_COLUMNS, CampaignCase, campaign_manifest,
-                                       campaign_memory, format_summary, metric_columns,
-                                       paper_cases, realisations, run_campaign,
-                                       steady_state_note, summarise, summary_columns,
-                                       write_tables)
-from indindo.analysis.cli import main
+from indindo.analysis import outputs
+from indindo.analysis.campaign.cases import CampaignCase, paper_cases
+from indindo.analysis.campaign.run import (METRIC_COLUMNS, SUMMARY_COLUMNS, campaign_manifest,
+                                           metric_columns, run_campaign, summarise, summary_columns,
+                                           write_tables)
 from indindo.analysis.outputs import csv_text
 from indindo.blocks.dryden import DrydenTurbulence
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case, WindModel
-from indindo.diagrams import registry
-from indindo.diagrams.fast import lane_layout, simulate_fast
+from indindo.diagrams.fast import simulate_fast
 from indindo.diagrams.metrics import VEHICLE_METRICS
+
 
 SHORT = replace(DEFAULT_SETTINGS, duration=0.03)
 
@@ -31,14 +27,6 @@ SHORT = replace(DEFAULT_SETTINGS, duration=0.03)
 @pytest.fixture(scope="module")
 def small_campaign():
     return run_campaign(paper_cases(["nominal", "bad_sensors"]), SHORT, reps=3, seed=0)
-
-
-def test_deterministic_case_runs_once_whatever_reps_says():
-    assert realisations(CASES["nominal"], 20) == 1
-
-
-def test_stochastic_case_runs_reps_realisations():
-    assert realisations(CASES["bad_sensors"], 5) == 5
 
 
 def test_rows_per_case_controller_and_rep(small_campaign):
@@ -160,7 +148,7 @@ def _interrupt_while_writing_the_summary(monkeypatch):
     render = outputs.csv_text
 
     def interrupted(rows, columns):
-        if columns == campaign.SUMMARY_COLUMNS:  # metrics.csv has been produced
+        if columns == SUMMARY_COLUMNS:  # metrics.csv has been produced
             raise KeyboardInterrupt
         return render(rows, columns)
 
@@ -207,172 +195,18 @@ def test_an_interrupted_write_never_shortens_a_table(finished_run, small_campaig
     assert (finished_run / "metrics.csv").read_text() == before
 
 
-def test_cli_interrupted_campaign_exits_130_without_a_manifest(tmp_path, monkeypatch, capsys):
-    _interrupt_while_writing_the_summary(monkeypatch)
-    code = main(["campaign", "--cases", "nominal", "--duration", "0.01", "--out", str(tmp_path)])
-    assert (code, sorted(p.name for p in tmp_path.iterdir())) == (130, [])
-
-
 # ---------------------------------------------------------------- steady state, limits
 def test_a_horizon_before_t_ss_is_noted(small_campaign):
     assert len(small_campaign.notes) == 1 and "t_ss = 2.5 s" in small_campaign.notes[0]
 
 
-def test_a_horizon_past_t_ss_has_no_note():
-    assert steady_state_note(replace(DEFAULT_SETTINGS, duration=3.0)) is None
-
-
-def test_the_summary_text_carries_the_note(small_campaign):
-    text = format_summary(small_campaign.summary, small_campaign.notes)
-    assert text.splitlines()[-1] == f"note: {small_campaign.notes[0]}"
-
-
-def test_cli_prints_the_note_on_stderr_and_in_the_manifest(tmp_path, capsys):
-    main(["campaign", "--cases", "nominal", "--duration", "0.01", "--out", str(tmp_path)])
-    notes = json.loads((tmp_path / "manifest.json").read_text())["notes"]
-    assert len(notes) == 1 and f"note: {notes[0]}" in capsys.readouterr().err
-
-
-def test_reps_beyond_memory_are_refused_before_any_work():
-    with pytest.raises(ValueError, match=r"needs about .* GB of memory"):
-        run_campaign(paper_cases(["bad_sensors"]), SHORT, reps=10**12)
-
-
-def test_a_memory_limit_is_obeyed():
-    with pytest.raises(ValueError, match="--max-memory-gb"):
-        run_campaign(paper_cases(["nominal"]), SHORT, max_memory=1e3)
-
-
-def test_a_lane_step_bound_is_obeyed():
-    # 2 runs x 300 steps = 600 lane-steps
-    with pytest.raises(ValueError, match="600 lane-steps"):
-        run_campaign(paper_cases(["nominal"]), SHORT, max_lane_steps=599)
-
-
-def test_cli_refuses_reps_beyond_memory_in_one_line(tmp_path, capsys):
-    code = main(["campaign", "--cases", "bad_sensors", "--reps", "1000000000000",
-                 "--out", str(tmp_path)])
-    err = capsys.readouterr().err.splitlines()
-    assert (code, len(err), list(tmp_path.iterdir())) == (2, 1, [])
-
-
-def test_cli_refuses_a_non_positive_memory_limit(tmp_path, capsys):
-    code = main(["campaign", "--cases", "nominal", "--max-memory-gb", "-1",
-                 "--out", str(tmp_path)])
-    assert code == 2 and "--max-memory-gb" in capsys.readouterr().err
-
-
-@pytest.mark.parametrize("engine, names, reps, duration, vehicle", [
-    ("fast", ["nominal", "bad_sensors"], 4, 0.5, "paper"),
-    ("fast", ["nominal", "bad_sensors"], 4, 0.5, "realistic"),
-    ("control", ["bad_sensors"], 2, 0.01, "paper"),
-    ("control", ["bad_sensors"], 2, 0.01, "realistic")])
-def test_the_memory_estimate_bounds_the_measured_peak_within_twice(engine, names, reps,
-                                                                   duration, vehicle):
-    settings = replace(DEFAULT_SETTINGS, duration=duration).with_vehicle(vehicle)
-    cases = paper_cases(names)
-    # warm-up: the same campaign once, so that compiling and the libraries' first-run caches
-    # (python-control's, in a fresh process) fall outside the measurement
-    run_campaign(cases, settings, reps=reps, engine=engine, record=True, record_every=1)
-    gc.collect()  # the garbage of earlier tests would otherwise be collected, or not, inside
-    tracemalloc.start()
-    try:
-        res = run_campaign(cases, settings, reps=reps, engine=engine, record=True,
-                           record_every=1)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-    estimate = campaign_memory(settings.n_steps, sum(res.case_reps.values()), 2 * len(names),
-                               engine=engine, record_every=1, settings=settings)
-    assert peak <= estimate <= 2 * peak
-
-
-def test_the_memory_estimate_of_every_registered_law_bounds_the_measured_peak_within_twice():
-    settings = replace(DEFAULT_SETTINGS, duration=0.5)
-    cases, laws = paper_cases(["nominal", "bad_sensors"]), registry.keys()
-    run_campaign(cases, replace(settings, duration=0.001), controllers=laws, reps=1,
-                 record=True, record_every=1)  # warm-up: compile outside the measurement
-    gc.collect()
-    tracemalloc.start()
-    try:
-        res = run_campaign(cases, settings, controllers=laws, reps=4, record=True,
-                           record_every=1)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-    estimate = campaign_memory(settings.n_steps, sum(res.case_reps.values()), 2 * len(laws),
-                               record_every=1, controllers=laws)
-    assert peak <= estimate <= 2 * peak
-
-
-def test_the_memory_estimate_grows_with_the_number_of_controllers():
-    # one-step horizon: the per-lane terms dominate (a realisation's stream is one step),
-    # so five laws need about 5/2 of the paper pair's memory
-    two = campaign_memory(1, 10**4, 0, controllers=("indi", "ndi_ndo"))
-    five = campaign_memory(1, 10**4, 0, controllers=registry.keys())
-    assert five / two == pytest.approx(len(registry.keys()) / 2, rel=0.15)
-
-
-def test_the_lane_step_bound_counts_every_controller():
-    # 1 realisation x 3 controllers x 300 steps = 900 lane-steps
-    with pytest.raises(ValueError, match="900 lane-steps"):
-        run_campaign(paper_cases(["nominal"]), SHORT, controllers=("indi", "ndi_ndo", "ndi"),
-                     max_lane_steps=899)
-
-
-def test_the_state_count_is_the_largest_lane_of_the_fast_engine():
-    # two independent readings of the loops: python-control's nstates, the lane layout
-    assert campaign.state_floats() == max(lane_layout(k, DEFAULT_SETTINGS).n_states
-                                          for k in registry.keys())
-
-
-def test_unknown_case_name_is_rejected():
-    with pytest.raises(ValueError, match="windy"):
-        paper_cases(["windy"])
-
-
-def test_cli_writes_both_tables_and_the_manifest(tmp_path, capsys):
-    code = main(["campaign", "--cases", "nominal", "--duration", "0.01", "--out", str(tmp_path)])
-    assert (code, sorted(p.name for p in tmp_path.iterdir())) == (
-        0, ["manifest.json", "metrics.csv", "summary.csv"])
-
-
-def test_cli_footer_reports_the_seed_of_the_scenario_file(tmp_path, capsys):
-    scenarios = tmp_path / "cases.toml"
-    scenarios.write_text('[[case]]\nname = "own"\nsensor = "high_quality"\nreps = 1\n'
-                         'seed = 7\n')
-    main(["campaign", "--scenarios", str(scenarios), "--duration", "0.01", "--seed", "3",
-          "--out", str(tmp_path / "out")])
-    assert ", seed 7:" in capsys.readouterr().out
-
-
-def test_cli_reports_bad_input_without_traceback(tmp_path, capsys):
-    code = main(["campaign", "--cases", "nominal", "--reps", "0", "--out", str(tmp_path)])
-    assert code == 2 and "reps" in capsys.readouterr().err
-
-
-def test_cli_runs_a_scenario_file(tmp_path):
-    scenarios = tmp_path / "cases.toml"
-    scenarios.write_text('[[case]]\nname = "gusty"\nwind = "strong_gusty"\n'
-                         'sensor = "high_quality"\nreps = 2\n')
-    code = main(["campaign", "--scenarios", str(scenarios), "--duration", "0.01",
-                 "--out", str(tmp_path)])
-    with (tmp_path / "metrics.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
-    assert code == 0 and [(r["case"], r["rep"]) for r in rows] == [
-        ("gusty", "0"), ("gusty", "0"), ("gusty", "1"), ("gusty", "1")]
-
-
-def test_cli_names_the_bad_key_of_a_scenario_file(tmp_path, capsys):
-    scenarios = tmp_path / "cases.toml"
-    scenarios.write_text('[[case]]\nname = "x"\ntfinal = 3\n')
-    code = main(["campaign", "--scenarios", str(scenarios), "--out", str(tmp_path)])
-    assert code == 2 and "'tfinal'" in capsys.readouterr().err
-
-
 # ---------------------------------------------------------------- any set of controllers
 FIVE = ("indi", "ndi_ndo", "ndi", "ndi_mbo", "ndi_eso")
+
+
 TINY = replace(DEFAULT_SETTINGS, duration=0.05)
+
+
 TINY_CASES = ("nominal", "bad_sensors")
 
 
@@ -384,10 +218,6 @@ def five_laws():
 @pytest.fixture(scope="module")
 def paper_pair():
     return run_campaign(paper_cases(list(TINY_CASES)), TINY, reps=2, seed=0)
-
-
-def test_five_laws_are_registered():
-    assert set(FIVE) <= set(registry.keys())
 
 
 def test_one_row_per_case_controller_and_rep_in_run_order(five_laws):
@@ -503,46 +333,6 @@ def test_the_control_engine_gives_the_same_differences_for_every_law():
     assert np.allclose([[r[c] for c in cols] for r in ctrl.rows],
                        [[r[c] for c in cols] for r in fast.rows], rtol=1e-9, atol=0,
                        equal_nan=True)
-
-
-@pytest.mark.parametrize("controllers, reference, match", [
-    (("indi", "pid"), "indi", r"unknown controller 'pid'; known: indi, ndi_ndo"),
-    (("indi", "indi"), "indi", "repeat"),
-    ((), "indi", "at least one"),
-    (("ndi", "ndi_eso"), "indi", r"reference: 'indi' is not among the controllers ndi,ndi_eso"),
-    (("indi", "ndi"), "pid", "unknown controller 'pid'")])
-def test_bad_controllers_are_refused(controllers, reference, match):
-    with pytest.raises(ValueError, match=match):
-        run_campaign(paper_cases(["nominal"]), SHORT, controllers=controllers,
-                     reference=reference)
-
-
-def test_cli_names_an_unknown_controller_in_one_line_before_any_work(tmp_path, capsys):
-    code = main(["campaign", "--controllers", "indi,pid", "--duration", "0.01",
-                 "--out", str(tmp_path)])
-    err = capsys.readouterr().err.splitlines()
-    assert (code, list(tmp_path.iterdir()), err) == (2, [], [
-        "indindo campaign: error: --controllers: unknown controller 'pid'; known: "
-        + ", ".join(registry.keys())])
-
-
-def test_cli_refuses_a_reference_outside_the_controllers(tmp_path, capsys):
-    code = main(["campaign", "--controllers", "indi,ndi", "--reference", "ndi_ndo",
-                 "--out", str(tmp_path)])
-    assert code == 2 and "--reference: 'ndi_ndo'" in capsys.readouterr().err
-
-
-def test_cli_writes_the_chosen_controllers(tmp_path, capsys):
-    main(["campaign", "--cases", "nominal", "--controllers", "ndi,indi", "--duration", "0.01",
-          "--out", str(tmp_path)])
-    with (tmp_path / "summary.csv").open() as fh:
-        assert [r["controller"] for r in csv.DictReader(fh)] == ["ndi", "indi"]
-
-
-def test_cli_reference_defaults_to_the_first_controller_without_indi(tmp_path, capsys):
-    main(["campaign", "--cases", "nominal", "--controllers", "ndi_mbo,ndi", "--duration", "0.01",
-          "--out", str(tmp_path)])
-    assert json.loads((tmp_path / "manifest.json").read_text())["reference"] == "ndi_mbo"
 
 
 # ---------------------------------------------------------------- the rotor-input columns

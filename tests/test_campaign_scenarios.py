@@ -9,9 +9,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from indindo.analysis.scenarios import (CASE_KEYS, SENSOR_KEYS, WIND_KEYS, ScenarioError,
-                                        load_scenarios, parse_document, parse_scenarios,
-                                        toml_value)
+from indindo.analysis.campaign.scenarios import (CASE_KEYS, SENSOR_KEYS, WIND_KEYS, ScenarioError,
+                                                 load_scenarios, parse_document, parse_scenarios,
+                                                 toml_value)
 from indindo.blocks.parameters import WIND_MODELS
 
 EXAMPLE = """

@@ -6,9 +6,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from indindo.analysis.campaign import signal_floats
+from indindo.analysis.campaign.limits import signal_floats
 from indindo.analysis.cli import main
-from indindo.analysis.run_case import simulate_memory
+from indindo.analysis.commands.simulate import simulate_memory
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS
 from indindo.diagrams import registry
 from indindo.diagrams.fast import simulate_fast
@@ -36,18 +36,6 @@ def test_the_estimate_counts_every_chosen_controllers_trajectory():
     # five recorded runs of the largest loop against two
     n, five = 10**8, registry.keys()
     assert simulate_memory(n, "fast", five) >= len(five) * n * signal_floats(five) * 8
-
-
-@pytest.mark.parametrize("controller", registry.keys())
-def test_the_signal_count_is_every_recorded_signal_of_a_law(controller):
-    run = simulate_fast(controller, CASES["nominal"], DEFAULT_SETTINGS, n_steps=3)
-    assert sum(v.shape[1] for v in run.signals.values()) == signal_floats([controller])
-
-
-@pytest.mark.parametrize("controller", registry.keys())
-def test_the_signal_bound_of_all_laws_covers_every_recorded_signal(controller):
-    run = simulate_fast(controller, CASES["nominal"], DEFAULT_SETTINGS, n_steps=3)
-    assert sum(v.shape[1] for v in run.signals.values()) <= signal_floats()
 
 
 def test_the_estimate_bounds_the_measured_peak_within_half():

@@ -15,10 +15,13 @@ from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.metrics import (rms_wrench_difference, rotor_box, run_metrics,
                                       vehicle_run_metrics)
 
-from .campaign import (add_controller_arguments, add_vehicle_arguments, check_horizon,
-                       check_limits, control_memory, controllers_from_args, fast_memory,
-                       limits_from_args, signal_floats, steady_state_note, vehicle_from_args)
-from .outputs import atomic_file
+from ..campaign.cases import check_horizon, steady_state_note
+from ..campaign.limits import check_limits, control_memory, fast_memory, signal_floats
+from ..campaign.options import (add_controller_arguments, add_vehicle_arguments,
+                                controllers_from_args, limits_from_args, vehicle_from_args)
+from ..outputs import atomic_file
+
+__all__ = ["configure", "run", "simulate_memory"]
 
 
 def simulate_memory(n_steps: int, engine: str,

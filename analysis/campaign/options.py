@@ -1,0 +1,207 @@
+"""The options of the commands that run campaigns (``campaign``, ``simulate``, ``report``,
+``sweep``): controllers, vehicle (MODEL.md S16), cases and settings, size limits.
+
+Each ``add_*_arguments`` adds options to a parser; each ``*_from_args`` turns the parsed
+options into the campaign's inputs, refusing a bad value in one line that names the
+option, before any work.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import replace
+from pathlib import Path
+
+from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
+from indindo.diagrams import registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
+
+from .cases import DEFAULT_REFERENCE, CampaignCase, check_horizon, paper_cases
+
+__all__ = ["VEHICLE_CHOICES", "add_campaign_arguments", "add_controller_arguments",
+           "add_limit_arguments", "add_vehicle_arguments", "cases_and_settings",
+           "controllers_from_args", "limits_from_args", "vehicle_from_args"]
+
+
+def add_controller_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--controllers`` and ``--reference`` (``campaign``, ``simulate``, ``report``)."""
+    # default None: a command line rebuilt from the options names only what was chosen
+    parser.add_argument("--controllers", default=None,
+                        help="comma-separated registered controllers (default "
+                             f"{','.join(PAPER_CONTROLLERS)}; `indindo controllers` lists them)")
+    parser.add_argument("--reference", default=None,
+                        help="controller every other one is compared with, rms_dw_vs_<reference> "
+                             f"(default {DEFAULT_REFERENCE} when chosen, else the first of "
+                             "--controllers)")
+
+
+def controllers_from_args(args: argparse.Namespace) -> tuple[tuple[str, ...], str]:
+    """``(controllers, reference)`` from ``--controllers`` / ``--reference``.
+
+    Raises
+    ------
+    ValueError
+        ``--controllers: unknown controller 'x'; known: indi, ...`` and the like, one line.
+    """
+    text = getattr(args, "controllers", None)
+    text = ",".join(PAPER_CONTROLLERS) if text is None else text
+    try:
+        chosen = registry.parse_controllers(text if isinstance(text, str) else ",".join(text))
+    except ValueError as exc:
+        raise ValueError(f"--controllers: {exc}") from None
+    reference = getattr(args, "reference", None)
+    if reference is None:
+        reference = DEFAULT_REFERENCE if DEFAULT_REFERENCE in chosen else chosen[0]
+    try:
+        registry.get(reference)
+    except ValueError as exc:
+        raise ValueError(f"--reference: {exc}") from None
+    if reference not in chosen:
+        raise ValueError(f"--reference: {reference!r} is not among --controllers "
+                         f"{','.join(chosen)}")
+    return chosen, reference
+
+
+#: ``--vehicle`` presets (``Settings.with_vehicle``)
+VEHICLE_CHOICES = ("paper", "realistic")
+
+
+def add_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--vehicle`` and the options that change one part of it (MODEL.md S16).
+
+    Each part option enables its part on top of the preset (``--rotor-tau 0.05`` turns the
+    rotor dynamics on, with the default feedback unless ``--rotor-feedback`` says).
+    """
+    from indindo.blocks.vehicle import ROTOR_FEEDBACKS
+
+    group = parser.add_argument_group("vehicle (MODEL.md S16)")
+    group.add_argument("--vehicle", choices=VEHICLE_CHOICES, default=None,
+                       help="paper: every option off, the paper's model (default); realistic: "
+                            "rotor limits at thrust-to-weight 2.5, rotor lag with measured "
+                            "speed, specific-force IMU, one sample of latency on both paths")
+    group.add_argument("--thrust-to-weight", type=float, default=None, metavar="TW",
+                       help="rotor limits on, u_max from this thrust-to-weight ratio (> 1)")
+    group.add_argument("--rotor-tau", type=float, default=None, metavar="S",
+                       help="rotor dynamics on, with this time constant tau_m [s]")
+    group.add_argument("--rotor-feedback", choices=ROTOR_FEEDBACKS, default=None,
+                       help="rotor dynamics on, the laws' rotor-speed feedback")
+    group.add_argument("--imu-latency", type=int, default=None, metavar="N",
+                       help="delay of the IMU path [samples]")
+    group.add_argument("--command-latency", type=int, default=None, metavar="N",
+                       help="delay of the command path [samples]")
+    group.add_argument("--specific-force", action="store_true", default=None,
+                       help="the accelerometer reads the body-frame specific force")
+
+
+def vehicle_from_args(args: argparse.Namespace, settings: Settings) -> Settings:
+    """``settings`` with the vehicle of ``--vehicle`` and the part options.
+
+    Options absent from ``args`` (a command without them) leave ``settings`` as it is.
+
+    Raises
+    ------
+    ValueError
+        One line naming the option and its value, e.g. ``--thrust-to-weight: ...``.
+    """
+    from indindo.blocks.vehicle import RotorDynamics, RotorLimits
+
+    preset = getattr(args, "vehicle", None)
+    if preset is not None:
+        settings = settings.with_vehicle(preset)
+    vehicle = settings.vehicle
+    changes: dict = {}
+
+    def part(option: str, build):
+        try:
+            return build()
+        except ValueError as exc:
+            raise ValueError(f"{option}: {exc}") from None
+
+    tw = getattr(args, "thrust_to_weight", None)
+    if tw is not None:
+        changes["rotor_limits"] = part("--thrust-to-weight", lambda: replace(
+            vehicle.rotor_limits or RotorLimits(), thrust_to_weight=tw, u_max=None))
+    tau = getattr(args, "rotor_tau", None)
+    feedback = getattr(args, "rotor_feedback", None)
+    if tau is not None or feedback is not None:
+        dynamics = vehicle.rotor_dynamics or RotorDynamics()
+        if tau is not None:
+            dynamics = part("--rotor-tau", lambda: replace(dynamics, time_constant=tau))
+        if feedback is not None:
+            dynamics = part("--rotor-feedback", lambda: replace(dynamics, feedback=feedback))
+        changes["rotor_dynamics"] = dynamics
+    latency = vehicle.latency
+    for option, name, field_name in (("--imu-latency", "imu_latency", "imu_samples"),
+                                     ("--command-latency", "command_latency",
+                                      "command_samples")):
+        value = getattr(args, name, None)
+        if value is not None:
+            latency = part(option, lambda: replace(latency, **{field_name: value}))
+            changes["latency"] = latency
+    if getattr(args, "specific_force", None):
+        changes["specific_force"] = True
+    if not changes:
+        return settings
+    return part("--vehicle", lambda: settings.with_vehicle(replace(vehicle, **changes)))
+
+
+def add_campaign_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options shared by ``campaign`` and ``report`` (``--controllers`` and the vehicle's
+    among them)."""
+    add_controller_arguments(parser)
+    add_vehicle_arguments(parser)
+    parser.add_argument("--cases", help="comma-separated paper case names (default: all six)")
+    parser.add_argument("--scenarios", type=Path, help="a TOML scenario file (MODEL.md S13)")
+    parser.add_argument("--reps", type=int, help="realisations per stochastic case (default 20)")
+    parser.add_argument("--duration", type=float, help="horizon T [s] (default 10)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="campaign seed (default 0); a scenario file's own seed wins")
+    parser.add_argument("--engine", choices=("fast", "control"), default="fast",
+                        help="fast: numba lanes (default); control: python-control's "
+                             "input_output_response, the slow reference")
+    parser.add_argument("--no-sync", action="store_true",
+                        help="INDI with w_f = w_k-1 (MODEL.md S8 option synchronize = false)")
+
+
+def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Settings]:
+    """Resolve ``--cases`` / ``--scenarios`` / ``--duration`` / ``--no-sync`` and the
+    vehicle options (``vehicle_from_args``)."""
+    if args.scenarios and args.cases:
+        raise ValueError("give either --cases or --scenarios, not both")
+    if args.scenarios:
+        from .scenarios import load_scenarios
+
+        cases = [CampaignCase(c, i) for i, c in enumerate(load_scenarios(args.scenarios))]
+    else:
+        names = [n.strip() for n in args.cases.split(",") if n.strip()] if args.cases else None
+        cases = paper_cases(names)
+    settings = DEFAULT_SETTINGS
+    if args.duration is not None:
+        settings = replace(settings, duration=args.duration)
+    if args.no_sync:
+        settings = settings.with_options(synchronize=False)
+    settings = vehicle_from_args(args, settings)
+    check_horizon(settings)
+    return cases, settings
+
+
+def add_limit_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--max-memory-gb`` and ``--max-lane-steps``."""
+    parser.add_argument("--max-memory-gb", type=float, default=None,
+                        help="refuse to start when the estimated memory is above this many GB "
+                             "(default: half the physical memory)")
+    parser.add_argument("--max-lane-steps", type=float, default=None,
+                        help="refuse to start above this many lane-steps (runs x steps; "
+                             "default 1e10 with the fast engine, 1e7 with the control engine)")
+
+
+def limits_from_args(args: argparse.Namespace) -> dict:
+    """``max_memory`` [bytes] and ``max_lane_steps`` for ``run_campaign`` from the options."""
+    gb = getattr(args, "max_memory_gb", None)
+    if gb is not None and not (math.isfinite(gb) and gb > 0):
+        raise ValueError(f"--max-memory-gb must be a positive number, got {gb!r}")
+    steps = getattr(args, "max_lane_steps", None)
+    if steps is not None and not (math.isfinite(steps) and steps > 0):
+        raise ValueError(f"--max-lane-steps must be a positive number, got {steps!r}")
+    return {"max_memory": None if gb is None else gb * 1e9, "max_lane_steps": steps}
