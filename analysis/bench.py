@@ -570,7 +570,7 @@ def sweep_overhead(n_points: int = SWEEP_BENCH_POINTS,
                    duration: float = SWEEP_BENCH_DURATION, **kwargs) -> dict:
     """Lane-steps per second of one sweep on a ``LocalCluster`` against the in-process
     engine on the same work (``sweep.benchmark_overhead``)."""
-    from .sweep import benchmark_overhead
+    from .studies.overhead import benchmark_overhead
 
     return benchmark_overhead(n_points, duration=duration, **kwargs)
 

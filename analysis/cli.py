@@ -25,7 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "linear": ("indindo.analysis.linear", "closed-loop linearisation and mismatch stability map"),
     "report": ("indindo.analysis.report", "run everything and write the report"),
     "bench": ("indindo.analysis.bench", "measure engine speed, campaign wall time and memory"),
-    "sweep": ("indindo.analysis.sweep",
+    "sweep": ("indindo.analysis.commands.sweep",
               "run a sweep file (factors x design) on Dask into a resumable Zarr store"),
     "controllers": ("indindo.analysis.commands.controllers",
                     "list the registered controllers: key, label, the signals each reads"),

@@ -59,7 +59,7 @@ from .campaign.options import (add_campaign_arguments, add_limit_arguments, case
                                controllers_from_args, limits_from_args)
 from .campaign.run import run_campaign
 from .progress import Progress
-from . import studies as S
+from .studies.designs import PRESETS as STUDY_PRESETS
 from .claims import evaluate_claims
 from .outputs import atomic_write, check_out_dir
 from .report_ablations import (ABLATION_COLUMNS, REALISTIC_METRICS, REALISTIC_VARIANT,
@@ -108,7 +108,7 @@ RECORD_EVERY = 10    # recorded trajectories keep every 10th step (1 ms)
 QUICK_DURATION = 0.5     # [s] horizon of --quick
 QUICK_REPS = 2
 #: ``--studies``: a preset of ``analysis.studies`` (their sizes), or none
-STUDY_CHOICES = (*S.PRESETS, "none")
+STUDY_CHOICES = (*STUDY_PRESETS, "none")
 DEFAULT_HISTORY_CASE = "combined_stress"
 #: the report's number format (``analysis.report_context.fmt``)
 _fmt = fmt
@@ -215,7 +215,8 @@ def run_report_studies(preset: str, *, scheduler: str | None = None,
     ``workers=0`` runs the sweeps in this process, without a client. ``sweep_dir`` holds
     the sweeps' resumable Zarr stores (None: in memory only).
     """
-    from .sweep import sweep_client
+    from .studies.run import run_studies
+    from .studies.sweep import sweep_client
 
     t0 = time.perf_counter()
     seconds: dict[str, float] = {}
@@ -226,7 +227,7 @@ def run_report_studies(preset: str, *, scheduler: str | None = None,
                 scheduler=scheduler, workers=None if scheduler is not None else workers))
             use = workers if scheduler is not None else None
             seconds["studies: Dask client start"] = time.perf_counter() - t0
-        results = S.run_studies(sweep_dir, client=client, preset=preset,
+        results = run_studies(sweep_dir, client=client, preset=preset,
                                 progress=progress, workers=use)
     seconds.update({f"study `{k.removeprefix('study_')}`": t
                     for k, t in study_wall_times(results).items() if k != "studies"})

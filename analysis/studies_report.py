@@ -21,11 +21,16 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
 from matplotlib.figure import Figure
 
+from indindo.blocks.parameters import CASES
 from indindo.diagrams import registry
 
-from . import studies as S
 from .claims import DEFAULT_THRESHOLDS, VERDICTS
 from .outputs import atomic_savefig, atomic_write, csv_text
+from .studies.designs import (BANDWIDTH, CUTOFF, DEFAULT_BANDWIDTH_FACTOR, MismatchSize,
+                              TradeoffSize, VerdictSize)
+from .studies.reductions import (TRADEOFF_COLUMNS, ZERO_RELATIVE, MismatchMaps, TradeoffTables,
+                                 VerdictTable, claim_where, sign_summary, tradeoff_map)
+from .studies.run import StudyResult
 
 DPI = 120
 #: a verdict's symbol in the table and its colour in the heat map (order of VERDICTS)
@@ -74,14 +79,14 @@ def _table(out: Path, name: str, rows: Sequence[dict], columns: Sequence[str]) -
     return path.relative_to(out).as_posix()
 
 
-def study_runs(result: S.StudyResult) -> int:
+def study_runs(result: StudyResult) -> int:
     """The runs (lanes) of a study's sweep: realisations of every (point, case) times the
     controllers."""
     ds = result.dataset
     return int(np.sum(ds["n_realisations"].values)) * int(ds.sizes["controller"])
 
 
-def _size_line(result: S.StudyResult) -> str:
+def _size_line(result: StudyResult) -> str:
     ds = result.dataset
     runs = study_runs(result)
     return (f"Sweep size: {ds.sizes['point']} points, {ds.sizes['case']} case(s), "
@@ -111,7 +116,7 @@ def _panel(fig, ax, xs, ys, z, title, *, centre=None, log=False, cmap="viridis")
     fig.colorbar(im, ax=ax).ax.tick_params(labelsize=6)
 
 
-def tradeoff_map_figure(tables: S.TradeoffTables, case: str) -> Figure:
+def tradeoff_map_figure(tables: TradeoffTables, case: str) -> Figure:
     """Per law (rows): RMS_R and RMS_p_ss ratios to the reference, RMS_dw against it, the
     noise-induced variance of its estimate, over bandwidth factor x cut-off scale."""
     laws = tables.laws
@@ -124,7 +129,7 @@ def tradeoff_map_figure(tables: S.TradeoffTables, case: str) -> Figure:
                ("noise_variance", "noise-induced variance [N², (N m)²]", None, False))
     for row, law in zip(axes, laws):
         for ax, (col, title, centre, log) in zip(row, columns):
-            xs, ys, z = S.tradeoff_map(tables, case, law, col)
+            xs, ys, z = tradeoff_map(tables, case, law, col)
             _panel(fig, ax, xs, ys, z, f"{_label(law)}: {title}", centre=centre, log=log)
         row[0].set_ylabel("cut-off scale s", fontsize=7)
     for ax in axes[-1]:
@@ -133,7 +138,7 @@ def tradeoff_map_figure(tables: S.TradeoffTables, case: str) -> Figure:
     return fig
 
 
-def tradeoff_front_figure(tables: S.TradeoffTables) -> Figure:
+def tradeoff_front_figure(tables: TradeoffTables) -> Figure:
     """Per case: tracking error against the noise-induced variance and against energy,
     every law and grid point; the trade-off front filled, the rest hollow."""
     cases = tables.cases
@@ -160,7 +165,7 @@ def tradeoff_front_figure(tables: S.TradeoffTables) -> Figure:
     return fig
 
 
-def _law_sentences(tables: S.TradeoffTables, case: str, law: str) -> str:
+def _law_sentences(tables: TradeoffTables, case: str, law: str) -> str:
     rows = [r for r in tables.rows if r["case"] == case and r["controller"] == law]
     ref = _label(tables.reference)
     parts = []
@@ -173,15 +178,15 @@ def _law_sentences(tables: S.TradeoffTables, case: str, law: str) -> str:
         best = rows[int(np.nanargmin(vals))]
         worst = rows[int(np.nanargmax(vals))]
         below = int(np.sum(vals[ok] < 1.0))
-        parts.append(f"{name} / {ref} from {_fmt(best[col])} (k = {_fmt(best[S.BANDWIDTH])}, "
-                     f"s = {_fmt(best[S.CUTOFF])}) to {_fmt(worst[col])} (k = "
-                     f"{_fmt(worst[S.BANDWIDTH])}, s = {_fmt(worst[S.CUTOFF])}), below 1 at "
+        parts.append(f"{name} / {ref} from {_fmt(best[col])} (k = {_fmt(best[BANDWIDTH])}, "
+                     f"s = {_fmt(best[CUTOFF])}) to {_fmt(worst[col])} (k = "
+                     f"{_fmt(worst[BANDWIDTH])}, s = {_fmt(worst[CUTOFF])}), below 1 at "
                      f"{below} of {int(ok.sum())} points")
-    default = [r for r in rows if math.isclose(r[S.BANDWIDTH], S.DEFAULT_BANDWIDTH_FACTOR,
-                                               rel_tol=1e-9) and r[S.CUTOFF] == 1.0]
+    default = [r for r in rows if math.isclose(r[BANDWIDTH], DEFAULT_BANDWIDTH_FACTOR,
+                                               rel_tol=1e-9) and r[CUTOFF] == 1.0]
     if default:
         d = default[0]
-        parts.append(f"at the default (k = {_fmt(S.DEFAULT_BANDWIDTH_FACTOR)}, s = 1) "
+        parts.append(f"at the default (k = {_fmt(DEFAULT_BANDWIDTH_FACTOR)}, s = 1) "
                      f"{_fmt(d['ratio_rms_R'])} and {_fmt(d['ratio_rms_p_ss'])}")
     div = sum(r["n_diverged"] for r in rows)
     if div:
@@ -189,7 +194,7 @@ def _law_sentences(tables: S.TradeoffTables, case: str, law: str) -> str:
     return f"- {_label(law)}, {case}: " + "; ".join(parts) + "."
 
 
-def write_tradeoff_section(result: S.StudyResult, out: Path | str) -> list[str]:
+def write_tradeoff_section(result: StudyResult, out: Path | str) -> list[str]:
     """The robustness-bandwidth section: maps per case, the front, the tables.
 
     Writes ``figures/study_tradeoff_<case>.png``, ``figures/study_tradeoff_front.png``,
@@ -197,14 +202,14 @@ def write_tradeoff_section(result: S.StudyResult, out: Path | str) -> list[str]:
     ``data/study_tradeoff_front.csv``; returns the Markdown lines.
     """
     out = Path(out)
-    t: S.TradeoffTables = result.tables
-    size: S.TradeoffSize = result.size
+    t: TradeoffTables = result.tables
+    size: TradeoffSize = result.size
     ref = _label(t.reference)
     lines = ["## Robustness-bandwidth trade-off", "",
              f"The observer-based laws ({_join([_label(x) for x in t.laws])}) against {ref} "
              f"over the observer bandwidth factor k = λ / (2π f_c) (levels "
              f"{', '.join(_fmt(k) for k in t.bandwidth_factors)}; the default observer is "
-             f"k = {_fmt(S.DEFAULT_BANDWIDTH_FACTOR)}, the matched one k = 1) and the filter "
+             f"k = {_fmt(DEFAULT_BANDWIDTH_FACTOR)}, the matched one k = 1) and the filter "
              f"cut-off scale s (both cut-offs times s, levels "
              f"{', '.join(_fmt(x) for x in t.cutoff_scales)}; s = 1 is 30 Hz and 60 Hz), "
              f"in {_join(t.cases)}, {size.reps} realisations each, paired over "
@@ -231,14 +236,14 @@ def write_tradeoff_section(result: S.StudyResult, out: Path | str) -> list[str]:
                   for law in (t.reference,) + t.laws}
         members = _join([f"{_label(k)} {n}" for k, n in counts.items() if n])
         lines.append(f"- {case}: {len(front)} of {total} points on the front ({members}).")
-    rows_path = _table(out, "study_tradeoff", t.rows, S.TRADEOFF_COLUMNS)
-    front_path = _table(out, "study_tradeoff_front", t.front, S.TRADEOFF_COLUMNS)
+    rows_path = _table(out, "study_tradeoff", t.rows, TRADEOFF_COLUMNS)
+    front_path = _table(out, "study_tradeoff_front", t.front, TRADEOFF_COLUMNS)
     lines += ["", f"Tables: [{rows_path}]({rows_path}), [{front_path}]({front_path}).", ""]
     return lines
 
 
 # ====================================================================== study 2
-def verdict_markdown(table: S.VerdictTable) -> str:
+def verdict_markdown(table: VerdictTable) -> str:
     """The claims x points table: verdict symbol and effect per cell, points as P0..Pn."""
     head = "| claim | " + " | ".join(f"P{j}" for j in range(len(table.labels))) + " |"
     lines = [head, "|---|" + "---|" * len(table.labels)]
@@ -253,7 +258,7 @@ def verdict_markdown(table: S.VerdictTable) -> str:
     return "\n".join(lines)
 
 
-def verdict_figure(table: S.VerdictTable) -> Figure:
+def verdict_figure(table: VerdictTable) -> Figure:
     """Heat map of the verdicts (claims x points), each cell annotated with the effect."""
     n_c, n_p = table.codes.shape
     fig = Figure(figsize=(2.5 + 0.55 * n_p, 1.2 + 0.28 * n_c), layout="constrained")
@@ -274,9 +279,9 @@ def verdict_figure(table: S.VerdictTable) -> Figure:
     return fig
 
 
-def claim_sentence(table: S.VerdictTable, claim: str) -> str:
+def claim_sentence(table: VerdictTable, claim: str) -> str:
     """Where a claim holds, is negligible, fails, flips (computed from the table)."""
-    w = S.claim_where(table, claim)
+    w = claim_where(table, claim)
     parts = [f"`{claim}`: {w['base'] or 'no base point'} at the base"]
     for verdict, text in (("holds", "holds at"), ("holds but negligible", "negligible at"),
                           ("does not hold", "does not hold at"), ("reversed", "reversed at"),
@@ -289,7 +294,7 @@ def claim_sentence(table: S.VerdictTable, claim: str) -> str:
     return "- " + "; ".join(parts) + "."
 
 
-def verdict_factors(size: S.VerdictSize) -> list[str]:
+def verdict_factors(size: VerdictSize) -> list[str]:
     """The factors of the verdict sweep as the section names them (those with levels)."""
     out = []
     if size.bandwidth_scales or size.matched:
@@ -313,14 +318,14 @@ def verdict_factors(size: S.VerdictSize) -> list[str]:
     return out
 
 
-def write_verdict_section(result: S.StudyResult, out: Path | str) -> list[str]:
+def write_verdict_section(result: StudyResult, out: Path | str) -> list[str]:
     """The what-decides-each-verdict section: table, heat map, one sentence per claim.
 
     Writes ``figures/study_verdicts.png`` and ``data/study_verdicts.csv``.
     """
     out = Path(out)
-    table: S.VerdictTable = result.tables
-    size: S.VerdictSize = result.size
+    table: VerdictTable = result.tables
+    size: VerdictSize = result.size
     lines = ["## What decides each verdict", "",
              f"One factor at a time around the defaults, on {_join(list(size.cases))} with "
              f"the paper's pair, {size.reps} realisations per stochastic case: "
@@ -333,7 +338,7 @@ def write_verdict_section(result: S.StudyResult, out: Path | str) -> list[str]:
     path = _save(verdict_figure(table), out, "study_verdicts")
     lines += [f"![verdicts of every claim at every point]({path})", ""]
     lines += [claim_sentence(table, c) for c in table.claims]
-    n_fixed = sum(1 for c in table.claims if not S.claim_where(table, c)["flips"])
+    n_fixed = sum(1 for c in table.claims if not claim_where(table, c)["flips"])
     lines += ["", f"{n_fixed} of {len(table.claims)} claims keep their base verdict at every "
                   f"point."]
     rows = [{"claim": c, "point": j, "label": lab,
@@ -348,7 +353,7 @@ def write_verdict_section(result: S.StudyResult, out: Path | str) -> list[str]:
 
 
 # ====================================================================== study 3
-def mismatch_figure(maps: S.MismatchMaps, linear: dict | None) -> Figure:
+def mismatch_figure(maps: MismatchMaps, linear: dict | None) -> Figure:
     """Relative INDI - NDI+NDO of RMS_p and RMS_R over mass x inertia variation, the
     zero contour dashed, the linear stability boundary (rho = 1) of each law solid."""
     fig = Figure(figsize=(10, 4), layout="constrained")
@@ -380,12 +385,12 @@ def _changes(values) -> str:
     return "none" if not values else _join([f"{100 * v:+.1f} %" for v in values])
 
 
-def write_mismatch_section(result: S.StudyResult, out: Path | str) -> list[str]:
+def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
     """The mass x inertia mismatch section. Writes ``figures/study_mismatch.png`` and
     ``data/study_mismatch.csv``."""
     out = Path(out)
-    maps: S.MismatchMaps = result.tables
-    size: S.MismatchSize = result.size
+    maps: MismatchMaps = result.tables
+    size: MismatchSize = result.size
     linear = result.extra.get("linear")
     n = f"{maps.dm.size} x {maps.dJ.size}"
     lines = ["## Mass x inertia mismatch map", "",
@@ -394,14 +399,14 @@ def write_mismatch_section(result: S.StudyResult, out: Path | str) -> list[str]:
              + ("; the cluster preset takes 21 x 21" if maps.dm.size < 21 else "")
              + f"), on the wind and sensors of {size.case}"
              + (" (no wind, ideal sensors: deterministic, one realisation)"
-                if S.CASES[size.case].is_deterministic else f", {size.reps} realisations")
+                if CASES[size.case].is_deterministic else f", {size.reps} realisations")
              + ". Relative differences at most "
-             f"{S.ZERO_RELATIVE:.0e} count as zero (the two laws agree to rounding without "
+             f"{ZERO_RELATIVE:.0e} count as zero (the two laws agree to rounding without "
              f"mismatch).", "", _size_line(result), ""]
     path = _save(mismatch_figure(maps, linear), out, "study_mismatch")
     lines += [f"![mismatch map]({path})", ""]
     for metric in maps.relative:
-        s = S.sign_summary(maps, metric)
+        s = sign_summary(maps, metric)
         rel = maps.relative[metric]
         k = int(np.nanargmax(np.abs(rel)))
         j, i = np.unravel_index(k, rel.shape)

@@ -11,8 +11,8 @@ import pytest
 from indindo.analysis import outputs
 from indindo.analysis.campaign.cases import paper_cases
 from indindo.analysis.campaign.run import SUMMARY_COLUMNS, run_campaign
-from indindo.analysis.commands.campaign import format_summary
 from indindo.analysis.cli import main
+from indindo.analysis.commands.campaign import format_summary
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 from indindo.diagrams import registry
 

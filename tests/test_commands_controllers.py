@@ -1,7 +1,5 @@
 """``indindo controllers``: every registered law, its label and what it reads."""
 
-
-
 from indindo.analysis import cli
 
 

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from indindo.analysis.campaign.scenarios import load_scenarios
-from indindo.analysis.sweep import plan_sweep
-from indindo.analysis.sweep_file import design_points, parse_sweep
+from indindo.analysis.studies.plan import plan_sweep
+from indindo.analysis.studies.sweep_file import design_points, parse_sweep
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))

@@ -20,7 +20,7 @@ from indindo.analysis import report
 from indindo.analysis.campaign.cases import paper_cases
 from indindo.analysis.campaign.run import TEXT_COLUMNS as CAMPAIGN_TEXT_COLUMNS
 from indindo.analysis.campaign.run import run_campaign
-from indindo.analysis import studies as S
+from indindo.analysis.studies.designs import preset
 from indindo.analysis.claims import (CLAIM_KEYS, HOLDS, NEGLIGIBLE, NOT_EVALUATED, REVERSED,
                                      VERDICTS, ClaimResult, evaluate_claims)
 from indindo.analysis.cli import main
@@ -795,7 +795,7 @@ def test_run_info_gives_the_wall_time_of_each_study(quick, item):
 
 def test_quick_report_runs_the_quick_mismatch_grid(quick):
     # n x n points, one deterministic realisation, two controllers
-    n = S.preset("mismatch", "quick").n
+    n = preset("mismatch", "quick").n
     assert f"| runs of study `mismatch` | {n * n * 2} |" in (quick / "report.md").read_text()
 
 

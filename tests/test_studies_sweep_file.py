@@ -11,8 +11,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from indindo.analysis.campaign.scenarios import toml_value
-from indindo.analysis.sweep_file import (SWEEP_KEYS, SweepError, design_points, parse_document,
-                                         parse_sweep, point_controllers, point_settings)
+from indindo.analysis.studies.sweep_file import (SWEEP_KEYS, SweepError, design_points,
+                                                 parse_document, parse_sweep, point_controllers,
+                                                 point_settings)
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 from indindo.blocks.vehicle import RotorLimits
 

@@ -8,10 +8,13 @@ import pytest
 import xarray as xr
 
 from indindo.analysis.campaign.run import metric_columns, run_campaign
-from indindo.analysis.sweep import (STORE_NAME, dataset_rows, plan_sweep, run_sweep,
-                                    sweep_client, variables, warm_up)
-from indindo.analysis.sweep_file import (design_points, parse_sweep, point_controllers,
-                                         point_settings)
+from indindo.analysis.studies.plan import plan_sweep
+from indindo.analysis.studies.store import STORE_NAME
+from indindo.analysis.studies.sweep import run_sweep, sweep_client, warm_up
+from indindo.analysis.studies.sweep_file import (design_points, parse_sweep, point_controllers,
+                                                 point_settings)
+from indindo.analysis.studies.tasks import variables
+
 
 # two cases (one deterministic), 2 reps, a 0.01 s horizon: 4 points of 3 realisations
 SPEC_TEXT = """
@@ -29,6 +32,8 @@ levels = [0.5, 1.0]
 path = "controllers"
 levels = ["indi,ndi_ndo", "indi,ndi,ndi_ndo"]
 """
+
+
 SPEC = parse_sweep(SPEC_TEXT)
 
 
@@ -61,12 +66,6 @@ def one_worker_small_tasks(client) -> xr.Dataset:
 def two_workers_stored(client, tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
     return run_sweep(SPEC, out, client=client, workers=2, progress=False), out
-
-
-def test_small_tasks_cut_realisations_apart():
-    # the test of task-size independence needs a layout that differs: 3 lanes a task holds
-    # one realisation of two or three controllers, the default holds a whole point
-    assert (len(plan_sweep(SPEC, 3).tasks), len(plan_sweep(SPEC).tasks)) == (12, 4)
 
 
 def test_one_worker_and_small_tasks_equal_in_process(in_process, one_worker_small_tasks):
@@ -106,11 +105,6 @@ def test_a_point_equals_the_campaign_bitwise(in_process, p):
     assert mismatches == []
 
 
-def test_a_controller_not_run_at_a_point_is_nan(in_process):
-    # ndi runs at points 1 and 3 only (the controllers factor varies fastest)
-    assert bool(np.isnan(in_process["rms_p"].sel(controller="ndi", point=[0, 2])).all())
-
-
 def test_interrupted_sweep_resumes_with_the_missing_tasks_only(in_process, tmp_path):
     n_tasks = len(plan_sweep(SPEC, 3).tasks)
 
@@ -134,11 +128,6 @@ def test_another_spec_in_the_same_folder_is_one_line_naming_it(two_workers_store
         run_sweep(other, two_workers_stored[1], workers=0, progress=False)
 
 
-def test_task_size_below_a_realisation_is_refused():
-    with pytest.raises(ValueError, match=r"^task_lanes: .* needs at least 3 lanes, got 2$"):
-        run_sweep(SPEC, workers=0, task_lanes=2, progress=False)
-
-
 def test_lane_step_bound_is_checked_before_any_work():
     with pytest.raises(ValueError, match=r"the sweep is .* lane-steps .* above the bound"):
         run_sweep(SPEC, workers=0, progress=False, max_lane_steps=10)
@@ -150,43 +139,3 @@ def test_claims_are_not_evaluated_at_points_of_the_pair_without_its_cases(in_pro
 
     at = in_process["claim_verdict"].sel(claim="extreme_wind_largest_dw")
     assert (at.values == VERDICT_CODES[NOT_EVALUATED]).all()
-
-
-@pytest.mark.parametrize("p", [1, 2])
-def test_dataset_rows_of_a_point_are_the_campaigns_rows(in_process, p):
-    point = design_points(SPEC)[p]
-    settings, cases = point_settings(SPEC, point)
-    result = run_campaign(cases, settings, controllers=point_controllers(SPEC, point),
-                          reps=SPEC.reps, seed=SPEC.seed)
-    got = [tuple(row[k] for k in ("case", "controller", "rep", "rms_p", "diverged"))
-           for row in dataset_rows(in_process, p)]
-    want = [tuple(row[k] for k in ("case", "controller", "rep", "rms_p", "diverged"))
-            for row in result.rows]
-    assert got == want  # rms_p bitwise (no NaN: the horizon has no divergence)
-
-
-def test_command_writes_a_complete_store(tmp_path, capsys):
-    from indindo.analysis.cli import main
-
-    path = tmp_path / "tiny.toml"
-    path.write_text(SPEC_TEXT.replace('levels = [0.5, 1.0]', 'levels = [0.5]')
-                    .replace('levels = ["indi,ndi_ndo", "indi,ndi,ndi_ndo"]',
-                             'levels = ["indi,ndi_ndo"]'))
-    code = main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "0"])
-    stored = xr.open_zarr(tmp_path / "out" / STORE_NAME, consolidated=False, chunks=None)
-    assert (code, bool(stored.attrs["complete"]), stored.sizes["point"]) == (0, True, 1)
-
-
-def test_benchmark_sweep_has_the_points_asked_for():
-    from indindo.analysis.sweep import benchmark_spec
-
-    assert len(design_points(benchmark_spec())) == 40
-
-
-def test_benchmark_overhead_counts_the_lane_steps_of_its_sweep(client):
-    from indindo.analysis.sweep import benchmark_overhead, benchmark_spec, plan_sweep
-
-    figures = benchmark_overhead(2, duration=0.002, reps=1, client=client)
-    plan = plan_sweep(benchmark_spec(2, duration=0.002, reps=1))
-    # 2 points x 2 cases x 1 realisation x 2 controllers x 20 steps
-    assert figures["lane_steps"] == sum(t.lane_steps for t in plan.tasks) == 160

@@ -70,11 +70,11 @@ from indindo.diagrams import controllers as _builtin  # noqa: F401  (registers t
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
-from .campaign.cases import DEFAULT_REFERENCE, CampaignCase, paper_cases
-from .campaign.scenarios import _error as _scenario_error
-from .campaign.scenarios import _integer as _scenario_integer
-from .campaign.scenarios import _real as _scenario_real
-from .campaign.scenarios import toml_value
+from ..campaign.cases import DEFAULT_REFERENCE, CampaignCase, paper_cases
+from ..campaign.scenarios import _error as _scenario_error
+from ..campaign.scenarios import _integer as _scenario_integer
+from ..campaign.scenarios import _real as _scenario_real
+from ..campaign.scenarios import toml_value
 
 SWEEP_KEYS = ("cases", "reps", "seed", "controllers", "reference", "duration", "vehicle",
               "design", "samples", "design_seed")

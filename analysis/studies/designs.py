@@ -1,0 +1,458 @@
+"""The three sweep studies' definitions: their sizes, presets and sweep files (MODEL.md S17).
+
+1. **Robustness-bandwidth trade-off** (``TradeoffSize``): the observer-based laws
+   (``ndi_ndo``, ``ndi_mbo``, ``ndi_eso``) against INDI over the observer bandwidth factor
+   ``k = lambda / (2 pi f_c)`` times the filter cut-off scale ``s`` (both INDI cut-offs,
+   translational and rotational, multiplied by ``s`` together; the observer follows them
+   through ``k``), in the cases with wind and mismatch. Per grid point: each law's paired
+   ratio to INDI of RMS_R and RMS_p_ss, its RMS_dw against INDI, the noise-induced
+   variance of its estimate computed from the frequency analysis (not simulated), and the
+   trade-off front of tracking error against that variance and the energy.
+2. **What decides each verdict** (``VerdictSize``): a one-at-a-time sweep around the
+   defaults (observer bandwidth, centre of pressure, wind correlation time, noisy state
+   feedback, synchronisation, each realistic-vehicle option alone) on the six paper cases
+   with the paper's pair; per point every claim's verdict and effect.
+3. **Mass x inertia mismatch map** (``MismatchSize``): a grid of mass and inertia
+   variation on a deterministic case (no wind, ideal sensors) of INDI - NDI+NDO in RMS_p
+   and RMS_R, with the linear stability boundary of ``analysis.linear`` beside it.
+
+A study's sizes are a frozen dataclass with a ``"report"`` preset (sized for the report on
+a two-core machine), a ``"cluster"`` preset and a ``"quick"`` one (tiny grids on the quick
+horizon, for ``indindo report --quick`` and the tests); its sweep is TOML text for
+``studies.sweep_file.parse_sweep``. The reductions are in ``studies.reductions``, the runs
+in ``studies.run``, the prose and figures in ``analysis.report.studies``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, replace
+from typing import Sequence
+
+import numpy as np
+
+from indindo.blocks.parameters import (CASES, FILTERS, OBSERVER, PAPER_CASES, Settings,
+                                       is_integer, is_real)
+from indindo.diagrams import registry
+
+__all__ = ["BANDWIDTH", "CUTOFF", "DEFAULT_BANDWIDTH_FACTOR", "INDI", "INERTIA", "MASS",
+           "MISMATCH_PRESETS", "NDO", "OBSERVER_LAWS", "PRESETS", "QUICK_DURATION",
+           "TRADEOFF_PRESETS", "VEHICLE_OPTIONS", "VERDICT_PRESETS", "MismatchSize",
+           "TradeoffSize", "VerdictSize", "mismatch_sweep_text", "preset",
+           "tradeoff_sweep_text", "verdict_sweep_text"]
+
+INDI = "indi"
+NDO = "ndi_ndo"
+#: the laws with a disturbance observer (study 1)
+OBSERVER_LAWS = ("ndi_ndo", "ndi_mbo", "ndi_eso")
+#: the default observer bandwidth in units of 2 pi f_c: lambda_F / (2 pi f_c,t) (S6, S9);
+#: the torque channel has the same ratio (60 rad/s against 60 Hz)
+DEFAULT_BANDWIDTH_FACTOR = (OBSERVER.force_bandwidth
+                            / (2 * math.pi * FILTERS.translational_cutoff_hz))
+#: the realistic-vehicle options of study 2, each switched on alone: sweep path and level
+VEHICLE_OPTIONS = {
+    "rotor_limits": ("vehicle.rotor_limits", True),
+    "rotor_dynamics": ("vehicle.rotor_dynamics", True),
+    "specific_force": ("vehicle.specific_force", True),
+    "imu_latency": ("vehicle.latency.imu_samples", 1),
+    "command_latency": ("vehicle.latency.command_samples", 1),
+}
+#: factor names (coordinates along ``point``) of the three studies
+BANDWIDTH, CUTOFF = "bandwidth_factor", "cutoff_scale"
+MASS, INERTIA = "mass_variation", "inertia_variation"
+PRESETS = ("report", "cluster", "quick")
+#: [s] the horizon of the quick presets (that of ``indindo report --quick``)
+QUICK_DURATION = 0.5
+
+
+# --------------------------------------------------------------------------- checks
+def _where(obj) -> str:
+    return type(obj).__name__
+
+
+def _reals(obj, name: str, *, positive: bool = False, nonnegative: bool = False,
+           low: float | None = None, high: float | None = None,
+           empty: bool = False) -> tuple[float, ...]:
+    value = getattr(obj, name)
+    ok = isinstance(value, tuple) and (empty or len(value) > 0) and all(
+        is_real(v) and math.isfinite(v) for v in value)
+    if ok and positive:
+        ok = all(v > 0 for v in value)
+    if ok and nonnegative:
+        ok = all(v >= 0 for v in value)
+    if ok and low is not None:
+        ok = all(v > low for v in value)
+    if ok and high is not None:
+        ok = all(v <= high for v in value)
+    if ok:
+        ok = len(set(value)) == len(value)
+    if not ok:
+        bound = (" > 0" if positive else " >= 0" if nonnegative else
+                 f" in ({low:g}, {high:g}]" if low is not None else "")
+        raise ValueError(f"{_where(obj)}.{name} must be a {'' if empty else 'non-empty '}"
+                         f"tuple of distinct finite real numbers{bound}, got {value!r}")
+    return tuple(float(v) for v in value)
+
+
+def _count(obj, name: str, low: int = 1) -> int:
+    value = getattr(obj, name)
+    if not is_integer(value) or value < low:
+        raise ValueError(f"{_where(obj)}.{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def _positive(obj, name: str) -> float:
+    value = getattr(obj, name)
+    if not is_real(value) or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{_where(obj)}.{name} must be a positive finite number, got {value!r}")
+    return float(value)
+
+
+def _cases(obj, name: str) -> tuple[str, ...]:
+    value = getattr(obj, name)
+    if not (isinstance(value, tuple) and value and all(isinstance(c, str) for c in value)
+            and len(set(value)) == len(value)):
+        raise ValueError(f"{_where(obj)}.{name} must be a non-empty tuple of distinct case "
+                         f"names, got {value!r}")
+    for c in value:
+        if c not in CASES:
+            raise ValueError(f"{_where(obj)}.{name}: unknown case {c!r} "
+                             f"(known: {', '.join(CASES)})")
+    return value
+
+
+def _seed(obj) -> None:
+    if not is_integer(obj.seed) or obj.seed < 0:
+        raise ValueError(f"{_where(obj)}.seed must be an integer >= 0, got {obj.seed!r}")
+
+
+def _strings(items: Sequence[str]) -> str:
+    """A TOML array of strings."""
+    return json.dumps(list(items))
+
+
+def _level(x: float) -> str:
+    """A level as TOML writes it (shortest repr that reads back the same float)."""
+    return repr(float(x))
+
+
+# --------------------------------------------------------------------------- study 1
+@dataclass(frozen=True)
+class TradeoffSize:
+    """Sizes of the robustness-bandwidth study.
+
+    Attributes
+    ----------
+    bandwidth_factors : observer bandwidth ``k = lambda / (2 pi f_c)`` levels (both
+        channels; the default model is ``DEFAULT_BANDWIDTH_FACTOR`` = 1/(2 pi), matched 1).
+    cutoff_scales : factors on both INDI filter cut-offs (30 Hz, 60 Hz by default).
+    cases : paper cases (default: the two with wind and mismatch or extreme wind).
+    reps : realisations per case.
+    duration : horizon T [s].
+    seed : campaign seed.
+    laws : observer-based laws compared with ``reference``.
+    reference : the law they are compared with.
+    front_metric : the tracking error of the trade-off front.
+    """
+
+    bandwidth_factors: tuple[float, ...]
+    cutoff_scales: tuple[float, ...]
+    cases: tuple[str, ...] = ("extreme_wind", "combined_stress")
+    reps: int = 3
+    duration: float = 10.0
+    seed: int = 0
+    laws: tuple[str, ...] = OBSERVER_LAWS
+    reference: str = INDI
+    front_metric: str = "rms_R"
+
+    def __post_init__(self):
+        _reals(self, "bandwidth_factors", positive=True)
+        _reals(self, "cutoff_scales", positive=True)
+        _cases(self, "cases")
+        _count(self, "reps")
+        _positive(self, "duration")
+        _seed(self)
+        if not (isinstance(self.laws, tuple) and self.laws):
+            raise ValueError(f"TradeoffSize.laws must be a non-empty tuple of controller keys, "
+                             f"got {self.laws!r}")
+        for key in self.laws + (self.reference,):
+            registry.get(key)
+        if self.reference in self.laws or len(set(self.laws)) != len(self.laws):
+            raise ValueError(f"TradeoffSize.laws must be distinct and exclude the reference "
+                             f"{self.reference!r}, got {self.laws!r}")
+        if self.front_metric not in ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss"):
+            raise ValueError(f"TradeoffSize.front_metric must be one of rms_p, rms_R, "
+                             f"rms_p_ss, rms_R_ss, got {self.front_metric!r}")
+        for s in self.cutoff_scales:  # the cut-offs must stay below Nyquist
+            Settings(filters=replace(FILTERS,
+                                     translational_cutoff_hz=s * FILTERS.translational_cutoff_hz,
+                                     rotational_cutoff_hz=s * FILTERS.rotational_cutoff_hz))
+
+    @property
+    def n_points(self) -> int:
+        return len(self.bandwidth_factors) * len(self.cutoff_scales)
+
+
+def _default_bandwidths(multipliers: Sequence[float], matched: bool) -> tuple[float, ...]:
+    levels = {DEFAULT_BANDWIDTH_FACTOR * m for m in multipliers}
+    if matched:
+        levels.add(1.0)
+    return tuple(sorted(levels))
+
+
+TRADEOFF_PRESETS = {
+    # 5 x 3 points, 2 cases, 3 realisations, 4 laws: 360 lane runs of 10 s
+    "report": TradeoffSize(bandwidth_factors=_default_bandwidths((0.5, 1.0, 2.0, 4.0), True),
+                           cutoff_scales=(0.5, 1.0, 2.0)),
+    # 11 x 7 points, 20 realisations: 12320 lane runs
+    "cluster": TradeoffSize(
+        bandwidth_factors=tuple(float(x) for x in np.geomspace(0.02, 2.0, 11)),
+        cutoff_scales=(0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0), reps=20),
+    # 2 x 2 points (the default and the matched observer), 1 case, 2 realisations, NDI+NDO
+    # alone against INDI (one row of maps: the figures cost more than the runs): 16 lane
+    # runs of the quick horizon, to cover the section end to end in tests
+    "quick": TradeoffSize(bandwidth_factors=_default_bandwidths((1.0,), True),
+                          cutoff_scales=(1.0, 2.0), cases=("combined_stress",), reps=2,
+                          duration=QUICK_DURATION, laws=(NDO,)),
+}
+
+
+def tradeoff_sweep_text(size: TradeoffSize, cutoff_scale: float) -> str:
+    """The sweep file of one cut-off scale: a grid over the bandwidth factor.
+
+    The sweep's factors are single settings, and a grid over both cut-offs would be
+    their product; so each cut-off scale is one sweep with both cut-offs as single-level
+    factors, and ``run_tradeoff`` joins the sweeps along ``point``.
+    """
+    f_t = cutoff_scale * FILTERS.translational_cutoff_hz
+    f_r = cutoff_scale * FILTERS.rotational_cutoff_hz
+    return "\n".join([
+        "[sweep]",
+        f"cases = {_strings(size.cases)}",
+        f"reps = {size.reps}",
+        f"seed = {size.seed}",
+        f"controllers = {_strings((size.reference,) + size.laws)}",
+        f'reference = "{size.reference}"',
+        f"duration = {_level(size.duration)}",
+        'design = "grid"',
+        "",
+        "[[factor]]",
+        'path = "filters.translational_cutoff_hz"',
+        'name = "cutoff_translational_hz"',
+        f"levels = [{_level(f_t)}]",
+        "",
+        "[[factor]]",
+        'path = "filters.rotational_cutoff_hz"',
+        'name = "cutoff_rotational_hz"',
+        f"levels = [{_level(f_r)}]",
+        "",
+        "[[factor]]",
+        'path = "observer.bandwidth_factor"',
+        f'name = "{BANDWIDTH}"',
+        f"levels = [{', '.join(_level(k) for k in size.bandwidth_factors)}]",
+        "",
+    ])
+
+
+# --------------------------------------------------------------------------- study 2
+@dataclass(frozen=True)
+class VerdictSize:
+    """Sizes of the verdict study (one factor at a time around the defaults).
+
+    Attributes
+    ----------
+    bandwidth_scales : observer bandwidth as multiples of its default (30, 60 rad/s).
+    matched : also the matched observer, ``lambda = 2 pi f_c`` (bandwidth factor 1).
+    cp_scales : centre of pressure ``r_cp`` as multiples of its default (0, 0, 0.02) m.
+    tau_scales : wind correlation time ``tau_w`` as multiples of the paper winds' 0.5 s.
+    noisy_state_feedback : a point with noisy state feedback on.
+    no_synchronisation : a point with INDI's synchronisation off.
+    vehicle_options : keys of ``VEHICLE_OPTIONS``, each switched on alone.
+    cases : paper cases (default all six: every claim needs some of them).
+    reps : realisations per stochastic case.
+    duration : horizon T [s].
+    seed : campaign seed.
+    """
+
+    bandwidth_scales: tuple[float, ...] = (0.25, 0.5, 2.0, 4.0)
+    matched: bool = True
+    cp_scales: tuple[float, ...] = (0.0, 2.0)
+    tau_scales: tuple[float, ...] = (0.5, 2.0)
+    noisy_state_feedback: bool = True
+    no_synchronisation: bool = True
+    vehicle_options: tuple[str, ...] = tuple(VEHICLE_OPTIONS)
+    cases: tuple[str, ...] = tuple(c.name for c in PAPER_CASES)
+    reps: int = 4
+    duration: float = 10.0
+    seed: int = 0
+
+    def __post_init__(self):
+        # a factor with no level is left out of the sweep (the quick preset has two)
+        _reals(self, "bandwidth_scales", positive=True, empty=True)
+        _reals(self, "cp_scales", nonnegative=True, empty=True)
+        _reals(self, "tau_scales", positive=True, empty=True)
+        for name in ("matched", "noisy_state_feedback", "no_synchronisation"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"VerdictSize.{name} must be True or False, "
+                                 f"got {getattr(self, name)!r}")
+        opts = self.vehicle_options
+        if not isinstance(opts, tuple) or len(set(opts)) != len(opts) or any(
+                o not in VEHICLE_OPTIONS for o in opts):
+            raise ValueError(f"VerdictSize.vehicle_options must be distinct keys of "
+                             f"{', '.join(VEHICLE_OPTIONS)}, got {opts!r}")
+        if self.n_factors == 0:
+            raise ValueError("VerdictSize: give at least one factor (bandwidth_scales, "
+                             "matched, cp_scales, tau_scales, noisy_state_feedback, "
+                             "no_synchronisation or vehicle_options), got none")
+        _cases(self, "cases")
+        _count(self, "reps", 2)  # the paired claims need a standard error
+        _positive(self, "duration")
+        _seed(self)
+
+    @property
+    def n_factors(self) -> int:
+        """Factors of the one-at-a-time sweep (a factor with no level is left out)."""
+        return (bool(self.bandwidth_scales or self.matched) + bool(self.cp_scales)
+                + bool(self.tau_scales) + self.noisy_state_feedback + self.no_synchronisation
+                + len(self.vehicle_options))
+
+
+VERDICT_PRESETS = {
+    # 17 points, 6 cases (16 realisations: 3 per stochastic case), 2 laws: 544 lane runs of
+    # 10 s (with 4 per case, 714 runs, the three studies took about 220 s of two cores)
+    "report": VerdictSize(reps=3),
+    "cluster": VerdictSize(bandwidth_scales=(0.125, 0.25, 0.5, 2.0, 4.0, 8.0),
+                           cp_scales=(0.0, 0.5, 2.0, 4.0), tau_scales=(0.25, 0.5, 2.0, 4.0),
+                           reps=20),
+    # 2 factors of one level (3 points), 6 cases (11 realisations), 2 laws: 66 lane runs
+    # of the quick horizon
+    "quick": VerdictSize(bandwidth_scales=(2.0,), matched=False, cp_scales=(0.0,),
+                         tau_scales=(), noisy_state_feedback=False, no_synchronisation=False,
+                         vehicle_options=(), reps=2, duration=QUICK_DURATION),
+}
+
+
+def _paper_tau() -> float:
+    """The correlation time shared by the paper's winds (0.5 s)."""
+    taus = {c.wind.correlation_time for c in PAPER_CASES}
+    if len(taus) != 1:  # pragma: no cover (the presets share one)
+        raise ValueError(f"the paper cases' winds have several correlation times {sorted(taus)}")
+    return float(taus.pop())
+
+
+def verdict_sweep_text(size: VerdictSize) -> str:
+    """The one-at-a-time sweep file of the verdict study (the paper's pair)."""
+    cp = np.asarray(Settings().options.center_of_pressure, dtype=float)
+    tau = _paper_tau()
+    bw = sorted({DEFAULT_BANDWIDTH_FACTOR * m for m in size.bandwidth_scales}
+                | ({1.0} if size.matched else set()))
+    lines = ["[sweep]",
+             f"cases = {_strings(size.cases)}",
+             f"reps = {size.reps}", f"seed = {size.seed}",
+             'controllers = ["indi", "ndi_ndo"]', 'reference = "indi"',
+             f"duration = {_level(size.duration)}", 'design = "one_at_a_time"', ""]
+
+    def factor(path: str, name: str, levels: str) -> None:
+        lines.extend(["[[factor]]", f'path = "{path}"', f'name = "{name}"',
+                      f"levels = [{levels}]", ""])
+
+    if bw:
+        factor("observer.bandwidth_factor", BANDWIDTH, ", ".join(_level(k) for k in bw))
+    if size.cp_scales:
+        factor("options.center_of_pressure", "center_of_pressure",
+               ", ".join("[" + ", ".join(_level(s * c) for c in cp) + "]"
+                         for s in size.cp_scales))
+    if size.tau_scales:
+        factor("case.wind_correlation_time", "wind_correlation_time",
+               ", ".join(_level(s * tau) for s in size.tau_scales))
+    if size.noisy_state_feedback:
+        factor("options.noisy_state_feedback", "noisy_state_feedback", "true")
+    if size.no_synchronisation:
+        factor("options.synchronize", "synchronize", "false")
+    for key in size.vehicle_options:
+        path, level = VEHICLE_OPTIONS[key]
+        factor(path, key, "true" if level is True else str(level))
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- study 3
+@dataclass(frozen=True)
+class MismatchSize:
+    """Sizes of the mismatch map.
+
+    Attributes
+    ----------
+    n : points per axis (mass and inertia variation).
+    low, high : range of both variations (``-1 < low < high <= 10``).
+    case : the paper case whose wind and sensor are kept (its mismatch is the factor);
+        ``nominal`` (no wind, ideal sensors) makes the map deterministic.
+    reps : realisations (a deterministic case runs one).
+    duration : horizon T [s].
+    seed : campaign seed.
+    """
+
+    n: int = 11
+    low: float = -0.5
+    high: float = 0.5
+    case: str = "nominal"
+    reps: int = 1
+    duration: float = 10.0
+    seed: int = 0
+
+    def __post_init__(self):
+        _count(self, "n", 2)
+        for name in ("low", "high"):
+            v = getattr(self, name)
+            if not is_real(v) or not math.isfinite(v) or not -1.0 < v <= 10.0:
+                raise ValueError(f"MismatchSize.{name} must be a finite number in (-1, 10], "
+                                 f"got {v!r}")
+        if not self.high > self.low:
+            raise ValueError(f"MismatchSize.high must be above low = {self.low!r}, "
+                             f"got {self.high!r}")
+        if self.case not in CASES:
+            raise ValueError(f"MismatchSize.case: unknown case {self.case!r} "
+                             f"(known: {', '.join(CASES)})")
+        _count(self, "reps")
+        _positive(self, "duration")
+        _seed(self)
+
+    @property
+    def variations(self) -> np.ndarray:
+        """The levels of both axes, rounded to 12 digits (0 exactly when it is a level)."""
+        return np.round(np.linspace(self.low, self.high, self.n), 12)
+
+
+MISMATCH_PRESETS = {
+    # 11 x 11 points, one deterministic realisation, 2 laws: 242 lane runs of 10 s
+    "report": MismatchSize(n=11),
+    "cluster": MismatchSize(n=21),
+    # 3 x 3 points: 18 lane runs of the quick horizon
+    "quick": MismatchSize(n=3, duration=QUICK_DURATION),
+}
+
+
+def mismatch_sweep_text(size: MismatchSize) -> str:
+    """The grid sweep file of the mismatch map (the paper's pair)."""
+    levels = ", ".join(_level(v) for v in size.variations)
+    return "\n".join([
+        "[sweep]", f'cases = ["{size.case}"]', f"reps = {size.reps}", f"seed = {size.seed}",
+        'controllers = ["indi", "ndi_ndo"]', 'reference = "indi"',
+        f"duration = {_level(size.duration)}", 'design = "grid"', "",
+        "[[factor]]", 'path = "case.inertia_variation"', f'name = "{INERTIA}"',
+        f"levels = [{levels}]", "",
+        "[[factor]]", 'path = "case.mass_variation"', f'name = "{MASS}"',
+        f"levels = [{levels}]", ""])
+
+
+# --------------------------------------------------------------------------- presets
+def preset(kind: str, name: str):
+    """The ``name`` preset (``"report"``, ``"cluster"`` or ``"quick"``) of study ``kind``
+    (``"tradeoff"``, ``"verdicts"``, ``"mismatch"``)."""
+    table = {"tradeoff": TRADEOFF_PRESETS, "verdicts": VERDICT_PRESETS,
+             "mismatch": MISMATCH_PRESETS}
+    if kind not in table:
+        raise ValueError(f"study must be one of {', '.join(table)}, got {kind!r}")
+    if name not in table[kind]:
+        raise ValueError(f"preset must be one of {', '.join(PRESETS)}, got {name!r}")
+    return table[kind][name]

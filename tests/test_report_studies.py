@@ -1,0 +1,85 @@
+"""The three studies' report sections: every number and verdict of the text from the result."""
+
+from __future__ import annotations
+
+
+import numpy as np
+import xarray as xr
+
+from indindo.analysis.claims import VERDICT_CODES
+from indindo.analysis.studies.designs import (INERTIA, MASS, MismatchSize, mismatch_sweep_text,
+                                              preset)
+from indindo.analysis.studies.reductions import (EFFECT_VAR, T_VAR, VERDICT_VAR, mismatch_maps,
+                                                 verdict_table)
+from indindo.analysis.studies.run import StudyResult
+from indindo.analysis.studies.sweep_file import design_points, parse_sweep
+from indindo.analysis.studies_report import (claim_sentence, verdict_factors, verdict_markdown,
+                                             write_mismatch_section)
+
+
+METRICS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw_vs_indi", "diverged")
+
+
+def _dataset(values: dict[str, np.ndarray], coords: dict[str, np.ndarray], cases, controllers,
+             n_rep: int) -> xr.Dataset:
+    """A sweep-shaped Dataset: every metric (point, case, controller, rep)."""
+    n_p = len(next(iter(coords.values())))
+    shape = (n_p, len(cases), len(controllers), n_rep)
+    data = {m: (("point", "case", "controller", "rep"),
+                np.asarray(values.get(m, np.ones(shape)), dtype=float)) for m in METRICS}
+    c = {"point": np.arange(n_p), "case": np.array(cases, dtype=object),
+         "controller": np.array(controllers, dtype=object), "rep": np.arange(n_rep)}
+    c.update({k: ("point", np.asarray(v)) for k, v in coords.items()})
+    return xr.Dataset(data, coords=c)
+
+
+def _verdict_ds(codes: np.ndarray, effects: np.ndarray) -> xr.Dataset:
+    claims = [f"claim_{i}" for i in range(codes.shape[1])]
+    return xr.Dataset({VERDICT_VAR: (("point", "claim"), codes),
+                       EFFECT_VAR: (("point", "claim"), effects),
+                       T_VAR: (("point", "claim"), np.zeros(codes.shape))},
+                      coords={"point": np.arange(codes.shape[0]),
+                              "claim": np.array(claims, dtype=object)})
+
+
+def test_verdict_table_markdown_from_known_verdicts():
+    h, f = VERDICT_CODES["holds"], VERDICT_CODES["reversed"]
+    ds = _verdict_ds(np.array([[h], [f]], dtype=np.int8), np.array([[0.12], [-0.3]]))
+    md = verdict_markdown(verdict_table(ds, ["base", "x=on"]))
+    assert md.splitlines()[2] == "| `claim_0` | ✔ +12% | ⇄ -30% |"
+
+
+def test_claim_sentence_names_where_the_verdict_flips():
+    h, n = VERDICT_CODES["holds"], VERDICT_CODES["holds but negligible"]
+    ds = _verdict_ds(np.array([[h], [n], [h]], dtype=np.int8), np.array([[0.2], [0.01], [0.3]]))
+    text = claim_sentence(verdict_table(ds, ["base", "a=1", "b=2"]), "claim_0")
+    assert text == ("- `claim_0`: holds at the base; negligible at a=1; 1 of 2 points "
+                    "change it.")
+
+
+# ------------------------------------------------------------------ study 3
+def _mismatch_ds(shift: float) -> xr.Dataset:
+    """NDI+NDO's metrics 1, INDI's 1 + dm - shift: the relative difference is dm - shift."""
+    size = MismatchSize(n=5)
+    pts = design_points(parse_sweep(mismatch_sweep_text(size)))
+    dm = np.array([p[MASS] for p in pts])
+    dj = np.array([p[INERTIA] for p in pts])
+    v = {m: np.ones((len(pts), 1, 2, 1)) for m in METRICS}
+    for m in ("rms_p", "rms_R"):
+        v[m][:, 0, 0, 0] = 1.0 + dm - shift
+    return _dataset(v, {MASS: dm, INERTIA: dj}, ["nominal"], ["indi", "ndi_ndo"], 1)
+
+
+def test_mismatch_section_states_the_computed_sign_change(tmp_path):
+    ds = _mismatch_ds(0.1)
+    maps = mismatch_maps(ds, "nominal")
+    result = StudyResult("mismatch", MismatchSize(n=5), ds.assign(
+        n_realisations=(("point", "case"), np.ones((ds.sizes["point"], 1), int))),
+        [], maps, 1.0, {})
+    text = "\n".join(write_mismatch_section(result, tmp_path))
+    assert "along the mass axis (dJ = 0): +10.0 %" in text
+
+
+def test_the_verdict_section_names_only_the_factors_swept():
+    assert verdict_factors(preset("verdicts", "quick")) == [
+        "the observer bandwidth (times 2 of its default)", "the centre of pressure r_cp (times 0)"]

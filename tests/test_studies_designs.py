@@ -1,0 +1,75 @@
+"""The three studies' sizes, presets and sweep files (MODEL.md S17)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import pytest
+
+from indindo.analysis.studies.designs import (BANDWIDTH, MISMATCH_PRESETS, TRADEOFF_PRESETS,
+                                              VERDICT_PRESETS, MismatchSize, TradeoffSize,
+                                              VerdictSize, preset, tradeoff_sweep_text,
+                                              verdict_sweep_text)
+from indindo.analysis.studies.reductions import oat_labels
+from indindo.analysis.studies.sweep_file import design_points, parse_sweep, point_settings
+
+
+def test_tradeoff_sweep_sets_lambda_from_the_scaled_cutoffs():
+    size = replace(TRADEOFF_PRESETS["report"], bandwidth_factors=(0.5,), cutoff_scales=(2.0,))
+    spec = parse_sweep(tradeoff_sweep_text(size, 2.0))
+    settings, _ = point_settings(spec, design_points(spec)[0])
+    assert (settings.observer.force_bandwidth, settings.observer.torque_bandwidth) == \
+        pytest.approx((0.5 * 2 * math.pi * 60.0, 0.5 * 2 * math.pi * 120.0), rel=1e-12)
+
+
+# ------------------------------------------------------------------ study 2
+def test_verdict_sweep_has_a_point_per_level_and_the_base():
+    size = VERDICT_PRESETS["report"]
+    labels = oat_labels(design_points(parse_sweep(verdict_sweep_text(size))))
+    n = (1 + len(size.bandwidth_scales) + size.matched + len(size.cp_scales)
+         + len(size.tau_scales) + size.noisy_state_feedback + size.no_synchronisation
+         + len(size.vehicle_options))
+    assert len(labels) == n and labels[0] == "base"
+
+
+# ------------------------------------------------------------------ presets
+@pytest.mark.parametrize("make, message", [
+    (lambda: TradeoffSize(bandwidth_factors=(0.1, -1.0), cutoff_scales=(1.0,)),
+     "TradeoffSize.bandwidth_factors must be"),
+    (lambda: TradeoffSize(bandwidth_factors=(0.1,), cutoff_scales=(1.0,), laws=("indi",)),
+     "TradeoffSize.laws must be distinct and exclude the reference"),
+    (lambda: VerdictSize(vehicle_options=("wings",)), "VerdictSize.vehicle_options"),
+    (lambda: VerdictSize(reps=1), "VerdictSize.reps must be an integer >= 2"),
+    (lambda: MismatchSize(n=1), "MismatchSize.n must be an integer >= 2, got 1"),
+    (lambda: MismatchSize(low=0.5, high=0.1), "MismatchSize.high must be above low"),
+    (lambda: preset("mismatch", "huge"), "preset must be one of report, cluster"),
+    (lambda: VerdictSize(bandwidth_scales=(), matched=False, cp_scales=(), tau_scales=(),
+                           noisy_state_feedback=False, no_synchronisation=False,
+                           vehicle_options=()), "VerdictSize: give at least one factor"),
+])
+def test_bad_size_is_a_one_line_error(make, message):
+    with pytest.raises(ValueError, match=message) as info:
+        make()
+    assert "\n" not in str(info.value)
+
+
+def test_cluster_mismatch_preset_is_21_by_21():
+    assert MISMATCH_PRESETS["cluster"].variations.size == 21
+
+
+@pytest.mark.parametrize("kind", ["tradeoff", "verdicts", "mismatch"])
+def test_quick_presets_run_the_quick_report_horizon(kind):
+    from indindo.analysis.report import QUICK_DURATION
+    assert preset(kind, "quick").duration == QUICK_DURATION
+
+
+def test_a_verdict_factor_without_levels_is_left_out_of_the_sweep():
+    # quick: the bandwidth (one level) and the centre of pressure (one level) only
+    spec = parse_sweep(verdict_sweep_text(preset("verdicts", "quick")))
+    assert [f.name for f in spec.factors] == [BANDWIDTH, "center_of_pressure"]
+
+
+def test_the_report_verdict_preset_counts_its_factors():
+    # bandwidth (with matched), r_cp, tau_w, noisy feedback, synchronisation, 5 vehicle options
+    assert preset("verdicts", "report").n_factors == 10

@@ -1,0 +1,38 @@
+"""A sweep's plan: its points and tasks, cut before any work."""
+
+import pytest
+
+from indindo.analysis.studies.plan import plan_sweep
+from indindo.analysis.studies.sweep_file import parse_sweep
+
+
+# two cases (one deterministic), 2 reps, a 0.01 s horizon: 4 points of 3 realisations
+SPEC_TEXT = """
+[sweep]
+cases = ["nominal", "light_model"]
+reps = 2
+seed = 3
+duration = 0.01
+
+[[factor]]
+path = "observer.bandwidth_factor"
+levels = [0.5, 1.0]
+
+[[factor]]
+path = "controllers"
+levels = ["indi,ndi_ndo", "indi,ndi,ndi_ndo"]
+"""
+
+
+SPEC = parse_sweep(SPEC_TEXT)
+
+
+def test_small_tasks_cut_realisations_apart():
+    # the test of task-size independence needs a layout that differs: 3 lanes a task holds
+    # one realisation of two or three controllers, the default holds a whole point
+    assert (len(plan_sweep(SPEC, 3).tasks), len(plan_sweep(SPEC).tasks)) == (12, 4)
+
+
+def test_task_size_below_a_realisation_is_refused():
+    with pytest.raises(ValueError, match=r"^task_lanes: .* needs at least 3 lanes, got 2$"):
+        plan_sweep(SPEC, 2)
