@@ -2,14 +2,15 @@
 
 A sweep file (``studies.sweep_file``) names factors and a design; every design point is a
 campaign (``run_campaign``) with the point's settings, cases and controllers. The points'
-lanes are cut into tasks for the fast engine (``studies.plan``, run by ``studies.tasks``): a task holds whole realisations of ONE
-point (every controller of a (case, rep) together, so the wrench differences of a
-realisation stay in one task), at most ``task_lanes`` lanes, in the campaign's order
-(cases in file order, realisations, controllers). A lane's numbers depend on its
-settings, its case and its streams only (seeded by (seed, case index, realisation) as in
-the campaign, the case index being the case's row in Table IV), never on the other lanes
-of its batch: the results are bitwise the same whatever the number of workers or the
-task size, and a point equals ``run_campaign`` with its settings.
+lanes are cut into tasks for the fast engine (``studies.plan``; a task is run by
+``studies.tasks``): a task holds whole realisations of ONE point (every controller of a
+(case, rep) together, so the wrench differences of a realisation stay in one task), at
+most ``task_lanes`` lanes, in the campaign's order (cases in file order, realisations,
+controllers). A lane's numbers depend on its settings, its case and its streams only
+(seeded by (seed, case index, realisation) as in the campaign, the case index being the
+case's row in Table IV), never on the other lanes of its batch: the results are bitwise
+the same whatever the number of workers or the task size, and a point equals
+``run_campaign`` with its settings.
 
 The tasks run on ``dask.distributed``: a ``LocalCluster`` sized to the machine (worker
 processes of one thread, numba held to one thread per task), an existing scheduler
@@ -19,12 +20,12 @@ cluster). ``workers=0`` runs them in this process, one after the other.
 Results: an ``xarray.Dataset`` with dims ``point``, ``case``, ``controller``, ``rep``
 (every metric column of the campaign, ``diverged`` as 1 / 0, NaN where a (point, case,
 controller, rep) was not run) and per (point, claim) the verdict code, the effect and t
-of every claim. With ``out`` it is kept as Zarr in ``out/sweep.zarr``: the store is
-created first, NaN-filled, with a ``done`` flag per task; finished tasks are written from
-the client, the one writer (``studies.store``) (their points' data, then their flags), in checkpoints at
-most ``checkpoint_seconds`` apart and whenever the sweep stops, so a sweep run again with
-the same file and folder computes only the tasks not done. The claims are computed when
-every task is done and the store is then marked complete.
+of every claim. With ``out`` it is kept as Zarr in ``out/sweep.zarr`` (``studies.store``):
+the store is created first, NaN-filled, with a ``done`` flag per task; finished tasks are
+written from the client, the one writer (their points' data, then their flags), in
+checkpoints at most ``checkpoint_seconds`` apart and whenever the sweep stops, so a sweep
+run again with the same file and folder computes only the tasks not done. The claims are
+computed when every task is done and the store is then marked complete.
 """
 
 from __future__ import annotations
