@@ -23,7 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
                     "derive and check the INDI / NDI+NDO equivalence gap (sympy)"),
     "frequency": ("indindo.analysis.frequency", "observer vs filter in the frequency domain"),
     "linear": ("indindo.analysis.linear", "closed-loop linearisation and mismatch stability map"),
-    "report": ("indindo.analysis.report", "run everything and write the report"),
+    "report": ("indindo.analysis.commands.report", "run everything and write the report"),
     "bench": ("indindo.analysis.bench", "measure engine speed, campaign wall time and memory"),
     "sweep": ("indindo.analysis.commands.sweep",
               "run a sweep file (factors x design) on Dask into a resumable Zarr store"),

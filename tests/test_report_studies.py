@@ -7,14 +7,14 @@ import numpy as np
 import xarray as xr
 
 from indindo.analysis.claims import VERDICT_CODES
+from indindo.analysis.report.studies import (claim_sentence, verdict_factors, verdict_markdown,
+                                             write_mismatch_section)
 from indindo.analysis.studies.designs import (INERTIA, MASS, MismatchSize, mismatch_sweep_text,
                                               preset)
 from indindo.analysis.studies.reductions import (EFFECT_VAR, T_VAR, VERDICT_VAR, mismatch_maps,
                                                  verdict_table)
 from indindo.analysis.studies.run import StudyResult
 from indindo.analysis.studies.sweep_file import design_points, parse_sweep
-from indindo.analysis.studies_report import (claim_sentence, verdict_factors, verdict_markdown,
-                                             write_mismatch_section)
 
 
 METRICS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw_vs_indi", "diverged")

@@ -1,12 +1,12 @@
-"""``indindo report``: one command reproduces the paper's figures and checks its claims.
+"""The report: one run reproduces the paper's figures and checks its claims.
 
-It runs the campaign once (six cases x realisations) with the paper's controllers
-(``--controllers``, default the paper's pair) and every law compared (``--laws``, default
-every registered controller) on the same wind and noise, the campaign once per ablation
-(one modelling choice changed at a time, the paper's controllers only), the three sweep
-studies (``analysis.studies``, MODEL.md S17: the robustness-bandwidth trade-off, what
-decides each verdict, the mass x inertia mismatch map; ``--studies`` picks their sizes,
-on one Dask client), the analyses of the other modules that exist
+``build_report`` (``indindo report``, ``analysis.commands.report``) runs the campaign once
+(six cases x realisations) with the paper's controllers (``--controllers``, default the
+paper's pair) and every law compared (``--laws``, default every registered controller) on
+the same wind and noise, the campaign once per ablation (one modelling choice changed at
+a time, the paper's controllers only), the three sweep studies (``analysis.studies``,
+MODEL.md S17: the robustness-bandwidth trade-off, what decides each verdict, the mass x
+inertia mismatch map; ``--studies`` picks their sizes, on one Dask client), the analyses
 (``analysis.symbolic``, ``analysis.frequency``, ``analysis.linear``), and writes a
 self-contained Markdown report::
 
@@ -17,7 +17,7 @@ self-contained Markdown report::
     OUT/figures/             fig1 ... fig7 (the paper's numbers), the time histories,
                              laws_* (every law compared) and study_* (PNG, some SVG)
     OUT/diagrams/            connection tables of both loops
-    OUT/analyses/            the sections written by the other analysis modules
+    OUT/analyses/            the analyses' sections
     OUT/run_info.md          wall times, git commit, output folder: the only file that
                              varies between two runs of the same code, settings and seed
 
@@ -27,24 +27,22 @@ those of a campaign of the pair alone. ``--quick`` (0.5 s horizon, two realisati
 studies' ``quick`` preset run in this process) exists for tests.
 
 The studies' sweeps are bitwise the same whatever the number of workers or the order in
-which tasks finish (``analysis.sweep``), so the options that say where they run
+which tasks finish (``studies.sweep``), so the options that say where they run
 (``--scheduler``, ``--workers``) and where their resumable Zarr stores go (``--sweep-dir``;
 default: in memory only) change no byte of the report: they are shown in ``run_info.md``
 only.
 
 ``build_report`` is the orchestrator: it runs the campaigns and the other modules'
-analyses once, freezes their results in a ``ReportContext`` (``analysis.report_context``)
-and calls the section writers of ``WRITERS`` in report order; each writer
-(``write_<section>(ctx) -> SectionOutput``, in an ``analysis.report_<section>`` module)
-writes its own tables and figures and returns its Markdown lines and files. A new section
-is one such function and one ``ReportSection`` entry in ``WRITERS``.
+analyses once, freezes their results in a ``ReportContext`` (``report.context``) and calls
+the section writers of ``WRITERS`` in report order; each writer
+(``write_<section>(ctx) -> SectionOutput``, in a module of ``analysis.report``) writes its
+own tables and figures and returns its Markdown lines and files. A new section is one
+such function and one ``ReportSection`` entry in ``WRITERS``.
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
-import shlex
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -54,68 +52,38 @@ from indindo.blocks.parameters import Settings
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
-from .campaign.cases import DEFAULT_REFERENCE, CampaignCase
-from .campaign.options import (add_campaign_arguments, add_limit_arguments, cases_and_settings,
-                               controllers_from_args, limits_from_args)
-from .campaign.run import run_campaign
-from .progress import Progress
-from .studies.designs import PRESETS as STUDY_PRESETS
-from .claims import evaluate_claims
-from .outputs import atomic_write, check_out_dir
-from .report_ablations import (ABLATION_COLUMNS, REALISTIC_METRICS, REALISTIC_VARIANT,
-                               VARIANTS, Variant, ablation_markdown, ablation_rows,
-                               realistic_markdown, realistic_rows, run_ablations,
-                               write_ablations, write_realistic_vehicle)
-from .report_analyses import SECTIONS, write_analyses, write_sections
-from .report_claims import (CLAIMS_COLUMNS, claim_count_sentence, claims_csv_rows, claims_grid,
-                            write_claims)
-from .report_context import (DPI, METRIC_NAMES, MODEL_REFERENCE, RUN_INFO, ReportContext,
-                             ReportSection, SectionOutput, SectionWriter, fmt)
-from .report_files import files_markdown, run_info_markdown, write_files
-from .report_laws import (LAW_METRICS, LAW_RANKED, exposure, exposure_sentence, laws_markdown,
-                          laws_summary, worst_sensor, write_laws)
-from .report_laws import _lowest as _lowest
-from .report_paper import (LINE_STYLE_NAMES, disturbance_rms, summary_markdown,
-                           write_figures_section, write_summary)
-from .report_paper import _nominal_dw_sentence as _nominal_dw_sentence
-from .report_setup import seed_rows, settings_rows, write_setup
-from .report_studies import write_study_mismatch, write_study_tradeoff, write_study_verdicts
-from .studies_report import study_wall_times
-from .report_vehicle import (VEHICLE_COLUMNS, vehicle_capability, vehicle_markdown,
-                             vehicle_summary, write_vehicle)
-from .report_vehicle import _verdict_text as _verdict_text
+from ..campaign.cases import DEFAULT_REFERENCE, CampaignCase
+from ..campaign.run import run_campaign
+from ..claims import evaluate_claims
+from ..outputs import atomic_write, check_out_dir
+from ..progress import Progress
+from ..studies.designs import PRESETS as STUDY_PRESETS
+from .ablations import VARIANTS, run_ablations, write_ablations, write_realistic_vehicle
+from .analyses import SECTIONS, write_analyses, write_sections
+from .claims import write_claims
+from .context import ReportContext, ReportSection, SectionOutput
+from .files import write_files
+from .laws import write_laws
+from .paper import write_figures_section, write_summary
+from .setup import write_setup
+from .studies import (study_wall_times, write_study_mismatch, write_study_tradeoff,
+                      write_study_verdicts)
+from .vehicle import write_vehicle
 
-__all__ = [
-    "ABLATION_COLUMNS", "CLAIMS_COLUMNS", "DEFAULT_HISTORY_CASE", "DPI", "LAW_METRICS",
-    "LAW_RANKED", "LINE_STYLE_NAMES", "METRIC_NAMES", "MODEL_REFERENCE", "QUICK_DURATION",
-    "QUICK_REPS", "REALISTIC_METRICS", "REALISTIC_VARIANT", "RECORD_EVERY", "RUN_INFO",
-    "SECTIONS", "VARIANTS", "VEHICLE_COLUMNS", "WRITERS", "ReportContext", "ReportSection",
-    "SectionOutput", "SectionWriter", "Variant", "ablation_markdown", "ablation_rows",
-    "build_report", "claim_count_sentence", "claims_csv_rows", "claims_grid", "command_line",
-    "execution_line", "run_report_studies", "workers_option", "EXECUTION_OPTIONS",
-    "configure",
-    "disturbance_rms", "exposure", "exposure_sentence", "files_markdown", "laws_markdown",
-    "laws_summary", "quick_settings", "realistic_markdown", "realistic_rows", "run",
-    "run_info_markdown", "run_writers", "seed_rows", "settings_rows", "summary_markdown",
-    "vehicle_capability", "vehicle_markdown", "vehicle_summary", "worst_sensor",
-    "write_ablations", "write_analyses", "write_claims", "write_figures_section", "write_files",
-    "write_laws", "write_realistic_vehicle", "write_sections", "write_setup", "write_summary",
-    "write_vehicle", "STUDY_CHOICES", "write_study_tradeoff", "write_study_verdicts",
-    "write_study_mismatch", "check_study_options",
-]
+__all__ = ["DEFAULT_HISTORY_CASE", "QUICK_DURATION", "QUICK_REPS", "RECORD_EVERY",
+           "STUDY_CHOICES", "WRITERS", "build_report", "check_study_options", "quick_settings",
+           "run_report_studies", "run_writers"]
 
 RECORD_EVERY = 10    # recorded trajectories keep every 10th step (1 ms)
 QUICK_DURATION = 0.5     # [s] horizon of --quick
 QUICK_REPS = 2
-#: ``--studies``: a preset of ``analysis.studies`` (their sizes), or none
+#: ``--studies``: a preset of the studies (``studies.designs.PRESETS``), or none
 STUDY_CHOICES = (*STUDY_PRESETS, "none")
 DEFAULT_HISTORY_CASE = "combined_stress"
-#: the report's number format (``analysis.report_context.fmt``)
-_fmt = fmt
 
 #: the sections of report.md, in report order: (key, writer). A writer reads the shared
 #: ``ReportContext`` and returns its lines and files; the file list comes last
-#: (``report_files.write_files``), after every writer has written its files.
+#: (``files.write_files``), after every writer has written its files.
 WRITERS: tuple[ReportSection, ...] = (
     ReportSection("setup", write_setup),
     ReportSection("paper_figures", write_figures_section),
@@ -215,8 +183,8 @@ def run_report_studies(preset: str, *, scheduler: str | None = None,
     ``workers=0`` runs the sweeps in this process, without a client. ``sweep_dir`` holds
     the sweeps' resumable Zarr stores (None: in memory only).
     """
-    from .studies.run import run_studies
-    from .studies.sweep import sweep_client
+    from ..studies.run import run_studies
+    from ..studies.sweep import sweep_client
 
     t0 = time.perf_counter()
     seconds: dict[str, float] = {}
@@ -272,7 +240,7 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         which is in ``run_info.md``).
     progress : show progress bars on stderr.
     limits : ``max_memory`` / ``max_lane_steps`` for every campaign (``run_campaign``).
-    studies : the preset of the three studies (``analysis.studies``: ``"report"``,
+    studies : the preset of the three studies (``studies.designs``: ``"report"``,
         ``"cluster"``, ``"quick"``); None or ``"none"``: no studies.
     scheduler : address of a running Dask scheduler for the studies (default: a
         ``LocalCluster`` on this machine, started only when studies run).
@@ -347,131 +315,8 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     return atomic_write(out / "report.md", "\n".join(lines) + "\n")
 
 
-# ------------------------------------------------------------------ CLI
-def configure(parser: argparse.ArgumentParser) -> None:
-    """Options of ``indindo report``."""
-    add_campaign_arguments(parser)
-    add_limit_arguments(parser)
-    parser.add_argument("--out", type=Path, default=Path("out/report"),
-                        help="output folder (default out/report; make report writes reports/)")
-    parser.add_argument("--quick", action="store_true",
-                        help=f"{QUICK_DURATION} s horizon and {QUICK_REPS} realisations "
-                             "(for tests)")
-    parser.add_argument("--case", default=None,
-                        help=f"case of the time histories (default {DEFAULT_HISTORY_CASE})")
-    parser.add_argument("--no-ablations", action="store_true",
-                        help=f"skip the {len(VARIANTS)} ablation campaigns")
-    parser.add_argument("--no-sections", action="store_true",
-                        help="skip the analyses of the other modules")
-    parser.add_argument("--laws", default=None,
-                        help="comma-separated controllers of the comparison of every law "
-                             "(default: every registered one, `indindo controllers`)")
-    parser.add_argument("--studies", default=None, metavar="{" + ",".join(STUDY_CHOICES) + "}",
-                        help="sizes of the three sweep studies (trade-off, verdicts, "
-                             "mismatch map; MODEL.md S17): the report preset (default), the "
-                             "cluster preset, the quick one (the default with --quick) or "
-                             "none")
-    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="address of a running Dask scheduler for the studies "
-                             "(tcp://host:8786); default: a LocalCluster on this machine")
-    parser.add_argument("--workers", default=None, metavar="N",
-                        help="the studies' LocalCluster worker processes (default: one per "
-                             "core; with --quick 0: in this process), or with --scheduler "
-                             "how many of its workers; the results do not depend on it")
-    parser.add_argument("--sweep-dir", type=Path, default=None, metavar="DIR",
-                        help="folder (outside --out) of the studies' resumable Zarr stores; "
-                             "default: kept in memory, nothing written")
-
-
 def quick_settings(settings: Settings) -> Settings:
     """The ``--quick`` horizon; t_ss scales with it so the steady-state window exists."""
     scale = QUICK_DURATION / settings.duration
     return replace(settings, duration=QUICK_DURATION,
                    steady_state_start=settings.steady_state_start * scale)
-
-
-def _shown(value: object) -> str:
-    """An option value as the report prints it: a path relative, never absolute."""
-    if isinstance(value, Path) and value.is_absolute():
-        try:
-            return value.relative_to(Path.cwd()).as_posix()
-        except ValueError:
-            return value.name
-    return str(value)
-
-
-#: options that say where and how the run ran, not what it computed (run_info.md only)
-EXECUTION_OPTIONS = ("scheduler", "workers", "sweep_dir")
-
-
-def _options(args: argparse.Namespace, keep) -> list[str]:
-    parts = []
-    for name, value in vars(args).items():
-        if name.startswith("_") or not keep(name) or value is None or value is False:
-            continue
-        parts.append("--" + name.replace("_", "-"))
-        if value is not True:
-            parts.append(shlex.quote(_shown(value)))
-    return parts
-
-
-def command_line(args: argparse.Namespace, command: str = "report") -> str:
-    """The options in force as one command line, ``--out`` and ``EXECUTION_OPTIONS`` left
-    out (they change no number of the report; ``execution_line`` gives them).
-
-    Built from the parsed options (not ``sys.argv``), so the report reads the same
-    whether it was started from a shell or through ``main([...])``.
-    """
-    skip = ("command", "out", *EXECUTION_OPTIONS)
-    return " ".join(["indindo", command, *_options(args, lambda n: n not in skip)])
-
-
-def execution_line(args: argparse.Namespace) -> str:
-    """The ``EXECUTION_OPTIONS`` given, as command-line options (for ``run_info.md``)."""
-    return " ".join(_options(args, lambda n: n in EXECUTION_OPTIONS))
-
-
-def workers_option(text: str | int | None) -> int | None:
-    """``--workers`` as an integer >= 0 (None: not given); else a one-line ValueError."""
-    if text is None or (isinstance(text, int) and not isinstance(text, bool)):
-        value = text
-    else:
-        try:
-            value = int(str(text).strip())
-        except ValueError:
-            raise ValueError(f"--workers must be an integer >= 0, got {text!r}") from None
-    if value is not None and value < 0:
-        raise ValueError(f"--workers must be an integer >= 0, got {text!r}")
-    return value
-
-
-def run(args: argparse.Namespace) -> int:
-    # the studies' options first: a bad one is refused before any campaign runs
-    studies = args.studies if args.studies is not None else (
-        "quick" if args.quick else "report")
-    workers = workers_option(args.workers)
-    check_study_options(studies, scheduler=args.scheduler, workers=workers,
-                        sweep_dir=args.sweep_dir, out=args.out)
-    controllers, reference = controllers_from_args(args)
-    laws = None
-    if args.laws is not None:
-        try:
-            laws = registry.parse_controllers(args.laws)
-        except ValueError as exc:
-            raise ValueError(f"--laws: {exc}") from None
-    cases, settings = cases_and_settings(args)
-    reps = args.reps
-    if args.quick:
-        settings = quick_settings(settings)
-        reps = QUICK_REPS if reps is None else reps
-    path = build_report(cases, settings, args.out, controllers=controllers, laws=laws,
-                        reference=reference, reps=reps, seed=args.seed,
-                        engine=args.engine, history_case=args.case,
-                        ablations=not args.no_ablations,
-                        sections=() if args.no_sections else SECTIONS,
-                        command=command_line(args), limits=limits_from_args(args),
-                        studies=studies, scheduler=args.scheduler, workers=workers,
-                        sweep_dir=args.sweep_dir, execution=execution_line(args))
-    size = sum(p.stat().st_size for p in Path(args.out).rglob("*") if p.is_file())
-    print(f"wrote {path} ({size / 1e6:.2f} MB in {args.out})")
-    return 0

@@ -1,8 +1,8 @@
 """What every section writer of ``indindo report`` shares: the context and the output types.
 
-``analysis.report.build_report`` runs the campaigns (and the other modules' analyses) once,
+``report.build.build_report`` runs the campaigns (and the other modules' analyses) once,
 freezes what they produced in a :class:`ReportContext` and calls the section writers of
-``analysis.report.WRITERS`` in report order. A writer is one function::
+``report.build.WRITERS`` in report order. A writer is one function::
 
     def write_<section>(ctx: ReportContext) -> SectionOutput
 
@@ -21,11 +21,11 @@ from typing import Any, Callable, Mapping, Sequence
 
 from indindo.blocks.parameters import Settings
 
-from .campaign.cases import CampaignCase
-from .campaign.run import CampaignResult
-from .claims import ClaimResult
-from .outputs import atomic_savefig
-from .progress import Progress
+from ..campaign.cases import CampaignCase
+from ..campaign.run import CampaignResult
+from ..claims import ClaimResult
+from ..outputs import atomic_savefig
+from ..progress import Progress
 
 DPI = 120            # keeps the committed report small (figures ~50-300 kB each)
 RUN_INFO = "run_info.md"  # the one file with what varies between runs (wall times, commit)
@@ -58,10 +58,10 @@ class ReportContext:
     labels : the label of every variant key.
     claims : the claims' verdicts on the base campaign.
     variant_claims : the claims' verdicts per ablation.
-    analyses : one dict per other module's analysis (``report_analyses.run_analyses``).
+    analyses : one dict per other module's analysis (``report.analyses.write_sections``).
     progress : whether writers that run more campaigns show progress bars.
     limits : ``max_memory`` / ``max_lane_steps`` for any further campaign.
-    studies : the three studies' results (``analysis.studies.run_studies``: ``tradeoff``,
+    studies : the three studies' results (``studies.run.run_studies``: ``tradeoff``,
         ``verdicts``, ``mismatch``, ``wall_time``); empty when they were not run.
     studies_preset : the studies' preset (``report``, ``cluster``, ``quick``), None: none.
     execution : the options that say where and how the run ran but change no number

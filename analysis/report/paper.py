@@ -13,10 +13,10 @@ from indindo.blocks.parameters import WIND_MODELS
 from indindo.diagrams import registry
 from indindo.diagrams.loops import make_loop
 
-from .campaign.run import write_tables
-from .claims import EQUIVALENCE_TOLERANCE
-from .outputs import atomic_write
-from .report_context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, fmt, img,
+from ..campaign.run import write_tables
+from ..claims import EQUIVALENCE_TOLERANCE
+from ..outputs import atomic_write
+from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, fmt, img,
                              save_figure, section)
 
 LINE_STYLE_NAMES = {"-": "solid", "--": "dashed", "-.": "dash-dotted", ":": "dotted"}
@@ -75,7 +75,7 @@ def summary_markdown(summary: Sequence[dict], controllers: Sequence[str] | None 
     return "\n".join(lines)
 
 
-def _nominal_dw_sentence(rms_dw: float, claim: int | None) -> str:
+def nominal_dw_sentence(rms_dw: float, claim: int | None) -> str:
     """The nominal RMS_dw and which side of the equivalence threshold it lies."""
     if not math.isfinite(rms_dw):
         return f"Nominal value: RMS_dw = {fmt(rms_dw)} (the nominal runs did not complete)."
@@ -222,7 +222,7 @@ def write_figures_section(ctx: ReportContext) -> SectionOutput:
     nom = next((s for s in ctx.base.summary if s["case"] == "nominal"), None)
     if nom is not None:
         L.append("\nLog scale. "
-                 + _nominal_dw_sentence(float(nom["rms_dw"]),
+                 + nominal_dw_sentence(float(nom["rms_dw"]),
                                         ctx.claim_number.get("nominal_equivalence"))
                  + "\n")
 
@@ -245,8 +245,8 @@ def write_figures_section(ctx: ReportContext) -> SectionOutput:
                  "drag force -D (v - v_wind) and its moment about the centre of pressure, "
                  "scaled by the nominal-to-true mass and inertia ratios, plus the mismatch "
                  "terms (m_n/m - 1) R F_b and (J_n J^-1 - I) tau_b (formula in "
-                 "`analysis.figures.true_disturbance`). Sensor bias and noise are not part of "
-                 "the black curve, so they show up as estimation error. Over the "
+                 "`analysis.report.figures.true_disturbance`). Sensor bias and noise are not "
+                 "part of the black curve, so they show up as estimation error. Over the "
                  f"{d['window']} window the RMS estimation error is "
                  f"{fmt(d['force_err'])} N for the force (RMS of the true force disturbance "
                  f"{fmt(d['force_true'])} N) and {fmt(d['torque_err'])} N m for the torque "

@@ -12,10 +12,10 @@ from typing import Sequence
 from indindo.blocks.parameters import Case, Settings
 from indindo.diagrams import registry
 
-from .claims import EQUIVALENCE_RELATIVE_TOLERANCE, EQUIVALENCE_TOLERANCE
-from .report_context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, fmt, img,
+from ..claims import EQUIVALENCE_RELATIVE_TOLERANCE, EQUIVALENCE_TOLERANCE
+from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, fmt, img,
                              save_figure, section)
-from .report_paper import summary_csv_path
+from .paper import summary_csv_path
 
 #: the metrics of the comparison of every law (then RMS_dw against the reference)
 LAW_METRICS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy")
@@ -70,7 +70,7 @@ def exposure_sentence(label: str, reads: Sequence[str], settings: Settings,
     return f"{label} sees " + "; ".join(seen) + (f"; {clean}" if clean else "") + "."
 
 
-def _lowest(rows: Sequence[dict], metric: str) -> tuple[list[str], float]:
+def lowest_laws(rows: Sequence[dict], metric: str) -> tuple[list[str], float]:
     """Keys of the rows with the lowest finite ``metric`` and that value (NaN and no key
     when none is finite). Rows within the claims' equivalence tolerances of the lowest
     (relative, or absolute for values at rounding level) tie with it."""
@@ -115,7 +115,7 @@ def laws_summary(summary: Sequence[dict], laws: Sequence[str], cases: Sequence[C
     lowest = {}
     for case in case_order:
         of_case = [r for r in rows if r["case"] == case]
-        lowest[case] = {m: dict(zip(("keys", "value"), _lowest(of_case, m)))
+        lowest[case] = {m: dict(zip(("keys", "value"), lowest_laws(of_case, m)))
                         for m in LAW_RANKED}
     entries = []
     for key in laws:

@@ -5,7 +5,7 @@ so the figures render with any backend, Agg included. Every figure takes the con
 it shows (default the paper's pair, ``PAPER_CONTROLLERS``); each controller's colour and
 label are its registry entry's (``diagrams.registry``: INDI blue, NDI+NDO red as in the
 paper), the reference is black. Fig. 1 (the block diagrams) is in
-``analysis.diagram_figure``.
+``report.diagram_figure``.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.simulate import Run
 
-from .campaign.cases import DEFAULT_REFERENCE
+from ..campaign.cases import DEFAULT_REFERENCE
 
 REFERENCE_COLOUR = "black"
 #: the law whose disturbance estimate ``true_disturbance`` checks (its residual, S9)
@@ -308,7 +308,7 @@ def fig_vehicle_demand(summary: Sequence[dict], cases: Sequence[str], capability
     ----------
     summary : summary rows with ``force_peak``, ``force_ss``, ``torque_peak``, ``torque_ss``.
     cases : case names in plotting order.
-    capability : ``analysis.report.vehicle_capability`` of the platform.
+    capability : ``report.vehicle.vehicle_capability`` of the platform.
     controllers : registry keys, bars side by side in this order.
     """
     controllers = _checked(controllers)

@@ -1,11 +1,11 @@
-"""Fig. 1 (analysis.diagram_figure): boxes and arrows come from the interconnect systems."""
+"""Fig. 1 (analysis.report.diagram_figure): boxes and arrows come from the interconnect systems."""
 
 import matplotlib
 import numpy as np
 import pytest
 from matplotlib.colors import to_rgba
 
-from indindo.analysis import diagram_figure as dg
+from indindo.analysis.report import diagram_figure as dg
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS
 from indindo.diagrams import registry
 from indindo.diagrams.loops import make_indi_loop, make_loop, make_ndi_ndo_loop

@@ -6,8 +6,8 @@ import shlex
 from pathlib import Path
 from typing import Mapping
 
-from .outputs import atomic_write, git_commit
-from .report_context import RUN_INFO, ReportContext, SectionOutput, section
+from ..outputs import atomic_write, git_commit
+from .context import RUN_INFO, ReportContext, SectionOutput, section
 
 
 def files_markdown(out: Path, since: float) -> list[str]:

@@ -13,13 +13,13 @@ from typing import Callable, Mapping, Sequence
 from indindo.blocks.parameters import ObserverGains, Settings
 from indindo.diagrams import registry
 
-from .campaign.cases import CampaignCase
-from .campaign.run import CampaignResult, run_campaign, write_tables
-from .claims import claims_markdown
-from .outputs import write_csv
-from .progress import Progress
-from .report_claims import claims_grid
-from .report_context import METRIC_NAMES, ReportContext, SectionOutput, fmt, section
+from ..campaign.cases import CampaignCase
+from ..campaign.run import CampaignResult, run_campaign, write_tables
+from ..claims import claims_markdown
+from ..outputs import write_csv
+from ..progress import Progress
+from .claims import claims_grid
+from .context import METRIC_NAMES, ReportContext, SectionOutput, fmt, section
 
 ABLATION_COLUMNS = ("variant", "case", "controller", "metric", "base", "value", "ratio")
 #: metrics of the laws under the realistic vehicle beside the base

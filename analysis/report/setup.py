@@ -9,9 +9,9 @@ import numpy as np
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 
-from .report_claims import claim_count_sentence
-from .report_context import MODEL_REFERENCE, RUN_INFO, ReportContext, SectionOutput, fmt, section
-from .studies_report import study_runs
+from .claims import claim_count_sentence
+from .context import MODEL_REFERENCE, RUN_INFO, ReportContext, SectionOutput, fmt, section
+from .studies import study_runs
 
 
 # ------------------------------------------------------------------ numbers

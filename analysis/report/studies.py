@@ -1,48 +1,52 @@
-"""The three studies' report sections: prose, figures and tables (MODEL.md S17).
+"""The three sweep studies in the report (MODEL.md S17): their prose, tables and figures.
 
-Each writer takes a study's result (``analysis.studies.StudyResult``) and the report
-folder, writes its figures (``figures/study_*.png``, ``atomic_savefig``) and plain-number
-CSV tables (``data/study_*.csv``, ``atomic_write``), and returns its Markdown lines. Every
-number and verdict in the text is computed from the result; nothing is typed in.
-
-Use::
-
-    results = studies.run_studies(out / "sweeps", client=client, preset="report")
-    lines = write_study_sections(results, out)      # or the three writers one by one
+``build_report`` runs the studies once (``studies.run.run_studies`` on one Dask client, or
+in this process for the quick preset) and keeps their results in ``ReportContext.studies``;
+each writer here (``write_study_tradeoff``, ``write_study_verdicts``,
+``write_study_mismatch``) hands its study's result to its section writer, which writes
+the study's figures (``figures/study_*.png``, ``report.study_figures``) and plain-number
+CSV tables (``data/study_*.csv``) and returns its Markdown lines; every file a study
+section writes is linked from its text. Every number and verdict in the text is computed
+from the result; nothing is typed in. With the studies off (``--studies none``) the
+writers return no line.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
-from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
-from matplotlib.figure import Figure
 
 from indindo.blocks.parameters import CASES
 from indindo.diagrams import registry
 
-from .claims import DEFAULT_THRESHOLDS, VERDICTS
-from .outputs import atomic_savefig, atomic_write, csv_text
-from .studies.designs import (BANDWIDTH, CUTOFF, DEFAULT_BANDWIDTH_FACTOR, MismatchSize,
-                              TradeoffSize, VerdictSize)
-from .studies.reductions import (TRADEOFF_COLUMNS, ZERO_RELATIVE, MismatchMaps, TradeoffTables,
-                                 VerdictTable, claim_where, sign_summary, tradeoff_map)
-from .studies.run import StudyResult
+from ..claims import DEFAULT_THRESHOLDS, VERDICTS
+from ..outputs import atomic_savefig, atomic_write, csv_text
+from ..studies.designs import (BANDWIDTH, CUTOFF, DEFAULT_BANDWIDTH_FACTOR, MismatchSize,
+                               TradeoffSize, VerdictSize)
+from ..studies.reductions import (TRADEOFF_COLUMNS, ZERO_RELATIVE, MismatchMaps, TradeoffTables,
+                                  VerdictTable, claim_where, sign_summary)
+from ..studies.run import StudyResult
+from .context import ReportContext, SectionOutput, section
+from .study_figures import METRIC_TEXT
+
+if TYPE_CHECKING:  # matplotlib is imported by the figure module, when a study is drawn
+    from matplotlib.figure import Figure
+
+__all__ = ["VERDICT_SYMBOLS", "claim_sentence", "linked_files", "study_runs",
+           "study_wall_times", "verdict_factors", "verdict_markdown", "write_mismatch_section",
+           "write_study_mismatch", "write_study_sections", "write_study_tradeoff",
+           "write_study_verdicts", "write_tradeoff_section", "write_verdict_section"]
 
 DPI = 120
-#: a verdict's symbol in the table and its colour in the heat map (order of VERDICTS)
+#: a verdict's symbol in the table (order of VERDICTS)
 VERDICT_SYMBOLS = {"holds": "✔", "holds but negligible": "≈", "does not hold": "✘",
                    "reversed": "⇄", "not evaluated": "–"}
-VERDICT_COLOURS = {"holds": "#4daf4a", "holds but negligible": "#c7e9c0",
-                   "does not hold": "#fdae61", "reversed": "#d7191c",
-                   "not evaluated": "#d9d9d9"}
 #: inertia rows whose sign changes are listed one by one (more: counted)
 MAX_ROWS_LISTED = 4
-METRIC_TEXT = {"rms_R": "RMS_R", "rms_p_ss": "RMS_p_ss", "rms_p": "RMS_p",
-               "rms_R_ss": "RMS_R_ss"}
 
 
 def _label(key: str) -> str:
@@ -69,6 +73,7 @@ def _join(items: Sequence[str]) -> str:
 
 
 def _save(fig: Figure, out: Path, name: str) -> str:
+    """PNG of a study figure under ``out/figures``; its link, relative to ``out``."""
     path = atomic_savefig(fig, Path(out) / "figures" / f"{name}.png", dpi=DPI)
     fig.clear()
     return path.relative_to(out).as_posix()
@@ -95,74 +100,10 @@ def _size_line(result: StudyResult) -> str:
 
 
 # ====================================================================== study 1
-def _panel(fig, ax, xs, ys, z, title, *, centre=None, log=False, cmap="viridis"):
-    """One map: bandwidth factor (x) against cut-off scale (y), one cell per level (the
-    levels are geometric, so cells in index space)."""
-    finite = z[np.isfinite(z)]
-    kwargs: dict = {"cmap": cmap, "shading": "nearest"}
-    if centre is not None and finite.size and finite.min() < centre < finite.max():
-        kwargs["norm"] = TwoSlopeNorm(vcenter=centre, vmin=finite.min(), vmax=finite.max())
-        kwargs["cmap"] = "RdBu_r"
-    shown = np.log10(np.where(z > 0, z, np.nan)) if log else z
-    ix, iy = np.arange(xs.size), np.arange(ys.size)
-    im = ax.pcolormesh(ix, iy, shown, **kwargs)
-    for j in iy:
-        for i in ix:
-            if np.isfinite(z[j, i]):
-                ax.text(i, j, _fmt(z[j, i], 2), ha="center", va="center", fontsize=5.5)
-    ax.set_xticks(ix, [f"{x:.2g}" for x in xs], fontsize=6)
-    ax.set_yticks(iy, [f"{y:g}" for y in ys], fontsize=6)
-    ax.set_title(title, fontsize=7)
-    fig.colorbar(im, ax=ax).ax.tick_params(labelsize=6)
 
 
-def tradeoff_map_figure(tables: TradeoffTables, case: str) -> Figure:
-    """Per law (rows): RMS_R and RMS_p_ss ratios to the reference, RMS_dw against it, the
-    noise-induced variance of its estimate, over bandwidth factor x cut-off scale."""
-    laws = tables.laws
-    fig = Figure(figsize=(12, 2.6 * len(laws)), layout="constrained")
-    axes = np.atleast_2d(fig.subplots(len(laws), 4))
-    ref = _label(tables.reference)
-    columns = (("ratio_rms_R", f"RMS_R / {ref}", 1.0, False),
-               ("ratio_rms_p_ss", f"RMS_p_ss / {ref}", 1.0, False),
-               ("rms_dw_vs_ref", f"RMS_dw vs {ref} (log10)", None, True),
-               ("noise_variance", "noise-induced variance [N², (N m)²]", None, False))
-    for row, law in zip(axes, laws):
-        for ax, (col, title, centre, log) in zip(row, columns):
-            xs, ys, z = tradeoff_map(tables, case, law, col)
-            _panel(fig, ax, xs, ys, z, f"{_label(law)}: {title}", centre=centre, log=log)
-        row[0].set_ylabel("cut-off scale s", fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("bandwidth factor k = λ / (2π f_c)", fontsize=7)
-    fig.suptitle(f"{case}: each law against {ref}", fontsize=9)
-    return fig
 
 
-def tradeoff_front_figure(tables: TradeoffTables) -> Figure:
-    """Per case: tracking error against the noise-induced variance and against energy,
-    every law and grid point; the trade-off front filled, the rest hollow."""
-    cases = tables.cases
-    fig = Figure(figsize=(10, 3.2 * len(cases)), layout="constrained")
-    axes = np.atleast_2d(fig.subplots(len(cases), 2))
-    metric = METRIC_TEXT[tables.front_metric]
-    for row, case in zip(axes, cases):
-        for ax, xcol, xlabel in ((row[0], "noise_variance", "noise-induced variance"),
-                                 (row[1], "energy", "energy E_w")):
-            for law in (tables.reference,) + tables.laws:
-                mine = [r for r in tables.rows if r["case"] == case and r["controller"] == law]
-                x = np.array([r[xcol] for r in mine])
-                y = np.array([r[tables.front_metric] for r in mine])
-                on = np.array([r["on_front"] for r in mine], dtype=bool)
-                colour = registry.get(law).colour
-                ax.scatter(x[~on], y[~on], s=18, facecolors="none", edgecolors=colour)
-                ax.scatter(x[on], y[on], s=24, color=colour, label=_label(law))
-            ax.set_xscale("symlog", linthresh=1e-6) if xcol == "noise_variance" else None
-            ax.set_xlabel(xlabel, fontsize=7)
-            ax.set_ylabel(metric, fontsize=7)
-            ax.tick_params(labelsize=6)
-            ax.set_title(f"{case}", fontsize=8)
-        row[0].legend(fontsize=6)
-    return fig
 
 
 def _law_sentences(tables: TradeoffTables, case: str, law: str) -> str:
@@ -201,6 +142,8 @@ def write_tradeoff_section(result: StudyResult, out: Path | str) -> list[str]:
     ``data/study_tradeoff.csv`` (every law and grid point) and
     ``data/study_tradeoff_front.csv``; returns the Markdown lines.
     """
+    from .study_figures import tradeoff_front_figure, tradeoff_map_figure
+
     out = Path(out)
     t: TradeoffTables = result.tables
     size: TradeoffSize = result.size
@@ -258,25 +201,6 @@ def verdict_markdown(table: VerdictTable) -> str:
     return "\n".join(lines)
 
 
-def verdict_figure(table: VerdictTable) -> Figure:
-    """Heat map of the verdicts (claims x points), each cell annotated with the effect."""
-    n_c, n_p = table.codes.shape
-    fig = Figure(figsize=(2.5 + 0.55 * n_p, 1.2 + 0.28 * n_c), layout="constrained")
-    ax = fig.add_subplot()
-    cmap = ListedColormap([VERDICT_COLOURS[v] for v in VERDICTS])
-    norm = BoundaryNorm(np.arange(len(VERDICTS) + 1) - 0.5, cmap.N)
-    im = ax.imshow(table.codes, cmap=cmap, norm=norm, aspect="auto")
-    for i in range(n_c):
-        for j in range(n_p):
-            eff = table.effects[i, j]
-            if math.isfinite(eff):
-                ax.text(j, i, f"{100 * eff:+.0f}", ha="center", va="center", fontsize=5)
-    ax.set_xticks(range(n_p), table.labels, rotation=60, ha="right", fontsize=6)
-    ax.set_yticks(range(n_c), table.claims, fontsize=6)
-    bar = fig.colorbar(im, ax=ax, ticks=range(len(VERDICTS)))
-    bar.ax.set_yticklabels(VERDICTS, fontsize=6)
-    ax.set_title("Verdict of each claim at each point (effect in %)", fontsize=8)
-    return fig
 
 
 def claim_sentence(table: VerdictTable, claim: str) -> str:
@@ -323,6 +247,8 @@ def write_verdict_section(result: StudyResult, out: Path | str) -> list[str]:
 
     Writes ``figures/study_verdicts.png`` and ``data/study_verdicts.csv``.
     """
+    from .study_figures import verdict_figure
+
     out = Path(out)
     table: VerdictTable = result.tables
     size: VerdictSize = result.size
@@ -353,30 +279,6 @@ def write_verdict_section(result: StudyResult, out: Path | str) -> list[str]:
 
 
 # ====================================================================== study 3
-def mismatch_figure(maps: MismatchMaps, linear: dict | None) -> Figure:
-    """Relative INDI - NDI+NDO of RMS_p and RMS_R over mass x inertia variation, the
-    zero contour dashed, the linear stability boundary (rho = 1) of each law solid."""
-    fig = Figure(figsize=(10, 4), layout="constrained")
-    axes = fig.subplots(1, len(maps.relative))
-    dm, dJ = 100 * maps.dm, 100 * maps.dJ
-    for ax, (metric, rel) in zip(np.atleast_1d(axes), maps.relative.items()):
-        finite = rel[np.isfinite(rel)]
-        lim = float(np.max(np.abs(finite))) if finite.size else 1.0
-        im = ax.pcolormesh(dm, dJ, 100 * rel, cmap="RdBu_r", shading="nearest",
-                           vmin=-100 * lim, vmax=100 * lim)
-        if finite.size and finite.min() < 0 < finite.max():
-            ax.contour(dm, dJ, rel, levels=[0.0], colors="k", linestyles="--", linewidths=1)
-        if linear is not None:
-            for ctrl, rho in linear["rho"].items():
-                if np.nanmin(rho) < 1.0 < np.nanmax(rho):
-                    ax.contour(dm, dJ, rho, levels=[1.0], colors=registry.get(ctrl).colour,
-                               linewidths=1.5)
-        ax.set_xlabel("mass variation [%]", fontsize=8)
-        ax.set_ylabel("inertia variation [%]", fontsize=8)
-        ax.set_title(f"({METRIC_TEXT[metric]}(INDI) - {METRIC_TEXT[metric]}(NDI+NDO)) / "
-                     f"NDI+NDO [%]", fontsize=8)
-        fig.colorbar(im, ax=ax)
-    return fig
 
 
 def _changes(values) -> str:
@@ -388,6 +290,8 @@ def _changes(values) -> str:
 def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
     """The mass x inertia mismatch section. Writes ``figures/study_mismatch.png`` and
     ``data/study_mismatch.csv``."""
+    from .study_figures import mismatch_figure
+
     out = Path(out)
     maps: MismatchMaps = result.tables
     size: MismatchSize = result.size
@@ -481,3 +385,37 @@ def study_wall_times(results: dict) -> dict[str, float]:
     if "wall_time" in results:
         out["studies"] = float(results["wall_time"])
     return out
+
+
+# ====================================================================== the writers
+#: a Markdown link or image target that is a file of the report (no URL, no anchor)
+_LINK = re.compile(r"\]\(([^)#\s]+)\)")
+
+
+def linked_files(out: Path, lines: list[str]) -> list[Path]:
+    """The files under ``out`` that ``lines`` link, in order of first mention."""
+    targets = [t for line in lines for t in _LINK.findall(line) if "://" not in t]
+    return [Path(out) / t for t in dict.fromkeys(targets)]
+
+
+def _study_section(ctx: ReportContext, key: str,
+                   write: Callable[[object, Path], list[str]]) -> SectionOutput:
+    if key not in ctx.studies:
+        return section([])
+    lines = write(ctx.studies[key], ctx.out)
+    return section(lines, linked_files(ctx.out, lines))
+
+
+def write_study_tradeoff(ctx: ReportContext) -> SectionOutput:
+    """The robustness-bandwidth trade-off (``write_tradeoff_section``)."""
+    return _study_section(ctx, "tradeoff", write_tradeoff_section)
+
+
+def write_study_verdicts(ctx: ReportContext) -> SectionOutput:
+    """What decides each verdict (``write_verdict_section``)."""
+    return _study_section(ctx, "verdicts", write_verdict_section)
+
+
+def write_study_mismatch(ctx: ReportContext) -> SectionOutput:
+    """The mass x inertia mismatch map (``write_mismatch_section``)."""
+    return _study_section(ctx, "mismatch", write_mismatch_section)

@@ -17,8 +17,8 @@ from typing import Sequence
 
 from indindo.blocks.parameters import Settings
 
-from .progress import Progress
-from .report_context import ReportContext, SectionOutput, section
+from ..progress import Progress
+from .context import ReportContext, SectionOutput, section
 
 #: (module, title, file it writes) of the other analyses included when present
 SECTIONS: tuple[tuple[str, str, str], ...] = (

@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 from typing import Mapping, Sequence
 
-from .claims import (CLAIMS_ROW_COLUMNS, DEFAULT_THRESHOLDS, HOLDS, VERDICTS, ClaimResult,
+from ..claims import (CLAIMS_ROW_COLUMNS, DEFAULT_THRESHOLDS, HOLDS, VERDICTS, ClaimResult,
                      ClaimThresholds, claims_markdown, claims_rows)
-from .outputs import write_csv
-from .report_context import ReportContext, SectionOutput, fmt, section
+from ..outputs import write_csv
+from .context import ReportContext, SectionOutput, fmt, section
 
 #: ``data/claims.csv``: the variant (``base`` or an ablation's key), then ``claims_rows``
 CLAIMS_COLUMNS = ("variant", *CLAIMS_ROW_COLUMNS)

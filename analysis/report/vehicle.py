@@ -12,7 +12,7 @@ from indindo.blocks.parameters import Platform
 from indindo.blocks.vehicle import RotorLimits
 from indindo.diagrams import registry
 
-from .report_context import ReportContext, SectionOutput, fmt, img, save_figure, section
+from .context import ReportContext, SectionOutput, fmt, img, save_figure, section
 
 #: per-run columns of the realistic-vehicle metrics the section on a real vehicle reads
 VEHICLE_COLUMNS = ("force_peak", "force_ss", "torque_peak", "torque_ss",
@@ -118,7 +118,7 @@ def vehicle_summary(summary: Sequence[dict], controllers: Sequence[str],
     return {"capability": cap, "rows": rows, "paper_model": paper_model}
 
 
-def _verdict_text(row: dict) -> str:
+def verdict_text(row: dict) -> str:
     done, n = row["runs_done"], row["n_reps"]
     if row["verdict"] == "diverged":
         return f"diverged ({row['n_diverged']} of {n} runs)"
@@ -147,7 +147,7 @@ def vehicle_markdown(vs: dict) -> str:
          f"{fmt(cap['hover_thrust'])} N). Holding the hover force and no torque about the "
          f"other two axes, the rotors can give a torque [N m] about body {torques}; the "
          f"smallest, {fmt(cap['torque_min'])} N m, is the torque-capability line below "
-         "(closed forms in `analysis.report.vehicle_capability`).\n",
+         "(closed forms in `analysis.report.vehicle.vehicle_capability`).\n",
          "Per run: the peak and the steady-state mean (t >= t_ss) of |F_b| and |tau_b| of "
          "the commanded wrench; the fraction of steps at which u = F^-1 w has a negative "
          "component (a rotor asked for negative thrust); the fraction of steps at which u "
@@ -162,7 +162,7 @@ def vehicle_markdown(vs: dict) -> str:
                  r["torque_peak"], r["torque_ss"], r["torque_peak_ratio"],
                  r["frac_negative_thrust"], r["frac_beyond_limits"], r["u_peak_over_max"]]
         L.append(f"| {r['case']} | {registry.get(r['controller']).label} | "
-                 + " | ".join(fmt(c) for c in cells) + f" | {_verdict_text(r)} |")
+                 + " | ".join(fmt(c) for c in cells) + f" | {verdict_text(r)} |")
     return "\n".join(L)
 
 

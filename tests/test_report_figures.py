@@ -1,4 +1,4 @@
-"""Report figures (analysis.figures): each builds a Figure with Agg; the true disturbance."""
+"""Report figures (analysis.report.figures): each builds a Figure with Agg; the true disturbance."""
 
 import dataclasses
 
@@ -8,7 +8,7 @@ import pytest
 from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 
-from indindo.analysis import figures as fg
+from indindo.analysis.report import figures as fg
 from indindo.blocks.exogenous import exogenous_sequences
 from indindo.blocks.ndo import ndo_residual
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, SENSOR_QUALITIES, WIND_MODELS
