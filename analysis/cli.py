@@ -13,16 +13,21 @@ import argparse
 import importlib
 import sys
 
+__all__ = ["COMMANDS", "check_controller_arguments", "check_output_paths",
+           "check_vehicle_arguments", "main"]
+
 #: sub-command -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("indindo.analysis.commands.simulate",
                  "simulate one case with either engine and print its metrics"),
     "campaign": ("indindo.analysis.commands.campaign",
                  "run the Monte Carlo campaign and write metrics.csv, summary.csv"),
-    "equivalence": ("indindo.analysis.symbolic",
+    "equivalence": ("indindo.analysis.commands.equivalence",
                     "derive and check the INDI / NDI+NDO equivalence gap (sympy)"),
-    "frequency": ("indindo.analysis.frequency", "observer vs filter in the frequency domain"),
-    "linear": ("indindo.analysis.linear", "closed-loop linearisation and mismatch stability map"),
+    "frequency": ("indindo.analysis.commands.frequency",
+                  "observer vs filter in the frequency domain"),
+    "linear": ("indindo.analysis.commands.linear",
+               "closed-loop linearisation and mismatch stability map"),
     "report": ("indindo.analysis.commands.report", "run everything and write the report"),
     "bench": ("indindo.analysis.bench", "measure engine speed, campaign wall time and memory"),
     "sweep": ("indindo.analysis.commands.sweep",

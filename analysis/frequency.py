@@ -27,24 +27,22 @@ This module computes the transfer functions with python-control (``dt = Ts``), t
 the noise paths (accelerometer and gyro white noise to each estimate) with their H2
 variance gains, checked against a simulated noise-only run of the block kernels.
 
-CLI: ``indindo frequency [--json FILE] [--out DIR]``.
+``summary`` computes every number as plain data; the section's prose is written by
+``report.frequency``, its figures by ``report.frequency_figures``, the command is
+``indindo frequency [--json FILE] [--out DIR]`` (``commands.frequency``). python-control
+is imported when a transfer function is first built.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 from dataclasses import replace
-from pathlib import Path
 
-import control as ct
 import numpy as np
 import scipy.linalg
-from matplotlib.figure import Figure
-from numba import njit
 
-from indindo.analysis.outputs import atomic_savefig, write_json
-from indindo.analysis.sections import add_output_options, write_markdown
+from indindo.blocks._jit import driver
+from indindo.blocks._lazy import control as ct
 from indindo.blocks.eso import eso_bandwidths, eso_initial_state, eso_matrices, eso_step
 from indindo.blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream
 from indindo.blocks.mbo import momentum_observer_initial_state, momentum_observer_step
@@ -54,6 +52,16 @@ from indindo.blocks.ndo import ndo_residual, observer_decay, observer_step
 from indindo.blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED, SENSOR_QUALITIES,
                                SensorQuality, Settings)
 from indindo.diagrams import registry
+
+__all__ = ["CHANNELS", "ESTIMATORS", "ESTIMATOR_LABELS", "HALF_POWER", "LAW_ESTIMATORS",
+           "NOISE_SIGNALS", "NO_ESTIMATOR", "STATE_NOISE_STD", "TRAJECTORY_FREQUENCIES",
+           "bandwidth", "difference_tf", "differentiated_h2_squared", "disturbance_tfs",
+           "eso_disturbance_ss", "eso_measurement_ss", "estimator_poles", "estimator_summary",
+           "estimator_tfs", "first_order_bandwidth", "first_order_h2_squared", "first_order_tf",
+           "frequency_value", "gap_tfs", "h2_squared", "impulse_energy", "law_estimators",
+           "law_summary", "noise_paths", "noise_tfs", "noise_variance_gains", "phase_lag_deg",
+           "predicted_noise_variances", "run_state_observers", "sample_noise_variances",
+           "simulate_noise_only", "state_noise_gains", "state_noise_tfs", "summary"]
 
 CHANNELS = ("force", "torque")
 #: the two estimators of the same raw residual (the paper's pair)
@@ -350,7 +358,7 @@ def predicted_noise_variances(settings: Settings, sensor: SensorQuality) -> dict
     return out
 
 
-@njit(cache=True)
+@driver
 def _noise_only_run(n_acc, n_gyro, bias_acc, bias_gyro, phi_t, phi_r, decay, mass_n,
                     inertia_n, gravity, sample_time, d_indi, d_ndo):
     """Both estimators on pure sensor noise, at hover (R = I, no applied wrench).
@@ -449,7 +457,7 @@ def sample_noise_variances(settings: Settings, sensor: SensorQuality, n_steps: i
     return out
 
 
-@njit(cache=True)
+@driver
 def _state_observer_run(v, omega, mass_n, inertia_n, inertia_n_inv, gravity, sample_time,
                         decay, phi, gamma, w_applied, x_mbo, x_eso, d_mbo, d_eso):
     """The MBO and ESO kernels (``blocks.mbo``, ``blocks.eso``) on given velocity and rate
@@ -607,263 +615,3 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, n_noise_steps: int = 1_000
     out["state_noise"] = state_noise_gains(settings, n_noise_steps, seed=seed)
     out["state_noise_std"] = list(STATE_NOISE_STD)
     return out
-
-
-# ------------------------------------------------------------------ figures
-def bode_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
-    """Bode plot of the four estimators, bandwidths marked, trajectory frequencies shaded."""
-    tfs = estimator_tfs(settings)
-    omega = np.logspace(-1, math.log10(0.5 * math.pi / settings.sample_time), 600)
-    fig = Figure(figsize=(8, 6))
-    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
-    styles = {"indi_force": ("C0", "-"), "indi_torque": ("C0", "--"),
-              "ndo_force": ("C3", "-"), "ndo_torque": ("C3", "--")}
-    labels = {"indi_force": "INDI implicit (LPF), force",
-              "indi_torque": "INDI implicit (LPF), torque",
-              "ndo_force": "NDO, force", "ndo_torque": "NDO, torque"}
-    for key, tf in tfs.items():
-        g = frequency_value(tf, omega)
-        color, ls = styles[key]
-        ax_m.semilogx(omega, 20 * np.log10(np.abs(g)), color=color, ls=ls, label=labels[key])
-        ax_p.semilogx(omega, np.degrees(np.unwrap(np.angle(g))), color=color, ls=ls)
-        bw = bandwidth(tf)
-        ax_m.axvline(bw, color=color, ls=ls, lw=0.6)
-    _finish_bode(fig, ax_m, ax_p, top_db=3, legend_size=8,
-                 title="Residual to disturbance estimate (dt = Ts)")
-    return fig
-
-
-def _finish_bode(fig: Figure, ax_m, ax_p, *, top_db: float, legend_size: float,
-                 title: str) -> None:
-    """Trajectory frequencies, the half-power line, labels, legend and title of a Bode plot."""
-    for w in TRAJECTORY_FREQUENCIES:
-        for ax in (ax_m, ax_p):
-            ax.axvline(w, color="k", lw=0.6, ls=":")
-    ax_m.axhline(20 * math.log10(HALF_POWER), color="gray", lw=0.6)
-    ax_m.set_ylabel("gain [dB]")
-    ax_p.set_ylabel("phase [deg]")
-    ax_p.set_xlabel("frequency [rad/s]")
-    ax_m.set_ylim(-40, top_db)
-    ax_m.legend(fontsize=legend_size)
-    ax_m.set_title(title)
-    fig.tight_layout()
-
-
-def law_bode_figure(settings: Settings = DEFAULT_SETTINGS, controllers=None) -> Figure:
-    """Bode plot, external wrench to estimate, of every law's estimator (registry colours
-    and labels; force solid, torque dashed)."""
-    tfs = disturbance_tfs(settings)
-    omega = np.logspace(-1, math.log10(0.5 * math.pi / settings.sample_time), 600)
-    fig = Figure(figsize=(8, 6))
-    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
-    for law, est in law_estimators(controllers).items():
-        entry = registry.get(law)
-        for ch, ls in zip(CHANNELS, ("-", "--")):
-            g = frequency_value(tfs[f"{est}_{ch}"], omega)
-            ax_m.semilogx(omega, 20 * np.log10(np.abs(g)), color=entry.colour, ls=ls,
-                          label=f"{entry.label}: {ESTIMATOR_LABELS[est]}, {ch}")
-            ax_p.semilogx(omega, np.degrees(np.unwrap(np.angle(g))), color=entry.colour, ls=ls)
-    _finish_bode(fig, ax_m, ax_p, top_db=6, legend_size=6,
-                 title="External wrench to estimate, every law (dt = Ts)")
-    return fig
-
-
-def gap_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
-    """Gain of the gap transfer ``G_lpf - G_obs`` per channel (residual to control gap)."""
-    gaps = gap_tfs(settings)
-    omega = np.logspace(-1, math.log10(0.5 * math.pi / settings.sample_time), 600)
-    fig = Figure(figsize=(8, 4))
-    ax = fig.subplots()
-    for ch, ls in zip(CHANNELS, ("-", "--")):
-        g = frequency_value(gaps[ch], omega)
-        ax.loglog(omega, np.abs(g), ls=ls, color="C2", label=f"gap, {ch}")
-    for w in TRAJECTORY_FREQUENCIES:
-        ax.axvline(w, color="k", lw=0.6, ls=":")
-    ax.set_xlabel("frequency [rad/s]")
-    ax.set_ylabel("|G_lpf - G_obs| [-]")
-    ax.set_title("Gap between INDI's implicit estimate and the NDO estimate")
-    ax.legend()
-    fig.tight_layout()
-    return fig
-
-
-# ------------------------------------------------------------------ report section
-def _fmt(x: float, digits: int = 3) -> str:
-    """Numbers in the text: 3 significant digits, no exponent for moderate values."""
-    if x == 0:
-        return "0"
-    if 1e-3 <= abs(x) < 1e5:
-        return f"{x:.{digits}g}"
-    return f"{x:.{digits - 1}e}"
-
-
-def _law_lines(s: dict) -> list[str]:
-    """The per-law subsection: every law's estimator, bandwidth, lag and noise gain."""
-    if "every_law" not in s:
-        return []
-    f, e = _fmt, s["every_law"]
-    units = {"accelerometer": "N^2/(m/s^2)^2", "gyro": "(N m)^2/(rad/s)^2",
-             "velocity": "N^2/(m/s)^2", "rate": "(N m)^2/(rad/s)^2"}
-    lines = ["### Every law's estimator", "",
-             "External wrench (held over a step, as the plant applies it) to estimate, at "
-             "hover with the nominal model; the noise gain is the H2 variance gain, x axis, "
-             "from white noise on the signal the estimate reads.", "",
-             "| law | estimator | channel | bandwidth [rad/s] | lag at 1 rad/s [deg] "
-             "| lag at 2 rad/s [deg] | noise from | noise variance gain |",
-             "|---|---|---|---|---|---|---|---|"]
-    for law, est in e["laws"].items():
-        if est is None:
-            continue
-        for ch in CHANNELS:
-            d = e["estimators"][f"{est}_{ch}"]
-            lines.append(
-                f"| {e['labels'][law]} | {ESTIMATOR_LABELS[est]} | {ch} | "
-                f"{f(d['bandwidth_rad_s'])} | {f(d['phase_lag_at_1_rad_s_deg'])} | "
-                f"{f(d['phase_lag_at_2_rad_s_deg'])} | {d['noise_signal']} | "
-                f"{f(d['noise_variance_gain_x'])} {units[d['noise_signal']]} |")
-    lines.append("")
-    bare = [e["labels"][k] for k, v in e["laws"].items() if v is None]
-    if bare:
-        lines += [f"{', '.join(bare)} has no estimator (d_hat = 0): the outer loop alone "
-                  "meets a disturbance, and no sensor noise enters through an estimate.", ""]
-    if e["not_modelled"]:
-        names = ", ".join(e["labels"][k] for k in e["not_modelled"])
-        lines += [f"No linear estimator model here for {names}.", ""]
-    sn = s.get("state_noise", {})
-    if sn:
-        sv, sr = s["state_noise_std"]
-        cells = ", ".join(f"{k.split('_')[0].upper()} {k.split('_')[1]} {f(v['predicted'])} "
-                          f"against {f(v['sample'])}" for k, v in sn.items())
-        lines.append(
-            f"The MBO and the ESO read the velocity and the rate (the true ones by default; "
-            f"the gyro as rate when the outer loop is fed the measured rate), not the "
-            f"accelerometer: their estimates carry no accelerometer noise, but the MBO "
-            f"differences the velocity. A run of their kernels on white velocity and rate "
-            f"noise (std {f(sv)} m/s and {f(sr)} rad/s) gives the variance gains, "
-            f"predicted against sampled: {cells}.")
-    lines.append("")
-    return lines
-
-
-def section_text(s: dict) -> str:
-    """The Markdown of the frequency section; every number comes from ``s`` (``summary``)."""
-    e = s["estimators"]
-    f = _fmt
-    fc_f, fc_t = s["filter_cutoff_force_hz"], s["filter_cutoff_torque_hz"]
-    lam_f, lam_t = s["observer_lambda_force_rad_s"], s["observer_lambda_torque_rad_s"]
-    lines = [
-        "## Observer vs filter",
-        "",
-        "Both controllers estimate the lumped disturbance from the same raw residual. The NDO "
-        "does it with its first-order observer; INDI does it implicitly: with the measured "
-        "acceleration and the applied wrench filtered alike, its law is the NDI law with the "
-        "low-pass-filtered residual as estimate. The two estimators are therefore the same "
-        "first-order low-pass filter with different poles.",
-        "",
-        "| estimator | channel | bandwidth [Hz] | bandwidth [rad/s] | lag at 1 rad/s [deg] "
-        "| lag at 2 rad/s [deg] | lag at bandwidth [deg] |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    names = {"indi": "INDI (implicit, LPF)", "ndo": "NDO (observer)"}
-    for est in ESTIMATORS:
-        for ch in CHANNELS:
-            d = e[f"{est}_{ch}"]
-            lines.append(
-                f"| {names[est]} | {ch} | {f(d['bandwidth_hz'])} | {f(d['bandwidth_rad_s'])} | "
-                f"{f(d['phase_lag_at_1_rad_s_deg'])} | {f(d['phase_lag_at_2_rad_s_deg'])} | "
-                f"{f(d['phase_lag_at_bandwidth_deg'])} |")
-    lines += [
-        "",
-        f"The observer gains lambda = {f(lam_f)} and {f(lam_t)} rad/s are rad/s, the filter "
-        f"cut-offs {f(fc_f)} and {f(fc_t)} Hz are Hz: INDI's implicit estimator is faster by a "
-        f"factor {f(e['bandwidth_factor_force'])} (force) and "
-        f"{f(e['bandwidth_factor_torque'])} (torque), i.e. 2 pi up to discretisation. At the "
-        f"trajectory frequencies the NDO estimate lags by "
-        f"{f(e['ndo_force']['phase_lag_at_1_rad_s_deg'])} to "
-        f"{f(e['ndo_force']['phase_lag_at_2_rad_s_deg'])} deg (force) where INDI's lags by "
-        f"{f(e['indi_force']['phase_lag_at_1_rad_s_deg'])} to "
-        f"{f(e['indi_force']['phase_lag_at_2_rad_s_deg'])} deg. The gap between the two "
-        f"estimates passes {f(e['gap_force']['gain_at_1_rad_s'])} and "
-        f"{f(e['gap_force']['gain_at_2_rad_s'])} of the force residual at 1 and 2 rad/s "
-        f"(torque: {f(e['gap_torque']['gain_at_1_rad_s'])}, "
-        f"{f(e['gap_torque']['gain_at_2_rad_s'])}).",
-        "",
-        f"The matched preset (lambda = {f(s['matched_lambda_force_rad_s'])} and "
-        f"{f(s['matched_lambda_torque_rad_s'])} rad/s) gives the observer the same pole as the "
-        f"filter: bandwidth factors {f(s['matched_estimators']['bandwidth_factor_force'])} and "
-        f"{f(s['matched_estimators']['bandwidth_factor_torque'])}, and the gap transfer "
-        f"vanishes (gain {f(s['matched_estimators']['gap_force']['gain_at_1_rad_s'])} at "
-        f"1 rad/s).",
-        "",
-        "### Noise paths",
-        "",
-        "Sensor white noise reaches the estimates (and one to one the wrench) through the "
-        "estimator, and the gyro noise also through the backward difference, which "
-        "amplifies it by the sampling rate. Predicted standard deviation (H2 norm times the noise "
-        "standard deviation) against the sample value of a noise-only run of the block "
-        "kernels, x axis:",
-        "",
-        "| sensor | estimate | predicted std | sample std |",
-        "|---|---|---|---|",
-    ]
-    units = {"force": "N", "torque": "N m"}
-    for q, d in s["noise"].items():
-        if q == "ideal":
-            continue
-        for est in ESTIMATORS:
-            for ch in CHANNELS:
-                key = f"{est}_{ch}"
-                lines.append(f"| {q} | {names[est]} {ch} [{units[ch]}] | "
-                             f"{f(d['predicted_std'][key][0])} | "
-                             f"{f(math.sqrt(d['sample'][key][0]))} |")
-    hq = s["noise"]["high_quality"]["predicted_std"]
-    lines += [
-        "",
-        f"The slower observer filters the noise harder: with the high-quality IMU the torque "
-        f"estimate of INDI has a standard deviation of {f(hq['indi_torque'][0])} N m against "
-        f"{f(hq['ndo_torque'][0])} N m for the NDO.",
-        "",
-    ]
-    lines += _law_lines(s)
-    lines += [
-        "**What it means for choosing a controller.** With the paper's gains the NDO is not "
-        "a bandwidth-matched twin of INDI: it tracks disturbances several times more slowly "
-        "and with more lag at the trajectory frequencies, so a slowly varying disturbance "
-        "or model error leaks into the tracking error longer; in exchange its estimate, "
-        "and hence its wrench, is much less noisy. Matching lambda to 2 pi f_c removes "
-        "the difference in the linear model; what then remains between the two designs is "
-        "the nonlinear terms and the model mismatch (see the linear section).",
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def write_section(out_dir: Path, s: dict | None = None, *,
-                  settings: Settings = DEFAULT_SETTINGS) -> Path:
-    """Write ``out_dir/frequency.md`` (computing the summary unless given); return its path."""
-    s = summary(settings) if s is None else s
-    return write_markdown(out_dir, "frequency", section_text(s))
-
-
-# ------------------------------------------------------------------ CLI
-def configure(parser: argparse.ArgumentParser) -> None:
-    """Options of ``indindo frequency``."""
-    add_output_options(parser, "frequency")
-    parser.add_argument("--noise-steps", type=int, default=1_000_000,
-                        help="length of the noise-only runs [steps] (default 1e6)")
-
-
-def run(args: argparse.Namespace) -> int:
-    """Compute, write figures, the JSON and the Markdown section."""
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    s = summary(DEFAULT_SETTINGS, n_noise_steps=int(args.noise_steps))
-    atomic_savefig(bode_figure(DEFAULT_SETTINGS), out / "frequency_bode.png", dpi=120)
-    atomic_savefig(gap_figure(DEFAULT_SETTINGS), out / "frequency_gap.png", dpi=120)
-    atomic_savefig(law_bode_figure(DEFAULT_SETTINGS), out / "frequency_laws.png", dpi=120)
-    path = write_section(out, s)
-    write_json(args.json, s)
-    e = s["estimators"]
-    print(f"bandwidth factor (filter / observer): force {e['bandwidth_factor_force']:.4g}, "
-          f"torque {e['bandwidth_factor_torque']:.4g}; section {path}")
-    return 0

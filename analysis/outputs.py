@@ -37,7 +37,7 @@ if TYPE_CHECKING:  # matplotlib is imported only by the commands that draw
 __all__ = ["MANIFEST_NAME", "atomic_file", "atomic_savefig", "atomic_write",
            "atomic_write_many", "check_out_dir", "check_out_file", "csv_text", "format_cell",
            "git_commit", "git_tree_clean", "json_safe", "package_versions", "utc_now",
-           "write_csv", "write_json", "write_tables_with_manifest"]
+           "write_csv", "write_json", "write_markdown", "write_tables_with_manifest"]
 
 #: the manifest of a folder of tables
 MANIFEST_NAME = "manifest.json"
@@ -246,6 +246,11 @@ def json_safe(value) -> Any:
     if value is None or isinstance(value, str):
         return value
     return str(value)
+
+
+def write_markdown(out_dir: Path | str, name: str, text: str) -> Path:
+    """Write ``out_dir/<name>.md`` atomically (creating the folder) and return its path."""
+    return atomic_write(Path(out_dir) / f"{name}.md", text)
 
 
 def write_json(path: Path | str | None, data: dict) -> None:

@@ -3,7 +3,6 @@ closed forms, the python-control blocks and the kernels."""
 
 from __future__ import annotations
 
-import io
 import math
 from dataclasses import replace
 
@@ -18,10 +17,12 @@ from indindo.analysis import frequency as fq  # noqa: E402
 from indindo.blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream  # noqa: E402
 from indindo.blocks.filters import filter_pole, low_pass  # noqa: E402
 from indindo.blocks.ndo import disturbance_observer  # noqa: E402
-from indindo.blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED,  # noqa: E402
-                               SENSOR_QUALITIES)
+from indindo.blocks.parameters import DEFAULT_SETTINGS, OBSERVER_MATCHED, SENSOR_QUALITIES  # noqa: E402,E501
+
 
 S = DEFAULT_SETTINGS
+
+
 TS = S.sample_time
 
 
@@ -169,44 +170,6 @@ def test_ideal_sensor_gives_zero_variance(summary):
         np.testing.assert_allclose(d["sample"][key], 0.0, atol=1e-20)
 
 
-# ------------------------------------------------------------ output
-def test_every_number_in_the_section_is_computed(summary, printed_numbers, summary_values):
-    text = fq.section_text(summary)
-    allowed = set()
-    for v in summary_values(summary):
-        allowed.add(fq._fmt(v))
-        if v >= 0:
-            allowed.add(fq._fmt(math.sqrt(v)))  # standard deviations from variances
-    for tok in printed_numbers(text):
-        assert tok in allowed, f"number {tok!r} in the section is not from the summary"
-
-
-def test_section_factor_is_the_computed_factor(summary):
-    text = fq.section_text(summary)
-    assert f"factor {fq._fmt(summary['estimators']['bandwidth_factor_force'])}" in text
-
-
-def test_figures_render():
-    for fig in (fq.bode_figure(S), fq.gap_figure(S)):
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png")
-        assert buf.tell() > 1000
-
-
-def test_cli_writes_json_section_and_figures(tmp_path):
-    import argparse
-    import json
-    parser = argparse.ArgumentParser()
-    fq.configure(parser)
-    args = parser.parse_args(["--out", str(tmp_path), "--json", str(tmp_path / "f.json"),
-                              "--noise-steps", "50000"])
-    assert fq.run(args) == 0
-    data = json.loads((tmp_path / "f.json").read_text())
-    assert data["estimators"]["indi_force"]["bandwidth_hz"] == pytest.approx(30.0, rel=1e-4)
-    assert (tmp_path / "frequency.md").exists()
-    assert (tmp_path / "frequency_bode.png").exists()
-
-
 # ------------------------------------------------------------ every law's estimator
 N_RESP = 4000  # 0.4 s: the slowest estimator (30 rad/s) settles to exp(-12) ~ 6e-6
 
@@ -345,9 +308,3 @@ def test_every_registered_law_is_listed(summary):
 
 def test_plain_ndi_has_no_estimator(summary):
     assert summary["every_law"]["laws"]["ndi"] is None
-
-
-def test_law_figure_renders():
-    buf = io.BytesIO()
-    fq.law_bode_figure(S).savefig(buf, format="png")
-    assert buf.tell() > 1000

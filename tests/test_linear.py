@@ -4,9 +4,6 @@ deterministic simulation."""
 
 from __future__ import annotations
 
-import argparse
-import copy
-import io
 import math
 
 import matplotlib
@@ -19,9 +16,16 @@ from indindo.analysis import linear as lin  # noqa: E402
 from indindo.blocks.parameters import DEFAULT_SETTINGS  # noqa: E402
 from indindo.diagrams import registry  # noqa: E402
 
+
 HS = lin.hover_settings(DEFAULT_SETTINGS)
+
+
 TS = HS.sample_time
+
+
 CONTROLLERS = ("indi", "ndi_ndo")
+
+
 LAWS = registry.keys()
 
 
@@ -249,18 +253,6 @@ def small_summary(recorded_summary):
     return recorded_summary[0]
 
 
-def test_every_number_in_the_section_is_computed(small_summary, printed_numbers,
-                                                  summary_values):
-    s = small_summary
-    text = lin.section_text(s)
-    values = summary_values(s)
-    allowed = {lin._fmt(v) for v in values}
-    allowed |= {lin._fmt(100 * v, d) for v in values for d in (3, 4)}  # percentages
-    allowed |= {"1", "2"}  # the trajectory frequencies named in column headers, s^2
-    for tok in printed_numbers(text):
-        assert tok in allowed, f"number {tok!r} in the section is not from the summary"
-
-
 def test_summary_reports_progress_up_to_its_total(recorded_summary):
     _, calls = recorded_summary
     assert calls[-1][0] == calls[-1][1]
@@ -290,118 +282,9 @@ def test_summary_names_a_bad_grid():
         lin.summary(DEFAULT_SETTINGS, grid=1)
 
 
-def test_cli_prints_progress_on_stderr(monkeypatch, capsys, tmp_path, small_summary):
-    def fake_summary(settings, *, grid, simulate, progress):
-        progress(1, 2)
-        progress(2, 2)
-        return small_summary
-
-    monkeypatch.setattr(lin, "summary", fake_summary)
-    parser = argparse.ArgumentParser()
-    lin.configure(parser)
-    lin.run(parser.parse_args(["--out", str(tmp_path), "--no-simulate"]))
-    err = capsys.readouterr().err
-    assert "linear [" in err and "100.0%" in err and "ETA" in err
-
-
-# ------------------------------------------------------------ computed sentences
-def _changed(s, path, value):
-    """A deep copy of the summary ``s`` with ``s[path[0]][path[1]]... = value``."""
-    t = copy.deepcopy(s)
-    node = t
-    for key in path[:-1]:
-        node = node[key]
-    node[path[-1]] = value
-    return t
-
-
-def test_conclusion_says_no_loop_loses_stability_on_the_map(small_summary):
-    assert "Neither loop loses stability" in lin.section_text(small_summary)
-
-
-def test_conclusion_follows_an_unstable_map(small_summary):
-    s = _changed(small_summary, ("stability_map", "indi_all_stable"), False)
-    s = _changed(s, ("stability_map", "indi_min_one_minus_spectral_radius"), -0.0123)
-    text = lin.section_text(s)
-    assert "INDI loses stability inside the mismatch range" in text
-    assert "-0.0123 for INDI" in text and "Neither loop" not in text
-
-
-def test_conclusion_follows_a_boundary_near_the_map(small_summary):
-    s = _changed(small_summary, ("boundaries", "ndi_ndo", "mass"), -0.7)
-    assert "NDI+NDO's at -70 % (mass variation), not far beyond the map" in lin.section_text(s)
-
-
-def test_conclusion_follows_missing_boundaries(small_summary):
-    s = copy.deepcopy(small_summary)
-    for c in CONTROLLERS:
-        for d in ("mass", "inertia", "both"):
-            s["boundaries"][c][d] = None
-    assert "no boundary down to -99.99 %" in lin.section_text(s)
-
-
-def test_conclusion_quotes_the_computed_ratio(small_summary):
-    s = _changed(small_summary, ("disturbance_ratio", "force"), 4.56)
-    assert "leaves 4.56 times the position error" in lin.section_text(s)
-
-
-def test_conclusion_follows_a_reversed_ratio(small_summary):
-    s = _changed(small_summary, ("disturbance_ratio", "force"), 0.25)
-    s = _changed(s, ("disturbance_ratio", "torque"), 0.3)
-    text = lin.section_text(s)
-    assert "rejects slow disturbances and model errors better" in text
-
-
-def test_conclusion_follows_equal_ratios(small_summary):
-    s = _changed(small_summary, ("disturbance_ratio", "force"), 1.02)
-    s = _changed(s, ("disturbance_ratio", "torque"), 0.97)
-    assert "reject slow disturbances equally well" in lin.section_text(s)
-
-
-def test_ratio_sentence_follows_a_ratio_off_the_bandwidths(small_summary):
-    s = _changed(small_summary, ("disturbance_ratio", "torque"), 2.0)
-    assert "they are not; the outer loop shapes the response" in lin.section_text(s)
-
-
-def test_conclusion_follows_a_matched_observer_that_does_not_close_the_gap(small_summary):
-    s = _changed(small_summary, ("matched_observer", "force"), 3.0)
-    assert "does not close the gap: the ratios become 3 and" in lin.section_text(s)
-
-
 def test_matched_observer_closes_the_gap(small_summary):
     # lambda = 2 pi f_c makes the observer's estimate INDI's (frequency section)
     assert abs(small_summary["matched_observer"]["force"] - 1.0) < 1e-3
-
-
-def test_modes_sentence_follows_unmatched_outer_loop_roots(small_summary):
-    s = _changed(small_summary, ("outer_loop", "indi", "n_matched"), 9)
-    assert "Not all 12 roots" in lin.section_text(s) and "9 for INDI" in lin.section_text(s)
-
-
-def test_modes_sentence_places_the_estimator_mode(small_summary):
-    s = _changed(small_summary, ("outer_loop", "ndi_ndo", "n_outer_faster_than_other"), 12)
-    assert "NDI+NDO (slower than every outer-loop root)" in lin.section_text(s)
-
-
-def test_boundary_check_sentence_follows_the_growth(small_summary):
-    check = {"stable_side_variation": -0.9, "unstable_side_variation": -0.99,
-             "stable_side_growth": 2.5, "unstable_side_growth": 40.0, "steps": 100}
-    s = _changed(small_summary, ("boundary_checks",), {"indi": check})
-    text = lin.section_text(s)
-    assert "grows by a factor 2.5 at dm = -90 %: the boundary is not confirmed" in text
-
-
-def test_figures_render(small_summary):
-    for fig in (lin.stability_map_figure(small_summary), lin.disturbance_figure(DEFAULT_SETTINGS)):
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png")
-        assert buf.tell() > 1000
-
-
-def test_write_section(tmp_path, small_summary):
-    path = lin.write_section(tmp_path, small_summary)
-    assert path == tmp_path / "linear.md"
-    assert path.read_text().startswith("## Closed-loop linearisation")
 
 
 @pytest.mark.parametrize("controller", LAWS)

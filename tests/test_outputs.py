@@ -18,7 +18,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from indindo.analysis.outputs import (MANIFEST_NAME, atomic_file, atomic_savefig,  # noqa: E402
                                       atomic_write, atomic_write_many, check_out_dir,
                                       check_out_file, csv_text, format_cell, json_safe,
-                                      utc_now, write_json, write_tables_with_manifest)
+                                      utc_now, write_json, write_markdown,
+                                      write_tables_with_manifest)
 
 
 def _figure() -> Figure:
@@ -224,3 +225,13 @@ def test_utc_now_is_iso_8601_in_utc_to_the_second():
 
     stamp = utc_now()
     assert (datetime.fromisoformat(stamp).utcoffset().total_seconds(), len(stamp)) == (0.0, 25)
+
+
+def test_write_markdown_creates_the_folder_and_returns_the_path(tmp_path):
+    path = write_markdown(tmp_path / "new", "linear", "# Linear\n")
+    assert path == tmp_path / "new" / "linear.md" and path.read_text() == "# Linear\n"
+
+
+def test_write_markdown_leaves_no_temporary_file(tmp_path):
+    write_markdown(tmp_path, "linear", "# Linear\n")
+    assert [p.name for p in tmp_path.iterdir()] == ["linear.md"]

@@ -1,13 +1,14 @@
 """The analyses' sections in the report: a missing or failing one is named, never fatal;
 an included one has its headings demoted and its links rebased."""
 
+import importlib
 import sys
 import textwrap
 
 import matplotlib
 import pytest
 
-from indindo.analysis.report.analyses import write_sections
+from indindo.analysis.report.analyses import SECTIONS, AnalysisSection, write_sections
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 
 matplotlib.use("Agg")
@@ -34,10 +35,10 @@ def fake_modules(tmp_path, monkeypatch):
 
 
 def _sections(tmp_path):
-    return {s["module"]: s for s in write_sections(tmp_path, DEFAULT_SETTINGS, (
-        ("fake_sections.good", "Good", "good.md"),
-        ("fake_sections.broken", "Broken", "broken.md"),
-        ("fake_sections.absent", "Absent", "absent.md")))}
+    return {s["writer"]: s for s in write_sections(tmp_path, DEFAULT_SETTINGS, (
+        AnalysisSection("fake_sections.good", "fake_sections.good", "Good", "good.md"),
+        AnalysisSection("fake_sections.broken", "fake_sections.broken", "Broken", "broken.md"),
+        AnalysisSection("fake_sections.absent", "fake_sections.absent", "Absent", "absent.md")))}
 
 
 def test_missing_analysis_module_is_reported_not_raised(tmp_path, fake_modules):
@@ -56,3 +57,14 @@ def test_included_section_has_relative_links_rebased(tmp_path, fake_modules):
 
 def test_included_section_headings_are_demoted(tmp_path, fake_modules):
     assert _sections(tmp_path)["fake_sections.good"]["text"].startswith("### Good")
+
+
+@pytest.mark.parametrize("entry", SECTIONS, ids=lambda e: e.filename)
+def test_every_section_writer_has_a_write_section(entry):
+    writer = importlib.import_module(entry.writer)
+    assert callable(writer.write_section) and entry.filename.endswith(".md")
+
+
+@pytest.mark.parametrize("entry", SECTIONS, ids=lambda e: e.filename)
+def test_every_section_names_an_analysis_that_imports(entry):
+    assert importlib.import_module(entry.analysis).__name__ == entry.analysis

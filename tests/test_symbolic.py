@@ -1,6 +1,5 @@
 """Symbolic derivations (analysis.symbolic): every identity reduces to zero."""
 
-import json
 import math
 
 import numpy as np
@@ -81,26 +80,3 @@ def test_no_tilt_is_rejected_by_the_allocation():
 def test_paper_tilts_are_away_from_every_root():
     alphas = symbolic.under_actuated_alpha(math.radians(PLATFORM.tangential_tilt_deg), PLATFORM)
     assert min(abs(a - PLATFORM.radial_tilt_deg) for a in alphas) > 20.0
-
-
-def test_cli_writes_section_and_json(tmp_path):
-    import argparse
-
-    parser = argparse.ArgumentParser()
-    symbolic.configure(parser)
-    args = parser.parse_args(["--out", str(tmp_path / "rep"), "--json",
-                              str(tmp_path / "eq.json"), "--steps", "60"])
-    assert symbolic.run(args) == 0
-    text = (tmp_path / "rep" / "equivalence.md").read_text()
-    assert "S_k" in text and "What this means in practice" in text
-    data = json.loads((tmp_path / "eq.json").read_text())
-    assert data["all_passed"] and len(data["gap"]) == len(symbolic.GAP_SCENARIOS)
-
-
-def test_cli_rejects_too_few_steps():
-    import argparse
-
-    parser = argparse.ArgumentParser()
-    symbolic.configure(parser)
-    with pytest.raises(ValueError, match="steps"):
-        symbolic.run(parser.parse_args(["--steps", "1"]))

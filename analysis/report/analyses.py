@@ -1,8 +1,11 @@
-"""The analyses of the other modules (``write_section`` of each), included in the report.
+"""The analyses' sections (``write_section`` of each writer), included in the report.
 
-Each module of ``SECTIONS`` that exists writes its own Markdown and figures under
-``OUT/analyses``; the report demotes its headings and rebases its links. A module that is
-missing or fails is named in the report, never fatal.
+Each entry of ``SECTIONS`` names an analysis (``analysis.symbolic``, ``analysis.frequency``,
+``analysis.linear``) and the report module that writes its section (``report.equivalence``,
+``report.frequency``, ``report.linear``), which writes its own Markdown under
+``OUT/analyses``; the report demotes its headings and rebases its links. A section whose
+writer cannot be imported (say, its analysis's package is missing) or fails is named in
+the report, never fatal.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import re
 import time
 import traceback
 from pathlib import Path
+from dataclasses import dataclass
 from typing import Sequence
 
 from indindo.blocks.parameters import Settings
@@ -20,12 +24,28 @@ from indindo.blocks.parameters import Settings
 from ..progress import Progress
 from .context import ReportContext, SectionOutput, section
 
-#: (module, title, file it writes) of the other analyses included when present
-SECTIONS: tuple[tuple[str, str, str], ...] = (
-    ("indindo.analysis.symbolic", "Nominal equivalence, symbolic", "equivalence.md"),
-    ("indindo.analysis.frequency", "Observer vs filter in the frequency domain",
-     "frequency.md"),
-    ("indindo.analysis.linear", "Closed-loop linearisation", "linear.md"),
+__all__ = ["SECTIONS", "AnalysisSection", "write_analyses", "write_sections"]
+
+
+@dataclass(frozen=True)
+class AnalysisSection:
+    """An analysis in the report: the module that computes it, the module whose
+    ``write_section(out_dir, ...)`` writes its section, the section's title and file."""
+
+    analysis: str
+    writer: str
+    title: str
+    filename: str
+
+
+#: the analyses included in the report, in report order
+SECTIONS: tuple[AnalysisSection, ...] = (
+    AnalysisSection("indindo.analysis.symbolic", "indindo.analysis.report.equivalence",
+                    "Nominal equivalence, symbolic", "equivalence.md"),
+    AnalysisSection("indindo.analysis.frequency", "indindo.analysis.report.frequency",
+                    "Observer vs filter in the frequency domain", "frequency.md"),
+    AnalysisSection("indindo.analysis.linear", "indindo.analysis.report.linear",
+                    "Closed-loop linearisation", "linear.md"),
 )
 
 
@@ -42,19 +62,22 @@ def _include(md: str, prefix: str) -> str:
 
 
 def write_sections(out: Path, settings: Settings,
-                   sections: Sequence[tuple[str, str, str]] = SECTIONS) -> list[dict]:
-    """Run ``write_section`` of each analysis module that exists; never raise.
+                   sections: Sequence[AnalysisSection] = SECTIONS) -> list[dict]:
+    """Run the ``write_section`` of each section's writer that can be imported; never raise.
 
-    Returns one dict per section: ``module, title, status ("included" | "missing" |
-    "failed"), path, text, detail, seconds``.
+    Returns one dict per section: ``module`` (the analysis), ``writer``, ``title``,
+    ``status`` ("included" | "missing" | "failed"), ``path``, ``text``, ``detail``,
+    ``seconds``.
     """
     out_dir = out / "analyses"
     results = []
-    for module, title, filename in sections:
+    for s in sections:
         t0 = time.perf_counter()
-        entry = {"module": module, "title": title, "path": None, "text": "", "detail": ""}
+        filename = s.filename
+        entry = {"module": s.analysis, "writer": s.writer, "title": s.title, "path": None,
+                 "text": "", "detail": ""}
         try:
-            mod = importlib.import_module(module)
+            mod = importlib.import_module(s.writer)
         except ImportError as exc:
             entry.update(status="missing", detail=f"module not available ({exc})")
         else:
@@ -86,10 +109,10 @@ def write_analyses(ctx: ReportContext) -> SectionOutput:
         L.append(f"### {s['title']}\n")
         if s["status"] == "included":
             files.append(s["path"])
-            L.append(f"From `{s['module']}.write_section` "
+            L.append(f"From `{s['writer']}.write_section` "
                      f"([{s['path'].name}]({ctx.rel(s['path'])})).\n")
             L.append(s["text"])
             L.append("")
         else:
-            L.append(f"Not included: `{s['module']}` {s['status']}: {s['detail']}.\n")
+            L.append(f"Not included: `{s['writer']}` {s['status']}: {s['detail']}.\n")
     return section(L, files)
