@@ -37,10 +37,12 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Callable, Sequence
 
 import numpy as np
-from scipy import stats as _scipy_stats
 
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
+
+from .statistics import (Difference, paired_difference, relative_difference, student_t_critical,
+                         welch_difference)
 
 HOLDS = "holds"
 NEGLIGIBLE = "holds but negligible"
@@ -111,7 +113,7 @@ class ClaimThresholds:
 
     def critical_t(self, dof: float) -> float:
         """Two-sided Student-t critical value at ``confidence`` with ``dof`` degrees."""
-        return float(_scipy_stats.t.ppf(0.5 + self.confidence / 2.0, dof))
+        return student_t_critical(self.confidence, dof)
 
 
 DEFAULT_THRESHOLDS = ClaimThresholds()
@@ -147,59 +149,6 @@ class ClaimResult:
 
 class _Missing(LookupError):
     """A case, controller or metric a claim needs is not in the rows."""
-
-
-# ------------------------------------------------------------------- the statistics
-@dataclass(frozen=True)
-class _Stats:
-    """A difference of two means with its standard error (paired or Welch)."""
-
-    kind: str          # "paired" or "Welch"
-    mean_a: float
-    mean_b: float
-    diff: float        # mean_a - mean_b (paired: the mean of the differences)
-    se: float
-    dof: float
-    n_a: int
-    n_b: int
-    dropped: int = 0   # realisations left out (diverged or not finite)
-
-    @property
-    def t(self) -> float:
-        if self.se > 0:
-            return self.diff / self.se
-        return math.copysign(math.inf, self.diff) if self.diff != 0 else math.nan
-
-    def significant(self, th: ClaimThresholds) -> bool:
-        if self.se > 0:
-            return abs(self.t) >= th.critical_t(self.dof)
-        return self.diff != 0  # exact numbers: the sign alone decides
-
-    def half_width(self, th: ClaimThresholds) -> float:
-        return th.critical_t(self.dof) * self.se if self.se > 0 else 0.0
-
-
-def _paired(a: np.ndarray, b: np.ndarray, dropped: int = 0) -> _Stats:
-    d = a - b
-    n = d.size
-    se = float(np.std(d, ddof=1) / math.sqrt(n)) if n > 1 else 0.0
-    return _Stats("paired", float(a.mean()), float(b.mean()), float(d.mean()), se,
-                  float(n - 1), n, n, dropped)
-
-
-def _welch(x: np.ndarray, y: np.ndarray, dropped: int = 0) -> _Stats:
-    terms = [(float(np.var(v, ddof=1)) / v.size if v.size > 1 else 0.0, v.size) for v in (x, y)]
-    var = sum(t for t, _ in terms)
-    den = sum(t * t / (n - 1) for t, n in terms if n > 1)
-    dof = var * var / den if den > 0 else 1.0
-    return _Stats("Welch", float(x.mean()), float(y.mean()), float(x.mean() - y.mean()),
-                  math.sqrt(var), dof, x.size, y.size, dropped)
-
-
-def _relative(diff: float, ref: float) -> float:
-    if ref != 0:
-        return diff / abs(ref)
-    return math.copysign(math.inf, diff) if diff != 0 else 0.0
 
 
 # ------------------------------------------------------------------- the rows
@@ -265,8 +214,8 @@ class _Realisations:
         return (np.array([sa[r] for r in both]), np.array([sb[r] for r in both]),
                 len(reps) - len(both))
 
-    def paired(self, case: str, metric: str, a: str = NDO, b: str = INDI) -> _Stats:
-        return _paired(*self.pairs(case, metric, a, b))
+    def paired(self, case: str, metric: str, a: str = NDO, b: str = INDI) -> Difference:
+        return paired_difference(*self.pairs(case, metric, a, b))
 
     def gaps(self, case: str, metric: str) -> tuple[np.ndarray, int]:
         """Per-realisation paired gaps m_NDO - m_INDI of a case."""
@@ -302,7 +251,7 @@ def _pct(x: float) -> str:
     return f"{100 * x:+.2f} %" if abs(x) >= 1e-4 or x == 0 else f"{100 * x:+.1e} %"
 
 
-def _t_text(st: _Stats) -> str:
+def _t_text(st: Difference) -> str:
     t = st.t
     if math.isnan(t):
         return "t n/a (exact, no difference)"
@@ -311,32 +260,32 @@ def _t_text(st: _Stats) -> str:
     return f"t = {t:+.2f}"
 
 
-def _n_text(st: _Stats) -> str:
+def _n_text(st: Difference) -> str:
     drop = f", {st.dropped} realisation(s) dropped (diverged or not finite)" if st.dropped else ""
     if st.kind == "paired":
         return f"n = {st.n_a}{drop}"
     return f"n = {st.n_a} and {st.n_b}, {st.dof:.1f} dof{drop}"
 
 
-def _stat_text(label: str, name_a: str, name_b: str, st: _Stats, effect: float,
+def _stat_text(label: str, name_a: str, name_b: str, st: Difference, effect: float,
                what: str = "effect") -> str:
     kind = "paired difference" if st.kind == "paired" else "Welch (unpaired) difference"
     return (f"{label}: {name_a} {_num(st.mean_a)} vs {name_b} {_num(st.mean_b)}, {kind} "
             f"{st.diff:+.3e} ({what} {_pct(effect)}), {_t_text(st)}, {_n_text(st)}")
 
 
-def _record(values: dict, prefix: str, st: _Stats, effect: float) -> None:
+def _record(values: dict, prefix: str, st: Difference, effect: float) -> None:
     values.update({f"{prefix}.mean_a": st.mean_a, f"{prefix}.mean_b": st.mean_b,
                    f"{prefix}.diff": st.diff, f"{prefix}.se": st.se, f"{prefix}.t": st.t,
                    f"{prefix}.n": float(min(st.n_a, st.n_b)),
                    f"{prefix}.dropped": float(st.dropped), f"{prefix}.effect": effect})
 
 
-def _difference_part(st: _Stats, ref: float, th: ClaimThresholds, text: Callable[[float], str]
+def _difference_part(st: Difference, ref: float, th: ClaimThresholds, text: Callable[[float], str]
                      ) -> _Part:
     """``st.diff`` > 0 is the claimed direction; the effect is relative to ``ref``."""
-    effect = _relative(st.diff, ref)
-    significant = st.significant(th)
+    effect = relative_difference(st.diff, ref)
+    significant = st.significant(th.confidence)
     if significant and effect >= th.practical_threshold:
         verdict = HOLDS
     elif significant and effect > 0:
@@ -348,12 +297,12 @@ def _difference_part(st: _Stats, ref: float, th: ClaimThresholds, text: Callable
     return _Part(verdict, effect, st.t, effect, text(effect))
 
 
-def _comparable_part(st: _Stats, ref: float, th: ClaimThresholds, text: Callable[[float], str]
+def _comparable_part(st: Difference, ref: float, th: ClaimThresholds, text: Callable[[float], str]
                      ) -> _Part:
     """``comparable``: the interval of the relative difference inside +- the threshold."""
     tol = th.practical_threshold
-    effect = _relative(st.diff, ref)
-    half = _relative(st.half_width(th), ref) if st.se > 0 else 0.0
+    effect = relative_difference(st.diff, ref)
+    half = relative_difference(st.half_width(th.confidence), ref) if st.se > 0 else 0.0
     lo, hi = effect - half, effect + half
     if -tol < lo and hi < tol:
         verdict = HOLDS
@@ -364,10 +313,10 @@ def _comparable_part(st: _Stats, ref: float, th: ClaimThresholds, text: Callable
     return _Part(verdict, effect, st.t, -abs(effect) / tol, text(effect))
 
 
-def _bound_part(st: _Stats, effect: float, score: float, th: ClaimThresholds, text: str
+def _bound_part(st: Difference, effect: float, score: float, th: ClaimThresholds, text: str
                 ) -> _Part:
     """A bound that holds when ``st.diff`` > 0 (significantly), reversed when < 0."""
-    significant = st.significant(th)
+    significant = st.significant(th.confidence)
     verdict = (HOLDS if significant and st.diff > 0 else
                REVERSED if significant and st.diff < 0 else FAILS)
     return _Part(verdict, effect, st.t, score, text)
@@ -436,9 +385,9 @@ def _largest_part(samples: dict[str, tuple[np.ndarray, int]], top: str, what: st
         raise _Missing(f"no case to compare {top} with")
     runner = max(others, key=lambda c: float(others[c][0].mean()))
     (x, dx), (y, dy) = samples[top], others[runner]
-    st = _welch(x, y, dx + dy)
+    st = welch_difference(x, y, dx + dy)
     values.update({f"{c}.{what}": float(v.mean()) for c, (v, _) in samples.items()})
-    _record(values, f"{top}_vs_{runner}.{what}", st, _relative(st.diff, st.mean_b))
+    _record(values, f"{top}_vs_{runner}.{what}", st, relative_difference(st.diff, st.mean_b))
     return _difference_part(st, st.mean_b, th, lambda e: _stat_text(
         name or what, top, f"runner-up {runner}", st, e, "margin"))
 
@@ -507,7 +456,7 @@ def _light_worse_than_heavy(metric: str) -> _Check:
     def check(s, th, values, _duration):
         (x, dx), (y, dy) = s.finite("light_model", NDO, metric), s.finite("heavy_model", NDO,
                                                                           metric)
-        st = _welch(x, y, dx + dy)
+        st = welch_difference(x, y, dx + dy)
         values.update({f"light_model.{NDO}.{metric}": st.mean_a,
                        f"heavy_model.{NDO}.{metric}": st.mean_b})
         part = _difference_part(st, st.mean_b, th, lambda e: _stat_text(
@@ -526,7 +475,7 @@ def _ndo_lower_without_mismatch(metric: str) -> _Check:
         for case in NO_MISMATCH_CASES:
             x, dx = s.finite(case, NDO, metric)
             y, dy = with_[lowest]
-            st = _welch(y, x, dx + dy)  # mismatch - no mismatch: > 0 is the claim
+            st = welch_difference(y, x, dx + dy)  # mismatch - no mismatch: > 0 is the claim
             values[f"{case}.{NDO}.{metric}"] = st.mean_b
             values[f"{lowest}.{NDO}.{metric}"] = st.mean_a
             part = _difference_part(st, st.mean_a, th, lambda e, c=case, st=st: _stat_text(
@@ -541,7 +490,7 @@ def _near_zero_part(s, th, values, case: str, metric: str) -> _Part:
     """INDI's ``metric`` at most ``near_zero_fraction`` of NDI+NDO's (paired)."""
     ndo, indi, dropped = s.pairs(case, metric)
     frac = th.near_zero_fraction
-    ratio = _relative(float(indi.mean()), float(ndo.mean()))
+    ratio = relative_difference(float(indi.mean()), float(ndo.mean()))
     values[f"{case}.{INDI}.{metric}"] = float(indi.mean())
     values[f"{case}.{NDO}.{metric}"] = float(ndo.mean())
     values[f"{case}.{metric}.ratio"] = ratio
@@ -549,7 +498,7 @@ def _near_zero_part(s, th, values, case: str, metric: str) -> _Part:
         return _Part(HOLDS, 0.0, math.nan, 0.0,
                      f"{case}: {_label(INDI)} {_num(float(indi.mean()))} at most the zero floor "
                      f"{th.zero_floor:.0e} (zero to rounding), n = {indi.size}")
-    st = _paired(frac * ndo, indi, dropped)
+    st = paired_difference(frac * ndo, indi, dropped)
     return _bound_part(st, ratio, -ratio / frac, th,
                        f"{case}: {_label(INDI)} {_num(float(indi.mean()))} vs {_label(NDO)} "
                        f"{_num(float(ndo.mean()))} (ratio {_pct(ratio)}, bound {_pct(frac)}); "
@@ -577,7 +526,7 @@ def _indi_near_nominal(s, th, values, _duration):
                 parts.append(_near_zero_part(s, th, values, case, metric))
                 continue
             x, dx = s.finite(case, INDI, metric)
-            st = _welch(x, y, dx + dy)
+            st = welch_difference(x, y, dx + dy)
             part = _comparable_part(st, st.mean_b, th, lambda e, c=case, st=st: _stat_text(
                 f"{_label(INDI)} {metric}", c, "nominal", st, e, "relative difference"))
             _record(values, f"{case}_vs_nominal.{INDI}.{metric}", st, part.effect)
@@ -592,7 +541,7 @@ def _mirror(s, th, values, _duration):
         (gl, dl), (gh, dh) = s.gaps("light_model", metric), s.gaps("heavy_model", metric)
         # compare magnitudes: each gap with the sign of its mean
         xl, xh = gl * (1 if gl.mean() >= 0 else -1), gh * (1 if gh.mean() >= 0 else -1)
-        st = _welch(xl, xh, dl + dh)
+        st = welch_difference(xl, xh, dl + dh)
         ref = max(st.mean_a, st.mean_b)
         values.update({f"light_model.gap_{metric}": float(gl.mean()),
                        f"heavy_model.gap_{metric}": float(gh.mean())})
@@ -619,7 +568,7 @@ def _wrench_vs_tracking(case: str = "extreme_wind") -> _Check:
             raise _Missing(f"no finite RMS_dw and E_w in case {case!r}")
         ratio = np.array([dw[r] / math.sqrt(energy[r] / duration) for r in ok])
         frac = th.substantial_fraction
-        st = _paired(ratio, np.full(ratio.size, frac), len(reps) - len(ok))
+        st = paired_difference(ratio, np.full(ratio.size, frac), len(reps) - len(ok))
         values[f"{case}.rms_dw_over_rms_w"] = st.mean_a
         _record(values, f"{case}.rms_dw_over_rms_w", st, st.mean_a)
         score = -frac / st.mean_a if st.mean_a > 0 else -math.inf  # -1 at the bound
@@ -832,40 +781,3 @@ def evaluate_claims(rows: Sequence[dict], *, practical_threshold: float | None =
         out.append(ClaimResult(key, statement, source, verdict, evidence, values, reading,
                                float(deciding.effect), float(deciding.t)))
     return out
-
-
-def _effect_text(x: float) -> str:
-    return "" if math.isnan(x) else _pct(x)
-
-
-def _t_cell(x: float) -> str:
-    if math.isnan(x):
-        return ""
-    return "exact" if math.isinf(x) else f"{x:+.2f}"
-
-
-def claims_markdown(results: Sequence[ClaimResult]) -> str:
-    """The claims as a Markdown table: claim, paper, reading, verdict, effect, t, numbers."""
-    def cell(text: str) -> str:
-        return text.replace("|", "\\|")
-    lines = ["| # | claim (paraphrased) | paper | reading | verdict | effect | t | "
-             "deciding numbers |", "|---|---|---|---|---|---|---|---|"]
-    for i, r in enumerate(results, 1):
-        mark = f"**{r.verdict}**" if r.verdict != NOT_EVALUATED else r.verdict
-        lines.append(f"| {i} | {cell(r.statement)} (`{r.key}`) | {cell(r.source)} | "
-                     f"{cell(r.reading)} | {mark} | {_effect_text(r.effect)} | "
-                     f"{_t_cell(r.t)} | {cell(r.evidence)} |")
-    return "\n".join(lines)
-
-
-#: columns of ``claims_rows``
-CLAIMS_ROW_COLUMNS = ("key", "statement", "source", "reading", "verdict", "verdict_code",
-                      "effect", "t", "evidence")
-
-
-def claims_rows(results: Sequence[ClaimResult]) -> list[dict]:
-    """The claims as plain rows (``CLAIMS_ROW_COLUMNS``; effect and t as floats) for CSV."""
-    return [{"key": r.key, "statement": r.statement, "source": r.source,
-             "reading": r.reading, "verdict": r.verdict,
-             "verdict_code": VERDICT_CODES[r.verdict], "effect": float(r.effect),
-             "t": float(r.t), "evidence": r.evidence} for r in results]

@@ -10,8 +10,7 @@ from scipy import stats
 
 from indindo.analysis.claims import (CLAIM_KEYS, EQUIVALENCE_TOLERANCE, FAILS, HOLDS, NEGLIGIBLE,
                                      NOT_EVALUATED, REVERSED, VERDICT_CODES, VERDICTS,
-                                     ClaimThresholds, claims_markdown, claims_rows,
-                                     evaluate_claims)
+                                     ClaimThresholds, evaluate_claims)
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
@@ -414,27 +413,6 @@ def test_evidence_names_the_pair_by_its_registry_labels():
     r = _results(paper_like_rows())["position_worse_mismatch"]
     labels = [registry.get(k).label for k in PAPER_CONTROLLERS]
     assert r.evidence.startswith(f"light_model: {labels[1]} ")
-
-
-# ------------------------------------------------------------------- rendering
-def test_markdown_has_one_row_per_claim():
-    md = claims_markdown(evaluate_claims(paper_like_rows(), duration=DURATION)).splitlines()
-    assert len(md) == 2 + len(CLAIM_KEYS)
-
-
-def test_markdown_rows_have_the_eight_columns():
-    md = claims_markdown(evaluate_claims(paper_like_rows(), duration=DURATION)).splitlines()
-    assert {line.replace("\\|", "").count("|") for line in md} == {9}
-
-
-def test_claims_rows_carry_plain_floats():
-    rows = claims_rows(evaluate_claims(paper_like_rows(), duration=DURATION))
-    assert all(type(r["effect"]) is float and type(r["t"]) is float for r in rows)
-
-
-def test_claims_rows_code_matches_verdict():
-    rows = claims_rows(evaluate_claims(paper_like_rows()))
-    assert all(VERDICTS[r["verdict_code"]] == r["verdict"] for r in rows)
 
 
 # ------------------------------------------------------------------- a real campaign

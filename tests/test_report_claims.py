@@ -2,13 +2,13 @@
 
 import math
 
-import matplotlib
+import numpy as np
+import pytest
 
-from indindo.analysis.claims import (HOLDS, NEGLIGIBLE, NOT_EVALUATED, REVERSED, VERDICTS,
+from indindo.analysis.claims import (FAILS, HOLDS, NEGLIGIBLE, NOT_EVALUATED, REVERSED, VERDICTS,
                                      ClaimResult)
-from indindo.analysis.report.claims import claim_count_sentence, claims_csv_rows, claims_grid
-
-matplotlib.use("Agg")
+from indindo.analysis.report.claims import (claim_count_sentence, claims_csv_rows, claims_grid,
+                                            claims_markdown, claims_rows, t_cell)
 
 
 # ------------------------------------------------------------ the verdicts in the report
@@ -39,3 +39,30 @@ def test_claims_csv_rows_give_the_verdict_code_and_effect_as_numbers():
     row = claims_csv_rows([_claim("k", REVERSED, -0.3)], {})[0]
     assert (row["variant"], row["verdict_code"], row["effect"]) == \
         ("base", VERDICTS.index(REVERSED), -0.3)
+
+
+def test_markdown_has_one_row_per_claim():
+    md = claims_markdown([_claim("a", HOLDS, 0.1), _claim("b", FAILS, -0.02)]).splitlines()
+    assert len(md) == 2 + 2
+
+
+def test_markdown_rows_have_the_eight_columns_whatever_the_evidence_says():
+    claim = ClaimResult("k", "a | b", "Sec. V", HOLDS, "x | y", effect=0.1, t=2.0)
+    md = claims_markdown([claim]).splitlines()
+    assert {line.replace("\\|", "").count("|") for line in md} == {9}
+
+
+def test_claims_rows_carry_plain_floats():
+    claim = ClaimResult("k", "s", "Sec. V", HOLDS, "e", effect=np.float64(0.1), t=np.float64(2.0))
+    row = claims_rows([claim])[0]
+    assert (type(row["effect"]), type(row["t"])) == (float, float)
+
+
+def test_claims_rows_code_matches_verdict():
+    rows = claims_rows([_claim(v, v, 0.0) for v in VERDICTS])
+    assert [VERDICTS[r["verdict_code"]] for r in rows] == [r["verdict"] for r in rows]
+
+
+@pytest.mark.parametrize("t, cell", [(math.nan, ""), (math.inf, "exact"), (-2.345, "-2.35")])
+def test_the_t_cell_says_exact_for_a_zero_standard_error(t, cell):
+    assert t_cell(t) == cell

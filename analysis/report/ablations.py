@@ -15,10 +15,9 @@ from indindo.diagrams import registry
 
 from ..campaign.cases import CampaignCase
 from ..campaign.run import CampaignResult, run_campaign, write_tables
-from ..claims import claims_markdown
 from ..outputs import write_csv
 from ..progress import Progress
-from .claims import claims_grid
+from .claims import claims_grid, claims_markdown
 from .context import METRIC_NAMES, ReportContext, SectionOutput, fmt, section
 
 ABLATION_COLUMNS = ("variant", "case", "controller", "metric", "base", "value", "ratio")

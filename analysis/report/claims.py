@@ -5,11 +5,18 @@ from __future__ import annotations
 import math
 from typing import Mapping, Sequence
 
-from ..claims import (CLAIMS_ROW_COLUMNS, DEFAULT_THRESHOLDS, HOLDS, VERDICTS, ClaimResult,
-                     ClaimThresholds, claims_markdown, claims_rows)
+from ..claims import (DEFAULT_THRESHOLDS, HOLDS, NOT_EVALUATED, VERDICT_CODES, VERDICTS,
+                      ClaimResult, ClaimThresholds)
 from ..outputs import write_csv
 from .context import ReportContext, SectionOutput, fmt, section
 
+__all__ = ["CLAIMS_COLUMNS", "CLAIMS_ROW_COLUMNS", "claim_count_sentence", "claim_counts",
+           "claims_csv_rows", "claims_grid", "claims_markdown", "claims_rows", "effect_text",
+           "reading_sentence", "t_cell", "verdict_cell", "write_claims"]
+
+#: columns of ``claims_rows``
+CLAIMS_ROW_COLUMNS = ("key", "statement", "source", "reading", "verdict", "verdict_code",
+                      "effect", "t", "evidence")
 #: ``data/claims.csv``: the variant (``base`` or an ablation's key), then ``claims_rows``
 CLAIMS_COLUMNS = ("variant", *CLAIMS_ROW_COLUMNS)
 
@@ -22,6 +29,36 @@ def effect_text(effect: float) -> str:
         return ""
     x = 100 * effect
     return f"{x:+.2f} %" if abs(x) >= 1e-2 or x == 0 or math.isinf(x) else f"{x:+.1e} %"
+
+
+def t_cell(t: float) -> str:
+    """A claim's t statistic as the claims table prints it: ``exact`` for a zero standard
+    error, empty when there is none."""
+    if math.isnan(t):
+        return ""
+    return "exact" if math.isinf(t) else f"{t:+.2f}"
+
+
+def claims_markdown(results: Sequence[ClaimResult]) -> str:
+    """The claims as a Markdown table: claim, paper, reading, verdict, effect, t, numbers."""
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+    lines = ["| # | claim (paraphrased) | paper | reading | verdict | effect | t | "
+             "deciding numbers |", "|---|---|---|---|---|---|---|---|"]
+    for i, r in enumerate(results, 1):
+        mark = f"**{r.verdict}**" if r.verdict != NOT_EVALUATED else r.verdict
+        lines.append(f"| {i} | {cell(r.statement)} (`{r.key}`) | {cell(r.source)} | "
+                     f"{cell(r.reading)} | {mark} | {effect_text(r.effect)} | "
+                     f"{t_cell(r.t)} | {cell(r.evidence)} |")
+    return "\n".join(lines)
+
+
+def claims_rows(results: Sequence[ClaimResult]) -> list[dict]:
+    """The claims as plain rows (``CLAIMS_ROW_COLUMNS``; effect and t as floats) for CSV."""
+    return [{"key": r.key, "statement": r.statement, "source": r.source,
+             "reading": r.reading, "verdict": r.verdict,
+             "verdict_code": VERDICT_CODES[r.verdict], "effect": float(r.effect),
+             "t": float(r.t), "evidence": r.evidence} for r in results]
 
 
 def verdict_cell(result: ClaimResult) -> str:
