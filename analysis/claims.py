@@ -41,6 +41,7 @@ import numpy as np
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
+from .format import fixed, general, number, percent, scientific
 from .statistics import (Difference, paired_difference, relative_difference, student_t_critical,
                          welch_difference)
 
@@ -239,16 +240,9 @@ def _label(controller: str) -> str:
     return registry.get(controller).label
 
 
-def _num(x: float) -> str:
-    if not math.isfinite(x):
-        return str(x)
-    return f"{x:.4g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.3e}"
-
-
-def _pct(x: float) -> str:
-    if not math.isfinite(x):
-        return f"{x} %"
-    return f"{100 * x:+.2f} %" if abs(x) >= 1e-4 or x == 0 else f"{100 * x:+.1e} %"
+def _signed(x: float) -> str:
+    """A difference in the evidence: signed, three decimals and an exponent."""
+    return scientific(x, 3, signed=True)
 
 
 def _t_text(st: Difference) -> str:
@@ -257,21 +251,21 @@ def _t_text(st: Difference) -> str:
         return "t n/a (exact, no difference)"
     if math.isinf(t):
         return "t = exact (zero s.e.)"
-    return f"t = {t:+.2f}"
+    return f"t = {fixed(t, 2, signed=True)}"
 
 
 def _n_text(st: Difference) -> str:
     drop = f", {st.dropped} realisation(s) dropped (diverged or not finite)" if st.dropped else ""
     if st.kind == "paired":
         return f"n = {st.n_a}{drop}"
-    return f"n = {st.n_a} and {st.n_b}, {st.dof:.1f} dof{drop}"
+    return f"n = {st.n_a} and {st.n_b}, {fixed(st.dof, 1)} dof{drop}"
 
 
 def _stat_text(label: str, name_a: str, name_b: str, st: Difference, effect: float,
                what: str = "effect") -> str:
     kind = "paired difference" if st.kind == "paired" else "Welch (unpaired) difference"
-    return (f"{label}: {name_a} {_num(st.mean_a)} vs {name_b} {_num(st.mean_b)}, {kind} "
-            f"{st.diff:+.3e} ({what} {_pct(effect)}), {_t_text(st)}, {_n_text(st)}")
+    return (f"{label}: {name_a} {number(st.mean_a)} vs {name_b} {number(st.mean_b)}, {kind} "
+            f"{_signed(st.diff)} ({what} {percent(effect)}), {_t_text(st)}, {_n_text(st)}")
 
 
 def _record(values: dict, prefix: str, st: Difference, effect: float) -> None:
@@ -367,10 +361,10 @@ def _nominal_equivalence(s, th, values, _duration):
     values["nominal.max_rel_diff"] = rel
     ok = worst_dw <= th.equivalence_tolerance and rel <= th.equivalence_relative_tolerance
     drop = f", {dropped} realisation(s) dropped" if dropped else ""
-    text = (f"largest nominal RMS_dw over {dw.size} realisation(s) {worst_dw:.3e} (tolerance "
-            f"{th.equivalence_tolerance:.0e}); largest relative difference of the paired means "
-            f"of RMS_p, RMS_p_ss, E_w {rel:.1e} (tolerance "
-            f"{th.equivalence_relative_tolerance:.0e}){drop}")
+    text = (f"largest nominal RMS_dw over {dw.size} realisation(s) {scientific(worst_dw, 3)} "
+            f"(tolerance {scientific(th.equivalence_tolerance, 0)}); largest relative difference "
+            f"of the paired means of RMS_p, RMS_p_ss, E_w {scientific(rel, 1)} (tolerance "
+            f"{scientific(th.equivalence_relative_tolerance, 0)}){drop}")
     return [_Part(HOLDS if ok else FAILS, rel, math.nan, -rel, text)]
 
 
@@ -496,14 +490,14 @@ def _near_zero_part(s, th, values, case: str, metric: str) -> _Part:
     values[f"{case}.{metric}.ratio"] = ratio
     if float(indi.mean()) <= th.zero_floor:
         return _Part(HOLDS, 0.0, math.nan, 0.0,
-                     f"{case}: {_label(INDI)} {_num(float(indi.mean()))} at most the zero floor "
-                     f"{th.zero_floor:.0e} (zero to rounding), n = {indi.size}")
+                     f"{case}: {_label(INDI)} {number(float(indi.mean()))} at most the zero floor "
+                     f"{scientific(th.zero_floor, 0)} (zero to rounding), n = {indi.size}")
     st = paired_difference(frac * ndo, indi, dropped)
     return _bound_part(st, ratio, -ratio / frac, th,
-                       f"{case}: {_label(INDI)} {_num(float(indi.mean()))} vs {_label(NDO)} "
-                       f"{_num(float(ndo.mean()))} (ratio {_pct(ratio)}, bound {_pct(frac)}); "
-                       f"paired {_label(NDO)} x {frac:g} - {_label(INDI)} {st.diff:+.3e}, "
-                       f"{_t_text(st)}, {_n_text(st)}")
+                       f"{case}: {_label(INDI)} {number(float(indi.mean()))} vs {_label(NDO)} "
+                       f"{number(float(ndo.mean()))} (ratio {percent(ratio)}, bound "
+                       f"{percent(frac)}); paired {_label(NDO)} x {general(frac)} - "
+                       f"{_label(INDI)} {_signed(st.diff)}, {_t_text(st)}, {_n_text(st)}")
 
 
 def _indi_near_zero(metric: str) -> _Check:
@@ -546,9 +540,9 @@ def _mirror(s, th, values, _duration):
         values.update({f"light_model.gap_{metric}": float(gl.mean()),
                        f"heavy_model.gap_{metric}": float(gh.mean())})
         part = _comparable_part(st, ref, th, lambda e, m=metric, st=st, gl=gl, gh=gh: (
-            f"{m}: gap light {float(gl.mean()):+.3e}, heavy {float(gh.mean()):+.3e}; Welch "
-            f"(unpaired) difference of magnitudes {st.diff:+.3e} (relative to the larger "
-            f"{_pct(e)}), {_t_text(st)}, {_n_text(st)}"))
+            f"{m}: gap light {_signed(float(gl.mean()))}, heavy {_signed(float(gh.mean()))}; "
+            f"Welch (unpaired) difference of magnitudes {_signed(st.diff)} (relative to the larger "
+            f"{percent(e)}), {_t_text(st)}, {_n_text(st)}"))
         _record(values, f"mirror.{metric}", st, part.effect)
         parts.append(part)
     return parts
@@ -573,8 +567,8 @@ def _wrench_vs_tracking(case: str = "extreme_wind") -> _Check:
         _record(values, f"{case}.rms_dw_over_rms_w", st, st.mean_a)
         score = -frac / st.mean_a if st.mean_a > 0 else -math.inf  # -1 at the bound
         wrench = _bound_part(st, st.mean_a, score, th, (
-            f"{case}: RMS_dw / sqrt(E_w / T) of {_label(INDI)} {_pct(st.mean_a)} (bound "
-            f"{_pct(frac)}), {_t_text(st)} against the bound, {_n_text(st)}"))
+            f"{case}: RMS_dw / sqrt(E_w / T) of {_label(INDI)} {percent(st.mean_a)} (bound "
+            f"{percent(frac)}), {_t_text(st)} against the bound, {_n_text(st)}"))
         tracking = _comparable_claim((case,), "rms_p")(s, th, values, duration)
         return [wrench] + tracking
     return check

@@ -60,7 +60,8 @@ def test_cluster_mismatch_preset_is_21_by_21():
 
 @pytest.mark.parametrize("kind", ["tradeoff", "verdicts", "mismatch"])
 def test_quick_presets_run_the_quick_report_horizon(kind):
-    from indindo.analysis.report import QUICK_DURATION
+    from indindo.analysis.report.build import QUICK_DURATION
+
     assert preset(kind, "quick").duration == QUICK_DURATION
 
 

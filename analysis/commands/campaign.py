@@ -13,6 +13,7 @@ from ..campaign.options import (add_campaign_arguments, add_limit_arguments,
                                 cases_and_settings, controllers_from_args, limits_from_args)
 from ..campaign.run import (campaign_manifest, reference_column, row_reference, run_campaign,
                             write_tables)
+from ..format import fixed, general, scientific
 from ..outputs import MANIFEST_NAME
 from ..progress import Progress
 
@@ -33,11 +34,12 @@ def format_summary(summary: Sequence[dict], notes: Sequence[str] = ()) -> str:
     lines = [head, "-" * len(head)]
     for s in summary:
         line = (f"{s['case']:<16} {s['controller']:<8} {s['n_reps']:>4} "
-                f"{s['n_diverged']:>3} {s['rms_p']:>11.4e} {s['rms_R']:>11.4e} "
-                f"{s['rms_p_ss']:>11.4e} {s['rms_R_ss']:>11.4e} {s['energy']:>11.5g} "
-                f"{s['rms_dw']:>11.4e}")
+                f"{s['n_diverged']:>3} {scientific(s['rms_p'], 4):>11} "
+                f"{scientific(s['rms_R'], 4):>11} {scientific(s['rms_p_ss'], 4):>11} "
+                f"{scientific(s['rms_R_ss'], 4):>11} {general(s['energy'], 5):>11} "
+                f"{scientific(s['rms_dw'], 4):>11}")
         if reference is not None:
-            line += f" {s[reference_column(reference)]:>11.4e}"
+            line += f" {scientific(s[reference_column(reference)], 4):>11}"
         lines.append(line)
     lines += [f"note: {note}" for note in notes]
     return "\n".join(lines)
@@ -74,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_summary(result.summary, result.notes))
     print(f"\n{result.n_lanes} runs ({', '.join(controllers)}; reference {reference}) of "
           f"{settings.n_steps} steps, engine {args.engine}, "
-          f"{seeds_line(result.case_seeds)}: {result.wall_time:.1f} s")
+          f"{seeds_line(result.case_seeds)}: {fixed(result.wall_time, 1)} s")
     print(f"wrote {metrics_path}, {summary_path} and {Path(args.out) / MANIFEST_NAME}")
     n_div = sum(s["n_diverged"] for s in result.summary)
     if n_div:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 
+from ..format import fixed, general, scientific
 from ..outputs import atomic_write
 from ..report.equivalence import write_section
 from ..symbolic import run_all
@@ -34,18 +35,20 @@ def run(args: argparse.Namespace) -> int:
     results = run_all(DEFAULT_SETTINGS, args.steps)
     for c in results["checks"]:
         print(f"[{'ok' if c['passed'] else 'FAIL'}] {c['key']:10s} {c['title']}  "
-              f"({c['method']}; {c['seconds']:.2f} s)\n      assumption: {c['assumption']}")
+              f"({c['method']}; {fixed(c['seconds'], 2)} s)\n      assumption: {c['assumption']}")
     al = results["allocation"]
     print("det F =", " * ".join(f"({f})" for f in al["det_factors"]))
-    print(f"det F at ({al['alpha_deg']:g}, {al['beta_deg']:g}) deg: sympy "
-          f"{al['det_symbolic']:.6e}, numpy {al['det_numpy']:.6e}, rank {al['rank']}")
+    print(f"det F at ({general(al['alpha_deg'])}, {general(al['beta_deg'])}) deg: sympy "
+          f"{scientific(al['det_symbolic'], 6)}, numpy {scientific(al['det_numpy'], 6)}, "
+          f"rank {al['rank']}")
     for b, alphas in al["under_actuated_alpha_deg_by_beta_deg"].items():
         print(f"under-actuated at beta = {b} deg: alpha =",
-              ", ".join(f"{a:.4f}" for a in alphas), "deg")
+              ", ".join(fixed(a, 4) for a in alphas), "deg")
     for r in results["gap"]:
-        print(f"{r['label']:46s} max gap {r['max_gap']:.3e}  formula abs err "
-              f"{r['formula_abs_error']:.2e} rel {r['formula_rel_error']:.2e}  parts rel "
-              f"{r['parts_rel_error']:.2e}")
+        print(f"{r['label']:46s} max gap {scientific(r['max_gap'], 3)}  formula abs err "
+              f"{scientific(r['formula_abs_error'], 2)} rel "
+              f"{scientific(r['formula_rel_error'], 2)}  parts rel "
+              f"{scientific(r['parts_rel_error'], 2)}")
     path = write_section(args.out, results)
     print(f"wrote {path}")
     if args.json is not None:

@@ -16,6 +16,7 @@ from indindo.diagrams import registry
 
 from ..campaign.options import (add_campaign_arguments, add_limit_arguments, cases_and_settings,
                                 controllers_from_args, limits_from_args)
+from ..format import fixed
 from ..report.ablations import VARIANTS
 from ..report.analyses import SECTIONS
 from ..report.build import (DEFAULT_HISTORY_CASE, QUICK_DURATION, QUICK_REPS, STUDY_CHOICES,
@@ -143,5 +144,5 @@ def run(args: argparse.Namespace) -> int:
                         studies=studies, scheduler=args.scheduler, workers=workers,
                         sweep_dir=args.sweep_dir, execution=execution_line(args))
     size = sum(p.stat().st_size for p in Path(args.out).rglob("*") if p.is_file())
-    print(f"wrote {path} ({size / 1e6:.2f} MB in {args.out})")
+    print(f"wrote {path} ({fixed(size / 1e6, 2)} MB in {args.out})")
     return 0

@@ -19,6 +19,7 @@ from ..campaign.cases import check_horizon, steady_state_note
 from ..campaign.limits import check_limits, control_memory, fast_memory, signal_floats
 from ..campaign.options import (add_controller_arguments, add_vehicle_arguments,
                                 controllers_from_args, limits_from_args, vehicle_from_args)
+from ..format import general
 from ..outputs import atomic_file
 
 __all__ = ["configure", "run", "simulate_memory"]
@@ -95,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     for controller, r in runs.items():
         m = run_metrics(r["e_p"], r["e_R"], r["w"], sample_time=settings.sample_time,
                         steady_state_start=settings.steady_state_start)
-        values = "  ".join(f"{k}={v:.5g}" for k, v in m.items())
+        values = "  ".join(f"{k}={general(v, 5)}" for k, v in m.items())
         print(f"  {controller:8s} {r.status:10s} {values}")
     # what the rotors were asked for (S16), against the limits in force or the reference box
     box = rotor_box(settings)
@@ -103,14 +104,14 @@ def run(args: argparse.Namespace) -> int:
         rotors = vehicle_run_metrics(r["w"], r["u"], box, sample_time=settings.sample_time,
                                      steady_state_start=settings.steady_state_start)
         print(f"  rotors {controller:8s} "
-              + "  ".join(f"{k}={v:.5g}" for k, v in rotors.items()))
+              + "  ".join(f"{k}={general(v, 5)}" for k, v in rotors.items()))
     ref = runs[reference]
     for controller, r in runs.items():
         if controller == reference:
             continue
         completed = ref.diverged_at is None and r.diverged_at is None
         dw = rms_wrench_difference(ref["w"], r["w"]) if completed else math.nan
-        print(f"  rms_dw {controller} vs {reference} = {dw:.5g}"
+        print(f"  rms_dw {controller} vs {reference} = {general(dw, 5)}"
               + ("" if completed else " (a run diverged)"))
     note = steady_state_note(settings)
     if note:

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..campaign.options import add_limit_arguments, limits_from_args
+from ..format import fixed
 from ..studies.plan import DEFAULT_TASK_LANES
 from ..studies.store import STORE_NAME, verdict_codes
 from ..studies.sweep import check_workers, run_sweep
@@ -67,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_claims(ds))
     n_div = int(np.nansum(ds["diverged"].values))
     print(f"\n{ds.sizes['point']} points, {ds.sizes['task']} tasks, design {spec.design}, "
-          f"seed {spec.seed}: {time.perf_counter() - t0:.1f} s")
+          f"seed {spec.seed}: {fixed(time.perf_counter() - t0, 1)} s")
     print(f"wrote {Path(args.out) / STORE_NAME}")
     if n_div:
         print(f"warning: {n_div} run(s) diverged (metrics NaN, see the 'diverged' variable)")

@@ -15,10 +15,11 @@ from indindo.diagrams import registry
 
 from ..campaign.cases import CampaignCase
 from ..campaign.run import CampaignResult, run_campaign, write_tables
+from ..format import number
 from ..outputs import write_csv
 from ..progress import Progress
 from .claims import claims_grid, claims_markdown
-from .context import METRIC_NAMES, ReportContext, SectionOutput, fmt, section
+from .context import METRIC_NAMES, ReportContext, SectionOutput, section
 
 ABLATION_COLUMNS = ("variant", "case", "controller", "metric", "base", "value", "ratio")
 #: metrics of the laws under the realistic vehicle beside the base
@@ -136,9 +137,9 @@ def ablation_markdown(base: CampaignResult, variants: dict[str, CampaignResult],
             for k in keys:
                 v = float(variants[k].summary_for(s["case"], s["controller"])[m])
                 b = float(s[m])
-                ratio = f" (×{fmt(v / b, 3)})" if b and math.isfinite(v / b) else ""
-                cells.append(fmt(v) + ratio)
-            out.append(f"| {s['case']} | {s['controller']} | {fmt(float(s[m]))} | "
+                ratio = f" (×{number(v / b, 3)})" if b and math.isfinite(v / b) else ""
+                cells.append(number(v) + ratio)
+            out.append(f"| {s['case']} | {s['controller']} | {number(float(s[m]))} | "
                        + " | ".join(cells) + " |")
         out.append("")
     legend = "; ".join(f"`{k}`: {labels[k]}" for k in keys)
@@ -180,8 +181,8 @@ def realistic_markdown(rows: Sequence[dict]) -> str:
         cells = [r["case"], registry.get(r["controller"]).label, str(r["n_reps"]),
                  str(r["n_diverged_base"]), str(r["n_diverged"])]
         for m in ("rms_p", "rms_R", "energy"):
-            cells += [fmt(r[f"{m}_base"]), fmt(r[m])]
-        cells.append(fmt(r["frac_at_limit"]))
+            cells += [number(r[f"{m}_base"]), number(r[m])]
+        cells.append(number(r["frac_at_limit"]))
         L.append("| " + " | ".join(cells) + " |")
     return "\n".join(L)
 

@@ -7,8 +7,9 @@ from typing import Mapping, Sequence
 
 from ..claims import (DEFAULT_THRESHOLDS, HOLDS, NOT_EVALUATED, VERDICT_CODES, VERDICTS,
                       ClaimResult, ClaimThresholds)
+from ..format import fixed, number, percent
 from ..outputs import write_csv
-from .context import ReportContext, SectionOutput, fmt, section
+from .context import ReportContext, SectionOutput, section
 
 __all__ = ["CLAIMS_COLUMNS", "CLAIMS_ROW_COLUMNS", "claim_count_sentence", "claim_counts",
            "claims_csv_rows", "claims_grid", "claims_markdown", "claims_rows", "effect_text",
@@ -25,10 +26,7 @@ CLAIMS_COLUMNS = ("variant", *CLAIMS_ROW_COLUMNS)
 def effect_text(effect: float) -> str:
     """A claim's effect as a signed percentage, as the claims table prints it (empty when
     not evaluated)."""
-    if math.isnan(effect):
-        return ""
-    x = 100 * effect
-    return f"{x:+.2f} %" if abs(x) >= 1e-2 or x == 0 or math.isinf(x) else f"{x:+.1e} %"
+    return "" if math.isnan(effect) else percent(effect)
 
 
 def t_cell(t: float) -> str:
@@ -36,7 +34,7 @@ def t_cell(t: float) -> str:
     error, empty when there is none."""
     if math.isnan(t):
         return ""
-    return "exact" if math.isinf(t) else f"{t:+.2f}"
+    return "exact" if math.isinf(t) else fixed(t, 2, signed=True)
 
 
 def claims_markdown(results: Sequence[ClaimResult]) -> str:
@@ -112,8 +110,8 @@ def reading_sentence(thresholds: ClaimThresholds = DEFAULT_THRESHOLDS) -> str:
     """How the verdicts are read, with the thresholds in force."""
     return ("A claim holds when its effect (the relative difference of the means in the "
             "claimed direction) is at least the practical threshold "
-            f"{fmt(100 * thresholds.practical_threshold)} % and significant at "
-            f"{fmt(100 * thresholds.confidence)} % confidence (two-sided Student t); it holds "
+            f"{number(100 * thresholds.practical_threshold)} % and significant at "
+            f"{number(100 * thresholds.confidence)} % confidence (two-sided Student t); it holds "
             "but is negligible when significant in the claimed direction but smaller; it is "
             "reversed when significant the other way by at least the threshold; otherwise "
             "it does not hold. A claim read as a bound (comparable, near zero, near "

@@ -14,7 +14,6 @@ the writer that turns them into prose, tables and figures.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -153,19 +152,7 @@ def section(lines: Sequence[str], files: Sequence[Path | Sequence[Path]] = ()) -
     return SectionOutput(tuple(lines), tuple(flat))
 
 
-# ------------------------------------------------------------------ formatting
-def fmt(x: float, digits: int = 4) -> str:
-    """A number as the report prints it: ``digits`` significant digits, exponent outside
-    [1e-3, 1e5), ``0`` and ``nan`` spelt out; a non-number as ``str``."""
-    if not isinstance(x, (int, float)) or isinstance(x, bool):
-        return str(x)
-    if not math.isfinite(x):
-        return "nan"
-    if x == 0:
-        return "0"
-    return f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e5 else f"{x:.{digits - 1}e}"
-
-
+# ------------------------------------------------------------------ text
 def count_word(n: int) -> str:
     """``2`` -> ``two`` (digits from ten on)."""
     return _COUNT_WORDS[n] if 0 <= n < len(_COUNT_WORDS) else str(n)

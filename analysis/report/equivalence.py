@@ -7,6 +7,7 @@ from pathlib import Path
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 
+from ..format import general, number, scientific
 from ..outputs import atomic_write
 from ..symbolic import ROUNDING_GAP, run_all
 
@@ -14,7 +15,8 @@ __all__ = ["write_section"]
 
 
 def _fmt(x: float) -> str:
-    return f"{x:.3g}" if x != 0 else "0"
+    """``format.number`` at three significant digits, the exponent as ``g`` decides."""
+    return number(x, 3, exponent_range=None)
 
 
 def write_section(out_dir: Path, results: dict | None = None, *,
@@ -120,10 +122,12 @@ def write_section(out_dir: Path, results: dict | None = None, *,
              "rank, for this platform's $c_f, c_t, l$:\n")
     for b, alphas in roots.items():
         L.append(f"- $\\beta={b}^\\circ$: $\\alpha\\in\\{{"
-                 + ", ".join(f"{a:.4g}^\\circ" for a in alphas) + "\\}$")
-    L.append(f"\nAt $(\\alpha,\\beta)=({al['alpha_deg']:g}^\\circ,{al['beta_deg']:g}^\\circ)$: "
-             f"$\\det F$ = {al['det_symbolic']:.6e} (sympy) vs {al['det_numpy']:.6e} (numpy), "
-             f"rank {al['rank']}, condition number {al['cond']:.3g}.\n")
+                 + ", ".join(f"{general(a, 4)}^\\circ" for a in alphas) + "\\}$")
+    L.append(f"\nAt $(\\alpha,\\beta)=({general(al['alpha_deg'])}^\\circ,"
+             f"{general(al['beta_deg'])}^\\circ)$: "
+             f"$\\det F$ = {scientific(al['det_symbolic'], 6)} (sympy) vs "
+             f"{scientific(al['det_numpy'], 6)} (numpy), "
+             f"rank {al['rank']}, condition number {general(al['cond'], 3)}.\n")
     L.append("### What this means in practice\n")
     L.append("The two controllers are the same controller whenever INDI's filtered "
              "acceleration residual and the observer's estimate coincide: INDI is an "
@@ -137,9 +141,10 @@ def write_section(out_dir: Path, results: dict | None = None, *,
              "INDI's filters start from their first sample (compare the largest gap with "
              "the largest over the second half of each run in the table). The knob is the "
              f"observer bandwidth against the filter cut-off: the toolkit's defaults "
-             f"($\\lambda_F$={ob['lambda_F']:g}, $\\lambda_\\tau$={ob['lambda_tau']:g} rad/s) "
-             f"are not the filters' $2\\pi f_c$={ob['two_pi_fc_F']:.4g}, "
-             f"{ob['two_pi_fc_tau']:.4g} rad/s; matching them and starting the observer "
+             f"($\\lambda_F$={general(ob['lambda_F'])}, "
+             f"$\\lambda_\\tau$={general(ob['lambda_tau'])} rad/s) "
+             f"are not the filters' $2\\pi f_c$={general(ob['two_pi_fc_F'], 4)}, "
+             f"{general(ob['two_pi_fc_tau'], 4)} rad/s; matching them and starting the observer "
              "from the first residual leaves only the small attitude and gyro terms. "
              "The second knob is synchronisation: feeding INDI the unfiltered last wrench "
              "while its acceleration is filtered breaks the equivalence even with no "

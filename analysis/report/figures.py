@@ -25,6 +25,7 @@ from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.simulate import Run
 
 from ..campaign.cases import DEFAULT_REFERENCE
+from ..format import general
 
 REFERENCE_COLOUR = "black"
 #: the law whose disturbance estimate ``true_disturbance`` checks (its residual, S9)
@@ -114,8 +115,8 @@ def fig_wind_scenarios(winds: Mapping[str, WindModel], settings: Settings, *,
         ax.set_ylabel("$v_y$ [m/s]", fontsize=7, labelpad=-2)
         ax.set_zlabel("$v_z$ [m/s]", fontsize=7, labelpad=-2)
         ax.tick_params(labelsize=6, pad=0)
-        ax.set_title(f"{case_label(name)}\n$|\\mu|$ = {np.linalg.norm(mu):.3g} m/s, "
-                     f"D = {wind.drag:g} N s/m", fontsize=8)
+        ax.set_title(f"{case_label(name)}\n$|\\mu|$ = {general(np.linalg.norm(mu), 3)} m/s, "
+                     f"D = {general(wind.drag)} N s/m", fontsize=8)
     return fig
 
 
@@ -172,8 +173,9 @@ def _grouped_bars(ax, summary, cases, metric, controllers, *, log=False, annotat
         if annotate:
             for xi, m, sd in zip(pos, mean, std):
                 if math.isfinite(m):
-                    ax.annotate(f"{m:.3g}", (xi, m + sd), xytext=(0, 2), textcoords="offset points",
-                                ha="center", va="bottom", fontsize=5.5, rotation=90)
+                    ax.annotate(general(m, 3), (xi, m + sd), xytext=(0, 2),
+                                textcoords="offset points", ha="center", va="bottom",
+                                fontsize=5.5, rotation=90)
     ax.set_xticks(x, [case_label(c) for c in cases], rotation=30, ha="right", fontsize=7)
     ax.tick_params(axis="y", labelsize=7)
     if log:
@@ -234,7 +236,7 @@ def fig_wrench_difference(summary: Sequence[dict], cases: Sequence[str]) -> Figu
     ax.bar(x, mean, 0.6, yerr=[lower, std], capsize=3, color="tab:purple")
     for xi, m in zip(x, mean):
         if math.isfinite(m) and m > 0:
-            ax.annotate(f"{m:.3g}", (xi, m), xytext=(0, 3), textcoords="offset points",
+            ax.annotate(general(m, 3), (xi, m), xytext=(0, 3), textcoords="offset points",
                         ha="center", fontsize=7)
     ax.set_yscale("log")
     ax.set_xticks(x, [case_label(c) for c in cases], rotation=30, ha="right", fontsize=8)
@@ -344,7 +346,8 @@ def fig_vehicle_demand(summary: Sequence[dict], cases: Sequence[str], capability
         ax.set_ylim(line * 1e-3, tallest * 30.0)
         ax.legend(fontsize=6, ncol=2, loc="upper left")
     tw = capability["thrust_to_weight"]
-    axes[0].set_title(f"Body force demanded vs a thrust-to-weight {tw:g} vehicle", fontsize=9)
+    axes[0].set_title(f"Body force demanded vs a thrust-to-weight {general(tw)} vehicle",
+                      fontsize=9)
     axes[1].set_title("Body torque demanded vs the same vehicle", fontsize=9)
     return fig
 

@@ -6,6 +6,7 @@ import shlex
 from pathlib import Path
 from typing import Mapping
 
+from ..format import fixed
 from ..outputs import atomic_write, git_commit
 from .context import RUN_INFO, ReportContext, SectionOutput, section
 
@@ -24,7 +25,8 @@ def files_markdown(out: Path, since: float) -> list[str]:
             n_stale += 1
             continue
         rel = p.relative_to(out).as_posix()
-        size = "varies between runs" if rel == RUN_INFO else f"{p.stat().st_size / 1024:.0f} kB"
+        size = ("varies between runs" if rel == RUN_INFO
+                else f"{fixed(p.stat().st_size / 1024, 0)} kB")
         lines.append(f"- [{rel}]({rel}) ({size})")
     if n_stale:
         lines.append(f"\n{n_stale} other file(s) in this folder were not written by this run "
@@ -49,7 +51,7 @@ def run_info_markdown(command: str, out: Path, commit: str, wall: Mapping[str, f
              "| item | value |", "|---|---|",
              f"| command | `{command} --out {shlex.quote(str(out))}` |",
              f"| git commit (at run time) | {commit} |"]
-    lines += [f"| wall time: {k} | {v:.1f} s |" for k, v in wall.items()]
+    lines += [f"| wall time: {k} | {fixed(v, 1)} s |" for k, v in wall.items()]
     return "\n".join(lines) + "\n"
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 
+from ..format import number
 from ..frequency import CHANNELS, ESTIMATOR_LABELS, ESTIMATORS, summary
 from ..outputs import write_markdown
 
@@ -15,12 +16,8 @@ __all__ = ["section_text", "write_section"]
 
 
 def _fmt(x: float, digits: int = 3) -> str:
-    """Numbers in the text: 3 significant digits, no exponent for moderate values."""
-    if x == 0:
-        return "0"
-    if 1e-3 <= abs(x) < 1e5:
-        return f"{x:.{digits}g}"
-    return f"{x:.{digits - 1}e}"
+    """``format.number`` at the section's three significant digits."""
+    return number(x, digits)
 
 
 def _law_lines(s: dict) -> list[str]:

@@ -13,7 +13,8 @@ from indindo.blocks.parameters import Case, Settings
 from indindo.diagrams import registry
 
 from ..claims import EQUIVALENCE_RELATIVE_TOLERANCE, EQUIVALENCE_TOLERANCE
-from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, fmt, img,
+from ..format import number, scientific
+from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, img,
                              save_figure, section)
 from .paper import summary_csv_path
 
@@ -44,7 +45,7 @@ def exposure(reads: str, settings: Settings, cases: Sequence[Case]) -> tuple[boo
     if reads == "differentiated gyro":
         sigma = math.sqrt(2.0 * worst_sensor(cases).var_gyro) / settings.sample_time
         return True, ("the gyro's noise amplified by the backward difference (standard "
-                      f"deviation sqrt(2 var_g) / Ts = {fmt(sigma)} rad/s^2 before any "
+                      f"deviation sqrt(2 var_g) / Ts = {number(sigma)} rad/s^2 before any "
                       "filter), while a constant gyro bias cancels in the difference")
     if reads == "true velocity or rate":
         if settings.options.noisy_state_feedback:
@@ -134,7 +135,7 @@ def laws_summary(summary: Sequence[dict], laws: Sequence[str], cases: Sequence[C
 def _cell(row: dict, metric: str) -> str:
     """``mean ± std`` (no spread for a single realisation)."""
     std = row[f"{metric}_std"]
-    return fmt(row[metric]) + (f" ± {fmt(std, 2)}" if row["n_reps"] > 1 else "")
+    return number(row[metric]) + (f" ± {number(std, 2)}" if row["n_reps"] > 1 else "")
 
 
 def laws_markdown(ls: dict) -> str:
@@ -147,9 +148,9 @@ def laws_markdown(ls: dict) -> str:
          "Beyond the state feedback of the shared outer loop (MODEL.md S7), each law reads "
          "the signals below; they decide what sensor bias and noise reach its wrench, so "
          "the comparison reads them beside the numbers. The noisiest IMU of the cases run "
-         f"is `{imu['name']}` (MODEL.md S5): b_a = {fmt(imu['bias_acc'])} m/s^2, "
-         f"var_a = {fmt(imu['var_acc'])} (m/s^2)^2, b_g = {fmt(imu['bias_gyro'])} rad/s, "
-         f"var_g = {fmt(imu['var_gyro'])} (rad/s)^2.\n",
+         f"is `{imu['name']}` (MODEL.md S5): b_a = {number(imu['bias_acc'])} m/s^2, "
+         f"var_a = {number(imu['var_acc'])} (m/s^2)^2, b_g = {number(imu['bias_gyro'])} rad/s, "
+         f"var_g = {number(imu['var_gyro'])} (rad/s)^2.\n",
          "| law | key | reads | what that exposes it to |", "|---|---|---|---|"]
     for e in ls["laws"]:
         L.append(f"| {e['label']} | `{e['key']}` | {', '.join(e['reads'])} | "
@@ -168,15 +169,15 @@ def laws_markdown(ls: dict) -> str:
                  + " | ".join(_cell(r, m) for m in LAW_METRICS + (dw,)) + " |")
     L.append("")
     L.append("### Lowest tracking error per case\n")
-    L.append(f"Laws within a relative {ls['relative_tolerance']:.0e} (or an absolute "
-             f"{ls['absolute_tolerance']:.0e}, for values at rounding level) of the lowest "
-             "mean are named together.\n")
+    L.append(f"Laws within a relative {scientific(ls['relative_tolerance'], 0)} (or an "
+             f"absolute {scientific(ls['absolute_tolerance'], 0)}, for values at rounding "
+             "level) of the lowest mean are named together.\n")
     for case, best in ls["lowest"].items():
         parts = []
         for m in LAW_RANKED:
             keys, value = best[m]["keys"], best[m]["value"]
             who = ", ".join(labels[k] for k in keys) if keys else "none (no finite value)"
-            parts.append(f"{METRIC_NAMES[m]} {who} ({fmt(value)})")
+            parts.append(f"{METRIC_NAMES[m]} {who} ({number(value)})")
         L.append(f"- {case}: lowest " + "; lowest ".join(parts))
     return "\n".join(L)
 

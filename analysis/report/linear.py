@@ -12,6 +12,7 @@ from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 from indindo.diagrams import registry
 from indindo.diagrams.loops import CONTROLLERS
 
+from ..format import general, number
 from ..linear import CLUSTER_RADIUS, FREQUENCIES, summary
 from ..outputs import write_markdown
 
@@ -19,15 +20,14 @@ __all__ = ["law_label", "section_text", "write_section"]
 
 
 def _fmt(x: float, digits: int = 3) -> str:
-    if x == 0:
-        return "0"
-    if 1e-3 <= abs(x) < 1e5:
-        return f"{x:.{digits}g}"
-    return f"{x:.{digits - 1}e}"
+    """``format.number`` at the section's three significant digits."""
+    return number(x, digits)
 
 
 def _pct(v: float | None, digits: int = 3) -> str:
-    return "none found" if v is None else f"{_fmt(100 * v, digits)} %"
+    """A variation as a percentage of ``digits`` significant digits (``none found``: no
+    boundary)."""
+    return "none found" if v is None else f"{number(100 * v, digits)} %"
 
 
 def law_label(s: dict, key: str) -> str:
@@ -161,7 +161,7 @@ def _ratios_text(s: dict) -> str:
                  + " and ".join(f(r[f"{kind}_at_{w:g}_rad_s"]) for w in FREQUENCIES)
                  for c, r in ratios.items()]
         parts.append(f"a {kind} disturbance leaves {_join(cells)} times INDI's {err} error")
-    ws = " and ".join(f"{w:g}" for w in FREQUENCIES)
+    ws = " and ".join(general(w) for w in FREQUENCIES)
     return (f"The other laws, nominal, at {ws} rad/s: " + "; ".join(parts) + ". Without an "
             "observer the outer loop alone rejects the disturbance; a first-order observer "
             "(NDO, MBO) leaves a residual of about omega over its bandwidth, the ESO, which "

@@ -12,6 +12,7 @@ from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 from indindo.diagrams import registry
 from indindo.diagrams.loops import CONTROLLERS
 
+from ..format import percent
 from ..linear import (FREQUENCIES, MISMATCHES, disturbance_channel, gain_at, hover_case,
                       hover_settings, linearize_loop)
 from .linear import law_label
@@ -57,7 +58,8 @@ def disturbance_figure(settings: Settings = DEFAULT_SETTINGS, *,
                 ch = disturbance_channel(lin, kind, 0)
                 g = [gain_at(ch, w) for w in omega]
                 ax.loglog(omega, g, color=entry.colour, ls=styles[dv],
-                          label=f"{entry.label}, dm = dJ = {dv:+.0%}")
+                          label=f"{entry.label}, dm = dJ = "
+                                f"{percent(dv, 0, tiny=False, unit='%')}")
     titles = ("force x -> position error x", "torque x -> attitude error x")
     for ax, title, unit in zip(axes, titles,
                                ("m/N", "1/(N m)")):

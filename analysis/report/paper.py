@@ -15,8 +15,9 @@ from indindo.diagrams.loops import make_loop
 
 from ..campaign.run import write_tables
 from ..claims import EQUIVALENCE_TOLERANCE
+from ..format import number, scientific
 from ..outputs import atomic_write
-from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, fmt, img,
+from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, img,
                              save_figure, section)
 
 LINE_STYLE_NAMES = {"-": "solid", "--": "dashed", "-.": "dash-dotted", ":": "dotted"}
@@ -69,7 +70,7 @@ def summary_markdown(summary: Sequence[dict], controllers: Sequence[str] | None 
         cells = []
         for c in cols:
             std = s.get(f"{c}_std", 0.0)
-            cells.append(fmt(s[c]) + (f" ± {fmt(std, 2)}" if s["n_reps"] > 1 else ""))
+            cells.append(number(s[c]) + (f" ± {number(std, 2)}" if s["n_reps"] > 1 else ""))
         lines.append(f"| {s['case']} | {s['controller']} | {s['n_reps']} | {s['n_diverged']} | "
                      + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -78,10 +79,10 @@ def summary_markdown(summary: Sequence[dict], controllers: Sequence[str] | None 
 def nominal_dw_sentence(rms_dw: float, claim: int | None) -> str:
     """The nominal RMS_dw and which side of the equivalence threshold it lies."""
     if not math.isfinite(rms_dw):
-        return f"Nominal value: RMS_dw = {fmt(rms_dw)} (the nominal runs did not complete)."
+        return f"Nominal value: RMS_dw = {number(rms_dw)} (the nominal runs did not complete)."
     side = "below" if rms_dw <= EQUIVALENCE_TOLERANCE else "above"
-    return (f"Nominal value: RMS_dw = {rms_dw:.3e}, {side} the threshold "
-            f"{EQUIVALENCE_TOLERANCE:.0e} of rounding-level agreement"
+    return (f"Nominal value: RMS_dw = {scientific(rms_dw, 3)}, {side} the threshold "
+            f"{scientific(EQUIVALENCE_TOLERANCE, 0)} of rounding-level agreement"
             + (f" (claim {claim})." if claim else "."))
 
 
@@ -215,7 +216,7 @@ def write_figures_section(ctx: ReportContext) -> SectionOutput:
     L.append(img(out, info["fig5"], "steady-state RMS"))
     L.append("\nBars: mean over realisations; error bars: one standard deviation over "
              "realisations (none for a deterministic case). Fig. 4 over the full horizon, "
-             f"Fig. 5 over t >= {fmt(settings.steady_state_start)} s.\n")
+             f"Fig. 5 over t >= {number(settings.steady_state_start)} s.\n")
 
     L.append("## Fig. 6: RMS wrench difference\n")
     L.append(img(out, info["fig6"], "wrench difference"))
@@ -248,9 +249,9 @@ def write_figures_section(ctx: ReportContext) -> SectionOutput:
                  "`analysis.report.figures.true_disturbance`). Sensor bias and noise are not "
                  "part of the black curve, so they show up as estimation error. Over the "
                  f"{d['window']} window the RMS estimation error is "
-                 f"{fmt(d['force_err'])} N for the force (RMS of the true force disturbance "
-                 f"{fmt(d['force_true'])} N) and {fmt(d['torque_err'])} N m for the torque "
-                 f"(true {fmt(d['torque_true'])} N m).\n")
+                 f"{number(d['force_err'])} N for the force (RMS of the true force disturbance "
+                 f"{number(d['force_true'])} N) and {number(d['torque_err'])} N m for the torque "
+                 f"(true {number(d['torque_true'])} N m).\n")
     figures = [v for k, v in info.items() if k.startswith(("fig", "hist_"))]
     return section(L, files + figures)
 

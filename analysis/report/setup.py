@@ -9,8 +9,9 @@ import numpy as np
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 
+from ..format import general, number
 from .claims import claim_count_sentence
-from .context import MODEL_REFERENCE, RUN_INFO, ReportContext, SectionOutput, fmt, section
+from .context import MODEL_REFERENCE, RUN_INFO, ReportContext, SectionOutput, section
 from .studies import study_runs
 
 
@@ -67,10 +68,10 @@ def run_rows(ctx: ReportContext) -> list[tuple[str, object]]:
     settings, cases = ctx.settings, ctx.cases
     rows = seed_rows(ctx.seed, ctx.base.case_seeds)
     rows += [
-        ("engine", ctx.engine), ("horizon T", f"{fmt(settings.duration)} s"),
-        ("sampling period Ts", f"{fmt(settings.sample_time)} s"),
+        ("engine", ctx.engine), ("horizon T", f"{number(settings.duration)} s"),
+        ("sampling period Ts", f"{number(settings.sample_time)} s"),
         ("steps per run", settings.n_steps),
-        ("steady-state window", f"t >= {fmt(settings.steady_state_start)} s"),
+        ("steady-state window", f"t >= {number(settings.steady_state_start)} s"),
         ("realisations per stochastic case",
          ctx.reps if ctx.reps is not None else
          ", ".join(str(r) for r in sorted({cc.case.reps for cc in cases})) + " (the cases' own)"),
@@ -122,7 +123,8 @@ def write_setup(ctx: ReportContext) -> SectionOutput:
     reps_run = {s["case"]: s["n_reps"] for s in ctx.base.summary}
     for cc in ctx.cases:
         c = cc.case
-        L.append(f"| {c.name} | {cc.index} | {c.mass_variation:+g} | {c.inertia_variation:+g} | "
+        L.append(f"| {c.name} | {cc.index} | {general(c.mass_variation, signed=True)} | "
+                 f"{general(c.inertia_variation, signed=True)} | "
                  f"{c.wind.name} | {c.sensor.name} | {reps_run.get(c.name, 0)} |")
     L.append("\n<details><summary>All settings (value in force, model default)</summary>\n")
     L.append("| setting | in force | model default | status |\n|---|---|---|---|")

@@ -24,6 +24,7 @@ from indindo.blocks.parameters import CASES
 from indindo.diagrams import registry
 
 from ..claims import DEFAULT_THRESHOLDS, VERDICTS
+from ..format import fixed, general, number, percent, scientific
 from ..outputs import atomic_savefig, atomic_write, csv_text
 from ..studies.designs import (BANDWIDTH, CUTOFF, DEFAULT_BANDWIDTH_FACTOR, MismatchSize,
                                TradeoffSize, VerdictSize)
@@ -54,15 +55,13 @@ def _label(key: str) -> str:
 
 
 def _fmt(x: float, digits: int = 3) -> str:
-    if x is None or not math.isfinite(x):
-        return "n/a"
-    if x == 0:
-        return "0"
-    return f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e5 else f"{x:.{digits - 1}e}"
+    """``format.number`` at the studies' three significant digits."""
+    return number(x, digits)
 
 
 def _pct(x: float) -> str:
-    return "n/a" if not math.isfinite(x) else f"{100 * x:+.1f} %"
+    """A signed percentage with one decimal."""
+    return percent(x, 1, tiny=False)
 
 
 def _join(items: Sequence[str]) -> str:
@@ -196,7 +195,8 @@ def verdict_markdown(table: VerdictTable) -> str:
             verdict = VERDICTS[int(table.codes[i, j])]
             eff = table.effects[i, j]
             cells.append(VERDICT_SYMBOLS[verdict] + ("" if not math.isfinite(eff)
-                                                     else f" {100 * eff:+.0f}%"))
+                                                     else " " + percent(eff, 0, tiny=False,
+                                                                        unit="%")))
         lines.append(f"| `{claim}` | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -284,7 +284,7 @@ def write_verdict_section(result: StudyResult, out: Path | str) -> list[str]:
 def _changes(values) -> str:
     if values is None:
         return "not on the grid"
-    return "none" if not values else _join([f"{100 * v:+.1f} %" for v in values])
+    return "none" if not values else _join([_pct(v) for v in values])
 
 
 def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
@@ -298,15 +298,16 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
     linear = result.extra.get("linear")
     n = f"{maps.dm.size} x {maps.dJ.size}"
     lines = ["## Mass x inertia mismatch map", "",
-             f"INDI - NDI+NDO over mass and inertia variation from {100 * size.low:+.0f} % "
-             f"to {100 * size.high:+.0f} % ({n} grid"
+             f"INDI - NDI+NDO over mass and inertia variation from "
+             f"{percent(size.low, 0, tiny=False)} to {percent(size.high, 0, tiny=False)} "
+             f"({n} grid"
              + ("; the cluster preset takes 21 x 21" if maps.dm.size < 21 else "")
              + f"), on the wind and sensors of {size.case}"
              + (" (no wind, ideal sensors: deterministic, one realisation)"
                 if CASES[size.case].is_deterministic else f", {size.reps} realisations")
              + ". Relative differences at most "
-             f"{ZERO_RELATIVE:.0e} count as zero (the two laws agree to rounding without "
-             f"mismatch).", "", _size_line(result), ""]
+             f"{scientific(ZERO_RELATIVE, 0)} count as zero (the two laws agree to rounding "
+             f"without mismatch).", "", _size_line(result), ""]
     path = _save(mismatch_figure(maps, linear), out, "study_mismatch")
     lines += [f"![mismatch map]({path})", ""]
     for metric in maps.relative:
@@ -317,19 +318,20 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
         lines.append(
             f"- {METRIC_TEXT[metric]}: INDI lower at {s['negative']}, NDI+NDO lower at "
             f"{s['positive']}, equal at {s['zero']} of {rel.size} points; largest relative "
-            f"difference {_pct(float(rel[j, i]))} at dm = {100 * maps.dm[i]:+.0f} %, dJ = "
-            f"{100 * maps.dJ[j]:+.0f} %. Sign changes along the mass axis (dJ = 0): "
+            f"difference {_pct(float(rel[j, i]))} at dm = "
+            f"{percent(maps.dm[i], 0, tiny=False)}, dJ = "
+            f"{percent(maps.dJ[j], 0, tiny=False)}. Sign changes along the mass axis (dJ = 0): "
             f"{_changes(s['along_mass'])}; along the inertia axis (dm = 0): "
             f"{_changes(s['along_inertia'])}; along dm = dJ: "
             f"{_changes(s['along_diagonal'])}.")
         practical = DEFAULT_THRESHOLDS.practical_threshold
         n_large = int(np.sum(np.abs(rel[np.isfinite(rel)]) >= practical))
         lines.append(f"  At {n_large} of {rel.size} points the difference reaches the claims' "
-                     f"practical threshold ({100 * practical:g} %).")
+                     f"practical threshold ({general(100 * practical)} %).")
         rows_with = {dj: c for dj, c in s["rows"].items() if c}
         if 0 < len(rows_with) <= MAX_ROWS_LISTED:
             lines.append("  Per inertia row, the mass variations of a sign change: "
-                         + "; ".join(f"dJ = {100 * dj:+.0f} %: {_changes(c)}"
+                         + "; ".join(f"dJ = {percent(dj, 0, tiny=False)}: {_changes(c)}"
                                      for dj, c in rows_with.items()) + ".")
         elif rows_with:
             lines.append(f"  {len(rows_with)} of {len(s['rows'])} inertia rows change sign "
@@ -341,7 +343,7 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
             inside = bool(np.nanmax(rho) >= 1.0)
             lines.append(
                 f"- Linear stability, {_label(ctrl)}: spectral radius of the linearised hover "
-                f"step from {np.nanmin(rho):.6f} to {np.nanmax(rho):.6f} on the grid ("
+                f"step from {fixed(np.nanmin(rho), 6)} to {fixed(np.nanmax(rho), 6)} on the grid ("
                 + ("the boundary rho = 1 crosses the grid, drawn in the figure"
                    if inside else "stable everywhere on it, so no boundary is drawn")
                 + "); boundary along the mass " + _changes_one(b.get("mass"))
@@ -366,7 +368,7 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
 
 
 def _changes_one(v) -> str:
-    return "not found in the search range" if v is None else f"at {100 * v:+.1f} %"
+    return "not found in the search range" if v is None else f"at {_pct(v)}"
 
 
 def write_study_sections(results: dict, out: Path | str) -> list[str]:

@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 from indindo.diagrams import registry
 
 from ..claims import VERDICTS
-from ..format import number, percent
+from ..format import general, number, percent
 from ..studies.reductions import MismatchMaps, TradeoffTables, VerdictTable, tradeoff_map
 
 __all__ = ["METRIC_TEXT", "VERDICT_COLOURS", "mismatch_figure", "tradeoff_front_figure",
@@ -43,8 +43,8 @@ def _panel(fig, ax, xs, ys, z, title, *, centre=None, log=False, cmap="viridis")
         for i in ix:
             if np.isfinite(z[j, i]):
                 ax.text(i, j, number(z[j, i], 2), ha="center", va="center", fontsize=5.5)
-    ax.set_xticks(ix, [f"{x:.2g}" for x in xs], fontsize=6)
-    ax.set_yticks(iy, [f"{y:g}" for y in ys], fontsize=6)
+    ax.set_xticks(ix, [general(x, 2) for x in xs], fontsize=6)
+    ax.set_yticks(iy, [general(y) for y in ys], fontsize=6)
     ax.set_title(title, fontsize=7)
     fig.colorbar(im, ax=ax).ax.tick_params(labelsize=6)
 

@@ -12,7 +12,8 @@ from indindo.blocks.parameters import Platform
 from indindo.blocks.vehicle import RotorLimits
 from indindo.diagrams import registry
 
-from .context import ReportContext, SectionOutput, fmt, img, save_figure, section
+from ..format import number
+from .context import ReportContext, SectionOutput, img, save_figure, section
 
 #: per-run columns of the realistic-vehicle metrics the section on a real vehicle reads
 VEHICLE_COLUMNS = ("force_peak", "force_ss", "torque_peak", "torque_ss",
@@ -134,19 +135,19 @@ def vehicle_markdown(vs: dict) -> str:
     """The section "Could a real vehicle fly these cases?" (``vehicle_summary``)."""
     cap = vs["capability"]
     axes = "xyz"
-    torques = ", ".join(f"{axes[a]} up to {fmt(cap['torque_pos'][a])} positive and "
-                        f"{fmt(cap['torque_neg'][a])} negative" for a in range(3))
+    torques = ", ".join(f"{axes[a]} up to {number(cap['torque_pos'][a])} positive and "
+                        f"{number(cap['torque_neg'][a])} negative" for a in range(3))
     model = ("the paper's model: unlimited, signed rotor inputs" if vs["paper_model"] else
              "the vehicle options in force (see the settings above)")
     L = [f"The base campaign runs {model}. Its commanded wrench is set against a "
          "version of the platform whose rotors give a "
-         f"thrust-to-weight ratio of {fmt(cap['thrust_to_weight'])} (an assumption, "
-         f"MODEL.md S16): unidirectional rotors, {fmt(cap['u_min'])} <= u_i <= u_max = "
-         f"{fmt(cap['u_max'])} (rad/s)^2. All rotors at u_max give "
-         f"{fmt(cap['thrust_max'])} N along body z (the hover thrust m_n g is "
-         f"{fmt(cap['hover_thrust'])} N). Holding the hover force and no torque about the "
+         f"thrust-to-weight ratio of {number(cap['thrust_to_weight'])} (an assumption, "
+         f"MODEL.md S16): unidirectional rotors, {number(cap['u_min'])} <= u_i <= u_max = "
+         f"{number(cap['u_max'])} (rad/s)^2. All rotors at u_max give "
+         f"{number(cap['thrust_max'])} N along body z (the hover thrust m_n g is "
+         f"{number(cap['hover_thrust'])} N). Holding the hover force and no torque about the "
          f"other two axes, the rotors can give a torque [N m] about body {torques}; the "
-         f"smallest, {fmt(cap['torque_min'])} N m, is the torque-capability line below "
+         f"smallest, {number(cap['torque_min'])} N m, is the torque-capability line below "
          "(closed forms in `analysis.report.vehicle.vehicle_capability`).\n",
          "Per run: the peak and the steady-state mean (t >= t_ss) of |F_b| and |tau_b| of "
          "the commanded wrench; the fraction of steps at which u = F^-1 w has a negative "
@@ -162,7 +163,7 @@ def vehicle_markdown(vs: dict) -> str:
                  r["torque_peak"], r["torque_ss"], r["torque_peak_ratio"],
                  r["frac_negative_thrust"], r["frac_beyond_limits"], r["u_peak_over_max"]]
         L.append(f"| {r['case']} | {registry.get(r['controller']).label} | "
-                 + " | ".join(fmt(c) for c in cells) + f" | {verdict_text(r)} |")
+                 + " | ".join(number(c) for c in cells) + f" | {verdict_text(r)} |")
     return "\n".join(L)
 
 

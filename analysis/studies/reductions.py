@@ -21,6 +21,7 @@ from scipy.linalg import LinAlgWarning
 from indindo.blocks.parameters import FILTERS, SensorQuality, Settings
 from indindo.diagrams import registry
 
+from ..format import general
 from ..frequency import LAW_ESTIMATORS, NOISE_SIGNALS, h2_squared, noise_paths
 from .designs import BANDWIDTH, CUTOFF, INDI, INERTIA, MASS, NDO, TradeoffSize
 
@@ -329,9 +330,9 @@ def _level_text(v) -> str:
     if isinstance(v, bool):
         return "on" if v else "off"
     if isinstance(v, tuple):
-        return "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
+        return "(" + ", ".join(general(x, 4) for x in v) + ")"
     if isinstance(v, float):
-        return f"{v:.4g}"
+        return general(v, 4)
     return str(v)
 
 
