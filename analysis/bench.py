@@ -45,6 +45,13 @@ from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 from .outputs import atomic_write
 
+__all__ = ["BASELINE_CONTROL_US_PER_STEP", "BASELINE_PAPER_CAMPAIGN_S",
+           "BASELINE_US_PER_LANE_STEP_40", "FLOPS_PER_CYCLE", "LANE_COUNTS", "LANE_STEPS",
+           "SPEED_CASE", "SWEEP_BENCH_DURATION", "SWEEP_BENCH_POINTS", "TRANSCENDENTAL_FLOPS",
+           "blocks_against_lanes", "configure", "draw_cost", "flop_count", "ir_flop_count",
+           "ir_flops", "lane_counts", "lane_scaling", "machine_peak", "per_lane_step", "per_law",
+           "run", "speed_ratio", "sweep_overhead", "vehicle_cost", "vehicle_variants"]
+
 #: the paper pair's figures on a quiet 2-core machine before the engine followed the
 #: registry: the registry-driven engine is to be no slower
 BASELINE_US_PER_LANE_STEP_40 = 0.28

@@ -45,6 +45,11 @@ from .format import fixed, general, number, percent, scientific
 from .statistics import (Difference, paired_difference, relative_difference, student_t_critical,
                          welch_difference)
 
+__all__ = ["CLAIMS", "CLAIM_KEYS", "DEFAULT_THRESHOLDS", "EQUIVALENCE_RELATIVE_TOLERANCE",
+           "EQUIVALENCE_TOLERANCE", "FAILS", "HOLDS", "MISMATCH_CASES", "NEGLIGIBLE",
+           "NOT_EVALUATED", "NO_MISMATCH_CASES", "REVERSED", "ROW_KEYS", "VERDICTS",
+           "VERDICT_CODES", "ClaimResult", "ClaimThresholds", "evaluate_claims"]
+
 HOLDS = "holds"
 NEGLIGIBLE = "holds but negligible"
 FAILS = "does not hold"

@@ -2,6 +2,8 @@
 
 import csv
 import json
+import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -194,3 +196,35 @@ def test_the_campaign_tables_have_value_cells(campaign_dir):
     # (rep, the S14 ones, the reference's, diverged, diverged_at) + the 9 rotor-input ones
     n_controllers = len(CONTROLLER_SETS[campaign_dir.name.rstrip("0123456789")].split(","))
     assert len(_value_cells(campaign_dir / "metrics.csv")) == 3 * n_controllers * (10 + 9)
+
+
+# ---------------------------------------------------------------- imports on demand
+#: what a campaign on the fast engine must not import: python-control ("control" itself
+#: may be a lazy placeholder), matplotlib, sympy, scipy.stats (the claims' quantiles)
+HEAVY = ("control.iosys", "matplotlib", "sympy", "scipy.stats")
+
+
+def _loaded(code: str) -> set[str]:
+    """The ``HEAVY`` modules in ``sys.modules`` after ``code`` runs in a fresh interpreter."""
+    probe = (f"{code}\nimport json, sys\n"
+             f"print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          check=True, timeout=600)
+    return set(json.loads(done.stdout.strip().splitlines()[-1]))
+
+
+def test_a_fast_campaign_command_imports_no_heavy_package(tmp_path):
+    # the fast engine on the same lanes is what the lower layers load (nothing, once
+    # blocks/ and diagrams/ import python-control on first use); the command adds nothing
+    below = _loaded(
+        "from dataclasses import replace\n"
+        "from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS\n"
+        "from indindo.diagrams.fast import Lane, run_lanes\n"
+        "run_lanes([Lane(c, CASES['bad_sensors'], 3) for c in ('indi', 'ndi_ndo')],\n"
+        "          replace(DEFAULT_SETTINGS, duration=0.002), reference='indi')")
+    command = _loaded(
+        "import contextlib, io\nfrom indindo.analysis.cli import main\nout = io.StringIO()\n"
+        "with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):\n"
+        f"    assert main(['campaign', '--cases', 'bad_sensors', '--reps', '1', '--duration',\n"
+        f"                 '0.002', '--out', {str(tmp_path)!r}]) == 0")
+    assert command <= below, f"the command imports {sorted(command - below)}"

@@ -64,6 +64,10 @@ from indindo.blocks.parameters import (MAX_REPS, MAX_VARIATION, SEED_LIMIT, SENS
                                        WIND_MODELS, WIND_PROCESSES, Case, SensorQuality,
                                        WindModel, as_mat3, as_vec3, is_integer, is_psd, is_real)
 
+__all__ = ["CASE_KEYS", "DRYDEN_WIND_KEYS", "SENSOR_KEYS", "WIND_KEYS", "ScenarioError",
+           "load_scenarios", "parse_case", "parse_document", "parse_dryden_wind", "parse_scenarios",
+           "parse_sensor", "parse_wind", "toml_value"]
+
 CASE_KEYS = ("name", "mass_variation", "inertia_variation", "wind", "sensor", "reps", "seed")
 WIND_KEYS = ("mean", "cov", "drag", "process", "tau")
 #: keys of a ``process = "dryden"`` wind table (instead of ``cov`` and ``tau``)

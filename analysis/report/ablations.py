@@ -21,6 +21,10 @@ from ..progress import Progress
 from .claims import claims_grid, claims_markdown
 from .context import METRIC_NAMES, ReportContext, SectionOutput, section
 
+__all__ = ["ABLATION_COLUMNS", "REALISTIC_METRICS", "REALISTIC_VARIANT", "VARIANTS", "Variant",
+           "ablation_markdown", "ablation_rows", "realistic_markdown", "realistic_rows",
+           "run_ablations", "write_ablations", "write_realistic_vehicle"]
+
 ABLATION_COLUMNS = ("variant", "case", "controller", "metric", "base", "value", "ratio")
 #: metrics of the laws under the realistic vehicle beside the base
 REALISTIC_METRICS = ("rms_p", "rms_R", "energy", "frac_at_limit")

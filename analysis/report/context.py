@@ -26,6 +26,9 @@ from ..claims import ClaimResult
 from ..outputs import atomic_savefig
 from ..progress import Progress
 
+__all__ = ["DPI", "METRIC_NAMES", "MODEL_REFERENCE", "RUN_INFO", "ReportContext", "ReportSection",
+           "SectionOutput", "SectionWriter", "count_word", "img", "save_figure", "section"]
+
 DPI = 120            # keeps the committed report small (figures ~50-300 kB each)
 RUN_INFO = "run_info.md"  # the one file with what varies between runs (wall times, commit)
 MODEL_REFERENCE = "docs/MODEL.md"

@@ -14,14 +14,19 @@ as in a hand-drawn block diagram.
 from __future__ import annotations
 
 import io
+import warnings
 from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass
-import warnings
 
-import control as ct
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import FancyBboxPatch
+
+from indindo.blocks._lazy import control as ct
+
+__all__ = ["COLUMN_SPACING", "EXOGENOUS", "LAW_SIGNALS", "WARNING_PREFIX", "Connection", "Edge",
+           "block_edges", "connection_rows", "connection_table_text", "connections",
+           "fig_block_diagrams", "is_law_block", "layout"]
 
 EXOGENOUS = "exogenous"
 #: how ``connection_table_text`` marks a warning python-control gave (one line each)

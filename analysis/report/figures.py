@@ -27,6 +27,12 @@ from indindo.diagrams.simulate import Run
 from ..campaign.cases import DEFAULT_REFERENCE
 from ..format import general
 
+__all__ = ["GROUP_WIDTH", "LINE_STYLES", "NDO", "REFERENCE_COLOUR", "case_label", "colour",
+           "fig_disturbance_estimate", "fig_energy", "fig_error_histories", "fig_rms_bars",
+           "fig_trajectories", "fig_vehicle_demand", "fig_wind_scenarios", "fig_wrench_difference",
+           "fig_wrench_difference_vs", "fig_wrench_histories", "label", "true_disturbance",
+           "wind_samples"]
+
 REFERENCE_COLOUR = "black"
 #: the law whose disturbance estimate ``true_disturbance`` checks (its residual, S9)
 NDO = "ndi_ndo"

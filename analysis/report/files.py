@@ -10,6 +10,8 @@ from ..format import fixed
 from ..outputs import atomic_write, git_commit
 from .context import RUN_INFO, ReportContext, SectionOutput, section
 
+__all__ = ["files_markdown", "run_info_markdown", "write_files"]
+
 
 def files_markdown(out: Path, since: float) -> list[str]:
     """The list of files of ``out`` written since ``since`` (``time.time()``), with sizes.

@@ -18,6 +18,9 @@ from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, im
                              save_figure, section)
 from .paper import summary_csv_path
 
+__all__ = ["LAW_METRICS", "LAW_RANKED", "exposure", "exposure_sentence", "laws_markdown",
+           "laws_summary", "lowest_laws", "worst_sensor", "write_laws", "write_laws_figures"]
+
 #: the metrics of the comparison of every law (then RMS_dw against the reference)
 LAW_METRICS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy")
 #: metrics whose lowest value per case the comparison names

@@ -20,6 +20,10 @@ from ..outputs import atomic_write
 from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, img,
                              save_figure, section)
 
+__all__ = ["LINE_STYLE_NAMES", "SUMMARY_COLUMNS", "disturbance_rms", "nominal_dw_sentence",
+           "summary_csv_path", "summary_markdown", "write_connection_tables",
+           "write_figures_section", "write_paper_figures", "write_summary"]
+
 LINE_STYLE_NAMES = {"-": "solid", "--": "dashed", "-.": "dash-dotted", ":": "dotted"}
 #: the columns of the S14 summary table
 SUMMARY_COLUMNS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")

@@ -14,6 +14,8 @@ from .claims import claim_count_sentence
 from .context import MODEL_REFERENCE, RUN_INFO, ReportContext, SectionOutput, section
 from .studies import study_runs
 
+__all__ = ["run_rows", "seed_rows", "settings_rows", "versions", "write_setup"]
+
 
 # ------------------------------------------------------------------ numbers
 def _flatten(obj, prefix: str = "") -> dict[str, object]:

@@ -15,6 +15,9 @@ from indindo.diagrams import registry
 from ..format import number
 from .context import ReportContext, SectionOutput, img, save_figure, section
 
+__all__ = ["VEHICLE_COLUMNS", "vehicle_capability", "vehicle_markdown", "vehicle_summary",
+           "verdict_text", "write_vehicle"]
+
 #: per-run columns of the realistic-vehicle metrics the section on a real vehicle reads
 VEHICLE_COLUMNS = ("force_peak", "force_ss", "torque_peak", "torque_ss",
                    "frac_negative_thrust", "frac_beyond_limits", "u_peak_over_max",

@@ -76,6 +76,10 @@ from ..campaign.scenarios import _integer as _scenario_integer
 from ..campaign.scenarios import _real as _scenario_real
 from ..campaign.scenarios import toml_value
 
+__all__ = ["BANDWIDTH_FACTOR", "CASE_FACTORS", "DESIGNS", "FACTOR_KEYS", "RESERVED_NAMES",
+           "SWEEP_KEYS", "Factor", "SweepError", "SweepSpec", "design_points", "parse_document",
+           "parse_factor", "parse_sweep", "point_controllers", "point_label", "point_settings"]
+
 SWEEP_KEYS = ("cases", "reps", "seed", "controllers", "reference", "duration", "vehicle",
               "design", "samples", "design_seed")
 FACTOR_KEYS = ("path", "name", "levels", "low", "high")
