@@ -97,27 +97,29 @@ import json
 import math
 import sys
 
-import numba
 import numba.core.config
 
+# every kernel runs as plain Python, on the counting floats below: numba compiles nothing
 numba.core.config.DISABLE_JIT = True
-_njit = numba.njit
+
+from indindo.blocks import _jit  # noqa: E402
 
 
-def _mark(f):
-    if callable(f) and not hasattr(f, "py_func"):
-        f.py_func = f
-    return f
+def _marked(flags):
+    '''A decorator set of blocks._jit that leaves the function as it is, with the
+    ``py_func`` of a compiled one: the engine reads the law steps' ``py_func`` (its
+    generated step imports them, its cache digests their source).'''
+    def decorate(f):
+        f = flags(f)
+        if not hasattr(f, "py_func"):
+            f.py_func = f
+        return f
+    return decorate
 
 
-def _plain_njit(*args, **kws):
-    if len(args) == 1 and callable(args[0]) and not kws:
-        return _mark(_njit(args[0]))
-    dec = _njit(*args, **kws)
-    return lambda f: _mark(dec(f))
-
-
-numba.njit = _plain_njit
+# before any kernel module is imported: each takes its decorator from blocks._jit
+for _name in _jit.__all__:
+    setattr(_jit, _name, _marked(getattr(_jit, _name)))
 COUNT = dict.fromkeys(("add", "mul", "div", "sqrt", "transcendental"), 0)
 
 
