@@ -43,6 +43,7 @@ from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Sett
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
+from .format import fixed, scientific
 from .outputs import atomic_write
 
 __all__ = ["BASELINE_CONTROL_US_PER_STEP", "BASELINE_PAPER_CAMPAIGN_S",
@@ -600,14 +601,14 @@ def run(args: argparse.Namespace) -> int:
     warm = _child_campaign()
     info["campaign_warm"] = warm
     print(f"\n1. full paper campaign, fast engine, JIT cache warm: {warm['lanes']} runs x "
-          f"{DEFAULT_SETTINGS.n_steps} steps in {warm['campaign_s']:.2f} s "
-          f"(target <= 30 s); peak memory {warm['max_rss_kib'] / 1024:.0f} MiB "
+          f"{DEFAULT_SETTINGS.n_steps} steps in {fixed(warm['campaign_s'], 2)} s "
+          f"(target <= 30 s); peak memory {fixed(warm['max_rss_kib'] / 1024, 0)} MiB "
           f"(target < 1024 MiB)")
     every = _child_campaign(controllers=laws)
     info["campaign_every_law"] = every
     print(f"   the same campaign for all {len(laws)} registered laws ({', '.join(laws)}): "
-          f"{every['lanes']} runs in {every['campaign_s']:.2f} s; peak memory "
-          f"{every['max_rss_kib'] / 1024:.0f} MiB")
+          f"{every['lanes']} runs in {fixed(every['campaign_s'], 2)} s; peak memory "
+          f"{fixed(every['max_rss_kib'] / 1024, 0)} MiB")
     if not args.skip_cold:
         # compilation alone: a tiny campaign with an empty cache minus the same warm
         warm_tiny = _child_campaign(tiny=True)
@@ -616,24 +617,26 @@ def run(args: argparse.Namespace) -> int:
         compile_s = (cold_tiny["import_s"] + cold_tiny["campaign_s"]
                      - warm_tiny["import_s"] - warm_tiny["campaign_s"])
         info["cold_start_compile_s"] = compile_s
-        print(f"   cold start (empty numba cache): {compile_s:.1f} s of JIT compilation "
+        print(f"   cold start (empty numba cache): {fixed(compile_s, 1)} s of JIT compilation "
               f"before the first step of the paper's pair, paid once per machine (cache=True)")
 
     ratio = speed_ratio()
     info["speed_ratio"] = ratio
     print(f"\n2. speed per lane-step, paper pair, case {ratio['case']}, {ratio['n_steps']} steps "
           f"({ratio['control_steps']} for the control engine):")
-    print(f"   control engine (python-control): {ratio['control_us_per_lane_step']:9.1f} us")
+    control_us = fixed(ratio['control_us_per_lane_step'], 1)
+    print(f"   control engine (python-control): {control_us:>9} us")
     single = ratio["fast_single_lane_us_per_lane_step"]
-    print(f"   fast engine, one lane:           {single:9.3f} us"
-          f"   ratio {ratio['ratio_single_lane']:8.0f}x")
-    print(f"   fast engine, 40 lanes:           {ratio['fast_batch40_us_per_lane_step']:9.3f} us"
-          f"   ratio {ratio['ratio_batch40']:8.0f}x   (target >= 1000x)")
+    print(f"   fast engine, one lane:           {fixed(single, 3):>9} us"
+          f"   ratio {fixed(ratio['ratio_single_lane'], 0):>8}x")
+    batch_us = fixed(ratio['fast_batch40_us_per_lane_step'], 3)
+    print(f"   fast engine, 40 lanes:           {batch_us:>9} us"
+          f"   ratio {fixed(ratio['ratio_batch40'], 0):>8}x   (target >= 1000x)")
     each = per_law(laws)
     info["per_law_us_per_lane_step_40"] = each
     print("   fast engine, 40 lanes of one law:")
     for key, us in each.items():
-        print(f"     {key:<10} {us:9.3f} us")
+        print(f"     {key:<10} {fixed(us, 3):>9} us")
 
     cost = vehicle_cost()
     info["vehicle_cost"] = cost
@@ -642,16 +645,16 @@ def run(args: argparse.Namespace) -> int:
           f"{cost['n_steps']} steps, fastest of {cost['repeats']}:")
     for name, row in cost["variants"].items():
         note = f"  ({row['diverged']} lanes diverged)" if row["diverged"] else ""
-        print(f"     {name:<20} {row['us_per_lane_step']:9.3f} us   "
-              f"x{row['us_per_lane_step'] / off:5.2f}{note}")
-    print(f"     all on / all off: x{cost['on_over_off']:.2f}")
+        print(f"     {name:<20} {fixed(row['us_per_lane_step'], 3):>9} us   "
+              f"x{fixed(row['us_per_lane_step'] / off, 2):>5}{note}")
+    print(f"     all on / all off: x{fixed(cost['on_over_off'], 2)}")
 
     scaling = lane_scaling()
     info["lane_scaling"] = scaling
     print("\n3. wall time against lanes (1 s horizon = 10000 steps):")
     for row in scaling:
-        print(f"   {row['lanes']:5d} lanes: {row['wall_s']:7.3f} s   "
-              f"{row['us_per_lane_step']:.3f} us per lane-step")
+        print(f"   {row['lanes']:5d} lanes: {fixed(row['wall_s'], 3):>7} s   "
+              f"{fixed(row['us_per_lane_step'], 3)} us per lane-step")
 
     counts = lane_counts()
     info["lane_counts"] = counts
@@ -662,15 +665,17 @@ def run(args: argparse.Namespace) -> int:
     pair_flops = sum(f["flops"] for f in flops.values()) / len(flops)
     peak = machine_peak()
     info["machine_peak"] = peak
-    print(f"\n4. batch size, paper pair, case {SPEED_CASE}, about {LANE_STEPS:.0e} lane-steps "
+    print(f"\n4. batch size, paper pair, case {SPEED_CASE}, about "
+          f"{scientific(LANE_STEPS, 0)} lane-steps "
           f"each (set-up: the lanes' parameters, streams and initial states):")
     for row in counts:
         gflops = pair_flops / (row["us_per_lane_step"] * 1e3)
         row["gflops"] = gflops
         print(f"   {row['lanes']:6d} lanes x {row['n_steps']:8d} steps: "
-              f"{row['us_per_lane_step']:7.3f} us per lane-step ({row['step_us_per_lane_step']:.3f}"
-              f" stepping, {row['setup_s']:.2f} s set-up, chunk {row['chunk']}), "
-              f"{gflops:6.2f} GFLOP/s")
+              f"{fixed(row['us_per_lane_step'], 3):>7} us per lane-step "
+              f"({fixed(row['step_us_per_lane_step'], 3)}"
+              f" stepping, {fixed(row['setup_s'], 2)} s set-up, chunk {row['chunk']}), "
+              f"{fixed(gflops, 2):>6} GFLOP/s")
     for key, f in flops.items():
         c = f["lane"]
         print(f"   flops per lane-step, {key}: {f['flops']} counted (add/sub {c['add']}, mul "
@@ -679,57 +684,63 @@ def run(args: argparse.Namespace) -> int:
               f"{static[key]['flops']}; the reference, once per step for all lanes: "
               f"{f['reference_flops']}")
     nominal = ("" if peak["nominal_gflops"] is None else
-               f"; nominal {peak['cores']} cores x {peak['ghz']:.2f} GHz x "
-               f"{peak['flops_per_cycle']} flops/cycle = {peak['nominal_gflops']:.0f} GFLOP/s")
+               f"; nominal {peak['cores']} cores x {fixed(peak['ghz'], 2)} GHz x "
+               f"{peak['flops_per_cycle']} flops/cycle = "
+               f"{fixed(peak['nominal_gflops'], 0)} GFLOP/s")
     best = max(row["gflops"] for row in counts)
     print(f"   machine peak: numpy {peak['matmul_size']}^2 matmul "
-          f"{peak['matmul_gflops']:.1f} GFLOP/s{nominal}; the engine reaches {best:.2f} "
-          f"GFLOP/s, {100 * best / peak['matmul_gflops']:.1f} % of the matmul figure")
+          f"{fixed(peak['matmul_gflops'], 1)} GFLOP/s{nominal}; the engine reaches "
+          f"{fixed(best, 2)} "
+          f"GFLOP/s, {fixed(100 * best / peak['matmul_gflops'], 1)} % of the matmul figure")
 
     versus = blocks_against_lanes()
     info["blocks_against_lanes"] = versus
     print(f"   {versus['lanes']} lanes in lane blocks against lane by lane, alternated "
-          f"{versus['rounds']} times, fastest of each: {versus['blocks_us_per_lane_step']:.3f}"
-          f" against {versus['lanes_us_per_lane_step']:.3f} us per lane-step "
-          f"(x{versus['speedup']:.2f})")
+          f"{versus['rounds']} times, fastest of each: "
+          f"{fixed(versus['blocks_us_per_lane_step'], 3)}"
+          f" against {fixed(versus['lanes_us_per_lane_step'], 3)} us per lane-step "
+          f"(x{fixed(versus['speedup'], 2)})")
 
     draws = draw_cost()
     info["draw_cost"] = draws
     print(f"   wind and noise of one realisation (9 normals and the wind process), "
           f"{draws['n_steps']} steps, fastest of {draws['rounds']}: "
-          f"{draws['compiled_us_per_step']:.3f} us per step from the compiled PCG64 streams "
-          f"(the same numbers) against {draws['numpy_us_per_step']:.3f} us for NumPy's "
-          f"generators to draw the normals alone (x{draws['speedup']:.2f})")
+          f"{fixed(draws['compiled_us_per_step'], 3)} us per step from the compiled PCG64 streams "
+          f"(the same numbers) against {fixed(draws['numpy_us_per_step'], 3)} us for NumPy's "
+          f"generators to draw the normals alone (x{fixed(draws['speedup'], 2)})")
 
     print("\n5. registry-driven engine, measured in this run, against the paper pair's "
           "quiet-machine baseline:")
-    print(f"   40 lanes, paper pair: {ratio['fast_batch40_us_per_lane_step']:.3f} us per "
+    print(f"   40 lanes, paper pair: {fixed(ratio['fast_batch40_us_per_lane_step'], 3)} us per "
           f"lane-step (baseline {BASELINE_US_PER_LANE_STEP_40} us)")
-    print(f"   full paper campaign:  {warm['campaign_s']:.2f} s "
+    print(f"   full paper campaign:  {fixed(warm['campaign_s'], 2)} s "
           f"(baseline {BASELINE_PAPER_CAMPAIGN_S} s); all {len(laws)} laws: "
-          f"{every['campaign_s']:.2f} s")
+          f"{fixed(every['campaign_s'], 2)} s")
     machine = ratio["control_us_per_lane_step"] / BASELINE_CONTROL_US_PER_STEP
     info["baseline_machine_factor"] = machine
     print(f"   the same figures with the machine's speed taken out: python-control's step "
-          f"took {ratio['control_us_per_lane_step']:.0f} us in this run against "
-          f"{BASELINE_CONTROL_US_PER_STEP:.0f} us with the baseline (x{machine:.2f}), so the "
-          f"baseline stands here for {BASELINE_US_PER_LANE_STEP_40 * machine:.3f} us per "
-          f"lane-step and {BASELINE_PAPER_CAMPAIGN_S * machine:.1f} s per campaign")
+          f"took {fixed(ratio['control_us_per_lane_step'], 0)} us in this run against "
+          f"{fixed(BASELINE_CONTROL_US_PER_STEP, 0)} us with the baseline "
+          f"(x{fixed(machine, 2)}), so the "
+          f"baseline stands here for {fixed(BASELINE_US_PER_LANE_STEP_40 * machine, 3)} us per "
+          f"lane-step and {fixed(BASELINE_PAPER_CAMPAIGN_S * machine, 1)} s per campaign")
     sweep = sweep_overhead()
     info["sweep_overhead"] = sweep
     print(f"\n6. a sweep on Dask against the in-process engine, the same work measured in this "
-          f"run: {sweep['n_points']} points, {sweep['lane_steps']:.2e} lane-steps, "
+          f"run: {sweep['n_points']} points, {scientific(sweep['lane_steps'], 2)} lane-steps, "
           f"{sweep['n_tasks']} tasks of <= {sweep['task_lanes']} lanes")
     print(f"   {sweep['passes_per_side']} passes of each, alternating in-process, cluster, "
           f"cluster, in-process (a drifting machine speed slows both alike):")
-    print(f"   in-process (run_lanes, one thread): {sweep['in_process_lane_steps_per_s']:.3e} "
+    print(f"   in-process (run_lanes, one thread): "
+          f"{scientific(sweep['in_process_lane_steps_per_s'], 3)} "
           f"lane-steps/s")
     print(f"   LocalCluster, {sweep['workers']} worker(s), Zarr store: "
-          f"{sweep['cluster_lane_steps_per_s']:.3e} lane-steps/s")
-    print(f"   overhead per worker: {sweep['overhead_pct']:+.1f} % wall clock "
-          f"(target <= 15 %), {sweep['cpu_overhead_pct']:+.1f} % CPU")
+          f"{scientific(sweep['cluster_lane_steps_per_s'], 3)} lane-steps/s")
+    print(f"   overhead per worker: {fixed(sweep['overhead_pct'], 1, signed=True)} % wall clock "
+          f"(target <= 15 %), {fixed(sweep['cpu_overhead_pct'], 1, signed=True)} % CPU")
     for ph in sweep["phases"]:
-        print(f"     {ph['side']:<10} {ph['wall_s']:7.2f} s wall, {ph['cpu_s']:7.2f} s CPU")
+        print(f"     {ph['side']:<10} {fixed(ph['wall_s'], 2):>7} s wall, "
+              f"{fixed(ph['cpu_s'], 2):>7} s CPU")
     info["bench_process_max_rss_kib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     if args.json:
         atomic_write(args.json, json.dumps(info, indent=2))
