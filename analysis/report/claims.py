@@ -1,0 +1,141 @@
+"""The paper's claims in the report: their table, ``data/claims.csv`` and the verdict grid."""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+from ..claims import (DEFAULT_THRESHOLDS, HOLDS, NOT_EVALUATED, VERDICT_CODES, VERDICTS,
+                      ClaimResult, ClaimThresholds)
+from ..format import fixed, number, percent
+from ..outputs import write_csv
+from .context import ReportContext, SectionOutput, section
+
+__all__ = ["CLAIMS_COLUMNS", "CLAIMS_ROW_COLUMNS", "claim_count_sentence", "claim_counts",
+           "claims_csv_rows", "claims_grid", "claims_markdown", "claims_rows", "effect_text",
+           "reading_sentence", "t_cell", "verdict_cell", "write_claims"]
+
+#: columns of ``claims_rows``
+CLAIMS_ROW_COLUMNS = ("key", "statement", "source", "reading", "verdict", "verdict_code",
+                      "effect", "t", "evidence")
+#: ``data/claims.csv``: the variant (``base`` or an ablation's key), then ``claims_rows``
+CLAIMS_COLUMNS = ("variant", *CLAIMS_ROW_COLUMNS)
+
+
+# ------------------------------------------------------------------ tables
+def effect_text(effect: float) -> str:
+    """A claim's effect as a signed percentage, as the claims table prints it (empty when
+    not evaluated)."""
+    return "" if math.isnan(effect) else percent(effect)
+
+
+def t_cell(t: float) -> str:
+    """A claim's t statistic as the claims table prints it: ``exact`` for a zero standard
+    error, empty when there is none."""
+    if math.isnan(t):
+        return ""
+    return "exact" if math.isinf(t) else fixed(t, 2, signed=True)
+
+
+def claims_markdown(results: Sequence[ClaimResult]) -> str:
+    """The claims as a Markdown table: claim, paper, reading, verdict, effect, t, numbers."""
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+    lines = ["| # | claim (paraphrased) | paper | reading | verdict | effect | t | "
+             "deciding numbers |", "|---|---|---|---|---|---|---|---|"]
+    for i, r in enumerate(results, 1):
+        mark = f"**{r.verdict}**" if r.verdict != NOT_EVALUATED else r.verdict
+        lines.append(f"| {i} | {cell(r.statement)} (`{r.key}`) | {cell(r.source)} | "
+                     f"{cell(r.reading)} | {mark} | {effect_text(r.effect)} | "
+                     f"{t_cell(r.t)} | {cell(r.evidence)} |")
+    return "\n".join(lines)
+
+
+def claims_rows(results: Sequence[ClaimResult]) -> list[dict]:
+    """The claims as plain rows (``CLAIMS_ROW_COLUMNS``; effect and t as floats) for CSV."""
+    return [{"key": r.key, "statement": r.statement, "source": r.source,
+             "reading": r.reading, "verdict": r.verdict,
+             "verdict_code": VERDICT_CODES[r.verdict], "effect": float(r.effect),
+             "t": float(r.t), "evidence": r.evidence} for r in results]
+
+
+def verdict_cell(result: ClaimResult) -> str:
+    """``verdict, effect`` of one claim (the verdict alone when it has no effect)."""
+    effect = effect_text(result.effect)
+    return result.verdict + (f", {effect}" if effect else "")
+
+
+def claim_counts(claims: Sequence[ClaimResult]) -> dict[str, int]:
+    """How many claims got each verdict (``VERDICTS`` order, zeros kept) and ``total``."""
+    counts = {v: sum(r.verdict == v for r in claims) for v in VERDICTS}
+    return {**counts, "total": len(claims)}
+
+
+def claim_count_sentence(claims: Sequence[ClaimResult]) -> str:
+    """``**7 of 20 checked claims of the paper hold** in this run; the other verdicts: ...``
+    with every verdict other than ``holds`` that some claim got and its count."""
+    n = claim_counts(claims)
+    others = [f"{v} {n[v]}" for v in VERDICTS if v != HOLDS and n[v]]
+    return (f"**{n[HOLDS]} of {n['total']} checked claims of the paper hold** in this run"
+            + (f"; the other verdicts: {', '.join(others)}" if others else ""))
+
+
+# ------------------------------------------------------------------ tables
+def claims_grid(base: Sequence[ClaimResult],
+                variants: Mapping[str, Sequence[ClaimResult]]) -> str:
+    """Verdict and effect of every claim under the base settings and each ablation; a
+    verdict that differs from the base's is marked ``(changed)``."""
+    keys = list(variants)
+    lines = ["| # | claim | base | " + " | ".join(keys) + " |",
+             "|---|---|---|" + "---|" * len(keys)]
+    for i, b in enumerate(base):
+        cells = []
+        for k in keys:
+            v = variants[k][i]
+            cells.append(verdict_cell(v) + (" (changed)" if v.verdict != b.verdict else ""))
+        lines.append(f"| {i + 1} | `{b.key}` | {verdict_cell(b)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def claims_csv_rows(base: Sequence[ClaimResult],
+                    variants: Mapping[str, Sequence[ClaimResult]]) -> list[dict]:
+    """One row per (variant, claim), the base first, in ``CLAIMS_COLUMNS`` (plain numbers:
+    ``verdict_code``, ``effect``, ``t``)."""
+    return [{"variant": name, **row}
+            for name, results in {"base": base, **variants}.items()
+            for row in claims_rows(results)]
+
+
+def reading_sentence(thresholds: ClaimThresholds = DEFAULT_THRESHOLDS) -> str:
+    """How the verdicts are read, with the thresholds in force."""
+    return ("A claim holds when its effect (the relative difference of the means in the "
+            "claimed direction) is at least the practical threshold "
+            f"{number(100 * thresholds.practical_threshold)} % and significant at "
+            f"{number(100 * thresholds.confidence)} % confidence (two-sided Student t); it holds "
+            "but is negligible when significant in the claimed direction but smaller; it is "
+            "reversed when significant the other way by at least the threshold; otherwise "
+            "it does not hold. A claim read as a bound (comparable, near zero, near "
+            "nominal, substantial) holds when the confidence interval lies inside the "
+            "bound and is reversed when it lies wholly outside. A claim over several cases "
+            "or metrics takes the weakest verdict of its parts and the effect and t of the "
+            "least favourable one.")
+
+
+# ------------------------------------------------------------------ the section
+def write_claims(ctx: ReportContext) -> SectionOutput:
+    """``data/claims.csv`` (base and every ablation) and the claims table of the base."""
+    claims_csv = write_csv(ctx.data / "claims.csv",
+                           claims_csv_rows(ctx.claims, ctx.variant_claims), CLAIMS_COLUMNS)
+    own = ctx.claim_number.get("orientation_ndo_lower_without_mismatch")
+    L = ["## Claims\n",
+         "Each claim is a paraphrase of a result stated in the paper, checked by "
+         "`analysis.claims` against the runs' per-realisation metrics (`metrics.csv`). Both "
+         "controllers of a realisation see the same wind and noise, so a comparison of the "
+         "two in one case is paired over the realisations; a comparison across cases "
+         "(other streams) is Welch's unpaired one; 't' is the deciding t statistic. "
+         + reading_sentence() + " "
+         + (f"Claim {own} reads the paper as comparing NDI+NDO with itself across cases "
+            "(see the claim's reading). " if own else "")
+         + f"File: [claims.csv]({ctx.rel(claims_csv)}).\n",
+         claims_markdown(ctx.claims), ""]
+    return section(L, [claims_csv])
