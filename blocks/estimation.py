@@ -33,10 +33,10 @@ import numpy as np
 from ._jit import kernel
 from ._lazy import control as ct
 from .linalg3 import inline
-from .parameters import _integer, _nonnegative, _positive, show
 from .plant import R as PLANT_R
 from .plant import project_to_so3
 from .signals import signals
+from .validators import integer, nonnegative, positive, show
 from .vehicle import MAX_DELAY_SAMPLES
 
 __all__ = [
@@ -123,10 +123,10 @@ class PoseSensor:
 
     def __post_init__(self):
         w = "PoseSensor"
-        _positive(w, "rate_hz", self.rate_hz)
-        _positive(w, "position_noise_std", self.position_noise_std)
-        _nonnegative(w, "attitude_noise_std", self.attitude_noise_std)
-        _integer(w, "latency_samples", self.latency_samples, 0, MAX_DELAY_SAMPLES)
+        positive(w, "rate_hz", self.rate_hz)
+        positive(w, "position_noise_std", self.position_noise_std)
+        nonnegative(w, "attitude_noise_std", self.attitude_noise_std)
+        integer(w, "latency_samples", self.latency_samples, 0, MAX_DELAY_SAMPLES)
 
     def period_samples(self, sample_time: float) -> int:
         """``N = 1 / (rate_hz Ts)`` loop steps between samples.
@@ -177,9 +177,9 @@ class PositionFilter:
 
     def __post_init__(self):
         w = "PositionFilter"
-        _positive(w, "acc_variance", self.acc_variance)
-        _nonnegative(w, "initial_position_std", self.initial_position_std)
-        _nonnegative(w, "initial_velocity_std", self.initial_velocity_std)
+        positive(w, "acc_variance", self.acc_variance)
+        nonnegative(w, "initial_position_std", self.initial_position_std)
+        nonnegative(w, "initial_velocity_std", self.initial_velocity_std)
 
 
 @dataclass(frozen=True)
@@ -198,7 +198,7 @@ class AttitudeFilter:
     correction_gain: float = 5.0    # k_R [rad/s]
 
     def __post_init__(self):
-        _positive("AttitudeFilter", "correction_gain", self.correction_gain)
+        positive("AttitudeFilter", "correction_gain", self.correction_gain)
 
 
 @dataclass(frozen=True)
@@ -238,7 +238,7 @@ def pose_noise(sensor: PoseSensor, n_steps: int, rng: np.random.Generator | int)
     ``rng`` is a numpy ``Generator`` or a seed for ``numpy.random.default_rng``; the
     standard normals are drawn six per step, in step order.
     """
-    n = _integer("pose_noise", "n_steps", n_steps, 0)
+    n = integer("pose_noise", "n_steps", n_steps, 0)
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     scale = np.array([sensor.position_noise_std] * 3 + [sensor.attitude_noise_std] * 3)
     return gen.standard_normal((n, 6)) * scale

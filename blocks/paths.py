@@ -40,10 +40,10 @@ import numpy as np
 from ._jit import kernel
 from ._lazy import control as ct
 from .allocation import allocation_inverse, allocation_matrix
-from .parameters import (Case, Lissajous, ModelOptions, Platform, Vec3, _finite, _integer,
-                         _nonnegative, _positive, as_vec3, show)
+from .parameters import Case, Lissajous, ModelOptions, Platform
 from .reference import lissajous
 from .signals import signals
+from .validators import Vec3, as_vec3, finite, integer, nonnegative, positive, show
 from .vehicle import RotorLimits
 
 __all__ = [
@@ -103,7 +103,7 @@ class ScaledLissajous:
     def __post_init__(self):
         if not isinstance(self.shape, Lissajous):
             raise ValueError(f"ScaledLissajous.shape must be a Lissajous, got {show(self.shape)}")
-        _positive("ScaledLissajous", "speed_factor", self.speed_factor)
+        positive("ScaledLissajous", "speed_factor", self.speed_factor)
 
     def pack(self) -> np.ndarray:
         """``[A_x, A_y, a_x, a_y, delta_x, z0, k]`` (7,)."""
@@ -160,7 +160,7 @@ class Hover:
     position: Vec3 = (0.0, 0.0, 0.8)   # [m]
 
     def __post_init__(self):
-        _finite("Hover", "position", self.position, (3,))
+        finite("Hover", "position", self.position, (3,))
 
     def pack(self) -> np.ndarray:
         """``[x, y, z]`` (3,)."""
@@ -209,8 +209,8 @@ class WrenchSteps:
         for j, step in enumerate(self.steps):
             if not isinstance(step, (tuple, list)) or len(step) != 2:
                 raise ValueError(f"{w}.steps[{j}] must be a pair (time, wrench), got {show(step)}")
-            time = float(_finite(w, f"steps[{j}] time", step[0]))
-            _finite(w, f"steps[{j}] wrench", step[1], (6,))
+            time = float(finite(w, f"steps[{j}] time", step[0]))
+            finite(w, f"steps[{j}] wrench", step[1], (6,))
             if time < previous:
                 raise ValueError(f"{w}.steps[{j}] time must not be earlier than the step "
                                  f"before ({previous!r}), got {show(step[0])}")
@@ -270,9 +270,9 @@ class MinJerkSteps:
             raise ValueError(f"{w}.waypoints must be a non-empty tuple of 3-vectors, "
                              f"got {show(self.waypoints)}")
         for j, point in enumerate(self.waypoints):
-            _finite(w, f"waypoints[{j}]", point, (3,))
-        _nonnegative(w, "dwell_time", self.dwell_time)
-        _positive(w, "move_time", self.move_time)
+            finite(w, f"waypoints[{j}]", point, (3,))
+        nonnegative(w, "dwell_time", self.dwell_time)
+        positive(w, "move_time", self.move_time)
 
     def pack(self) -> np.ndarray:
         """``[n, T_d, T_m, waypoint_0 (3) .. waypoint_n-1 (3)]`` (3 + 3 n,)."""
@@ -359,11 +359,11 @@ class FigureEight:
 
     def __post_init__(self):
         w = "FigureEight"
-        _positive(w, "half_length", self.half_length)
-        _positive(w, "half_width", self.half_width)
-        _positive(w, "peak_speed", self.peak_speed)
-        _finite(w, "altitude", self.altitude)
-        _finite(w, "center", self.center, (2,))
+        positive(w, "half_length", self.half_length)
+        positive(w, "half_width", self.half_width)
+        positive(w, "peak_speed", self.peak_speed)
+        finite(w, "altitude", self.altitude)
+        finite(w, "center", self.center, (2,))
 
     @property
     def frequency(self) -> float:
@@ -413,8 +413,8 @@ class RampIn:
     ramp_time: float = 2.0                   # T_r [s]
 
     def __post_init__(self):
-        _finite("RampIn", "start_position", self.start_position, (3,))
-        _positive("RampIn", "ramp_time", self.ramp_time)
+        finite("RampIn", "start_position", self.start_position, (3,))
+        positive("RampIn", "ramp_time", self.ramp_time)
 
     def pack(self) -> np.ndarray:
         """``[T_r, p0 (3)]`` (4,)."""
@@ -580,11 +580,11 @@ class FlightConditions:
 
     def __post_init__(self):
         w = "FlightConditions"
-        _positive(w, "mass", self.mass)
-        _finite(w, "wind_mean", self.wind_mean, (3,))
-        _nonnegative(w, "drag", self.drag)
-        _finite(w, "center_of_pressure", self.center_of_pressure, (3,))
-        _positive(w, "gravity", self.gravity)
+        positive(w, "mass", self.mass)
+        finite(w, "wind_mean", self.wind_mean, (3,))
+        nonnegative(w, "drag", self.drag)
+        finite(w, "center_of_pressure", self.center_of_pressure, (3,))
+        positive(w, "gravity", self.gravity)
         if self.external is not None and not isinstance(self.external, WrenchSteps):
             raise ValueError(f"{w}.external must be None or a WrenchSteps, "
                              f"got {show(self.external)}")
@@ -639,7 +639,7 @@ def demanded_inputs(path: ReferencePath, platform: Platform, conditions: FlightC
     times : (n,) [s]
     u : (n, N) rotor inputs [(rad/s)^2]
     """
-    _integer("demanded_inputs", "n_samples", n_samples, 2)
+    integer("demanded_inputs", "n_samples", n_samples, 2)
     if not isinstance(conditions, FlightConditions):
         raise ValueError(f"conditions must be a FlightConditions, got {show(conditions)}")
     F_inv = allocation_inverse(allocation_matrix(platform))
@@ -681,7 +681,7 @@ def is_feasible(path: ReferencePath, platform: Platform, limits: RotorLimits,
 
 
 def _check_fraction(fraction):
-    f = float(_finite("largest_speed_factor", "fraction", fraction))
+    f = float(finite("largest_speed_factor", "fraction", fraction))
     if not 0.0 < f <= 1.0:
         raise ValueError(f"largest_speed_factor.fraction must be in (0, 1], got {show(fraction)}")
 
@@ -706,7 +706,7 @@ def largest_speed_factor(path: ReferencePath, platform: Platform, limits: RotorL
         factor down to 2^-40 is feasible.
     """
     _check_fraction(fraction)
-    tol = float(_positive("largest_speed_factor", "tolerance", tolerance))
+    tol = float(positive("largest_speed_factor", "tolerance", tolerance))
     if not tol < 1.0:
         raise ValueError(f"largest_speed_factor.tolerance must be below 1, got {show(tolerance)}")
 
