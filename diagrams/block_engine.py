@@ -29,7 +29,6 @@ same numbers, more slowly.
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
 import subprocess
 import sys
@@ -42,7 +41,7 @@ import numpy as np
 
 from indindo.blocks.plant import N_STATE
 
-from . import registry
+from .codegen import exec_generated, source_digest, write_generated
 from .lanes import LANE_BLOCK
 from .metrics import N_SUMS, N_VEHICLE_SUMS
 from .registry import S_OWN, Controller
@@ -227,19 +226,17 @@ import json, sys
 import llvmlite.binding as llvm
 for option in json.loads(sys.argv[1]):
     llvm.set_option("indindo", option)
-from indindo.diagrams.block_engine import compile_here
+from indindo.diagrams.block_compile import compile_here
 sys.exit(compile_here(json.loads(sys.argv[2])))
 """
 
 
 def _source(entry: Controller, layout: BlockLayout) -> tuple[str, str]:
     """The generated module's text and file name for ``entry`` under ``layout``."""
-    from .fast import _source_digest
-
     py_func = entry.law_step.py_func
     offsets = "\n".join(f"O_{name.upper()} = {o}" for name, o in layout.offsets.items())
     # the digest of what the text compiles and how: the sources, the layout, the options
-    digest = hashlib.sha256((_source_digest(entry.law_step) + repr(layout)
+    digest = hashlib.sha256((source_digest(entry.law_step) + repr(layout)
                              + repr(llvm_options()) + _TEMPLATE).encode()).hexdigest()[:16]
     text = _TEMPLATE.format(key=entry.key, module=py_func.__module__, name=py_func.__qualname__,
                             digest=digest, n_x=layout.n_x, c0=layout.c0, c1=layout.c1,
@@ -249,21 +246,18 @@ def _source(entry: Controller, layout: BlockLayout) -> tuple[str, str]:
 
 
 def _write(text: str, name: str) -> Path:
-    from .fast import write_generated
-
     return write_generated(text, name)
 
 
-def _import(name: str, path: Path):
-    from .fast import exec_generated
-
+def import_generated(name: str, path: Path):
+    """The generated block module ``name`` at ``path`` (imported once per process)."""
     module_name = f"indindo_engine_{name}"
     if module_name in sys.modules:  # the name carries the digest of the text
         return sys.modules[module_name]
     return exec_generated(module_name, path)
 
 
-def _compiled_mark(path: Path) -> Path:
+def compiled_mark(path: Path) -> Path:
     return path.with_suffix(".compiled")
 
 
@@ -302,7 +296,7 @@ def block_engines(entries: list[Controller], layouts: list[BlockLayout]) -> list
             if name in _FAILED:
                 continue
             pending[i] = (ident, name, path)
-            if not _compiled_mark(path).exists():
+            if not compiled_mark(path).exists():
                 jobs.append({"key": entry.key, "module": entry.law_step.py_func.__module__,
                              "name": name, "path": str(path), "layout": layout.__dict__})
     if jobs:
@@ -311,8 +305,8 @@ def block_engines(entries: list[Controller], layouts: list[BlockLayout]) -> list
             warnings.warn(f"lane blocks unavailable, stepping lane by lane: {problem}",
                           RuntimeWarning, stacklevel=3)
     for i, (ident, name, path) in pending.items():
-        if _compiled_mark(path).exists():
-            out[i] = _MODULES[ident] = _import(name, path)
+        if compiled_mark(path).exists():
+            out[i] = _MODULES[ident] = import_generated(name, path)
         else:  # its compile failed: lane by lane
             _FAILED.add(name)
     return out
@@ -328,60 +322,6 @@ def compile_blocks(jobs: list[dict]) -> str:
         return ""
     lines = [line for line in done.stderr.splitlines() if line.strip()]
     return lines[-1] if lines else f"compile child exited with {done.returncode}"
-
-
-def _uncache(dispatcher, seen: set) -> None:
-    """Compile ``dispatcher`` and every kernel it calls afresh, without numba's on-disk
-    cache: a kernel loaded from the cache is machine code, which LLVM cannot inline."""
-    from numba.core.caching import NullCache
-    from numba.core.dispatcher import Dispatcher
-
-    if id(dispatcher) in seen:
-        return
-    seen.add(id(dispatcher))
-    dispatcher._cache = NullCache()
-    py_func = dispatcher.py_func
-    codes = [py_func.__code__]
-    names = set()
-    while codes:
-        code = codes.pop()
-        names.update(code.co_names)
-        codes.extend(c for c in code.co_consts if hasattr(c, "co_names"))
-    for name in names:
-        value = py_func.__globals__.get(name)
-        if isinstance(value, Dispatcher):
-            _uncache(value, seen)
-
-
-def compile_here(jobs: list[dict]) -> int:
-    """The compile child's work: each job's block kernels, typed as ``run_lanes`` calls
-    them, into numba's cache; then the job's mark. Returns the exit status."""
-    from indindo.blocks.parameters import DEFAULT_SETTINGS
-
-    from .fast import shared_parameters
-
-    for job in jobs:
-        if job["key"] not in registry.keys():
-            importlib.import_module(job["module"])  # registers the law
-        entry = registry.get(job["key"])
-        layout = BlockLayout(**job["layout"])
-        path = Path(job["path"])
-        mod = _import(job["name"], path)
-        seen = {id(mod.advance), id(mod.block_step)}
-        for name in ("accumulate_metrics", "divergence_sum", "is_diverged", "keep_wrench",
-                     "record_step", "paper_sense_and_track", "paper_allocate_and_fly"):
-            _uncache(getattr(importlib.import_module("indindo.diagrams.fast"), name), seen)
-        _uncache(entry.law_step, seen)
-        c = shared_parameters(DEFAULT_SETTINGS)
-        p = entry.pack(DEFAULT_SETTINGS)
-        i64 = np.int64
-        mod.advance(np.zeros((1, layout.size)), 0, 1, np.zeros(layout.uniform_size),
-                    np.full((1, LANE_BLOCK), -1, i64), 0, 0, 0, np.zeros((1, 1, N_EXO)),
-                    np.zeros(1, i64), np.zeros((1, 24)), c, p, np.zeros(1, np.bool_),
-                    np.zeros(1, i64), 0, np.zeros(1, i64), np.zeros((1, 1, 6)),
-                    np.zeros(1, i64), 1, np.zeros((1, 1, 1)))
-        _compiled_mark(path).write_text(job["key"])
-    return 0
 
 
 def block_layout(entry: Controller, lanes, n_u: int) -> BlockLayout:

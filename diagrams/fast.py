@@ -50,19 +50,12 @@ runs today's code path, operation for operation.
 from __future__ import annotations
 
 import functools
-import hashlib
-import importlib.util
-import inspect
 import itertools
 import math
-import os
-import sys
-import tempfile
 import time
 from collections import namedtuple
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Callable, Sequence
 
 import numba
@@ -70,7 +63,7 @@ import numpy as np
 from numba import njit
 
 from indindo.blocks.allocation import allocation_inverse, allocation_matrix, matvec
-from indindo.blocks.exogenous import ExogenousBatch, ExogenousSource, realisation_key
+from indindo.blocks.exogenous import ExogenousBatch, realisation_key
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import (N_HELD, N_STATE, RigidBody, plant_step,
                                   translational_acceleration)
@@ -82,6 +75,7 @@ from indindo.blocks.tracking import gain_arrays, tracking_law
 from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 
 from . import block_engine, registry
+from .codegen import exec_generated, source_digest, write_generated
 from .lanes import LANE_BLOCK
 from .loops import (REALISATION_SAMPLES, VEHICLE_BLOCKS, build_chain, first_sample_rows,
                     loop_outputs, make_loop, shared_sources, vehicle_blocks)
@@ -587,45 +581,6 @@ def run_from(c0, c1, x0, d_ext, mass, inertia, inertia_inv, drag, c, p, record_e
             x[i] = xn[i]
 '''
 
-_BUILTIN_SOURCES = None
-
-
-def _source_digest(law_step) -> str:
-    """Digest of the law's module and of every module the engine compiles with it."""
-    global _BUILTIN_SOURCES
-    if _BUILTIN_SOURCES is None:
-        import indindo.blocks
-
-        files = [f for pkg in (Path(__file__), Path(indindo.blocks.__file__))
-                 for f in sorted(pkg.resolve().parent.glob("*.py"))]
-        h = hashlib.sha256()
-        for f in files:
-            if f.exists():
-                h.update(f.read_bytes())
-        _BUILTIN_SOURCES = h.hexdigest()
-    h = hashlib.sha256(_BUILTIN_SOURCES.encode())
-    try:
-        h.update(Path(inspect.getsourcefile(law_step.py_func)).read_bytes())
-    except (TypeError, OSError):
-        h.update(law_step.py_func.__code__.co_code)
-    return h.hexdigest()[:16]
-
-
-def _engine_dir() -> Path:
-    """Where the generated kernels live: beside numba's cache when it is redirected,
-    else in this package's ``__pycache__``, else in the temporary directory."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return Path(os.environ["NUMBA_CACHE_DIR"]) / "indindo_engine"
-    here = Path(__file__).resolve().parent / "__pycache__" / "engine"
-    try:
-        here.mkdir(parents=True, exist_ok=True)
-        if os.access(here, os.W_OK):
-            return here
-    except OSError:
-        pass
-    return Path(tempfile.gettempdir()) / f"indindo_engine_{os.getuid()}"
-
-
 _ENGINES: dict[tuple, object] = {}
 
 
@@ -638,31 +593,9 @@ def engine(entry: Controller):
         return mod
     src = _ENGINE_TEMPLATE.format(key=entry.key, module=py_func.__module__,
                                   name=py_func.__qualname__,
-                                  digest=_source_digest(entry.law_step))
+                                  digest=source_digest(entry.law_step))
     path = write_generated(src, f"law_{entry.key}")
     mod = _ENGINES[ident] = exec_generated(f"indindo_engine_law_{entry.key}", path)
-    return mod
-
-
-def write_generated(text: str, stem: str) -> Path:
-    """Write a generated kernel module ``<stem>.py`` into ``_engine_dir`` (atomically, and
-    only when its text changed: numba's cache keys on the file) and return its path."""
-    folder = _engine_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{stem}.py"
-    if not path.exists() or path.read_text() != text:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)  # atomic: concurrent processes see a whole file
-    return path
-
-
-def exec_generated(module_name: str, path: Path):
-    """Import the generated module at ``path`` as ``module_name``."""
-    spec = importlib.util.spec_from_file_location(module_name, path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[module_name] = mod
-    spec.loader.exec_module(mod)
     return mod
 
 

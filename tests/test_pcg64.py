@@ -37,7 +37,8 @@ def test_many_stream_states_are_the_stream_states_of_each_prefix(prefixes):
 
 
 def test_many_stream_states_refuse_a_prefix_of_two_words():
-    with pytest.raises(ValueError, match=r"prefixes must be integers in \[0, 2\^32\), got 4294967296"):
+    message = r"prefixes must be integers in \[0, 2\^32\), got 4294967296"
+    with pytest.raises(ValueError, match=message):
         pcg64.many_stream_states(np.array([[1, 2**32, 0]]), 3)
 
 
