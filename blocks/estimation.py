@@ -19,7 +19,7 @@ as an input (already scaled, like the IMU's, MODEL.md S5), never inside a block.
 Every state layout is declared once as ``(name, size)`` pairs (``ESTIMATOR_STATES``,
 ``pose_sensor_states``), and the kernels read the offsets ``layout_offsets`` derives.
 The equations, with the closed forms of the steady state, are numbered E1-E12 in
-docs/drafts/estimation_and_paths.md.
+docs/MODEL.md S19.
 """
 
 from __future__ import annotations

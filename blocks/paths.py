@@ -12,7 +12,7 @@ Omega_r_dot]`` (``REFERENCE_LAYOUT``). Derivatives are analytic; every path flie
 attitude (``R_r = I``, ``Omega_r = Omega_r_dot = 0``). ``kernel_of(path)`` gives a path's
 kernel and ``path_reference`` its python-control source block.
 
-Paths (each equation in docs/drafts/estimation_and_paths.md, numbered there):
+Paths (each equation in docs/MODEL.md S18, numbered P1-P13 there):
 
 - ``ScaledLissajous``: the paper's Lissajous (MODEL.md S7) at a speed factor ``k``;
 - ``Hover``: a fixed point; ``WrenchSteps`` is an external-wrench step profile for
