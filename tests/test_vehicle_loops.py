@@ -290,3 +290,58 @@ def test_world_acceleration_undoes_the_specific_force_with_an_ideal_sensor():
     a = simulate_fast("indi", CASES["nominal"], off)
     b = simulate_fast("indi", CASES["nominal"], on)
     assert _rel_err(a["w"], b["w"]) <= 1e-9
+
+
+# ------------------------------------------------ saturation: no law winds up (S16.1)
+#: a lateral force step on the nominal case of the realistic vehicle: 4 N along x for 1 s
+#: from t = 3 s clips the rotor box (the lateral force of the tilted rotors at level
+#: attitude is small), yet the vehicle can still recover once it ends
+STEP_FORCE, STEP_START, STEP_END, WINDUP_HORIZON = 4.0, 3.0, 4.0, 8.0
+#: the disturbance estimate of a law that does not wind up is back on the undisturbed
+#: run's within this [N or N m] 2 s after the step ends
+ESTIMATE_RECOVERED = 0.05
+#: and the position is back within this [m] of the undisturbed run's 3 s after it
+POSITION_RECOVERED = 0.15
+
+
+@pytest.fixture(scope="module")
+def clipped_step_runs():
+    settings = Settings(duration=WINDUP_HORIZON).with_vehicle("realistic")
+    n, ts = settings.n_steps, settings.sample_time
+    d_ext = np.zeros((n, 6))
+    d_ext[round(STEP_START / ts):round(STEP_END / ts), 0] = STEP_FORCE
+    nominal = PAPER_CASES[0]
+    return settings, {key: (simulate_fast(key, nominal, settings),
+                            simulate_fast(key, nominal, settings, d_ext=d_ext))
+                      for key in registry.keys()}
+
+
+def _step_index(seconds, settings):
+    return round(seconds / settings.sample_time)
+
+
+def test_the_force_step_clips_the_rotor_box_for_every_law(clipped_step_runs):
+    settings, runs = clipped_step_runs
+    k0, k1 = _step_index(STEP_START, settings), _step_index(STEP_END, settings)
+    clipped = {}
+    for key, (_, stepped) in runs.items():
+        u = stepped["u"]
+        at_limit = np.isclose(u, u.max(), rtol=1e-12) | np.isclose(u, 0.0, atol=1e-12)
+        clipped[key] = at_limit[k0:k1].any(axis=1).mean()
+    assert all(share > 0.1 for share in clipped.values()), clipped
+
+
+def test_no_disturbance_estimate_winds_up_under_clipping(clipped_step_runs):
+    settings, runs = clipped_step_runs
+    k = _step_index(STEP_END + 2.0, settings)
+    gaps = {key: float(np.abs(stepped["d_hat"][k:] - plain["d_hat"][k:]).max())
+            for key, (plain, stepped) in runs.items() if "d_hat" in stepped.signals}
+    assert gaps and all(g < ESTIMATE_RECOVERED for g in gaps.values()), gaps
+
+
+def test_every_law_recovers_its_path_after_the_clipped_step(clipped_step_runs):
+    settings, runs = clipped_step_runs
+    k = _step_index(STEP_END + 3.0, settings)
+    gaps = {key: float(np.linalg.norm(stepped["p"][k:] - plain["p"][k:], axis=1).max())
+            for key, (plain, stepped) in runs.items()}
+    assert all(g < POSITION_RECOVERED for g in gaps.values()), gaps
