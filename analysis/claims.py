@@ -1,73 +1,68 @@
 """The paper's claims, checked against a campaign's per-realisation rows (MODEL.md S14).
 
-Each claim is a pure function of the rows of ``metrics.csv`` (``CampaignResult.rows``:
-one row per case, controller and realisation ``rep``), so a test can feed rows in which
-a claim is false. The claims are the paper's, about the paper's pair
-(``PAPER_CONTROLLERS``: INDI, NDI+NDO): only the rows of those two controllers are read,
-whatever other laws the campaign ran, so adding a law changes no verdict.
+Each claim is a pure function of the rows of ``metrics.csv`` (``CampaignResult.rows``: one
+row per case, controller and realisation ``rep``), so a test can feed rows in which a
+claim is false. The claims are the paper's, about the paper's pair (``PAPER_CONTROLLERS``:
+INDI, NDI+NDO): only the rows of those two controllers are read, whatever other laws the
+campaign ran, so adding a law changes no verdict.
 
 Statistics. Both controllers of a realisation see the same wind and noise (common random
 numbers), so a comparison of the two controllers in one case is paired: the differences
 ``d_r = m_A,r - m_B,r`` over the realisations ``r`` both completed, with mean, standard
 error ``s.d.(d) / sqrt(n)``, ``t = mean / s.e.`` and ``n - 1`` degrees of freedom. Two
-cases run on different streams, so a comparison across cases is unpaired: Welch's
-``t`` with the Welch-Satterthwaite degrees of freedom. A realisation that diverged (or
-has a non-finite metric) drops out, from both sides of a pair; the evidence counts it.
+cases run on different streams, so a comparison across cases is unpaired: Welch's ``t``
+with the Welch-Satterthwaite degrees of freedom; against the deterministic nominal case
+(one realisation) a one-sample test of the other side against that value. A realisation
+that diverged (or has a non-finite metric) drops out, from both sides of a pair; the
+evidence counts it.
 
-Verdicts. A difference claim has a direction and an effect: the relative difference of
-the means in the claimed direction (positive when the numbers go the claimed way). It
-``holds`` when the effect is at least the practical threshold and significant (``|t|``
-at least the two-sided Student-t critical value at ``confidence``; with a zero standard
+Verdicts. A difference claim has a direction and an effect: the relative difference of the
+means in the claimed direction (positive when the numbers go the claimed way). It
+``holds`` when the effect is at least the practical threshold and significant (``|t|`` at
+least the two-sided Student-t critical value at ``confidence``; with a zero standard
 error, e.g. one deterministic realisation, a non-zero difference is significant); it
 ``holds but negligible`` when significant in the claimed direction but smaller than the
 threshold; it is ``reversed`` when significant the other way by at least the threshold;
-otherwise it ``does not hold``. A claim that reads a bound (``comparable``, ``near zero``,
-``near nominal``, ``substantial``) holds when the confidence interval lies inside the
-allowed region, is ``reversed`` when the interval lies wholly outside it, and does not
+otherwise it ``does not hold``. A reference near zero (at the zero floor, or so small that
+the effect would pass ``max_relative_effect``) gives no relative effect: a significant
+difference then decides by its sign. A claim that reads a bound (``comparable``, ``near
+zero``, ``near nominal``, ``substantial``) holds when the confidence interval lies inside
+the allowed region, is ``reversed`` when the interval lies wholly outside it, and does not
 hold otherwise. A claim over several parts (cases, metrics) takes the weakest verdict of
-its parts (reversed < does not hold < holds but negligible < holds) and the effect and
-``t`` of its least favourable part (for a difference claim the part with the smallest
-effect); a part it needs that the rows lack makes it ``not evaluated``.
+its parts (reversed < does not hold < holds but negligible < holds) and the effect, ``t``,
+ratio and difference (in the metric's unit) of its least favourable part (for a difference
+claim the part with the smallest effect); a part it needs that the rows lack makes it
+``not evaluated``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from typing import Callable, Sequence
 
 import numpy as np
 
-from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
-from .format import fixed, general, number, percent, scientific
-from .statistics import (Difference, paired_difference, relative_difference, student_t_critical,
-                         welch_difference)
+from .claim_parts import (DEFAULT_THRESHOLDS, EQUIVALENCE_RELATIVE_TOLERANCE,  # noqa: F401
+                          EQUIVALENCE_TOLERANCE, FAILS, HOLDS, NEGLIGIBLE, NOT_EVALUATED,
+                          REVERSED, UNITS, VERDICT_CODES, VERDICTS, ClaimThresholds)
+from .claim_parts import (STRENGTH as _STRENGTH, Part as _Part, bound_part as _bound_part,
+                          comparable_part as _comparable_part,
+                          difference_part as _difference_part, law_label as _label,
+                          n_text as _n_text, ratio_text as _ratio_text, record as _record,
+                          signed_text as _signed, stat_text as _stat_text, t_text as _t_text,
+                          unit_of as _unit)
+from .claim_rows import Missing, Realisations, flag
+from .format import general, number, percent, scientific
+from .statistics import (paired_difference, ratio,
+                         unpaired_difference)
 
 __all__ = ["CLAIMS", "CLAIM_KEYS", "DEFAULT_THRESHOLDS", "EQUIVALENCE_RELATIVE_TOLERANCE",
            "EQUIVALENCE_TOLERANCE", "FAILS", "HOLDS", "MISMATCH_CASES", "NEGLIGIBLE",
            "NOT_EVALUATED", "NO_MISMATCH_CASES", "REVERSED", "ROW_KEYS", "VERDICTS",
            "VERDICT_CODES", "ClaimResult", "ClaimThresholds", "evaluate_claims"]
-
-HOLDS = "holds"
-NEGLIGIBLE = "holds but negligible"
-FAILS = "does not hold"
-REVERSED = "reversed"
-NOT_EVALUATED = "not evaluated"
-VERDICTS = (HOLDS, NEGLIGIBLE, FAILS, REVERSED, NOT_EVALUATED)
-#: verdict -> small integer (for arrays of verdicts)
-VERDICT_CODES = {v: i for i, v in enumerate(VERDICTS)}
-#: strength of a part's verdict: a multi-part claim takes its weakest part
-_STRENGTH = {REVERSED: 0, FAILS: 1, NEGLIGIBLE: 2, HOLDS: 3}
-
-#: Nominal equivalence: RMS_dw below this counts as "machine precision". The two laws
-#: agree to rounding (~1e-14 over 1e5 steps); 1e-10 leaves four decades for rounding
-#: growth and is still ten decades below the smallest non-nominal RMS_dw (~0.3).
-EQUIVALENCE_TOLERANCE = 1e-10
-#: ... and the tracking metrics and energy of the two controllers agree to this relative
-#: difference (rounding in sums over 1e5 steps stays near 1e-15).
-EQUIVALENCE_RELATIVE_TOLERANCE = 1e-9
 
 MISMATCH_CASES = ("light_model", "heavy_model", "combined_stress")
 NO_MISMATCH_CASES = ("nominal", "bad_sensors", "extreme_wind")
@@ -75,54 +70,6 @@ NO_MISMATCH_CASES = ("nominal", "bad_sensors", "extreme_wind")
 INDI, NDO = PAPER_CONTROLLERS
 
 
-@dataclass(frozen=True)
-class ClaimThresholds:
-    """The numbers the verdicts are read with.
-
-    Attributes
-    ----------
-    practical_threshold : smallest relative effect that matters (a difference claim
-        holds from it; ``comparable`` means a relative difference below it).
-    confidence : two-sided confidence level of the significance tests and intervals.
-    equivalence_tolerance : nominal RMS_dw at most this [N, N m] is rounding.
-    equivalence_relative_tolerance : nominal tracking metrics and energy of the two
-        controllers agree to this relative difference.
-    near_zero_fraction : INDI's steady-state orientation error is ``near zero`` in a case
-        when it is at most this fraction of NDI+NDO's in the same case.
-    zero_floor : a mean at most this (in the metric's unit) is zero to rounding.
-    substantial_fraction : the wrench difference is ``substantial`` when RMS_dw is at least
-        this fraction of the RMS commanded wrench ``sqrt(E_w / T)`` (INDI's).
-    """
-
-    practical_threshold: float = 0.05
-    confidence: float = 0.95
-    equivalence_tolerance: float = EQUIVALENCE_TOLERANCE
-    equivalence_relative_tolerance: float = EQUIVALENCE_RELATIVE_TOLERANCE
-    near_zero_fraction: float = 0.2
-    zero_floor: float = 1e-10
-    substantial_fraction: float = 0.1
-
-    def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if (isinstance(value, bool) or not isinstance(value, (int, float))
-                    or not math.isfinite(value)):
-                raise ValueError(f"{f.name} must be a finite number, got {value!r}")
-        if not 0.0 < self.confidence < 1.0:
-            raise ValueError(f"confidence must be in (0, 1), got {self.confidence!r}")
-        for name in ("practical_threshold", "near_zero_fraction", "substantial_fraction"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("equivalence_tolerance", "equivalence_relative_tolerance", "zero_floor"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
-
-    def critical_t(self, dof: float) -> float:
-        """Two-sided Student-t critical value at ``confidence`` with ``dof`` degrees."""
-        return student_t_critical(self.confidence, dof)
-
-
-DEFAULT_THRESHOLDS = ClaimThresholds()
 
 
 @dataclass(frozen=True)
@@ -140,6 +87,10 @@ class ClaimResult:
     t : the deciding part's t statistic; NaN when not applicable (inf: exact difference).
     evidence : the deciding numbers as text, per part.
     values : the deciding numbers by name (for the ablation table and tests).
+    ratio : the deciding part's ratio of the two means (the claimed-worse side over the
+        other, as ``evidence`` names them); NaN when the denominator is at the zero floor.
+    difference : the deciding part's difference of the means, in ``unit``.
+    unit : the unit of ``difference`` ("" for a dimensionless metric).
     """
 
     key: str
@@ -151,178 +102,14 @@ class ClaimResult:
     reading: str = ""
     effect: float = math.nan
     t: float = math.nan
+    ratio: float = math.nan
+    difference: float = math.nan
+    unit: str = ""
 
-
-class _Missing(LookupError):
-    """A case, controller or metric a claim needs is not in the rows."""
-
-
-# ------------------------------------------------------------------- the rows
-def _flag(value) -> bool:
-    if isinstance(value, str):
-        return value.strip().lower() in ("1", "true", "1.0")
-    return bool(value) and not (isinstance(value, float) and math.isnan(value))
-
-
-class _Realisations:
-    """The paper pair's per-realisation rows by (case, controller) and ``rep``."""
-
-    def __init__(self, rows: Sequence[dict]):
-        self.rows: dict[tuple[str, str], dict[int, dict]] = {}
-        for row in rows:
-            if row["controller"] in PAPER_CONTROLLERS:
-                rep = int(float(row["rep"]))
-                self.rows.setdefault((row["case"], row["controller"]), {})[rep] = row
-
-    def cases(self) -> list[str]:
-        seen: list[str] = []
-        for case, _ in self.rows:
-            if case not in seen:
-                seen.append(case)
-        return seen
-
-    def value(self, row: dict, metric: str) -> float:
-        if _flag(row.get("diverged", False)):
-            return math.nan
-        try:
-            return float(row[metric])
-        except (TypeError, ValueError):
-            return math.nan
-
-    def series(self, case: str, controller: str, metric: str) -> dict[int, float]:
-        """rep -> value (NaN for a diverged realisation or a non-finite value)."""
-        reps = self.rows.get((case, controller))
-        if not reps:
-            raise _Missing(f"no rows for case {case!r}, controller {controller!r}")
-        if not any(metric in r for r in reps.values()):
-            raise _Missing(f"no {metric} for case {case!r}, controller {controller!r}")
-        return {rep: self.value(r, metric) for rep, r in sorted(reps.items())}
-
-    def finite(self, case: str, controller: str, metric: str) -> tuple[np.ndarray, int]:
-        """The finite values over the realisations and how many were left out."""
-        s = self.series(case, controller, metric)
-        v = np.array([x for x in s.values() if math.isfinite(x)])
-        if v.size == 0:
-            raise _Missing(f"{metric} of case {case!r}, controller {controller!r} is not "
-                           f"finite in any realisation")
-        return v, len(s) - v.size
-
-    def pairs(self, case: str, metric: str, a: str = NDO, b: str = INDI
-              ) -> tuple[np.ndarray, np.ndarray, int]:
-        """Values of ``a`` and ``b`` over the realisations both completed, paired by rep."""
-        sa, sb = self.series(case, a, metric), self.series(case, b, metric)
-        reps = sorted(set(sa) | set(sb))
-        both = [r for r in reps if math.isfinite(sa.get(r, math.nan))
-                and math.isfinite(sb.get(r, math.nan))]
-        if not both:
-            raise _Missing(f"no realisation of case {case!r} with a finite {metric} for "
-                           f"both {a!r} and {b!r}")
-        return (np.array([sa[r] for r in both]), np.array([sb[r] for r in both]),
-                len(reps) - len(both))
-
-    def paired(self, case: str, metric: str, a: str = NDO, b: str = INDI) -> Difference:
-        return paired_difference(*self.pairs(case, metric, a, b))
-
-    def gaps(self, case: str, metric: str) -> tuple[np.ndarray, int]:
-        """Per-realisation paired gaps m_NDO - m_INDI of a case."""
-        a, b, dropped = self.pairs(case, metric)
-        return a - b, dropped
-
-
-# ------------------------------------------------------------------- the parts
-@dataclass(frozen=True)
-class _Part:
-    """One part of a claim (a case, a metric): verdict, effect, t and text."""
-
-    verdict: str
-    effect: float
-    t: float
-    score: float   # lower = less favourable; the claim reports its lowest-scoring part
-    text: str
-
-
-def _label(controller: str) -> str:
-    return registry.get(controller).label
-
-
-def _signed(x: float) -> str:
-    """A difference in the evidence: signed, three decimals and an exponent."""
-    return scientific(x, 3, signed=True)
-
-
-def _t_text(st: Difference) -> str:
-    t = st.t
-    if math.isnan(t):
-        return "t n/a (exact, no difference)"
-    if math.isinf(t):
-        return "t = exact (zero s.e.)"
-    return f"t = {fixed(t, 2, signed=True)}"
-
-
-def _n_text(st: Difference) -> str:
-    drop = f", {st.dropped} realisation(s) dropped (diverged or not finite)" if st.dropped else ""
-    if st.kind == "paired":
-        return f"n = {st.n_a}{drop}"
-    return f"n = {st.n_a} and {st.n_b}, {fixed(st.dof, 1)} dof{drop}"
-
-
-def _stat_text(label: str, name_a: str, name_b: str, st: Difference, effect: float,
-               what: str = "effect") -> str:
-    kind = "paired difference" if st.kind == "paired" else "Welch (unpaired) difference"
-    return (f"{label}: {name_a} {number(st.mean_a)} vs {name_b} {number(st.mean_b)}, {kind} "
-            f"{_signed(st.diff)} ({what} {percent(effect)}), {_t_text(st)}, {_n_text(st)}")
-
-
-def _record(values: dict, prefix: str, st: Difference, effect: float) -> None:
-    values.update({f"{prefix}.mean_a": st.mean_a, f"{prefix}.mean_b": st.mean_b,
-                   f"{prefix}.diff": st.diff, f"{prefix}.se": st.se, f"{prefix}.t": st.t,
-                   f"{prefix}.n": float(min(st.n_a, st.n_b)),
-                   f"{prefix}.dropped": float(st.dropped), f"{prefix}.effect": effect})
-
-
-def _difference_part(st: Difference, ref: float, th: ClaimThresholds, text: Callable[[float], str]
-                     ) -> _Part:
-    """``st.diff`` > 0 is the claimed direction; the effect is relative to ``ref``."""
-    effect = relative_difference(st.diff, ref)
-    significant = st.significant(th.confidence)
-    if significant and effect >= th.practical_threshold:
-        verdict = HOLDS
-    elif significant and effect > 0:
-        verdict = NEGLIGIBLE
-    elif significant and effect <= -th.practical_threshold:
-        verdict = REVERSED
-    else:
-        verdict = FAILS
-    return _Part(verdict, effect, st.t, effect, text(effect))
-
-
-def _comparable_part(st: Difference, ref: float, th: ClaimThresholds, text: Callable[[float], str]
-                     ) -> _Part:
-    """``comparable``: the interval of the relative difference inside +- the threshold."""
-    tol = th.practical_threshold
-    effect = relative_difference(st.diff, ref)
-    half = relative_difference(st.half_width(th.confidence), ref) if st.se > 0 else 0.0
-    lo, hi = effect - half, effect + half
-    if -tol < lo and hi < tol:
-        verdict = HOLDS
-    elif lo >= tol or hi <= -tol:
-        verdict = REVERSED
-    else:
-        verdict = FAILS
-    return _Part(verdict, effect, st.t, -abs(effect) / tol, text(effect))
-
-
-def _bound_part(st: Difference, effect: float, score: float, th: ClaimThresholds, text: str
-                ) -> _Part:
-    """A bound that holds when ``st.diff`` > 0 (significantly), reversed when < 0."""
-    significant = st.significant(th.confidence)
-    verdict = (HOLDS if significant and st.diff > 0 else
-               REVERSED if significant and st.diff < 0 else FAILS)
-    return _Part(verdict, effect, st.t, score, text)
 
 
 # ------------------------------------------------------------------- the readings
-_Check = Callable[[_Realisations, ClaimThresholds, dict, "float | None"], list[_Part]]
+_Check = Callable[[Realisations, ClaimThresholds, dict, "float | None"], list[_Part]]
 
 
 def _controller_claim(cases: Sequence[str], metric: str) -> _Check:
@@ -334,7 +121,7 @@ def _controller_claim(cases: Sequence[str], metric: str) -> _Check:
             values[f"{case}.{NDO}.{metric}"] = st.mean_a
             values[f"{case}.{INDI}.{metric}"] = st.mean_b
             part = _difference_part(st, st.mean_b, th, lambda e, c=case, st=st: _stat_text(
-                c, _label(NDO), _label(INDI), st, e))
+                c, _label(NDO), _label(INDI), st, e), UNITS.get(metric, ""))
             _record(values, f"{case}.{metric}", st, part.effect)
             parts.append(part)
         return parts
@@ -348,7 +135,8 @@ def _comparable_claim(cases: Sequence[str], metric: str) -> _Check:
         for case in cases:
             st = s.paired(case, metric)
             part = _comparable_part(st, st.mean_b, th, lambda e, c=case, st=st: _stat_text(
-                c, _label(NDO), _label(INDI), st, e, "relative difference"))
+                c, _label(NDO), _label(INDI), st, e, "relative difference"),
+                UNITS.get(metric, ""))
             _record(values, f"{case}.{metric}", st, part.effect)
             parts.append(part)
         return parts
@@ -370,7 +158,8 @@ def _nominal_equivalence(s, th, values, _duration):
             f"(tolerance {scientific(th.equivalence_tolerance, 0)}); largest relative difference "
             f"of the paired means of RMS_p, RMS_p_ss, E_w {scientific(rel, 1)} (tolerance "
             f"{scientific(th.equivalence_relative_tolerance, 0)}){drop}")
-    return [_Part(HOLDS if ok else FAILS, rel, math.nan, -rel, text)]
+    return [_Part(HOLDS if ok else FAILS, rel, math.nan, -rel, text,
+                  difference=worst_dw, unit=UNITS["rms_dw"])]
 
 
 def _largest_part(samples: dict[str, tuple[np.ndarray, int]], top: str, what: str,
@@ -378,17 +167,18 @@ def _largest_part(samples: dict[str, tuple[np.ndarray, int]], top: str, what: st
                   name: str = "") -> _Part:
     """``top``'s mean above the largest other case's (Welch, relative to the runner-up)."""
     if top not in samples:
-        raise _Missing(f"no {top} case")
+        raise Missing(f"no {top} case")
     others = {c: v for c, v in samples.items() if c != top and c not in exclude}
     if not others:
-        raise _Missing(f"no case to compare {top} with")
+        raise Missing(f"no case to compare {top} with")
     runner = max(others, key=lambda c: float(others[c][0].mean()))
     (x, dx), (y, dy) = samples[top], others[runner]
-    st = welch_difference(x, y, dx + dy)
+    st = unpaired_difference(x, y, dx + dy)
     values.update({f"{c}.{what}": float(v.mean()) for c, (v, _) in samples.items()})
-    _record(values, f"{top}_vs_{runner}.{what}", st, relative_difference(st.diff, st.mean_b))
-    return _difference_part(st, st.mean_b, th, lambda e: _stat_text(
-        name or what, top, f"runner-up {runner}", st, e, "margin"))
+    part = _difference_part(st, st.mean_b, th, lambda e: _stat_text(
+        name or what, top, f"runner-up {runner}", st, e, "margin"), _unit(what))
+    _record(values, f"{top}_vs_{runner}.{what}", st, part.effect)
+    return part
 
 
 def _largest_gap(metric: str, top: str):
@@ -397,7 +187,7 @@ def _largest_gap(metric: str, top: str):
         for case in s.cases():
             try:
                 samples[case] = s.gaps(case, metric)
-            except _Missing:
+            except Missing:
                 continue
         return [_largest_part(samples, top, f"gap_{metric}", th, values,
                               name=f"gap {metric}({_label(NDO)}) - {metric}({_label(INDI)})")]
@@ -409,7 +199,7 @@ def _extreme_wind_largest_dw(s, th, values, _duration):
     for case in s.cases():
         try:
             samples[case] = s.finite(case, INDI, "rms_dw")
-        except _Missing:
+        except Missing:
             continue
     return [_largest_part(samples, "extreme_wind", "rms_dw", th, values, name="RMS_dw")]
 
@@ -421,7 +211,7 @@ def _ndo_peaks(metric: str, tops: Sequence[str] = ("light_model", "combined_stre
         for case in s.cases():
             try:
                 samples[case] = s.finite(case, NDO, metric)
-            except _Missing:
+            except Missing:
                 continue
         return [_largest_part(samples, top, f"{NDO}.{metric}", th, values,
                               exclude=[t for t in tops if t != top],
@@ -438,7 +228,7 @@ def _largest_bar(metric: str, top: str) -> _Check:
             for ctrl in PAPER_CONTROLLERS:
                 try:
                     v = s.finite(case, ctrl, metric)
-                except _Missing:
+                except Missing:
                     continue
                 if best is None or v[0].mean() > best[0].mean():
                     best, names[case] = v, ctrl
@@ -455,11 +245,11 @@ def _light_worse_than_heavy(metric: str) -> _Check:
     def check(s, th, values, _duration):
         (x, dx), (y, dy) = s.finite("light_model", NDO, metric), s.finite("heavy_model", NDO,
                                                                           metric)
-        st = welch_difference(x, y, dx + dy)
+        st = unpaired_difference(x, y, dx + dy)
         values.update({f"light_model.{NDO}.{metric}": st.mean_a,
                        f"heavy_model.{NDO}.{metric}": st.mean_b})
         part = _difference_part(st, st.mean_b, th, lambda e: _stat_text(
-            f"{_label(NDO)} {metric}", "light_model", "heavy_model", st, e))
+            f"{_label(NDO)} {metric}", "light_model", "heavy_model", st, e), UNITS[metric])
         _record(values, f"light_vs_heavy.{metric}", st, part.effect)
         return [part]
     return check
@@ -474,11 +264,12 @@ def _ndo_lower_without_mismatch(metric: str) -> _Check:
         for case in NO_MISMATCH_CASES:
             x, dx = s.finite(case, NDO, metric)
             y, dy = with_[lowest]
-            st = welch_difference(y, x, dx + dy)  # mismatch - no mismatch: > 0 is the claim
+            st = unpaired_difference(y, x, dx + dy)  # mismatch - no mismatch: > 0 is the claim
             values[f"{case}.{NDO}.{metric}"] = st.mean_b
             values[f"{lowest}.{NDO}.{metric}"] = st.mean_a
             part = _difference_part(st, st.mean_a, th, lambda e, c=case, st=st: _stat_text(
-                f"{_label(NDO)} {metric}", f"smallest mismatch case {lowest}", c, st, e))
+                f"{_label(NDO)} {metric}", f"smallest mismatch case {lowest}", c, st, e),
+                UNITS[metric])
             _record(values, f"{lowest}_vs_{case}.{metric}", st, part.effect)
             parts.append(part)
         return parts
@@ -486,23 +277,26 @@ def _ndo_lower_without_mismatch(metric: str) -> _Check:
 
 
 def _near_zero_part(s, th, values, case: str, metric: str) -> _Part:
-    """INDI's ``metric`` at most ``near_zero_fraction`` of NDI+NDO's (paired)."""
+    """INDI's ``metric`` below the absolute near-zero bound ``sin(near_zero_degrees)``
+    (one-sample t of its realisations against the bound; the bound decides), with the
+    ratio to NDI+NDO's beside it."""
     ndo, indi, dropped = s.pairs(case, metric)
-    frac = th.near_zero_fraction
-    ratio = relative_difference(float(indi.mean()), float(ndo.mean()))
-    values[f"{case}.{INDI}.{metric}"] = float(indi.mean())
+    bound = th.near_zero_bound
+    mean = float(indi.mean())
+    r = ratio(mean, float(ndo.mean()), th.zero_floor)
+    values[f"{case}.{INDI}.{metric}"] = mean
     values[f"{case}.{NDO}.{metric}"] = float(ndo.mean())
-    values[f"{case}.{metric}.ratio"] = ratio
-    if float(indi.mean()) <= th.zero_floor:
-        return _Part(HOLDS, 0.0, math.nan, 0.0,
-                     f"{case}: {_label(INDI)} {number(float(indi.mean()))} at most the zero floor "
-                     f"{scientific(th.zero_floor, 0)} (zero to rounding), n = {indi.size}")
-    st = paired_difference(frac * ndo, indi, dropped)
-    return _bound_part(st, ratio, -ratio / frac, th,
-                       f"{case}: {_label(INDI)} {number(float(indi.mean()))} vs {_label(NDO)} "
-                       f"{number(float(ndo.mean()))} (ratio {percent(ratio)}, bound "
-                       f"{percent(frac)}); paired {_label(NDO)} x {general(frac)} - "
-                       f"{_label(INDI)} {_signed(st.diff)}, {_t_text(st)}, {_n_text(st)}")
+    values[f"{case}.{metric}.ratio"] = r
+    values[f"{case}.{metric}.degrees"] = math.degrees(math.asin(min(mean, 1.0)))
+    st = paired_difference(np.full(indi.size, bound), indi, dropped)  # bound - INDI > 0
+    deg = math.degrees(math.asin(min(mean, 1.0)))
+    return _bound_part(st, mean / bound, -mean / bound, th,
+                       f"{case}: {_label(INDI)} {number(mean)} ({number(deg, 3)} deg) against the "
+                       f"bound sin({general(th.near_zero_degrees)} deg) = {number(bound)}, "
+                       f"bound - {_label(INDI)} {_signed(st.diff)}, {_t_text(st)}, "
+                       f"{_n_text(st)}; ratio to {_label(NDO)} "
+                       f"{_ratio_text(mean, float(ndo.mean()))} (shown, not deciding)",
+                       ratio=r, difference=mean - bound, unit=UNITS.get(metric, ""))
 
 
 def _indi_near_zero(metric: str) -> _Check:
@@ -511,63 +305,91 @@ def _indi_near_zero(metric: str) -> _Check:
     return check
 
 
+#: the cases the paper states INDI's near-nominal steady state for
+NEAR_NOMINAL_CASES = ("light_model", "heavy_model")
+
+
 def _indi_near_nominal(s, th, values, _duration):
-    """INDI's steady-state errors per case comparable to its nominal ones (Welch)."""
+    """INDI's steady-state errors with the light and the heavy model comparable to its
+    nominal ones: a one-sample test against the deterministic nominal value."""
     parts = []
-    others = [c for c in s.cases() if c != "nominal"]
-    if not others:
-        raise _Missing("no case besides nominal")
     for metric in ("rms_p_ss", "rms_R_ss"):
         y, dy = s.finite("nominal", INDI, metric)
-        for case in others:
+        for case in NEAR_NOMINAL_CASES:
             if float(y.mean()) <= th.zero_floor:
                 # nominal at rounding: "near nominal" is "near zero"
                 parts.append(_near_zero_part(s, th, values, case, metric))
                 continue
             x, dx = s.finite(case, INDI, metric)
-            st = welch_difference(x, y, dx + dy)
+            st = unpaired_difference(x, y, dx + dy)
             part = _comparable_part(st, st.mean_b, th, lambda e, c=case, st=st: _stat_text(
-                f"{_label(INDI)} {metric}", c, "nominal", st, e, "relative difference"))
+                f"{_label(INDI)} {metric}", c, "nominal", st, e, "relative difference"),
+                UNITS[metric])
             _record(values, f"{case}_vs_nominal.{INDI}.{metric}", st, part.effect)
             parts.append(part)
     return parts
 
 
+def _degrade_similarly(case: str, metrics: Sequence[str]) -> _Check:
+    """Both laws' degradation from their nominal values in ``case`` comparable: the paired
+    difference of (NDI+NDO - its nominal) and (INDI - its nominal), relative to INDI's."""
+    def check(s, th, values, _duration):
+        parts = []
+        for metric in metrics:
+            ndo, indi, dropped = s.pairs(case, metric)
+            n_ndo = float(s.finite("nominal", NDO, metric)[0].mean())
+            n_indi = float(s.finite("nominal", INDI, metric)[0].mean())
+            st = paired_difference(ndo - n_ndo, indi - n_indi, dropped)
+            part = _comparable_part(st, st.mean_b, th, lambda e, m=metric, st=st: _stat_text(
+                f"{case} - nominal, {m}", _label(NDO), _label(INDI), st, e,
+                "relative difference"), UNITS[metric])
+            _record(values, f"{case}_degradation.{metric}", st, part.effect)
+            parts.append(part)
+        return parts
+    return check
+
+
 def _mirror(s, th, values, _duration):
-    """The NDI+NDO - INDI gaps of light and heavy of comparable magnitude (Welch)."""
-    parts = []
-    for metric in ("rms_p", "rms_R"):
-        (gl, dl), (gh, dh) = s.gaps("light_model", metric), s.gaps("heavy_model", metric)
-        # compare magnitudes: each gap with the sign of its mean
-        xl, xh = gl * (1 if gl.mean() >= 0 else -1), gh * (1 if gh.mean() >= 0 else -1)
-        st = welch_difference(xl, xh, dl + dh)
-        ref = max(st.mean_a, st.mean_b)
-        values.update({f"light_model.gap_{metric}": float(gl.mean()),
-                       f"heavy_model.gap_{metric}": float(gh.mean())})
-        part = _comparable_part(st, ref, th, lambda e, m=metric, st=st, gl=gl, gh=gh: (
-            f"{m}: gap light {_signed(float(gl.mean()))}, heavy {_signed(float(gh.mean()))}; "
-            f"Welch (unpaired) difference of magnitudes {_signed(st.diff)} (relative to the larger "
-            f"{percent(e)}), {_t_text(st)}, {_n_text(st)}"))
-        _record(values, f"mirror.{metric}", st, part.effect)
-        parts.append(part)
-    return parts
+    """A sign flip: NDI+NDO's RMS_p moves off its nominal value one way with the light and
+    the other way with the heavy model (each significant, against the nominal value)."""
+    y, dy = s.finite("nominal", NDO, "rms_p")
+    (xl, dl), (xh, dh) = s.finite("light_model", NDO, "rms_p"), s.finite("heavy_model", NDO,
+                                                                          "rms_p")
+    sl, sh = unpaired_difference(xl, y, dl + dy), unpaired_difference(xh, y, dh + dy)
+    ml, mh = sl.diff, sh.diff
+    values.update({"light_model.deviation_rms_p": ml, "heavy_model.deviation_rms_p": mh,
+                   "light_model.deviation_rms_p.t": sl.t, "heavy_model.deviation_rms_p.t": sh.t})
+    both = sl.significant(th.confidence) and sh.significant(th.confidence)
+    larger = max(abs(ml), abs(mh))
+    # +1: a perfect mirror, -1: the same deviation twice; the sign says whether they flip
+    effect = (-math.copysign(1.0, ml * mh) * min(abs(ml), abs(mh)) / larger
+              if larger > 0 else math.nan)
+    verdict = HOLDS if both and ml * mh < 0 else REVERSED if both and ml * mh > 0 else FAILS
+    values["mirror.rms_p.effect"] = effect
+    weaker = sl if abs(sl.t) <= abs(sh.t) else sh
+    text = (f"{_label(NDO)} RMS_p minus its nominal {number(float(y.mean()))} m: light "
+            f"{_signed(ml)} m ({_t_text(sl)}), heavy {_signed(mh)} m ({_t_text(sh)}), "
+            f"{_n_text(sl)}; " + ("opposite signs" if ml * mh < 0 else "the same sign")
+            + (f", smaller over larger magnitude {number(abs(effect), 3)}"
+               if math.isfinite(effect) else ""))
+    return [_Part(verdict, effect, weaker.t, effect, text, ratio(ml, mh), ml - mh, "m")]
 
 
 def _wrench_vs_tracking(case: str = "extreme_wind") -> _Check:
     """RMS_dw a substantial fraction of the RMS wrench, RMS_p comparable (paired)."""
     def check(s, th, values, duration):
         if duration is None:
-            raise _Missing("the horizon T (duration) is needed for the RMS commanded wrench")
+            raise Missing("the horizon T (duration) is needed for the RMS commanded wrench")
         dw = s.series(case, INDI, "rms_dw")
         energy = s.series(case, INDI, "energy")
         reps = sorted(dw)
         ok = [r for r in reps if math.isfinite(dw[r]) and math.isfinite(energy.get(r, math.nan))
               and energy[r] > 0]
         if not ok:
-            raise _Missing(f"no finite RMS_dw and E_w in case {case!r}")
-        ratio = np.array([dw[r] / math.sqrt(energy[r] / duration) for r in ok])
+            raise Missing(f"no finite RMS_dw and E_w in case {case!r}")
+        share = np.array([dw[r] / math.sqrt(energy[r] / duration) for r in ok])
         frac = th.substantial_fraction
-        st = paired_difference(ratio, np.full(ratio.size, frac), len(reps) - len(ok))
+        st = paired_difference(share, np.full(share.size, frac), len(reps) - len(ok))
         values[f"{case}.rms_dw_over_rms_w"] = st.mean_a
         _record(values, f"{case}.rms_dw_over_rms_w", st, st.mean_a)
         score = -frac / st.mean_a if st.mean_a > 0 else -math.inf  # -1 at the bound
@@ -582,10 +404,10 @@ def _wrench_vs_tracking(case: str = "extreme_wind") -> _Check:
 def _all_stable(s, th, values, _duration):
     runs = [r for reps in s.rows.values() for r in reps.values()]
     if not runs:
-        raise _Missing("no rows of the paper's pair")
+        raise Missing("no rows of the paper's pair")
     bad = sorted({f"{c}/{k}" for (c, k), reps in s.rows.items()
-                  if any(_flag(r.get("diverged", False)) for r in reps.values())})
-    n_div = sum(_flag(r.get("diverged", False)) for r in runs)
+                  if any(flag(r.get("diverged", False)) for r in reps.values())})
+    n_div = sum(flag(r.get("diverged", False)) for r in runs)
     values.update({"n_runs": float(len(runs)), "n_diverged": float(n_div)})
     text = f"{n_div} of {len(runs)} runs diverged" + (f" ({', '.join(bad)})" if bad else "")
     return [_Part(HOLDS if n_div == 0 else FAILS, n_div / len(runs), math.nan,
@@ -594,7 +416,8 @@ def _all_stable(s, th, values, _duration):
 
 _PAIRED_WORSE = ("paired mean of {m}(NDI+NDO) - {m}(INDI) over the realisations of each of "
                  "{cases}, relative to INDI's mean; the smallest effect decides")
-_WELCH = "Welch (unpaired: the cases run on different streams)"
+_WELCH = ("Welch (unpaired: the cases run on different streams; against the deterministic "
+          "nominal case, one realisation, a one-sample test against its value)")
 
 #: (key, paraphrased statement, where in the paper, reading, check)
 CLAIMS: tuple[tuple[str, str, str, str, _Check], ...] = (
@@ -675,9 +498,10 @@ CLAIMS: tuple[tuple[str, str, str, str, _Check], ...] = (
     ("indi_orientation_ss_near_zero",
      "INDI's steady-state orientation error stays near zero in every case.",
      "Sec. V-C, Fig. 5",
-     "near zero: in each case INDI's mean RMS_R_ss at most the near-zero fraction of "
-     "NDI+NDO's (paired test of fraction x NDI+NDO - INDI), or at most the zero floor; "
-     "effect: the ratio INDI / NDI+NDO", _indi_near_zero("rms_R_ss")),
+     "near zero, in every case the paper runs: INDI's RMS_R_ss below the absolute bound "
+     "sin(near_zero_degrees), 1 deg by default (one-sample t of its realisations against the "
+     "bound); the absolute bound decides, the ratio INDI / NDI+NDO is shown beside it; "
+     "effect: INDI's mean over the bound", _indi_near_zero("rms_R_ss")),
     ("orientation_light_worse_than_heavy_ss",
      "At steady state too, NDI+NDO's orientation error is larger with the light model than "
      "with the heavy model.", "Sec. V-C, Fig. 5",
@@ -694,14 +518,26 @@ CLAIMS: tuple[tuple[str, str, str, str, _Check], ...] = (
      f"of every other case, {_WELCH}; effect: the margin relative to that runner-up",
      _largest_bar("rms_p_ss", "combined_stress")),
     ("indi_near_nominal_ss",
-     "Once converged, INDI stays near its nominal performance.", "Sec. V-C, Sec. V-F",
-     "near nominal: in each non-nominal case INDI's mean RMS_p_ss and RMS_R_ss comparable to "
-     f"its nominal value ({_WELCH}, relative to nominal); a nominal value at the zero floor "
-     "makes the part the near-zero reading", _indi_near_nominal),
+     "Once converged, INDI stays near its nominal performance with the light and the heavy "
+     "model.", "Sec. V-C, Sec. V-F",
+     "near nominal, within the paper's scope (the two mismatch cases, not bad sensors): in "
+     "light and heavy INDI's RMS_p_ss and RMS_R_ss comparable to its nominal value, a "
+     "one-sample test of the case's realisations against the single deterministic nominal "
+     "run, relative to nominal; a nominal value at the zero floor makes the part the "
+     "near-zero reading (absolute bound)", _indi_near_nominal),
+    ("bad_sensors_degrade_similarly",
+     "With bad sensors both controllers degrade similarly.", "Sec. V-C, Sec. V-F",
+     "similar degradation: in bad sensors, the paired difference of each law's RMS_p and "
+     "RMS_p_ss minus its own nominal value (NDI+NDO's degradation minus INDI's), relative to "
+     "INDI's degradation, comparable (interval within +- the practical threshold)",
+     _degrade_similarly("bad_sensors", ("rms_p", "rms_p_ss"))),
     ("light_heavy_mirror",
      "The light and the heavy model affect NDI+NDO in a mirrored way.", "Sec. V-A, Fig. 3",
-     "mirrored: the magnitudes of the paired gaps NDI+NDO - INDI of light and heavy (RMS_p, "
-     f"RMS_R) comparable, relative to the larger, {_WELCH}", _mirror),
+     "mirrored is a sign flip: NDI+NDO's RMS_p (the positions of Fig. 3) minus its nominal "
+     "value, in light and in heavy, each significant (one-sample test against the "
+     "deterministic nominal run) and of opposite signs; reversed when both are significant "
+     "with the same sign (RMS_R's nominal value is zero, so it cannot flip); effect: the "
+     "smaller deviation over the larger, positive for opposite signs", _mirror),
     ("wrench_differs_tracking_comparable",
      "The two laws can command substantially different wrenches while tracking comparably "
      "(extreme wind).", "Sec. V-D, Sec. V-F",
@@ -764,13 +600,13 @@ def evaluate_claims(rows: Sequence[dict], *, practical_threshold: float | None =
         if ident in seen:
             raise ValueError(f"rows[{i}]: (case, controller, rep) {ident!r} appears twice")
         seen.add(ident)
-    s = _Realisations(rows)
+    s = Realisations(rows)
     out = []
     for key, statement, source, reading, check in CLAIMS:
         values: dict[str, float] = {}
         try:
             parts = check(s, th, values, duration)
-        except _Missing as exc:
+        except Missing as exc:
             out.append(ClaimResult(key, statement, source, NOT_EVALUATED,
                                    f"not evaluated: {exc}", values, reading))
             continue
@@ -778,5 +614,7 @@ def evaluate_claims(rows: Sequence[dict], *, practical_threshold: float | None =
         deciding = min(parts, key=lambda p: p.score)
         evidence = "; ".join(p.text for p in parts)
         out.append(ClaimResult(key, statement, source, verdict, evidence, values, reading,
-                               float(deciding.effect), float(deciding.t)))
+                               float(deciding.effect), float(deciding.t),
+                               float(deciding.ratio), float(deciding.difference),
+                               deciding.unit))
     return out

@@ -2,7 +2,10 @@
 
 The claims (``analysis.claims``) compare the per-realisation metrics of two controllers in
 one case (paired: both see the same wind and noise) and of two cases (unpaired: other
-streams). A ``Difference`` holds the means, their difference, its standard error and
+streams). A case with a single realisation (the deterministic nominal case) is a value, not
+a sample: a comparison with it is a one-sample test of the other side's realisations
+against that value (``one_sample_difference``; ``unpaired_difference`` picks it), never
+Welch's with ``n = 1``. A ``Difference`` holds the means, their difference, its standard error and
 degrees of freedom; it is significant when ``|t|`` reaches the two-sided Student-t
 critical value at the chosen confidence (scipy.stats, imported when a quantile is first
 asked for).
@@ -15,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Difference", "paired_difference", "relative_difference", "student_t_critical",
+__all__ = ["Difference", "one_sample_difference", "paired_difference", "ratio",
+           "relative_difference", "student_t_critical", "unpaired_difference",
            "welch_difference"]
 
 
@@ -30,7 +34,7 @@ def student_t_critical(confidence: float, dof: float) -> float:
 class Difference:
     """A difference of two means with its standard error (paired or Welch)."""
 
-    kind: str          # "paired" or "Welch"
+    kind: str          # "paired", "Welch" or "one-sample"
     mean_a: float
     mean_b: float
     diff: float        # mean_a - mean_b (paired: the mean of the differences)
@@ -83,3 +87,33 @@ def relative_difference(diff: float, ref: float) -> float:
     if ref != 0:
         return diff / abs(ref)
     return math.copysign(math.inf, diff) if diff != 0 else 0.0
+
+
+def one_sample_difference(x: np.ndarray, value: float, dropped: int = 0) -> Difference:
+    """``mean(x) - value`` with ``value`` a fixed number (one deterministic realisation):
+    ``s.d.(x) / sqrt(n)``, ``n - 1`` dof; ``n_b`` is 1, the single value."""
+    n = x.size
+    se = float(np.std(x, ddof=1) / math.sqrt(n)) if n > 1 else 0.0
+    return Difference("one-sample", float(x.mean()), float(value), float(x.mean() - value),
+                      se, float(max(n - 1, 1)), n, 1, dropped)
+
+
+def unpaired_difference(x: np.ndarray, y: np.ndarray, dropped: int = 0) -> Difference:
+    """``mean(x) - mean(y)`` of two independent samples: Welch's, or, when one side is a
+    single realisation, the one-sample test of the other side against it (the sign and
+    the sides kept: ``mean_a`` is always ``x``'s)."""
+    if y.size == 1 and x.size > 1:
+        return one_sample_difference(x, float(y[0]), dropped)
+    if x.size == 1 and y.size > 1:
+        st = one_sample_difference(y, float(x[0]), dropped)
+        return Difference("one-sample", st.mean_b, st.mean_a, -st.diff, st.se, st.dof,
+                          1, st.n_a, dropped)
+    return welch_difference(x, y, dropped)
+
+
+def ratio(a: float, b: float, floor: float = 0.0) -> float:
+    """``a / b``; NaN when ``|b|`` is at most ``floor`` (no ratio to rounding noise) or
+    either is not finite."""
+    if not (math.isfinite(a) and math.isfinite(b)) or abs(b) <= floor or b == 0:
+        return math.nan
+    return a / b

@@ -23,8 +23,8 @@ DURATION = 10.0
 NEW_KEYS = CLAIM_KEYS[11:]
 
 # Means per case: (INDI, NDI+NDO) per metric, then RMS_dw. Built so that every claim of the
-# paper holds with margin: e.g. the NDO - INDI gaps of light and heavy are equal (mirror)
-# while NDO's light RMS_R is 8.7 % above heavy's; INDI's RMS_p_ss stays at nominal while
+# paper holds with margin: e.g. NDO's RMS_p moves off nominal by +0.01 m with the light and
+# -0.01 m with the heavy model (mirror) while NDO's light RMS_R is 8.7 % above heavy's; INDI's RMS_p_ss stays at nominal while
 # NDO's combined-stress bar is 12.6 % above the tallest other one.
 MEANS = {
     "nominal": {"rms_p": (0.15, 0.15), "rms_R": (1e-14, 1e-14), "rms_p_ss": (0.0100, 0.0100),
@@ -32,17 +32,17 @@ MEANS = {
     "light_model": {"rms_p": (0.15, 0.16), "rms_R": (0.010, 0.050),
                     "rms_p_ss": (0.0100, 0.0110), "rms_R_ss": (0.008, 0.048),
                     "energy": (650.0, 655.0), "rms_dw": 0.3},
-    "heavy_model": {"rms_p": (0.15, 0.16), "rms_R": (0.006, 0.046),
+    "heavy_model": {"rms_p": (0.13, 0.14), "rms_R": (0.006, 0.046),
                     "rms_p_ss": (0.0100, 0.0111), "rms_R_ss": (0.005, 0.044),
                     "energy": (1370.0, 1372.0), "rms_dw": 0.4},
     "bad_sensors": {"rms_p": (0.18, 0.18), "rms_R": (0.006, 0.010),
-                    "rms_p_ss": (0.0100, 0.0100), "rms_R_ss": (0.001, 0.009),
+                    "rms_p_ss": (0.0200, 0.0201), "rms_R_ss": (0.001, 0.009),
                     "energy": (970.0, 971.0), "rms_dw": 0.3},
     "extreme_wind": {"rms_p": (0.15, 0.15), "rms_R": (0.010, 0.020),
                      "rms_p_ss": (0.0100, 0.0100), "rms_R_ss": (0.002, 0.018),
                      "energy": (25000.0, 30000.0), "rms_dw": 13.0},
     "combined_stress": {"rms_p": (0.18, 0.25), "rms_R": (0.014, 0.080),
-                        "rms_p_ss": (0.0100, 0.0125), "rms_R_ss": (0.005, 0.072),
+                        "rms_p_ss": (0.0200, 0.0250), "rms_R_ss": (0.005, 0.072),
                         "energy": (2040.0, 2050.0), "rms_dw": 1.5},
 }
 #: relative spread over the realisations: common to both controllers (the shared wind and
@@ -279,13 +279,14 @@ FAILING = {
     "ndo_orientation_peaks_light_combined_ss":
         lambda r: _scale(r, "extreme_wind", "ndi_ndo", "rms_R_ss", 5.0),
     "indi_orientation_ss_near_zero":
-        lambda r: _scale(r, "bad_sensors", "indi", "rms_R_ss", 4.0),
+        lambda r: _scale(r, "bad_sensors", "indi", "rms_R_ss", 20.0),
     "orientation_light_worse_than_heavy_ss":
         lambda r: _scale(r, "heavy_model", "ndi_ndo", "rms_R_ss", 1.2),
     "orientation_ndo_lower_without_mismatch_ss":
         lambda r: _scale(r, "bad_sensors", "ndi_ndo", "rms_R_ss", 10.0),
     "largest_position_ss_combined": lambda r: _scale(r, "bad_sensors", "ndi_ndo", "rms_p_ss", 2),
-    "indi_near_nominal_ss": lambda r: _scale(r, "bad_sensors", "indi", "rms_p_ss", 2.0),
+    "indi_near_nominal_ss": lambda r: _scale(r, "light_model", "indi", "rms_p_ss", 2.0),
+    "bad_sensors_degrade_similarly": lambda r: _scale(r, "bad_sensors", "ndi_ndo", "rms_p", 1.2),
     "light_heavy_mirror": lambda r: _scale(r, "heavy_model", "ndi_ndo", "rms_p", 1.5),
     "wrench_differs_tracking_comparable":
         lambda r: _scale(_scale(r, "extreme_wind", "indi", "rms_dw", 0.1),
@@ -302,13 +303,87 @@ def test_claim_is_reported_false_when_the_numbers_say_so(key):
     assert _verdicts(FAILING[key](paper_like_rows()))[key] in (FAILS, REVERSED)
 
 
-def test_mirror_reads_magnitudes_of_the_gaps():
+def test_mirror_is_a_sign_flip_of_the_deviation_from_nominal():
     rows = paper_like_rows()
-    # light's position gap flipped in sign, same magnitude: still mirrored
-    indi = _series(rows, "light_model", "indi", "rms_p")
-    ndo = _series(rows, "light_model", "ndi_ndo", "rms_p")
-    rows = _set_series(rows, "light_model", "ndi_ndo", "rms_p", 2 * indi - ndo)
-    assert _verdicts(rows)["light_heavy_mirror"] == HOLDS
+    nominal = _series(rows, "nominal", "ndi_ndo", "rms_p")[0]
+    light = _series(rows, "light_model", "ndi_ndo", "rms_p")
+    # heavy deviates as far as light, the other way: mirrored
+    assert _verdicts(_set_series(rows, "heavy_model", "ndi_ndo", "rms_p",
+                                 2 * nominal - light))["light_heavy_mirror"] == HOLDS
+
+
+def test_mirror_with_the_same_sign_twice_is_reversed():
+    rows = paper_like_rows()
+    light = _series(rows, "light_model", "ndi_ndo", "rms_p")
+    rows = _set_series(rows, "heavy_model", "ndi_ndo", "rms_p", light)
+    assert _verdicts(rows)["light_heavy_mirror"] == REVERSED
+
+
+def test_mirror_effect_is_the_smaller_deviation_over_the_larger():
+    r = _results(paper_like_rows())["light_heavy_mirror"]
+    dl, dh = r.values["light_model.deviation_rms_p"], r.values["heavy_model.deviation_rms_p"]
+    assert r.effect == pytest.approx(min(abs(dl), abs(dh)) / max(abs(dl), abs(dh)),
+                                     rel=1e-12, abs=0)
+
+
+def test_near_nominal_compares_with_nominal_by_a_one_sample_test():
+    rows = paper_like_rows()
+    r = _results(rows)["indi_near_nominal_ss"]
+    x = _series(rows, "light_model", "indi", "rms_p_ss")
+    y = _series(rows, "nominal", "indi", "rms_p_ss")[0]
+    expected = stats.ttest_1samp(x, y).statistic
+    assert r.values["light_model_vs_nominal.indi.rms_p_ss.t"] == pytest.approx(
+        expected, rel=1e-9, abs=0)
+
+
+def test_near_nominal_reads_the_light_and_heavy_cases_only():
+    rows = _scale(paper_like_rows(), "bad_sensors", "indi", "rms_p_ss", 10.0)
+    assert _verdicts(rows)["indi_near_nominal_ss"] == HOLDS
+
+
+def test_near_zero_absolute_bound_decides_over_the_ratio():
+    rows = paper_like_rows()
+    # INDI's bad-sensor RMS_R_ss at 2 deg: 22 % of NDI+NDO's once NDO's is scaled too,
+    # so the ratio alone would pass it, but it is above the 1 deg bound
+    rows = _scale(_scale(rows, "bad_sensors", "indi", "rms_R_ss", 35.0), "bad_sensors",
+                  "ndi_ndo", "rms_R_ss", 50.0)
+    assert _verdicts(rows)["indi_orientation_ss_near_zero"] == REVERSED
+
+
+def test_near_zero_bound_is_a_parameter_in_degrees():
+    rows = _scale(paper_like_rows(), "bad_sensors", "indi", "rms_R_ss", 20.0)  # ~1.15 deg
+    th = ClaimThresholds(near_zero_degrees=2.0)
+    assert _verdicts(rows, thresholds=th)["indi_orientation_ss_near_zero"] == HOLDS
+
+
+def test_no_relative_effect_against_a_near_zero_reference():
+    rows = paper_like_rows()
+    # the runner-up's gap near zero against combined stress's: no percentage of it
+    rows = _set_series(rows, "light_model", "ndi_ndo", "rms_p",
+                       _series(rows, "light_model", "indi", "rms_p") + 1e-9)
+    rows = _set_series(rows, "heavy_model", "ndi_ndo", "rms_p",
+                       _series(rows, "heavy_model", "indi", "rms_p") + 1e-9)
+    rows = _set_series(rows, "extreme_wind", "ndi_ndo", "rms_p",
+                       _series(rows, "extreme_wind", "indi", "rms_p") + 1e-9)
+    rows = _set_series(rows, "bad_sensors", "ndi_ndo", "rms_p",
+                       _series(rows, "bad_sensors", "indi", "rms_p") + 1e-9)
+    rows = _set_series(rows, "nominal", "ndi_ndo", "rms_p",
+                       _series(rows, "nominal", "indi", "rms_p") + 1e-9)
+    r = _results(rows)["largest_position_gap_combined"]
+    assert math.isnan(r.effect) and r.verdict == HOLDS
+
+
+def test_claim_reports_the_ratio_and_the_difference_in_units():
+    rows = paper_like_rows()
+    r = _results(rows)["position_worse_mismatch_ss"]
+    case = "light_model" if r.evidence.index("light") < r.evidence.index("heavy") else None
+    ndo = {c: _series(rows, c, "ndi_ndo", "rms_p_ss").mean() for c in ("light_model",
+                                                                      "heavy_model")}
+    indi = {c: _series(rows, c, "indi", "rms_p_ss").mean() for c in ndo}
+    assert case and r.unit == "m"
+    assert any(r.ratio == pytest.approx(ndo[c] / indi[c], rel=1e-12, abs=0)
+               and r.difference == pytest.approx(ndo[c] - indi[c], rel=1e-9, abs=0)
+               for c in ndo)
 
 
 def test_near_zero_ratio_is_indi_over_ndo():

@@ -1,4 +1,4 @@
-"""Paired and Welch differences of means against scipy's tests and closed forms."""
+"""Paired, Welch and one-sample differences of means against scipy's tests and closed forms."""
 
 import math
 
@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from indindo.analysis.statistics import (paired_difference, relative_difference,
-                                         student_t_critical, welch_difference)
+from indindo.analysis.statistics import (one_sample_difference, paired_difference, ratio,
+                                         relative_difference, student_t_critical,
+                                         unpaired_difference, welch_difference)
 
 RNG = np.random.default_rng(3)
 A, B = RNG.normal(1.0, 0.2, 12), RNG.normal(0.9, 0.3, 12)
@@ -55,3 +56,35 @@ def test_an_exact_zero_difference_has_no_t_and_is_not_significant():
                                             (-1.0, 0.0, -math.inf), (0.0, 0.0, 0.0)])
 def test_the_relative_difference_is_against_the_magnitude_of_the_reference(diff, ref, rel):
     assert relative_difference(diff, ref) == rel
+
+
+def test_one_sample_t_equals_scipy_ttest_1samp():
+    assert one_sample_difference(A, 0.95).t == pytest.approx(
+        stats.ttest_1samp(A, 0.95).statistic, rel=1e-12)
+
+
+def test_one_sample_has_n_minus_one_degrees_of_freedom():
+    assert one_sample_difference(A, 0.95).dof == A.size - 1
+
+
+def test_unpaired_against_one_realisation_is_the_one_sample_test():
+    st = unpaired_difference(A, np.array([0.95]))
+    assert (st.kind, st.t) == ("one-sample", one_sample_difference(A, 0.95).t)
+
+
+def test_unpaired_with_the_single_realisation_first_keeps_the_sides():
+    st = unpaired_difference(np.array([0.95]), A)
+    assert (st.mean_a, st.mean_b, st.diff) == pytest.approx(
+        (0.95, A.mean(), 0.95 - A.mean()), rel=1e-12)
+
+
+def test_unpaired_of_two_samples_is_welch():
+    assert unpaired_difference(A, B[:7]).t == welch_difference(A, B[:7]).t
+
+
+def test_ratio_to_a_value_at_the_floor_is_nan():
+    assert math.isnan(ratio(1.0, 1e-12, floor=1e-10))
+
+
+def test_ratio_above_the_floor_is_the_quotient():
+    assert ratio(3.0, 2.0, floor=1e-10) == 1.5
