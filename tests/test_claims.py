@@ -24,8 +24,9 @@ NEW_KEYS = CLAIM_KEYS[11:]
 
 # Means per case: (INDI, NDI+NDO) per metric, then RMS_dw. Built so that every claim of the
 # paper holds with margin: e.g. NDO's RMS_p moves off nominal by +0.01 m with the light and
-# -0.01 m with the heavy model (mirror) while NDO's light RMS_R is 8.7 % above heavy's; INDI's RMS_p_ss stays at nominal while
-# NDO's combined-stress bar is 12.6 % above the tallest other one.
+# -0.01 m with the heavy model (mirror) while NDO's light RMS_R is 8.7 % above heavy's;
+# INDI's light and heavy RMS_p_ss stay at nominal while NDO's combined-stress bar is 24 %
+# above the tallest other one.
 MEANS = {
     "nominal": {"rms_p": (0.15, 0.15), "rms_R": (1e-14, 1e-14), "rms_p_ss": (0.0100, 0.0100),
                 "rms_R_ss": (1e-14, 1e-14), "energy": (900.0, 900.0), "rms_dw": 5e-15},

@@ -63,6 +63,7 @@ from .analyses import SECTIONS, write_analyses, write_sections
 from .claims import write_claims
 from .context import ReportContext, ReportSection, SectionOutput
 from .files import write_files
+from .findings import write_findings
 from .laws import write_laws
 from .paper import write_figures_section, write_summary
 from .setup import write_setup
@@ -72,7 +73,7 @@ from .vehicle import write_vehicle
 
 __all__ = ["DEFAULT_HISTORY_CASE", "QUICK_DURATION", "QUICK_REPS", "RECORD_EVERY",
            "STUDY_CHOICES", "WRITERS", "build_report", "check_study_options", "quick_settings",
-           "run_report_studies", "run_writers"]
+           "report_lines", "run_report_studies", "run_writers"]
 
 RECORD_EVERY = 10    # recorded trajectories keep every 10th step (1 ms)
 QUICK_DURATION = 0.5     # [s] horizon of --quick
@@ -86,6 +87,7 @@ DEFAULT_HISTORY_CASE = "combined_stress"
 #: (``files.write_files``), after every writer has written its files.
 WRITERS: tuple[ReportSection, ...] = (
     ReportSection("setup", write_setup),
+    ReportSection("findings", write_findings),
     ReportSection("paper_figures", write_figures_section),
     ReportSection("summary", write_summary),
     ReportSection("claims", write_claims),
@@ -120,6 +122,18 @@ def run_writers(ctx: ReportContext, writers: Sequence[ReportSection] = WRITERS
         outputs[w.key] = result
         seconds[w.key] = time.perf_counter() - t0
     return outputs, seconds
+
+
+def report_lines(outputs: dict[str, SectionOutput], files: SectionOutput) -> list[str]:
+    """The lines of report.md: every section in ``WRITERS`` order, the file list last,
+    and the findings right after the title (the first line of ``setup``)."""
+    sections = dict(outputs)
+    findings = sections.pop("findings", None)
+    lines = [line for o in (*sections.values(), files) for line in o.lines]
+    if findings is not None:
+        at = 1 if "setup" in sections and sections["setup"].lines else 0
+        lines[at:at] = findings.lines
+    return lines
 
 
 def _keys(name: str, keys: Sequence[str]) -> tuple[str, ...]:
@@ -311,8 +325,7 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     wall.update({f"report section `{k}`": t for k, t in seconds.items()})
     wall["total, this report"] = time.perf_counter() - t_start
     files = write_files(ctx, t_files, wall)
-    lines = [line for o in (*outputs.values(), files) for line in o.lines]
-    return atomic_write(out / "report.md", "\n".join(lines) + "\n")
+    return atomic_write(out / "report.md", "\n".join(report_lines(outputs, files)) + "\n")
 
 
 def quick_settings(settings: Settings) -> Settings:

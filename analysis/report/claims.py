@@ -7,26 +7,40 @@ from typing import Mapping, Sequence
 
 from ..claims import (DEFAULT_THRESHOLDS, HOLDS, NOT_EVALUATED, VERDICT_CODES, VERDICTS,
                       ClaimResult, ClaimThresholds)
-from ..format import fixed, number, percent
+from ..format import fixed, number, percent, scientific
 from ..outputs import write_csv
 from .context import ReportContext, SectionOutput, section
 
 __all__ = ["CLAIMS_COLUMNS", "CLAIMS_ROW_COLUMNS", "claim_count_sentence", "claim_counts",
+           "difference_text", "ratio_text",
            "claims_csv_rows", "claims_grid", "claims_markdown", "claims_rows", "effect_text",
            "reading_sentence", "t_cell", "verdict_cell", "write_claims"]
 
 #: columns of ``claims_rows``
 CLAIMS_ROW_COLUMNS = ("key", "statement", "source", "reading", "verdict", "verdict_code",
-                      "effect", "t", "evidence")
+                      "effect", "ratio", "difference", "unit", "t", "evidence")
 #: ``data/claims.csv``: the variant (``base`` or an ablation's key), then ``claims_rows``
 CLAIMS_COLUMNS = ("variant", *CLAIMS_ROW_COLUMNS)
 
 
 # ------------------------------------------------------------------ tables
 def effect_text(effect: float) -> str:
-    """A claim's effect as a signed percentage, as the claims table prints it (empty when
-    not evaluated)."""
+    """A claim's relative effect as a signed percentage, as the claims table prints it
+    (empty when not evaluated or when its reference is near zero)."""
     return "" if math.isnan(effect) else percent(effect)
+
+
+def ratio_text(result: ClaimResult) -> str:
+    """The deciding ratio ``x1.23`` (empty when there is none, e.g. against rounding)."""
+    return "" if math.isnan(result.ratio) else f"x{number(result.ratio, 3)}"
+
+
+def difference_text(result: ClaimResult) -> str:
+    """The deciding difference in the metric's unit, signed (empty when there is none)."""
+    if math.isnan(result.difference):
+        return ""
+    return scientific(result.difference, 2, signed=True) + (f" {result.unit}" if result.unit
+                                                            else "")
 
 
 def t_cell(t: float) -> str:
@@ -41,12 +55,13 @@ def claims_markdown(results: Sequence[ClaimResult]) -> str:
     """The claims as a Markdown table: claim, paper, reading, verdict, effect, t, numbers."""
     def cell(text: str) -> str:
         return text.replace("|", "\\|")
-    lines = ["| # | claim (paraphrased) | paper | reading | verdict | effect | t | "
-             "deciding numbers |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| # | claim (paraphrased) | paper | reading | verdict | ratio | difference | "
+             "effect | t | deciding numbers |", "|---|---|---|---|---|---|---|---|---|---|"]
     for i, r in enumerate(results, 1):
         mark = f"**{r.verdict}**" if r.verdict != NOT_EVALUATED else r.verdict
         lines.append(f"| {i} | {cell(r.statement)} (`{r.key}`) | {cell(r.source)} | "
-                     f"{cell(r.reading)} | {mark} | {effect_text(r.effect)} | "
+                     f"{cell(r.reading)} | {mark} | {ratio_text(r)} | {difference_text(r)} | "
+                     f"{effect_text(r.effect)} | "
                      f"{t_cell(r.t)} | {cell(r.evidence)} |")
     return "\n".join(lines)
 
@@ -56,13 +71,15 @@ def claims_rows(results: Sequence[ClaimResult]) -> list[dict]:
     return [{"key": r.key, "statement": r.statement, "source": r.source,
              "reading": r.reading, "verdict": r.verdict,
              "verdict_code": VERDICT_CODES[r.verdict], "effect": float(r.effect),
+             "ratio": float(r.ratio), "difference": float(r.difference), "unit": r.unit,
              "t": float(r.t), "evidence": r.evidence} for r in results]
 
 
 def verdict_cell(result: ClaimResult) -> str:
-    """``verdict, effect`` of one claim (the verdict alone when it has no effect)."""
-    effect = effect_text(result.effect)
-    return result.verdict + (f", {effect}" if effect else "")
+    """``verdict, ratio`` of one claim (else its difference in units; the verdict alone
+    when it has neither)."""
+    size = ratio_text(result) or difference_text(result)
+    return result.verdict + (f", {size}" if size else "")
 
 
 def claim_counts(claims: Sequence[ClaimResult]) -> dict[str, int]:
@@ -108,8 +125,14 @@ def claims_csv_rows(base: Sequence[ClaimResult],
 
 def reading_sentence(thresholds: ClaimThresholds = DEFAULT_THRESHOLDS) -> str:
     """How the verdicts are read, with the thresholds in force."""
-    return ("A claim holds when its effect (the relative difference of the means in the "
-            "claimed direction) is at least the practical threshold "
+    return ("Each claim shows the deciding ratio of the two means and their difference "
+            "in the metric's unit; the effect is the relative difference of the means in the "
+            "claimed direction, left empty when its reference is near zero (at the zero "
+            f"floor {scientific(thresholds.zero_floor, 0)}, or smaller than the difference "
+            f"over {number(thresholds.max_relative_effect)}), where a significant difference "
+            "decides by its sign. A comparison with the deterministic nominal case (one "
+            "realisation) is a one-sample test against its value. "
+            "A claim holds when its effect is at least the practical threshold "
             f"{number(100 * thresholds.practical_threshold)} % and significant at "
             f"{number(100 * thresholds.confidence)} % confidence (two-sided Student t); it holds "
             "but is negligible when significant in the claimed direction but smaller; it is "
