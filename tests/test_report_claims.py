@@ -1,5 +1,6 @@
 """The claims in the report: the verdict grid, the count of claims that hold, claims.csv rows."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -16,10 +17,16 @@ def _claim(key: str, verdict: str, effect: float) -> ClaimResult:
     return ClaimResult(key, "a statement", "Sec. V", verdict, "numbers", effect=effect)
 
 
-def test_claims_grid_gives_each_verdict_with_its_effect_and_marks_a_change():
-    grid = claims_grid([_claim("k", HOLDS, 0.12)],
-                              {"v": [_claim("k", REVERSED, -0.3)]})
-    assert grid.splitlines()[-1] == "| 1 | `k` | holds, +12.00 % | reversed, -30.00 % (changed) |"
+def test_claims_grid_gives_each_verdict_with_its_ratio_and_marks_a_change():
+    grid = claims_grid([dataclasses.replace(_claim("k", HOLDS, 0.12), ratio=1.12)],
+                       {"v": [dataclasses.replace(_claim("k", REVERSED, -0.3), ratio=0.7)]})
+    assert grid.splitlines()[-1] == "| 1 | `k` | holds, x1.12 | reversed, x0.7 (changed) |"
+
+
+def test_claims_grid_falls_back_to_the_difference_in_units():
+    grid = claims_grid([dataclasses.replace(_claim("k", HOLDS, math.nan), difference=0.25,
+                                            unit="m")], {})
+    assert grid.splitlines()[-1] == "| 1 | `k` | holds, +2.50e-01 m |  |"
 
 
 def test_a_claim_not_evaluated_shows_no_effect_in_the_grid():
@@ -46,10 +53,10 @@ def test_markdown_has_one_row_per_claim():
     assert len(md) == 2 + 2
 
 
-def test_markdown_rows_have_the_eight_columns_whatever_the_evidence_says():
+def test_markdown_rows_have_the_ten_columns_whatever_the_evidence_says():
     claim = ClaimResult("k", "a | b", "Sec. V", HOLDS, "x | y", effect=0.1, t=2.0)
     md = claims_markdown([claim]).splitlines()
-    assert {line.replace("\\|", "").count("|") for line in md} == {9}
+    assert {line.replace("\\|", "").count("|") for line in md} == {11}
 
 
 def test_claims_rows_carry_plain_floats():

@@ -7,7 +7,9 @@ import numpy as np
 import xarray as xr
 
 from indindo.analysis.claims import VERDICT_CODES
-from indindo.analysis.report.studies import (claim_sentence, verdict_factors, verdict_markdown,
+from indindo.analysis.report.studies import (MISMATCH_FLOOR, base_agreement,
+                                             base_agreement_sentence, claim_sentence,
+                                             verdict_factors, verdict_markdown,
                                              write_mismatch_section)
 from indindo.analysis.studies.designs import (INERTIA, MASS, MismatchSize, mismatch_sweep_text,
                                               preset)
@@ -83,3 +85,39 @@ def test_mismatch_section_states_the_computed_sign_change(tmp_path):
 def test_the_verdict_section_names_only_the_factors_swept():
     assert verdict_factors(preset("verdicts", "quick")) == [
         "the observer bandwidth (times 2 of its default)", "the centre of pressure r_cp (times 0)"]
+
+
+def test_mismatch_differences_below_the_floor_count_as_no_effect(tmp_path):
+    ds = _mismatch_ds(0.1)
+    # RMS_R at rounding level on both sides, as without wind: no effect
+    ds["rms_R"] = ds["rms_R"] * 0 + 1e-14
+    ds["rms_R"].loc[{"controller": "indi"}] = 1e-14 + 1e-16 * ds[MASS]
+    maps = mismatch_maps(ds, "nominal")
+    result = StudyResult("mismatch", MismatchSize(n=5), ds.assign(
+        n_realisations=(("point", "case"), np.ones((ds.sizes["point"], 1), int))),
+        [], maps, 1.0, {})
+    text = "\n".join(write_mismatch_section(result, tmp_path))
+    assert "RMS_R" in text and "no effect above rounding on this grid" in text
+    assert MISMATCH_FLOOR == 1e-10
+
+
+def _claims(**verdicts):
+    from indindo.analysis.claims import ClaimResult
+    return [ClaimResult(k, "", "", v, "") for k, v in verdicts.items()]
+
+
+def test_base_agreement_counts_the_claims_the_base_point_reproduces():
+    h, f = VERDICT_CODES["holds"], VERDICT_CODES["reversed"]
+    table = verdict_table(_verdict_ds(np.array([[h, f]], dtype=np.int8), np.zeros((1, 2))),
+                          ["base"])
+    agree, n, differ = base_agreement(table, _claims(claim_0="holds", claim_1="holds"))
+    assert (agree, n, len(differ)) == (1, 2, 1)
+
+
+def test_base_agreement_sentence_names_a_claim_that_differs():
+    h, f = VERDICT_CODES["holds"], VERDICT_CODES["reversed"]
+    table = verdict_table(_verdict_ds(np.array([[h, f]], dtype=np.int8), np.zeros((1, 2))),
+                          ["base"])
+    text = base_agreement_sentence(table, _claims(claim_0="holds", claim_1="holds"), 3,
+                                   "20 realisations")
+    assert "on 1 of 2 claims" in text and "`claim_1` (reversed at the base point" in text

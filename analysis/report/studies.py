@@ -13,6 +13,7 @@ writers return no line.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from pathlib import Path
@@ -37,8 +38,9 @@ from .study_figures import METRIC_TEXT
 if TYPE_CHECKING:  # matplotlib is imported by the figure module, when a study is drawn
     from matplotlib.figure import Figure
 
-__all__ = ["VERDICT_SYMBOLS", "claim_sentence", "linked_files", "study_runs",
-           "study_wall_times", "verdict_factors", "verdict_markdown", "write_mismatch_section",
+__all__ = ["MISMATCH_FLOOR", "VERDICT_SYMBOLS", "base_agreement", "base_agreement_sentence",
+           "claim_sentence", "linked_files", "study_runs", "study_wall_times",
+           "verdict_factors", "verdict_markdown", "write_mismatch_section",
            "write_study_mismatch", "write_study_sections", "write_study_tradeoff",
            "write_study_verdicts", "write_tradeoff_section", "write_verdict_section"]
 
@@ -48,6 +50,9 @@ VERDICT_SYMBOLS = {"holds": "✔", "holds but negligible": "≈", "does not hold
                    "reversed": "⇄", "not evaluated": "–"}
 #: inertia rows whose sign changes are listed one by one (more: counted)
 MAX_ROWS_LISTED = 4
+#: an absolute INDI - NDI+NDO difference at most this (in the metric's unit) is rounding
+#: (the claims' equivalence tolerance: a map without wind has RMS_R near 1e-14)
+MISMATCH_FLOOR = DEFAULT_THRESHOLDS.equivalence_tolerance
 
 
 def _label(key: str) -> str:
@@ -306,13 +311,21 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
              + (" (no wind, ideal sensors: deterministic, one realisation)"
                 if CASES[size.case].is_deterministic else f", {size.reps} realisations")
              + ". Relative differences at most "
-             f"{scientific(ZERO_RELATIVE, 0)} count as zero (the two laws agree to rounding "
-             f"without mismatch).", "", _size_line(result), ""]
+             f"{scientific(ZERO_RELATIVE, 0)}, and absolute ones at most the floor "
+             f"{scientific(MISMATCH_FLOOR, 0)} (in the metric's unit), count as zero (the two "
+             "laws agree to rounding without mismatch).", "", _size_line(result), ""]
     path = _save(mismatch_figure(maps, linear), out, "study_mismatch")
     lines += [f"![mismatch map]({path})", ""]
+    floored = _floored(maps)
     for metric in maps.relative:
-        s = sign_summary(maps, metric)
-        rel = maps.relative[metric]
+        rel = floored.relative[metric]
+        if np.all(rel[np.isfinite(rel)] == 0):
+            lines.append(f"- {METRIC_TEXT[metric]}: every difference INDI - NDI+NDO is at most "
+                         f"the floor {scientific(MISMATCH_FLOOR, 0)} (largest "
+                         f"{scientific(float(np.nanmax(np.abs(maps.maps[metric]))), 1)}): "
+                         "no effect above rounding on this grid.")
+            continue
+        s = sign_summary(floored, metric)
         k = int(np.nanargmax(np.abs(rel)))
         j, i = np.unravel_index(k, rel.shape)
         lines.append(
@@ -367,6 +380,13 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
     return lines
 
 
+def _floored(maps: MismatchMaps) -> MismatchMaps:
+    """The maps with every difference at most ``MISMATCH_FLOOR`` in magnitude set to 0."""
+    rel = {m: np.where(np.abs(maps.maps[m]) <= MISMATCH_FLOOR, 0.0, r)
+           for m, r in maps.relative.items()}
+    return dataclasses.replace(maps, relative=rel)
+
+
 def _changes_one(v) -> str:
     return "not found in the search range" if v is None else f"at {_pct(v)}"
 
@@ -413,9 +433,47 @@ def write_study_tradeoff(ctx: ReportContext) -> SectionOutput:
     return _study_section(ctx, "tradeoff", write_tradeoff_section)
 
 
+def base_agreement(table: VerdictTable, claims) -> tuple[int, int, list[str]]:
+    """How many claims the verdict study's base point decides as the claims table does:
+    (agreeing, compared, text of each that differs)."""
+    if "base" not in table.labels:
+        return 0, 0, []
+    agree, differ = 0, []
+    for r in claims:
+        if r.key not in table.claims:
+            continue
+        v = table.verdict(r.key, "base")
+        if v == r.verdict:
+            agree += 1
+        else:
+            differ.append(f"`{r.key}` ({v} at the base point, {r.verdict} in the table)")
+    return agree, agree + len(differ), differ
+
+
+def base_agreement_sentence(table: VerdictTable, claims, reps: int, reps_table: str) -> str:
+    """The sentence that says whether the base point reproduces the claims table."""
+    agree, n, differ = base_agreement(table, claims)
+    if n == 0:
+        return "The study has no base point to set against the claims table."
+    text = (f"The base point ({reps} realisations per stochastic case) gives the claims "
+            f"table's verdict ({reps_table}) on {agree} of {n} claims")
+    if not differ:
+        return text + ": a change of verdict at a point is the factor's."
+    return (text + "; it differs on " + _join(differ) + ". For those claims a change at a "
+            "point mixes the factor's effect with the smaller number of realisations.")
+
+
 def write_study_verdicts(ctx: ReportContext) -> SectionOutput:
-    """What decides each verdict (``write_verdict_section``)."""
-    return _study_section(ctx, "verdicts", write_verdict_section)
+    """What decides each verdict (``write_verdict_section``), and whether its base point
+    reproduces the claims table."""
+    out = _study_section(ctx, "verdicts", write_verdict_section)
+    if "verdicts" not in ctx.studies:
+        return out
+    result = ctx.studies["verdicts"]
+    reps_table = (f"{ctx.reps} realisations" if ctx.reps is not None
+                  else "each case's own realisations")
+    sentence = base_agreement_sentence(result.tables, ctx.claims, result.size.reps, reps_table)
+    return section([*out.lines, sentence, ""], out.files)
 
 
 def write_study_mismatch(ctx: ReportContext) -> SectionOutput:
