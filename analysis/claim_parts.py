@@ -208,6 +208,7 @@ def difference_part(st: Difference, ref: float, th: ClaimThresholds, text: Calla
     numbers = dict(ratio=ratio(st.mean_a, st.mean_b, th.zero_floor), difference=st.diff,
                    unit=unit)
     if math.isnan(effect):
+        numbers["ratio"] = math.nan  # no ratio to a reference near zero either
         verdict = (HOLDS if significant and st.diff > 0 else
                    REVERSED if significant and st.diff < 0 else FAILS)
         score = math.copysign(math.inf, st.diff) if significant else 0.0

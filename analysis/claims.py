@@ -290,7 +290,8 @@ def _near_zero_part(s, th, values, case: str, metric: str) -> _Part:
     values[f"{case}.{metric}.degrees"] = math.degrees(math.asin(min(mean, 1.0)))
     st = paired_difference(np.full(indi.size, bound), indi, dropped)  # bound - INDI > 0
     deg = math.degrees(math.asin(min(mean, 1.0)))
-    return _bound_part(st, mean / bound, -mean / bound, th,
+    margin = (bound - mean) / bound  # > 0: below the bound, the claimed side
+    return _bound_part(st, margin, margin, th,
                        f"{case}: {_label(INDI)} {number(mean)} ({number(deg, 3)} deg) against the "
                        f"bound sin({general(th.near_zero_degrees)} deg) = {number(bound)}, "
                        f"bound - {_label(INDI)} {_signed(st.diff)}, {_t_text(st)}, "
@@ -372,7 +373,7 @@ def _mirror(s, th, values, _duration):
             f"{_n_text(sl)}; " + ("opposite signs" if ml * mh < 0 else "the same sign")
             + (f", smaller over larger magnitude {number(abs(effect), 3)}"
                if math.isfinite(effect) else ""))
-    return [_Part(verdict, effect, weaker.t, effect, text, ratio(ml, mh), ml - mh, "m")]
+    return [_Part(verdict, effect, weaker.t, effect, text, math.nan, ml - mh, "m")]
 
 
 def _wrench_vs_tracking(case: str = "extreme_wind") -> _Check:
@@ -501,7 +502,7 @@ CLAIMS: tuple[tuple[str, str, str, str, _Check], ...] = (
      "near zero, in every case the paper runs: INDI's RMS_R_ss below the absolute bound "
      "sin(near_zero_degrees), 1 deg by default (one-sample t of its realisations against the "
      "bound); the absolute bound decides, the ratio INDI / NDI+NDO is shown beside it; "
-     "effect: INDI's mean over the bound", _indi_near_zero("rms_R_ss")),
+     "effect: the margin (bound - INDI's mean) relative to the bound", _indi_near_zero("rms_R_ss")),
     ("orientation_light_worse_than_heavy_ss",
      "At steady state too, NDI+NDO's orientation error is larger with the light model than "
      "with the heavy model.", "Sec. V-C, Fig. 5",

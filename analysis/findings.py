@@ -234,7 +234,9 @@ def nominal_finding(inputs: FindingInputs) -> Finding:
             continue
         values[f"{k}.nominal.rms_dw"] = v
         (breaks if v > tol else keeps).append(f"`{k}` (RMS_dw {number(v, 3)})")
-        evidence.append(Evidence(f"ablation `{k}`, nominal case", "ablations"))
+    if inputs.variants:
+        evidence.append(Evidence("ablations " + ", ".join(f"`{k}`" for k in inputs.variants)
+                                 + ", nominal case", "ablations"))
     if inputs.study is not None:
         for lab in inputs.study.labels[1:]:
             v = inputs.study.means.get(lab, {}).get(("nominal", INDI, "rms_dw"), math.nan)
@@ -304,12 +306,17 @@ def orientation_finding(inputs: FindingInputs) -> Finding:
     values = {"default.ratio": gap, "linear.ratio": pred, "lambda_tau": lam, "f_c": fc,
               "r_cp": r_cp}
     indi_deg = max(degrees(inputs.mean(c, INDI, "rms_R_ss")) for c in used)
+    corner = 2 * math.pi * fc
+    side = ("below" if lam < corner * (1 - 1e-9) else "above" if lam > corner * (1 + 1e-9)
+            else "at")
+    same = (": the same number in rad/s as f_c in Hz, a factor 2 pi apart"
+            if math.isclose(lam, fc, rel_tol=1e-9) else "")
     text = (f"At steady state NDI+NDO's orientation error is {ratio_text(gap)} INDI's "
             f"(geometric mean over {_join(used)}; INDI at most {number(indi_deg, 2)} deg). "
-            f"The NDO's torque bandwidth lambda = {number(lam, 3)} rad/s sits below INDI's "
-            f"filter corner 2 pi f_c = {number(2 * math.pi * fc, 3)} rad/s (f_c = "
-            f"{number(fc, 3)} Hz: lambda in rad/s equals f_c in Hz, a factor 2 pi apart), and "
-            f"the linear prediction of the ratio, 2 pi f_c / lambda, is {ratio_text(pred)}")
+            f"The NDO's torque bandwidth lambda = {number(lam, 3)} rad/s sits {side} INDI's "
+            f"filter corner 2 pi f_c = {number(corner, 3)} rad/s (f_c = {number(fc, 3)} Hz"
+            f"{same}), and the linear prediction of the ratio, 2 pi f_c / lambda, is "
+            f"{ratio_text(pred)}")
     evidence = [Evidence(f"base campaign, {_join(used)}", "summary")]
     extra = []
     matched = inputs.variants.get("observer_matched")
@@ -320,19 +327,22 @@ def orientation_finding(inputs: FindingInputs) -> Finding:
         evidence.append(Evidence("ablation `observer_matched`", "ablations"))
     if inputs.study is not None:
         for lab in inputs.study.labels[1:]:
+            if not _is_zero_cp(lab):
+                continue
             means = inputs.study.means.get(lab, {})
-            g, u = _gap(lambda c, k: means.get((c, k, "rms_R_ss"), math.nan), cases, floor)
-            if _is_zero_cp(lab):
-                values["r_cp0.ratio"] = g
-                a = max((means.get((c, INDI, "rms_R_ss"), math.nan) for c in cases),
-                        default=math.nan)
-                extra.append(f"at r_cp = 0 (default |r_cp| = {number(r_cp, 3)} m) "
-                             + (f"{ratio_text(g)}" if math.isfinite(g) else
-                                "no ratio (both at rounding)")
-                             + f", INDI's RMS_R_ss {number(a, 3)}")
-                evidence.append(Evidence(f"verdict study point {lab}", "study_verdicts"))
-            elif lab.startswith("bandwidth_factor=") and "matched.ratio" not in values:
-                values[f"{lab}.ratio"] = g
+            ran = sorted({c for (c, _, m) in means if m == "rms_R_ss" and c != "nominal"})
+            at = [c for c in cases if c in ran] or ran
+            g, u = _gap(lambda c, k: means.get((c, k, "rms_R_ss"), math.nan), at, floor)
+            values["r_cp0.ratio"] = g
+            a = max((means.get((c, INDI, "rms_R_ss"), math.nan) for c in at),
+                    default=math.nan)
+            extra.append(f"at r_cp = 0 (default |r_cp| = {number(r_cp, 3)} m) "
+                         + (f"{ratio_text(g)} over {_join(u)}" if math.isfinite(g) else
+                            "no ratio (both at the zero floor)" if at else
+                            "not run on a case with wind")
+                         + (f", INDI's RMS_R_ss at most {number(a, 3)}" if math.isfinite(a)
+                            else ""))
+            evidence.append(Evidence(f"verdict study point {lab}", "study_verdicts"))
     text += (": measured " + "; ".join(extra) + "." if extra else
              "; no ablation or study point varied the bandwidth or r_cp.")
     return Finding(key, title, text, tuple(evidence),
@@ -378,7 +388,9 @@ def mismatch_finding(inputs: FindingInputs) -> Finding:
         parts = []
         for m, (worst, n) in inputs.mismatch.items():
             values[f"map.{m}.max_relative"] = worst
-            parts.append(f"{METRICS.get(m, (m,))[0]} {number(100 * worst, 2)} %")
+            parts.append(f"{METRICS.get(m, (m,))[0]} " + (f"{number(100 * worst, 2)} %"
+                                                         if worst > 0 else
+                                                         "none above the map's floor"))
         text += (f" Between the laws, the mass x inertia map ({n} points) finds a largest "
                  f"relative difference INDI - NDI+NDO of " + ", ".join(parts) + ".")
         evidence.append(Evidence("mass x inertia mismatch map", "study_mismatch"))

@@ -74,9 +74,12 @@ def _mismatch(result) -> dict[str, tuple[float, int]]:
         return {}
     import numpy as np
 
+    from .studies import MISMATCH_FLOOR
+
     out = {}
     for m, rel in result.tables.relative.items():
-        rel = np.abs(np.asarray(rel, dtype=float))
+        diff = np.abs(np.asarray(result.tables.maps[m], dtype=float))
+        rel = np.where(diff <= MISMATCH_FLOOR, 0.0, np.abs(np.asarray(rel, dtype=float)))
         ok = np.isfinite(rel)
         out[m] = (float(rel[ok].max()) if ok.any() else math.nan, int(ok.sum()))
     return out
@@ -107,7 +110,8 @@ def findings_lines(findings: list[Finding], headings: dict[str, str] = SECTION_H
             links.append(f"[{e.what}]({target})" if target else e.what)
             seen.add(e.section)
         evidence = "; ".join(links) if links else "none"
-        L.append(f"{i}. **{f.title}.** {f.text} *Evidence:* {evidence}. "
+        title = f.title if f.title.endswith(("?", ".")) else f.title + "."
+        L.append(f"{i}. **{title}** {f.text} *Evidence:* {evidence}. "
                  f"*What would change it:* {f.changes}")
     return L
 
