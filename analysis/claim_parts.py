@@ -22,8 +22,9 @@ from .statistics import Difference, ratio, relative_difference, student_t_critic
 __all__ = ["ClaimThresholds", "DEFAULT_THRESHOLDS", "EQUIVALENCE_RELATIVE_TOLERANCE",
            "EQUIVALENCE_TOLERANCE", "FAILS", "HOLDS", "NEGLIGIBLE", "NOT_EVALUATED", "Part",
            "REVERSED", "STRENGTH", "UNITS", "VERDICTS", "VERDICT_CODES", "bound_part",
-           "comparable_part", "difference_part", "law_label", "n_text", "ratio_text", "record",
-           "relative_effect", "signed_text", "stat_text", "t_text", "unit_of"]
+           "comparable_part", "difference_part", "law_label", "n_text", "not_below_part",
+           "ratio_text", "record", "relative_effect", "signed_text", "stat_text", "t_text",
+           "unit_of"]
 
 HOLDS = "holds"
 NEGLIGIBLE = "holds but negligible"
@@ -181,8 +182,9 @@ def stat_text(label: str, name_a: str, name_b: str, st: Difference, effect: floa
                what: str = "effect") -> str:
     kind = {"paired": "paired difference", "one-sample": "one-sample difference"}.get(
         st.kind, "Welch (unpaired) difference")
-    rel = f"{what} {percent(effect)}" if math.isfinite(effect) else \
-        f"ratio {ratio_text(st.mean_a, st.mean_b)}, no relative {what}: reference near zero"
+    what_rel = what if what.startswith("relative") else "relative " + what
+    rel = (f"{what} {percent(effect)}" if math.isfinite(effect) else
+           f"ratio {ratio_text(st.mean_a, st.mean_b)}, no {what_rel}: reference near zero")
     return (f"{label}: {name_a} {number(st.mean_a)} vs {name_b} {number(st.mean_b)}, {kind} "
             f"{signed_text(st.diff)} ({rel}), {t_text(st)}, {n_text(st)}")
 
@@ -245,6 +247,29 @@ def comparable_part(st: Difference, ref: float, th: ClaimThresholds, text: Calla
     else:
         verdict = FAILS
     return Part(verdict, effect, st.t, -abs(effect) / tol, text(effect), **numbers)
+
+
+def not_below_part(st: Difference, ref: float, th: ClaimThresholds, text: Callable[[float], str],
+                   unit: str = "") -> Part:
+    """``matches or is worse``: the interval of ``st.diff`` relative to ``ref`` lies above
+    minus the threshold (the other side is not better by the threshold); reversed when it
+    lies wholly below it. A reference near zero: the sign of a significant difference."""
+    tol = th.practical_threshold
+    effect = relative_effect(st.diff, ref, th)
+    numbers = dict(ratio=ratio(st.mean_a, st.mean_b, th.zero_floor), difference=st.diff,
+                   unit=unit)
+    if math.isnan(effect):
+        numbers["ratio"] = math.nan
+        significant = st.significant(th.confidence)
+        verdict = (HOLDS if st.diff >= 0 or (abs(st.mean_a) <= th.zero_floor
+                                             and abs(st.mean_b) <= th.zero_floor)
+                   else REVERSED if significant else FAILS)
+        return Part(verdict, effect, st.t, 0.0 if verdict == HOLDS else -math.inf,
+                    text(effect), **numbers)
+    half = relative_difference(st.half_width(th.confidence), ref) if st.se > 0 else 0.0
+    lo, hi = effect - half, effect + half
+    verdict = HOLDS if lo > -tol else REVERSED if hi <= -tol else FAILS
+    return Part(verdict, effect, st.t, effect / tol, text(effect), **numbers)
 
 
 def bound_part(st: Difference, effect: float, score: float, th: ClaimThresholds, text: str,

@@ -44,7 +44,7 @@ MEANS = {
                      "energy": (25000.0, 30000.0), "rms_dw": 13.0},
     "combined_stress": {"rms_p": (0.18, 0.25), "rms_R": (0.014, 0.080),
                         "rms_p_ss": (0.0200, 0.0250), "rms_R_ss": (0.005, 0.072),
-                        "energy": (2040.0, 2050.0), "rms_dw": 1.5},
+                        "energy": (2040.0, 2050.0), "rms_dw": 1.0},
 }
 #: relative spread over the realisations: common to both controllers (the shared wind and
 #: noise) and each controller's own
@@ -289,6 +289,12 @@ FAILING = {
     "indi_near_nominal_ss": lambda r: _scale(r, "light_model", "indi", "rms_p_ss", 2.0),
     "bad_sensors_degrade_similarly": lambda r: _scale(r, "bad_sensors", "ndi_ndo", "rms_p", 1.2),
     "light_heavy_mirror": lambda r: _scale(r, "heavy_model", "ndi_ndo", "rms_p", 1.5),
+    "indi_matches_or_outperforms": lambda r: _scale(r, "light_model", "ndi_ndo", "rms_p", 0.8),
+    "indi_largest_advantage_degraded":
+        lambda r: _scale(r, "extreme_wind", "ndi_ndo", "rms_R", 100.0),
+    "indi_energy_moderate": lambda r: _scale(r, "heavy_model", "indi", "energy", 1.2),
+    "moderate_wrench_discrepancy": lambda r: _scale(r, "light_model", "indi", "rms_dw", 5.0),
+    "indi_orientation_low": lambda r: _scale(r, "extreme_wind", "indi", "rms_R", 3.0),
     "wrench_differs_tracking_comparable":
         lambda r: _scale(_scale(r, "extreme_wind", "indi", "rms_dw", 0.1),
                          "extreme_wind", "ndi_ndo", "rms_dw", 0.1),
