@@ -62,7 +62,7 @@ QUICK_ARGS = ["report", "--quick", "--no-sections", "--case", "extreme_wind"]
 #: columns of the report's tables that hold text; every other column holds numbers
 TEXT_COLUMNS = set(CAMPAIGN_TEXT_COLUMNS) | {"variant", "key", "verdict", "statement",
                                              "source", "evidence", "metric", "reading",
-                                             "claim", "label"}
+                                             "claim", "label", "unit"}
 
 
 #: the tables of the three studies
@@ -509,3 +509,20 @@ def test_the_quick_preset_runs_in_this_process_unless_told_otherwise():
             check_study_options("report"),
             check_study_options("none")] == [("quick", 0), ("quick", 2),
                                                     ("report", None), (None, None)]
+
+
+def test_report_opens_with_the_findings_after_the_title(quick):
+    lines = (quick / "report.md").read_text().splitlines()
+    assert lines[0].startswith("# ") and lines[2] == "## Findings"
+
+
+def test_every_finding_links_an_anchor_of_a_heading_of_the_report(quick):
+    import re
+
+    from indindo.analysis.report.findings import anchor
+
+    md = (quick / "report.md").read_text()
+    anchors = {anchor(h.lstrip("#").strip()) for h in re.findall(r"^#+ .*$", md, flags=re.M)}
+    findings = md.split("## Findings", 1)[1].split("\n## ", 1)[0]
+    links = re.findall(r"\]\((#[^)]+)\)", findings)
+    assert links and set(links) <= anchors

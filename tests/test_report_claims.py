@@ -9,7 +9,8 @@ import pytest
 from indindo.analysis.claims import (FAILS, HOLDS, NEGLIGIBLE, NOT_EVALUATED, REVERSED, VERDICTS,
                                      ClaimResult)
 from indindo.analysis.report.claims import (claim_count_sentence, claims_csv_rows, claims_grid,
-                                            claims_markdown, claims_rows, t_cell)
+                                            claims_markdown, claims_rows, realisations_markdown,
+                                            t_cell, verdicts_by_realisations)
 
 
 # ------------------------------------------------------------ the verdicts in the report
@@ -73,3 +74,32 @@ def test_claims_rows_code_matches_verdict():
 @pytest.mark.parametrize("t, cell", [(math.nan, ""), (math.inf, "exact"), (-2.345, "-2.35")])
 def test_the_t_cell_says_exact_for_a_zero_standard_error(t, cell):
     assert t_cell(t) == cell
+
+
+def _rows(reps: int, gap_from: int | None = None) -> list[dict]:
+    """Rows of the pair in light and heavy; from realisation ``gap_from`` on NDI+NDO's RMS_p
+    is 10 % above INDI's (before it, equal)."""
+    rows = []
+    for case in ("light_model", "heavy_model"):
+        for r in range(reps):
+            for ctrl in ("indi", "ndi_ndo"):
+                worse = ctrl == "ndi_ndo" and gap_from is not None and r >= gap_from
+                rows.append({"case": case, "controller": ctrl, "rep": r, "diverged": False,
+                             "rms_p": (1.1 if worse else 1.0) * (1 + 0.01 * r)})
+    return rows
+
+
+def test_verdicts_by_realisations_reads_each_count_the_rows_reach():
+    assert sorted(verdicts_by_realisations(_rows(12), (5, 10, 20))) == [5, 10]
+
+
+def test_verdicts_by_realisations_read_the_first_n_realisations():
+    by_n = verdicts_by_realisations(_rows(10, gap_from=5), (5, 10))
+    key = "position_worse_mismatch"
+    verdicts = {n: next(r for r in res if r.key == key).verdict for n, res in by_n.items()}
+    assert verdicts[5] != HOLDS and verdicts[10] != verdicts[5]
+
+
+def test_realisations_sentence_names_a_claim_whose_verdict_changes():
+    _, text = realisations_markdown(verdicts_by_realisations(_rows(10, gap_from=5), (5, 10)))
+    assert "`position_worse_mismatch`" in text

@@ -6,13 +6,14 @@ import math
 from typing import Mapping, Sequence
 
 from ..claims import (DEFAULT_THRESHOLDS, HOLDS, NOT_EVALUATED, VERDICT_CODES, VERDICTS,
-                      ClaimResult, ClaimThresholds)
+                      ClaimResult, ClaimThresholds, evaluate_claims)
 from ..format import fixed, number, percent, scientific
 from ..outputs import write_csv
 from .context import ReportContext, SectionOutput, section
 
 __all__ = ["CLAIMS_COLUMNS", "CLAIMS_ROW_COLUMNS", "claim_count_sentence", "claim_counts",
-           "difference_text", "ratio_text",
+           "REALISATION_COUNTS", "difference_text", "ratio_text", "realisations_markdown",
+           "verdicts_by_realisations",
            "claims_csv_rows", "claims_grid", "claims_markdown", "claims_rows", "effect_text",
            "reading_sentence", "t_cell", "verdict_cell", "write_claims"]
 
@@ -144,6 +145,49 @@ def reading_sentence(thresholds: ClaimThresholds = DEFAULT_THRESHOLDS) -> str:
             "least favourable one.")
 
 
+# ------------------------------------------------------------------ realisations
+#: the numbers of realisations the claims are re-read at (the first n of the base's)
+REALISATION_COUNTS = (5, 10, 20)
+
+
+def verdicts_by_realisations(rows: Sequence[dict], counts: Sequence[int] = REALISATION_COUNTS,
+                             duration: float | None = None) -> dict[int, list[ClaimResult]]:
+    """The claims on the first ``n`` realisations of every case, for each ``n`` of ``counts``
+    the rows reach (with common random numbers realisation r sees the same wind and noise
+    whatever the number run, so these are the campaigns of n realisations)."""
+    reps = [int(float(r["rep"])) for r in rows]
+    most = max(reps, default=-1) + 1
+    out = {}
+    for n in counts:
+        if n <= most:
+            out[n] = evaluate_claims([r for r, k in zip(rows, reps) if k < n],
+                                     duration=duration)
+    return out
+
+
+def realisations_markdown(by_n: Mapping[int, Sequence[ClaimResult]]) -> tuple[str, str]:
+    """The verdict of every claim at each number of realisations, and the sentence that
+    counts the claims whose verdict does not change."""
+    ns = sorted(by_n)
+    if not ns:
+        return "", "No number of realisations to compare."
+    first = by_n[ns[0]]
+    lines = ["| # | claim | " + " | ".join(f"n = {n}" for n in ns) + " |",
+             "|---|---|" + "---|" * len(ns)]
+    steady = 0
+    for i, r in enumerate(first):
+        verdicts = [by_n[n][i].verdict for n in ns]
+        steady += len(set(verdicts)) == 1
+        lines.append(f"| {i + 1} | `{r.key}` | " + " | ".join(verdicts) + " |")
+    changed = [f"`{r.key}`" for i, r in enumerate(first)
+               if len({by_n[n][i].verdict for n in ns}) > 1]
+    text = (f"{steady} of {len(first)} claims keep their verdict at "
+            + ", ".join(str(n) for n in ns) + " realisations per stochastic case"
+            + (f"; the verdict changes with the number for {', '.join(changed)}." if changed
+               else "."))
+    return "\n".join(lines), text
+
+
 # ------------------------------------------------------------------ the section
 def write_claims(ctx: ReportContext) -> SectionOutput:
     """``data/claims.csv`` (base and every ablation) and the claims table of the base."""
@@ -161,4 +205,12 @@ def write_claims(ctx: ReportContext) -> SectionOutput:
             "(see the claim's reading). " if own else "")
          + f"File: [claims.csv]({ctx.rel(claims_csv)}).\n",
          claims_markdown(ctx.claims), ""]
+    by_n = verdicts_by_realisations(ctx.base.rows, duration=ctx.settings.duration)
+    if len(by_n) > 1:
+        table, sentence = realisations_markdown(by_n)
+        L += ["### Verdicts by number of realisations\n",
+              "The claims re-read on the first n realisations of every case of the base "
+              "campaign (realisation r sees the same wind and noise whatever the number run): "
+              + sentence + " A number of realisations above the base's needs a campaign of "
+              "its own (`--reps`).\n", table, ""]
     return section(L, [claims_csv])
