@@ -330,17 +330,22 @@ def orientation_finding(inputs: FindingInputs) -> Finding:
             if not _is_zero_cp(lab):
                 continue
             means = inputs.study.means.get(lab, {})
-            ran = sorted({c for (c, _, m) in means if m == "rms_R_ss" and c != "nominal"})
+            # the steady-state error, else (a horizon without a steady-state window) the
+            # full-horizon one
+            metric = next((m for m in ("rms_R_ss", "rms_R") if any(
+                math.isfinite(v) for (_, _, mm), v in means.items() if mm == m)), "rms_R_ss")
+            ran = sorted({c for (c, _, m) in means if m == metric and c != "nominal"})
             at = [c for c in cases if c in ran] or ran
-            g, u = _gap(lambda c, k: means.get((c, k, "rms_R_ss"), math.nan), at, floor)
+            g, u = _gap(lambda c, k: means.get((c, k, metric), math.nan), at, floor)
             values["r_cp0.ratio"] = g
-            a = max((means.get((c, INDI, "rms_R_ss"), math.nan) for c in at),
-                    default=math.nan)
+            a = max((means.get((c, INDI, metric), math.nan) for c in at), default=math.nan)
+            name = METRICS[metric][0]
             extra.append(f"at r_cp = 0 (default |r_cp| = {number(r_cp, 3)} m) "
-                         + (f"{ratio_text(g)} over {_join(u)}" if math.isfinite(g) else
-                            "no ratio (both at the zero floor)" if at else
-                            "not run on a case with wind")
-                         + (f", INDI's RMS_R_ss at most {number(a, 3)}" if math.isfinite(a)
+                         + (f"{ratio_text(g)} on {name} over {_join(u)}" if math.isfinite(g)
+                            else f"no ratio ({name} at the zero floor)" if math.isfinite(a)
+                            else "no value at that point" if at
+                            else "not run on a case with wind")
+                         + (f", INDI's {name} at most {number(a, 3)}" if math.isfinite(a)
                             else ""))
             evidence.append(Evidence(f"verdict study point {lab}", "study_verdicts"))
     text += (": measured " + "; ".join(extra) + "." if extra else

@@ -55,7 +55,7 @@ def study_points(result) -> StudyPoints | None:
     means: dict[str, dict] = {lab: {} for lab in table.labels}
     cases = [str(c) for c in ds["case"].values]
     controllers = [str(c) for c in ds["controller"].values]
-    for metric in ("rms_R_ss", "rms_dw", "rms_p_ss"):
+    for metric in ("rms_R_ss", "rms_R", "rms_dw", "rms_p_ss"):
         if metric not in ds:
             continue
         for ctrl in controllers:
