@@ -165,6 +165,10 @@ def _ratio(a: float, b: float, floor: float) -> float:
     return a / b
 
 
+def _signed_pct(x: float) -> str:
+    return ("+" if x > 0 else "") + f"{number(100 * x, 3)} %"
+
+
 def _join(items: Sequence[str]) -> str:
     items = list(items)
     if not items:
@@ -382,12 +386,13 @@ def mismatch_finding(inputs: FindingInputs) -> Finding:
         else:
             spread = max((abs(r - 1) for _, r, _ in per_law if math.isfinite(r)), default=0.0)
             still.append(f"{name} (within {number(100 * spread, 2)} %)")
-    dm = (f"{number(100 * light.mass_variation, 3)} % against "
-          f"{number(100 * heavy.mass_variation, 3)} %" if light and heavy else "light vs heavy")
-    text = (f"Light against heavy model (mass and inertia {dm}, the same wind and sensors), "
-            f"light / heavy: " + ("; ".join(moved) if moved else "no metric moves")
-            + f" by at least the practical threshold {number(100 * tol)} %; "
-            + (f"unmoved for both laws: {_join(still)}." if still else "every metric moves."))
+    dm = (f"{_signed_pct(light.mass_variation)} against {_signed_pct(heavy.mass_variation)}"
+          if light and heavy else "light vs heavy")
+    text = (f"Light against heavy model (mass and inertia {dm}, the same wind and sensors): "
+            + (f"by at least the practical threshold {number(100 * tol)} % moves "
+               + "; ".join(moved) + " (light / heavy, and the difference)" if moved else
+               f"no metric moves by the practical threshold {number(100 * tol)} %")
+            + (f"; for both laws {_join(still)} do not." if still else "; every metric moves."))
     evidence = [Evidence("base campaign, light_model and heavy_model", "summary")]
     if inputs.mismatch:
         parts = []
@@ -423,20 +428,44 @@ def bad_sensor_finding(inputs: FindingInputs) -> Finding:
     same, differ = [], []
     cases = [c.name for c in inputs.cases]
     for m, (name, _) in METRICS.items():
-        rs = [_ratio(inputs.mean(c, NDO, m), inputs.mean(c, INDI, m), floor) for c in cases]
-        rs = [r for r in rs if math.isfinite(r) and r > 0]
+        rs = [(_ratio(inputs.mean(c, NDO, m), inputs.mean(c, INDI, m), floor), c)
+              for c in cases]
+        rs = [(r, c) for r, c in rs if math.isfinite(r) and r > 0]
         if not rs:
             continue
-        worst = max(rs, key=lambda r: abs(math.log(r)))
+        worst, at = max(rs, key=lambda rc: abs(math.log(rc[0])))
         values[f"{m}.worst_ratio"] = worst
         (same if abs(math.log(worst)) < math.log1p(tol) else differ).append(
-            f"{name} ({ratio_text(worst)} at most)")
+            f"{name} ({ratio_text(worst)} at most)" if abs(math.log(worst)) < math.log1p(tol)
+            else f"{name} (up to {ratio_text(worst)}, {at})")
     text = (f"Across the cases NDI+NDO / INDI stays within the practical threshold "
             f"{number(100 * tol)} % for {_join(same)}" if same else
             "No metric stays within the practical threshold between the laws")
-    text += (f", but not for {_join(differ)}: the two laws share the outer position loop "
-             "(MODEL.md S7), which sets the commanded force, and differ in how they estimate "
-             "the torque disturbance." if differ else ".")
+    text += f", but not for {_join(differ)}." if differ else "."
+    why = []
+    p, p_ss = inputs.mean("nominal", INDI, "rms_p"), inputs.mean("nominal", INDI, "rms_p_ss")
+    if math.isfinite(p) and math.isfinite(p_ss) and p_ss > floor:
+        p0 = float(np.linalg.norm(inputs.settings.initial_position))
+        values["nominal.rms_p_over_rms_p_ss"] = p / p_ss
+        why.append(f"RMS_p is {ratio_text(p / p_ss)} RMS_p_ss at nominal: the transient from "
+                   f"the initial offset |p0| = {number(p0, 3)} m, which the outer loop the "
+                   "laws share (MODEL.md S7) sets, dominates it")
+    shares = []
+    T = inputs.settings.duration
+    pf = inputs.settings.platform
+    for c in inputs.cases:
+        e = inputs.mean(c.name, INDI, "energy")
+        if math.isfinite(e) and e > 0:
+            shares.append(((pf.mass * (1 + c.mass_variation) * pf.gravity) ** 2 * T / e, c.name))
+    if shares:
+        lo, hi = min(shares), max(shares)
+        values["hover_share.min"], values["hover_share.max"] = lo[0], hi[0]
+        why.append(f"the hover thrust alone, (m g)^2 T, is {number(100 * lo[0], 2)} % "
+                   f"({lo[1]}) to {number(100 * hi[0], 2)} % ({hi[1]}) of INDI's E_w, and "
+                   "the rest is the drag of the wind and the path's acceleration, which either law "
+                   "must command alike")
+    if why and same:
+        text += " Why: " + "; ".join(why) + "."
     evidence = [Evidence("base campaign, every case", "summary")]
     bad = inputs.case("bad_sensors")
     if bad is not None and bad.sensor.bias_acc != 0:

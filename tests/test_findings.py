@@ -213,7 +213,14 @@ def test_position_and_energy_do_not_depend_on_the_law():
 def test_a_position_gap_that_grows_moves_rms_p_out():
     rows = with_mean(summary(), "extreme_wind", "ndi_ndo", "rms_p", 0.2)
     text = bad_sensor_finding(inputs(summary=rows)).text
-    assert "not for RMS_p (x1.31 at most)" in text
+    assert "not for RMS_p (up to x1.31, extreme_wind)" in text
+
+
+def test_hover_share_of_the_energy_is_the_hover_thrust_squared_times_t():
+    f = bad_sensor_finding(inputs())
+    p = DEFAULT_SETTINGS.platform
+    share = (p.mass * p.gravity) ** 2 * DEFAULT_SETTINGS.duration / 908.0
+    assert f.values["hover_share.max"] == pytest.approx(share, rel=1e-12)
 
 
 # ------------------------------------------------------------------ 5 feasibility
