@@ -105,6 +105,8 @@ class FindingInputs:
     study : the verdict study (None: not run).
     mismatch : per metric, the largest |INDI - NDI+NDO| relative difference over the mass x
         inertia map and the number of points (empty: not run).
+    tradeoff : the trade-off study's rows (``studies.reductions.TradeoffTables.rows``;
+        empty: not run).
     thresholds : the claims' thresholds (the practical threshold reads "matters").
     """
 
@@ -119,6 +121,7 @@ class FindingInputs:
     vehicle: Mapping | None = None
     study: StudyPoints | None = None
     mismatch: Mapping[str, tuple[float, int]] = field(default_factory=dict)
+    tradeoff: Sequence[dict] = ()
     thresholds: ClaimThresholds = DEFAULT_THRESHOLDS
 
     def row(self, case: str, controller: str, rows: Sequence[dict] | None = None
@@ -576,10 +579,25 @@ def laws_finding(inputs: FindingInputs) -> Finding:
                     if noisy else " read the true velocity and rate, which no IMU error "
                     "reaches (noisy_state_feedback = false)") + ": an advantage of what they "
                  "are given, not of the law.")
-    return Finding(key, title, text, (Evidence("base campaign, every law", "laws"),),
-                   "Changes with the laws compared, the signals they are given "
-                   "(noisy_state_feedback) and the observer bandwidth (robustness-bandwidth "
-                   "trade-off study).", values)
+    evidence = [Evidence("base campaign, every law", "laws")]
+    changes = []
+    for law in dict.fromkeys(r["controller"] for r in inputs.tradeoff if r["controller"] != INDI):
+        rs = [r for r in inputs.tradeoff if r["controller"] == law
+              and math.isfinite(float(r.get("ratio_rms_R", math.nan)))]
+        if not rs:
+            continue
+        lo = min(rs, key=lambda r: r["ratio_rms_R"])
+        hi = max(rs, key=lambda r: r["ratio_rms_R"])
+        below = sum(r["ratio_rms_R"] < 1.0 for r in rs)
+        changes.append(f"{inputs.label(law)} x{number(lo['ratio_rms_R'], 3)} to "
+                       f"x{number(hi['ratio_rms_R'], 3)}, below INDI at {below} of {len(rs)}")
+    if changes:
+        evidence.append(Evidence("robustness-bandwidth trade-off study", "study_tradeoff"))
+        how = ("Over the observer bandwidth and filter cut-off grid of the trade-off study "
+               "RMS_R / INDI runs: " + "; ".join(changes) + ".")
+    else:
+        how = "No trade-off study ran, so no bandwidth or cut-off was varied for the laws."
+    return Finding(key, title, text, tuple(evidence), how, values)
 
 
 #: the rules, in the order of the report's findings

@@ -275,3 +275,14 @@ def test_degrees_of_a_single_axis_error():
 def test_inputs_are_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         inputs().summary = []
+
+
+def test_what_changes_the_best_law_is_read_from_the_tradeoff_rows():
+    rows = [{"controller": "ndi_eso", "ratio_rms_R": r} for r in (0.03, 0.5, 2.5)]
+    f = laws_finding(inputs(summary=summary(eso_factor=0.5), laws=LAWS, tradeoff=rows))
+    assert "NDI+ESO x0.03 to x2.5, below INDI at 2 of 3" in f.changes
+
+
+def test_without_the_tradeoff_study_nothing_says_what_changes_the_best_law():
+    f = laws_finding(inputs(summary=summary(eso_factor=0.5), laws=LAWS))
+    assert f.changes.startswith("No trade-off study ran")

@@ -96,7 +96,9 @@ def finding_inputs(ctx: ReportContext) -> FindingInputs:
         variants={k: r.summary for k, r in ctx.variants.items()},
         variant_labels=dict(ctx.labels), variant_claims=dict(ctx.variant_claims),
         laws=laws, vehicle=vs, study=study_points(ctx.studies.get("verdicts")),
-        mismatch=_mismatch(ctx.studies.get("mismatch")))
+        mismatch=_mismatch(ctx.studies.get("mismatch")),
+        tradeoff=tuple(ctx.studies["tradeoff"].tables.rows) if "tradeoff" in ctx.studies
+        else ())
 
 
 def findings_lines(findings: list[Finding], headings: dict[str, str] = SECTION_HEADINGS
