@@ -30,7 +30,7 @@ ESO residuals all use the same applied-wrench source.
 
 from __future__ import annotations
 
-import control as ct
+from indindo.blocks._lazy import control as ct
 import numpy as np
 
 from indindo.blocks.eso import (eso_bandwidths, eso_initial_state, eso_matrices, eso_step,

@@ -36,7 +36,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence, Union
 
-import control as ct
+from indindo.blocks._lazy import control as ct
 import numpy as np
 
 from indindo.blocks._jit import small_kernel

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import control as ct
+from indindo.blocks._lazy import control as ct
 import numpy as np
 
 from indindo.blocks.filters import filter_pole, low_pass_step
