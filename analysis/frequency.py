@@ -13,12 +13,15 @@ Both controllers estimate the same lumped disturbance from the same raw residual
   the filter and the NDO before it; the two orders commute for the linear part
   (the gyroscopic term vanishes at hover), so only the pole differs.
 
-The laws beyond the paper's pair estimate the disturbance from the momentum instead
-(``disturbance_tfs``, ``state_noise_tfs``): the MBO (``blocks.mbo``) with the same
-first-order filter ``(1 - p)/(z - p)`` from the external wrench, and the ESO
-(``blocks.eso``) with a triple pole at ``exp(-w Ts)`` (``eso_disturbance_ss``, from its
-exact step matrices ``Phi``, ``Gamma``); both read the velocity and the rate, not the
-accelerometer. Plain NDI estimates nothing.
+Every registered law enters the per-law part (``disturbance_tfs``, ``noise_paths``,
+``law_summary``) through its registry entry: its ``estimator`` is a linear model
+(``registry.Estimator``, the built-in ones in ``diagrams.estimators``) of the external
+wrench to the estimate and of the noise of the signals it reads to the estimate. Beyond
+the paper's pair, the MBO (``blocks.mbo``) has the same first-order filter
+``(1 - p)/(z - p)`` from the external wrench, and the ESO (``blocks.eso``) a triple pole at
+``exp(-w Ts)`` (``estimators.eso_disturbance_ss``, from its exact step matrices ``Phi``,
+``Gamma``); both read the velocity and the rate, not the accelerometer. Plain NDI
+estimates nothing.
 
 So the two estimators of the pair are the same first-order low-pass with different poles: the
 paper's ``lambda = 30, 60 rad/s`` against cut-offs of ``30, 60 Hz`` (188, 377 rad/s).
@@ -46,35 +49,28 @@ from indindo.blocks._lazy import control as ct
 from indindo.blocks.eso import eso_bandwidths, eso_initial_state, eso_matrices, eso_step
 from indindo.blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream
 from indindo.blocks.mbo import momentum_observer_initial_state, momentum_observer_step
-from indindo.blocks.filters import backward_difference, filter_pole, low_pass_step
+from indindo.blocks.filters import backward_difference, low_pass_step
 from indindo.blocks.indi import indi_law
 from indindo.blocks.ndo import ndo_residual, observer_decay, observer_step
 from indindo.blocks.parameters import (DEFAULT_SETTINGS, OBSERVER_MATCHED, SENSOR_QUALITIES,
                                SensorQuality, Settings)
-from indindo.diagrams import registry
+from indindo.diagrams import estimators, registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
+from indindo.diagrams.estimators import first_order_tf
 
-__all__ = ["CHANNELS", "ESTIMATORS", "ESTIMATOR_LABELS", "HALF_POWER", "LAW_ESTIMATORS",
-           "NOISE_SIGNALS", "NO_ESTIMATOR", "STATE_NOISE_STD", "TRAJECTORY_FREQUENCIES",
-           "bandwidth", "difference_tf", "differentiated_h2_squared", "disturbance_tfs",
-           "eso_disturbance_ss", "eso_measurement_ss", "estimator_poles", "estimator_summary",
-           "estimator_tfs", "first_order_bandwidth", "first_order_h2_squared", "first_order_tf",
-           "frequency_value", "gap_tfs", "h2_squared", "impulse_energy", "law_estimators",
-           "law_summary", "noise_paths", "noise_tfs", "noise_variance_gains", "phase_lag_deg",
+__all__ = ["CHANNELS", "ESTIMATORS", "HALF_POWER", "STATE_NOISE_STD", "TRAJECTORY_FREQUENCIES",
+           "bandwidth", "differentiated_h2_squared", "disturbance_tfs", "estimator_labels",
+           "estimator_models", "estimator_poles", "estimator_summary", "estimator_tfs",
+           "first_order_bandwidth", "first_order_h2_squared", "frequency_value", "gap_tfs",
+           "h2_squared", "impulse_energy", "law_estimators", "law_summary", "noise_paths",
+           "noise_signals", "noise_tfs", "noise_variance_gains", "phase_lag_deg",
            "predicted_noise_variances", "run_state_observers", "sample_noise_variances",
            "simulate_noise_only", "state_noise_gains", "state_noise_tfs", "summary"]
 
-CHANNELS = ("force", "torque")
-#: the two estimators of the same raw residual (the paper's pair)
-ESTIMATORS = ("indi", "ndo")
-#: the estimator of each registered law whose estimator is linear in its inputs
-LAW_ESTIMATORS = {"indi": "indi", "ndi_ndo": "ndo", "ndi_mbo": "mbo", "ndi_eso": "eso"}
-#: laws that estimate nothing (``d_hat = 0``)
-NO_ESTIMATOR = ("ndi",)
-ESTIMATOR_LABELS = {"indi": "INDI implicit (LPF)", "ndo": "NDO (first order)",
-                    "mbo": "MBO (first order, momentum)", "eso": "ESO (triple pole)"}
-#: the signal whose white noise reaches the force and the torque estimate
-NOISE_SIGNALS = {"indi": ("accelerometer", "gyro"), "ndo": ("accelerometer", "gyro"),
-                 "mbo": ("velocity", "rate"), "eso": ("velocity", "rate")}
+CHANNELS = registry.CHANNELS
+#: the two estimators of the same raw residual: those of the paper's pair (``"indi"``,
+#: ``"ndo"``)
+ESTIMATORS = tuple(registry.get(k).estimator.key for k in PAPER_CONTROLLERS)
 #: white-noise standard deviation of the velocity and rate in the kernel check
 STATE_NOISE_STD = (1e-3, 1e-3)  # [m/s], [rad/s]
 #: frequencies of the Lissajous reference (a_x, a_y) where phase lags are reported [rad/s]
@@ -83,30 +79,15 @@ HALF_POWER = 1.0 / math.sqrt(2.0)  # the "-3 dB" level (exactly -3.0103 dB)
 
 
 # ------------------------------------------------------------------ transfer functions
-def first_order_tf(pole: float, sample_time: float) -> ct.TransferFunction:
-    """``(1 - pole) / (1 - pole z^-1) = (1 - pole) z / (z - pole)``, unit DC gain (S6, S9)."""
-    return ct.tf([1.0 - pole, 0.0], [1.0, -pole], dt=sample_time)
-
-
-def difference_tf(sample_time: float) -> ct.TransferFunction:
-    """Backward difference ``(1 - z^-1)/Ts = (z - 1)/(Ts z)`` (S6)."""
-    return ct.tf([1.0, -1.0], [sample_time, 0.0], dt=sample_time)
-
-
 def estimator_poles(settings: Settings) -> dict[str, float]:
     """Discrete poles of the four estimators, keyed ``"<estimator>_<channel>"``.
 
     INDI: ``phi = exp(-2 pi f_c Ts)`` (S6); NDO: ``exp(-lambda Ts)`` (S9). Both come from
     the functions the blocks use, so the analysis follows the settings.
     """
-    Ts = settings.sample_time
-    decay = observer_decay(settings.observer, Ts)
-    return {
-        "indi_force": filter_pole(settings.filters.translational_cutoff_hz, Ts),
-        "indi_torque": filter_pole(settings.filters.rotational_cutoff_hz, Ts),
-        "ndo_force": float(decay[0]),
-        "ndo_torque": float(decay[3]),
-    }
+    indi, ndo = ESTIMATORS
+    poles = {indi: estimators.filter_poles(settings), ndo: estimators.observer_poles(settings)}
+    return {f"{est}_{ch}": poles[est][i] for est in ESTIMATORS for i, ch in enumerate(CHANNELS)}
 
 
 def estimator_tfs(settings: Settings) -> dict[str, ct.TransferFunction]:
@@ -127,7 +108,8 @@ def gap_tfs(settings: Settings) -> dict[str, ct.TransferFunction]:
     matched, ``lambda = 2 pi f_c``).
     """
     tfs = estimator_tfs(settings)
-    return {ch: ct.minreal(tfs[f"indi_{ch}"] - tfs[f"ndo_{ch}"], verbose=False)
+    indi, ndo = ESTIMATORS
+    return {ch: ct.minreal(tfs[f"{indi}_{ch}"] - tfs[f"{ndo}_{ch}"], verbose=False)
             for ch in CHANNELS}
 
 
@@ -139,60 +121,43 @@ def noise_tfs(settings: Settings) -> dict[str, list[ct.TransferFunction]]:
       then differentiates (``J_i D G``, S8); the NDO differentiates the raw gyro, then
       observes (``G J_i D``, S9).
     """
-    Ts = settings.sample_time
-    tfs = estimator_tfs(settings)
-    D = difference_tf(Ts)
-    m_n = float(settings.platform.mass)
-    J = [float(j) for j in settings.platform.inertia]
-    return {
-        "indi_acc": [m_n * tfs["indi_force"]] * 3,
-        "ndo_acc": [m_n * tfs["ndo_force"]] * 3,
-        "indi_gyro": [J[i] * (D * tfs["indi_torque"]) for i in range(3)],
-        "ndo_gyro": [(tfs["ndo_torque"] * D) * J[i] for i in range(3)],
-    }
+    paths = {est: registry.get(law).estimator.noise(settings)
+             for law, est in zip(PAPER_CONTROLLERS, ESTIMATORS)}
+    return {**{f"{est}_acc": paths[est]["force"] for est in ESTIMATORS},
+            **{f"{est}_gyro": paths[est]["torque"] for est in ESTIMATORS}}
 
 
-def eso_disturbance_ss(bandwidth: float, sample_time: float) -> ct.StateSpace:
-    """One ESO axis: external force (or torque) held over a step to its estimate.
-
-    The plant moves ``y_k+1 = y_k + Ts (b_k + a_k)`` (``a = d / m_n``, or ``tau / J_n``)
-    and the observer (``blocks.eso``) steps ``z_k+1 = Phi z_k + Gamma_0 b_k + Gamma_1 y_k
-    + Gamma_2 y_k+1``. A constant ``y`` with ``b = 0`` is a fixed point ``z = [y, 0, 0]``
-    (``Phi e1 + Gamma_1 + Gamma_2 = e1``) and ``b`` enters both alike, so in
-    ``zeta = z - [y, 0, 0]`` the estimate depends on the disturbance only:
-    ``zeta_k+1 = Phi zeta_k + Ts (Gamma_2 - e1) a_k``, ``d_hat_k = m_n zeta_2,k``
-    (unit DC gain, one step of delay; poles: the triple ``exp(-w Ts)``).
+def estimator_models(controllers=None) -> dict[str, registry.Estimator]:
+    """``{estimator key: Estimator}`` of the registered laws (or ``controllers``) whose
+    registry entry gives a linear model of their estimate, in law order; laws may share one.
     """
-    phi, gamma = eso_matrices([bandwidth], sample_time)
-    e1 = np.array([1.0, 0.0, 0.0])
-    B = (sample_time * (gamma[0][:, 2] - e1)).reshape(3, 1)
-    return ct.ss(phi[0], B, np.array([[0.0, 1.0, 0.0]]), [[0.0]], dt=sample_time)
-
-
-def eso_measurement_ss(bandwidth: float, sample_time: float) -> ct.StateSpace:
-    """One ESO axis: its measurement ``y_k`` (velocity or rate) to ``z_2,k`` (b = 0).
-
-    State ``[z_k-1, y_k-1]``: ``z_k = Phi z_k-1 + Gamma_1 y_k-1 + Gamma_2 y_k``.
-    """
-    phi, gamma = eso_matrices([bandwidth], sample_time)
-    g1, g2 = gamma[0][:, 1], gamma[0][:, 2]
-    A = np.zeros((4, 4))
-    A[:3, :3], A[:3, 3] = phi[0], g1
-    B = np.r_[g2, 1.0].reshape(4, 1)
-    C = np.r_[phi[0][1], g1[1]].reshape(1, 4)
-    return ct.ss(A, B, C, [[g2[1]]], dt=sample_time)
+    out: dict[str, registry.Estimator] = {}
+    for law, est in registry.estimators(controllers).items():
+        if out.setdefault(est.key, est) != est:
+            raise ValueError(f"estimator key {est.key!r} of {law!r} names another estimator")
+    return out
 
 
 def law_estimators(controllers=None) -> dict[str, str]:
-    """``{law: estimator}`` of the registered laws (or ``controllers``) with a linear one."""
-    keys = registry.keys() if controllers is None else controllers
-    for k in keys:
-        registry.get(k)
-    return {k: LAW_ESTIMATORS[k] for k in keys if k in LAW_ESTIMATORS}
+    """``{law: estimator key}`` of the registered laws (or ``controllers``) with a linear
+    model of their estimate (``registry.Controller.estimator``)."""
+    return {law: est.key for law, est in registry.estimators(controllers).items()}
 
 
-def disturbance_tfs(settings: Settings) -> dict[str, ct.LTI]:
-    """External wrench to estimate, keyed ``"<estimator>_<channel>"`` (``LAW_ESTIMATORS``).
+def estimator_labels(controllers=None) -> dict[str, str]:
+    """``{estimator key: label}`` of ``estimator_models``."""
+    return {key: est.label for key, est in estimator_models(controllers).items()}
+
+
+def noise_signals(controllers=None) -> dict[str, tuple[str, ...]]:
+    """``{estimator key: (signal of the force estimate, of the torque estimate)}``: the
+    signal whose white noise reaches each (``registry.NOISE_SIGNALS``)."""
+    return {key: est.noise_signals for key, est in estimator_models(controllers).items()}
+
+
+def disturbance_tfs(settings: Settings, controllers=None) -> dict[str, ct.LTI]:
+    """External wrench to estimate, keyed ``"<estimator>_<channel>"``, of every registered
+    law (or ``controllers``) with an estimator model (``Estimator.disturbance``).
 
     At hover with the nominal model, the wrench ``d`` applied over ``[t_k, t_k+1]``
     reaches the accelerometer at ``t_k+1`` and the momentum over the same step, so:
@@ -201,18 +166,13 @@ def disturbance_tfs(settings: Settings) -> dict[str, ct.LTI]:
     * MBO: the momentum residual is ``e_k+1 = m_n (v_k+1 - v_k)/Ts - R F_b + m_n g e3 =
       d_k`` and ``d_hat_k+1 = p d_hat_k + (1 - p) e_k+1``: the same ``(1 - p)/(z - p)``
       with ``p = exp(-K Ts)``;
-    * ESO: ``eso_disturbance_ss`` (triple pole at ``exp(-w Ts)``).
+    * ESO: ``estimators.eso_disturbance_ss`` (triple pole at ``exp(-w Ts)``).
     """
-    Ts = settings.sample_time
-    poles = estimator_poles(settings)
-    w = eso_bandwidths(settings.observer)
     out: dict[str, ct.LTI] = {}
-    for est in ("indi", "ndo", "mbo"):
+    for key, est in estimator_models(controllers).items():
+        tfs = est.disturbance(settings)
         for ch in CHANNELS:
-            p = poles[f"{'ndo' if est == 'mbo' else est}_{ch}"]
-            out[f"{est}_{ch}"] = ct.tf([1.0 - p], [1.0, -p], dt=Ts)
-    out["eso_force"] = eso_disturbance_ss(float(w[0]), Ts)
-    out["eso_torque"] = eso_disturbance_ss(float(w[3]), Ts)
+            out[f"{key}_{ch}"] = tfs[ch]
     return out
 
 
@@ -224,31 +184,22 @@ def state_noise_tfs(settings: Settings) -> dict[str, list[ct.LTI]]:
     ``eso_measurement_ss``; ``"eso_rate"``: ``J_i`` times it (torque bandwidth). The
     gyroscopic term, quadratic in the rate, is left out (it vanishes at hover).
     """
-    Ts = settings.sample_time
-    G = estimator_tfs(settings)
-    D = difference_tf(Ts)
-    m_n = float(settings.platform.mass)
-    J = [float(j) for j in settings.platform.inertia]
-    w = eso_bandwidths(settings.observer)
-    eso_f, eso_t = eso_measurement_ss(float(w[0]), Ts), eso_measurement_ss(float(w[3]), Ts)
-    return {
-        "mbo_velocity": [m_n * (D * G["ndo_force"])] * 3,
-        "mbo_rate": [J[i] * (D * G["ndo_torque"]) for i in range(3)],
-        "eso_velocity": [m_n * eso_f] * 3,
-        "eso_rate": [J[i] * eso_t for i in range(3)],
-    }
-
-
-def noise_paths(settings: Settings) -> dict[str, list[ct.LTI]]:
-    """Every law's noise paths, keyed ``"<estimator>_<channel>"``: the signal of
-    ``NOISE_SIGNALS`` (accelerometer, gyro, velocity or rate) to the estimate."""
-    sensor, state = noise_tfs(settings), state_noise_tfs(settings)
     out = {}
-    for est in ("indi", "ndo"):
-        out[f"{est}_force"], out[f"{est}_torque"] = sensor[f"{est}_acc"], sensor[f"{est}_gyro"]
-    for est in ("mbo", "eso"):
-        out[f"{est}_force"], out[f"{est}_torque"] = (state[f"{est}_velocity"],
-                                                     state[f"{est}_rate"])
+    for est in (estimators.MBO, estimators.ESO):
+        paths = est.noise(settings)
+        out[f"{est.key}_velocity"], out[f"{est.key}_rate"] = paths["force"], paths["torque"]
+    return out
+
+
+def noise_paths(settings: Settings, controllers=None) -> dict[str, list[ct.LTI]]:
+    """Every registered law's (or ``controllers``') noise paths, keyed
+    ``"<estimator>_<channel>"``: the signal of ``noise_signals`` (accelerometer, gyro,
+    velocity or rate) to the estimate (``Estimator.noise``)."""
+    out = {}
+    for key, est in estimator_models(controllers).items():
+        paths = est.noise(settings)
+        for ch in CHANNELS:
+            out[f"{key}_{ch}"] = paths[ch]
     return out
 
 
@@ -433,11 +384,11 @@ def simulate_noise_only(settings: Settings, sensor: SensorQuality, n_steps: int,
     d_indi = np.empty((n_steps, 6))
     d_ndo = np.empty((n_steps, 6))
     _noise_only_run(n_acc, n_gyro, float(sensor.bias_acc), float(sensor.bias_gyro),
-                    poles["indi_force"], poles["indi_torque"],
+                    poles[f"{ESTIMATORS[0]}_force"], poles[f"{ESTIMATORS[0]}_torque"],
                     observer_decay(settings.observer, Ts), float(settings.platform.mass),
                     settings.platform.inertia_matrix, float(settings.platform.gravity), Ts,
                     d_indi, d_ndo)
-    return {"indi": d_indi, "ndo": d_ndo}
+    return dict(zip(ESTIMATORS, (d_indi, d_ndo)))
 
 
 def sample_noise_variances(settings: Settings, sensor: SensorQuality, n_steps: int, *,
@@ -503,7 +454,7 @@ def run_state_observers(settings: Settings, v: np.ndarray, omega: np.ndarray,
                         observer_decay(settings.observer, Ts), phi, gamma, w_applied,
                         momentum_observer_initial_state(v[0], omega[0], R0),
                         eso_initial_state(v[0], omega[0], R0), d_mbo, d_eso)
-    return {"mbo": d_mbo, "eso": d_eso}
+    return {estimators.MBO.key: d_mbo, estimators.ESO.key: d_eso}
 
 
 def state_noise_gains(settings: Settings, n_steps: int, *, seed: int = 0,
@@ -518,7 +469,7 @@ def state_noise_gains(settings: Settings, n_steps: int, *, seed: int = 0,
     k0 = int(round(discard_s / settings.sample_time))
     tfs = state_noise_tfs(settings)
     out = {}
-    for est in ("mbo", "eso"):
+    for est in (estimators.MBO.key, estimators.ESO.key):
         d = run[est][k0:]
         out[f"{est}_force"] = {"predicted": h2_squared(tfs[f"{est}_velocity"][0]),
                                "sample": float(d[:, 0].var() / sv**2)}
@@ -540,9 +491,10 @@ def estimator_summary(settings: Settings) -> dict:
             entry[f"phase_lag_at_{w:g}_rad_s_deg"] = phase_lag_deg(tf, w)
             entry[f"gain_at_{w:g}_rad_s"] = float(abs(frequency_value(tf, w)[0]))
         out[key] = entry
+    indi, ndo = ESTIMATORS
     for ch in CHANNELS:
-        out[f"bandwidth_factor_{ch}"] = (out[f"indi_{ch}"]["bandwidth_rad_s"]
-                                         / out[f"ndo_{ch}"]["bandwidth_rad_s"])
+        out[f"bandwidth_factor_{ch}"] = (out[f"{indi}_{ch}"]["bandwidth_rad_s"]
+                                         / out[f"{ndo}_{ch}"]["bandwidth_rad_s"])
     gaps = gap_tfs(settings)
     for ch in CHANNELS:
         out[f"gap_{ch}"] = {f"gain_at_{w:g}_rad_s": float(abs(frequency_value(gaps[ch], w)[0]))
@@ -554,16 +506,18 @@ def law_summary(settings: Settings, controllers=None) -> dict:
     """Per law: its estimator's disturbance-to-estimate bandwidth, lags and noise gains.
 
     ``{"estimators": {est: {...}}, "laws": {law: est or None}, "labels": {law: label}}``;
-    a law of ``NO_ESTIMATOR`` maps to None, a registered law without a linear estimator
-    model here is listed in ``"not_modelled"``.
+    a law that estimates nothing (``estimators.NONE``) maps to None, a registered law
+    without an estimator model (``estimator=None``) is listed in ``"not_modelled"``.
     """
     keys = list(registry.keys() if controllers is None else controllers)
     chosen = law_estimators(keys)
-    tfs = disturbance_tfs(settings)
-    paths = noise_paths(settings)
+    tfs = disturbance_tfs(settings, keys)
+    paths = noise_paths(settings, keys)
+    signals = noise_signals(keys)
+    none = [k for k in keys if registry.get(k).estimator is not None and k not in chosen]
     ests: dict = {}
     for est in dict.fromkeys(chosen.values()):
-        for ch, signal in zip(CHANNELS, NOISE_SIGNALS[est]):
+        for ch, signal in zip(CHANNELS, signals[est]):
             tf = tfs[f"{est}_{ch}"]
             bw = bandwidth(tf)
             entry = {"bandwidth_rad_s": bw, "bandwidth_hz": bw / (2 * math.pi),
@@ -576,8 +530,8 @@ def law_summary(settings: Settings, controllers=None) -> dict:
                     abs(1.0 - frequency_value(tf, w)[0]))
             ests[f"{est}_{ch}"] = entry
     return {"estimators": ests,
-            "laws": {k: chosen.get(k) for k in keys if k in chosen or k in NO_ESTIMATOR},
-            "not_modelled": [k for k in keys if k not in chosen and k not in NO_ESTIMATOR],
+            "laws": {k: chosen.get(k) for k in keys if k in chosen or k in none},
+            "not_modelled": [k for k in keys if k not in chosen and k not in none],
             "labels": {k: registry.get(k).label for k in keys}}
 
 

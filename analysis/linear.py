@@ -45,14 +45,14 @@ from indindo.diagrams import fast, registry
 from indindo.diagrams.loops import CONTROLLERS, build_chain, make_loop
 from indindo.diagrams.registry import S_OWN
 
-from .frequency import estimator_poles
+from .frequency import ESTIMATORS, estimator_poles
 
 __all__ = ["BOUNDARY_SEARCH", "CHECK_STEPS", "CLUSTER_RADIUS", "D_EXT", "EQUILIBRIUM_TOL",
            "FREQUENCIES", "MISMATCHES", "MISMATCH_RANGE", "Modes", "N_EXO", "OUTER_LOOP_RTOL",
            "RATIO_TOL", "SLOW_MODE_LIMIT", "VANISHING", "ZERO_TOL", "attitude_error_from_states",
            "discrete_boundary_closed_form", "disturbance_channel", "equilibrium_residual",
            "estimator_bandwidths", "fast_jacobian", "fast_stepper", "gain_at", "hover_case",
-           "hover_equilibrium", "hover_samples", "hover_settings", "linearize_loop",
+           "hover_equilibrium", "hover_samples", "hover_settings", "linear_laws", "linearize_loop",
            "match_outer_loop", "mode_difference", "modes", "outer_loop_roots",
            "perturbation_growth", "simulate_from", "simulated_amplitude", "spectral_radius",
            "stability_boundary", "stability_map", "summary"]
@@ -555,6 +555,15 @@ def _ratio(a: float, b: float) -> float:
     return a / b if b != 0 else math.inf
 
 
+def linear_laws(controllers: Sequence[str] | None = None) -> list[str]:
+    """The laws of ``summary``'s modes and disturbance gains: the paper's pair
+    (``CONTROLLERS``) first, then every other registered law (or of ``controllers``)."""
+    laws = list(registry.keys() if controllers is None else controllers)
+    for c in laws:
+        registry.get(c)
+    return list(CONTROLLERS) + [c for c in laws if c not in CONTROLLERS]
+
+
 def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
             simulate: bool = True, boundary_tol: float = 1e-6,
             progress: Callable[[int, int], None] | None = None,
@@ -574,10 +583,9 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
     progress : ``progress(done, total)`` callback (e.g. ``analysis.progress.Progress``).
     controllers : registry keys (default: every registered law).
     """
-    laws = list(registry.keys() if controllers is None else controllers)
-    for c in laws:
-        registry.get(c)
-    laws = list(CONTROLLERS) + [c for c in laws if c not in CONTROLLERS]
+    laws = linear_laws(controllers)
+    law_indi, law_ndo = CONTROLLERS  # the paper's pair, and their estimators
+    est_indi, est_ndo = ESTIMATORS
     if int(grid) != grid or grid < 2:
         raise ValueError(f"grid must be an integer >= 2, got {grid!r}")
     if not (math.isfinite(boundary_tol) and boundary_tol > 0):
@@ -646,7 +654,7 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
     poles = estimator_poles(hs)
     bounds = {}
     for ctrl in CONTROLLERS:
-        est = "indi" if ctrl == "indi" else "ndo"
+        est = registry.get(ctrl).estimator.key
         bounds[ctrl] = {}
         for direction in ("mass", "inertia", "both"):
             bounds[ctrl][direction] = stability_boundary(ctrl, hs, direction, tol=boundary_tol)
@@ -685,15 +693,15 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
             resp[f"{ctrl}_dm{dv:+.1f}"] = entry
     out["disturbance_response"] = resp
     w0 = FREQUENCIES[0]
-    ndo, indi = resp["ndi_ndo_dm+0.0"], resp["indi_dm+0.0"]
+    ndo, indi = resp[f"{law_ndo}_dm+0.0"], resp[f"{law_indi}_dm+0.0"]
     bw = estimator_bandwidths(hs)
     out["estimators"] = {
         "bandwidths_rad_s": bw,
         "cutoffs_hz": {"translational": float(hs.filters.translational_cutoff_hz),
                        "rotational": float(hs.filters.rotational_cutoff_hz)},
-        "filter_over_observer": {k: _ratio(bw[f"indi_{k}"], bw[f"ndo_{k}"])
+        "filter_over_observer": {k: _ratio(bw[f"{est_indi}_{k}"], bw[f"{est_ndo}_{k}"])
                                  for k in ("force", "torque")},
-        "observer_over_filter": {k: _ratio(bw[f"ndo_{k}"], bw[f"indi_{k}"])
+        "observer_over_filter": {k: _ratio(bw[f"{est_ndo}_{k}"], bw[f"{est_indi}_{k}"])
                                  for k in ("force", "torque")},
     }
     out["disturbance_ratio"] = {  # NDI+NDO's error over INDI's, nominal, at FREQUENCIES[0]
@@ -705,10 +713,10 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
         c: {f"{k}_at_{w:g}_rad_s": _ratio(resp[f"{c}_dm+0.0"][f"{k}_x_gain_at_{w:g}_rad_s"],
                                          indi[f"{k}_x_gain_at_{w:g}_rad_s"])
             for k in ("force", "torque") for w in FREQUENCIES}
-        for c in laws if c != "indi"}
+        for c in laws if c != law_indi}
     # the same ratio with an observer matched to INDI's filters (lambda = 2 pi f_c)
     hm = replace(hs, observer=ObserverGains.matched_to(hs.filters))
-    lin_m = linearize_loop("ndi_ndo", hm, hover_case())
+    lin_m = linearize_loop(law_ndo, hm, hover_case())
     out["matched_observer"] = {
         "force_bandwidth_rad_s": float(hm.observer.force_bandwidth),
         "torque_bandwidth_rad_s": float(hm.observer.torque_bandwidth),

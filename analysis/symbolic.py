@@ -31,6 +31,7 @@ from sympy.polys.matrices import DomainMatrix
 from indindo.blocks.allocation import allocation_matrix
 from indindo.blocks.filters import filter_pole
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, OBSERVER_MATCHED, Platform, Settings
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 __all__ = ["GAP_SCENARIOS", "ROUNDING_GAP", "SEQUENCE_LENGTH", "AllocationResult", "Check",
            "allocation_checks", "allocation_symbolic", "continuous_time_checks", "det_factors",
@@ -502,15 +503,16 @@ def allocation_checks() -> AllocationResult:
 
 
 # ============================================================ numbers: shadow runs
+_INDI, _NDO = PAPER_CONTROLLERS  # the gap is the paper's pair's
 GAP_SCENARIOS = (
     # label, case, flying controller, synchronize, matched observer
-    ("nominal / INDI flies", "nominal", "indi", True, False),
-    ("nominal / NDI+NDO flies", "nominal", "ndi_ndo", True, False),
-    ("light_model / INDI flies", "light_model", "indi", True, False),
-    ("light_model / NDI+NDO flies", "light_model", "ndi_ndo", True, False),
-    ("extreme_wind / INDI flies", "extreme_wind", "indi", True, False),
-    ("nominal, synchronize=False / INDI flies", "nominal", "indi", False, False),
-    ("light_model, lambda = 2 pi f_c / INDI flies", "light_model", "indi", True, True),
+    ("nominal / INDI flies", "nominal", _INDI, True, False),
+    ("nominal / NDI+NDO flies", "nominal", _NDO, True, False),
+    ("light_model / INDI flies", "light_model", _INDI, True, False),
+    ("light_model / NDI+NDO flies", "light_model", _NDO, True, False),
+    ("extreme_wind / INDI flies", "extreme_wind", _INDI, True, False),
+    ("nominal, synchronize=False / INDI flies", "nominal", _INDI, False, False),
+    ("light_model, lambda = 2 pi f_c / INDI flies", "light_model", _INDI, True, True),
 )
 
 

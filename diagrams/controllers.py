@@ -17,6 +17,10 @@ The two observers read what the outer loop reads: the true velocity and, as the 
 wrench ``F u_k-1``. Their gains are the NDO's ``lambda_F``, ``lambda_tau``
 (``Settings.observer``), so the matched preset applies to them too.
 
+Each entry also says what the analyses need: its estimator's linear model
+(``diagrams.estimators``), whether it has an observer bandwidth (the three observers:
+``Settings.observer``) and, for the paper's pair, the law evaluated in its shadow.
+
 Each entry is the python-control chain (blocks of ``indindo.blocks``) and the compiled
 law step that calls the same block kernels in the same order, so both engines compute
 the same numbers.
@@ -45,6 +49,7 @@ from indindo.blocks.ndo import (disturbance_observer, ndi, ndi_law, ndo_residual
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.signals import vec
 
+from . import estimators
 from .registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_OMEGA_MEAS, S_R, S_V, S_W_APPLIED,
                        Chain, ConstantState, Controller, FirstSample, Part, law, register)
 
@@ -273,7 +278,7 @@ INDI = register(Controller(
     key="indi", label="INDI", colour="tab:blue",
     reads=("accelerometer", "differentiated gyro", "applied wrench"),
     chain=indi_chain, outputs=(("acc_f", 3), ("Omega_dot_f", 3), ("w_f", 6)),
-    law_step=indi_step, pack=indi_pack,
+    law_step=indi_step, pack=indi_pack, estimator=estimators.INDI, shadow="ndi_ndo",
     description="incremental NDI in wrench space, filtered sensors and wrench (S8)"))
 
 NDI_NDO = register(Controller(
@@ -281,13 +286,15 @@ NDI_NDO = register(Controller(
     reads=("accelerometer", "gyro", "differentiated gyro", "true velocity or rate",
            "applied wrench"),
     chain=ndi_ndo_chain, outputs=(("d_hat", 6), ("Omega_dot_meas", 3)),
-    law_step=ndi_ndo_step, pack=ndi_ndo_pack, n_scratch=6,
+    law_step=ndi_ndo_step, pack=ndi_ndo_pack, n_scratch=6, estimator=estimators.NDO,
+    observer_bandwidth=True, shadow="indi",
     description="NDI with a first-order nonlinear disturbance observer (S9)"))
 
 NDI = register(Controller(
     key="ndi", label="NDI", colour="tab:gray",
     reads=("true velocity or rate",),
     chain=ndi_chain, outputs=(), law_step=ndi_step, pack=ndi_pack,
+    estimator=estimators.NONE,
     description="NDI without disturbance compensation (d_hat = 0)"))
 
 # the rate they read is Omega_fb: the gyro under noisy_state_feedback (then "gyro" applies)
@@ -295,12 +302,14 @@ NDI_MBO = register(Controller(
     key="ndi_mbo", label="NDI+MBO", colour="tab:green",
     reads=("true velocity or rate", "applied wrench"),
     chain=ndi_mbo_chain, outputs=(("d_hat", 6),), law_step=ndi_mbo_step, pack=ndi_ndo_pack,
+    estimator=estimators.MBO, observer_bandwidth=True,
     description="NDI with a momentum-based wrench observer, first order (S15)"))
 
 NDI_ESO = register(Controller(
     key="ndi_eso", label="NDI+ESO", colour="tab:purple",
     reads=("true velocity or rate", "applied wrench"),
     chain=ndi_eso_chain, outputs=(("d_hat", 6),), law_step=ndi_eso_step, pack=ndi_eso_pack,
+    estimator=estimators.ESO, observer_bandwidth=True,
     description="NDI with a linear extended-state observer per axis, triple pole (S15)"))
 
 #: the paper's pair, in the order the paper compares them

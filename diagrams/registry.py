@@ -9,7 +9,13 @@ A controller is one ``Controller`` entry. It says
   shared loop (plant, reference, IMU, tracking, allocation) and how their inputs connect,
   by signal name, to each other and to the shared signals (``SHARED_SIGNALS``);
 * its recorded outputs (``outputs``), besides the loop's common ones;
-* for the fast engine, its compiled law step and its parameter packing.
+* for the fast engine, its compiled law step and its parameter packing;
+* what the analyses and studies need to know of it, so that a new law appears in every
+  one of them with no list edited: its disturbance estimator as a linear model
+  (``estimator``, an ``Estimator``: the frequency analysis, the noise-induced variance
+  of the studies), whether it has an observer bandwidth (``observer_bandwidth``: the
+  trade-off study sweeps it) and the law evaluated in its shadow (``shadow``:
+  ``diagrams.shadow``).
 
 The law step of the fast engine has one signature for every controller::
 
@@ -45,6 +51,16 @@ from indindo.blocks.parameters import Case, Settings
 #: what a law may read, as the report states it
 READS = ("accelerometer", "gyro", "differentiated gyro", "true velocity or rate",
          "applied wrench")
+
+#: the signals whose white noise may reach an estimate (``Estimator.noise_signals``), and
+#: the entries of ``READS`` that expose a law to each (one of them must be in its ``reads``)
+NOISE_SIGNALS = {"accelerometer": ("accelerometer",),
+                 "gyro": ("gyro", "differentiated gyro"),
+                 "velocity": ("true velocity or rate",),
+                 "rate": ("true velocity or rate",)}
+
+#: the channels of a disturbance estimate, in the order of ``d_hat = [force; torque]``
+CHANNELS = ("force", "torque")
 
 #: signals of the shared loop a controller's blocks may read, by name (size): the
 #: outer loop's virtual accelerations, the true state, the fed-back body rate (true
@@ -154,6 +170,49 @@ class Chain:
 
 
 @dataclass(frozen=True)
+class Estimator:
+    """A law's disturbance estimate as a linear model at hover (frequency analysis).
+
+    Attributes
+    ----------
+    key : names the estimator in the analyses' tables (``"<key>_force"``, ...); laws that
+        share an estimator share its key (lower case, digits, underscores).
+    label : its name in tables and figures.
+    noise_signals : the signal whose white noise reaches the force and the torque
+        estimate, keys of ``NOISE_SIGNALS``; () for ``disturbance is None``.
+    disturbance : ``disturbance(settings)`` -> ``{channel: LTI}``, the external wrench
+        held over a step to its estimate, one axis, per entry of ``CHANNELS``; None for a
+        law that estimates nothing (``d_hat = 0``).
+    noise : ``noise(settings)`` -> ``{channel: [LTI] * 3}``, the noise of its
+        ``noise_signals`` to the estimate, per axis.
+    """
+
+    key: str
+    label: str
+    noise_signals: tuple[str, ...] = ()
+    disturbance: Callable[[Settings], Mapping[str, object]] | None = None
+    noise: Callable[[Settings], Mapping[str, list]] | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.key, str) or not _KEY.match(self.key):
+            raise ValueError(f"key must be lower case letters, digits and underscores, "
+                             f"got {self.key!r}")
+        if (self.disturbance is None) != (self.noise is None):
+            raise ValueError(f"disturbance and noise of estimator {self.key!r} must both be "
+                             f"given or both be None")
+        expected = 0 if self.disturbance is None else len(CHANNELS)
+        if len(self.noise_signals) != expected or any(
+                n not in NOISE_SIGNALS for n in self.noise_signals):
+            raise ValueError(f"noise_signals of estimator {self.key!r} must be {expected} of "
+                             f"{tuple(NOISE_SIGNALS)}, got {self.noise_signals!r}")
+
+    @property
+    def estimates(self) -> bool:
+        """False for a law that estimates nothing (``d_hat = 0``)."""
+        return self.disturbance is not None
+
+
+@dataclass(frozen=True)
 class Controller:
     """A registered control law.
 
@@ -169,6 +228,11 @@ class Controller:
     pack : ``pack(settings)`` -> the tuple ``p`` the law step reads.
     n_scratch : scratch values the law step uses after its outputs in ``out``.
     description : one line for listings.
+    estimator : its disturbance estimator as a linear model (``Estimator``); None when
+        no linear model is given (the frequency analysis lists it as not modelled).
+    observer_bandwidth : True when it reads the observer gains ``Settings.observer``
+        (the trade-off study sweeps them against INDI).
+    shadow : the law evaluated in its shadow when it flies (``diagrams.shadow``), or None.
     """
 
     key: str
@@ -181,6 +245,9 @@ class Controller:
     pack: Callable[[Settings], tuple]
     n_scratch: int = 0
     description: str = ""
+    estimator: Estimator | None = None
+    observer_bandwidth: bool = False
+    shadow: str | None = None
 
     def __post_init__(self):
         if not isinstance(self.key, str) or not _KEY.match(self.key):
@@ -200,6 +267,21 @@ class Controller:
         if int(self.n_scratch) != self.n_scratch or self.n_scratch < 0:
             raise ValueError(f"n_scratch of {self.key!r} must be an integer >= 0, "
                              f"got {self.n_scratch!r}")
+        if self.estimator is not None and not isinstance(self.estimator, Estimator):
+            raise ValueError(f"estimator of {self.key!r} must be an Estimator or None, "
+                             f"got {self.estimator!r}")
+        for signal in self.estimator.noise_signals if self.estimator else ():
+            if not set(NOISE_SIGNALS[signal]) & set(self.reads):
+                raise ValueError(f"reads of {self.key!r} must include one of "
+                                 f"{NOISE_SIGNALS[signal]} (its estimator reads the "
+                                 f"{signal}), got {self.reads!r}")
+        if not isinstance(self.observer_bandwidth, bool):
+            raise ValueError(f"observer_bandwidth of {self.key!r} must be True or False, "
+                             f"got {self.observer_bandwidth!r}")
+        if self.shadow is not None and (not isinstance(self.shadow, str)
+                                        or self.shadow == self.key):
+            raise ValueError(f"shadow of {self.key!r} must be another law's key or None, "
+                             f"got {self.shadow!r}")
 
     @property
     def n_out(self) -> int:
@@ -242,6 +324,24 @@ def keys() -> tuple[str, ...]:
 def entries() -> tuple[Controller, ...]:
     """Registered entries, in registration order."""
     return tuple(_REGISTRY.values())
+
+
+def estimators(controllers: Sequence[str] | None = None) -> dict[str, Estimator]:
+    """``{law: estimator}`` of the registered laws (or ``controllers``, each checked) that
+    estimate a disturbance with a linear model, in that order."""
+    chosen = [get(k) for k in (keys() if controllers is None else controllers)]
+    return {e.key: e.estimator for e in chosen if e.estimator is not None
+            and e.estimator.estimates}
+
+
+def observer_laws() -> tuple[str, ...]:
+    """The registered laws with an observer bandwidth (``observer_bandwidth``), in order."""
+    return tuple(e.key for e in _REGISTRY.values() if e.observer_bandwidth)
+
+
+def shadow_pairs() -> dict[str, str]:
+    """``{law: the law evaluated in its shadow}`` of the registered laws with a ``shadow``."""
+    return {e.key: e.shadow for e in _REGISTRY.values() if e.shadow is not None}
 
 
 def parse_controllers(text: str) -> tuple[str, ...]:

@@ -1,6 +1,7 @@
 """Shadow evaluation: run one loop and evaluate the other law on the same signals.
 
-The primary loop (INDI or NDI+NDO, ``diagrams.loops``) flies the vehicle. A shadow
+The primary loop (a law with a ``shadow`` in its registry entry: INDI or NDI+NDO,
+``registry.shadow_pairs()``, ``diagrams.loops``) flies the vehicle. A shadow
 chain built from the SAME block factories reads the primary loop's measurements,
 state and applied wrench and computes the wrench the other controller would command
 at that step; it never acts on the plant. Both wrenches then belong to one state
@@ -13,7 +14,9 @@ MODEL.md S8/S9 (derived in ``analysis.symbolic``)::
 
 ``gap_terms`` evaluates the exact gap and its decomposition from the recorded
 signals with the blocks' own kernels (``ndo_residual``, ``low_pass_step``,
-``observer_step``): no law is written twice.
+``observer_step``): no law is written twice. The gap is that of the paper's pair
+(``PAPER_CONTROLLERS``): ``shadow_run`` evaluates it when one of the two flies with the
+other in its shadow; ``make_shadow_loop`` builds the loop of any registered pair.
 """
 
 from __future__ import annotations
@@ -29,12 +32,11 @@ from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.signals import vec
 
 from . import registry
+from .controllers import PAPER_CONTROLLERS
 from .loops import (EXOGENOUS_INPUTS, build_chain, first_samples, loop_initial_state,
                     loop_outputs, make_loop)
 from .simulate import Run, simulate_diagram
 
-#: the controller evaluated in the shadow of each primary controller (the paper's pair)
-SHADOW_OF = {"indi": "ndi_ndo", "ndi_ndo": "indi"}
 PREFIX = "shadow_"
 
 
@@ -42,10 +44,6 @@ def shadow_outputs(shadow: str) -> tuple[tuple[str, int], ...]:
     """Signals the shadow chain of ``shadow`` publishes (base name, size): ``w`` and the
     controller's own outputs."""
     return (("w", 6),) + registry.get(shadow).outputs
-
-
-#: signals the shadow chain publishes, by shadow controller (base name, size)
-SHADOW_OUTPUTS = {k: shadow_outputs(k) for k in SHADOW_OF}
 
 
 def _shadow_chain(shadow: str, settings: Settings, case: Case, loop_name: str):
@@ -64,7 +62,8 @@ def make_shadow_loop(controller: str, settings: Settings, case: Case, *,
 
     Parameters
     ----------
-    controller : "indi" or "ndi_ndo", the controller that acts on the plant.
+    controller : the law that acts on the plant, one with a ``shadow``
+        (``registry.shadow_pairs()``: ``"indi"``, ``"ndi_ndo"``).
     settings, case : as for ``diagrams.loops.make_loop``.
 
     Returns
@@ -77,17 +76,19 @@ def make_shadow_loop(controller: str, settings: Settings, case: Case, *,
         ``shadow_acc_f``, ``shadow_Omega_dot_f``, ``shadow_w_f`` for an INDI shadow).
     """
     registry.get(controller)
-    if controller not in SHADOW_OF:
-        raise ValueError(f"controller {controller!r} has no shadow law; shadow pairs: "
-                         f"{', '.join(SHADOW_OF)}")
-    shadow = SHADOW_OF[controller]
+    pairs = registry.shadow_pairs()
+    if controller not in pairs:
+        raise ValueError(f"controller {controller!r} has no shadow law; laws with one: "
+                         f"{', '.join(pairs)}")
+    shadow = pairs[controller]
+    registry.get(shadow)
     loop = make_loop(controller, settings, case)
     blocks, connections, sources, _ = _shadow_chain(shadow, settings, case, loop.name)
     outlist, names = [], []
     for base, n in loop_outputs(controller):
         outlist.append(f"{loop.name}.{base}")
         names += vec(base, n)
-    for base, n in SHADOW_OUTPUTS[shadow]:
+    for base, n in shadow_outputs(shadow):
         source = sources[base]
         outlist += source if isinstance(source, list) else [source]
         names += vec(PREFIX + base, n)
@@ -110,13 +111,14 @@ def shadow_initial_state(diagram: ct.InterconnectedSystem, settings: Settings, c
     loops = [b for b in diagram.syslist if isinstance(b, ct.InterconnectedSystem)]
     names = {b.name for b in diagram.syslist} - {b.name for b in loops}
     inits = None
-    for shadow in SHADOW_OF.values():
+    shadows = tuple(dict.fromkeys(registry.shadow_pairs().values()))
+    for shadow in shadows:
         blocks, _, _, candidate = _shadow_chain(shadow, settings, case, "primary")
         if {b.name for b in blocks} == names:
             inits = candidate
     if inits is None:
         raise ValueError(f"diagram {diagram.name!r} holds no shadow chain of "
-                         f"{', '.join(SHADOW_OF.values())}")
+                         f"{', '.join(shadows)}")
     parts = []
     for block in diagram.syslist:
         if block.name in inits:
@@ -308,12 +310,13 @@ class ShadowRun:
 def _side_signals(controller: str, sig: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The signals ``gap_terms`` needs, whichever law flew."""
     out = {k: sig[k] for k in ("R", "Omega", "Omega_meas", "acc_meas", "w_applied")}
+    indi, ndo = PAPER_CONTROLLERS
     indi_side = ("acc_f", "Omega_dot_f", "w_f")
     ndo_side = ("d_hat", "Omega_dot_meas")
     for key in indi_side:
-        out[key] = sig[key] if controller == "indi" else sig[PREFIX + key]
+        out[key] = sig[key] if controller == indi else sig[PREFIX + key]
     for key in ndo_side:
-        out[key] = sig[key] if controller == "ndi_ndo" else sig[PREFIX + key]
+        out[key] = sig[key] if controller == ndo else sig[PREFIX + key]
     return out
 
 
@@ -326,7 +329,8 @@ def shadow_run(controller: str, case: Case, settings: Settings, *, seed: int = 0
 
     Parameters
     ----------
-    controller : "indi" or "ndi_ndo", the law that flies.
+    controller : one law of the paper's pair (``PAPER_CONTROLLERS``), the law that flies;
+        the other must be its ``shadow``.
     case, settings : the scenario and the model settings.
     seed, case_index, rep : the realisation's random streams (S11).
     n_steps : number of control steps (default ``settings.n_steps``).
@@ -335,11 +339,16 @@ def shadow_run(controller: str, case: Case, settings: Settings, *, seed: int = 0
     -------
     ShadowRun
     """
+    indi, ndo = PAPER_CONTROLLERS
+    if controller not in PAPER_CONTROLLERS or registry.shadow_pairs().get(controller) not in (
+            indi, ndo):
+        raise ValueError(f"controller must be one of the paper's pair {indi}, {ndo} with the "
+                         f"other in its shadow (the gap is theirs), got {controller!r}")
     diagram = make_shadow_loop(controller, settings, case)
     run = simulate_diagram(diagram, shadow_initial_state, controller, case, settings, seed=seed,
                            case_index=case_index, rep=rep, n_steps=n_steps)
     sig = run.signals
-    w_indi = sig["w"] if controller == "indi" else sig[PREFIX + "w"]
-    w_ndo = sig["w"] if controller == "ndi_ndo" else sig[PREFIX + "w"]
+    w_indi = sig["w"] if controller == indi else sig[PREFIX + "w"]
+    w_ndo = sig["w"] if controller == ndo else sig[PREFIX + "w"]
     terms = gap_terms(_side_signals(controller, sig), settings)
     return ShadowRun(run=run, w_indi=w_indi, w_ndo=w_ndo, gap=w_ndo - w_indi, terms=terms)

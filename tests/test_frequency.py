@@ -14,6 +14,7 @@ import pytest
 matplotlib.use("Agg")
 
 from indindo.analysis import frequency as fq  # noqa: E402
+from indindo.diagrams import estimators  # noqa: E402
 from indindo.blocks.exogenous import ACC_STREAM, GYRO_STREAM, stream  # noqa: E402
 from indindo.blocks.filters import filter_pole, low_pass  # noqa: E402
 from indindo.blocks.ndo import disturbance_observer  # noqa: E402
@@ -36,13 +37,13 @@ def summary():
 @pytest.mark.parametrize("pole", [filter_pole(30.0, TS), filter_pole(60.0, TS),
                                   math.exp(-30.0 * TS), math.exp(-60.0 * TS)])
 def test_first_order_bandwidth_equals_closed_form(pole):
-    bw = fq.bandwidth(fq.first_order_tf(pole, TS))
+    bw = fq.bandwidth(estimators.first_order_tf(pole, TS))
     assert bw == pytest.approx(fq.first_order_bandwidth(pole, TS), rel=1e-9)
 
 
 def test_gain_at_closed_form_bandwidth_is_half_power():
     pole = filter_pole(30.0, TS)
-    g = fq.frequency_value(fq.first_order_tf(pole, TS), fq.first_order_bandwidth(pole, TS))
+    g = fq.frequency_value(estimators.first_order_tf(pole, TS), fq.first_order_bandwidth(pole, TS))
     assert abs(g[0]) == pytest.approx(1 / math.sqrt(2), rel=1e-12)
 
 
@@ -139,18 +140,18 @@ def test_gap_at_low_frequency_is_omega_times_difference_of_time_constants():
 # ------------------------------------------------------------ H2 norms
 @pytest.mark.parametrize("pole", [filter_pole(30.0, TS), math.exp(-60.0 * TS)])
 def test_h2_lyapunov_equals_closed_form(pole):
-    assert fq.h2_squared(fq.first_order_tf(pole, TS)) == pytest.approx(
+    assert fq.h2_squared(estimators.first_order_tf(pole, TS)) == pytest.approx(
         fq.first_order_h2_squared(pole), rel=1e-9)
 
 
 @pytest.mark.parametrize("pole", [filter_pole(60.0, TS), math.exp(-60.0 * TS)])
 def test_h2_of_differentiated_filter_equals_closed_form(pole):
-    tf = fq.difference_tf(TS) * fq.first_order_tf(pole, TS)
+    tf = estimators.difference_tf(TS) * estimators.first_order_tf(pole, TS)
     assert fq.h2_squared(tf) == pytest.approx(fq.differentiated_h2_squared(pole, TS), rel=1e-9)
 
 
 def test_h2_lyapunov_equals_impulse_energy():
-    tf = fq.difference_tf(TS) * fq.first_order_tf(filter_pole(60.0, TS), TS)
+    tf = estimators.difference_tf(TS) * estimators.first_order_tf(filter_pole(60.0, TS), TS)
     # 5000 steps: the pole^(2k) tail is below 1e-12 of the sum
     assert fq.h2_squared(tf) == pytest.approx(fq.impulse_energy(tf, 5000), rel=1e-9)
 
@@ -269,7 +270,7 @@ def test_eso_bandwidth_equals_the_continuous_closed_form(channel, w):
 
 @pytest.mark.parametrize("w", [30.0, 60.0])
 def test_eso_has_a_triple_pole_at_exp_minus_w_ts(w):
-    tf = fq.eso_disturbance_ss(w, TS)
+    tf = estimators.eso_disturbance_ss(w, TS)
     # the characteristic polynomial, well conditioned where the roots of a triple pole
     # are not (they split by eps^(1/3))
     np.testing.assert_allclose(np.poly(tf.A), np.poly([math.exp(-w * TS)] * 3), rtol=0,

@@ -9,7 +9,7 @@ from pathlib import Path
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 
 from ..format import number
-from ..frequency import CHANNELS, ESTIMATOR_LABELS, ESTIMATORS, summary
+from ..frequency import CHANNELS, ESTIMATORS, estimator_labels, summary
 from ..outputs import write_markdown
 
 __all__ = ["section_text", "write_section"]
@@ -34,13 +34,14 @@ def _law_lines(s: dict) -> list[str]:
              "| law | estimator | channel | bandwidth [rad/s] | lag at 1 rad/s [deg] "
              "| lag at 2 rad/s [deg] | noise from | noise variance gain |",
              "|---|---|---|---|---|---|---|---|"]
+    labels = estimator_labels([k for k, v in e["laws"].items() if v is not None])
     for law, est in e["laws"].items():
         if est is None:
             continue
         for ch in CHANNELS:
             d = e["estimators"][f"{est}_{ch}"]
             lines.append(
-                f"| {e['labels'][law]} | {ESTIMATOR_LABELS[est]} | {ch} | "
+                f"| {e['labels'][law]} | {labels[est]} | {ch} | "
                 f"{f(d['bandwidth_rad_s'])} | {f(d['phase_lag_at_1_rad_s_deg'])} | "
                 f"{f(d['phase_lag_at_2_rad_s_deg'])} | {d['noise_signal']} | "
                 f"{f(d['noise_variance_gain_x'])} {units[d['noise_signal']]} |")
@@ -87,7 +88,8 @@ def section_text(s: dict) -> str:
         "| lag at 2 rad/s [deg] | lag at bandwidth [deg] |",
         "|---|---|---|---|---|---|---|",
     ]
-    names = {"indi": "INDI (implicit, LPF)", "ndo": "NDO (observer)"}
+    indi, ndo = ESTIMATORS  # the paper's pair
+    names = {indi: "INDI (implicit, LPF)", ndo: "NDO (observer)"}
     for est in ESTIMATORS:
         for ch in CHANNELS:
             d = e[f"{est}_{ch}"]
@@ -102,10 +104,10 @@ def section_text(s: dict) -> str:
         f"factor {f(e['bandwidth_factor_force'])} (force) and "
         f"{f(e['bandwidth_factor_torque'])} (torque), i.e. 2 pi up to discretisation. At the "
         f"trajectory frequencies the NDO estimate lags by "
-        f"{f(e['ndo_force']['phase_lag_at_1_rad_s_deg'])} to "
-        f"{f(e['ndo_force']['phase_lag_at_2_rad_s_deg'])} deg (force) where INDI's lags by "
-        f"{f(e['indi_force']['phase_lag_at_1_rad_s_deg'])} to "
-        f"{f(e['indi_force']['phase_lag_at_2_rad_s_deg'])} deg. The gap between the two "
+        f"{f(e[f'{ndo}_force']['phase_lag_at_1_rad_s_deg'])} to "
+        f"{f(e[f'{ndo}_force']['phase_lag_at_2_rad_s_deg'])} deg (force) where INDI's lags by "
+        f"{f(e[f'{indi}_force']['phase_lag_at_1_rad_s_deg'])} to "
+        f"{f(e[f'{indi}_force']['phase_lag_at_2_rad_s_deg'])} deg. The gap between the two "
         f"estimates passes {f(e['gap_force']['gain_at_1_rad_s'])} and "
         f"{f(e['gap_force']['gain_at_2_rad_s'])} of the force residual at 1 and 2 rad/s "
         f"(torque: {f(e['gap_torque']['gain_at_1_rad_s'])}, "
@@ -143,8 +145,8 @@ def section_text(s: dict) -> str:
     lines += [
         "",
         f"The slower observer filters the noise harder: with the high-quality IMU the torque "
-        f"estimate of INDI has a standard deviation of {f(hq['indi_torque'][0])} N m against "
-        f"{f(hq['ndo_torque'][0])} N m for the NDO.",
+        f"estimate of INDI has a standard deviation of {f(hq[f'{indi}_torque'][0])} N m "
+        f"against {f(hq[f'{ndo}_torque'][0])} N m for the NDO.",
         "",
     ]
     lines += _law_lines(s)

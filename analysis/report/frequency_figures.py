@@ -11,9 +11,9 @@ from matplotlib.figure import Figure
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 from indindo.diagrams import registry
 
-from ..frequency import (CHANNELS, ESTIMATOR_LABELS, HALF_POWER, TRAJECTORY_FREQUENCIES,
-                         bandwidth, disturbance_tfs, estimator_tfs, frequency_value, gap_tfs,
-                         law_estimators)
+from ..frequency import (CHANNELS, ESTIMATORS, HALF_POWER, TRAJECTORY_FREQUENCIES, bandwidth,
+                         disturbance_tfs, estimator_labels, estimator_tfs, frequency_value,
+                         gap_tfs, law_estimators)
 
 __all__ = ["bode_figure", "gap_figure", "law_bode_figure"]
 
@@ -24,11 +24,11 @@ def bode_figure(settings: Settings = DEFAULT_SETTINGS) -> Figure:
     omega = np.logspace(-1, math.log10(0.5 * math.pi / settings.sample_time), 600)
     fig = Figure(figsize=(8, 6))
     ax_m, ax_p = fig.subplots(2, 1, sharex=True)
-    styles = {"indi_force": ("C0", "-"), "indi_torque": ("C0", "--"),
-              "ndo_force": ("C3", "-"), "ndo_torque": ("C3", "--")}
-    labels = {"indi_force": "INDI implicit (LPF), force",
-              "indi_torque": "INDI implicit (LPF), torque",
-              "ndo_force": "NDO, force", "ndo_torque": "NDO, torque"}
+    names = dict(zip(ESTIMATORS, ("INDI implicit (LPF)", "NDO")))  # the paper's pair
+    colours = dict(zip(ESTIMATORS, ("C0", "C3")))
+    styles = {f"{est}_{ch}": (colours[est], ls) for est in ESTIMATORS
+              for ch, ls in zip(CHANNELS, ("-", "--"))}
+    labels = {f"{est}_{ch}": f"{names[est]}, {ch}" for est in ESTIMATORS for ch in CHANNELS}
     for key, tf in tfs.items():
         g = frequency_value(tf, omega)
         color, ls = styles[key]
@@ -60,7 +60,8 @@ def _finish_bode(fig: Figure, ax_m, ax_p, *, top_db: float, legend_size: float,
 def law_bode_figure(settings: Settings = DEFAULT_SETTINGS, controllers=None) -> Figure:
     """Bode plot, external wrench to estimate, of every law's estimator (registry colours
     and labels; force solid, torque dashed)."""
-    tfs = disturbance_tfs(settings)
+    tfs = disturbance_tfs(settings, controllers)
+    labels = estimator_labels(controllers)
     omega = np.logspace(-1, math.log10(0.5 * math.pi / settings.sample_time), 600)
     fig = Figure(figsize=(8, 6))
     ax_m, ax_p = fig.subplots(2, 1, sharex=True)
@@ -69,7 +70,7 @@ def law_bode_figure(settings: Settings = DEFAULT_SETTINGS, controllers=None) -> 
         for ch, ls in zip(CHANNELS, ("-", "--")):
             g = frequency_value(tfs[f"{est}_{ch}"], omega)
             ax_m.semilogx(omega, 20 * np.log10(np.abs(g)), color=entry.colour, ls=ls,
-                          label=f"{entry.label}: {ESTIMATOR_LABELS[est]}, {ch}")
+                          label=f"{entry.label}: {labels[est]}, {ch}")
             ax_p.semilogx(omega, np.degrees(np.unwrap(np.angle(g))), color=entry.colour, ls=ls)
     _finish_bode(fig, ax_m, ax_p, top_db=6, legend_size=6,
                  title="External wrench to estimate, every law (dt = Ts)")

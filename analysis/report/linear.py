@@ -13,6 +13,7 @@ from indindo.diagrams import registry
 from indindo.diagrams.loops import CONTROLLERS
 
 from ..format import general, number
+from ..frequency import ESTIMATORS
 from ..linear import CLUSTER_RADIUS, FREQUENCIES, summary
 from ..outputs import write_markdown
 
@@ -78,8 +79,9 @@ def _modes_text(s: dict) -> str:
                    "outer loop's and the one-step modes.")
     d = ol["max_slowest_difference_between_controllers_rad_s"]
     k = ol["n_slowest_compared"]
+    indi_slowest = m0[f"{CONTROLLERS[0]}_dm+0.0"]["slowest"][:k]
     same = d <= s["tolerances"]["outer_loop_rtol"] * min(
-        abs(complex(m["real_rad_s"], m["imag_rad_s"])) for m in m0["indi_dm+0.0"]["slowest"][:k])
+        abs(complex(m["real_rad_s"], m["imag_rad_s"])) for m in indi_slowest)
     third = (f"The {k} slowest modes of every law {'agree' if same else 'differ'} with INDI's "
              f"(largest difference {f(d)} rad/s).")
     dif = [e["max_slow_mode_difference_vs_fast_jacobian_rad_s"] for e in m0.values()
@@ -151,7 +153,7 @@ def _disturbance_text(s: dict) -> str:
 
 def _ratios_text(s: dict) -> str:
     """Every law's nominal disturbance gain relative to INDI's, at both frequencies."""
-    ratios = {c: r for c, r in s.get("disturbance_ratios", {}).items() if c != "ndi_ndo"}
+    ratios = {c: r for c, r in s.get("disturbance_ratios", {}).items() if c != CONTROLLERS[1]}
     if not ratios:
         return ""
     f = _fmt
@@ -203,8 +205,9 @@ def _conclusion(s: dict) -> str:
     r, e = s["disturbance_ratio"], s["estimators"]
     verdicts = {_worse(r[k], tol["ratio_tol"]) for k in ("force", "torque")}
     bw, hz = e["bandwidths_rad_s"], e["cutoffs_hz"]
-    read_as_rad = math.isclose(bw["ndo_force"], hz["translational"], rel_tol=1e-9)
-    note = (f" (lambda_F = {f(bw['ndo_force'])} rad/s has the number of the cut-off "
+    lam_f = bw[f"{ESTIMATORS[1]}_force"]  # the NDO's
+    read_as_rad = math.isclose(lam_f, hz["translational"], rel_tol=1e-9)
+    note = (f" (lambda_F = {f(lam_f)} rad/s has the number of the cut-off "
             f"f_c = {f(hz['translational'])} Hz)" if read_as_rad else "")
     if verdicts == {"as well"}:
         bandwidth = (f"The two reject slow disturbances equally well (ratios {f(r['force'])} "

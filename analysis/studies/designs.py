@@ -1,7 +1,8 @@
 """The three sweep studies' definitions: their sizes, presets and sweep files (MODEL.md S17).
 
 1. **Robustness-bandwidth trade-off** (``TradeoffSize``): the observer-based laws
-   (``ndi_ndo``, ``ndi_mbo``, ``ndi_eso``) against INDI over the observer bandwidth factor
+   (every registered law with ``observer_bandwidth``: ``ndi_ndo``, ``ndi_mbo``,
+   ``ndi_eso`` and any law registered so) against INDI over the observer bandwidth factor
    ``k = lambda / (2 pi f_c)`` times the filter cut-off scale ``s`` (both INDI cut-offs,
    translational and rotational, multiplied by ``s`` together; the observer follows them
    through ``k``), in the cases with wind and mismatch. Per grid point: each law's paired
@@ -35,6 +36,7 @@ import numpy as np
 from indindo.blocks.parameters import (CASES, FILTERS, OBSERVER, PAPER_CASES, Settings,
                                        is_integer, is_real)
 from indindo.diagrams import registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 __all__ = ["BANDWIDTH", "CUTOFF", "DEFAULT_BANDWIDTH_FACTOR", "INDI", "INERTIA", "MASS",
            "MISMATCH_PRESETS", "NDO", "OBSERVER_LAWS", "PRESETS", "QUICK_DURATION",
@@ -42,10 +44,11 @@ __all__ = ["BANDWIDTH", "CUTOFF", "DEFAULT_BANDWIDTH_FACTOR", "INDI", "INERTIA",
            "TradeoffSize", "VerdictSize", "mismatch_sweep_text", "preset",
            "tradeoff_sweep_text", "verdict_sweep_text"]
 
-INDI = "indi"
-NDO = "ndi_ndo"
-#: the laws with a disturbance observer (study 1)
-OBSERVER_LAWS = ("ndi_ndo", "ndi_mbo", "ndi_eso")
+#: the paper's pair (studies 2 and 3, the reference of study 1)
+INDI, NDO = PAPER_CONTROLLERS
+#: the laws with a disturbance observer when the module was imported (study 1 reads
+#: ``registry.observer_laws()`` when a size is made, so a law registered later joins it)
+OBSERVER_LAWS = registry.observer_laws()
 #: the default observer bandwidth in units of 2 pi f_c: lambda_F / (2 pi f_c,t) (S6, S9);
 #: the torque channel has the same ratio (60 rad/s against 60 Hz)
 DEFAULT_BANDWIDTH_FACTOR = (OBSERVER.force_bandwidth
@@ -151,7 +154,8 @@ class TradeoffSize:
     reps : realisations per case.
     duration : horizon T [s].
     seed : campaign seed.
-    laws : observer-based laws compared with ``reference``.
+    laws : observer-based laws compared with ``reference`` (default: every registered law
+        with an observer bandwidth, ``registry.observer_laws()``, when the size is made).
     reference : the law they are compared with.
     front_metric : the tracking error of the trade-off front.
     """
@@ -162,11 +166,14 @@ class TradeoffSize:
     reps: int = 3
     duration: float = 10.0
     seed: int = 0
-    laws: tuple[str, ...] = OBSERVER_LAWS
+    laws: tuple[str, ...] | None = None
     reference: str = INDI
     front_metric: str = "rms_R"
 
     def __post_init__(self):
+        if self.laws is None:
+            object.__setattr__(self, "laws", tuple(k for k in registry.observer_laws()
+                                                   if k != self.reference))
         _reals(self, "bandwidth_factors", positive=True)
         _reals(self, "cutoff_scales", positive=True)
         _cases(self, "cases")
@@ -201,21 +208,26 @@ def _default_bandwidths(multipliers: Sequence[float], matched: bool) -> tuple[fl
     return tuple(sorted(levels))
 
 
-TRADEOFF_PRESETS = {
-    # 5 x 3 points, 2 cases, 3 realisations, 4 laws: 360 lane runs of 10 s
-    "report": TradeoffSize(bandwidth_factors=_default_bandwidths((0.5, 1.0, 2.0, 4.0), True),
-                           cutoff_scales=(0.5, 1.0, 2.0)),
-    # 11 x 7 points, 20 realisations: 12320 lane runs
-    "cluster": TradeoffSize(
-        bandwidth_factors=tuple(float(x) for x in np.geomspace(0.02, 2.0, 11)),
-        cutoff_scales=(0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0), reps=20),
-    # 2 x 2 points (the default and the matched observer), 1 case, 2 realisations, NDI+NDO
-    # alone against INDI (one row of maps: the figures cost more than the runs): 16 lane
-    # runs of the quick horizon, to cover the section end to end in tests
-    "quick": TradeoffSize(bandwidth_factors=_default_bandwidths((1.0,), True),
-                          cutoff_scales=(1.0, 2.0), cases=("combined_stress",), reps=2,
-                          duration=QUICK_DURATION, laws=(NDO,)),
-}
+def _tradeoff_presets() -> dict[str, TradeoffSize]:
+    """The trade-off presets, made now: their laws are the observer laws registered now."""
+    return {
+        # 5 x 3 points, 2 cases, 3 realisations, 4 laws: 360 lane runs of 10 s
+        "report": TradeoffSize(bandwidth_factors=_default_bandwidths((0.5, 1.0, 2.0, 4.0), True),
+                               cutoff_scales=(0.5, 1.0, 2.0)),
+        # 11 x 7 points, 20 realisations: 12320 lane runs
+        "cluster": TradeoffSize(
+            bandwidth_factors=tuple(float(x) for x in np.geomspace(0.02, 2.0, 11)),
+            cutoff_scales=(0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0), reps=20),
+        # 2 x 2 points (the default and the matched observer), 1 case, 2 realisations, NDI+NDO
+        # alone against INDI (one row of maps: the figures cost more than the runs): 16 lane
+        # runs of the quick horizon, to cover the section end to end in tests
+        "quick": TradeoffSize(bandwidth_factors=_default_bandwidths((1.0,), True),
+                              cutoff_scales=(1.0, 2.0), cases=("combined_stress",), reps=2,
+                              duration=QUICK_DURATION, laws=(NDO,)),
+    }
+
+
+TRADEOFF_PRESETS = _tradeoff_presets()
 
 
 def tradeoff_sweep_text(size: TradeoffSize, cutoff_scale: float) -> str:
@@ -350,7 +362,7 @@ def verdict_sweep_text(size: VerdictSize) -> str:
     lines = ["[sweep]",
              f"cases = {_strings(size.cases)}",
              f"reps = {size.reps}", f"seed = {size.seed}",
-             'controllers = ["indi", "ndi_ndo"]', 'reference = "indi"',
+             f"controllers = {_strings((INDI, NDO))}", f'reference = "{INDI}"',
              f"duration = {_level(size.duration)}", 'design = "one_at_a_time"', ""]
 
     def factor(path: str, name: str, levels: str) -> None:
@@ -437,7 +449,7 @@ def mismatch_sweep_text(size: MismatchSize) -> str:
     levels = ", ".join(_level(v) for v in size.variations)
     return "\n".join([
         "[sweep]", f'cases = ["{size.case}"]', f"reps = {size.reps}", f"seed = {size.seed}",
-        'controllers = ["indi", "ndi_ndo"]', 'reference = "indi"',
+        f"controllers = {_strings((INDI, NDO))}", f'reference = "{INDI}"',
         f"duration = {_level(size.duration)}", 'design = "grid"', "",
         "[[factor]]", 'path = "case.inertia_variation"', f'name = "{INERTIA}"',
         f"levels = [{levels}]", "",
@@ -449,7 +461,7 @@ def mismatch_sweep_text(size: MismatchSize) -> str:
 def preset(kind: str, name: str):
     """The ``name`` preset (``"report"``, ``"cluster"`` or ``"quick"``) of study ``kind``
     (``"tradeoff"``, ``"verdicts"``, ``"mismatch"``)."""
-    table = {"tradeoff": TRADEOFF_PRESETS, "verdicts": VERDICT_PRESETS,
+    table = {"tradeoff": _tradeoff_presets(), "verdicts": VERDICT_PRESETS,
              "mismatch": MISMATCH_PRESETS}
     if kind not in table:
         raise ValueError(f"study must be one of {', '.join(table)}, got {kind!r}")

@@ -22,7 +22,7 @@ from indindo.blocks.parameters import FILTERS, SensorQuality, Settings
 from indindo.diagrams import registry
 
 from ..format import general
-from ..frequency import LAW_ESTIMATORS, NOISE_SIGNALS, h2_squared, noise_paths
+from ..frequency import h2_squared, noise_paths
 from .designs import BANDWIDTH, CUTOFF, INDI, INERTIA, MASS, NDO, TradeoffSize
 
 __all__ = ["EFFECT_VAR", "MISMATCH_METRICS", "T_VAR", "TRADEOFF_COLUMNS", "VERDICT_VAR",
@@ -172,22 +172,21 @@ def noise_induced_variance(settings: Settings, controller: str, sensor: SensorQu
 
     Sum over the three force and the three torque axes of the H2^2 gain of each noise
     path (``noise_h2``, or ``h2`` when given) times the variance of the signal it reads
-    (``frequency.NOISE_SIGNALS``): the accelerometer ``var_acc``, the gyro ``var_gyro``;
-    the velocity is always the true one (0), the rate the gyro only with
+    (``Estimator.noise_signals`` of its registry entry): the accelerometer ``var_acc``, the
+    gyro ``var_gyro``; the velocity is always the true one (0), the rate the gyro only with
     ``noisy_state_feedback``. Units: N^2 and (N m)^2 summed, as RMS_dw sums N and N m.
-    A law without an estimator (``ndi``) gives 0.
+    A law without an estimator model (``ndi``) gives 0.
     """
-    est = LAW_ESTIMATORS.get(controller)
+    est = registry.estimators((controller,)).get(controller)
     if est is None:
-        registry.get(controller)
         return 0.0
     var = {"accelerometer": sensor.var_acc, "gyro": sensor.var_gyro, "velocity": 0.0,
            "rate": sensor.var_gyro if settings.options.noisy_state_feedback else 0.0}
     gains = noise_h2(settings) if h2 is None else h2
     total = 0.0
-    for channel, signal in zip(("force", "torque"), NOISE_SIGNALS[est]):
+    for channel, signal in zip(registry.CHANNELS, est.noise_signals):
         if var[signal] > 0:
-            total += var[signal] * sum(gains[f"{est}_{channel}"])
+            total += var[signal] * sum(gains[f"{est.key}_{channel}"])
     return float(total)
 
 
@@ -195,10 +194,10 @@ def noise_gains(controller: str, h2: dict[str, list[float]]) -> dict[str, float]
     """H2^2 of ``controller``'s force and torque noise paths on the x axis (``h2`` of
     ``noise_h2``), per unit variance of the signal each reads (as
     ``frequency.law_summary``'s ``noise_variance_gain_x``); NaN without an estimator."""
-    est = LAW_ESTIMATORS.get(controller)
+    est = registry.estimators((controller,)).get(controller)
     if est is None:
-        return {"force": math.nan, "torque": math.nan}
-    return {ch: float(h2[f"{est}_{ch}"][0]) for ch in ("force", "torque")}
+        return {ch: math.nan for ch in registry.CHANNELS}
+    return {ch: float(h2[f"{est.key}_{ch}"][0]) for ch in registry.CHANNELS}
 
 
 @dataclass
