@@ -34,9 +34,9 @@ ESO residuals all use the same applied-wrench source.
 
 from __future__ import annotations
 
-from indindo.blocks._lazy import control as ct
 import numpy as np
 
+from indindo.blocks._lazy import control as ct
 from indindo.blocks.eso import (eso_bandwidths, eso_initial_state, eso_matrices, eso_step,
                                 extended_state_observer)
 from indindo.blocks.filters import (backward_difference, differentiator, filter_pole, low_pass,

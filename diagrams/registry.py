@@ -42,9 +42,9 @@ import re
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence, Union
 
-from indindo.blocks._lazy import control as ct
 import numpy as np
 
+from indindo.blocks._lazy import control as ct
 from indindo.blocks._jit import small_kernel
 from indindo.blocks.parameters import Case, Settings
 

@@ -23,9 +23,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from indindo.blocks._lazy import control as ct
 import numpy as np
 
+from indindo.blocks._lazy import control as ct
 from indindo.blocks.filters import filter_pole, low_pass_step
 from indindo.blocks.ndo import ndo_residual, observer_decay, observer_step
 from indindo.blocks.parameters import Case, Settings
