@@ -528,7 +528,7 @@ def speed_ratio(case_name: str = SPEED_CASE, n_steps: int = 10000,
     case, index = _speed_case(case_name)
     for controller in PAPER_CONTROLLERS:  # JIT warm-up: each law's kernels loaded
         simulate_fast(controller, case, DEFAULT_SETTINGS, case_index=index, n_steps=10)
-    simulate_control("indi", case, DEFAULT_SETTINGS, case_index=index, n_steps=5)
+    simulate_control(PAPER_CONTROLLERS[0], case, DEFAULT_SETTINGS, case_index=index, n_steps=5)
     t = time.perf_counter()
     for controller in PAPER_CONTROLLERS:
         simulate_control(controller, case, DEFAULT_SETTINGS, case_index=index,

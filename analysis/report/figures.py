@@ -35,7 +35,7 @@ __all__ = ["GROUP_WIDTH", "LINE_STYLES", "NDO", "REFERENCE_COLOUR", "case_label"
 
 REFERENCE_COLOUR = "black"
 #: the law whose disturbance estimate ``true_disturbance`` checks (its residual, S9)
-NDO = "ndi_ndo"
+_, NDO = PAPER_CONTROLLERS
 #: line styles of the controllers' curves, in the order they are given
 LINE_STYLES = ("-", "--", "-.", ":")
 #: total width of one case's group of bars (x units; the cases sit 1 apart)
