@@ -63,11 +63,14 @@ def check_vehicle_arguments(args: argparse.Namespace) -> None:
 
 
 def check_output_paths(args: argparse.Namespace) -> None:
-    """Check ``--out`` (a writable folder) and ``--json`` (a writable file) before any work."""
+    """Prove ``--out`` and ``--sweep-dir`` (writable folders) and ``--json`` (a writable
+    file) before any work, by creating the folders and a probe file in each
+    (``outputs.check_out_dir``)."""
     from .outputs import check_out_dir, check_out_file
 
-    if getattr(args, "out", None) is not None:
-        check_out_dir(args.out, "--out")
+    for name, option in (("out", "--out"), ("sweep_dir", "--sweep-dir")):
+        if getattr(args, name, None) is not None:
+            check_out_dir(getattr(args, name), option)
     if getattr(args, "json", None) is not None:
         check_out_file(args.json, "--json")
 
@@ -77,7 +80,8 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run ``indindo COMMAND ...``; the exit code: 0, 2 for bad input, 130 when interrupted."""
+    """Run ``indindo COMMAND ...``; the exit code: 0, 2 for bad input, 1 when the Dask
+    cluster failed, 130 when interrupted."""
     try:
         return _main(argv)
     except KeyboardInterrupt:  # Ctrl-C: one line, no traceback, the shell's code for SIGINT
@@ -106,6 +110,13 @@ def _main(argv: list[str] | None) -> int:
     except ValueError as exc:  # bad input: a clear message, no traceback
         print(f"indindo {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:  # a Dask cluster that failed: one line, no traceback
+        from .studies.cluster import ClusterError
+
+        if not isinstance(exc, ClusterError):
+            raise
+        print(f"indindo {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -35,9 +35,10 @@ if TYPE_CHECKING:  # matplotlib is imported only by the commands that draw
     from matplotlib.figure import Figure
 
 __all__ = ["MANIFEST_NAME", "atomic_file", "atomic_savefig", "atomic_write",
-           "atomic_write_many", "check_out_dir", "check_out_file", "csv_text", "format_cell",
-           "git_commit", "git_tree_clean", "json_safe", "package_versions", "utc_now",
-           "write_csv", "write_json", "write_markdown", "write_tables_with_manifest"]
+           "atomic_write_many", "check_out_dir", "check_out_file", "csv_text", "current_umask",
+           "format_cell", "git_commit", "git_tree_clean", "json_safe", "machine_kind",
+           "package_versions", "utc_now", "write_csv", "write_json", "write_markdown",
+           "write_tables_with_manifest"]
 
 #: the manifest of a folder of tables
 MANIFEST_NAME = "manifest.json"
@@ -48,32 +49,47 @@ _PNG_METADATA = {"Software": None}
 
 
 def check_out_dir(path: Path | str, option: str = "--out") -> Path:
-    """Check before any work that ``path`` is, or can become, a writable directory.
+    """Prove before any work that ``path`` is a writable directory: create it (and its
+    parents) and a probe file in it, removed at once.
+
+    Asking the system whether a folder may be written (``os.access``) is not enough: it
+    says yes for root in ``/proc`` or on a read-only mount, and the run would then fail
+    at its end, after all the work. The folder is left in place (empty when it was new).
 
     Raises
     ------
     ValueError
-        One line naming ``option`` and the path: it is a file, sits under a file, or
-        cannot be written.
+        One line naming ``option`` and the path: it is a file, sits under a file, cannot
+        be created or cannot be written.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ValueError(f"{option}: {str(path)!r} is a file, not a directory")
     probe = path
-    while not probe.exists():
+    while not probe.exists() and probe != probe.parent:
         probe = probe.parent
-    if not probe.is_dir():
+    if probe.exists() and not probe.is_dir():
         raise ValueError(f"{option}: {str(path)!r} lies under {str(probe)!r}, which is a file")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise ValueError(f"{option}: {str(probe)!r} is not writable")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{option}: cannot create the folder {str(path)!r} "
+                         f"({exc.strerror or type(exc).__name__})") from None
+    try:
+        fd, name = tempfile.mkstemp(dir=path, prefix=".indindo-probe-")
+    except OSError as exc:
+        raise ValueError(f"{option}: {str(path)!r} is not writable "
+                         f"({exc.strerror or type(exc).__name__})") from None
+    os.close(fd)
+    Path(name).unlink(missing_ok=True)
     return path
 
 
 def check_out_file(path: Path | str, option: str = "--json") -> Path:
-    """Check before any work that a file can be written at ``path``.
+    """Prove before any work that a file can be written at ``path`` (``check_out_dir``
+    on its folder).
 
-    The file itself may exist (it is replaced) but must not be a directory; its
-    folder must be, or be able to become, a writable directory.
+    The file itself may exist (it is replaced) but must not be a directory.
 
     Raises
     ------
@@ -90,10 +106,38 @@ def check_out_file(path: Path | str, option: str = "--json") -> Path:
     return path
 
 
-def _stage(path: Path, data: str | bytes) -> Path:
-    """Write ``data`` to a new temporary file next to ``path`` and return its name."""
+def current_umask() -> int:
+    """The process's file-mode creation mask (read without changing it where the system
+    says it, ``/proc/self/status``; else set and restored at once)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _new_part(path: Path) -> tuple[int, str]:
+    """A new temporary file next to ``path`` with the mode an ordinary ``open`` gives
+    (``0o666`` less the umask): ``mkstemp`` makes it ``0o600``, which would keep every
+    output from the other users whatever their umask allows."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    try:
+        os.fchmod(fd, 0o666 & ~current_umask())
+    except BaseException:
+        os.close(fd)
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return fd, tmp
+
+
+def _stage(path: Path, data: str | bytes) -> Path:
+    """Write ``data`` to a new temporary file next to ``path`` and return its name."""
+    fd, tmp = _new_part(path)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data.encode() if isinstance(data, str) else data)
@@ -144,8 +188,7 @@ def atomic_file(path: Path | str) -> Iterator[BinaryIO]:
     content in memory; an exception in the block leaves ``path`` as it was.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    fd, tmp = _new_part(path)
     try:
         with os.fdopen(fd, "wb") as fh:
             yield fh
@@ -270,6 +313,36 @@ def package_versions() -> dict[str, str | None]:
         except PackageNotFoundError:
             out[name] = None
     out["python"] = platform.python_version()
+    return out
+
+
+def machine_kind() -> dict[str, str]:
+    """What the numbers' last bits depend on: the CPU kind the compiled code was made for
+    (LLVM's name for the host CPU, as numba compiles for it), its widest vector extension,
+    and the BLAS NumPy runs on.
+
+    Runs on machines of the same CPU kind give the same bits; another kind (AVX2 against
+    AVX-512, say) may change the last bits of a value, as fused multiply-adds and vector
+    widths differ.
+    """
+    out = {"machine": platform.machine() or "unknown", "cpu_kind": "unknown",
+           "vector_extension": "unknown", "blas": "unknown"}
+    try:
+        import llvmlite.binding as llvm
+
+        out["cpu_kind"] = str(llvm.get_host_cpu_name())
+        features = llvm.get_host_cpu_features()
+        out["vector_extension"] = next(
+            (name for key, name in (("avx512f", "AVX-512"), ("avx2", "AVX2"),
+                                    ("avx", "AVX"), ("sse2", "SSE2"), ("neon", "NEON"))
+             if features.get(key)), "none of AVX-512, AVX2, AVX, SSE2, NEON")
+    except Exception:  # no llvmlite (numba absent): the kinds stay unknown
+        pass
+    try:
+        blas = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        out["blas"] = " ".join(str(blas[k]) for k in ("name", "version") if blas.get(k))
+    except Exception:  # an old NumPy without the dict form
+        pass
     return out
 
 

@@ -4,6 +4,7 @@ import argparse
 import importlib
 import sys
 import types
+from pathlib import Path
 
 import pytest
 
@@ -141,3 +142,55 @@ def test_simulate_prints_the_rotor_input_metrics_of_the_realistic_vehicle(capsys
     code = cli.main(["simulate", "--vehicle", "realistic", "--duration", "0.002"])
     out = capsys.readouterr().out
     assert (code, out.count("frac_at_limit=")) == (0, 2)
+
+
+#: every command that writes, with what it needs besides its output options
+WRITING_COMMANDS = {"campaign": [], "simulate": [], "report": [], "equivalence": [],
+                    "frequency": [], "linear": [], "sweep": ["examples/quick_sweep.toml"]}
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="no /proc")
+@pytest.mark.parametrize("command", sorted(WRITING_COMMANDS))
+def test_out_in_proc_is_refused_in_one_line_before_any_work(command, monkeypatch, capsys):
+    # os.access says yes for root there: the folder and a probe file must be created
+    module = importlib.import_module(cli.COMMANDS[command][0])
+    ran = []
+    monkeypatch.setattr(module, "run", lambda args: ran.append(args) or 0)
+    code = cli.main([command, *WRITING_COMMANDS[command], "--out", "/proc/x"])
+    err = capsys.readouterr().err.splitlines()
+    assert (code, ran, err) == (2, [], [f"indindo {command}: error: --out: cannot create "
+                                        "the folder '/proc/x' (No such file or directory)"])
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="no /proc")
+@pytest.mark.parametrize("option", ["--json", "--sweep-dir"])
+def test_json_and_sweep_dir_in_proc_are_refused_before_any_work(option, tmp_path, monkeypatch,
+                                                                capsys):
+    command = "equivalence" if option == "--json" else "report"
+    module = importlib.import_module(cli.COMMANDS[command][0])
+    ran = []
+    monkeypatch.setattr(module, "run", lambda args: ran.append(args) or 0)
+    code = cli.main([command, option, "/proc/x/y", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.splitlines()
+    assert (code, ran, len(err), f"error: {option}: cannot create" in err[0]) == (
+        2, [], 1, True)
+
+
+@pytest.mark.parametrize("command", ["campaign", "simulate", "report"])
+@pytest.mark.parametrize("options, message", [
+    (["--duration", "-1"], "--duration must be a finite number of seconds > 0, got -1.0"),
+    (["--duration", "inf"], "--duration must be a finite number of seconds > 0, got inf"),
+    (["--seed", "-3"], "--seed must be an integer from 0 to 2**63 - 1, got -3"),
+])
+def test_a_bad_run_option_is_named_as_typed(command, options, message, tmp_path, capsys):
+    code = cli.main([command, *options, "--out", str(tmp_path)])
+    assert (code, capsys.readouterr().err.splitlines()) == (
+        2, [f"indindo {command}: error: {message}"])
+
+
+@pytest.mark.parametrize("command", ["campaign", "report"])
+def test_reps_0_is_the_only_line_no_note_before_it(command, tmp_path, capsys):
+    # 0.5 s ends before the steady-state window: the note would come first
+    code = cli.main([command, "--reps", "0", "--duration", "0.5", "--out", str(tmp_path)])
+    assert (code, capsys.readouterr().err.splitlines()) == (
+        2, [f"indindo {command}: error: --reps must be an integer from 1 to 100000, got 0"])

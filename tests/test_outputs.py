@@ -17,9 +17,9 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from indindo.analysis.outputs import (MANIFEST_NAME, atomic_file, atomic_savefig,  # noqa: E402
                                       atomic_write, atomic_write_many, check_out_dir,
-                                      check_out_file, csv_text, format_cell, json_safe,
-                                      utc_now, write_json, write_markdown,
-                                      write_tables_with_manifest)
+                                      check_out_file, csv_text, current_umask, format_cell,
+                                      json_safe, machine_kind, utc_now, write_json,
+                                      write_markdown, write_tables_with_manifest)
 
 
 def _figure() -> Figure:
@@ -108,9 +108,86 @@ def test_out_dir_that_cannot_be_written_is_refused(tmp_path):
     locked.chmod(0o500)
     try:
         with pytest.raises(ValueError, match="^--out: .*not writable"):
+            check_out_dir(locked)
+    finally:
+        locked.chmod(0o700)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_out_dir_that_cannot_be_created_is_refused(tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        with pytest.raises(ValueError, match="^--out: cannot create the folder"):
             check_out_dir(locked / "sub")
     finally:
         locked.chmod(0o700)
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="no /proc")
+def test_out_dir_in_proc_is_refused_even_for_root():
+    # os.access says yes here for root; only creating the folder tells
+    with pytest.raises(ValueError, match="^--out: cannot create the folder '/proc/x'"):
+        check_out_dir("/proc/x")
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="no /proc")
+def test_an_existing_folder_without_room_for_a_file_is_refused_even_for_root():
+    with pytest.raises(ValueError, match="^--out: '/proc' is not writable"):
+        check_out_dir("/proc")
+
+
+def test_the_probe_leaves_the_folder_empty(tmp_path):
+    check_out_dir(tmp_path / "new")
+    assert list((tmp_path / "new").iterdir()) == []
+
+
+def test_json_path_in_proc_is_refused_naming_the_option():
+    with pytest.raises(ValueError, match="^--json: cannot create the folder"):
+        check_out_file("/proc/x/k.json")
+
+
+@pytest.fixture
+def umask():
+    """Set the process's umask for a test; the old one back after it."""
+    old = os.umask(0o022)
+    os.umask(old)
+    yield lambda mask: os.umask(mask)
+    os.umask(old)
+
+
+@pytest.mark.parametrize("mask", [0o022, 0o002, 0o077, 0o027])
+def test_atomic_write_gives_the_mode_of_the_umask(tmp_path, umask, mask):
+    umask(mask)
+    path = atomic_write(tmp_path / "t.txt", "x")
+    assert (path.stat().st_mode & 0o777) == 0o666 & ~mask
+
+
+@pytest.mark.parametrize("mask", [0o022, 0o077])
+def test_atomic_file_gives_the_mode_of_the_umask(tmp_path, umask, mask):
+    umask(mask)
+    with atomic_file(tmp_path / "r.bin") as fh:
+        fh.write(b"abc")
+    assert ((tmp_path / "r.bin").stat().st_mode & 0o777) == 0o666 & ~mask
+
+
+def test_tables_and_manifest_are_readable_by_others_under_umask_022(tmp_path, umask):
+    umask(0o022)
+    write_tables_with_manifest(tmp_path, {"a.csv": ([{"x": 1.0}], ["x"])}, manifest={})
+    modes = {p.name: p.stat().st_mode & 0o777 for p in tmp_path.iterdir()}
+    assert modes == {"a.csv": 0o644, MANIFEST_NAME: 0o644}
+
+
+def test_the_umask_is_read_without_being_changed(umask):
+    umask(0o027)
+    assert (current_umask(), os.umask(0o027)) == (0o027, 0o027)
+
+
+def test_machine_kind_names_the_cpu_and_the_blas():
+    kind = machine_kind()
+    assert sorted(kind) == ["blas", "cpu_kind", "machine", "vector_extension"] and \
+        kind["cpu_kind"] != "unknown"
 
 
 def test_json_path_that_is_a_directory_is_refused(tmp_path):

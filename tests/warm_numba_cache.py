@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 
 _CHILD = """
 import sys
@@ -37,9 +38,20 @@ GROUPS = (("indi,ndi_ndo,ndi", "fast"), ("ndi_mbo,ndi_eso", "control"))
 
 
 def main() -> int:
+    from indindo.analysis.progress import engine_cache_is_cold
+
+    cold = engine_cache_is_cold()
+    if cold:
+        print("compiling the kernels the tests need (once per install, about 7 minutes on "
+              "two cores; later runs load them in seconds)", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
     children = [subprocess.Popen([sys.executable, "-c", _CHILD, laws, engine])
                 for laws, engine in GROUPS]
-    return max(child.wait() for child in children)
+    code = max(child.wait() for child in children)
+    if cold and code == 0:
+        print(f"kernels compiled in {time.perf_counter() - t0:.0f} s", file=sys.stderr,
+              flush=True)
+    return code
 
 
 if __name__ == "__main__":

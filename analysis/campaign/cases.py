@@ -48,17 +48,18 @@ def realisations(case: Case, reps: int | None) -> int:
     return int(reps) if reps is not None else case.n_realisations
 
 
-def check_horizon(settings: Settings) -> int:
+def check_horizon(settings: Settings, option: str = "duration") -> int:
     """The horizon in steps; a horizon shorter than one sample is an error.
 
     Raises
     ------
     ValueError
-        ``duration: 1e-09 s is shorter than one sample (sample_time = 0.0001 s)``.
+        ``duration: 1e-09 s is shorter than one sample (sample_time = 0.0001 s)``, the
+        ``option`` named (``--duration`` on the command line).
     """
     n_steps = settings.n_steps
     if n_steps < 1:
-        raise ValueError(f"duration: {settings.duration!r} s is shorter than one sample "
+        raise ValueError(f"{option}: {settings.duration!r} s is shorter than one sample "
                          f"(sample_time = {settings.sample_time!r} s)")
     return n_steps
 

@@ -13,7 +13,7 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
-from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
+from indindo.blocks.parameters import DEFAULT_SETTINGS, MAX_REPS, SEED_LIMIT, Settings
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
@@ -21,7 +21,39 @@ from .cases import DEFAULT_REFERENCE, CampaignCase, check_horizon, paper_cases
 
 __all__ = ["VEHICLE_CHOICES", "add_campaign_arguments", "add_controller_arguments",
            "add_limit_arguments", "add_vehicle_arguments", "cases_and_settings",
+           "check_duration_option", "check_reps_option", "check_seed_option",
            "controllers_from_args", "limits_from_args", "vehicle_from_args"]
+
+
+def check_reps_option(value, option: str = "--reps") -> int | None:
+    """``--reps`` (None: not given) as an integer from 1 to ``MAX_REPS``, else one line
+    naming the option."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_REPS:
+        raise ValueError(f"{option} must be an integer from 1 to {MAX_REPS}, got {value!r}")
+    return value
+
+
+def check_seed_option(value, option: str = "--seed") -> int | None:
+    """``--seed`` (None: not given) as an integer from 0 to 2**63 - 1, else one line
+    naming the option."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < SEED_LIMIT:
+        raise ValueError(f"{option} must be an integer from 0 to 2**63 - 1, got {value!r}")
+    return value
+
+
+def check_duration_option(value, option: str = "--duration") -> float | None:
+    """``--duration`` (None: not given) as a finite number of seconds > 0, else one line
+    naming the option (``check_horizon(settings, option)`` then checks it holds a sample)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+            not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{option} must be a finite number of seconds > 0, got {value!r}")
+    return float(value)
 
 
 def add_controller_arguments(parser: argparse.ArgumentParser) -> None:
@@ -166,7 +198,17 @@ def add_campaign_arguments(parser: argparse.ArgumentParser) -> None:
 
 def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Settings]:
     """Resolve ``--cases`` / ``--scenarios`` / ``--duration`` / ``--no-sync`` and the
-    vehicle options (``vehicle_from_args``)."""
+    vehicle options (``vehicle_from_args``); ``--reps`` and ``--seed`` are checked too,
+    so that every bad option is refused before any note or work.
+
+    Raises
+    ------
+    ValueError
+        One line naming the option as typed (``--duration must be ...``).
+    """
+    check_reps_option(getattr(args, "reps", None))
+    check_seed_option(getattr(args, "seed", None))
+    check_duration_option(args.duration)
     if args.scenarios and args.cases:
         raise ValueError("give either --cases or --scenarios, not both")
     if args.scenarios:
@@ -182,7 +224,7 @@ def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Se
     if args.no_sync:
         settings = settings.with_options(synchronize=False)
     settings = vehicle_from_args(args, settings)
-    check_horizon(settings)
+    check_horizon(settings, "--duration")
     return cases, settings
 
 

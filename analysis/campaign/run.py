@@ -38,8 +38,8 @@ from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.metrics import (METRICS, VEHICLE_METRICS, rms_wrench_difference, rotor_box,
                                       run_metrics, vehicle_run_metrics)
 
-from ..outputs import (git_commit, git_tree_clean, json_safe, package_versions, utc_now,
-                       write_tables_with_manifest)
+from ..outputs import (git_commit, git_tree_clean, json_safe, machine_kind, package_versions,
+                       utc_now, write_tables_with_manifest)
 from .cases import (DEFAULT_REFERENCE, PAPER_PAIR, CampaignCase, check_controllers,
                     check_horizon, realisations, steady_state_note)
 from .limits import campaign_memory, check_limits
@@ -340,6 +340,7 @@ def campaign_manifest(result: CampaignResult) -> dict:
         "settings": json_safe(result.settings),
         "cases": [json_safe(c) for c in result.cases],
         "versions": package_versions(),
+        "machine": machine_kind(),
         "git_commit": git_commit(),
         "git_tree_clean": git_tree_clean(),
         "started": result.started,

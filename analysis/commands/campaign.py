@@ -15,7 +15,7 @@ from ..campaign.run import (campaign_manifest, reference_column, row_reference, 
                             write_tables)
 from ..format import fixed, general, scientific
 from ..outputs import MANIFEST_NAME
-from ..progress import Progress
+from ..progress import Progress, say_if_compiling
 
 __all__ = ["configure", "format_summary", "run", "seeds_line"]
 
@@ -68,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
     note = steady_state_note(settings)
     if note:
         print(f"note: {note}", file=sys.stderr)
+    say_if_compiling(args.engine)
     result = run_campaign(cases, settings, controllers=controllers, reference=reference,
                           reps=args.reps, seed=args.seed, engine=args.engine,
                           progress=Progress(f"campaign ({args.engine})"), **limits)

@@ -18,9 +18,11 @@ from indindo.diagrams.metrics import (rms_wrench_difference, rotor_box, run_metr
 from ..campaign.cases import check_horizon, steady_state_note
 from ..campaign.limits import check_limits, control_memory, fast_memory, signal_floats
 from ..campaign.options import (add_controller_arguments, add_vehicle_arguments,
+                                check_duration_option, check_seed_option,
                                 controllers_from_args, limits_from_args, vehicle_from_args)
 from ..format import general
 from ..outputs import atomic_file
+from ..progress import say_if_compiling
 
 __all__ = ["configure", "run", "simulate_memory"]
 
@@ -68,23 +70,24 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     controllers, reference = controllers_from_args(args)
+    check_duration_option(args.duration)
+    check_seed_option(args.seed)
+    if args.rep < 0:
+        raise ValueError(f"--rep must be a non-negative integer, got {args.rep!r}")
     settings = DEFAULT_SETTINGS
     if args.duration is not None:
         settings = replace(settings, duration=args.duration)
     settings = settings.with_options(synchronize=not args.no_sync,
                                      noisy_state_feedback=args.noisy_feedback)
     settings = vehicle_from_args(args, settings)
-    if args.seed < 0:
-        raise ValueError(f"--seed must be a non-negative integer, got {args.seed!r}")
-    if args.rep < 0:
-        raise ValueError(f"--rep must be a non-negative integer, got {args.rep!r}")
-    n_steps = check_horizon(settings)
+    n_steps = check_horizon(settings, "--duration")
     check_limits(simulate_memory(n_steps, args.engine, controllers, settings), len(controllers),
                  n_steps,
                  engine=args.engine, max_memory=limits_from_args(args)["max_memory"],
                  what="simulate (every step of every run recorded)", options="--duration")
     case = CASES[args.case]
     index = [c.name for c in PAPER_CASES].index(case.name)
+    say_if_compiling(args.engine)
     if args.engine == "fast":
         from indindo.diagrams.fast import simulate_fast as simulate
     else:

@@ -5,18 +5,24 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from ..campaign.options import add_limit_arguments, limits_from_args
+from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+from ..campaign.cases import check_horizon
+from ..campaign.options import (add_limit_arguments, check_duration_option, check_reps_option,
+                                check_seed_option, limits_from_args)
 from ..format import fixed
+from ..studies.cluster import DEFAULT_CONNECT_TIMEOUT, DEFAULT_WAIT_WORKERS, check_seconds
 from ..studies.plan import DEFAULT_TASK_LANES
 from ..studies.store import STORE_NAME, verdict_codes
 from ..studies.sweep import check_workers, run_sweep
 from ..studies.sweep_file import parse_sweep
 
-__all__ = ["VERDICT_MARKS", "configure", "format_claims", "run"]
+__all__ = ["VERDICT_MARKS", "configure", "format_claims", "overrides_from_args", "run"]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -33,7 +39,31 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task-lanes", type=int, default=None, metavar="N",
                         help=f"at most N lanes per task (default {DEFAULT_TASK_LANES}); the "
                              "results do not depend on it")
+    parser.add_argument("--connect-timeout", type=float, default=DEFAULT_CONNECT_TIMEOUT,
+                        metavar="S", help="give up reaching --scheduler after S seconds "
+                                          f"(default {DEFAULT_CONNECT_TIMEOUT:g})")
+    parser.add_argument("--wait-workers", type=float, default=DEFAULT_WAIT_WORKERS,
+                        metavar="S", help="wait at most S seconds for a worker when the "
+                                          "cluster has none, at the start or when every "
+                                          f"worker is gone (default {DEFAULT_WAIT_WORKERS:g})")
+    parser.add_argument("--reps", type=int, default=None,
+                        help="realisations per stochastic case, replacing the file's reps")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="horizon T [s], replacing the file's duration")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="the campaign seed, replacing the file's seed")
     add_limit_arguments(parser)
+
+
+def overrides_from_args(args: argparse.Namespace) -> dict:
+    """The ``[sweep]`` keys ``--reps``, ``--duration`` and ``--seed`` replace (those given),
+    each checked in one line that names the option."""
+    values = {"reps": check_reps_option(args.reps),
+              "duration": check_duration_option(args.duration),
+              "seed": check_seed_option(args.seed)}
+    if values["duration"] is not None:
+        check_horizon(replace(DEFAULT_SETTINGS, duration=values["duration"]), "--duration")
+    return {k: v for k, v in values.items() if v is not None}
 
 
 #: one character per verdict in the command's table
@@ -59,12 +89,15 @@ def format_claims(dataset) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    spec = parse_sweep(args.file)
     check_workers(args.workers)
+    connect_timeout = check_seconds(args.connect_timeout, "--connect-timeout")
+    wait_workers = check_seconds(args.wait_workers, "--wait-workers")
+    spec = parse_sweep(args.file, overrides_from_args(args))
     limits = limits_from_args(args)
     t0 = time.perf_counter()
     ds = run_sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers,
-                   task_lanes=args.task_lanes, **limits)
+                   task_lanes=args.task_lanes, connect_timeout=connect_timeout,
+                   wait_workers=wait_workers, **limits)
     print(format_claims(ds))
     n_div = int(np.nansum(ds["diverged"].values))
     print(f"\n{ds.sizes['point']} points, {ds.sizes['task']} tasks, design {spec.design}, "

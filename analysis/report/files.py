@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Mapping
 
 from ..format import fixed
-from ..outputs import atomic_write, git_commit
+from ..outputs import atomic_write, git_commit, machine_kind
 from .context import RUN_INFO, ReportContext, SectionOutput, section
 
 __all__ = ["files_markdown", "run_info_markdown", "write_files"]
@@ -36,7 +36,8 @@ def files_markdown(out: Path, since: float) -> list[str]:
     return lines
 
 
-def run_info_markdown(command: str, out: Path, commit: str, wall: Mapping[str, float]) -> str:
+def run_info_markdown(command: str, out: Path, commit: str, wall: Mapping[str, float],
+                      machine: Mapping[str, str] | None = None) -> str:
     """``run_info.md``: what varies between two runs of the same code, settings and seed.
 
     Parameters
@@ -45,14 +46,24 @@ def run_info_markdown(command: str, out: Path, commit: str, wall: Mapping[str, f
     out : the output folder, as given.
     commit : git commit of the code at run time.
     wall : wall time [s] per stage.
+    machine : the CPU kind and the BLAS (``outputs.machine_kind``): the data files' last
+        bits are the same on machines of the same CPU kind.
     """
     lines = ["# Run information (varies between runs)\n",
-             "Wall times, the git commit and the output folder of the run that wrote this "
-             "folder. No other file of the folder holds a time, a date, a host name or an "
-             "absolute path.\n",
+             "Wall times, the git commit, the output folder and the machine of the run that "
+             "wrote this folder. No other file of the folder holds a time, a date, a host "
+             "name or an absolute path. The data files' values are bitwise the same when a "
+             "machine of the same CPU kind reruns the command; on another kind their last "
+             "bits may differ.\n",
              "| item | value |", "|---|---|",
              f"| command | `{command} --out {shlex.quote(str(out))}` |",
              f"| git commit (at run time) | {commit} |"]
+    machine = dict(machine or {})
+    for key, label in (("cpu_kind", "CPU kind (LLVM host CPU, what numba compiles for)"),
+                       ("vector_extension", "widest vector extension"),
+                       ("machine", "architecture"), ("blas", "BLAS of NumPy")):
+        if key in machine:
+            lines.append(f"| {label} | {machine[key]} |")
     lines += [f"| wall time: {k} | {fixed(v, 1)} s |" for k, v in wall.items()]
     return "\n".join(lines) + "\n"
 
@@ -67,5 +78,6 @@ def write_files(ctx: ReportContext, since: float, wall: Mapping[str, float]) -> 
     command = " ".join(c for c in (ctx.command, ctx.execution) if c)
     info = atomic_write(ctx.out / RUN_INFO,
                         run_info_markdown(command, ctx.out,
-                                          git_commit(short=True) or "unknown", wall))
+                                          git_commit(short=True) or "unknown", wall,
+                                          machine_kind()))
     return section(["## Files\n", *files_markdown(ctx.out, since)], [info])

@@ -40,10 +40,15 @@ class StudyResult:
     extra: dict
 
 
-def _run(spec, out: Path | None, client, progress: bool):
+def _run(spec, out: Path | None, client, progress: bool | str):
     from .sweep import run_sweep
 
     return run_sweep(spec, out, client=client, progress=progress)
+
+
+def _bar(progress: bool, name: str) -> bool | str:
+    """What a study passes its sweep as ``progress``: the bar's name, or False."""
+    return f"study {name}" if progress else False
 
 
 def run_tradeoff(size: TradeoffSize, out: Path | None = None, *, client=None,
@@ -60,7 +65,7 @@ def run_tradeoff(size: TradeoffSize, out: Path | None = None, *, client=None,
         spec = parse_sweep(tradeoff_sweep_text(size, s))
         specs.append(spec)
         sub = None if out is None else Path(out) / f"tradeoff_cutoff_{s:g}"
-        ds = run(spec, sub, client, progress)
+        ds = run(spec, sub, client, _bar(progress, f"tradeoff (cut-off scale {s:g})"))
         parts.append(ds.drop_dims("task", errors="ignore"))
         settings.extend(point_settings(spec, p)[0] for p in design_points(spec))
     ds = xr.concat(parts, dim="point")
@@ -78,7 +83,8 @@ def run_verdicts(size: VerdictSize, out: Path | None = None, *, client=None,
     run = runner or _run
     t0 = time.perf_counter()
     spec = parse_sweep(verdict_sweep_text(size))
-    ds = run(spec, None if out is None else Path(out) / "verdicts", client, progress)
+    ds = run(spec, None if out is None else Path(out) / "verdicts", client,
+             _bar(progress, "verdicts"))
     labels = oat_labels(design_points(spec))
     table = verdict_table(ds, labels)
     return StudyResult("verdicts", size, ds, [spec], table, time.perf_counter() - t0, {})
@@ -93,7 +99,8 @@ def run_mismatch(size: MismatchSize, out: Path | None = None, *, client=None,
     run = runner or _run
     t0 = time.perf_counter()
     spec = parse_sweep(mismatch_sweep_text(size))
-    ds = run(spec, None if out is None else Path(out) / "mismatch", client, progress)
+    ds = run(spec, None if out is None else Path(out) / "mismatch", client,
+             _bar(progress, "mismatch"))
     maps = mismatch_maps(ds, size.case)
     t1 = time.perf_counter()
     extra = {"sweep_time": t1 - t0}

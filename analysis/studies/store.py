@@ -19,7 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from ..claims import CLAIM_KEYS, VERDICT_CODES
-from ..outputs import git_commit, package_versions, utc_now
+from ..outputs import git_commit, machine_kind, package_versions, utc_now
 from .plan import Plan, Task
 from .tasks import variables
 
@@ -138,7 +138,8 @@ def sweep_attributes(plan: Plan) -> dict:
             "engine": "fast", "task_lanes": int(plan.task_lanes),
             "n_tasks": len(plan.tasks),
             "claim_verdicts": json.dumps({str(c): v for v, c in codes.items()}),
-            "versions": json.dumps(versions), "git_commit": git_commit() or "",
+            "versions": json.dumps(versions), "machine": json.dumps(machine_kind()),
+            "git_commit": git_commit() or "",
             "started": utc_now(), "finished": "", "complete": False}
 
 

@@ -30,12 +30,12 @@ computed when every task is done and the store is then marked complete.
 
 from __future__ import annotations
 
-import logging
 import math
 import os
+import sys
 import time
 import uuid
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
@@ -48,26 +48,21 @@ from ..campaign.cases import PAPER_PAIR
 from ..campaign.limits import check_limits, fast_memory
 from ..claims import NOT_EVALUATED, evaluate_claims
 from ..outputs import utc_now
-from ..progress import Progress
+from ..progress import Progress, say_if_compiling
+from .cluster import (DEFAULT_CONNECT_TIMEOUT, DEFAULT_WAIT_WORKERS, QUIET_CLUSTER, ClusterError,
+                      WorkerWatch, connect, local_cluster, wait_for_workers)
 from .plan import Plan, Task, plan_sweep, task_arguments
 from .store import (STORE_NAME, build_dataset, claim_keys, open_store, sweep_attributes,
                     verdict_codes)
 from .sweep_file import SweepSpec
 from .tasks import run_task, variables, worker_task
 
-__all__ = ["DEFAULT_CHECKPOINT_SECONDS", "QUIET_CLUSTER", "check_workers",
-           "evaluate_point_claims", "point_rows", "run_sweep", "sweep_client", "warm_up"]
+__all__ = ["DEFAULT_CHECKPOINT_SECONDS", "DEFAULT_CONNECT_TIMEOUT", "DEFAULT_WAIT_WORKERS",
+           "QUIET_CLUSTER", "ClusterError", "check_workers", "evaluate_point_claims",
+           "point_rows", "run_sweep", "sweep_client", "warm_up"]
 
 #: finished tasks go to the store at most this often [s] (and when the sweep stops)
 DEFAULT_CHECKPOINT_SECONDS = 5.0
-#: Dask settings of the sweeps' own LocalCluster. The workers' statistical profiler samples
-#: every thread each 10 ms (measured here: 17 % of the engine's CPU time on short tasks),
-#: and the event-loop tick (20 ms) and the monitors (0.1 s and 0.5 s) cost an idle worker
-#: 2.1 % of a core and the scheduler 3.5 % (0.5 % and 0.8 % at 1 s): nobody reads them here
-QUIET_CLUSTER = {"distributed.worker.profile.enabled": False,
-                 "distributed.admin.tick.interval": "1s",
-                 "distributed.admin.system-monitor.interval": "1s",
-                 "distributed.worker.memory.monitor-interval": "1s"}
 
 
 def point_rows(plan: Plan, data: np.ndarray, p: int) -> list[dict]:
@@ -106,42 +101,39 @@ def evaluate_point_claims(plan: Plan, data: np.ndarray, p: int
         if res.key in where:
             i = where[res.key]
             verdict[i] = codes[res.verdict]
-            effect[i] = float(res.effect or math.nan)
-            t[i] = float(res.t or math.nan)
+            effect[i] = math.nan if res.effect is None else float(res.effect)
+            t[i] = math.nan if res.t is None else float(res.t)
     return verdict, effect, t
 
 
 # ---------------------------------------------------------------- clients
 @contextmanager
-def sweep_client(*, scheduler: str | None = None, workers: int | None = None
-                 ) -> Iterator:
-    """A Dask client: connected to ``scheduler``, else on a new ``LocalCluster`` of
-    ``workers`` processes (default: one per core) of one thread each; closed on exit.
+def sweep_client(*, scheduler: str | None = None, workers: int | None = None,
+                 connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
+                 wait_workers: float = DEFAULT_WAIT_WORKERS) -> Iterator:
+    """A Dask client: connected to ``scheduler`` (within ``connect_timeout`` seconds, then
+    waiting up to ``wait_workers`` seconds for a worker, ``studies.cluster``), else on a
+    new ``LocalCluster`` of ``workers`` processes (default: one per core) of one thread
+    each; closed on exit.
 
     Keep one open to run several sweeps on the same workers (their numba code stays
     loaded): ``with sweep_client() as client: run_sweep(a, client=client); ...``.
+
+    Raises
+    ------
+    ClusterError
+        One line: the scheduler does not answer, or has no worker in time.
     """
-    from distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        client = Client(scheduler)
-        try:
+    if scheduler is None:
+        with local_cluster(workers) as client:
             yield client
-        finally:
-            client.close()
         return
-    import dask
-
-    n = (os.cpu_count() or 1) if workers is None else int(workers)
-    with dask.config.set(QUIET_CLUSTER):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.CRITICAL)
-    client = Client(cluster)
+    client = connect(scheduler, connect_timeout)
     try:
+        wait_for_workers(client, wait_workers)
         yield client
     finally:
         client.close()
-        cluster.close()
 
 
 def _load_kernels(controllers: Sequence[str]) -> float:
@@ -195,10 +187,12 @@ def _memory_need(plan: Plan, concurrent: int) -> int:
 # ---------------------------------------------------------------- the sweep
 def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
               scheduler: str | None = None, workers: int | None = None,
-              task_lanes: int | None = None, progress: bool | Callable = True,
+              task_lanes: int | None = None, progress: bool | str | Callable = True,
               max_memory: float | None = None, max_lane_steps: float | None = None,
               checkpoint_seconds: float = DEFAULT_CHECKPOINT_SECONDS,
-              on_task: Callable[[int], None] | None = None):
+              on_task: Callable[[int], None] | None = None,
+              connect_timeout: float = DEFAULT_CONNECT_TIMEOUT,
+              wait_workers: float = DEFAULT_WAIT_WORKERS, label: str = "sweep"):
     """Run every task of a sweep and return its Dataset.
 
     Parameters
@@ -207,25 +201,34 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
     out : folder of the Zarr store ``out/sweep.zarr`` (None: nothing is written). A store
         of the same spec is resumed: only the tasks not done are run.
     client : a ``distributed.Client`` to run on (kept open).
-    scheduler : address of a running Dask scheduler (``tcp://host:8786``).
+    scheduler : address of a running Dask scheduler (``tcp://host:8786``), reached (and
+        given a worker) before the store is created.
     workers : with neither, the number of ``LocalCluster`` worker processes (default one
         per core; 0 runs the tasks in this process); with a client or a scheduler, the
         number of its workers to use (default all).
     task_lanes : at most this many lanes per task (default ``DEFAULT_TASK_LANES``, or the
         store's when resuming); the results do not depend on it.
-    progress : True for a bar with ETA on stderr, a ``progress(done, total)`` callable
-        (lane-steps), or False.
+    progress : True for a bar with ETA on stderr (named ``label``; a string: the bar's
+        name instead), a ``progress(done, total)`` callable (lane-steps, those of the
+        tasks a resumed store holds included), or False.
     max_memory, max_lane_steps : limits of ``check_limits`` (defaults as the campaign's).
     checkpoint_seconds : finished tasks are written to the store at most this often (and
         whenever the sweep ends or is interrupted): a killed process loses at most this
         much of the work.
     on_task : called with the task index after each task has finished.
+    connect_timeout : seconds to reach ``scheduler``.
+    wait_workers : seconds to wait for a worker when the cluster has none (at the start,
+        or when every worker is gone in the middle of the sweep).
+    label : the name of the sweep on its progress lines.
 
     Raises
     ------
     ValueError
         Bad input, a run above the limits, or a store of another sweep in ``out``, before
         any task runs.
+    ClusterError
+        The scheduler does not answer or has no worker (before the store is created), or
+        every worker is gone for ``wait_workers`` seconds (the store keeps what finished).
     """
     if not isinstance(spec, SweepSpec):
         raise ValueError(f"spec must be a SweepSpec (parse_sweep), got {type(spec).__name__}")
@@ -256,8 +259,21 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
     check_limits(_memory_need(plan, concurrent), total_lanes, max_steps, engine="fast",
                  max_memory=max_memory, max_lane_steps=max_lane_steps, what="the sweep",
                  options="reps, duration or the factors' levels")
+    with ExitStack() as stack:
+        if scheduler is not None:  # reached, with a worker, before anything is written
+            client = stack.enter_context(sweep_client(
+                scheduler=scheduler, connect_timeout=connect_timeout,
+                wait_workers=wait_workers))
+        return _run_plan(plan, out, client, stack, local=local, workers=workers,
+                         progress=progress, checkpoint_seconds=checkpoint_seconds,
+                         on_task=on_task, wait_workers=wait_workers, label=label)
 
-    names = variables(spec.reference)
+
+def _run_plan(plan: Plan, out, client, stack: ExitStack, *, local: bool, workers,
+              progress, checkpoint_seconds: float, on_task, wait_workers: float, label: str):
+    """The store (created or resumed), the tasks not done, the claims: ``run_sweep``'s
+    work once its inputs are checked."""
+    names = variables(plan.spec.reference)
     data = np.full((len(names),) + plan.shape, math.nan)
     done = np.zeros(len(plan.tasks), dtype=bool)
     attrs = sweep_attributes(plan)
@@ -275,10 +291,23 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
                 claims = tuple(store.read(n) for n in
                                ("claim_verdict", "claim_effect", "claim_t"))
     todo = [t for t in plan.tasks if not done[t.index]]
-    report = (Progress(f"sweep ({len(todo)} of {len(plan.tasks)} tasks)") if progress is True
-              else progress or None)
-    total = sum(t.lane_steps for t in todo)
-    progressed = 0
+    n_tasks = len(plan.tasks)
+    n_done = n_tasks - len(todo)
+    total = sum(t.lane_steps for t in plan.tasks)
+    progressed = total - sum(t.lane_steps for t in todo)
+    finished_now: list[int] = []
+    if isinstance(progress, str):  # a bar with this name
+        label, progress = progress, True
+    report = progress or None
+    if progress is True:
+        if n_done:
+            sys.stderr.write(f"{label}: resuming, {n_done} of {n_tasks} tasks done"
+                             + (", nothing left to run\n" if not todo else "\n"))
+        if todo:
+            say_if_compiling("fast")
+        report = Progress(label, initial=progressed,
+                          detail=lambda _d: f"{n_tasks - len(todo) + len(finished_now)} of "
+                                            f"{n_tasks} tasks")
 
     pending: list[Task] = []   # finished, not yet in the store
     last_write = time.perf_counter()
@@ -297,6 +326,7 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
             data[:, task.point, c, ctrl_index, r] = block[j].T
         done[task.index] = True
         pending.append(task)
+        finished_now.append(task.index)
         if time.perf_counter() - last_write >= checkpoint_seconds:
             write()
         progressed += task.lane_steps
@@ -306,17 +336,18 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
             on_task(task.index)
 
     try:
+        if todo and report is not None and progress is True:
+            report(progressed, total)  # the count from the start: what is done already
         if todo and local and workers == 0:
             for task in todo:
                 finished(task, run_task(*task_arguments(plan, task)))
-        elif todo and client is not None:
-            _run_on(client, plan, todo, workers, finished)
         elif todo:
-            with sweep_client(scheduler=scheduler,
-                              workers=None if scheduler is not None else workers) as own:
-                _run_on(own, plan, todo, workers if scheduler is not None else None,
-                        finished)
-    finally:  # an interrupted sweep keeps every task that finished
+            restrict = workers
+            if client is None:  # a LocalCluster of ``workers`` processes, all of them used
+                client = stack.enter_context(sweep_client(workers=workers))
+                restrict = None
+            _run_on(client, plan, todo, restrict, finished, wait_workers)
+    finally:  # an interrupted or failed sweep keeps every task that finished
         write()
     if claims is None:
         per_point = [evaluate_point_claims(plan, data, p) for p in range(len(plan.points))]
@@ -330,10 +361,16 @@ def run_sweep(spec: SweepSpec, out: str | Path | None = None, *, client=None,
 
 
 def _run_on(client, plan: Plan, todo: list[Task], workers: int | None,
-            finished: Callable[[Task, np.ndarray], None]) -> None:
-    """Submit the tasks, and write each as it completes; cancel the rest on any error."""
-    from distributed import as_completed
+            finished: Callable[[Task, np.ndarray], None],
+            wait_workers: float = DEFAULT_WAIT_WORKERS) -> None:
+    """Submit the tasks, and write each as it completes; cancel the rest on any error.
 
+    While tasks are pending and the cluster has no worker left (of the ``workers`` used),
+    ``WorkerWatch`` says so and, after ``wait_workers`` seconds, stops the sweep.
+    """
+    from distributed import KilledWorker, as_completed
+
+    wait_for_workers(client, wait_workers)
     restrict = None
     if workers:
         addresses = sorted(client.scheduler_info()["workers"])
@@ -341,6 +378,7 @@ def _run_on(client, plan: Plan, todo: list[Task], workers: int | None,
             raise ValueError(f"--workers: the cluster has {len(addresses)} workers, "
                              f"got {workers!r}")
         restrict = addresses[:workers]
+    watch = WorkerWatch(client, wait_workers, among=restrict)
     token = uuid.uuid4().hex[:8]
     futures = {}
     for task in todo:
@@ -349,7 +387,17 @@ def _run_on(client, plan: Plan, todo: list[Task], workers: int | None,
                                workers=restrict, allow_other_workers=False)
         futures[future] = task
     try:
-        for future, block in as_completed(list(futures), with_results=True):
-            finished(futures[future], block)
+        pending = as_completed(list(futures), with_results=True)
+        while not pending.is_empty():
+            batch = pending.next_batch(block=False)
+            for future, block in batch:
+                finished(futures[future], block)
+            if not batch:
+                watch.check()
+                time.sleep(0.05)
+    except KilledWorker as exc:
+        raise ClusterError(f"a task of the sweep was running on every worker that died "
+                           f"({' '.join(str(exc).split())}); the store keeps what finished, "
+                           f"run the same command again to resume") from None
     finally:
         client.cancel(list(futures))

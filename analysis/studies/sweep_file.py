@@ -581,14 +581,18 @@ def parse_document(data: dict, *, source: str = "<string>", text: str = "") -> S
                                                      "observer.torque_bandwidth"}:
                 raise _error(where, "path", f"expected a path apart from factor {g.path!r} "
                                             f"(both set the observer bandwidth)", f.path)
-    if sweep["design"] == "latin_hypercube" and not factors:
-        raise _error(source, "factor", "the latin_hypercube design needs at least one factor")
+    if not factors:  # a sweep varies something (one point is ``indindo campaign``)
+        raise _error(source, "factor", "expected an array of [[factor]] tables (at least "
+                                       "one: a sweep varies something)")
     return SweepSpec(**sweep, factors=tuple(factors), text=text)
 
 
-def parse_sweep(text_or_path: str | Path) -> SweepSpec:
+def parse_sweep(text_or_path: str | Path, overrides: dict | None = None) -> SweepSpec:
     """A sweep spec from the text of a sweep file or from its path (a ``Path``, or a
     string naming an existing ``.toml`` file).
+
+    ``overrides`` replace keys of the file's ``[sweep]`` table (``{"reps": 2}``: the
+    command's ``--reps``), as if the file said so; the spec's digest follows them.
 
     Raises
     ------
@@ -616,6 +620,10 @@ def parse_sweep(text_or_path: str | Path) -> SweepSpec:
     except (ValueError, RecursionError) as exc:
         reason = "nested too deeply" if isinstance(exc, RecursionError) else _one_line(exc)
         raise SweepError(f"{source}: not valid TOML: {reason}") from None
+    if overrides:
+        table = data.get("sweep", {})
+        if isinstance(table, dict):
+            data["sweep"] = {**table, **overrides}
     return parse_document(data, source=source, text=text)
 
 
