@@ -62,3 +62,52 @@ def _vehicles():
                          if isinstance(v, list) else "")
 def test_vehicle_options_set_the_vehicle_of_the_settings(command, options, expected):
     assert _settings(command, options).vehicle == expected
+
+
+# ---------------------------------------------------------------- run options, named as typed
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from indindo.analysis.campaign.options import (check_duration_option,  # noqa: E402
+                                               check_reps_option, check_seed_option)
+from indindo.blocks.parameters import MAX_REPS, SEED_LIMIT  # noqa: E402
+
+_NUMBERS = st.one_of(st.integers(-2 ** 64, 2 ** 64), st.floats(allow_nan=True),
+                     st.booleans(), st.none())
+
+
+@given(value=_NUMBERS)
+def test_reps_is_valid_exactly_when_an_integer_from_1_to_max_reps(value):
+    ok = value is None or (type(value) is int and 1 <= value <= MAX_REPS)
+    try:
+        assert check_reps_option(value) == value and ok
+    except ValueError as exc:
+        assert not ok and str(exc).startswith("--reps must be an integer from 1 to ")
+
+
+@given(value=_NUMBERS)
+def test_seed_is_valid_exactly_when_an_integer_below_the_limit(value):
+    ok = value is None or (type(value) is int and 0 <= value < SEED_LIMIT)
+    try:
+        assert check_seed_option(value) == value and ok
+    except ValueError as exc:
+        assert not ok and str(exc).startswith("--seed must be an integer from 0 to ")
+
+
+@given(value=_NUMBERS)
+def test_duration_is_valid_exactly_when_a_finite_positive_number(value):
+    import math
+
+    ok = value is None or (type(value) in (int, float) and math.isfinite(value) and value > 0)
+    try:
+        result = check_duration_option(value)
+        assert ok and (result is None if value is None else result == float(value))
+    except ValueError as exc:
+        assert not ok and str(exc).startswith("--duration must be a finite number")
+
+
+def test_a_horizon_shorter_than_one_sample_names_duration():
+    parser = argparse.ArgumentParser()
+    importlib.import_module(cli.COMMANDS["campaign"][0]).configure(parser)
+    with pytest.raises(ValueError, match=r"^--duration: 1e-09 s is shorter than one sample"):
+        cases_and_settings(parser.parse_args(["--duration", "1e-9"]))

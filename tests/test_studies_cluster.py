@@ -47,7 +47,7 @@ def no_workers():
     """A scheduler (in this process) with no worker."""
     from distributed import LocalCluster
 
-    cluster = LocalCluster(n_workers=0, processes=False, dashboard_address=None)
+    cluster = LocalCluster(n_workers=0, processes=False, dashboard_address=":0")
     yield cluster
     cluster.close()
 
@@ -137,7 +137,7 @@ def test_losing_every_worker_stops_the_sweep_keeping_what_finished(tmp_path, cap
     from distributed import LocalCluster
 
     cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                           dashboard_address=None)
+                           dashboard_address=":0")
     try:
         def lose_the_worker(_task):
             cluster.scale(0)
@@ -159,7 +159,7 @@ def test_a_sweep_whose_workers_were_lost_resumes_to_the_same_results(tmp_path, c
     from distributed import LocalCluster
 
     cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                           dashboard_address=None)
+                           dashboard_address=":0")
     try:
         with pytest.raises(ClusterError):
             run_sweep(SPEC, tmp_path, scheduler=cluster.scheduler_address, task_lanes=2,
@@ -184,7 +184,7 @@ def _some_task_stored(store) -> bool:
 
 def test_ctrl_c_on_a_local_cluster_sweep_is_interrupted_without_tracebacks(tmp_path):
     spec = tmp_path / "s.toml"
-    spec.write_text(SPEC_TEXT.replace("reps = 2", "reps = 2000").replace("0.01", "0.5"))
+    spec.write_text(SPEC_TEXT.replace("reps = 2", "reps = 200").replace("0.01", "5.0"))
     child = subprocess.Popen(
         [sys.executable, "-m", "indindo.analysis.cli", "sweep", str(spec), "--out",
          str(tmp_path / "out"), "--workers", "1", "--task-lanes", "2"],

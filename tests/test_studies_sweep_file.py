@@ -35,18 +35,48 @@ def _message(text: str) -> str:
 
 
 # ------------------------------------------------------------------ defaults, examples
-def test_empty_file_is_the_paper_campaign_as_one_point():
-    spec = parse_sweep("")
-    assert (spec.cases, spec.controllers, spec.reference, design_points(spec)) == \
-        (tuple(c.name for c in PAPER_CASES), ("indi", "ndi_ndo"), "indi", [{}])
+#: a factor whose one level is the base's own (one_at_a_time: only the base point)
+BASE_ONLY = '[[factor]]\npath = "observer.bandwidth_factor"\nlevels = [1.0]\n'
+ONE_AT_A_TIME = 'design = "one_at_a_time"'
+
+
+@pytest.mark.parametrize("text", ["", "# nothing here\n", "[sweep]\n",
+                                  '[sweep]\ncases = ["nominal"]\nreps = 3\n'])
+def test_an_empty_or_factor_less_file_is_an_error_naming_the_factor_tables(text):
+    assert _message(text) == ("<string> key 'factor': expected an array of [[factor]] tables "
+                              "(at least one: a sweep varies something), not given")
+
+
+def test_defaults_are_the_paper_campaign():
+    spec = parse_sweep(BASE_ONLY)
+    assert (spec.cases, spec.controllers, spec.reference) == \
+        (tuple(c.name for c in PAPER_CASES), ("indi", "ndi_ndo"), "indi")
 
 
 def test_base_point_has_the_default_settings():
-    assert point_settings(parse_sweep(""), {})[0] == DEFAULT_SETTINGS
+    spec = parse_sweep(f"[sweep]\n{ONE_AT_A_TIME}\n{BASE_ONLY}")
+    assert point_settings(spec, design_points(spec)[0])[0] == DEFAULT_SETTINGS
+
+
+def test_overrides_replace_the_files_keys():
+    spec = parse_sweep(f"[sweep]\nreps = 3\nseed = 1\n{BASE_ONLY}",
+                       {"reps": 5, "seed": 2, "duration": 0.5})
+    assert (spec.reps, spec.seed, spec.duration) == (5, 2, 0.5)
+
+
+def test_overrides_change_the_digest():
+    text = f"[sweep]\nreps = 3\n{BASE_ONLY}"
+    assert parse_sweep(text).digest != parse_sweep(text, {"reps": 4}).digest
+
+
+def test_overrides_equal_to_the_file_keep_the_digest():
+    text = f"[sweep]\nreps = 3\n{BASE_ONLY}"
+    assert parse_sweep(text).digest == parse_sweep(text, {"reps": 3}).digest
 
 
 def test_cases_keep_their_paper_row_index():
-    _, cases = point_settings(_spec("", 'cases = ["extreme_wind", "nominal"]'), {})
+    _, cases = point_settings(_spec(BASE_ONLY, 'cases = ["extreme_wind", "nominal"]'),
+                              {"observer.bandwidth_factor": None})
     assert [cc.index for cc in cases] == [4, 0]
 
 
@@ -320,6 +350,8 @@ def test_fuzz_one_sweep_key_is_valid_exactly_when_its_bounds_hold(key, value):
     text = "sweep = " + toml_value({"cases": ["light_model"], key: value})
     if key == "cases":
         text = "sweep = " + toml_value({key: value})
+    text += "\nfactor = " + toml_value([{"path": "observer.bandwidth_factor",
+                                         "levels": [1.0]}])
     try:
         parse_sweep(text)
     except SweepError as exc:

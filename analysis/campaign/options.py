@@ -22,7 +22,8 @@ from .cases import DEFAULT_REFERENCE, CampaignCase, check_horizon, paper_cases
 __all__ = ["VEHICLE_CHOICES", "add_campaign_arguments", "add_controller_arguments",
            "add_limit_arguments", "add_vehicle_arguments", "cases_and_settings",
            "check_duration_option", "check_reps_option", "check_seed_option",
-           "controllers_from_args", "limits_from_args", "vehicle_from_args"]
+           "controllers_from_args", "limits_from_args", "settings_with_duration",
+           "vehicle_from_args"]
 
 
 def check_reps_option(value, option: str = "--reps") -> int | None:
@@ -54,6 +55,22 @@ def check_duration_option(value, option: str = "--duration") -> float | None:
             not (math.isfinite(value) and value > 0):
         raise ValueError(f"{option} must be a finite number of seconds > 0, got {value!r}")
     return float(value)
+
+
+def settings_with_duration(settings: Settings, value: float | None,
+                           option: str = "--duration") -> Settings:
+    """``settings`` with the horizon ``value`` (None: as it is); a horizon the settings
+    refuse (shorter than one sample, ...) is one line naming ``option``."""
+    if check_duration_option(value, option) is None:
+        return settings
+    try:
+        settings = replace(settings, duration=value)
+    except ValueError as exc:
+        text = " ".join(str(exc).split())
+        rest = text.removeprefix("Settings.duration")
+        raise ValueError(f"{option}{rest}" if rest != text else f"{option}: {text}") from None
+    check_horizon(settings, option)
+    return settings
 
 
 def add_controller_arguments(parser: argparse.ArgumentParser) -> None:
@@ -218,9 +235,7 @@ def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Se
     else:
         names = [n.strip() for n in args.cases.split(",") if n.strip()] if args.cases else None
         cases = paper_cases(names)
-    settings = DEFAULT_SETTINGS
-    if args.duration is not None:
-        settings = replace(settings, duration=args.duration)
+    settings = settings_with_duration(DEFAULT_SETTINGS, args.duration)
     if args.no_sync:
         settings = settings.with_options(synchronize=False)
     settings = vehicle_from_args(args, settings)

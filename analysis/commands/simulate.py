@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-from dataclasses import replace
 from pathlib import Path
 from typing import Sequence
 
@@ -19,7 +18,8 @@ from ..campaign.cases import check_horizon, steady_state_note
 from ..campaign.limits import check_limits, control_memory, fast_memory, signal_floats
 from ..campaign.options import (add_controller_arguments, add_vehicle_arguments,
                                 check_duration_option, check_seed_option,
-                                controllers_from_args, limits_from_args, vehicle_from_args)
+                                controllers_from_args, limits_from_args, settings_with_duration,
+                                vehicle_from_args)
 from ..format import general
 from ..outputs import atomic_file
 from ..progress import say_if_compiling
@@ -74,9 +74,7 @@ def run(args: argparse.Namespace) -> int:
     check_seed_option(args.seed)
     if args.rep < 0:
         raise ValueError(f"--rep must be a non-negative integer, got {args.rep!r}")
-    settings = DEFAULT_SETTINGS
-    if args.duration is not None:
-        settings = replace(settings, duration=args.duration)
+    settings = settings_with_duration(DEFAULT_SETTINGS, args.duration)
     settings = settings.with_options(synchronize=not args.no_sync,
                                      noisy_state_feedback=args.noisy_feedback)
     settings = vehicle_from_args(args, settings)

@@ -5,16 +5,14 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 
-from ..campaign.cases import check_horizon
 from ..campaign.options import (add_limit_arguments, check_duration_option, check_reps_option,
-                                check_seed_option, limits_from_args)
+                                check_seed_option, limits_from_args, settings_with_duration)
 from ..format import fixed
 from ..studies.cluster import DEFAULT_CONNECT_TIMEOUT, DEFAULT_WAIT_WORKERS, check_seconds
 from ..studies.plan import DEFAULT_TASK_LANES
@@ -61,8 +59,7 @@ def overrides_from_args(args: argparse.Namespace) -> dict:
     values = {"reps": check_reps_option(args.reps),
               "duration": check_duration_option(args.duration),
               "seed": check_seed_option(args.seed)}
-    if values["duration"] is not None:
-        check_horizon(replace(DEFAULT_SETTINGS, duration=values["duration"]), "--duration")
+    settings_with_duration(DEFAULT_SETTINGS, values["duration"])
     return {k: v for k, v in values.items() if v is not None}
 
 
