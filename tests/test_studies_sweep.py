@@ -139,3 +139,60 @@ def test_claims_are_not_evaluated_at_points_of_the_pair_without_its_cases(in_pro
 
     at = in_process["claim_verdict"].sel(claim="extreme_wind_largest_dw")
     assert (at.values == VERDICT_CODES[NOT_EVALUATED]).all()
+
+
+def _interrupted_after(n: int, tmp_path, **kwargs) -> None:
+    """Run the sweep into ``tmp_path`` and interrupt it after ``n`` tasks."""
+    def interrupt(index):
+        interrupt.count += 1
+        if interrupt.count == n:
+            raise KeyboardInterrupt
+    interrupt.count = 0
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(SPEC, tmp_path, workers=0, progress=False, on_task=interrupt, **kwargs)
+
+
+def _bar_lines(capsys) -> list[str]:
+    """The progress bar's lines on stderr (no resume line, no compile note)."""
+    return [ln for ln in capsys.readouterr().err.splitlines() if " tasks " in ln
+            and "[" in ln]
+
+
+def test_a_resumed_sweep_says_how_many_tasks_are_done(tmp_path, capsys):
+    n_tasks = len(plan_sweep(SPEC, 3).tasks)
+    _interrupted_after(4, tmp_path, task_lanes=3)
+    run_sweep(SPEC, tmp_path, workers=0, progress=True)
+    assert capsys.readouterr().err.splitlines()[0] == \
+        f"sweep: resuming, 4 of {n_tasks} tasks done"
+
+
+def test_a_resumed_sweeps_bar_starts_at_the_tasks_done(tmp_path, capsys):
+    n_tasks = len(plan_sweep(SPEC, 3).tasks)
+    _interrupted_after(4, tmp_path, task_lanes=3)
+    run_sweep(SPEC, tmp_path, workers=0, progress=True)
+    assert f" 4 of {n_tasks} tasks " in _bar_lines(capsys)[0]
+
+
+def test_a_new_sweeps_bar_starts_at_0_of_every_task(capsys):
+    n_tasks = len(plan_sweep(SPEC).tasks)
+    run_sweep(SPEC, workers=0, progress=True)
+    first = _bar_lines(capsys)[0]
+    assert (f" 0 of {n_tasks} tasks " in first, "  0.0%" in first) == (True, True)
+
+
+def test_the_bar_is_named_after_the_label(capsys):
+    run_sweep(SPEC, workers=0, progress="study verdicts")
+    assert _bar_lines(capsys)[0].startswith("study verdicts [")
+
+
+def test_a_claims_effect_of_exactly_0_is_kept(monkeypatch):
+    from indindo.analysis.studies import sweep
+
+    class Result:
+        key, verdict, effect, t = "extreme_wind_largest_dw", "does not hold", 0.0, 0.0
+    monkeypatch.setattr(sweep, "evaluate_claims", lambda *a, **k: [Result()])
+    plan = plan_sweep(SPEC)
+    data = np.zeros((len(variables(SPEC.reference)),) + plan.shape)
+    _verdict, effect, t = sweep.evaluate_point_claims(plan, data, 0)
+    i = list(sweep.claim_keys()).index(Result.key)
+    assert (effect[i], t[i]) == (0.0, 0.0)
