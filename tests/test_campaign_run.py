@@ -115,6 +115,12 @@ def test_manifest_is_written_last_and_complete(small_campaign, tmp_path):
                                            {"nominal": 1, "bad_sensors": 3})
 
 
+def test_manifest_records_the_cpu_kind_and_the_blas(small_campaign):
+    from indindo.analysis.outputs import machine_kind
+
+    assert campaign_manifest(small_campaign)["machine"] == machine_kind()
+
+
 def test_manifest_holds_the_settings_in_force(small_campaign):
     manifest = campaign_manifest(small_campaign)
     assert (manifest["settings"]["duration"], manifest["settings"]["sample_time"]) == (0.03, 1e-4)

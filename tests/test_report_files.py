@@ -28,3 +28,23 @@ def test_file_list_leaves_out_an_earlier_runs_file(tmp_path):
 def test_file_list_counts_an_earlier_runs_file(tmp_path):
     since = _folder_with_an_old_file(tmp_path)
     assert files_markdown(tmp_path, since)[-1].startswith("\n1 other file(s)")
+
+
+def test_run_info_records_the_cpu_kind_and_the_blas(tmp_path):
+    from indindo.analysis.report.files import run_info_markdown
+
+    machine = {"cpu_kind": "znver3", "vector_extension": "AVX2", "machine": "x86_64",
+               "blas": "scipy-openblas 0.3.31"}
+    text = run_info_markdown("indindo report", tmp_path, "abc1234", {"campaign": 1.0},
+                             machine)
+    assert ("| CPU kind (LLVM host CPU, what numba compiles for) | znver3 |" in text,
+            "| widest vector extension | AVX2 |" in text,
+            "| BLAS of NumPy | scipy-openblas 0.3.31 |" in text) == (True, True, True)
+
+
+def test_run_info_says_where_the_bits_are_the_same(tmp_path):
+    from indindo.analysis.report.files import run_info_markdown
+
+    text = run_info_markdown("indindo report", tmp_path, "abc1234", {}, {})
+    assert "bitwise the same when a machine of the same CPU kind reruns" in " ".join(
+        text.split())

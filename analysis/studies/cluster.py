@@ -11,8 +11,9 @@ the start:
 - every worker gone in the middle of a sweep: the same wait, then the sweep stops; what
   finished is in the store, and running the same command again resumes.
 
-The sweeps' own ``LocalCluster`` starts its worker processes with Ctrl-C ignored: the
-terminal sends SIGINT to every process of the job, and the workers would each print a
+The sweeps' own ``LocalCluster`` has its worker processes ignore Ctrl-C (``dask_setup``,
+a Dask preload, run by every worker as it starts, a restarted one too): the terminal
+sends SIGINT to every process of the job, and each worker would print a
 ``KeyboardInterrupt`` traceback before the command's own ``interrupted``; the command
 stops them itself when it ends.
 """
@@ -165,8 +166,8 @@ class WorkerWatch:
 
 @contextmanager
 def _sigint_ignored() -> Iterator[None]:
-    """SIGINT ignored in this process while the block runs, so that the processes it starts
-    inherit the ignoring (the main thread only; elsewhere nothing changes)."""
+    """SIGINT ignored in this process while the block runs (set from the main thread only;
+    elsewhere nothing changes)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
