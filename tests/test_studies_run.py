@@ -68,3 +68,9 @@ def test_bad_study_options_are_a_one_line_error(options, message):
     with pytest.raises(ValueError, match=message) as info:
         run_studies(**options)
     assert "\n" not in str(info.value)
+
+
+def test_a_studys_bar_is_named_after_the_study():
+    from indindo.analysis.studies.run import _bar
+
+    assert (_bar(True, "verdicts"), _bar(False, "verdicts")) == ("study verdicts", False)

@@ -416,3 +416,12 @@ def test_command_with_a_bad_file_is_one_line_and_exit_code_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert (code, err) == (2, "indindo sweep: error: sweep key 'reps': expected an integer "
                               "from 1 to 100000, got -1\n")
+
+
+@FUZZ
+@given(reps=st.integers(1, 100_000), seed=st.integers(0, 2 ** 63 - 1),
+       duration=st.floats(0.001, 100.0))
+def test_fuzz_overrides_are_the_specs_values(reps, seed, duration):
+    spec = parse_sweep(f"[sweep]\nreps = 3\n{BASE_ONLY}",
+                       {"reps": reps, "seed": seed, "duration": duration})
+    assert (spec.reps, spec.seed, spec.duration) == (reps, seed, duration)
