@@ -69,3 +69,37 @@ def test_command_line_leaves_out_where_the_studies_ran():
                               sweep_dir=Path("sweeps"))
     assert (command_line(args), execution_line(args)) == (
         "indindo report --quick", "--scheduler tcp://host:8786 --workers 2 --sweep-dir sweeps")
+
+
+def test_an_unreachable_scheduler_is_one_line_before_any_campaign(tmp_path, monkeypatch,
+                                                                  capsys):
+    import socket
+
+    from indindo.analysis import cli
+    from indindo.analysis.commands import report
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        address = f"tcp://127.0.0.1:{s.getsockname()[1]}"
+    built = []
+    monkeypatch.setattr(report, "build_report", lambda *a, **k: built.append(a))
+    code = cli.main(["report", "--out", str(tmp_path / "r"), "--scheduler", address,
+                     "--connect-timeout", "0.5"])
+    err = capsys.readouterr().err.splitlines()
+    assert (code, built, err) == (1, [], [
+        f"indindo report: error: --scheduler: no Dask scheduler answers at {address!r} "
+        f"within 0.5 s (--connect-timeout)"])
+
+
+def test_the_cluster_options_stay_out_of_the_reports_command_line():
+    import argparse
+
+    from indindo.analysis.commands.report import command_line, configure, execution_line
+
+    parser = argparse.ArgumentParser()
+    configure(parser)
+    args = parser.parse_args(["--scheduler", "tcp://h:1", "--connect-timeout", "2",
+                              "--wait-workers", "9"])
+    assert (command_line(args), execution_line(args)) == (
+        "indindo report --seed 0 --engine fast",
+        "--scheduler tcp://h:1 --connect-timeout 2.0 --wait-workers 9.0")

@@ -21,9 +21,10 @@ from ..report.ablations import VARIANTS
 from ..report.analyses import SECTIONS
 from ..report.build import (DEFAULT_HISTORY_CASE, QUICK_DURATION, QUICK_REPS, STUDY_CHOICES,
                             build_report, check_study_options, quick_settings)
+from ..studies.cluster import DEFAULT_CONNECT_TIMEOUT, DEFAULT_WAIT_WORKERS, check_seconds
 
-__all__ = ["EXECUTION_OPTIONS", "command_line", "configure", "execution_line", "run",
-           "workers_option"]
+__all__ = ["EXECUTION_OPTIONS", "check_scheduler", "command_line", "configure",
+           "execution_line", "run", "workers_option"]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -56,6 +57,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="the studies' LocalCluster worker processes (default: one per "
                              "core; with --quick 0: in this process), or with --scheduler "
                              "how many of its workers; the results do not depend on it")
+    parser.add_argument("--connect-timeout", type=float, default=None, metavar="S",
+                        help="give up reaching --scheduler after S seconds (default "
+                             f"{DEFAULT_CONNECT_TIMEOUT:g})")
+    parser.add_argument("--wait-workers", type=float, default=None, metavar="S",
+                        help="wait at most S seconds for a worker of --scheduler (default "
+                             f"{DEFAULT_WAIT_WORKERS:g})")
     parser.add_argument("--sweep-dir", type=Path, default=None, metavar="DIR",
                         help="folder (outside --out) of the studies' resumable Zarr stores; "
                              "default: kept in memory, nothing written")
@@ -72,7 +79,7 @@ def _shown(value: object) -> str:
 
 
 #: options that say where and how the run ran, not what it computed (run_info.md only)
-EXECUTION_OPTIONS = ("scheduler", "workers", "sweep_dir")
+EXECUTION_OPTIONS = ("scheduler", "workers", "sweep_dir", "connect_timeout", "wait_workers")
 
 
 def _options(args: argparse.Namespace, keep) -> list[str]:
@@ -102,6 +109,23 @@ def execution_line(args: argparse.Namespace) -> str:
     return " ".join(_options(args, lambda n: n in EXECUTION_OPTIONS))
 
 
+def check_scheduler(scheduler: str, connect_timeout: float | None = None,
+                    wait_workers: float | None = None) -> None:
+    """Reach ``--scheduler`` and see it has a worker before any campaign runs: a cluster
+    that fails is one line (``studies.cluster.ClusterError``) before anything is written."""
+    from ..studies.cluster import connect, wait_for_workers
+
+    timeout = DEFAULT_CONNECT_TIMEOUT if connect_timeout is None else connect_timeout
+    wait = DEFAULT_WAIT_WORKERS if wait_workers is None else wait_workers
+    check_seconds(timeout, "--connect-timeout")
+    check_seconds(wait, "--wait-workers")
+    client = connect(scheduler, timeout)
+    try:
+        wait_for_workers(client, wait)
+    finally:
+        client.close()
+
+
 def workers_option(text: str | int | None) -> int | None:
     """``--workers`` as an integer >= 0 (None: not given); else a one-line ValueError."""
     if text is None or (isinstance(text, int) and not isinstance(text, bool)):
@@ -121,8 +145,10 @@ def run(args: argparse.Namespace) -> int:
     studies = args.studies if args.studies is not None else (
         "quick" if args.quick else "report")
     workers = workers_option(args.workers)
-    check_study_options(studies, scheduler=args.scheduler, workers=workers,
-                        sweep_dir=args.sweep_dir, out=args.out)
+    preset, _ = check_study_options(studies, scheduler=args.scheduler, workers=workers,
+                                    sweep_dir=args.sweep_dir, out=args.out)
+    if preset is not None and args.scheduler is not None:
+        check_scheduler(args.scheduler, args.connect_timeout, args.wait_workers)
     controllers, reference = controllers_from_args(args)
     laws = None
     if args.laws is not None:
