@@ -10,12 +10,14 @@ controllers). A lane's numbers depend on its settings, its case and its streams 
 (seeded by (seed, case index, realisation) as in the campaign, the case index being the
 case's row in Table IV), never on the other lanes of its batch: the results are bitwise
 the same whatever the number of workers or the task size, and a point equals
-``run_campaign`` with its settings.
+``run_campaign`` with its settings, on workers of one CPU kind (another kind may change
+the last bits: ``outputs.machine_kind``, kept in the store's ``machine`` attribute).
 
 The tasks run on ``dask.distributed``: a ``LocalCluster`` sized to the machine (worker
 processes of one thread, numba held to one thread per task), an existing scheduler
 (``scheduler=``) or a client the caller keeps (``client=``, to run several sweeps on one
-cluster). ``workers=0`` runs them in this process, one after the other.
+cluster). ``workers=0`` runs them in this process, one after the other. A cluster that
+fails (unreachable, without workers, every worker lost) is one line (``studies.cluster``).
 
 Results: an ``xarray.Dataset`` with dims ``point``, ``case``, ``controller``, ``rep``
 (every metric column of the campaign, ``diverged`` as 1 / 0, NaN where a (point, case,
