@@ -19,7 +19,7 @@ from indindo.analysis.studies.store import STORE_NAME
 from indindo.analysis.studies.sweep import run_sweep
 from indindo.analysis.studies.sweep_file import parse_sweep
 
-# one case, 4 realisations, a 0.01 s horizon, two points: 4 tasks of one realisation
+# one case, 2 realisations, a 0.01 s horizon, two points
 SPEC_TEXT = """
 [sweep]
 cases = ["light_model"]
@@ -32,6 +32,8 @@ path = "observer.bandwidth_factor"
 levels = [0.5, 1.0]
 """
 SPEC = parse_sweep(SPEC_TEXT)
+#: 40 tasks of one realisation (task_lanes=2): more than the worker runs before it is gone
+MANY = parse_sweep(SPEC_TEXT.replace("reps = 2", "reps = 20"))
 
 
 def _closed_port() -> str:
@@ -144,7 +146,7 @@ def test_losing_every_worker_stops_the_sweep_keeping_what_finished(tmp_path, cap
 
         with pytest.raises(ClusterError, match="every worker of the Dask scheduler at .* is "
                                                "gone and none came back within 1 s"):
-            run_sweep(SPEC, tmp_path, scheduler=cluster.scheduler_address, task_lanes=2,
+            run_sweep(MANY, tmp_path, scheduler=cluster.scheduler_address, task_lanes=2,
                       wait_workers=1.0, progress=False, on_task=lose_the_worker)
     finally:
         cluster.close()
@@ -152,7 +154,7 @@ def test_losing_every_worker_stops_the_sweep_keeping_what_finished(tmp_path, cap
 
     group = zarr.open_group(str(tmp_path / STORE_NAME), mode="r")
     n_done = int(group["done"][...].sum())
-    assert (0 < n_done < 4, bool(group.attrs["complete"])) == (True, False)
+    assert (0 < n_done < 40, bool(group.attrs["complete"])) == (True, False)
 
 
 def test_a_sweep_whose_workers_were_lost_resumes_to_the_same_results(tmp_path, capsys):
@@ -162,13 +164,13 @@ def test_a_sweep_whose_workers_were_lost_resumes_to_the_same_results(tmp_path, c
                            dashboard_address=":0")
     try:
         with pytest.raises(ClusterError):
-            run_sweep(SPEC, tmp_path, scheduler=cluster.scheduler_address, task_lanes=2,
+            run_sweep(MANY, tmp_path, scheduler=cluster.scheduler_address, task_lanes=2,
                       wait_workers=1.0, progress=False,
                       on_task=lambda _task: cluster.scale(0))
     finally:
         cluster.close()
-    resumed = run_sweep(SPEC, tmp_path, workers=0, progress=False)
-    fresh = run_sweep(SPEC, workers=0, progress=False)
+    resumed = run_sweep(MANY, tmp_path, workers=0, progress=False)
+    fresh = run_sweep(MANY, workers=0, progress=False)
     assert resumed["rms_R"].equals(fresh["rms_R"])
 
 
@@ -182,6 +184,7 @@ def _some_task_stored(store) -> bool:
         return False
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_a_local_cluster_sweep_is_interrupted_without_tracebacks(tmp_path):
     spec = tmp_path / "s.toml"
     spec.write_text(SPEC_TEXT.replace("reps = 2", "reps = 200").replace("0.01", "5.0"))
