@@ -94,3 +94,19 @@ def test_a_resumed_sweep_says_so_and_counts_from_what_is_done(tmp_path, capsys):
     main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "0"])
     err = capsys.readouterr().err
     assert err.splitlines()[0] == "sweep: resuming, 1 of 1 tasks done, nothing left to run"
+
+
+@pytest.mark.parametrize("lanes, message", [
+    ("0", "--task-lanes must be an integer >= 1, got 0"),
+    ("1", "--task-lanes: a task holds whole realisations (2 controllers each), so it needs "
+          "at least 2 lanes, got 1"),
+])
+def test_a_bad_task_size_names_the_option(lanes, message, tmp_path, capsys):
+    from indindo.analysis.cli import main
+
+    path = tmp_path / "tiny.toml"
+    path.write_text(ONE_POINT)
+    code = main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "0",
+                 "--task-lanes", lanes])
+    assert (code, capsys.readouterr().err.splitlines()) == (
+        2, [f"indindo sweep: error: {message}"])

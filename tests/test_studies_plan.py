@@ -34,5 +34,5 @@ def test_small_tasks_cut_realisations_apart():
 
 
 def test_task_size_below_a_realisation_is_refused():
-    with pytest.raises(ValueError, match=r"^task_lanes: .* needs at least 3 lanes, got 2$"):
+    with pytest.raises(ValueError, match=r"^--task-lanes: .* needs at least 3 lanes, got 2$"):
         plan_sweep(SPEC, 2)

@@ -74,7 +74,7 @@ def plan_sweep(spec: SweepSpec, task_lanes: int | None = None) -> Plan:
     """
     task_lanes = DEFAULT_TASK_LANES if task_lanes is None else task_lanes
     if isinstance(task_lanes, bool) or not isinstance(task_lanes, int) or task_lanes < 1:
-        raise ValueError(f"task_lanes must be an integer >= 1, got {task_lanes!r}")
+        raise ValueError(f"--task-lanes must be an integer >= 1, got {task_lanes!r}")
     points = design_points(spec)
     settings, cases, controllers = [], [], []
     for point in points:
@@ -87,7 +87,7 @@ def plan_sweep(spec: SweepSpec, task_lanes: int | None = None) -> Plan:
         union += [c for c in ctrls if c not in union]
     widest = max(len(c) for c in controllers)
     if task_lanes < widest:
-        raise ValueError(f"task_lanes: a task holds whole realisations ({widest} controllers "
+        raise ValueError(f"--task-lanes: a task holds whole realisations ({widest} controllers "
                          f"each), so it needs at least {widest} lanes, got {task_lanes!r}")
     n_real = np.array([[realisations(cc.case, spec.reps) for cc in point_cases]
                        for point_cases in cases], dtype=np.int64).reshape(len(points),
