@@ -6,7 +6,8 @@
 1. ``campaign/``: running campaigns (cases and scenario files, the runner, size limits,
    the options of the commands that run them);
 2. the analyses, which compute results (plain data, dataclasses, arrays) and write no
-   prose: ``symbolic`` (sympy), ``frequency``, ``linear``, ``claims``;
+   prose: ``symbolic`` (sympy), ``frequency``, ``linear``, ``claims`` (with its parts
+   ``claim_parts`` and ``claim_rows``), ``findings`` (rules over the report's results);
 3. ``studies/``: sweep files, the Dask sweep runner and its Zarr store, the three studies'
    designs, reductions and runs;
 4. ``report/``: the report's orchestration, its sections, figures and context, and the

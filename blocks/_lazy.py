@@ -9,31 +9,38 @@ name is bound at once, the package is imported when an attribute is first read
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
-import sys
 from types import ModuleType
 
 __all__ = ["lazy_import", "control"]
 
 
-def lazy_import(name: str) -> ModuleType:
-    """The module ``name``, imported when one of its attributes is first read.
+class _OnFirstUse(ModuleType):
+    """Stands for the module of its name until an attribute is read, then imports it.
 
-    An already imported module is returned as it is. The module object is the one in
-    ``sys.modules``, so a later plain ``import name`` anywhere gets the same object.
+    The stand-in is not in ``sys.modules``: the import is an ordinary one, so an import
+    that fails or is interrupted (Ctrl-C during a slow first import) leaves nothing
+    half-initialised behind, and the next read tries again.
     """
-    module = sys.modules.get(name)
-    if module is not None:
-        return module
-    spec = importlib.util.find_spec(name)
-    if spec is None:
+
+    def __getattr__(self, attr: str):
+        module = importlib.import_module(self.__name__)
+        # from now on every read finds the module's names here, without this method
+        self.__dict__.update({k: v for k, v in vars(module).items()
+                              if k not in ("__name__", "__spec__", "__loader__")})
+        return getattr(module, attr)
+
+
+def lazy_import(name: str) -> ModuleType:
+    """A stand-in for the module ``name`` that imports it when an attribute is first read.
+
+    ``name`` must be importable (checked at once, without importing it). A later plain
+    ``import name`` anywhere gets the real module; the stand-in reads its names.
+    """
+    if importlib.util.find_spec(name) is None:
         raise ModuleNotFoundError(f"No module named {name!r}", name=name)
-    loader = importlib.util.LazyLoader(spec.loader)
-    spec.loader = loader
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    loader.exec_module(module)
-    return module
+    return _OnFirstUse(name)
 
 
 #: python-control, imported on first use
