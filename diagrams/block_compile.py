@@ -2,7 +2,7 @@
 the fast engine calls them and stores them in numba's cache.
 
 It runs in a child process started by ``block_engine.compile_blocks`` (the LLVM options
-stay there), and sits above both ``block_engine`` and ``fast``, which it compiles together.
+stay there), and sits above both ``block_engine`` and ``fast.kernels``, which it compiles together.
 """
 from __future__ import annotations
 
@@ -13,9 +13,11 @@ import numpy as np
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 
-from . import fast, registry
-from .block_engine import N_EXO, BlockLayout, compiled_mark, import_generated
-from .fast import shared_parameters
+from . import registry
+from .block_engine import BlockLayout, compiled_mark, import_generated
+from .fast import kernels
+from .fast.layout import N_EXO, N_REF
+from .fast.params import shared_parameters
 from .lanes import LANE_BLOCK
 
 __all__ = ["compile_here"]
@@ -57,14 +59,14 @@ def compile_here(jobs: list[dict]) -> int:
         seen = {id(mod.advance), id(mod.block_step)}
         for name in ("accumulate_metrics", "divergence_sum", "is_diverged", "keep_wrench",
                      "record_step", "paper_sense_and_track", "paper_allocate_and_fly"):
-            _uncache(getattr(fast, name), seen)
+            _uncache(getattr(kernels, name), seen)
         _uncache(entry.law_step, seen)
         c = shared_parameters(DEFAULT_SETTINGS)
         p = entry.pack(DEFAULT_SETTINGS)
         i64 = np.int64
         mod.advance(np.zeros((1, layout.size)), 0, 1, np.zeros(layout.uniform_size),
                     np.full((1, LANE_BLOCK), -1, i64), 0, 0, 0, np.zeros((1, 1, N_EXO)),
-                    np.zeros(1, i64), np.zeros((1, 24)), c, p, np.zeros(1, np.bool_),
+                    np.zeros(1, i64), np.zeros((1, N_REF)), c, p, np.zeros(1, np.bool_),
                     np.zeros(1, i64), 0, np.zeros(1, i64), np.zeros((1, 1, 6)),
                     np.zeros(1, i64), 1, np.zeros((1, 1, 1)))
         compiled_mark(path).write_text(job["key"])

@@ -67,11 +67,14 @@ from indindo.blocks.vehicle import RotorDynamics, delay_line
 
 from . import registry
 from .controllers import PAPER_CONTROLLERS  # importing it registers the built-in laws
+from .fast.layout import (EXO_D_EXT, EXO_D_EXT_END, EXO_N_ACC, EXO_N_ACC_END, EXO_N_GYRO,
+                          EXO_N_GYRO_END, EXO_V_WIND, EXO_V_WIND_END, EXOGENOUS, N_EXO, X_OMEGA,
+                          X_OMEGA_END, X_R, X_R_END)
 from .registry import COMMON_OUTPUTS, SHARED_SIGNALS, Controller
 
 #: the paper's pair (``registry.keys()`` lists every registered law)
 CONTROLLERS = PAPER_CONTROLLERS
-EXOGENOUS_INPUTS = signals(("v_wind", 3), ("d_ext", 6), ("n_acc", 3), ("n_gyro", 3))
+EXOGENOUS_INPUTS = signals(*EXOGENOUS.slots)
 
 
 def loop_outputs(controller: str) -> tuple[tuple[str, int], ...]:
@@ -362,10 +365,12 @@ def first_samples(settings: Settings, case: Case, v_wind_0, n_acc_0, n_gyro_0,
     ``constants`` is ``first_sample_constants(settings, case)`` when the caller has it
     (the realisations of a case share it).
     """
-    exo_0 = np.zeros((1, 15))
-    exo_0[0, 0:3], exo_0[0, 9:12], exo_0[0, 12:15] = v_wind_0, n_acc_0, n_gyro_0
+    exo_0 = np.zeros((1, N_EXO))
+    exo_0[0, EXOGENOUS.slice("v_wind")] = v_wind_0
+    exo_0[0, EXOGENOUS.slice("n_acc")] = n_acc_0
+    exo_0[0, EXOGENOUS.slice("n_gyro")] = n_gyro_0
     if d_ext_0 is not None:
-        exo_0[0, 3:9] = d_ext_0
+        exo_0[0, EXOGENOUS.slice("d_ext")] = d_ext_0
     rows = first_sample_rows(settings, case, exo_0, constants)
     return {name: value[0] if name in REALISATION_SAMPLES else value.copy()
             for name, value in rows.items()}
@@ -387,8 +392,8 @@ def first_sample_rows(settings: Settings, case: Case, exo_0: np.ndarray,
     k = first_sample_constants(settings, case) if constants is None else constants
     m = exo_0.shape[0]
     out = {name: np.empty((m, 6 if name == "d_ext0" else 3)) for name in REALISATION_SAMPLES}
-    out["v_wind0"][:] = exo_0[:, 0:3]
-    out["d_ext0"][:] = exo_0[:, 3:9]
+    out["v_wind0"][:] = exo_0[:, EXOGENOUS.slice("v_wind")]
+    out["d_ext0"][:] = exo_0[:, EXOGENOUS.slice("d_ext")]
     first_sample_signals(k["x0"], k["w_hover"], np.ascontiguousarray(exo_0, dtype=float),
                          k["mass"], k["drag"], k["gravity"], float(case.sensor.bias_acc),
                          float(case.sensor.bias_gyro), k["phi_rot"],
@@ -412,17 +417,19 @@ def first_sample_signals(x0, w_hover, exo_0, mass, drag, gravity, bias_acc, bias
     """
     for r in range(exo_0.shape[0]):
         e = exo_0[r]
-        translational_acceleration(x0, w_hover[0:3], e[0:3], e[3:9], mass, drag, gravity, acc0)
+        translational_acceleration(x0, w_hover[0:3], e[EXO_V_WIND:EXO_V_WIND_END],
+                                   e[EXO_D_EXT:EXO_D_EXT_END], mass, drag, gravity, acc0)
         if specific_force:
-            specific_force_measure(acc0, x0[6:15], x0[15:18], e[9:12], e[12:15], bias_acc,
-                                   bias_gyro, gravity, imu_acc0[r], omega_meas0[r])
-            a0, a1, a2 = world_acceleration(x0[6:15], imu_acc0[r, 0], imu_acc0[r, 1],
+            specific_force_measure(acc0, x0[X_R:X_R_END], x0[X_OMEGA:X_OMEGA_END],
+                                   e[EXO_N_ACC:EXO_N_ACC_END], e[EXO_N_GYRO:EXO_N_GYRO_END],
+                                   bias_acc, bias_gyro, gravity, imu_acc0[r], omega_meas0[r])
+            a0, a1, a2 = world_acceleration(x0[X_R:X_R_END], imu_acc0[r, 0], imu_acc0[r, 1],
                                             imu_acc0[r, 2], gravity)
             acc_meas0[r, 0], acc_meas0[r, 1], acc_meas0[r, 2] = a0, a1, a2
         else:
             for i in range(3):
-                acc_meas0[r, i] = acc0[i] + bias_acc + e[9 + i]
-                omega_meas0[r, i] = x0[15 + i] + bias_gyro + e[12 + i]
+                acc_meas0[r, i] = acc0[i] + bias_acc + e[EXO_N_ACC + i]
+                omega_meas0[r, i] = x0[X_OMEGA + i] + bias_gyro + e[EXO_N_GYRO + i]
                 imu_acc0[r, i] = acc_meas0[r, i]
         low_pass_step(omega_meas0[r], omega_meas0[r], phi_rot, omega_f0[r])
 

@@ -64,20 +64,38 @@ COMMON_OUTPUTS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("e_p", 3), ("e_R"
                   ("Omega_meas", 3))
 
 # ---- the fast engine's signal vector of one step: the common outputs (recorded), the
-# fed-back rate, then the engine's scratch; a law's own signals start at S_OWN
-_common = dict(zip([n for n, _ in COMMON_OUTPUTS],
-                   np.cumsum([0] + [n for _, n in COMMON_OUTPUTS])[:-1].tolist()))
+# engine's own slots of ``ENGINE_SIGNALS``, then a law's own signals from S_OWN. Every
+# offset is derived from the two tables (``diagrams.fast.layout`` checks them).
+#: the engine's slots after the common outputs, in order (name, size): the body rate the
+#: outer loop and the laws feed back, then scratch: the true acceleration, the reference,
+#: and the vehicle options' signals (S16, from ``imu_raw_acc`` on): the raw IMU, the IMU
+#: after its delay line, the command after its delay line, the rotor input fed back
+ENGINE_SIGNALS = (("Omega_fb", 3), ("acc", 3), ("ref", 24),
+                  ("imu_raw_acc", 3), ("imu_raw_gyro", 3), ("imu_acc", 3), ("imu_gyro", 3),
+                  ("command", 6), ("rotor_input", 6))
+#: the first of the vehicle options' slots of ``ENGINE_SIGNALS``
+FIRST_VEHICLE_SIGNAL = "imu_raw_acc"
+
+
+def _slot_offsets(slots, start: int) -> dict[str, int]:
+    """The offset of each ``(name, size)`` of ``slots`` laid end to end from ``start``."""
+    sizes = [n for _, n in slots]
+    return dict(zip([name for name, _ in slots], np.cumsum([start] + sizes)[:-1].tolist()))
+
+
+_common = _slot_offsets(COMMON_OUTPUTS, 0)
 S_P, S_V, S_R, S_OMEGA = _common["p"], _common["v"], _common["R"], _common["Omega"]
 S_EP, S_ER, S_NU, S_W, S_U = (_common["e_p"], _common["e_R"], _common["nu"], _common["w"],
                               _common["u"])
 S_W_APPLIED, S_ACC_MEAS, S_OMEGA_MEAS = (_common["w_applied"], _common["acc_meas"],
                                          _common["Omega_meas"])
 N_COMMON = sum(n for _, n in COMMON_OUTPUTS)
-S_OMEGA_FB = N_COMMON            # (3) the body rate the outer loop and the laws feed back
-S_ACC = S_OMEGA_FB + 3           # (3) engine scratch: true acceleration
-S_REF = S_ACC + 3                # (24) engine scratch: reference
-S_VEHICLE = S_REF + 24           # (24) engine scratch: the vehicle options' signals (S16)
-S_OWN = S_VEHICLE + 24           # the law's ``out``
+_engine = _slot_offsets(ENGINE_SIGNALS, N_COMMON)
+S_OMEGA_FB = _engine["Omega_fb"]     # the body rate the outer loop and the laws feed back
+S_ACC = _engine["acc"]               # engine scratch: true acceleration
+S_REF = _engine["ref"]               # engine scratch: reference
+S_VEHICLE = _engine[FIRST_VEHICLE_SIGNAL]  # engine scratch: the vehicle options' signals
+S_OWN = N_COMMON + sum(n for _, n in ENGINE_SIGNALS)  # the law's ``out``
 
 #: decorator for law steps: compiled like the block kernels and inlined into the engine
 law = small_kernel

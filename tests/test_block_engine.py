@@ -80,10 +80,10 @@ def test_lanes_beyond_the_last_full_block_give_the_lane_by_lane_rms_dw(with_a_re
 
 
 def test_block_tasks_cover_every_block_once_about_two_per_thread():
-    from indindo.diagrams.fast import _block_tasks
+    from indindo.diagrams.fast.batch import _block_tasks
 
-    blocked = {"a": (None, np.zeros((9, 1))), "b": (None, np.zeros((1, 1)))}
-    assert _block_tasks(blocked, 2) == [("a", 0, 3), ("a", 3, 6), ("a", 6, 9), ("b", 0, 1)]
+    assert _block_tasks({"a": 9, "b": 1}, 2) == [("a", 0, 3), ("a", 3, 6), ("a", 6, 9),
+                                                 ("b", 0, 1)]
 
 
 def test_the_blocks_report_a_diverging_lane_at_the_same_step():

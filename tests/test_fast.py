@@ -325,7 +325,7 @@ def test_the_set_up_is_part_of_the_wall_time_and_the_chunk_is_reported():
 
 
 def test_source_slices_cover_every_realisation_once_about_two_per_thread():
-    from indindo.diagrams.fast import _source_slices
+    from indindo.diagrams.fast.streams import _source_slices
 
     assert _source_slices(9, 2) == [slice(0, 3), slice(3, 6), slice(6, 9)]
 
@@ -340,7 +340,7 @@ def _first_exogenous(streams):
 def test_lanes_of_equal_keys_and_models_share_a_realisation_in_order_of_appearance():
     from dataclasses import replace
 
-    from indindo.diagrams.fast import _realisations
+    from indindo.diagrams.fast.streams import _realisations
 
     case = PAPER_CASES[3]
     twin = replace(case, name="twin")  # another case object with the same wind and sensor
@@ -353,7 +353,7 @@ def test_batch_realisations_draw_each_lanes_own_streams():
     """The realisations built from keys (below 2^32, above it, beyond 64 bits) draw what
     each lane's source draws alone (exact)."""
     from indindo.blocks.exogenous import ExogenousSource
-    from indindo.diagrams.fast import _realisations
+    from indindo.diagrams.fast.streams import _realisations
 
     Ts = DEFAULT_SETTINGS.sample_time
     for seed in (5, 2**40, 2**70):
@@ -368,7 +368,7 @@ def test_batch_realisations_draw_each_lanes_own_streams():
 
 
 def test_an_integral_float_seed_is_that_integer():
-    from indindo.diagrams.fast import _realisations
+    from indindo.diagrams.fast.streams import _realisations
 
     Ts = DEFAULT_SETTINGS.sample_time
     as_float = _first_exogenous(_realisations([Lane("indi", PAPER_CASES[1], 1, 2, 3.0)], Ts)[0])
@@ -385,19 +385,21 @@ def test_a_negative_rep_is_refused_naming_it_before_any_step():
 def test_batch_initial_states_are_each_lanes_initial_state():
     """Every law on several cases and realisations (the MBO and ESO initialisers lane by
     lane, the others at once): each row is ``initial_loop_state`` of its lane (exact)."""
-    from indindo.diagrams.fast import _initial_states, _layout, _realisations, initial_loop_state
+    from indindo.diagrams.fast.batch import LawGroup, _initial_states
+    from indindo.diagrams.fast.state import _layout, initial_loop_state
+    from indindo.diagrams.fast.streams import _realisations
 
     S = DEFAULT_SETTINGS
     lanes = [Lane(c, PAPER_CASES[i], i, r) for i in (0, 3, 5) for r in range(2)
              for c in CONTROLLERS]
     streams, index, _ = _realisations(lanes, S.sample_time)
     exo = _first_exogenous(streams)
-    groups = {c: (registry.get(c), None, _layout(registry.get(c), S)) for c in CONTROLLERS}
-    members = {c: np.array([i for i, ln in enumerate(lanes) if ln.controller == c])
-               for c in CONTROLLERS}
-    n_x = max(g[2].n_states for g in groups.values())
+    groups = {c: LawGroup(registry.get(c),
+                          np.array([i for i, ln in enumerate(lanes) if ln.controller == c]),
+                          _layout(registry.get(c), S), (), None) for c in CONTROLLERS}
+    n_x = max(g.layout.n_states for g in groups.values())
     x = np.zeros((len(lanes), n_x))
-    _initial_states(lanes, S, groups, members, exo, index, x)
+    _initial_states(lanes, S, groups, exo, index, x)
     for i, ln in enumerate(lanes):
         alone = initial_loop_state(ln.controller, S, ln.case, exo[index[i]])
         np.testing.assert_array_equal(x[i, :alone.size], alone)
@@ -407,7 +409,7 @@ def test_batch_initial_states_are_each_lanes_initial_state():
 def test_pairs_are_the_reference_and_each_other_law_of_a_realisation():
     """Against a dictionary of realisations (shuffled lanes, a controller twice on one
     realisation: its last lane counts), order included."""
-    from indindo.diagrams.fast import _pairs, _realisations
+    from indindo.diagrams.fast.streams import _pairs, _realisations
 
     rng = np.random.default_rng(7)
     lanes = [Lane(str(rng.choice(["indi", "ndi_ndo", "ndi"])), PAPER_CASES[int(rng.integers(2))],

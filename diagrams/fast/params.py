@@ -1,0 +1,121 @@
+"""The fast engine's parameters: what every lane of a batch shares (``Shared``, packed from
+one ``Settings``) and what each lane has of its own (``Lanes``) (MODEL.md S10, S16)."""
+from __future__ import annotations
+
+import functools
+from collections import namedtuple
+from typing import Sequence
+
+import numpy as np
+
+from indindo.blocks.allocation import allocation_inverse, allocation_matrix
+from indindo.blocks.parameters import Case, Settings
+from indindo.blocks.plant import RigidBody
+from indindo.blocks.reference import reference_arrays
+from indindo.blocks.rotors import BoxAllocator, rotor_constants
+from indindo.blocks.tracking import gain_arrays
+from indindo.blocks.vehicle import ROTOR_FEEDBACKS
+
+from .. import registry
+from ..loops import vehicle_blocks
+from ..metrics import rotor_box
+from .layout import FEEDBACK_MEASURED, N_PLANT
+
+__all__ = ["Shared", "Lanes", "shared_parameters", "vehicle_offsets", "lane_parameters"]
+
+#: Parameters shared by every lane of a batch (one ``Settings``); after ``F_inv`` the
+#: vehicle options (S16): flags, box-allocation constants, delays in samples, rotor
+#: constants ``(phi, m1, m2, tau/Ts)`` of the true (row 0) and the modelled (row 1)
+#: rotors, the feedback code (``layout.FEEDBACK_*``), the lane-state offsets of the
+#: vehicle blocks (-1 when absent), and the box of the rotor-input metrics
+#: (``metrics.rotor_box``: the limits in force, else the reference box).
+Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains reference r_cp F F_inv "
+                              "vehicle limits box_A box_weights box_lower box_upper "
+                              "specific_force d_imu d_cmd dynamics feedback rotor "
+                              "o_acc_delay o_gyro_delay o_cmd o_rotors o_model o_memory "
+                              "metric_lower metric_upper metric_u_max")
+#: Per-lane arrays: controller index (registry order), true plant, sensor biases.
+Lanes = namedtuple("Lanes", "controller mass inertia inertia_inv drag bias_acc bias_gyro")
+
+
+def shared_parameters(settings: Settings) -> Shared:
+    """Pack the settings into the compiled step's shared parameters."""
+    Ts = settings.sample_time
+    F = allocation_matrix(settings.platform)
+    vehicle = settings.vehicle
+    offsets = vehicle_offsets(settings)
+    metric_box = rotor_box(settings)
+    if vehicle.rotor_limits is not None:
+        box = BoxAllocator(settings.platform, vehicle.rotor_limits)
+        box_A, box_w, box_lo, box_hi = box.A, box.weights, box.lower, box.upper
+    else:
+        box_A, box_w, box_lo, box_hi = np.zeros((6, 6)), np.ones(6), np.zeros(6), np.zeros(6)
+    dynamics = vehicle.rotor_dynamics
+    rotor = np.ones((2, 4))
+    feedback = FEEDBACK_MEASURED
+    if dynamics is not None:
+        rotor[0] = rotor_constants(dynamics.time_constant, Ts)
+        rotor[1] = rotor_constants(dynamics.model_time_constant, Ts)
+        feedback = ROTOR_FEEDBACKS.index(dynamics.feedback)
+    return Shared(
+        noisy_feedback=bool(settings.options.noisy_state_feedback),
+        sample_time=float(Ts), gravity=float(settings.platform.gravity),
+        gains=np.array(gain_arrays(settings.gains)),
+        reference=np.array(reference_arrays(settings.reference)),
+        r_cp=np.asarray(settings.options.center_of_pressure, dtype=float),
+        F=F, F_inv=allocation_inverse(F),
+        vehicle=not vehicle.is_paper_model, limits=vehicle.rotor_limits is not None,
+        box_A=np.ascontiguousarray(box_A), box_weights=np.ascontiguousarray(box_w),
+        box_lower=np.ascontiguousarray(box_lo), box_upper=np.ascontiguousarray(box_hi),
+        specific_force=bool(vehicle.specific_force),
+        d_imu=int(vehicle.latency.imu_samples), d_cmd=int(vehicle.latency.command_samples),
+        dynamics=dynamics is not None, feedback=feedback, rotor=rotor,
+        o_acc_delay=offsets.get("imu_acc_delay", -1),
+        o_gyro_delay=offsets.get("imu_gyro_delay", -1),
+        o_cmd=offsets.get("command_delay", -1), o_rotors=offsets.get("rotors", -1),
+        o_model=offsets.get("rotor_model", -1), o_memory=offsets.get("command_memory", -1),
+        metric_lower=metric_box.lower, metric_upper=metric_box.upper,
+        metric_u_max=metric_box.u_max)
+
+
+def vehicle_offsets(settings: Settings) -> dict[str, int]:
+    """Lane-state offset of each vehicle block with states (S16), read off
+    ``loops.vehicle_blocks``: they follow the plant, in that order."""
+    return dict(_vehicle_offsets(settings))
+
+
+@functools.lru_cache(maxsize=None)
+def _vehicle_offsets(settings: Settings) -> tuple[tuple[str, int], ...]:
+    offsets, offset = [], N_PLANT
+    for block, _ in vehicle_blocks(settings)[0]:
+        if block.nstates:
+            offsets.append((block.name, offset))
+            offset += block.nstates
+    return tuple(offsets)
+
+
+def lane_parameters(controllers: Sequence[str], cases: Sequence[Case],
+                    settings: Settings) -> Lanes:
+    """Per-lane arrays for the given (controller, case) pairs."""
+    n = len(controllers)
+    lanes = Lanes(np.zeros(n, np.int64), np.zeros(n), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)),
+                  np.zeros(n), np.zeros(n), np.zeros(n))
+    order = registry.keys()
+    index = {}
+    for controller in controllers:
+        if controller not in index:
+            registry.get(controller)
+            index[controller] = order.index(controller)
+    lanes.controller[:] = [index[controller] for controller in controllers]
+    # the lanes of each case, its arrays computed once (by identity: hashing a case, nested
+    # frozen dataclasses, once per lane would cost more than the rest)
+    of_case: dict[int, tuple[Case, list[int]]] = {}
+    for i, case in enumerate(cases):
+        of_case.setdefault(id(case), (case, []))[1].append(i)
+    for case, rows in of_case.values():
+        mass, J, J_inv, drag, _, _ = RigidBody.from_case(settings.platform, case,
+                                                         settings.options).arrays()
+        lanes.mass[rows], lanes.inertia[rows], lanes.inertia_inv[rows] = mass, J, J_inv
+        lanes.drag[rows] = drag
+        lanes.bias_acc[rows], lanes.bias_gyro[rows] = case.sensor.bias_acc, case.sensor.bias_gyro
+    return lanes
