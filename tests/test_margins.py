@@ -1,0 +1,110 @@
+"""Tests of analysis.margins: closed-form margins of a first-order loop, the fast engine's
+and the python-control loop's margins against each other, and the linear delay and gain
+margins against simulation (coarse sample time, small sizes)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from indindo.analysis import margins as mg
+from indindo.analysis.linear import hover_case
+from indindo.blocks._lazy import control as ct
+from indindo.blocks.filters import filter_pole
+from indindo.blocks.parameters import DEFAULT_SETTINGS, FilterSettings
+
+#: a coarse sample time keeps the delay margins at tens of samples
+COARSE = replace(DEFAULT_SETTINGS, sample_time=1e-3)
+N_FREQ = 1500
+
+
+def _integrator(k: float, ts: float) -> mg.BrokenLoop:
+    # P = -k/(z - 1): x+ = x + w_in, w_cmd = -k x, so L = -P = k/(z - 1)
+    return mg.BrokenLoop(np.array([[1.0]]), np.array([[1.0]]), np.array([[-k]]), ts)
+
+
+@pytest.mark.parametrize("k", [0.05, 0.5, 1.2])
+def test_first_order_margins_match_closed_form(k):
+    ts = 0.01
+    loop = _integrator(k, ts)
+    w = mg.frequency_grid(ts, 3000)
+    got = mg.siso_margins(loop.loop_response(w)[:, 0, 0], w, ts,
+                          complex(loop.loop_response(np.array([math.pi / ts]))[0, 0, 0]))
+    want = mg.first_order_margins(k, ts)
+    for key in ("gain_margin", "phase_margin_deg", "crossover_rad_s", "delay_margin_samples"):
+        assert got[key] == pytest.approx(want[key], rel=1e-6), key
+
+
+def test_first_order_disk_margin_matches_ct_disk_margins():
+    ts, k = 0.01, 0.5
+    loop = _integrator(k, ts)
+    w = mg.frequency_grid(ts, 5000)
+    got = mg.siso_margins(loop.loop_response(w)[:, 0, 0], w, ts)["disk_margin"]
+    dm, _, _ = ct.disk_margins(loop.state_space(), w, skew=0.0)
+    assert got == pytest.approx(float(dm), rel=1e-9)
+
+
+def test_first_order_delay_margin_is_first_unstable_whole_delay():
+    # the closed loop with d samples of delay leaves the unit circle at d > DM
+    ts, k = 0.01, 0.3
+    loop = _integrator(k, ts)
+    dm = mg.first_order_margins(k, ts)["delay_margin_samples"]
+    rho = lambda d: np.max(np.abs(np.linalg.eigvals(loop.closed_with_delay(d))))  # noqa
+    assert rho(math.floor(dm)) < 1.0 < rho(math.floor(dm) + 1)
+
+
+@pytest.fixture(scope="module")
+def indi_engines():
+    """INDI's margins on the coarse settings from both engines, both break points."""
+    return {(e, b): mg.law_margins("indi", COARSE, engine=e, break_point=b,
+                                   n_frequencies=N_FREQ)
+            for e in mg.ENGINES for b in mg.BREAKS}
+
+
+@pytest.mark.parametrize("break_point", mg.BREAKS)
+@pytest.mark.parametrize("key", ["gain_margin", "phase_margin_deg", "delay_margin_samples",
+                                 "disk_margin", "peak_sensitivity"])
+def test_fast_engine_and_python_control_margins_agree(indi_engines, break_point, key):
+    # both come from central differences of two implementations of one step: 1e-5 relative
+    fast, control = (indi_engines[e, break_point]["channels"] for e in mg.ENGINES)
+    for ch in mg.CHANNELS:
+        assert fast[ch][key] == pytest.approx(control[ch][key], rel=1e-5), ch
+
+
+def test_broken_loop_closes_to_the_loop(indi_engines):
+    loop = mg.broken_loop("indi", COARSE, break_point="effectiveness")
+    A, _, _ = mg.loop_matrices("indi", replace(COARSE, reference=replace(
+        COARSE.reference, amplitude_x=0.0, amplitude_y=0.0), initial_position=(
+        0.0, 0.0, float(COARSE.reference.altitude))), hover_case())
+    assert np.max(np.abs(loop.A + loop.B @ loop.C - A)) < 1e-12
+
+
+def test_simulated_first_unstable_delay_within_one_sample_of_linear(indi_engines):
+    dms = [c["delay_margin_samples"]
+           for c in indi_engines["fast", "actuator"]["channels"].values()]
+    linear = min(dms)
+    sim = mg.simulated_delay_limit("indi", COARSE, hover_case(), int(2 * linear), 20000)
+    assert abs(sim["limit"] - linear) <= 1.0
+
+
+def test_simulated_effectiveness_limit_brackets_linear_gain_margin(indi_engines):
+    gm = indi_engines["fast", "effectiveness"]["channels"]["F_x"]["gain_margin"]
+    case = hover_case()
+    assert mg.effectiveness_growth("indi", COARSE, case, 0, 0.98 * gm, 2000) < 1.0
+    assert mg.effectiveness_growth("indi", COARSE, case, 0, 1.02 * gm, 2000) > 1.0
+
+
+def test_indi_effectiveness_limit_tends_to_ratio_two_without_filter():
+    # synchronised INDI closes its increment loop at z = 1 - K (1 - phi): it leaves the
+    # unit circle at K = 2 / (1 - phi), 2 for the unfiltered law (phi = 0); the model
+    # needs a cut-off below Nyquist, so the fastest filter it allows is checked (the outer
+    # loop moves the limit by < 3 %)
+    ts = 1e-3
+    s = replace(COARSE, filters=FilterSettings(0.45 / ts, 0.45 / ts))
+    m = mg.law_margins("indi", s, break_point="effectiveness", n_frequencies=N_FREQ)
+    phi = filter_pole(0.45 / ts, ts)
+    for ch in ("F_x", "tau_x"):
+        assert m["channels"][ch]["gain_margin"] == pytest.approx(2 / (1 - phi), rel=0.03)
