@@ -42,13 +42,21 @@ the force turned to the world frame with the attitude of the step) and bisects o
 factor. The windy case holds the mean wind of a wind model with its drag: the constant
 drag force and moment at hover enter as an external wrench, the drag ``-d v`` through the
 case.
+
+Noise at the rotors: the stationary covariance of the linearised loop driven by the IMU's
+white noise (``predicted_rotor_noise``: the H2 gain of every noise path to the command
+times the sensor variance) against the sample std of the rotor commands of a noisy run
+(``simulated_rotor_noise``).
+
+``summary`` computes every number as plain data; the section and ``data/margins.csv`` are
+written by ``report.margins``, the command is ``indindo margins`` (``commands.margins``).
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -69,7 +77,9 @@ __all__ = ["BREAKS", "CHANNELS", "ENGINES", "GROWTH_SIZE", "LOWEST_FREQUENCY",
            "deviation_growth", "effectiveness_growth", "equilibrium", "first_order_margins",
            "frequency_grid", "law_margins", "loop_matrices", "mimo_margins",
            "siso_margins", "simulated_delay_limit", "simulated_gain_limit", "windy_case",
-           "windy_wrench"]
+           "windy_wrench", "ACC_NOISE", "GYRO_NOISE", "predicted_rotor_noise",
+           "simulated_rotor_noise", "NOISE_SENSOR", "DELAY_HORIZON_S", "GAIN_STEPS",
+           "GAIN_BRACKET", "GAIN_RTOL", "NOISE_DURATION_S", "NOISE_TOL", "summary"]
 
 CHANNELS = ("F_x", "F_y", "F_z", "tau_x", "tau_y", "tau_z")
 BREAKS = ("effectiveness", "actuator")
@@ -140,8 +150,8 @@ def equilibrium(controller: str, settings: Settings, case: Case,
             return x
         A, _ = _jacobian(f, x, exo)
         x = x + np.linalg.solve(np.eye(x.size) - A, step)
-    raise ValueError(f"no equilibrium of {controller!r} under d_ext = {list(d_ext)}: "
-                     f"residual {np.max(np.abs(step)):.3g}")
+    raise ValueError(f"no equilibrium of {controller!r} under d_ext = "
+                     f"{np.round(d_ext, 6).tolist()}: residual {np.max(np.abs(step)):.3g}")
 
 
 # ------------------------------------------------------------------ broken loops
@@ -446,7 +456,8 @@ def effectiveness_growth(controller: str, settings: Settings, case: Case, channe
                          x_eq: np.ndarray | None = None) -> float:
     """Growth of a run whose plant applies ``scale`` times the commanded wrench in
     ``channel`` (the others as commanded): ``d_ext = (scale - 1) w_cmd`` each step, the
-    force turned to the world frame with the step's attitude."""
+    force turned to the world frame with the step's attitude. The growth is that of the
+    step-to-step change of position, velocity and rate."""
     hs = hover_settings(settings)
     f = fast_stepper(controller, hs, case)
     x = (hover_equilibrium(controller, hs, case) if x_eq is None else x_eq).copy()
@@ -464,9 +475,12 @@ def effectiveness_growth(controller: str, settings: Settings, case: Case, channe
             if channel < 3:
                 extra[0:3] = x[6:15].reshape(3, 3) @ extra[0:3]
             exo[D_EXT] = extra
-            x = f(x, exo)
-            dev[k] = np.linalg.norm(np.r_[x[0:6] - x_ref[0:6], x[15:18]])
-            if not np.isfinite(dev[k]) or dev[k] > 1e3:
+            x_next = f(x, exo)
+            # the step-to-step change: the slow outer-loop transient of the start does not
+            # hide a growing fast mode (an effectiveness limit is a crossing at Nyquist)
+            dev[k] = np.linalg.norm(np.r_[x_next[0:6] - x[0:6], x_next[15:18] - x[15:18]])
+            x = x_next
+            if not np.isfinite(dev[k]) or np.linalg.norm(x[0:3] - x_ref[0:3]) > 1e3:
                 return math.inf
     return _growth(dev)
 
@@ -487,3 +501,175 @@ def simulated_gain_limit(controller: str, settings: Settings, case: Case, channe
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if grows(mid) else (mid, hi)
     return {"limit": hi, "stable_at": lo, "lo": lo, "hi": hi, "steps": int(n_steps)}
+
+
+# ------------------------------------------------------------------ noise at the rotors
+#: the exogenous inputs of the accelerometer and the gyro noise (``linear.N_EXO`` layout)
+ACC_NOISE, GYRO_NOISE = slice(9, 12), slice(12, 15)
+
+
+def predicted_rotor_noise(controller: str, settings: Settings, sensor) -> dict:
+    """Stationary std of the rotor commands ``u = F^-1 w_cmd`` under white IMU noise.
+
+    The closed loop at hover (fast engine's Jacobian, ``x+ = A x + B_n n``) driven by the
+    accelerometer and gyro noise of ``sensor`` (variances ``var_acc``, ``var_gyro``): the
+    state covariance solves ``P = A P A^T + B_n Sigma B_n^T`` and the command's is
+    the held wrench's block of ``P`` (``x_k+1[w_held] = w_cmd,k``, so the noise of step k,
+    which the command reads at once, is in it), turned to the rotors with ``F^-1``: the
+    H2 gain of each noise path times the sensor variance. Returns
+    ``{"rotor_std": [...], "wrench_std": [...]}`` per rotor and per wrench channel.
+    """
+    import scipy.linalg
+
+    hs = hover_settings(settings)
+    case = hover_case()
+    x = hover_equilibrium(controller, hs, case)
+    A, B = _jacobian(fast_stepper(controller, hs, case), x, np.zeros(N_EXO))
+    Bn = np.c_[B[:, ACC_NOISE], B[:, GYRO_NOISE]]
+    sigma = np.diag([sensor.var_acc] * 3 + [sensor.var_gyro] * 3)
+    P = scipy.linalg.solve_discrete_lyapunov(A, Bn @ sigma @ Bn.T)
+    P_w = P[W_HELD:W_HELD + 6, W_HELD:W_HELD + 6]  # the held wrench is w_cmd one step late
+    F_inv = allocation_inverse(allocation_matrix(hs.platform))
+    return {"rotor_std": np.sqrt(np.diag(F_inv @ P_w @ F_inv.T)).tolist(),
+            "wrench_std": np.sqrt(np.diag(P_w)).tolist()}
+
+
+def simulated_rotor_noise(controller: str, settings: Settings, sensor, duration_s: float, *,
+                          seed: int = 0, discard_s: float = 1.0) -> dict:
+    """Sample std of the rotor commands and the wrench in a fast-engine run at hover with
+    the IMU noise of ``sensor`` (its biases removed: they only move the mean), after
+    ``discard_s``; ``rotor_rate_rms`` is the RMS of ``(u_k - u_k-1)/Ts``."""
+    hs = replace(hover_settings(settings), duration=float(duration_s))
+    quiet = replace(sensor, bias_acc=0.0, bias_gyro=0.0)
+    run = fast.simulate_fast(controller, Case("rotor_noise", sensor=quiet, reps=1), hs,
+                             seed=seed)
+    if run.status != "completed":
+        return {"status": run.status}
+    k0 = int(round(discard_s / hs.sample_time))
+    u, w = run["u"][k0:], run["w"][k0:]
+    du = np.diff(u, axis=0) / hs.sample_time
+    return {"status": run.status, "rotor_std": u.std(axis=0).tolist(),
+            "wrench_std": w.std(axis=0).tolist(),
+            "rotor_rate_rms": np.sqrt(np.mean(du * du, axis=0)).tolist()}
+
+
+# ------------------------------------------------------------------ summary
+NOISE_SENSOR = "high_quality"    # the sensor quality of the rotor-noise runs
+DELAY_HORIZON_S = 10.0           # [s] of each delay run
+GAIN_STEPS = 2000                # steps of each effectiveness run
+GAIN_BRACKET = (0.9, 1.1)        # the simulated gain limit is searched in this x linear GM
+GAIN_RTOL = 2e-3                 # relative bisection tolerance of the gain limit
+NOISE_DURATION_S = 5.0           # [s] of each rotor-noise run
+NOISE_TOL = 0.1                  # simulated and predicted rotor noise agree within 10 %
+
+
+def _min_delay(channels: dict) -> tuple[str, float]:
+    name = min(channels, key=lambda c: channels[c]["delay_margin_samples"])
+    return name, float(channels[name]["delay_margin_samples"])
+
+
+def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str] | None = None,
+            simulate: bool = True, n_frequencies: int = N_FREQUENCIES,
+            delay_horizon_s: float = DELAY_HORIZON_S, gain_steps: int = GAIN_STEPS,
+            noise_duration_s: float = NOISE_DURATION_S,
+            progress: Callable[[int, int], None] | None = None) -> dict:
+    """Every number of the margins section (JSON-ready).
+
+    Per law of ``controllers`` (default: every registered law): the margins of both break
+    points at hover (fast engine) and of the actuator break in the windy case; with
+    ``simulate``, the simulated command-latency limit (nominal and windy), the simulated
+    effectiveness limit per channel and the rotor noise, beside the linear predictions.
+    """
+    laws = list(registry.keys() if controllers is None else controllers)
+    for c in laws:
+        registry.get(c)
+    for name, v in (("n_frequencies", n_frequencies), ("gain_steps", gain_steps)):
+        if int(v) != v or v < 100:
+            raise ValueError(f"{name} must be an integer >= 100, got {v!r}")
+    for name, v in (("delay_horizon_s", delay_horizon_s), ("noise_duration_s",
+                                                           noise_duration_s)):
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be positive and finite, got {v!r}")
+    from indindo.blocks.parameters import SENSOR_QUALITIES
+
+    hs = hover_settings(settings)
+    Ts = hs.sample_time
+    wind_case, wind_wrench = windy_case(), windy_wrench(hs)
+    total = len(laws) * (3 + (3 + len(CHANNELS) + 1 if simulate else 0))
+    done = [0]
+
+    def tick():
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], total)
+
+    out: dict = {"sample_time_s": Ts, "controllers": laws,
+                 "labels": {c: registry.get(c).label for c in laws},
+                 "channels": list(CHANNELS), "break_points": list(BREAKS),
+                 "windy": {"model": WINDY_MODEL, "drag": float(wind_case.wind.drag),
+                           "mean_wind_m_s": list(WIND_MODELS[WINDY_MODEL].mean),
+                           "wrench": wind_wrench.tolist()},
+                 "noise_sensor": NOISE_SENSOR, "simulated": bool(simulate),
+                 "settings": {"delay_horizon_s": float(delay_horizon_s),
+                              "gain_steps": int(gain_steps), "gain_bracket": list(GAIN_BRACKET),
+                              "gain_rtol": GAIN_RTOL, "noise_duration_s": float(noise_duration_s),
+                              "noise_tol": NOISE_TOL, "n_frequencies": int(n_frequencies)},
+                 "margins": {}, "windy_margins": {}, "delay": {}, "gain": {}, "noise": {}}
+    for c in laws:
+        out["margins"][c] = {}
+        for b in BREAKS:
+            out["margins"][c][b] = law_margins(c, hs, break_point=b,
+                                               n_frequencies=n_frequencies)
+            tick()
+        try:
+            out["windy_margins"][c] = law_margins(c, hs, break_point="actuator",
+                                                  case=wind_case, d_ext=wind_wrench,
+                                                  n_frequencies=n_frequencies)
+        except ValueError as exc:  # no hover under the wind (a law without an estimator)
+            out["windy_margins"][c] = {"error": str(exc)}
+        tick()
+        delay = {}
+        for label, m, case, d_ext in (
+                ("nominal", out["margins"][c]["actuator"], hover_case(), None),
+                ("windy", out["windy_margins"][c], wind_case, wind_wrench)):
+            if "error" in m:
+                delay[label] = {"error": m["error"]}
+                if simulate:
+                    tick()
+                continue
+            ch, dm = _min_delay(m["channels"])
+            entry = {"linear_channel": ch, "linear_samples": dm, "linear_ms": 1e3 * dm * Ts}
+            if simulate and math.isfinite(dm):
+                sim = simulated_delay_limit(c, hs, case, int(math.ceil(2 * dm)) + 1,
+                                            int(round(delay_horizon_s / Ts)), d_ext=d_ext)
+                entry["simulated"] = sim
+                if sim["limit"] is not None:
+                    entry["simulated_ms"] = 1e3 * sim["limit"] * Ts
+                    entry["difference_samples"] = float(sim["limit"] - dm)
+                tick()
+            delay[label] = entry
+        out["delay"][c] = delay
+        gains = {}
+        for i, ch in enumerate(CHANNELS):
+            gm = out["margins"][c]["effectiveness"]["channels"][ch]["gain_margin"]
+            entry = {"linear": gm}
+            if simulate and math.isfinite(gm):
+                sim = simulated_gain_limit(c, hs, hover_case(), i, GAIN_BRACKET[0] * gm,
+                                           GAIN_BRACKET[1] * gm, int(gain_steps),
+                                           rtol=GAIN_RTOL)
+                entry["simulated"] = sim
+                if sim["limit"] is not None:
+                    entry["ratio"] = sim["limit"] / gm
+            if simulate:
+                tick()
+            gains[ch] = entry
+        out["gain"][c] = gains
+        if simulate:
+            sensor = SENSOR_QUALITIES[NOISE_SENSOR]
+            pred = predicted_rotor_noise(c, hs, sensor)
+            sim = simulated_rotor_noise(c, hs, sensor, noise_duration_s)
+            ratio = [a / b if b > 0 else None for a, b in
+                     zip(sim.get("rotor_std", []), pred["rotor_std"])]
+            out["noise"][c] = {"predicted": pred, "simulated": sim, "ratio": ratio}
+            tick()
+    return out

@@ -108,3 +108,25 @@ def test_indi_effectiveness_limit_tends_to_ratio_two_without_filter():
     phi = filter_pole(0.45 / ts, ts)
     for ch in ("F_x", "tau_x"):
         assert m["channels"][ch]["gain_margin"] == pytest.approx(2 / (1 - phi), rel=0.03)
+
+
+def test_simulated_rotor_noise_matches_linear_prediction_within_ten_percent():
+    from indindo.blocks.parameters import SENSOR_QUALITIES
+    sensor = SENSOR_QUALITIES["high_quality"]
+    pred = mg.predicted_rotor_noise("indi", COARSE, sensor)["rotor_std"]
+    sim = mg.simulated_rotor_noise("indi", COARSE, sensor, 10.0)["rotor_std"]
+    assert np.allclose(sim, pred, rtol=mg.NOISE_TOL)
+
+
+def test_law_without_imu_gets_no_rotor_noise():
+    from indindo.blocks.parameters import SENSOR_QUALITIES
+    pred = mg.predicted_rotor_noise("ndi", COARSE, SENSOR_QUALITIES["high_quality"])
+    assert max(pred["rotor_std"]) < 1e-9
+
+
+@pytest.mark.parametrize("kwargs, name", [({"n_frequencies": 10}, "n_frequencies"),
+                                          ({"delay_horizon_s": -1.0}, "delay_horizon_s"),
+                                          ({"controllers": ["nope"]}, "nope")])
+def test_summary_rejects_bad_input_by_name(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        mg.summary(COARSE, **kwargs)
