@@ -79,7 +79,9 @@ __all__ = ["BREAKS", "CHANNELS", "ENGINES", "GROWTH_SIZE", "LOWEST_FREQUENCY",
            "siso_margins", "simulated_delay_limit", "simulated_gain_limit", "windy_case",
            "windy_wrench", "ACC_NOISE", "GYRO_NOISE", "predicted_rotor_noise",
            "simulated_rotor_noise", "NOISE_SENSOR", "DELAY_HORIZON_S", "GAIN_STEPS",
-           "GAIN_BRACKET", "GAIN_RTOL", "NOISE_DURATION_S", "NOISE_TOL", "summary"]
+           "GAIN_BRACKET", "GAIN_RTOL", "NOISE_DURATION_S", "NOISE_TOL", "summary",
+           "THRUST_RATIOS", "TORQUE_RATIOS", "TILT_ERRORS_DEG", "allocation_error",
+           "error_radius", "allocation_error_map"]
 
 CHANNELS = ("F_x", "F_y", "F_z", "tau_x", "tau_y", "tau_z")
 BREAKS = ("effectiveness", "actuator")
@@ -553,6 +555,62 @@ def simulated_rotor_noise(controller: str, settings: Settings, sensor, duration_
             "rotor_rate_rms": np.sqrt(np.mean(du * du, axis=0)).tolist()}
 
 
+# ------------------------------------------------------------------ allocation errors
+THRUST_RATIOS = (0.5, 0.75, 1.0, 1.5, 2.0)     # true c_f over the laws' (map axis)
+TORQUE_RATIOS = (0.5, 0.75, 1.0, 1.5, 2.0)     # true c_t over the laws' (map axis)
+TILT_ERRORS_DEG = (-10.0, -5.0, 0.0, 5.0, 10.0)  # true tilt minus the laws' (both angles)
+
+
+def allocation_error(platform, *, thrust_ratio: float = 1.0, torque_ratio: float = 1.0,
+                     tilt_error_deg: float = 0.0) -> np.ndarray:
+    """``E = F_true F^-1 - I``: the plant's wrench is ``(I + E) w_cmd`` when the true
+    rotors differ from the allocation the laws invert (thrust and torque coefficients
+    scaled, both tilt angles off by ``tilt_error_deg``)."""
+    true = replace(platform, thrust_coefficient=platform.thrust_coefficient * thrust_ratio,
+                   torque_coefficient=platform.torque_coefficient * torque_ratio,
+                   radial_tilt_deg=platform.radial_tilt_deg + tilt_error_deg,
+                   tangential_tilt_deg=platform.tangential_tilt_deg + tilt_error_deg)
+    return allocation_matrix(true) @ allocation_inverse(allocation_matrix(platform)) - np.eye(6)
+
+
+def error_radius(loop: BrokenLoop, E: np.ndarray) -> float:
+    """Spectral radius of the effectiveness loop closed through the true allocation:
+    ``A + B (I + E) C`` (> 1: unstable)."""
+    return float(np.max(np.abs(np.linalg.eigvals(loop.A + loop.B @ (np.eye(6) + E)
+                                                 @ loop.C))))
+
+
+def allocation_error_map(controller: str, settings: Settings = DEFAULT_SETTINGS, *,
+                         thrust_ratios: Sequence[float] = THRUST_RATIOS,
+                         torque_ratios: Sequence[float] = TORQUE_RATIOS,
+                         tilt_errors_deg: Sequence[float] = TILT_ERRORS_DEG,
+                         loop: BrokenLoop | None = None) -> dict:
+    """Linear stability of one law under allocation errors at hover: the spectral radius
+    over thrust x torque coefficient ratios (``[i, j] = (torque_ratios[i],
+    thrust_ratios[j])``), over tilt errors, and the uniform thrust-and-torque ratio where
+    the loop first leaves the unit circle (bisection in [1, 1e4], None if stable)."""
+    hs = hover_settings(settings)
+    loop = loop or broken_loop(controller, hs, break_point="effectiveness")
+    P = hs.platform
+    grid = [[error_radius(loop, allocation_error(P, thrust_ratio=a, torque_ratio=b))
+             for a in thrust_ratios] for b in torque_ratios]
+    tilt = [error_radius(loop, allocation_error(P, tilt_error_deg=e)) for e in tilt_errors_deg]
+    radius = lambda k: error_radius(loop, allocation_error(P, thrust_ratio=k,  # noqa: E731
+                                                           torque_ratio=k))
+    lo, hi = 1.0, 1e4
+    limit = None
+    if radius(hi) > 1.0:
+        while hi / lo > 1.0 + 1e-4:
+            mid = math.sqrt(lo * hi)
+            lo, hi = (lo, mid) if radius(mid) > 1.0 else (mid, hi)
+        limit = hi
+    return {"thrust_ratios": list(map(float, thrust_ratios)),
+            "torque_ratios": list(map(float, torque_ratios)),
+            "coefficient_radius": grid, "tilt_errors_deg": list(map(float, tilt_errors_deg)),
+            "tilt_radius": tilt, "uniform_ratio_limit": limit,
+            "all_stable": bool(max(max(r) for r in grid) < 1.0 and max(tilt) < 1.0)}
+
+
 # ------------------------------------------------------------------ summary
 NOISE_SENSOR = "high_quality"    # the sensor quality of the rotor-noise runs
 DELAY_HORIZON_S = 10.0           # [s] of each delay run
@@ -614,13 +672,15 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
                               "gain_steps": int(gain_steps), "gain_bracket": list(GAIN_BRACKET),
                               "gain_rtol": GAIN_RTOL, "noise_duration_s": float(noise_duration_s),
                               "noise_tol": NOISE_TOL, "n_frequencies": int(n_frequencies)},
-                 "margins": {}, "windy_margins": {}, "delay": {}, "gain": {}, "noise": {}}
+                 "margins": {}, "windy_margins": {}, "delay": {}, "gain": {}, "noise": {},
+                 "allocation_errors": {}}
     for c in laws:
         out["margins"][c] = {}
         for b in BREAKS:
             out["margins"][c][b] = law_margins(c, hs, break_point=b,
                                                n_frequencies=n_frequencies)
             tick()
+        out["allocation_errors"][c] = allocation_error_map(c, hs)
         try:
             out["windy_margins"][c] = law_margins(c, hs, break_point="actuator",
                                                   case=wind_case, d_ext=wind_wrench,

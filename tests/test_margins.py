@@ -130,3 +130,22 @@ def test_law_without_imu_gets_no_rotor_noise():
 def test_summary_rejects_bad_input_by_name(kwargs, name):
     with pytest.raises(ValueError, match=name):
         mg.summary(COARSE, **kwargs)
+
+
+def test_allocation_error_of_the_nominal_platform_is_zero():
+    assert np.max(np.abs(mg.allocation_error(COARSE.platform))) < 1e-12
+
+
+def test_thrust_coefficient_error_scales_the_force_rows():
+    # c_f -> 1.5 c_f and c_t -> 1.5 c_t scale F: E = 0.5 I
+    E = mg.allocation_error(COARSE.platform, thrust_ratio=1.5, torque_ratio=1.5)
+    assert np.allclose(E, 0.5 * np.eye(6), atol=1e-9)
+
+
+def test_eigenvalues_confirm_the_frequency_domain_gain_margin(indi_engines):
+    loop = mg.broken_loop("indi", COARSE, break_point="effectiveness")
+    for i, ch in enumerate(mg.CHANNELS):
+        gm = indi_engines["fast", "effectiveness"]["channels"][ch]["gain_margin"]
+        radius = [mg.error_radius(loop, np.diag(np.eye(6)[i] * (f * gm - 1.0)))
+                  for f in (0.99, 1.01)]
+        assert radius[0] < 1.0 < radius[1], ch

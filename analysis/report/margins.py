@@ -155,6 +155,31 @@ def _noise_lines(s: dict) -> list[str]:
     return L
 
 
+def _allocation_lines(s: dict) -> list[str]:
+    errs = s.get("allocation_errors") or {}
+    if not errs:
+        return []
+    first = errs[next(iter(errs))]
+    L = ["### Allocation errors: where the linear loop stays stable\n",
+         "The plant's rotors differ from the allocation the laws invert: thrust and torque "
+         f"coefficients scaled by {_f(min(first['thrust_ratios']))}-"
+         f"{_f(max(first['thrust_ratios']))} (a grid of {len(first['thrust_ratios'])} x "
+         f"{len(first['torque_ratios'])}), both tilt angles off by "
+         f"{_f(min(first['tilt_errors_deg']))} to {_f(max(first['tilt_errors_deg']))} deg; "
+         "the spectral radius of the hover loop closed through the true allocation, and the "
+         "uniform coefficient ratio where it first exceeds 1.\n",
+         "| law | max radius, coefficient grid | max radius, tilt errors | stable on both | "
+         "uniform ratio limit |", "|---|---|---|---|---|"]
+    for law in s["controllers"]:
+        e = errs[law]
+        L.append(f"| {_label(s, law)} | {_f(max(max(r) for r in e['coefficient_radius']), 6)} "
+                 f"| {_f(max(e['tilt_radius']), 6)} | {'yes' if e['all_stable'] else 'no'} | "
+                 f"{_f(e['uniform_ratio_limit']) if e['uniform_ratio_limit'] else 'none below 1e4'}"
+                 " |")
+    L.append("")
+    return L
+
+
 def section_lines(s: dict, csv_link: str | None = None) -> list[str]:
     """The section's Markdown lines from ``analysis.margins.summary``."""
     L = [f"## {TITLE}\n",
@@ -185,6 +210,7 @@ def section_lines(s: dict, csv_link: str | None = None) -> list[str]:
         L.append(f"MIMO effectiveness loop: peak sigma_max(S) {_f(m['peak_sensitivity'])}, "
                  f"peak sigma_max(T) {_f(m['peak_complementary'])}, disk margin "
                  f"{_f(m['disk_margin'])} ({m['disk_margin_method']}).\n")
+    L += _allocation_lines(s)
     if s.get("simulated"):
         L += _delay_lines(s) + _gain_lines(s) + _noise_lines(s)
     return L
