@@ -81,7 +81,8 @@ __all__ = ["BREAKS", "CHANNELS", "ENGINES", "GROWTH_SIZE", "LOWEST_FREQUENCY",
            "simulated_rotor_noise", "NOISE_SENSOR", "DELAY_HORIZON_S", "GAIN_STEPS",
            "GAIN_BRACKET", "GAIN_RTOL", "NOISE_DURATION_S", "NOISE_TOL", "summary",
            "THRUST_RATIOS", "TORQUE_RATIOS", "TILT_ERRORS_DEG", "allocation_error",
-           "error_radius", "allocation_error_map"]
+           "error_radius", "allocation_error_map", "ROTOR_MODEL_RATIOS", "rotor_variants",
+           "rotor_lag_map"]
 
 CHANNELS = ("F_x", "F_y", "F_z", "tau_x", "tau_y", "tau_z")
 BREAKS = ("effectiveness", "actuator")
@@ -139,12 +140,17 @@ def equilibrium(controller: str, settings: Settings, case: Case,
                 max_iter: int = 8) -> np.ndarray:
     """The fixed point of the fast engine's step under a constant external wrench.
 
-    Newton steps from the hover equilibrium (``linear.hover_equilibrium``); without
-    ``d_ext`` that equilibrium itself.
+    Newton steps from the hover equilibrium (``linear.hover_equilibrium``; without
+    ``d_ext`` that equilibrium itself), or, under vehicle options, from the loop's
+    initial state at rest (``fast.initial_loop_state``: every block, the rotors' and the
+    rotor model's included, at its first-sample rule).
     """
-    x = hover_equilibrium(controller, settings, case)
-    if d_ext is None or not np.any(d_ext):
-        return x
+    if settings.vehicle.is_paper_model:
+        x = hover_equilibrium(controller, settings, case)
+        if d_ext is None or not np.any(d_ext):
+            return x
+    else:  # the vehicle blocks start from the first samples too (rotors at hover speed)
+        x = fast.initial_loop_state(controller, settings, case, np.zeros(N_EXO))
     f, exo = fast_stepper(controller, settings, case), _exo(d_ext)
     for _ in range(max_iter):
         step = f(x, exo) - x
@@ -611,6 +617,51 @@ def allocation_error_map(controller: str, settings: Settings = DEFAULT_SETTINGS,
             "all_stable": bool(max(max(r) for r in grid) < 1.0 and max(tilt) < 1.0)}
 
 
+# ------------------------------------------------------------------ rotor lag
+#: the laws' rotor time constant over the true one (``"modelled"`` feedback, S16)
+ROTOR_MODEL_RATIOS = (0.5, 1.0, 2.0)
+
+
+def rotor_variants(time_constant: float,
+                   ratios: Sequence[float] = ROTOR_MODEL_RATIOS) -> dict[str, object]:
+    """``{name: RotorDynamics}``: the modelled feedback with the laws' time constant at
+    each ratio of the true one, the commanded and the measured feedback."""
+    from indindo.blocks.vehicle import RotorDynamics
+    out: dict[str, object] = {f"modelled x{r:g}": RotorDynamics(time_constant, "modelled",
+                                                                time_constant * r)
+                              for r in ratios}
+    out["commanded"] = RotorDynamics(time_constant, "commanded")
+    out["measured"] = RotorDynamics(time_constant, "measured")
+    return out
+
+
+def rotor_lag_map(controller: str, settings: Settings = DEFAULT_SETTINGS, *,
+                  time_constant: float | None = None,
+                  ratios: Sequence[float] = ROTOR_MODEL_RATIOS,
+                  n_frequencies: int = N_FREQUENCIES) -> dict:
+    """The effectiveness loop's smallest margins over the channels for each rotor-speed
+    feedback of ``rotor_variants`` (first-order rotors of ``time_constant``, default
+    ``blocks.vehicle.DEFAULT_ROTOR_TIME_CONSTANT``), the plant input being the rotors'
+    output. ``stable``: the closed loop's spectral radius below 1."""
+    from indindo.blocks.vehicle import DEFAULT_ROTOR_TIME_CONSTANT
+    tau = DEFAULT_ROTOR_TIME_CONSTANT if time_constant is None else float(time_constant)
+    hs = hover_settings(settings)
+    out = {"time_constant_s": tau, "ratios": list(map(float, ratios)), "variants": {}}
+    for name, dyn in rotor_variants(tau, ratios).items():
+        vs = hs.with_vehicle(replace(hs.vehicle, rotor_dynamics=dyn))
+        m = law_margins(controller, vs, break_point="effectiveness",
+                        n_frequencies=n_frequencies)
+        ch = m["channels"]
+        out["variants"][name] = {
+            "spectral_radius": m["closed_loop_spectral_radius"],
+            "stable": bool(m["closed_loop_spectral_radius"] < 1.0),
+            "min_gain_margin": min(c["gain_margin"] for c in ch.values()),
+            "min_phase_margin_deg": min(c["phase_margin_deg"] for c in ch.values()),
+            "min_delay_margin_samples": min(c["delay_margin_samples"] for c in ch.values()),
+            "min_disk_margin": min(c["disk_margin"] for c in ch.values())}
+    return out
+
+
 # ------------------------------------------------------------------ summary
 NOISE_SENSOR = "high_quality"    # the sensor quality of the rotor-noise runs
 DELAY_HORIZON_S = 10.0           # [s] of each delay run
@@ -673,7 +724,7 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
                               "gain_rtol": GAIN_RTOL, "noise_duration_s": float(noise_duration_s),
                               "noise_tol": NOISE_TOL, "n_frequencies": int(n_frequencies)},
                  "margins": {}, "windy_margins": {}, "delay": {}, "gain": {}, "noise": {},
-                 "allocation_errors": {}}
+                 "allocation_errors": {}, "rotor_lag": {}}
     for c in laws:
         out["margins"][c] = {}
         for b in BREAKS:
@@ -681,6 +732,7 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
                                                n_frequencies=n_frequencies)
             tick()
         out["allocation_errors"][c] = allocation_error_map(c, hs)
+        out["rotor_lag"][c] = rotor_lag_map(c, hs, n_frequencies=n_frequencies)
         try:
             out["windy_margins"][c] = law_margins(c, hs, break_point="actuator",
                                                   case=wind_case, d_ext=wind_wrench,

@@ -149,3 +149,11 @@ def test_eigenvalues_confirm_the_frequency_domain_gain_margin(indi_engines):
         radius = [mg.error_radius(loop, np.diag(np.eye(6)[i] * (f * gm - 1.0)))
                   for f in (0.99, 1.01)]
         assert radius[0] < 1.0 < radius[1], ch
+
+
+def test_modelled_rotor_feedback_with_the_true_time_constant_is_the_measured_one():
+    # deterministic and noise-free, a rotor model with the true time constant is the
+    # rotor state: the two loops have the same margins
+    m = mg.rotor_lag_map("ndi_ndo", COARSE, ratios=(1.0,), n_frequencies=300)["variants"]
+    for key in ("min_phase_margin_deg", "min_delay_margin_samples", "min_gain_margin"):
+        assert m["modelled x1"][key] == pytest.approx(m["measured"][key], rel=1e-6), key

@@ -180,6 +180,31 @@ def _allocation_lines(s: dict) -> list[str]:
     return L
 
 
+def _rotor_lag_lines(s: dict) -> list[str]:
+    lag = s.get("rotor_lag") or {}
+    if not lag:
+        return []
+    first = lag[next(iter(lag))]
+    names = list(first["variants"])
+    L = ["### Rotor lag and the laws' rotor-speed feedback\n",
+         f"First-order rotors of {_f(1e3 * first['time_constant_s'])} ms between the "
+         "allocation and the plant; the laws' applied wrench from a rotor model with the "
+         "time constant scaled (modelled), from the last command (commanded) or from the "
+         "rotor state (measured). Smallest phase margin [deg] / delay margin [samples] of "
+         "the effectiveness loop over the channels; unstable loops marked.\n",
+         "| law | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+    for law in s["controllers"]:
+        cells = []
+        for n in names:
+            v = lag[law]["variants"][n]
+            mark = "" if v["stable"] else " (unstable)"
+            cells.append(f"{_f(v['min_phase_margin_deg'])} / "
+                         f"{_f(v['min_delay_margin_samples'])}{mark}")
+        L.append(f"| {_label(s, law)} | " + " | ".join(cells) + " |")
+    L.append("")
+    return L
+
+
 def section_lines(s: dict, csv_link: str | None = None) -> list[str]:
     """The section's Markdown lines from ``analysis.margins.summary``."""
     L = [f"## {TITLE}\n",
@@ -210,7 +235,7 @@ def section_lines(s: dict, csv_link: str | None = None) -> list[str]:
         L.append(f"MIMO effectiveness loop: peak sigma_max(S) {_f(m['peak_sensitivity'])}, "
                  f"peak sigma_max(T) {_f(m['peak_complementary'])}, disk margin "
                  f"{_f(m['disk_margin'])} ({m['disk_margin_method']}).\n")
-    L += _allocation_lines(s)
+    L += _allocation_lines(s) + _rotor_lag_lines(s)
     if s.get("simulated"):
         L += _delay_lines(s) + _gain_lines(s) + _noise_lines(s)
     return L
