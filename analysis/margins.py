@@ -82,7 +82,7 @@ __all__ = ["BREAKS", "CHANNELS", "ENGINES", "GROWTH_SIZE", "LOWEST_FREQUENCY",
            "GAIN_BRACKET", "GAIN_RTOL", "NOISE_DURATION_S", "NOISE_TOL", "summary",
            "THRUST_RATIOS", "TORQUE_RATIOS", "TILT_ERRORS_DEG", "allocation_error",
            "error_radius", "allocation_error_map", "ROTOR_MODEL_RATIOS", "rotor_variants",
-           "rotor_lag_map"]
+           "rotor_lag_map", "uniform_delay_margin"]
 
 CHANNELS = ("F_x", "F_y", "F_z", "tau_x", "tau_y", "tau_z")
 BREAKS = ("effectiveness", "actuator")
@@ -361,9 +361,41 @@ def law_margins(controller: str, settings: Settings = DEFAULT_SETTINGS, *,
                 for i, name in enumerate(CHANNELS)}
     return {"controller": controller, "break_point": break_point, "engine": engine,
             "sample_time_s": loop.sample_time, "channels": channels,
+            "uniform_delay_margin_samples": uniform_delay_margin(loop, omega),
             "mimo": mimo_margins(loop, omega, L),
             "closed_loop_spectral_radius": float(np.max(np.abs(np.linalg.eigvals(
                 loop.A + loop.B @ loop.C))))}
+
+
+def uniform_delay_margin(loop: BrokenLoop, omega: np.ndarray) -> float:
+    """Smallest delay [samples], the same in every channel, that makes the loop unstable.
+
+    Generalised Nyquist: the closed loop with the delay ``tau`` is ``I + L e^{-j omega
+    tau}``; an eigenvalue ``lambda_k(omega)`` of ``L`` (a characteristic locus, tracked
+    across the grid by matching the nearest eigenvalues) that crosses ``|lambda| = 1`` at
+    ``omega_c`` reaches -1 first at ``tau = ((pi + arg lambda_k) mod 2 pi) / omega_c``.
+    Equal to the smallest loop-at-a-time delay margin when the channels are decoupled,
+    below it when they are coupled. inf when no locus crosses 1.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    lam = np.linalg.eigvals(loop.loop_response(omega))
+    for i in range(1, lam.shape[0]):
+        a, b = lam[i - 1], lam[i]
+        cost = np.abs(a[:, None] - b[None, :]) / (np.abs(a[:, None]) + np.abs(b[None, :])
+                                                  + 1e-300)
+        _, cols = linear_sum_assignment(cost)
+        lam[i] = b[cols]
+    best = math.inf
+    g = np.abs(lam) - 1.0
+    for k in range(lam.shape[1]):
+        for i in np.flatnonzero(np.sign(g[:-1, k]) != np.sign(g[1:, k])):
+            t = g[i, k] / (g[i, k] - g[i + 1, k])
+            w = omega[i] * (omega[i + 1] / omega[i]) ** t
+            z = lam[i, k] + t * (lam[i + 1, k] - lam[i, k])
+            tau = ((math.pi + math.atan2(z.imag, z.real)) % (2 * math.pi)) / w
+            best = min(best, tau / loop.sample_time)
+    return best
 
 
 def first_order_margins(gain: float, sample_time: float) -> dict:
@@ -704,7 +736,7 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
     hs = hover_settings(settings)
     Ts = hs.sample_time
     wind_case, wind_wrench = windy_case(), windy_wrench(hs)
-    total = len(laws) * (3 + (3 + len(CHANNELS) + 1 if simulate else 0))
+    total = len(laws) * (3 + (2 + len(CHANNELS) + 1 if simulate else 0))
     done = [0]
 
     def tick():
@@ -749,8 +781,10 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
                 if simulate:
                     tick()
                 continue
-            ch, dm = _min_delay(m["channels"])
-            entry = {"linear_channel": ch, "linear_samples": dm, "linear_ms": 1e3 * dm * Ts}
+            ch, dm_channel = _min_delay(m["channels"])
+            dm = float(m["uniform_delay_margin_samples"])
+            entry = {"linear_channel": ch, "channel_samples": dm_channel,
+                     "linear_samples": dm, "linear_ms": 1e3 * dm * Ts}
             if simulate and math.isfinite(dm):
                 sim = simulated_delay_limit(c, hs, case, int(math.ceil(2 * dm)) + 1,
                                             int(round(delay_horizon_s / Ts)), d_ext=d_ext)

@@ -157,3 +157,19 @@ def test_modelled_rotor_feedback_with_the_true_time_constant_is_the_measured_one
     m = mg.rotor_lag_map("ndi_ndo", COARSE, ratios=(1.0,), n_frequencies=300)["variants"]
     for key in ("min_phase_margin_deg", "min_delay_margin_samples", "min_gain_margin"):
         assert m["modelled x1"][key] == pytest.approx(m["measured"][key], rel=1e-6), key
+
+
+def test_uniform_delay_margin_is_the_smallest_channel_margin_when_decoupled(indi_engines):
+    m = indi_engines["fast", "actuator"]
+    channel = min(c["delay_margin_samples"] for c in m["channels"].values())
+    assert m["uniform_delay_margin_samples"] == pytest.approx(channel, rel=1e-4)
+
+
+def test_uniform_delay_margin_gives_the_first_unstable_whole_delay_in_the_wind():
+    # the wind's trim couples the channels: every channel delayed at once goes unstable
+    # below the smallest loop-at-a-time margin; the eigenvalues of the delayed loop decide
+    d_ext = mg.windy_wrench(mg.hover_settings(COARSE))
+    loop = mg.broken_loop("indi", COARSE, mg.windy_case(), break_point="actuator", d_ext=d_ext)
+    dm = mg.uniform_delay_margin(loop, mg.frequency_grid(COARSE.sample_time, N_FREQ))
+    rho = lambda d: np.max(np.abs(np.linalg.eigvals(loop.closed_with_delay(d))))  # noqa
+    assert rho(math.floor(dm)) < 1.0 < rho(math.floor(dm) + 1)

@@ -73,7 +73,8 @@ def _label(s: dict, law: str) -> str:
 def _delay_lines(s: dict) -> list[str]:
     Ts = s["sample_time_s"]
     L = ["### Command latency: linear delay margin and simulation\n",
-         f"The actuator loop's smallest delay margin per law (channel in brackets) against "
+         f"The actuator loop's delay margin for one delay in every channel (characteristic "
+         f"loci; the smallest loop-at-a-time margin and its channel in brackets) against "
          f"the first command latency, in whole samples of {_f(1e3 * Ts)} ms, whose "
          f"deterministic run from hover grows ({_f(s['settings']['delay_horizon_s'])} s "
          f"runs, bisection); the windy case holds the mean wind of "
@@ -92,7 +93,8 @@ def _delay_lines(s: dict) -> list[str]:
             if diff is not None:
                 agree.append(abs(diff) <= 1.0)
             L.append(f"| {_label(s, law)} | {case} | {_f(d['linear_samples'], 4)} "
-                     f"({d['linear_channel']}) | {_f(d['linear_ms'])} | "
+                     f"({_f(d.get('channel_samples'), 4)}, {d['linear_channel']}) | "
+                     f"{_f(d['linear_ms'])} | "
                      f"{_f(sim.get('limit'))} | {_f(d.get('simulated_ms'))} | {_f(diff)} |")
     L.append("")
     if agree:
