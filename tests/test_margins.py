@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from indindo.analysis import margins as mg
-from indindo.analysis.linear import hover_case
+from indindo.analysis.linear import hover_case, hover_settings
 from indindo.blocks._lazy import control as ct
 from indindo.blocks.filters import filter_pole
 from indindo.blocks.parameters import DEFAULT_SETTINGS, FilterSettings
@@ -168,7 +168,7 @@ def test_uniform_delay_margin_is_the_smallest_channel_margin_when_decoupled(indi
 def test_uniform_delay_margin_gives_the_first_unstable_whole_delay_in_the_wind():
     # the wind's trim couples the channels: every channel delayed at once goes unstable
     # below the smallest loop-at-a-time margin; the eigenvalues of the delayed loop decide
-    d_ext = mg.windy_wrench(mg.hover_settings(COARSE))
+    d_ext = mg.windy_wrench(hover_settings(COARSE))
     loop = mg.broken_loop("indi", COARSE, mg.windy_case(), break_point="actuator", d_ext=d_ext)
     dm = mg.uniform_delay_margin(loop, mg.frequency_grid(COARSE.sample_time, N_FREQ))
     rho = lambda d: np.max(np.abs(np.linalg.eigvals(loop.closed_with_delay(d))))  # noqa

@@ -25,7 +25,7 @@ def _with_simulation(s: dict, delay_limit: int) -> dict:
     """The summary with simulated parts filled from its own linear numbers."""
     s = dict(s, simulated=True, delay={}, gain={}, noise={})
     for law in s["controllers"]:
-        ch, dm = mg._min_delay(s["margins"][law]["actuator"]["channels"])
+        ch, dm = mg.smallest_delay_margin(s["margins"][law]["actuator"]["channels"])
         s["delay"][law] = {c: {"linear_channel": ch, "linear_samples": dm,
                                "linear_ms": 1e3 * dm * s["sample_time_s"],
                                "simulated": {"limit": delay_limit},
@@ -60,7 +60,7 @@ def test_csv_delay_margin_is_the_summarys_in_ms(tmp_path, linear_summary):
 
 
 def test_delay_sentence_counts_agreement_within_one_sample(linear_summary):
-    _, dm = mg._min_delay(linear_summary["margins"]["ndi"]["actuator"]["channels"])
+    _, dm = mg.smallest_delay_margin(linear_summary["margins"]["ndi"]["actuator"]["channels"])
     near = _with_simulation(linear_summary, math.floor(dm) + 1)
     far = _with_simulation(linear_summary, math.floor(dm) + 5)
     assert "in 2 of 2 comparisons" in "\n".join(rm.section_lines(near))
