@@ -28,6 +28,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                   "observer vs filter in the frequency domain"),
     "linear": ("indindo.analysis.commands.linear",
                "closed-loop linearisation and mismatch stability map"),
+    "margins": ("indindo.analysis.commands.margins",
+                "loop margins at the plant input, latency, effectiveness and rotor noise"),
     "report": ("indindo.analysis.commands.report", "run everything and write the report"),
     "bench": ("indindo.analysis.bench", "measure engine speed, campaign wall time and memory"),
     "sweep": ("indindo.analysis.commands.sweep",
