@@ -48,7 +48,7 @@ from __future__ import annotations
 import functools
 from typing import Callable
 
-import control as ct
+from indindo.blocks._lazy import control as ct
 import numpy as np
 
 from indindo.blocks.allocation import allocation, allocation_inverse, allocation_matrix, matvec

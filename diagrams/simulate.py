@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Callable
 
-import control as ct
+from indindo.blocks._lazy import control as ct
 import numpy as np
 
 from indindo.blocks.exogenous import exogenous_sequences

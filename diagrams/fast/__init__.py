@@ -9,7 +9,7 @@ loop's (``loop.syslist`` order, each block's states), so the two engines can be 
 state for state; the layout is read off the loop, never kept by hand.
 
 Lanes are grouped by controller and each group is stepped by a kernel specialised for
-its law: a small module generated from ``_ENGINE_TEMPLATE`` that imports the law step
+its law: a small module generated from ``templates.ENGINE_TEMPLATE`` that imports the law step
 (numba caches compiled code per source file, and a generated file per law keeps the
 on-disk cache valid for every registered law; its text carries a digest of the sources
 it compiles, so editing a law or a block recompiles it). Adding a controller needs no
@@ -33,7 +33,7 @@ non-finite or leaves the 100 m box is stopped and marked diverged; the others go
 
 On the paper's vehicle a law's lanes step in blocks of ``lanes.LANE_BLOCK``, one vector
 loop over the block's lanes (``diagrams.block_engine``) that calls the step functions
-below on lane views (``paper_sense_and_track``, ``paper_allocate_and_fly``,
+of ``kernels`` on lane views (``paper_sense_and_track``, ``paper_allocate_and_fly``,
 ``accumulate_metrics``, ``divergence_sum``): the same numbers, bit for bit, several lanes
 per instruction. ``run_lanes(..., lane_blocks=False)`` steps lane by lane.
 
