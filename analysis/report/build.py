@@ -65,7 +65,6 @@ from .context import ReportContext, ReportSection, SectionOutput
 from .files import write_files
 from .findings import write_findings
 from .laws import write_laws
-from .margins import write_margins
 from .paper import write_figures_section, write_summary
 from .setup import write_setup
 from .studies import (study_wall_times, write_study_mismatch, write_study_tradeoff,
@@ -99,7 +98,6 @@ WRITERS: tuple[ReportSection, ...] = (
     ReportSection("study_tradeoff", write_study_tradeoff),
     ReportSection("study_verdicts", write_study_verdicts),
     ReportSection("study_mismatch", write_study_mismatch),
-    ReportSection("margins", write_margins),
     ReportSection("analyses", write_analyses),
 )
 
