@@ -184,6 +184,7 @@ from indindo.blocks.exogenous import ExogenousSource  # noqa: E402
 from indindo.blocks.parameters import CASES, PAPER_CASES, DEFAULT_SETTINGS  # noqa: E402
 from indindo.blocks.reference import lissajous  # noqa: E402
 from indindo.diagrams import fast, registry  # noqa: E402
+from indindo.diagrams.fast import layout as slots  # noqa: E402
 from indindo.diagrams.registry import S_OWN, S_W  # noqa: E402
 
 controller, case_name, vehicle, n_warm = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
@@ -195,7 +196,9 @@ layout = fast._layout(entry, settings)
 src = ExogenousSource(case.wind, case.sensor, settings.sample_time, 0, index, 0)
 v_wind, n_acc, n_gyro = src.take(n_warm + 1)
 exo_all = np.zeros((n_warm + 1, fast.N_EXO))
-exo_all[:, 0:3], exo_all[:, 9:12], exo_all[:, 12:15] = v_wind, n_acc, n_gyro
+exo_all[:, slots.EXO_V_WIND:slots.EXO_V_WIND_END] = v_wind
+exo_all[:, slots.EXO_N_ACC:slots.EXO_N_ACC_END] = n_acc
+exo_all[:, slots.EXO_N_GYRO:slots.EXO_N_GYRO_END] = n_gyro
 x = counted(fast.initial_loop_state(controller, settings, case, exo_all[0]))
 lanes = fast.lane_parameters([controller], [case], settings)
 c = counted(fast.shared_parameters(settings))
@@ -203,7 +206,7 @@ p = counted(entry.pack(settings))
 z = lambda *shape: counted(np.zeros(shape))  # noqa: E731
 xn = z(layout.n_states)
 y = z(S_OWN + entry.n_out + entry.n_scratch)
-work, box_work = z(5, 18), z(fast.BOX_WORK, 6)
+work, box_work = z(*slots.PLANT_WORK_SHAPE), z(*slots.BOX_WORK_SHAPE)
 box_status = np.zeros(fast.BOX_STATUS, dtype=np.int64)
 sums = z(fast.N_SUMS + fast.N_VEHICLE_SUMS)
 w_ref, pair_sums = z(1, 1, 6), z(1)
