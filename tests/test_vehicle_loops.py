@@ -313,7 +313,7 @@ def clipped_step_runs():
     nominal = PAPER_CASES[0]
     return settings, {key: (simulate_fast(key, nominal, settings),
                             simulate_fast(key, nominal, settings, d_ext=d_ext))
-                      for key in registry.keys()}
+                      for key in STORED_LAWS}
 
 
 def _step_index(seconds, settings):
