@@ -52,7 +52,8 @@ __all__ = ["BOUNDARY_SEARCH", "CHECK_STEPS", "CLUSTER_RADIUS", "D_EXT", "EQUILIB
            "RATIO_TOL", "SLOW_MODE_LIMIT", "VANISHING", "ZERO_TOL", "attitude_error_from_states",
            "discrete_boundary_closed_form", "disturbance_channel", "equilibrium_residual",
            "estimator_bandwidths", "fast_jacobian", "fast_stepper", "gain_at", "hover_case",
-           "hover_equilibrium", "hover_samples", "hover_settings", "linear_laws", "linearize_loop",
+           "hover_equilibrium", "hover_samples", "hover_settings", "inner_spectral_radius",
+           "linear_laws", "linearize_loop",
            "match_outer_loop", "mode_difference", "modes", "outer_loop_roots",
            "perturbation_growth", "simulate_from", "simulated_amplitude", "spectral_radius",
            "stability_boundary", "stability_map", "summary"]
@@ -346,6 +347,19 @@ def outer_loop_roots(settings: Settings) -> np.ndarray:
     return roots[np.argsort(-roots.real, kind="stable")].astype(complex)
 
 
+def _remove_outer_loop(s: np.ndarray, roots: np.ndarray) -> tuple[list, np.ndarray]:
+    """Each outer-loop root paired with its nearest mode of ``s`` (each mode used once,
+    slowest root first): the modes left over and each root's distance (inf: none left)."""
+    left, dist = list(s), []
+    for r in roots:
+        if not left:
+            dist.append(math.inf)
+            continue
+        j = int(np.argmin(np.abs(np.asarray(left) - r)))
+        dist.append(abs(left.pop(j) - r))
+    return left, np.asarray(dist, dtype=float)
+
+
 def match_outer_loop(m: Modes, roots: np.ndarray, *, rtol: float = OUTER_LOOP_RTOL) -> dict:
     """Pair each outer-loop root with its nearest mode of ``m`` (each mode used once).
 
@@ -355,12 +369,7 @@ def match_outer_loop(m: Modes, roots: np.ndarray, *, rtol: float = OUTER_LOOP_RT
     root, as for plain NDI), with ``n_outer_faster_than_other``, the outer-loop roots
     faster than it.
     """
-    left = list(m.s)
-    dist = []
-    for r in roots:
-        j = int(np.argmin(np.abs(np.asarray(left) - r)))
-        dist.append(abs(left.pop(j) - r))
-    dist = np.asarray(dist)
+    left, dist = _remove_outer_loop(m.s, roots)
     other = max((float(x.real) for x in left), default=None)
     return {"n_matched": int(np.sum(dist <= rtol * np.abs(roots))),
             "max_difference_rad_s": float(dist.max()),
@@ -378,22 +387,57 @@ def estimator_bandwidths(settings: Settings) -> dict[str, float]:
 
 
 # ------------------------------------------------------------------ stability map
+@functools.lru_cache(maxsize=4096)
+def _hover_eigenvalues(controller: str, settings: Settings, mass_variation: float,
+                       inertia_variation: float) -> np.ndarray:
+    """Eigenvalues of the fast-engine Jacobian at hover (read-only; kept, so that the full
+    and the inner spectral radius of a point cost one Jacobian)."""
+    case = hover_case(mass_variation, inertia_variation)
+    z = np.linalg.eigvals(fast_jacobian(controller, settings, case))
+    z.setflags(write=False)
+    return z
+
+
 def spectral_radius(controller: str, settings: Settings, mass_variation: float,
                     inertia_variation: float) -> float:
     """Spectral radius of the linearised hover step (fast-engine Jacobian)."""
-    case = hover_case(mass_variation, inertia_variation)
-    return float(np.max(np.abs(np.linalg.eigvals(fast_jacobian(controller, settings, case)))))
+    return float(np.max(np.abs(_hover_eigenvalues(controller, settings, float(mass_variation),
+                                                  float(inertia_variation)))))
+
+
+def inner_spectral_radius(controller: str, settings: Settings, mass_variation: float,
+                          inertia_variation: float) -> float:
+    """Spectral radius of the inner (inversion and estimation) loop at hover.
+
+    The full spectral radius is the outer attitude loop's slowest root, ``exp(s Ts)`` of
+    ``s^2 + K_Omega s + K_R`` (S7), which no mismatch moves. Here every root of
+    ``outer_loop_roots(settings)`` is removed with the mode nearest to it (as
+    ``match_outer_loop`` pairs them) from the fast-engine Jacobian's modes (``modes``), and
+    the largest ``|z|`` of the modes left is returned: the filters', observers' and
+    inversion's. One-step modes (``|z| <= ZERO_TOL``) count as 0, as does a loop with no
+    mode left (plain NDI: every mode is an outer-loop root). ``settings`` should be the
+    hover settings (``hover_settings``), as for ``spectral_radius``.
+    """
+    z = _hover_eigenvalues(controller, settings, float(mass_variation),
+                           float(inertia_variation))
+    keep = np.abs(z) > ZERO_TOL
+    s = np.log(z[keep].astype(complex)) / settings.sample_time
+    left, _ = _remove_outer_loop(s, outer_loop_roots(settings))
+    return float(max((abs(np.exp(x * settings.sample_time)) for x in left), default=0.0))
 
 
 def stability_map(controller: str, settings: Settings, dms: np.ndarray,
-                  dJs: np.ndarray, *, row_done: Callable[[], None] | None = None) -> np.ndarray:
+                  dJs: np.ndarray, *, row_done: Callable[[], None] | None = None,
+                  inner: bool = False) -> np.ndarray:
     """Spectral radius on the grid ``[i, j] = (dJs[i], dms[j])``; > 1 is unstable.
 
-    ``row_done()`` is called after each row (progress reporting).
+    ``inner``: the inner loop's (``inner_spectral_radius``, the outer-loop roots removed)
+    instead of the full one. ``row_done()`` is called after each row (progress reporting).
     """
+    radius = inner_spectral_radius if inner else spectral_radius
     rows = []
     for dJ in dJs:
-        rows.append([spectral_radius(controller, settings, dm, dJ) for dm in dms])
+        rows.append([radius(controller, settings, dm, dJ) for dm in dms])
         if row_done is not None:
             row_done()
     return np.array(rows)
@@ -644,12 +688,17 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
     dms = np.linspace(*MISMATCH_RANGE, grid)
     maps = {ctrl: stability_map(ctrl, hs, dms, dms, row_done=lambda: work(grid))
             for ctrl in CONTROLLERS}
+    # the same Jacobians' modes with the outer loop's roots removed (its slowest root is
+    # the full radius everywhere)
+    inner = {ctrl: stability_map(ctrl, hs, dms, dms, inner=True) for ctrl in CONTROLLERS}
     out["stability_map"] = {
         "variations": [float(v) for v in dms],
         **{f"{ctrl}_max_spectral_radius": float(maps[ctrl].max()) for ctrl in CONTROLLERS},
         **{f"{ctrl}_all_stable": bool(maps[ctrl].max() < 1.0) for ctrl in CONTROLLERS},
         **{f"{ctrl}_min_one_minus_spectral_radius": float(1.0 - maps[ctrl].max())
            for ctrl in CONTROLLERS},
+        **{f"{ctrl}_inner_spectral_radius_{k}": float(getattr(inner[ctrl], k)())
+           for ctrl in CONTROLLERS for k in ("min", "max")},
     }
     poles = estimator_poles(hs)
     bounds = {}
@@ -738,4 +787,5 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
                 work(_COST_SIM)
         out["disturbance_response_simulated"] = sims
     out["_maps"] = {ctrl: maps[ctrl].tolist() for ctrl in CONTROLLERS}
+    out["_inner_maps"] = {ctrl: inner[ctrl].tolist() for ctrl in CONTROLLERS}
     return out

@@ -297,3 +297,56 @@ def test_fast_stepper_equals_fast_step(controller):
     exo = 1e-2 * rng.normal(size=lin.N_EXO)
     np.testing.assert_array_equal(lin.fast_stepper(controller, HS, case)(x, exo),
                                   lin.fast.fast_step(controller, HS, case, x, exo))
+
+
+# ------------------------------------------------------------ inner-loop spectral radius
+def test_full_spectral_radius_is_the_outer_loops_slowest_root_under_mismatch():
+    # exp(s Ts) of the roll root of s^2 + 14 s + 3.2: no mismatch moves it (to 1e-9)
+    slow = math.exp(lin.outer_loop_roots(HS)[0].real * TS)
+    assert lin.spectral_radius("indi", HS, 0.3, -0.3) == pytest.approx(slow, abs=1e-9)
+
+
+def test_inner_spectral_radius_of_plain_ndi_is_zero():
+    # plain NDI has no estimator: every mode is an outer-loop root or a one-step mode
+    assert lin.inner_spectral_radius("ndi", HS, 0.2, -0.2) == 0.0
+
+
+def test_inner_spectral_radius_of_indi_at_nominal_is_its_translational_filter_pole():
+    # the pole is repeated (the measurement's and the synchronised wrench's filters), so
+    # the Jacobian's rounding splits it by its square root: within CLUSTER_RADIUS
+    pole = math.exp(-2 * math.pi * HS.filters.translational_cutoff_hz * TS)
+    assert lin.inner_spectral_radius("indi", HS, 0.0, 0.0) == pytest.approx(
+        pole, abs=lin.CLUSTER_RADIUS)
+
+
+def test_inner_spectral_radius_of_the_ndo_at_nominal_is_its_force_observer_pole():
+    pole = math.exp(-HS.observer.force_bandwidth * TS)
+    assert lin.inner_spectral_radius("ndi_ndo", HS, 0.0, 0.0) == pytest.approx(pole, rel=1e-9)
+
+
+@pytest.mark.parametrize("controller, dm, dJ", [("indi", 0.5, -0.3), ("ndi_ndo", -0.4, 0.4),
+                                                ("ndi_eso", 0.3, 0.3)])
+def test_inner_spectral_radius_matches_an_independent_eig_computation(controller, dm, dJ):
+    # scipy's eig of the Jacobian, the outer-loop roots removed in the z plane
+    import scipy.linalg
+
+    A = lin.fast_jacobian(controller, HS, lin.hover_case(dm, dJ))
+    z = list(scipy.linalg.eig(A, right=False))
+    for r in lin.outer_loop_roots(HS):
+        z.pop(int(np.argmin(np.abs(np.asarray(z) - np.exp(r * TS)))))
+    expected = float(np.max(np.abs(z)))
+    assert lin.inner_spectral_radius(controller, HS, dm, dJ) == pytest.approx(expected,
+                                                                              abs=1e-9)
+
+
+def test_inner_stability_map_is_the_inner_radius_pointwise():
+    dms, dJs = np.array([-0.3, 0.4]), np.array([0.0, 0.2])
+    z = lin.stability_map("ndi_ndo", HS, dms, dJs, inner=True)
+    assert z[1, 0] == lin.inner_spectral_radius("ndi_ndo", HS, -0.3, 0.2)
+
+
+def test_summary_inner_radius_moves_with_mismatch(small_summary):
+    # the full radius is pinned by the outer loop; the inner one is not
+    sm = small_summary["stability_map"]
+    assert sm["ndi_ndo_inner_spectral_radius_max"] - sm["ndi_ndo_inner_spectral_radius_min"] \
+        > 1e-4

@@ -67,7 +67,7 @@ def _mismatch_ds(shift: float) -> xr.Dataset:
     dm = np.array([p[MASS] for p in pts])
     dj = np.array([p[INERTIA] for p in pts])
     v = {m: np.ones((len(pts), 1, 2, 1)) for m in METRICS}
-    for m in ("rms_p", "rms_R"):
+    for m in ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss"):
         v[m][:, 0, 0, 0] = 1.0 + dm - shift
     return _dataset(v, {MASS: dm, INERTIA: dj}, ["nominal"], ["indi", "ndi_ndo"], 1)
 
@@ -90,8 +90,8 @@ def test_the_verdict_section_names_only_the_factors_swept():
 def test_mismatch_differences_below_the_floor_count_as_no_effect(tmp_path):
     ds = _mismatch_ds(0.1)
     # RMS_R at rounding level on both sides, as without wind: no effect
-    ds["rms_R"] = ds["rms_R"] * 0 + 1e-14
-    ds["rms_R"].loc[{"controller": "indi"}] = 1e-14 + 1e-16 * ds[MASS]
+    ds["rms_R_ss"] = ds["rms_R_ss"] * 0 + 1e-14
+    ds["rms_R_ss"].loc[{"controller": "indi"}] = 1e-14 + 1e-16 * ds[MASS]
     maps = mismatch_maps(ds, "nominal")
     result = StudyResult("mismatch", MismatchSize(n=5), ds.assign(
         n_realisations=(("point", "case"), np.ones((ds.sizes["point"], 1), int))),
@@ -121,3 +121,47 @@ def test_base_agreement_sentence_names_a_claim_that_differs():
     text = base_agreement_sentence(table, _claims(claim_0="holds", claim_1="holds"), 3,
                                    "20 realisations")
     assert "on 1 of 2 claims" in text and "`claim_1` (reversed at the base point" in text
+
+
+# ------------------------------------------------------------------ study 4
+def _interaction_maps(ratio: np.ndarray):
+    from indindo.analysis.studies.designs import DEFAULT_BANDWIDTH_FACTOR
+    from indindo.analysis.studies.reductions import InteractionMaps
+
+    k = np.array([DEFAULT_BANDWIDTH_FACTOR, 0.5, 1.0])
+    cp = np.array([0.0, 1.0, 2.0])
+    return InteractionMaps(k, cp, ("light_model",), ("ndi_ndo",), "indi", "rms_R_ss",
+                           {("light_model", "ndi_ndo"): ratio},
+                           {"light_model": np.ones((3, 3))})
+
+
+def test_interaction_sentence_reads_a_product_gap():
+    from indindo.analysis.report.studies import _interaction_sentence
+
+    # log ratio = r_cp scale x ln(1/k): nothing at r_cp = 0, a product elsewhere
+    k, cp = np.array([1 / (2 * np.pi), 0.5, 1.0]), np.array([0.0, 1.0, 2.0])
+    text = _interaction_sentence(_interaction_maps(np.exp(np.outer(cp, -np.log(k)))),
+                                 "light_model", "ndi_ndo")
+    assert "no gap" in text and "the gap is the product of the two factors" in text
+
+
+def test_interaction_sentence_follows_a_gap_at_zero_r_cp():
+    from indindo.analysis.report.studies import _interaction_sentence
+
+    # log ratio = 1 + r_cp scale + k: a gap at r_cp = 0, a sum of the two terms
+    ratio = np.exp(1.0 + np.add.outer([0.0, 1.0, 2.0], [0.16, 0.5, 1.0]))
+    text = _interaction_sentence(_interaction_maps(ratio), "light_model", "ndi_ndo")
+    assert "a gap remains" in text and "not the product of the two factors alone" in text
+
+
+def test_mismatch_linear_lines_name_the_outer_root_and_the_inner_radius(tmp_path):
+    from indindo.analysis.report.studies import _linear_lines
+
+    v = np.array([-0.5, 0.0, 0.5])
+    z_slow = 0.999977
+    linear = {"rho": {"indi": np.full((3, 3), z_slow)},
+              "rho_inner": {"indi": 0.98 + 0.01 * np.add.outer(v, v)},
+              "boundary": {"indi": {}}, "outer_slowest": (-0.232, z_slow)}
+    (line,) = _linear_lines(linear, v, v)
+    assert "outer attitude loop's slowest root" in line and "which no mismatch moves" in line
+    assert "goes from 0.970000 to 0.990000 (largest at dm = +50 %, dJ = +50 %)" in line

@@ -61,3 +61,16 @@ def test_the_mismatch_map_renders_with_a_stability_boundary():
                         {"rms_p": np.ones((3, 3))})
     linear = {"rho": {"indi": 1.0 - 0.1 * rel}}  # crosses 1 on the grid
     assert _png_bytes(mismatch_figure(maps, linear)) > 1000
+
+
+def test_the_interaction_map_renders():
+    from indindo.analysis.report.study_figures import interaction_figure
+    from indindo.analysis.studies.reductions import InteractionMaps
+
+    k, cp = np.array([0.16, 1.0]), np.array([0.0, 1.0, 2.0])
+    ratio = np.exp(np.outer(cp, -np.log(k)))
+    maps = InteractionMaps(k, cp, ("light_model", "combined_stress"), ("ndi_ndo",), "indi",
+                           "rms_R_ss", {("light_model", "ndi_ndo"): ratio,
+                                        ("combined_stress", "ndi_ndo"): ratio},
+                           {"light_model": ratio, "combined_stress": ratio})
+    assert _png_bytes(interaction_figure(maps)) > 1000

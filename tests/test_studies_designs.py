@@ -74,3 +74,46 @@ def test_a_verdict_factor_without_levels_is_left_out_of_the_sweep():
 def test_the_report_verdict_preset_counts_its_factors():
     # bandwidth (with matched), r_cp, tau_w, noisy feedback, synchronisation, 5 vehicle options
     assert preset("verdicts", "report").n_factors == 10
+
+
+# ------------------------------------------------------------------ studies 2-4 presets
+def test_the_report_verdict_preset_runs_the_base_campaigns_realisations():
+    from indindo.blocks.parameters import PAPER_CASES
+
+    assert {VERDICT_PRESETS["report"].reps} == {c.reps for c in PAPER_CASES
+                                                if not c.is_deterministic}
+
+
+def test_the_report_mismatch_map_runs_under_wind():
+    from indindo.blocks.parameters import CASES
+
+    case = CASES[MISMATCH_PRESETS["report"].case]
+    assert case.wind.is_random and not case.is_deterministic
+
+
+def test_interaction_sweep_is_the_grid_of_bandwidth_and_r_cp():
+    from indindo.analysis.studies.designs import InteractionSize, interaction_sweep_text
+
+    size = InteractionSize(bandwidth_factors=(0.5, 1.0, 2.0), cp_scales=(0.0, 2.0))
+    spec = parse_sweep(interaction_sweep_text(size))
+    settings = [point_settings(spec, p)[0] for p in design_points(spec)]
+    # lambda_F = k 2 pi f_c,t (30 Hz); r_cp = s (0, 0, 0.02) m; rounded to 12 digits
+    pairs = sorted((round(s.observer.force_bandwidth / (2 * math.pi * 30.0), 12),
+                    round(s.options.center_of_pressure[2] / 0.02, 12)) for s in settings)
+    assert pairs == sorted((k, c) for k in (0.5, 1.0, 2.0) for c in (0.0, 2.0))
+
+
+def test_interaction_laws_default_to_the_registered_observer_laws():
+    from indindo.analysis.studies.designs import InteractionSize
+    from indindo.diagrams import registry
+
+    size = InteractionSize(bandwidth_factors=(1.0,))
+    assert size.laws == tuple(k for k in registry.observer_laws() if k != size.reference)
+
+
+def test_an_interaction_law_without_an_observer_is_a_one_line_error():
+    from indindo.analysis.studies.designs import InteractionSize
+
+    with pytest.raises(ValueError, match="must read the observer bandwidth") as info:
+        InteractionSize(bandwidth_factors=(1.0,), laws=("ndi",))
+    assert "\n" not in str(info.value)

@@ -3,6 +3,7 @@ controller, rep), so the expected numbers are computed here independently."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -13,7 +14,7 @@ from indindo.analysis.frequency import first_order_h2_squared
 from indindo.analysis.studies.designs import INERTIA, MASS, MismatchSize, mismatch_sweep_text
 from indindo.analysis.studies.reductions import (grid_map, mismatch_maps, noise_induced_variance,
                                                  paired_difference, paired_ratio, pareto_front,
-                                                 sign_changes, sign_summary)
+                                                 product_share, sign_changes, sign_summary)
 from indindo.analysis.studies.sweep_file import design_points, parse_sweep
 from indindo.blocks.filters import filter_pole
 from indindo.blocks.parameters import SensorQuality, Settings
@@ -120,12 +121,45 @@ def _mismatch_ds(shift: float) -> xr.Dataset:
     dm = np.array([p[MASS] for p in pts])
     dj = np.array([p[INERTIA] for p in pts])
     v = {m: np.ones((len(pts), 1, 2, 1)) for m in METRICS}
-    for m in ("rms_p", "rms_R"):
+    for m in ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss"):
         v[m][:, 0, 0, 0] = 1.0 + dm - shift
     return _dataset(v, {MASS: dm, INERTIA: dj}, ["nominal"], ["indi", "ndi_ndo"], 1)
 
 
 def test_mismatch_sign_change_along_the_mass_axis():
     maps = mismatch_maps(_mismatch_ds(0.1), "nominal")
-    (root,) = sign_summary(maps, "rms_R")["along_mass"]
+    (root,) = sign_summary(maps, "rms_R_ss")["along_mass"]
     assert root == pytest.approx(0.1, abs=1e-12)
+
+
+# ------------------------------------------------------------------ study 4
+def test_product_share_of_an_outer_product_is_one():
+    L = np.outer([0.0, 1.0, 2.0], [-1.0, 0.5, 3.0, 1.0])
+    assert product_share(L) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_product_share_of_a_sum_is_below_one():
+    # a_j + b_i is rank two: its singular values are computed here from the 2 x 2 case
+    L = np.add.outer([0.0, 1.0], [0.0, 1.0])  # [[0, 1], [1, 2]]: eigenvalues 1 +- sqrt(2)
+    s1, s2 = 1 + math.sqrt(2), math.sqrt(2) - 1
+    assert product_share(L) == pytest.approx(s1 ** 2 / (s1 ** 2 + s2 ** 2), rel=1e-12)
+
+
+def test_interaction_maps_place_each_ratio_at_its_bandwidth_and_r_cp():
+    from indindo.analysis.studies.designs import (BANDWIDTH, CENTER_OF_PRESSURE,
+                                                  InteractionSize, interaction_sweep_text)
+    from indindo.analysis.studies.reductions import interaction_maps
+
+    size = InteractionSize(bandwidth_factors=(0.5, 1.0), cp_scales=(0.0, 2.0),
+                           cases=("light_model",), laws=("ndi_ndo",))
+    pts = design_points(parse_sweep(interaction_sweep_text(size)))
+    k = np.array([p[BANDWIDTH] for p in pts])
+    cp = [json.dumps(list(p[CENTER_OF_PRESSURE])) for p in pts]  # as the store keeps it
+    scale = np.array([p[CENTER_OF_PRESSURE][2] / 0.02 for p in pts])
+    v = {"rms_R_ss": np.ones((len(pts), 1, 2, 1))}
+    v["rms_R_ss"][:, 0, 1, 0] = 1.0 + scale / k  # NDI+NDO over INDI = 1 + s / k
+    ds = _dataset(v, {BANDWIDTH: k, CENTER_OF_PRESSURE: np.array(cp, dtype=object)},
+                  ["light_model"], ["indi", "ndi_ndo"], 1)
+    maps = interaction_maps(ds, size)
+    np.testing.assert_allclose(maps.ratio[("light_model", "ndi_ndo")],
+                               1.0 + np.outer([0.0, 2.0], [2.0, 1.0]), rtol=1e-12)

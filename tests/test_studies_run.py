@@ -68,3 +68,28 @@ def test_bad_study_options_are_a_one_line_error(options, message):
     with pytest.raises(ValueError, match=message) as info:
         run_studies(**options)
     assert "\n" not in str(info.value)
+
+
+def test_verdict_study_base_point_gives_the_campaigns_verdicts():
+    # the base point is the base campaign: the same seed, realisations and settings (and
+    # the claims read the paper's pair only, whatever other laws the campaign runs)
+    from indindo.analysis.campaign.cases import paper_cases
+    from indindo.analysis.campaign.run import run_campaign
+    from indindo.analysis.claims import evaluate_claims
+    from indindo.analysis.studies.designs import VerdictSize
+    from indindo.analysis.studies.run import run_verdicts
+    from indindo.analysis.studies.sweep import run_sweep
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+    from indindo.diagrams import registry
+
+    size = VerdictSize(bandwidth_scales=(2.0,), matched=False, cp_scales=(), tau_scales=(),
+                       noisy_state_feedback=False, no_synchronisation=False,
+                       vehicle_options=(), reps=2, duration=3.0, seed=5)
+    study = run_verdicts(size, runner=lambda spec, out, client, progress: run_sweep(
+        spec, None, workers=0, progress=False))
+    settings = replace(DEFAULT_SETTINGS, duration=size.duration)
+    base = run_campaign(paper_cases(), settings, controllers=registry.keys(), reps=size.reps,
+                        seed=size.seed)
+    claims = evaluate_claims(base.rows, duration=settings.duration)
+    assert {c.key: c.verdict for c in claims if c.key in study.tables.claims} == \
+        {c: study.tables.verdict(c, "base") for c in study.tables.claims}

@@ -1,9 +1,10 @@
-"""The three sweep studies in the report (MODEL.md S17): their prose, tables and figures.
+"""The sweep studies in the report (MODEL.md S17): their prose, tables and figures.
 
 ``build_report`` runs the studies once (``studies.run.run_studies`` on one Dask client, or
 in this process for the quick preset) and keeps their results in ``ReportContext.studies``;
-each writer here (``write_study_tradeoff``, ``write_study_verdicts``,
-``write_study_mismatch``) hands its study's result to its section writer, which writes
+each writer here (``write_study_tradeoff``, which also writes the bandwidth x r_cp
+interaction section, ``write_study_verdicts``, ``write_study_mismatch``) hands its
+study's result to its section writer, which writes
 the study's figures (``figures/study_*.png``, ``report.study_figures``) and plain-number
 CSV tables (``data/study_*.csv``) and returns its Markdown lines; every file a study
 section writes is linked from its text. Every number and verdict in the text is computed
@@ -27,10 +28,11 @@ from indindo.diagrams import registry
 from ..claims import DEFAULT_THRESHOLDS, VERDICTS
 from ..format import fixed, general, number, percent, scientific
 from ..outputs import atomic_savefig, atomic_write, csv_text
-from ..studies.designs import (BANDWIDTH, CUTOFF, DEFAULT_BANDWIDTH_FACTOR, MismatchSize,
-                               TradeoffSize, VerdictSize)
-from ..studies.reductions import (TRADEOFF_COLUMNS, ZERO_RELATIVE, MismatchMaps, TradeoffTables,
-                                  VerdictTable, claim_where, sign_summary)
+from ..studies.designs import (BANDWIDTH, CP_SCALE, CUTOFF, DEFAULT_BANDWIDTH_FACTOR,
+                               STUDIES, InteractionSize, MismatchSize, TradeoffSize, VerdictSize)
+from ..studies.reductions import (TRADEOFF_COLUMNS, ZERO_RELATIVE, InteractionMaps,
+                                  MismatchMaps, TradeoffTables, VerdictTable, claim_where,
+                                  product_share, sign_summary)
 from ..studies.run import StudyResult
 from .context import ReportContext, SectionOutput, section
 from .study_figures import METRIC_TEXT
@@ -38,9 +40,11 @@ from .study_figures import METRIC_TEXT
 if TYPE_CHECKING:  # matplotlib is imported by the figure module, when a study is drawn
     from matplotlib.figure import Figure
 
-__all__ = ["MISMATCH_FLOOR", "VERDICT_SYMBOLS", "base_agreement", "base_agreement_sentence",
-           "claim_sentence", "linked_files", "study_runs", "study_wall_times",
-           "verdict_factors", "verdict_markdown", "write_mismatch_section",
+__all__ = ["MISMATCH_FLOOR", "NO_GAP", "PRODUCT_SHARE", "VERDICT_SYMBOLS", "base_agreement",
+           "base_agreement_sentence", "claim_sentence", "interaction_facts",
+           "interaction_markdown", "linked_files", "study_runs", "study_wall_times",
+           "verdict_factors", "verdict_markdown", "write_interaction_section",
+           "write_mismatch_section",
            "write_study_mismatch", "write_study_sections", "write_study_tradeoff",
            "write_study_verdicts", "write_tradeoff_section", "write_verdict_section"]
 
@@ -53,6 +57,11 @@ MAX_ROWS_LISTED = 4
 #: an absolute INDI - NDI+NDO difference at most this (in the metric's unit) is rounding
 #: (the claims' equivalence tolerance: a map without wind has RMS_R near 1e-14)
 MISMATCH_FLOOR = DEFAULT_THRESHOLDS.equivalence_tolerance
+#: a ratio within this factor of 1 (either way) is no gap (the linear section's tolerance)
+NO_GAP = 1.1
+#: the share of a log-ratio map's squared norm in its first singular value from which the
+#: map reads as a bandwidth term times an r_cp term
+PRODUCT_SHARE = 0.95
 
 
 def _label(key: str) -> str:
@@ -189,6 +198,116 @@ def write_tradeoff_section(result: StudyResult, out: Path | str) -> list[str]:
     return lines
 
 
+# ====================================================================== study 4
+def interaction_markdown(maps: InteractionMaps, case: str, law: str) -> str:
+    """The ratio map of one case and law as a table: r_cp scales (rows) x bandwidth factors."""
+    z = maps.ratio[(case, law)]
+    lines = ["| r_cp scale, k: | " + " | ".join(_fmt(k) for k in maps.bandwidth_factors)
+             + " |", "|---|" + "---|" * maps.bandwidth_factors.size]
+    for j, c in enumerate(maps.cp_scales):
+        lines.append(f"| {_fmt(c)} | " + " | ".join(_fmt(v) for v in z[j]) + " |")
+    return "\n".join(lines)
+
+
+def interaction_facts(maps: InteractionMaps, case: str, law: str) -> dict:
+    """What the section says of one ratio map: its range, the r_cp = 0 row's range, the
+    default and matched points, and the share of the log-ratio map a product explains."""
+    z = maps.ratio[(case, law)]
+    k, cp = maps.bandwidth_factors, maps.cp_scales
+
+    def at(kk: float, cc: float) -> float:
+        i = np.flatnonzero(np.isclose(k, kk, rtol=1e-9))
+        j = np.flatnonzero(np.isclose(cp, cc, rtol=1e-9, atol=1e-12))
+        return float(z[j[0], i[0]]) if i.size and j.size else math.nan
+
+    zero = z[np.isclose(cp, 0.0, atol=1e-12)]
+    log = np.log(np.where(z > 0, z, np.nan))
+    return {"min": float(np.nanmin(z)) if np.isfinite(z).any() else math.nan,
+            "max": float(np.nanmax(z)) if np.isfinite(z).any() else math.nan,
+            "zero_row": (float(np.nanmin(zero)), float(np.nanmax(zero)))
+            if zero.size and np.isfinite(zero).any() else None,
+            "default": at(DEFAULT_BANDWIDTH_FACTOR, 1.0), "matched": at(1.0, 1.0),
+            "share": product_share(log) if log.shape[0] > 1 and log.shape[1] > 1
+            else math.nan}
+
+
+def _interaction_sentence(maps: InteractionMaps, case: str, law: str) -> str:
+    f = interaction_facts(maps, case, law)
+    ref = _label(maps.reference)
+    name = METRIC_TEXT[maps.metric]
+    if not math.isfinite(f["min"]):
+        return f"- {_label(law)}, {case}: no finite {name} ratio on the grid."
+    parts = [f"{name} / {ref} from {_fmt(f['min'])} to {_fmt(f['max'])}"]
+    if math.isfinite(f["default"]):
+        parts.append(f"at the default (k = {_fmt(DEFAULT_BANDWIDTH_FACTOR)}, r_cp at its "
+                     f"default) {_fmt(f['default'])}")
+    if math.isfinite(f["matched"]):
+        parts.append(f"matched (k = 1) {_fmt(f['matched'])}")
+    none = None
+    if f["zero_row"] is not None:
+        lo, hi = f["zero_row"]
+        none = lo >= 1 / NO_GAP and hi <= NO_GAP
+        parts.append(f"at r_cp = 0 from {_fmt(lo)} to {_fmt(hi)} over every bandwidth ("
+                     + ("no gap: within a factor " if none else "a gap remains: beyond a "
+                        "factor ") + f"{_fmt(NO_GAP)} of 1)")
+    share = f["share"]
+    if math.isfinite(share):
+        rank_one = share >= PRODUCT_SHARE
+        verdict = ("the gap is the product of the two factors" if rank_one and none else
+                   "close to a product, but with a gap at r_cp = 0 it is not the product of "
+                   "the two factors alone" if rank_one and none is False else
+                   "close to a product (no r_cp = 0 level to check)" if rank_one else
+                   "the gap is not a product of the two factors")
+        parts.append(f"a bandwidth term times an r_cp term explains {fixed(100 * share, 1)} % "
+                     f"of the log ratio map (first singular value's share of its squared "
+                     f"norm; " + ("at least" if rank_one else "below")
+                     + f" {fixed(100 * PRODUCT_SHARE, 0)} %): "
+                     + verdict)
+    return f"- {_label(law)}, {case}: " + "; ".join(parts) + "."
+
+
+def write_interaction_section(result: StudyResult, out: Path | str) -> list[str]:
+    """The observer bandwidth x centre-of-pressure section: heat maps, a table per case
+    and law, one computed sentence each. Writes ``figures/study_interaction.png`` and
+    ``data/study_interaction.csv``."""
+    from .study_figures import interaction_figure
+
+    out = Path(out)
+    maps: InteractionMaps = result.tables
+    size: InteractionSize = result.size
+    ref = _label(maps.reference)
+    name = METRIC_TEXT[maps.metric]
+    lines = ["## Observer bandwidth x centre of pressure", "",
+             f"Where the orientation gap comes from: the observer-based laws "
+             f"({_join([_label(x) for x in maps.laws])}) against {ref} over the observer "
+             f"bandwidth factor k = λ / (2π f_c) (levels "
+             f"{', '.join(_fmt(k) for k in maps.bandwidth_factors)}; default "
+             f"k = {_fmt(DEFAULT_BANDWIDTH_FACTOR)}, matched k = 1) times the drag torque's "
+             f"lever r_cp (multiples {', '.join(_fmt(c) for c in maps.cp_scales)} of its "
+             f"default; 0 puts the drag force through the centre of mass), in "
+             f"{_join(list(maps.cases))}, {size.reps} realisations each. Each cell is the "
+             f"paired ratio of the law's mean {name} over {ref}'s (common random numbers).",
+             "", _size_line(result), ""]
+    path = _save(interaction_figure(maps), out, "study_interaction")
+    lines += [f"![bandwidth x r_cp ratio maps]({path})", ""]
+    rows = []
+    for case in maps.cases:
+        for law in maps.laws:
+            lines += [f"{_label(law)} / {ref}, {name}, {case}:", "",
+                      interaction_markdown(maps, case, law), "",
+                      _interaction_sentence(maps, case, law), ""]
+            z = maps.ratio[(case, law)]
+            for j, c in enumerate(maps.cp_scales):
+                for i, k in enumerate(maps.bandwidth_factors):
+                    rows.append({"case": case, "controller": law, BANDWIDTH: float(k),
+                                 CP_SCALE: float(c), f"ratio_{maps.metric}": float(z[j, i]),
+                                 f"{maps.metric}_{maps.reference}":
+                                     float(maps.reference_mean[case][j, i])})
+    csv = _table(out, "study_interaction", rows, list(rows[0]) if rows else [])
+    lines += [f"Table: [{csv}]({csv}).", ""]
+    return lines
+
+
 # ====================================================================== study 2
 def verdict_markdown(table: VerdictTable) -> str:
     """The claims x points table: verdict symbol and effect per cell, points as P0..Pn."""
@@ -310,10 +429,13 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
              + f"), on the wind and sensors of {size.case}"
              + (" (no wind, ideal sensors: deterministic, one realisation)"
                 if CASES[size.case].is_deterministic else f", {size.reps} realisations")
-             + ". Relative differences at most "
+             + " paired over common random numbers (the mismatch of the case is replaced by "
+             "the grid's; the wind tilts the vehicle, so the attitude error is more than "
+             "rounding), on the steady-state metrics (the start-up transient is the same "
+             "reference step at every point). Relative differences at most "
              f"{scientific(ZERO_RELATIVE, 0)}, and absolute ones at most the floor "
-             f"{scientific(MISMATCH_FLOOR, 0)} (in the metric's unit), count as zero (the two "
-             "laws agree to rounding without mismatch).", "", _size_line(result), ""]
+             f"{scientific(MISMATCH_FLOOR, 0)} (in the metric's unit), count as zero "
+             "(rounding).", "", _size_line(result), ""]
     path = _save(mismatch_figure(maps, linear), out, "study_mismatch")
     lines += [f"![mismatch map]({path})", ""]
     floored = _floored(maps)
@@ -350,18 +472,7 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
             lines.append(f"  {len(rows_with)} of {len(s['rows'])} inertia rows change sign "
                          f"along the mass axis (each point's difference: the table).")
     if linear is not None:
-        lines.append("")
-        for ctrl, rho in linear["rho"].items():
-            b = linear["boundary"].get(ctrl, {})
-            inside = bool(np.nanmax(rho) >= 1.0)
-            lines.append(
-                f"- Linear stability, {_label(ctrl)}: spectral radius of the linearised hover "
-                f"step from {fixed(np.nanmin(rho), 6)} to {fixed(np.nanmax(rho), 6)} on the grid ("
-                + ("the boundary rho = 1 crosses the grid, drawn in the figure"
-                   if inside else "stable everywhere on it, so no boundary is drawn")
-                + "); boundary along the mass " + _changes_one(b.get("mass"))
-                + ", the inertia " + _changes_one(b.get("inertia")) + ", both "
-                + _changes_one(b.get("both")) + ".")
+        lines += [""] + _linear_lines(linear, maps.dm, maps.dJ)
     rows = []
     rho = (linear or {}).get("rho", {})
     for j, dj in enumerate(maps.dJ):
@@ -374,9 +485,40 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
                 row[f"{m}_relative"] = float(maps.relative[m][j, i])
             for c, r in rho.items():
                 row[f"rho_{c}"] = float(r[j, i])
+            for c, r in (linear or {}).get("rho_inner", {}).items():
+                row[f"rho_inner_{c}"] = float(r[j, i])
             rows.append(row)
     csv = _table(out, "study_mismatch", rows, list(rows[0]) if rows else [])
     lines += ["", f"Table: [{csv}]({csv}).", ""]
+    return lines
+
+
+def _linear_lines(linear: dict, dm: np.ndarray, dJ: np.ndarray) -> list[str]:
+    """The linear stability bullets: the full spectral radius (the outer loop's slowest
+    root), the inner loop's with the outer-loop roots removed, the boundaries."""
+    lines = []
+    s_slow, z_slow = linear.get("outer_slowest", (math.nan, math.nan))
+    for ctrl, rho in linear["rho"].items():
+        b = linear["boundary"].get(ctrl, {})
+        inside = bool(np.nanmax(rho) >= 1.0)
+        pinned = bool(np.nanmax(np.abs(rho - z_slow)) <= 1e-6)
+        text = (f"- Linear stability, {_label(ctrl)}: spectral radius of the linearised hover "
+                f"step from {fixed(np.nanmin(rho), 6)} to {fixed(np.nanmax(rho), 6)} on the grid"
+                + (f", the outer attitude loop's slowest root (s = {_fmt(s_slow)} rad/s, "
+                   f"|z| = {fixed(z_slow, 6)}), which no mismatch moves" if pinned else "")
+                + " (" + ("the boundary rho = 1 crosses the grid, drawn in the figure"
+                          if inside else "stable everywhere on it, so no boundary is drawn")
+                + ")")
+        inner = linear.get("rho_inner", {}).get(ctrl)
+        if inner is not None:
+            j, i = np.unravel_index(int(np.nanargmax(inner)), inner.shape)
+            text += (f". With the outer loop's roots removed, the inner (inversion and "
+                     f"estimation) loop's spectral radius goes from {fixed(np.nanmin(inner), 6)} "
+                     f"to {fixed(np.nanmax(inner), 6)} (largest at dm = "
+                     f"{percent(dm[i], 0, tiny=False)}, dJ = {percent(dJ[j], 0, tiny=False)})")
+        lines.append(text + "; boundary along the mass " + _changes_one(b.get("mass"))
+                     + ", the inertia " + _changes_one(b.get("inertia")) + ", both "
+                     + _changes_one(b.get("both")) + ".")
     return lines
 
 
@@ -392,18 +534,19 @@ def _changes_one(v) -> str:
 
 
 def write_study_sections(results: dict, out: Path | str) -> list[str]:
-    """The three sections (``run_studies``'s result) in order. The text holds no wall
-    time (the report keeps those in its run information: ``study_wall_times``)."""
+    """The studies' sections (``run_studies``'s result) in report order. The text holds
+    no wall time (the report keeps those in its run information: ``study_wall_times``)."""
     lines = write_tradeoff_section(results["tradeoff"], out)
+    if "interaction" in results:
+        lines += write_interaction_section(results["interaction"], out)
     lines += write_verdict_section(results["verdicts"], out)
     lines += write_mismatch_section(results["mismatch"], out)
     return lines
 
 
 def study_wall_times(results: dict) -> dict[str, float]:
-    """Wall time [s] of each study and of all three (``run_studies``'s result)."""
-    out = {f"study_{k}": float(results[k].wall_time)
-           for k in ("tradeoff", "verdicts", "mismatch") if k in results}
+    """Wall time [s] of each study and of all of them (``run_studies``'s result)."""
+    out = {f"study_{k}": float(results[k].wall_time) for k in STUDIES if k in results}
     if "wall_time" in results:
         out["studies"] = float(results["wall_time"])
     return out
@@ -429,8 +572,11 @@ def _study_section(ctx: ReportContext, key: str,
 
 
 def write_study_tradeoff(ctx: ReportContext) -> SectionOutput:
-    """The robustness-bandwidth trade-off (``write_tradeoff_section``)."""
-    return _study_section(ctx, "tradeoff", write_tradeoff_section)
+    """The robustness-bandwidth trade-off (``write_tradeoff_section``), then the observer
+    bandwidth x centre-of-pressure map (``write_interaction_section``) when it ran."""
+    out = _study_section(ctx, "tradeoff", write_tradeoff_section)
+    more = _study_section(ctx, "interaction", write_interaction_section)
+    return section([*out.lines, *more.lines], [*out.files, *more.files])
 
 
 def base_agreement(table: VerdictTable, claims) -> tuple[int, int, list[str]]:

@@ -1,5 +1,5 @@
-"""The three studies' figures (MODEL.md S17): the trade-off maps and front, the verdict heat
-map, the mismatch map with the linear stability boundary."""
+"""The studies' figures (MODEL.md S17): the trade-off maps and front, the bandwidth x r_cp
+ratio maps, the verdict heat map, the mismatch map with the linear stability boundary."""
 
 from __future__ import annotations
 
@@ -11,10 +11,11 @@ from indindo.diagrams import registry
 
 from ..claims import VERDICTS
 from ..format import general, number, percent
-from ..studies.reductions import MismatchMaps, TradeoffTables, VerdictTable, tradeoff_map
+from ..studies.reductions import (InteractionMaps, MismatchMaps, TradeoffTables, VerdictTable,
+                                  tradeoff_map)
 
-__all__ = ["METRIC_TEXT", "VERDICT_COLOURS", "mismatch_figure", "tradeoff_front_figure",
-           "tradeoff_map_figure", "verdict_figure"]
+__all__ = ["METRIC_TEXT", "VERDICT_COLOURS", "interaction_figure", "mismatch_figure",
+           "tradeoff_front_figure", "tradeoff_map_figure", "verdict_figure"]
 
 #: a verdict's colour in the heat map (order of VERDICTS)
 VERDICT_COLOURS = {"holds": "#4daf4a", "holds but negligible": "#c7e9c0",
@@ -69,6 +70,22 @@ def tradeoff_map_figure(tables: TradeoffTables, case: str) -> Figure:
     fig.suptitle(f"{case}: each law against {ref}", fontsize=9)
     return fig
 
+def interaction_figure(maps: InteractionMaps) -> Figure:
+    """Per observer law (rows) and case (columns): the paired ratio law / reference of the
+    orientation error over bandwidth factor (x) x r_cp scale (y), diverging at 1."""
+    laws, cases = maps.laws, maps.cases
+    fig = Figure(figsize=(4.2 * len(cases), 2.8 * len(laws)), layout="constrained")
+    axes = np.array(fig.subplots(len(laws), len(cases), squeeze=False))
+    ref = _label(maps.reference)
+    for row, law in zip(axes, laws):
+        for ax, case in zip(row, cases):
+            _panel(fig, ax, maps.bandwidth_factors, maps.cp_scales, maps.ratio[(case, law)],
+                   f"{_label(law)} / {ref}, {METRIC_TEXT[maps.metric]}, {case}", centre=1.0)
+            ax.set_xlabel("bandwidth factor k = λ / (2π f_c)", fontsize=7)
+            ax.set_ylabel("r_cp / default", fontsize=7)
+    return fig
+
+
 def tradeoff_front_figure(tables: TradeoffTables) -> Figure:
     """Per case: tracking error against the noise-induced variance and against energy,
     every law and grid point; the trade-off front filled, the rest hollow."""
@@ -117,7 +134,7 @@ def verdict_figure(table: VerdictTable) -> Figure:
     return fig
 
 def mismatch_figure(maps: MismatchMaps, linear: dict | None) -> Figure:
-    """Relative INDI - NDI+NDO of RMS_p and RMS_R over mass x inertia variation, the
+    """Relative INDI - NDI+NDO of each mapped metric over mass x inertia variation, the
     zero contour dashed, the linear stability boundary (rho = 1) of each law solid."""
     fig = Figure(figsize=(10, 4), layout="constrained")
     axes = fig.subplots(1, len(maps.relative))

@@ -1,4 +1,4 @@
-"""The three sweep studies' definitions: their sizes, presets and sweep files (MODEL.md S17).
+"""The sweep studies' definitions: their sizes, presets and sweep files (MODEL.md S17).
 
 1. **Robustness-bandwidth trade-off** (``TradeoffSize``): the observer-based laws
    (every registered law with ``observer_bandwidth``: ``ndi_ndo``, ``ndi_mbo``,
@@ -12,10 +12,15 @@
 2. **What decides each verdict** (``VerdictSize``): a one-at-a-time sweep around the
    defaults (observer bandwidth, centre of pressure, wind correlation time, noisy state
    feedback, synchronisation, each realistic-vehicle option alone) on the six paper cases
-   with the paper's pair; per point every claim's verdict and effect.
+   with the paper's pair, at the base campaign's realisations (so its base point is the
+   base campaign); per point every claim's verdict and effect.
 3. **Mass x inertia mismatch map** (``MismatchSize``): a grid of mass and inertia
-   variation on a deterministic case (no wind, ideal sensors) of INDI - NDI+NDO in RMS_p
-   and RMS_R, with the linear stability boundary of ``analysis.linear`` beside it.
+   variation under the light breeze and high-quality sensors of ``light_model`` (its
+   mismatch replaced by the grid's) of INDI - NDI+NDO in the steady-state RMS_p_ss and
+   RMS_R_ss, with the linear stability of ``analysis.linear`` beside it.
+4. **Bandwidth x centre-of-pressure map** (``InteractionSize``): a grid of the observer
+   bandwidth factor and the drag torque lever ``r_cp`` (multiples of its default) in the
+   orientation claims' cases, every observer-based law's paired RMS_R_ss ratio to INDI.
 
 A study's sizes are a frozen dataclass with a ``"report"`` preset (sized for the report on
 a two-core machine), a ``"cluster"`` preset and a ``"quick"`` one (tiny grids on the quick
@@ -38,10 +43,11 @@ from indindo.blocks.parameters import (CASES, FILTERS, OBSERVER, PAPER_CASES, Se
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
-__all__ = ["BANDWIDTH", "CUTOFF", "DEFAULT_BANDWIDTH_FACTOR", "INDI", "INERTIA", "MASS",
-           "MISMATCH_PRESETS", "NDO", "OBSERVER_LAWS", "PRESETS", "QUICK_DURATION",
-           "TRADEOFF_PRESETS", "VEHICLE_OPTIONS", "VERDICT_PRESETS", "MismatchSize",
-           "TradeoffSize", "VerdictSize", "mismatch_sweep_text", "preset",
+__all__ = ["BANDWIDTH", "CENTER_OF_PRESSURE", "CP_SCALE", "CUTOFF", "DEFAULT_BANDWIDTH_FACTOR",
+           "INDI", "INERTIA", "INTERACTION_PRESETS", "MASS", "MISMATCH_PRESETS", "NDO", "OBSERVER_LAWS", "PRESETS",
+           "QUICK_DURATION", "STUDIES", "TRADEOFF_PRESETS", "VEHICLE_OPTIONS",
+           "VERDICT_PRESETS", "InteractionSize", "MismatchSize", "TradeoffSize", "VerdictSize",
+           "interaction_sweep_text", "mismatch_sweep_text", "paper_reps", "preset",
            "tradeoff_sweep_text", "verdict_sweep_text"]
 
 #: the paper's pair (studies 2 and 3, the reference of study 1)
@@ -61,10 +67,16 @@ VEHICLE_OPTIONS = {
     "imu_latency": ("vehicle.latency.imu_samples", 1),
     "command_latency": ("vehicle.latency.command_samples", 1),
 }
-#: factor names (coordinates along ``point``) of the three studies
+#: factor names (coordinates along ``point``) of the studies
 BANDWIDTH, CUTOFF = "bandwidth_factor", "cutoff_scale"
 MASS, INERTIA = "mass_variation", "inertia_variation"
+#: the centre-of-pressure factor of the verdict and interaction sweeps (a 3-vector level)
+CENTER_OF_PRESSURE = "center_of_pressure"
+#: the interaction map's r_cp coordinate: multiples of the default r_cp
+CP_SCALE = "cp_scale"
 PRESETS = ("report", "cluster", "quick")
+#: the studies, in the order they run and appear in the report
+STUDIES = ("tradeoff", "interaction", "verdicts", "mismatch")
 #: [s] the horizon of the quick presets (that of ``indindo report --quick``)
 QUICK_DURATION = 0.5
 
@@ -330,13 +342,24 @@ class VerdictSize:
                 + len(self.vehicle_options))
 
 
+def paper_reps() -> int:
+    """The realisations the paper's stochastic cases run by default (their own ``reps``,
+    those of the base campaign)."""
+    reps = {c.reps for c in PAPER_CASES if not c.is_deterministic}
+    if len(reps) != 1:  # pragma: no cover (the presets share one)
+        raise ValueError(f"the paper cases have several realisation counts {sorted(reps)}")
+    return int(reps.pop())
+
+
 VERDICT_PRESETS = {
-    # 17 points, 6 cases (16 realisations: 3 per stochastic case), 2 laws: 544 lane runs of
-    # 10 s (with 4 per case, 714 runs, the three studies took about 220 s of two cores)
-    "report": VerdictSize(reps=3),
+    # 15 points, 6 cases, 2 laws, at the base campaign's realisations (20 per stochastic
+    # case, the same seed): the base point is the base campaign's pair, so its verdicts are
+    # the claims table's and a change at another point is the factor's. 3030 lane runs of
+    # 10 s
+    "report": VerdictSize(bandwidth_scales=(0.5, 2.0), reps=paper_reps()),
     "cluster": VerdictSize(bandwidth_scales=(0.125, 0.25, 0.5, 2.0, 4.0, 8.0),
                            cp_scales=(0.0, 0.5, 2.0, 4.0), tau_scales=(0.25, 0.5, 2.0, 4.0),
-                           reps=20),
+                           reps=paper_reps()),
     # 2 factors of one level (3 points), 6 cases (11 realisations), 2 laws: 66 lane runs
     # of the quick horizon
     "quick": VerdictSize(bandwidth_scales=(2.0,), matched=False, cp_scales=(0.0,),
@@ -372,7 +395,7 @@ def verdict_sweep_text(size: VerdictSize) -> str:
     if bw:
         factor("observer.bandwidth_factor", BANDWIDTH, ", ".join(_level(k) for k in bw))
     if size.cp_scales:
-        factor("options.center_of_pressure", "center_of_pressure",
+        factor("options.center_of_pressure", CENTER_OF_PRESSURE,
                ", ".join("[" + ", ".join(_level(s * c) for c in cp) + "]"
                          for s in size.cp_scales))
     if size.tau_scales:
@@ -397,8 +420,9 @@ class MismatchSize:
     ----------
     n : points per axis (mass and inertia variation).
     low, high : range of both variations (``-1 < low < high <= 10``).
-    case : the paper case whose wind and sensor are kept (its mismatch is the factor);
-        ``nominal`` (no wind, ideal sensors) makes the map deterministic.
+    case : the paper case whose wind and sensor are kept (its mismatch is the factor). The
+        default ``light_model`` carries the light breeze, which tilts the vehicle; without
+        wind (``nominal``) the attitude stays level and RMS_R is rounding noise.
     reps : realisations (a deterministic case runs one).
     duration : horizon T [s].
     seed : campaign seed.
@@ -407,8 +431,8 @@ class MismatchSize:
     n: int = 11
     low: float = -0.5
     high: float = 0.5
-    case: str = "nominal"
-    reps: int = 1
+    case: str = "light_model"
+    reps: int = 3
     duration: float = 10.0
     seed: int = 0
 
@@ -436,11 +460,11 @@ class MismatchSize:
 
 
 MISMATCH_PRESETS = {
-    # 11 x 11 points, one deterministic realisation, 2 laws: 242 lane runs of 10 s
+    # 11 x 11 points under the light breeze, 3 realisations, 2 laws: 726 lane runs of 10 s
     "report": MismatchSize(n=11),
-    "cluster": MismatchSize(n=21),
-    # 3 x 3 points: 18 lane runs of the quick horizon
-    "quick": MismatchSize(n=3, duration=QUICK_DURATION),
+    "cluster": MismatchSize(n=21, reps=paper_reps()),
+    # 3 x 3 points, 2 realisations: 36 lane runs of the quick horizon
+    "quick": MismatchSize(n=3, reps=2, duration=QUICK_DURATION),
 }
 
 
@@ -457,14 +481,112 @@ def mismatch_sweep_text(size: MismatchSize) -> str:
         f"levels = [{levels}]", ""])
 
 
+# --------------------------------------------------------------------------- study 4
+@dataclass(frozen=True)
+class InteractionSize:
+    """Sizes of the observer bandwidth x centre-of-pressure map.
+
+    Attributes
+    ----------
+    bandwidth_factors : observer bandwidth ``k = lambda / (2 pi f_c)`` levels (both
+        channels; the default observer is ``DEFAULT_BANDWIDTH_FACTOR``, the matched one 1).
+    cp_scales : the centre of pressure ``r_cp`` (the drag torque's lever) as multiples of
+        its default (0, 0, 0.02) m; 0 puts the drag force through the centre of mass.
+    cases : paper cases (default: the orientation claims' cases with mismatch and wind).
+    reps : realisations per stochastic case.
+    duration : horizon T [s].
+    seed : campaign seed.
+    laws : observer-based laws compared with ``reference`` (default: every registered law
+        with an observer bandwidth, ``registry.observer_laws()``, when the size is made).
+    reference : the law they are compared with.
+    metric : the orientation error whose paired ratio is mapped.
+    """
+
+    bandwidth_factors: tuple[float, ...]
+    cp_scales: tuple[float, ...] = (0.0, 0.5, 1.0, 2.0)
+    cases: tuple[str, ...] = ("light_model", "combined_stress")
+    reps: int = 3
+    duration: float = 10.0
+    seed: int = 0
+    laws: tuple[str, ...] | None = None
+    reference: str = INDI
+    metric: str = "rms_R_ss"
+
+    def __post_init__(self):
+        if self.laws is None:
+            object.__setattr__(self, "laws", tuple(k for k in registry.observer_laws()
+                                                   if k != self.reference))
+        _reals(self, "bandwidth_factors", positive=True)
+        _reals(self, "cp_scales", nonnegative=True)
+        _cases(self, "cases")
+        _count(self, "reps")
+        _positive(self, "duration")
+        _seed(self)
+        if not (isinstance(self.laws, tuple) and self.laws):
+            raise ValueError(f"InteractionSize.laws must be a non-empty tuple of controller "
+                             f"keys, got {self.laws!r}")
+        for key in self.laws + (self.reference,):
+            registry.get(key)
+        if self.reference in self.laws or len(set(self.laws)) != len(self.laws):
+            raise ValueError(f"InteractionSize.laws must be distinct and exclude the "
+                             f"reference {self.reference!r}, got {self.laws!r}")
+        unread = [k for k in self.laws if k not in registry.observer_laws()]
+        if unread:
+            raise ValueError(f"InteractionSize.laws must read the observer bandwidth "
+                             f"(registry.observer_laws()), got {', '.join(unread)}")
+        if self.metric not in ("rms_R", "rms_R_ss"):
+            raise ValueError(f"InteractionSize.metric must be rms_R or rms_R_ss, "
+                             f"got {self.metric!r}")
+
+    @property
+    def n_points(self) -> int:
+        return len(self.bandwidth_factors) * len(self.cp_scales)
+
+
+def _interaction_presets() -> dict[str, InteractionSize]:
+    """The interaction presets, made now: their laws are the observer laws registered now."""
+    return {
+        # 5 x 4 points, 2 cases, 3 realisations, every observer law and INDI
+        "report": InteractionSize(
+            bandwidth_factors=_default_bandwidths((0.5, 1.0, 2.0, 4.0), True)),
+        "cluster": InteractionSize(
+            bandwidth_factors=_default_bandwidths((0.25, 0.5, 1.0, 2.0, 4.0), True),
+            cp_scales=(0.0, 0.25, 0.5, 1.0, 2.0, 4.0), reps=paper_reps()),
+        # 2 x 2 points (the default and the matched observer; r_cp 0 and the default), 1
+        # case, 2 realisations, NDI+NDO alone: 16 lane runs of the quick horizon
+        "quick": InteractionSize(bandwidth_factors=_default_bandwidths((1.0,), True),
+                                 cp_scales=(0.0, 1.0), cases=("combined_stress",), reps=2,
+                                 duration=QUICK_DURATION, laws=(NDO,)),
+    }
+
+
+INTERACTION_PRESETS = _interaction_presets()
+
+
+def interaction_sweep_text(size: InteractionSize) -> str:
+    """The grid sweep file of the interaction map: the observer bandwidth factor times the
+    centre of pressure (each level ``s r_cp`` of the default ``r_cp``)."""
+    cp = np.asarray(Settings().options.center_of_pressure, dtype=float)
+    cps = ", ".join("[" + ", ".join(_level(s * c) for c in cp) + "]" for s in size.cp_scales)
+    return "\n".join([
+        "[sweep]", f"cases = {_strings(size.cases)}", f"reps = {size.reps}",
+        f"seed = {size.seed}", f"controllers = {_strings((size.reference,) + size.laws)}",
+        f'reference = "{size.reference}"', f"duration = {_level(size.duration)}",
+        'design = "grid"', "",
+        "[[factor]]", 'path = "options.center_of_pressure"', f'name = "{CENTER_OF_PRESSURE}"',
+        f"levels = [{cps}]", "",
+        "[[factor]]", 'path = "observer.bandwidth_factor"', f'name = "{BANDWIDTH}"',
+        f"levels = [{', '.join(_level(k) for k in size.bandwidth_factors)}]", ""])
+
+
 # --------------------------------------------------------------------------- presets
 def preset(kind: str, name: str):
     """The ``name`` preset (``"report"``, ``"cluster"`` or ``"quick"``) of study ``kind``
-    (``"tradeoff"``, ``"verdicts"``, ``"mismatch"``)."""
-    table = {"tradeoff": _tradeoff_presets(), "verdicts": VERDICT_PRESETS,
-             "mismatch": MISMATCH_PRESETS}
+    (one of ``STUDIES``: ``"tradeoff"``, ``"interaction"``, ``"verdicts"``, ``"mismatch"``)."""
+    table = {"tradeoff": _tradeoff_presets(), "interaction": _interaction_presets(),
+             "verdicts": VERDICT_PRESETS, "mismatch": MISMATCH_PRESETS}
     if kind not in table:
-        raise ValueError(f"study must be one of {', '.join(table)}, got {kind!r}")
+        raise ValueError(f"study must be one of {', '.join(STUDIES)}, got {kind!r}")
     if name not in table[kind]:
         raise ValueError(f"preset must be one of {', '.join(PRESETS)}, got {name!r}")
     return table[kind][name]

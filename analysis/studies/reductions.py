@@ -1,4 +1,4 @@
-"""The three studies' reductions: pure functions of a sweep's Dataset (MODEL.md S17).
+"""The studies' reductions: pure functions of a sweep's Dataset (MODEL.md S17).
 
 A sweep's ``xarray.Dataset`` has dimensions ``point``, ``case``, ``controller``, ``rep``,
 one coordinate per factor along ``point``, the metrics as variables and the claims'
@@ -10,6 +10,7 @@ stability of study 3 from ``analysis.linear``.
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from dataclasses import dataclass
@@ -23,11 +24,14 @@ from indindo.diagrams import registry
 
 from ..format import general
 from ..frequency import h2_squared, noise_paths
-from .designs import BANDWIDTH, CUTOFF, INDI, INERTIA, MASS, NDO, TradeoffSize
+from .designs import (BANDWIDTH, CENTER_OF_PRESSURE, CUTOFF, INDI, INERTIA, MASS, NDO,
+                      InteractionSize, TradeoffSize)
 
-__all__ = ["EFFECT_VAR", "MISMATCH_METRICS", "T_VAR", "TRADEOFF_COLUMNS", "VERDICT_VAR",
-           "ZERO_RELATIVE", "MismatchMaps", "TradeoffTables", "VerdictTable", "claim_where",
-           "grid_map", "linear_stability", "mismatch_maps", "noise_gains", "noise_h2",
+__all__ = ["EFFECT_VAR", "FULL_HORIZON", "MISMATCH_METRICS", "T_VAR", "TRADEOFF_COLUMNS",
+           "VERDICT_VAR", "ZERO_RELATIVE", "InteractionMaps", "MismatchMaps", "TradeoffTables",
+           "VerdictTable", "claim_where", "grid_map", "horizon_metric", "interaction_maps",
+           "linear_stability", "mismatch_maps", "noise_gains", "noise_h2",
+           "product_share",
            "noise_induced_variance", "oat_labels", "paired_difference", "paired_ratio",
            "pareto_front", "rep_mean", "sign_changes", "sign_summary", "tradeoff_map",
            "tradeoff_tables", "verdict_table"]
@@ -400,7 +404,18 @@ class MismatchMaps:
     ndo: dict[str, np.ndarray]
 
 
-MISMATCH_METRICS = ("rms_p", "rms_R")
+#: the mismatch map's metrics: steady state (the start-up transient is the same
+#: reference step for every mismatch and would dilute the mismatch's effect)
+MISMATCH_METRICS = ("rms_p_ss", "rms_R_ss")
+#: a steady-state metric's full-horizon counterpart (a horizon that ends before the
+#: steady-state window, as the quick one, has no steady-state value)
+FULL_HORIZON = {"rms_p_ss": "rms_p", "rms_R_ss": "rms_R"}
+
+
+def horizon_metric(metric: str, duration: float, steady_state_start: float) -> str:
+    """``metric``, or its full-horizon counterpart when the horizon ``duration`` ends at or
+    before the steady-state window's start."""
+    return metric if duration > steady_state_start else FULL_HORIZON.get(metric, metric)
 
 
 def mismatch_maps(ds, case: str, metrics: Sequence[str] = MISMATCH_METRICS) -> MismatchMaps:
@@ -450,17 +465,88 @@ def linear_stability(settings: Settings, dm: np.ndarray, dJ: np.ndarray,
                      boundaries: bool = True) -> dict:
     """Spectral radius of the linearised hover loop (``analysis.linear``) on the grid.
 
-    Returns ``{"rho": {ctrl: Z[j, i] at (dm[i], dJ[j])}, "boundary": {ctrl: {direction:
-    variation or None}}}``; the boundaries (``linear.stability_boundary`` along the mass,
-    the inertia and both) are searched below the grid, where the closed form puts them.
+    Returns ``{"rho": {ctrl: Z[j, i] at (dm[i], dJ[j])}, "rho_inner": {ctrl: Z}, "boundary":
+    {ctrl: {direction: variation or None}}, "outer_slowest": (s [rad/s], |z|)}``. ``rho`` is
+    the full radius (the outer attitude loop's slowest root, ``outer_slowest``, wherever
+    the loop is stable), ``rho_inner`` the inner loop's with the outer-loop roots removed
+    (``linear.inner_spectral_radius``; the same Jacobians). The boundaries
+    (``linear.stability_boundary`` along the mass, the inertia and both) are searched below
+    the grid, where the closed form puts them.
     """
-    from ..linear import hover_settings, stability_boundary, stability_map
+    from ..linear import hover_settings, outer_loop_roots, stability_boundary, stability_map
 
     hs = hover_settings(settings)
     rho = {c: stability_map(c, hs, np.asarray(dm), np.asarray(dJ)) for c in controllers}
+    inner = {c: stability_map(c, hs, np.asarray(dm), np.asarray(dJ), inner=True)
+             for c in controllers}
+    slow = complex(outer_loop_roots(hs)[0])
     bounds: dict = {}
     if boundaries:
         for c in controllers:
             bounds[c] = {d: stability_boundary(c, hs, d, tol=1e-4)
                          for d in ("mass", "inertia", "both")}
-    return {"rho": rho, "boundary": bounds}
+    return {"rho": rho, "rho_inner": inner, "boundary": bounds,
+            "outer_slowest": (slow.real, float(abs(np.exp(slow * hs.sample_time))))}
+
+
+# ------------------------------------------------------------------ study 4 reductions
+@dataclass
+class InteractionMaps:
+    """Paired ratio law / reference of the orientation error over bandwidth x r_cp.
+
+    ``ratio[(case, law)]`` is ``Z[j, i]`` at ``(bandwidth_factors[i], cp_scales[j])``;
+    ``reference_mean[case]`` the reference's mean error on the same grid (it does not read
+    the observer bandwidth, so its rows are constant across ``i`` but for rounding).
+    """
+
+    bandwidth_factors: np.ndarray
+    cp_scales: np.ndarray
+    cases: tuple[str, ...]
+    laws: tuple[str, ...]
+    reference: str
+    metric: str
+    ratio: dict
+    reference_mean: dict
+
+
+def _vector(level) -> np.ndarray:
+    """A vector level as the Dataset keeps it (a JSON array's text, or a sequence)."""
+    if isinstance(level, str):
+        level = json.loads(level)
+    return np.asarray(level, dtype=float)
+
+
+def interaction_maps(ds, size: InteractionSize, metric: str | None = None) -> InteractionMaps:
+    """Reduce the interaction sweep: per case and observer law, ``paired_ratio`` of
+    ``metric`` (default ``size.metric``) to the reference, as a ``grid_map`` over the
+    bandwidth factor (x) and the r_cp scale (y, the level's norm over the default's)."""
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+    metric = size.metric if metric is None else metric
+    k = np.asarray(ds[BANDWIDTH].values, dtype=float)
+    cp0 = float(np.linalg.norm(DEFAULT_SETTINGS.options.center_of_pressure))
+    cp = np.round(np.array([float(np.linalg.norm(_vector(v))) / cp0
+                            for v in ds[CENTER_OF_PRESSURE].values]), 12)
+    cases = tuple(str(c) for c in ds["case"].values)
+    ratio, ref = {}, {}
+    xs = ys = np.array([])
+    for case in cases:
+        for law in size.laws:
+            xs, ys, ratio[(case, law)] = grid_map(
+                k, cp, paired_ratio(ds, metric, law, size.reference).sel(case=case).values)
+        ref[case] = grid_map(k, cp, rep_mean(ds, metric, size.reference).sel(case=case).values)[2]
+    return InteractionMaps(xs, ys, cases, tuple(size.laws), size.reference, metric, ratio, ref)
+
+
+def product_share(log_ratio: np.ndarray) -> float:
+    """How much of a log-ratio map ``L[j, i]`` a product ``a_j b_i`` explains.
+
+    The share of ``sum L^2`` in the first singular value of ``L`` (1: ``L`` is exactly a
+    bandwidth term times an r_cp term; NaN with a non-finite entry or ``L = 0``).
+    """
+    L = np.asarray(log_ratio, dtype=float)
+    if L.size == 0 or not np.all(np.isfinite(L)):
+        return math.nan
+    sv = np.linalg.svd(L, compute_uv=False)
+    total = float(np.sum(sv ** 2))
+    return float(sv[0] ** 2 / total) if total > 0 else math.nan

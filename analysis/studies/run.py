@@ -1,8 +1,8 @@
-"""Running the three studies: their sweeps on one Dask client, then their reductions.
+"""Running the studies: their sweeps on one Dask client, then their reductions.
 
 Each ``run_<study>`` parses its sweep file (``designs``), runs it (``studies.sweep``),
 reduces the Dataset (``reductions``) and returns a ``StudyResult``; ``run_studies`` runs
-all three on one client (or in this process with ``workers=0``).
+all of them (``designs.STUDIES``) on one client (or in this process with ``workers=0``).
 """
 
 from __future__ import annotations
@@ -17,14 +17,15 @@ import numpy as np
 
 from indindo.blocks.parameters import CASES, is_integer
 
-from .designs import (PRESETS, MismatchSize, TradeoffSize, VerdictSize, mismatch_sweep_text,
+from .designs import (PRESETS, STUDIES, InteractionSize, MismatchSize, TradeoffSize,
+                      VerdictSize, interaction_sweep_text, mismatch_sweep_text,
                       tradeoff_sweep_text, verdict_sweep_text)
 from .designs import preset as _preset  # run_studies' argument ``preset`` hides the name
-from .reductions import (linear_stability, mismatch_maps, oat_labels, tradeoff_tables,
-                         verdict_table)
+from .reductions import (MISMATCH_METRICS, horizon_metric, interaction_maps, linear_stability,
+                         mismatch_maps, oat_labels, tradeoff_tables, verdict_table)
 
-__all__ = ["StudyResult", "run_mismatch", "run_studies", "run_tradeoff", "run_verdicts",
-           "sizes_of"]
+__all__ = ["StudyResult", "run_interaction", "run_mismatch", "run_studies", "run_tradeoff",
+           "run_verdicts", "sizes_of"]
 
 
 @dataclass
@@ -94,7 +95,9 @@ def run_mismatch(size: MismatchSize, out: Path | None = None, *, client=None,
     t0 = time.perf_counter()
     spec = parse_sweep(mismatch_sweep_text(size))
     ds = run(spec, None if out is None else Path(out) / "mismatch", client, progress)
-    maps = mismatch_maps(ds, size.case)
+    start = spec.base_settings.steady_state_start
+    maps = mismatch_maps(ds, size.case, [horizon_metric(m, size.duration, start)
+                                         for m in MISMATCH_METRICS])
     t1 = time.perf_counter()
     extra = {"sweep_time": t1 - t0}
     if linear:
@@ -103,10 +106,25 @@ def run_mismatch(size: MismatchSize, out: Path | None = None, *, client=None,
     return StudyResult("mismatch", size, ds, [spec], maps, time.perf_counter() - t0, extra)
 
 
+def run_interaction(size: InteractionSize, out: Path | None = None, *, client=None,
+                    progress: bool = True, runner: Callable | None = None) -> StudyResult:
+    """Run the bandwidth x centre-of-pressure grid and map each observer law's paired
+    orientation-error ratio to the reference."""
+    from .sweep_file import parse_sweep
+
+    run = runner or _run
+    t0 = time.perf_counter()
+    spec = parse_sweep(interaction_sweep_text(size))
+    ds = run(spec, None if out is None else Path(out) / "interaction", client, progress)
+    metric = horizon_metric(size.metric, size.duration, spec.base_settings.steady_state_start)
+    maps = interaction_maps(ds, size, metric)
+    return StudyResult("interaction", size, ds, [spec], maps, time.perf_counter() - t0, {})
+
+
 def run_studies(out: Path | str | None = None, *, client=None, preset: str = "report",
                 progress: bool = True, sizes: dict | None = None,
                 workers: int | None = None) -> dict[str, StudyResult]:
-    """Run the three studies on one Dask client and return what their writers need.
+    """Run the studies (``STUDIES``) on one Dask client and return what their writers need.
 
     Parameters
     ----------
@@ -115,8 +133,8 @@ def run_studies(out: Path | str | None = None, *, client=None, preset: str = "re
         ``workers`` processes, started once here and closed after).
     preset : ``"report"``, ``"cluster"`` or ``"quick"`` (sizes of every study).
     progress : progress with ETA on stderr.
-    sizes : per study (``"tradeoff"``, ``"verdicts"``, ``"mismatch"``) a size replacing the
-        preset's (tests, custom runs).
+    sizes : per study (``"tradeoff"``, ``"interaction"``, ``"verdicts"``, ``"mismatch"``) a
+        size replacing the preset's (tests, custom runs).
     workers : with a client, how many of its workers to use (default all); without one,
         the LocalCluster's worker processes (default one per core), 0 running the tasks in
         this process without a cluster (no start-up: the cheapest for tiny sweeps). The
@@ -124,7 +142,8 @@ def run_studies(out: Path | str | None = None, *, client=None, preset: str = "re
 
     Returns
     -------
-    ``{"tradeoff": StudyResult, "verdicts": ..., "mismatch": ..., "wall_time": seconds}``.
+    ``{"tradeoff": StudyResult, "interaction": ..., "verdicts": ..., "mismatch": ...,
+    "wall_time": seconds}``.
     """
     if preset not in PRESETS:
         raise ValueError(f"preset must be one of {', '.join(PRESETS)}, got {preset!r}")
@@ -134,8 +153,9 @@ def run_studies(out: Path | str | None = None, *, client=None, preset: str = "re
     if workers == 0 and client is not None:
         raise ValueError("workers: 0 runs the tasks in this process, without a cluster; "
                          "give no client with it, got 0")
-    chosen = {k: _preset(k, preset) for k in ("tradeoff", "verdicts", "mismatch")}
-    kinds = {"tradeoff": TradeoffSize, "verdicts": VerdictSize, "mismatch": MismatchSize}
+    chosen = {k: _preset(k, preset) for k in STUDIES}
+    kinds = {"tradeoff": TradeoffSize, "interaction": InteractionSize, "verdicts": VerdictSize,
+             "mismatch": MismatchSize}
     for key, value in (sizes or {}).items():
         if key not in kinds:
             raise ValueError(f"sizes: unknown study {key!r} (known: {', '.join(kinds)})")
@@ -154,14 +174,10 @@ def run_studies(out: Path | str | None = None, *, client=None, preset: str = "re
         def runner(spec, sub, client, progress):
             return run_sweep(spec, sub, client=client, workers=workers, progress=progress)
 
-        results = {
-            "tradeoff": run_tradeoff(chosen["tradeoff"], out, client=client,
-                                     progress=progress, runner=runner),
-            "verdicts": run_verdicts(chosen["verdicts"], out, client=client,
-                                     progress=progress, runner=runner),
-            "mismatch": run_mismatch(chosen["mismatch"], out, client=client,
-                                     progress=progress, runner=runner),
-        }
+        runs = {"tradeoff": run_tradeoff, "interaction": run_interaction,
+                "verdicts": run_verdicts, "mismatch": run_mismatch}
+        results = {k: runs[k](chosen[k], out, client=client, progress=progress, runner=runner)
+                   for k in STUDIES}
     results["wall_time"] = time.perf_counter() - t0
     return results
 
