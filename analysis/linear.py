@@ -699,6 +699,8 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, grid: int = 22,
            for ctrl in CONTROLLERS},
         **{f"{ctrl}_inner_spectral_radius_{k}": float(getattr(inner[ctrl], k)())
            for ctrl in CONTROLLERS for k in ("min", "max")},
+        **{f"{ctrl}_inner_one_minus_spectral_radius_{k}": float(getattr(1.0 - inner[ctrl], k)())
+           for ctrl in CONTROLLERS for k in ("min", "max")},
     }
     poles = estimator_poles(hs)
     bounds = {}

@@ -139,3 +139,9 @@ def test_write_section(tmp_path, small_summary):
     path = write_section(tmp_path, small_summary)
     assert path == tmp_path / "linear.md"
     assert path.read_text().startswith("## Closed-loop linearisation")
+
+
+def test_stability_sentence_quotes_the_inner_radius(small_summary):
+    s = _changed(small_summary, ("stability_map", "indi_inner_one_minus_spectral_radius_max"),
+                 0.0123)
+    assert "loop's spectral radius goes from" in section_text(s) and "0.0123" in section_text(s)

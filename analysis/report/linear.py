@@ -279,9 +279,16 @@ def section_text(s: dict) -> str:
     sm = s["stability_map"]
     for ctrl in CONTROLLERS:
         verdict = "stable everywhere" if sm[f"{ctrl}_all_stable"] else "unstable somewhere"
+        inner = (f" With the outer loop's roots removed (each paired with its nearest mode), "
+                 f"1 - the inner (inversion and estimation) loop's spectral radius goes from "
+                 f"{f(sm[f'{ctrl}_inner_one_minus_spectral_radius_min'])} to "
+                 f"{f(sm[f'{ctrl}_inner_one_minus_spectral_radius_max'])}: that is where the "
+                 "mismatch shows; the full radius is the outer attitude loop's slowest root, "
+                 "which no mismatch moves."
+                 if f"{ctrl}_inner_one_minus_spectral_radius_min" in sm else "")
         lines.append(f"- {law_label(s, ctrl)}: smallest 1 - spectral radius over dm, dJ in "
                      f"[{f(lo)}, {f(hi)}]: {f(sm[f'{ctrl}_min_one_minus_spectral_radius'])} "
-                     f"({verdict}).")
+                     f"({verdict}).{inner}")
     lines += [""] + _boundary_lines(s)
     lines += ["", "### Disturbance to tracking error", "",
               "| loop | dm = dJ | force to e_p at 1 rad/s [m/N] | at 2 rad/s | "

@@ -44,8 +44,9 @@ from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 __all__ = ["BANDWIDTH", "CENTER_OF_PRESSURE", "CP_SCALE", "CUTOFF", "DEFAULT_BANDWIDTH_FACTOR",
-           "INDI", "INERTIA", "INTERACTION_PRESETS", "MASS", "MISMATCH_PRESETS", "NDO", "OBSERVER_LAWS", "PRESETS",
-           "QUICK_DURATION", "STUDIES", "TRADEOFF_PRESETS", "VEHICLE_OPTIONS",
+           "INDI", "INERTIA", "INTERACTION_PRESETS", "MASS", "MISMATCH_PRESETS", "NDO",
+           "OBSERVER_LAWS", "PRESETS", "QUICK_DURATION", "STUDIES", "TRADEOFF_PRESETS",
+           "VEHICLE_OPTIONS",
            "VERDICT_PRESETS", "InteractionSize", "MismatchSize", "TradeoffSize", "VerdictSize",
            "interaction_sweep_text", "mismatch_sweep_text", "paper_reps", "preset",
            "tradeoff_sweep_text", "verdict_sweep_text"]
