@@ -46,8 +46,8 @@ FIGURES = ("fig1_block_diagrams", "fig2_wind", "fig3_trajectories", "fig4_rms_fu
 
 
 #: the figures of the three studies (quick preset: the trade-off in combined_stress only)
-STUDY_FIGURES = ("study_tradeoff_combined_stress", "study_tradeoff_front", "study_verdicts",
-                 "study_mismatch")
+STUDY_FIGURES = ("study_tradeoff_combined_stress", "study_tradeoff_front", "study_interaction",
+                 "study_verdicts", "study_mismatch")
 
 
 #: the studies' sections: writer key, heading
@@ -67,7 +67,8 @@ TEXT_COLUMNS = set(CAMPAIGN_TEXT_COLUMNS) | {"variant", "key", "verdict", "state
 
 #: the tables of the three studies
 STUDY_TABLES = ["data/study_tradeoff.csv", "data/study_tradeoff_front.csv",
-                "data/study_verdicts.csv", "data/study_mismatch.csv"]
+                "data/study_interaction.csv", "data/study_verdicts.csv",
+                "data/study_mismatch.csv"]
 
 
 #: every table a report with ablations writes
@@ -459,9 +460,10 @@ def test_run_info_gives_the_wall_time_of_each_study(quick, item):
 
 
 def test_quick_report_runs_the_quick_mismatch_grid(quick):
-    # n x n points, one deterministic realisation, two controllers
-    n = preset("mismatch", "quick").n
-    assert f"| runs of study `mismatch` | {n * n * 2} |" in (quick / "report.md").read_text()
+    # n x n points under the light breeze, its realisations, two controllers
+    size = preset("mismatch", "quick")
+    runs = size.n * size.n * size.reps * 2
+    assert f"| runs of study `mismatch` | {runs} |" in (quick / "report.md").read_text()
 
 
 def test_quick_report_lists_every_study_file(quick):

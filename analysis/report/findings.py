@@ -32,6 +32,7 @@ SECTION_HEADINGS = {
     "study_tradeoff": "Robustness-bandwidth trade-off",
     "study_verdicts": "What decides each verdict",
     "study_mismatch": "Mass x inertia mismatch map",
+    "study_interaction": "Observer bandwidth x centre of pressure",
 }
 
 

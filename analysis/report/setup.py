@@ -10,6 +10,7 @@ import numpy as np
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 
 from ..format import general, number
+from ..studies.designs import STUDIES
 from .claims import claim_count_sentence
 from .context import MODEL_REFERENCE, RUN_INFO, ReportContext, SectionOutput, section
 from .studies import study_runs
@@ -88,7 +89,7 @@ def run_rows(ctx: ReportContext) -> list[tuple[str, object]]:
         rows.append((f"ablation `{k}`", f"skipped: {why}"))
     rows.append(("sweep studies (MODEL.md S17)",
                  f"`{ctx.studies_preset}` preset" if ctx.studies_preset else "not run"))
-    for key in ("tradeoff", "verdicts", "mismatch"):
+    for key in STUDIES:
         if key in ctx.studies:
             rows.append((f"runs of study `{key}`", study_runs(ctx.studies[key])))
     for s in ctx.analyses:
