@@ -16,7 +16,8 @@ from typing import Callable
 
 from indindo.diagrams import registry
 
-from .format import fixed, number, percent, scientific
+from .format import (ABSOLUTE_FLOOR, RELATIVE_FLOOR, below_floor, fixed, measured,
+                     measured_difference, measured_percent, number, scientific)
 from .statistics import Difference, ratio, relative_difference, student_t_critical
 
 __all__ = ["ClaimThresholds", "DEFAULT_THRESHOLDS", "EQUIVALENCE_RELATIVE_TOLERANCE",
@@ -156,7 +157,7 @@ def law_label(controller: str) -> str:
 
 def signed_text(x: float) -> str:
     """A difference in the evidence: signed, three decimals and an exponent."""
-    return scientific(x, 3, signed=True)
+    return measured(x, 4, signed=True)
 
 
 def t_text(st: Difference) -> str:
@@ -178,18 +179,34 @@ def n_text(st: Difference) -> str:
     return f"n = {st.n_a} and {st.n_b}, {fixed(st.dof, 1)} dof{drop}"
 
 
+def within_rounding(st: Difference) -> bool:
+    """Whether the difference of ``st`` is rounding: at most ``ABSOLUTE_FLOOR`` or a
+    relative ``RELATIVE_FLOOR`` of the larger mean (``analysis.format``), where two CPU
+    kinds give different digits (and a zero on one is a t of some size on another)."""
+    scale = max(abs(st.mean_a), abs(st.mean_b))
+    return bool(abs(st.diff) <= max(ABSOLUTE_FLOOR, RELATIVE_FLOOR * scale))
+
+
 def stat_text(label: str, name_a: str, name_b: str, st: Difference, effect: float,
                what: str = "effect") -> str:
+    if math.isfinite(st.diff) and within_rounding(st):
+        return (f"{label}: {name_a} {measured(st.mean_a)} vs {name_b} {measured(st.mean_b)}, "
+                f"equal within rounding (difference at most {scientific(ABSOLUTE_FLOOR, 0)} "
+                f"or a relative {scientific(RELATIVE_FLOOR, 0)}), {n_text(st)}")
     kind = {"paired": "paired difference", "one-sample": "one-sample difference"}.get(
         st.kind, "Welch (unpaired) difference")
     what_rel = what if what.startswith("relative") else "relative " + what
-    rel = (f"{what} {percent(effect)}" if math.isfinite(effect) else
+    rel = (f"{what} {measured_percent(effect)}" if math.isfinite(effect) else
            f"ratio {ratio_text(st.mean_a, st.mean_b)}, no {what_rel}: reference near zero")
-    return (f"{label}: {name_a} {number(st.mean_a)} vs {name_b} {number(st.mean_b)}, {kind} "
-            f"{signed_text(st.diff)} ({rel}), {t_text(st)}, {n_text(st)}")
+    scale = max(abs(st.mean_a), abs(st.mean_b))
+    return (f"{label}: {name_a} {measured(st.mean_a)} vs {name_b} {measured(st.mean_b)}, "
+            f"{kind} {measured_difference(st.diff, scale)} ({rel}), {t_text(st)}, "
+            f"{n_text(st)}")
 
 
 def ratio_text(a: float, b: float) -> str:
+    if abs(a) < ABSOLUTE_FLOOR and abs(b) < ABSOLUTE_FLOOR:
+        return f"n/a (both {below_floor(ABSOLUTE_FLOOR)}, rounding)"
     r = ratio(a, b)
     return "n/a" if math.isnan(r) else f"x{number(r, 3)}"
 

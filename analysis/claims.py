@@ -57,7 +57,7 @@ from .claim_parts import (STRENGTH as _STRENGTH, Part as _Part, bound_part as _b
                           signed_text as _signed, stat_text as _stat_text, t_text as _t_text,
                           unit_of as _unit)
 from .claim_rows import Missing, Realisations, flag
-from .format import general, number, percent, scientific
+from .format import general, measured, measured_relative, number, percent, scientific
 from .statistics import (paired_difference, ratio,
                          unpaired_difference)
 
@@ -157,9 +157,9 @@ def _nominal_equivalence(s, th, values, _duration):
     values["nominal.max_rel_diff"] = rel
     ok = worst_dw <= th.equivalence_tolerance and rel <= th.equivalence_relative_tolerance
     drop = f", {dropped} realisation(s) dropped" if dropped else ""
-    text = (f"largest nominal RMS_dw over {dw.size} realisation(s) {scientific(worst_dw, 3)} "
+    text = (f"largest nominal RMS_dw over {dw.size} realisation(s) {measured(worst_dw)} "
             f"(tolerance {scientific(th.equivalence_tolerance, 0)}); largest relative difference "
-            f"of the paired means of RMS_p, RMS_p_ss, E_w {scientific(rel, 1)} (tolerance "
+            f"of the paired means of RMS_p, RMS_p_ss, E_w {measured_relative(rel)} (tolerance "
             f"{scientific(th.equivalence_relative_tolerance, 0)}){drop}")
     return [_Part(HOLDS if ok else FAILS, rel, math.nan, -rel, text,
                   difference=worst_dw, unit=UNITS["rms_dw"])]
@@ -295,7 +295,8 @@ def _near_zero_part(s, th, values, case: str, metric: str) -> _Part:
     deg = math.degrees(math.asin(min(mean, 1.0)))
     margin = (bound - mean) / bound  # > 0: below the bound, the claimed side
     return _bound_part(st, margin, margin, th,
-                       f"{case}: {_label(INDI)} {number(mean)} ({number(deg, 3)} deg) against the "
+                       f"{case}: {_label(INDI)} {measured(mean)} ({measured(deg, 3)} deg) "
+                       f"against the "
                        f"bound sin({general(th.near_zero_degrees)} deg) = {number(bound)}, "
                        f"bound - {_label(INDI)} {_signed(st.diff)}, {_t_text(st)}, "
                        f"{_n_text(st)}; ratio to {_label(NDO)} "
@@ -449,8 +450,10 @@ def _largest_advantage(metrics: Sequence[str]) -> _Check:
         st = unpaired_difference(inside[top], outside[other])
         part = _difference_part(st, 1.0, th, lambda e: (
             f"mean log(NDI+NDO / INDI) over {', '.join(metrics)}: largest of the mismatch and "
-            f"sensing cases {top} {number(st.mean_a)} (x{number(math.exp(st.mean_a), 3)}) vs "
-            f"largest other {other} {number(st.mean_b)} (x{number(math.exp(st.mean_b), 3)}), "
+            f"sensing cases {top} {measured(st.mean_a, exact_zero=False)} "
+            f"(x{number(math.exp(st.mean_a), 3)}) "
+            f"vs largest other {other} {measured(st.mean_b, exact_zero=False)} "
+            f"(x{number(math.exp(st.mean_b), 3)}), "
             f"difference {_signed(st.diff)}, {_t_text(st)}, {_n_text(st)}"))
         _record(values, f"{top}_vs_{other}.mean_log_ratio", st, part.effect)
         return [dataclasses.replace(part, ratio=math.exp(st.diff), difference=st.diff,

@@ -30,7 +30,7 @@ from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 from .claims import (DEFAULT_THRESHOLDS, EQUIVALENCE_RELATIVE_TOLERANCE, EQUIVALENCE_TOLERANCE,
                      MISMATCH_CASES, ClaimResult, ClaimThresholds)
-from .format import number, scientific
+from .format import measured, measured_relative, number, scientific
 
 __all__ = ["FINDING_KEYS", "RULES", "Evidence", "Finding", "FindingInputs", "StudyPoints",
            "accelerometer_bias_error", "bad_sensor_finding", "compute_findings",
@@ -227,9 +227,9 @@ def nominal_finding(inputs: FindingInputs) -> Finding:
     values = {"nominal.rms_dw": dw, "nominal.max_rel_diff": rel}
     if dw <= tol:
         head = (f"Without mismatch, wind or noise INDI and NDI+NDO command the same wrench to "
-                f"RMS_dw = {scientific(dw, 1)}, at most {scientific(tol, 0)} (rounding)"
+                f"rounding: RMS_dw {measured(dw, 2)} (tolerance {scientific(tol, 0)})"
                 + (f", and their RMS_p, RMS_p_ss and E_w agree to a relative "
-                   f"{scientific(rel, 1)}" if math.isfinite(rel) else "") + ".")
+                   f"{measured_relative(rel)}" if math.isfinite(rel) else "") + ".")
     else:
         head = (f"In the nominal case INDI and NDI+NDO do not command the same wrench: "
                 f"RMS_dw = {number(dw)}, above the rounding tolerance {scientific(tol, 0)}.")
@@ -240,7 +240,7 @@ def nominal_finding(inputs: FindingInputs) -> Finding:
         if not math.isfinite(v):
             continue
         values[f"{k}.nominal.rms_dw"] = v
-        (breaks if v > tol else keeps).append(f"`{k}` (RMS_dw {number(v, 3)})")
+        (breaks if v > tol else keeps).append(f"`{k}` (RMS_dw {measured(v, 3)})")
     if inputs.variants:
         evidence.append(Evidence("ablations " + ", ".join(f"`{k}`" for k in inputs.variants)
                                  + ", nominal case", "ablations"))
@@ -250,7 +250,7 @@ def nominal_finding(inputs: FindingInputs) -> Finding:
             if math.isfinite(v):
                 values[f"{lab}.nominal.rms_dw"] = v
                 if v > tol:
-                    breaks.append(f"{lab} (RMS_dw {number(v, 3)})")
+                    breaks.append(f"{lab} (RMS_dw {measured(v, 3)})")
         evidence.append(Evidence("verdict study, nominal case at every point",
                                  "study_verdicts"))
     tail = (f" Modelling choices that break it: {_join(breaks)}; it survives "

@@ -97,7 +97,7 @@ def test_bad_inputs_are_an_error_naming_them():
 # ------------------------------------------------------------------ 1 nominal
 def test_nominal_equivalence_quotes_the_nominal_rms_dw():
     f = nominal_finding(inputs())
-    assert "RMS_dw = 5.0e-15" in f.text and f.values["nominal.rms_dw"] == 5e-15
+    assert "RMS_dw < 1e-10" in f.text and f.values["nominal.rms_dw"] == 5e-15
 
 
 def test_nominal_equivalence_that_fails_says_so():

@@ -22,7 +22,7 @@ def _folder_with_an_old_file(tmp_path) -> float:
 def test_file_list_leaves_out_an_earlier_runs_file(tmp_path):
     since = _folder_with_an_old_file(tmp_path)
     assert [line for line in files_markdown(tmp_path, since) if "fig" in line] == \
-        ["- [figures/fig7_energy.png](figures/fig7_energy.png) (2 kB)"]
+        ["- [figures/fig7_energy.png](figures/fig7_energy.png)"]
 
 
 def test_file_list_counts_an_earlier_runs_file(tmp_path):

@@ -15,7 +15,7 @@ from indindo.diagrams import registry
 
 from ..campaign.cases import CampaignCase
 from ..campaign.run import CampaignResult, run_campaign, write_tables
-from ..format import number
+from ..format import ABSOLUTE_FLOOR, measured, number
 from ..outputs import write_csv
 from ..progress import Progress
 from .claims import claims_grid, claims_markdown
@@ -141,9 +141,11 @@ def ablation_markdown(base: CampaignResult, variants: dict[str, CampaignResult],
             for k in keys:
                 v = float(variants[k].summary_for(s["case"], s["controller"])[m])
                 b = float(s[m])
-                ratio = f" (×{number(v / b, 3)})" if b and math.isfinite(v / b) else ""
-                cells.append(number(v) + ratio)
-            out.append(f"| {s['case']} | {s['controller']} | {number(float(s[m]))} | "
+                # no ratio of a value at rounding level: its digits are the CPU kind's
+                ratio = (f" (×{number(v / b, 3)})" if min(abs(v), abs(b)) >= ABSOLUTE_FLOOR
+                         and math.isfinite(v / b) else "")
+                cells.append(measured(v) + ratio)
+            out.append(f"| {s['case']} | {s['controller']} | {measured(float(s[m]))} | "
                        + " | ".join(cells) + " |")
         out.append("")
     legend = "; ".join(f"`{k}`: {labels[k]}" for k in keys)
@@ -185,8 +187,8 @@ def realistic_markdown(rows: Sequence[dict]) -> str:
         cells = [r["case"], registry.get(r["controller"]).label, str(r["n_reps"]),
                  str(r["n_diverged_base"]), str(r["n_diverged"])]
         for m in ("rms_p", "rms_R", "energy"):
-            cells += [number(r[f"{m}_base"]), number(r[m])]
-        cells.append(number(r["frac_at_limit"]))
+            cells += [measured(r[f"{m}_base"]), measured(r[m])]
+        cells.append(measured(r["frac_at_limit"]))
         L.append("| " + " | ".join(cells) + " |")
     return "\n".join(L)
 

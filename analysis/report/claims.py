@@ -7,7 +7,7 @@ from typing import Mapping, Sequence
 
 from ..claims import (DEFAULT_THRESHOLDS, HOLDS, NOT_EVALUATED, VERDICT_CODES, VERDICTS,
                       ClaimResult, ClaimThresholds, evaluate_claims)
-from ..format import fixed, number, percent, scientific
+from ..format import fixed, measured, measured_percent, number, scientific
 from ..outputs import write_csv
 from .context import ReportContext, SectionOutput, section
 
@@ -28,7 +28,7 @@ CLAIMS_COLUMNS = ("variant", *CLAIMS_ROW_COLUMNS)
 def effect_text(effect: float) -> str:
     """A claim's relative effect as a signed percentage, as the claims table prints it
     (empty when not evaluated or when its reference is near zero)."""
-    return "" if math.isnan(effect) else percent(effect)
+    return "" if math.isnan(effect) else measured_percent(effect)
 
 
 def ratio_text(result: ClaimResult) -> str:
@@ -40,7 +40,7 @@ def difference_text(result: ClaimResult) -> str:
     """The deciding difference in the metric's unit, signed (empty when there is none)."""
     if math.isnan(result.difference):
         return ""
-    return scientific(result.difference, 2, signed=True) + (f" {result.unit}" if result.unit
+    return measured(result.difference, 3, signed=True) + (f" {result.unit}" if result.unit
                                                             else "")
 
 

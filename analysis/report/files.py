@@ -14,7 +14,10 @@ __all__ = ["files_markdown", "run_info_markdown", "write_files"]
 
 
 def files_markdown(out: Path, since: float) -> list[str]:
-    """The list of files of ``out`` written since ``since`` (``time.time()``), with sizes.
+    """The list of files of ``out`` written since ``since`` (``time.time()``).
+
+    No sizes: a table's or figure's bytes depend on the last bits of its numbers, which
+    differ between CPU kinds, and the list is part of the report's text.
 
     A file an earlier run left in the folder (e.g. a figure since renamed) is counted,
     not listed as part of this report; ``report.md`` itself and hidden files are skipped.
@@ -27,9 +30,8 @@ def files_markdown(out: Path, since: float) -> list[str]:
             n_stale += 1
             continue
         rel = p.relative_to(out).as_posix()
-        size = ("varies between runs" if rel == RUN_INFO
-                else f"{fixed(p.stat().st_size / 1024, 0)} kB")
-        lines.append(f"- [{rel}]({rel}) ({size})")
+        lines.append(f"- [{rel}]({rel})" + (" (varies between runs)" if rel == RUN_INFO
+                                             else ""))
     if n_stale:
         lines.append(f"\n{n_stale} other file(s) in this folder were not written by this run "
                      "and are not part of this report.")

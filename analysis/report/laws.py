@@ -13,7 +13,7 @@ from indindo.blocks.parameters import Case, Settings
 from indindo.diagrams import registry
 
 from ..claims import EQUIVALENCE_RELATIVE_TOLERANCE, EQUIVALENCE_TOLERANCE
-from ..format import number, scientific
+from ..format import measured, number, scientific
 from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, img,
                              save_figure, section)
 from .paper import summary_csv_path
@@ -138,7 +138,7 @@ def laws_summary(summary: Sequence[dict], laws: Sequence[str], cases: Sequence[C
 def _cell(row: dict, metric: str) -> str:
     """``mean ± std`` (no spread for a single realisation)."""
     std = row[f"{metric}_std"]
-    return number(row[metric]) + (f" ± {number(std, 2)}" if row["n_reps"] > 1 else "")
+    return measured(row[metric]) + (f" ± {measured(std, 2)}" if row["n_reps"] > 1 else "")
 
 
 def laws_markdown(ls: dict) -> str:
@@ -180,7 +180,7 @@ def laws_markdown(ls: dict) -> str:
         for m in LAW_RANKED:
             keys, value = best[m]["keys"], best[m]["value"]
             who = ", ".join(labels[k] for k in keys) if keys else "none (no finite value)"
-            parts.append(f"{METRIC_NAMES[m]} {who} ({number(value)})")
+            parts.append(f"{METRIC_NAMES[m]} {who} ({measured(value)})")
         L.append(f"- {case}: lowest " + "; lowest ".join(parts))
     return "\n".join(L)
 

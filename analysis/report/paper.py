@@ -15,7 +15,7 @@ from indindo.diagrams.loops import make_loop
 
 from ..campaign.run import write_tables
 from ..claims import EQUIVALENCE_TOLERANCE
-from ..format import number, scientific
+from ..format import measured, number, scientific
 from ..outputs import atomic_write
 from .context import (METRIC_NAMES, ReportContext, SectionOutput, count_word, img,
                              save_figure, section)
@@ -74,7 +74,7 @@ def summary_markdown(summary: Sequence[dict], controllers: Sequence[str] | None 
         cells = []
         for c in cols:
             std = s.get(f"{c}_std", 0.0)
-            cells.append(number(s[c]) + (f" ± {number(std, 2)}" if s["n_reps"] > 1 else ""))
+            cells.append(measured(s[c]) + (f" ± {measured(std, 2)}" if s["n_reps"] > 1 else ""))
         lines.append(f"| {s['case']} | {s['controller']} | {s['n_reps']} | {s['n_diverged']} | "
                      + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -85,7 +85,7 @@ def nominal_dw_sentence(rms_dw: float, claim: int | None) -> str:
     if not math.isfinite(rms_dw):
         return f"Nominal value: RMS_dw = {number(rms_dw)} (the nominal runs did not complete)."
     side = "below" if rms_dw <= EQUIVALENCE_TOLERANCE else "above"
-    return (f"Nominal value: RMS_dw = {scientific(rms_dw, 3)}, {side} the threshold "
+    return (f"Nominal value: RMS_dw {measured(rms_dw)}, {side} the threshold "
             f"{scientific(EQUIVALENCE_TOLERANCE, 0)} of rounding-level agreement"
             + (f" (claim {claim})." if claim else "."))
 

@@ -12,7 +12,7 @@ from indindo.blocks.parameters import Platform
 from indindo.blocks.vehicle import RotorLimits
 from indindo.diagrams import registry
 
-from ..format import number
+from ..format import measured, number
 from .context import ReportContext, SectionOutput, img, save_figure, section
 
 __all__ = ["VEHICLE_COLUMNS", "vehicle_capability", "vehicle_markdown", "vehicle_summary",
@@ -166,7 +166,7 @@ def vehicle_markdown(vs: dict) -> str:
                  r["torque_peak"], r["torque_ss"], r["torque_peak_ratio"],
                  r["frac_negative_thrust"], r["frac_beyond_limits"], r["u_peak_over_max"]]
         L.append(f"| {r['case']} | {registry.get(r['controller']).label} | "
-                 + " | ".join(number(c) for c in cells) + f" | {verdict_text(r)} |")
+                 + " | ".join(measured(c) for c in cells) + f" | {verdict_text(r)} |")
     return "\n".join(L)
 
 
