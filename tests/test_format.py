@@ -6,7 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from indindo.analysis.format import NAN, fixed, general, number, percent, scientific
+from hypothesis import given
+from hypothesis import strategies as st
+
+from indindo.analysis.format import (NAN, RELATIVE_FLOOR, fixed, general, measured,
+                                     measured_difference, measured_percent, measured_relative,
+                                     number, percent, scientific)
 
 FORMATTERS = [lambda x: number(x), lambda x: number(x, 3, exponent_range=None),
               lambda x: percent(x), lambda x: percent(x, 1, signed=False, tiny=False),
@@ -70,3 +75,44 @@ def test_percent_with_whole_numbers_and_no_space():
 def test_the_python_formats_print_finite_numbers_as_python_does(fmt, python):
     values = [0.0, 1.0, -2.5e-9, 3.14159, 6.02e23]
     assert [fmt(x) for x in values] == [python.format(x) for x in values]
+
+
+def test_measured_prints_a_value_below_the_floor_as_below_it():
+    assert measured(9.6e-15) == "< 1e-10" and measured(-3e-12, signed=True) == "< 1e-10"
+
+
+def test_measured_prints_a_value_above_the_floor_as_number_does():
+    assert measured(0.6831234) == number(0.6831234)
+
+
+def test_measured_keeps_an_exact_zero_unless_told_otherwise():
+    assert (measured(0.0), measured(0.0, exact_zero=False)) == ("0", "< 1e-10")
+
+
+def test_measured_signed_is_scientific_with_digits_minus_one_decimals():
+    assert measured(0.0373, 3, signed=True) == "+3.73e-02"
+
+
+def test_measured_relative_of_zero_and_rounding_is_below_the_relative_floor():
+    floor = f"< {scientific(RELATIVE_FLOOR, 0)}"
+    assert measured_relative(0.0) == measured_relative(2e-11) == floor
+
+
+def test_measured_percent_below_the_floor_names_the_floor_as_a_percentage():
+    assert measured_percent(2e-11) == "< 1e-07 %" and measured_percent(0.25) == percent(0.25)
+
+
+def test_measured_difference_keeps_only_digits_above_the_rounding_of_its_values():
+    # 2.63e-8 of values ~0.69: 2.63e-8 / (1e-9 * 0.69) = 38, one digit above rounding
+    assert measured_difference(-2.63e-8, 0.69) == "-3e-08"
+
+
+def test_measured_difference_of_well_separated_values_has_all_its_digits():
+    assert measured_difference(1.715e-2, 0.39) == "+1.715e-02"
+
+
+@given(st.floats(min_value=-1.0, max_value=1.0, allow_nan=False),
+       st.sampled_from((-1.0, 1.0)))
+def test_measured_is_unchanged_by_a_rounding_level_perturbation_below_the_floor(x, sign):
+    y = x * 1e-11
+    assert measured(y) == measured(y * (1 + sign * 1e-11) + sign * 1e-16) or y == 0

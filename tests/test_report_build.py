@@ -18,7 +18,7 @@ from indindo.analysis.campaign.run import TEXT_COLUMNS as CAMPAIGN_TEXT_COLUMNS
 from indindo.analysis.campaign.run import run_campaign
 from indindo.analysis.claims import CLAIM_KEYS, NOT_EVALUATED, VERDICTS, evaluate_claims
 from indindo.analysis.cli import main
-from indindo.analysis.format import number
+from indindo.analysis.format import measured, number
 from indindo.analysis.report import build
 from indindo.analysis.report.ablations import (REALISTIC_VARIANT, VARIANTS, write_ablations,
                                                write_realistic_vehicle)
@@ -284,7 +284,7 @@ def test_laws_table_means_are_those_of_summary_csv(quick):
     for row in _law_rows((quick / "report.md").read_text()):
         s = summary[(row[0], by_key[row[1]])]
         shown = [cell.split(" ± ")[0] for cell in row[4:]]
-        if shown != [number(float(s[c])) for c in columns]:
+        if shown != [measured(float(s[c])) for c in columns]:
             wrong.append((row[0], row[1]))
     assert wrong == []
 

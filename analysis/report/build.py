@@ -32,6 +32,13 @@ which tasks finish (``studies.sweep``), so the options that say where they run
 default: in memory only) change no byte of the report: they are shown in ``run_info.md``
 only.
 
+Two CPU kinds (vector widths, FMA) give numbers that differ at about 1e-11 relative;
+report.md is the same on both: computed values print through ``format.measured`` and its
+kin, which print a magnitude below ``format.ABSOLUTE_FLOOR`` (a relative difference below
+``format.RELATIVE_FLOOR``) as ``< floor``, differences within those floors read "equal
+within rounding" (``claim_parts.within_rounding``), and the file list gives no sizes. The
+data files may differ in their last bits.
+
 ``build_report`` is the orchestrator: it runs the campaigns and the other modules'
 analyses once, freezes their results in a ``ReportContext`` (``report.context``) and calls
 the section writers of ``WRITERS`` in report order; each writer
