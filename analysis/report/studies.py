@@ -26,7 +26,7 @@ from indindo.blocks.parameters import CASES
 from indindo.diagrams import registry
 
 from ..claims import DEFAULT_THRESHOLDS, VERDICTS
-from ..format import fixed, general, number, percent, scientific
+from ..format import fixed, general, measured, percent, scientific
 from ..outputs import atomic_savefig, atomic_write, csv_text
 from ..studies.designs import (BANDWIDTH, CP_SCALE, CUTOFF, DEFAULT_BANDWIDTH_FACTOR,
                                STUDIES, InteractionSize, MismatchSize, TradeoffSize, VerdictSize)
@@ -69,8 +69,9 @@ def _label(key: str) -> str:
 
 
 def _fmt(x: float, digits: int = 3) -> str:
-    """``format.number`` at the studies' three significant digits."""
-    return number(x, digits)
+    """``format.measured`` at the studies' three significant digits (rounding-level values
+    print as ``< 1e-10``, the same on every CPU kind)."""
+    return measured(x, digits)
 
 
 def _pct(x: float) -> str:
@@ -443,8 +444,7 @@ def write_mismatch_section(result: StudyResult, out: Path | str) -> list[str]:
         rel = floored.relative[metric]
         if np.all(rel[np.isfinite(rel)] == 0):
             lines.append(f"- {METRIC_TEXT[metric]}: every difference INDI - NDI+NDO is at most "
-                         f"the floor {scientific(MISMATCH_FLOOR, 0)} (largest "
-                         f"{scientific(float(np.nanmax(np.abs(maps.maps[metric]))), 1)}): "
+                         f"the floor {scientific(MISMATCH_FLOOR, 0)}: "
                          "no effect above rounding on this grid.")
             continue
         s = sign_summary(floored, metric)
