@@ -28,10 +28,10 @@ import numpy as np
 from numba.np.random._constants import (fi_double, ki_double, wi_double, ziggurat_nor_inv_r,
                                         ziggurat_nor_r)
 
-from ._jit import kernel, small_kernel
+from ._jit import driver, kernel, small_kernel
 
-#: ``kernel`` with numba's runtime: seeding keeps its pool in arrays of its own
-_seeding = numba.njit(cache=True, nogil=True, error_model="numpy")
+#: ``kernel`` with numba's runtime (``driver``): seeding keeps its pool in arrays of its own
+_seeding = driver
 
 #: PCG64's 128-bit multiplier, NumPy's ``PCG_DEFAULT_MULTIPLIER_128``
 PCG64_MULTIPLIER = (2549297995355413924 << 64) + 4865540595714422341

@@ -220,7 +220,7 @@ def run_report_studies(preset: str, *, scheduler: str | None = None,
                                 progress=progress, workers=use)
     seconds.update({f"study `{k.removeprefix('study_')}`": t
                     for k, t in study_wall_times(results).items() if k != "studies"})
-    seconds["studies, all three"] = time.perf_counter() - t0
+    seconds["studies, all of them"] = time.perf_counter() - t0
     return results, seconds
 
 

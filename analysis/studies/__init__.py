@@ -9,5 +9,5 @@
 - ``overhead``: what the cluster costs against the engine alone (``indindo bench``);
 - ``designs``: the three studies' sizes, presets and sweep files;
 - ``reductions``: the studies' tables and maps, pure functions of a sweep's Dataset;
-- ``run``: the studies run and reduced, one client for all three.
+- ``run``: the studies run and reduced, one client for all of them.
 """
