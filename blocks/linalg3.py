@@ -11,10 +11,10 @@ run left to right, ``(a + b) + c``. A kernel rewritten with them therefore gives
 results bitwise equal to the element-by-element formulas they replace.
 """
 
-from numba import njit
+from ._jit import small_kernel
 
-#: like ``_jit.kernel`` (IEEE-exact, cached), and inlined at numba-IR level into the caller
-inline = njit(inline="always", cache=True, error_model="numpy", _nrt=False)
+#: ``_jit.small_kernel``: IEEE-exact, cached, inlined at numba-IR level into the caller
+inline = small_kernel
 
 
 @inline

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from numba import njit
+from indindo.blocks._jit import driver
 
 from indindo.blocks.filters import low_pass_step
 from indindo.diagrams.lanes import (LANE_BLOCK, lane_matrix, lane_vector, uniform_matrix,
@@ -11,32 +11,32 @@ from indindo.diagrams.lanes import (LANE_BLOCK, lane_matrix, lane_vector, unifor
 B = LANE_BLOCK
 
 
-@njit(cache=False)
+@driver
 def _vector_reads(block, offset):
     v = lane_vector(block, offset, 20)
     return v[5], v[2:9][1], v[2:9].shape[0], len(v), v[18:40].shape[0]
 
 
-@njit(cache=False)
+@driver
 def _matrix_reads(block, offset):
     m = lane_matrix(block, offset, 4, 3)
     return m[1, 2], m[2][0], m[3, 1:3][1], m.shape[0], m.shape[1]
 
 
-@njit(cache=False)
+@driver
 def _uniform_reads(data):
     v = uniform_vector(data, 4, 6)
     m = uniform_matrix(data, 10, 2, 3)
     return v[2], m[1, 2], m[1][0]
 
 
-@njit(cache=False)
+@driver
 def _writes(block, offset, value):
     lane_vector(block, offset, 20)[4] = value
     lane_matrix(block, offset, 4, 3)[2, 1] = 2.0 * value
 
 
-@njit(cache=False)
+@driver
 def _low_pass_on_lanes(block, phi):
     for lane in range(B):
         low_pass_step(lane_vector(block, lane, 3), lane_vector(block, 3 * B + lane, 3), phi,

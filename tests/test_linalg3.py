@@ -7,7 +7,7 @@ them exactly (``==``), so both engines keep agreeing to the bit.
 
 import numpy as np
 import pytest
-from numba import njit
+from indindo.blocks._jit import driver
 from scipy.spatial.transform import Rotation
 
 from indindo.blocks.indi import indi_law
@@ -30,7 +30,7 @@ def draws():
     return R, M, V
 
 
-@njit(cache=True)
+@driver
 def _helpers(R, M, a, b):
     return (mat3_vec(M, a[0], a[1], a[2]), rot_vec(R, a[0], a[1], a[2]),
             rot_t_vec(R, a[0], a[1], a[2]), cross(a[0], a[1], a[2], b[0], b[1], b[2]),

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from numba import njit
+from indindo.blocks._jit import driver
 
 from indindo.blocks.allocation import allocation_matrix
 from indindo.blocks.parameters import CASES, PLATFORM, ModelOptions
@@ -22,7 +22,7 @@ NO_DEXT = np.zeros(6)
 R_CP = np.array([0.0, 0.0, 0.02])
 
 
-@njit(cache=False)
+@driver
 def _integrate(x0, wrench, v_wind, d_ext, mass, inertia, inertia_inv, drag, r_cp, gravity, dt,
                n):
     """n RK4 steps with everything held; returns the (n + 1, 18) trajectory."""

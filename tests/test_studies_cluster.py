@@ -198,5 +198,5 @@ def test_ctrl_c_on_a_local_cluster_sweep_is_interrupted_without_tracebacks(tmp_p
         time.sleep(0.2)
     os.killpg(child.pid, signal.SIGINT)  # as a terminal's Ctrl-C: every process of the job
     _out, err = child.communicate(timeout=120)
-    lines = [ln for ln in err.splitlines() if not ln.startswith("sweep [")]
+    lines = [ln for ln in err.splitlines() if not ln.startswith(("sweep [", "note: "))]
     assert (child.returncode, lines, "Traceback" in err) == (130, ["interrupted"], False)
