@@ -56,6 +56,7 @@ __all__ = ["BOUNDARY_SEARCH", "CHECK_STEPS", "CLUSTER_RADIUS", "D_EXT", "EQUILIB
            "linear_laws", "linearize_loop",
            "match_outer_loop", "mode_difference", "modes", "outer_loop_roots",
            "perturbation_growth", "simulate_from", "simulated_amplitude", "spectral_radius",
+           "step_jacobian",
            "stability_boundary", "stability_map", "summary"]
 
 N_EXO = 15
@@ -224,23 +225,28 @@ def fast_jacobian(controller: str, settings: Settings, case: Case,
     ``inputs``. Steps are ``eps * max(1, |x_i|)``.
     """
     x = hover_equilibrium(controller, settings, case) if x is None else np.asarray(x, float)
-    n = x.size
-    exo0 = np.zeros(N_EXO)
-
     f = fast_stepper(controller, settings, case)
+    return step_jacobian(f, x, np.zeros(N_EXO), eps=eps, inputs=inputs)
+
+
+def step_jacobian(f: Callable, x: np.ndarray, exo: np.ndarray, *, eps: float = 1e-7,
+                  inputs: bool = True):
+    """Central differences of a step ``f(x, exo)``: ``A`` (n, n) in ``x`` (steps
+    ``eps * max(1, |x_i|)``) and, when ``inputs``, ``(A, B)`` with ``B`` (n, 15) in ``exo``."""
+    n = x.size
     A = np.zeros((n, n))
     for i in range(n):
         h = eps * max(1.0, abs(x[i]))
         d = np.zeros(n)
         d[i] = h
-        A[:, i] = (f(x + d, exo0) - f(x - d, exo0)) / (2 * h)
+        A[:, i] = (f(x + d, exo) - f(x - d, exo)) / (2 * h)
     if not inputs:
         return A
     B = np.zeros((n, N_EXO))
     for j in range(N_EXO):
         d = np.zeros(N_EXO)
         d[j] = eps
-        B[:, j] = (f(x, exo0 + d) - f(x, exo0 - d)) / (2 * eps)
+        B[:, j] = (f(x, exo + d) - f(x, exo - d)) / (2 * eps)
     return A, B
 
 

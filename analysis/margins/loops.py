@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +16,7 @@ from indindo.diagrams import fast, registry
 from indindo.diagrams.fast import DEXT_HELD, W_HELD
 
 from ..linear import (D_EXT, N_EXO, fast_stepper, hover_case, hover_equilibrium,
-                      hover_settings, linearize_loop)
+                      hover_settings, linearize_loop, step_jacobian)
 
 __all__ = ["BREAKS", "BrokenLoop", "CHANNELS", "ENGINES", "GROWTH_SIZE", "LOWEST_FREQUENCY",
            "N_FREQUENCIES", "WINDY_MODEL", "broken_from", "broken_loop", "channel_loop_response",
@@ -58,21 +57,7 @@ def _exo(d_ext: np.ndarray | None) -> np.ndarray:
     return exo
 
 
-def _jacobian(f: Callable, x: np.ndarray, exo: np.ndarray, eps: float = 1e-7):
-    """Central differences of ``f(x, exo)`` in ``x`` (n, n) and in ``exo`` (n, 15)."""
-    n = x.size
-    A = np.zeros((n, n))
-    for i in range(n):
-        h = eps * max(1.0, abs(x[i]))
-        d = np.zeros(n)
-        d[i] = h
-        A[:, i] = (f(x + d, exo) - f(x - d, exo)) / (2 * h)
-    B = np.zeros((n, N_EXO))
-    for j in range(N_EXO):
-        d = np.zeros(N_EXO)
-        d[j] = eps
-        B[:, j] = (f(x, exo + d) - f(x, exo - d)) / (2 * eps)
-    return A, B
+_jacobian = step_jacobian  # central differences of the step in x and in exo
 
 
 def equilibrium(controller: str, settings: Settings, case: Case,
