@@ -41,10 +41,30 @@ __all__ = [
     "WIND_STREAM", "ACC_STREAM", "GYRO_STREAM", "DRYDEN_START_STREAM", "realisation_key",
     "stream", "wind_cholesky", "wind_pole", "gauss_markov", "WIND_PROCESS_CODES",
     "GAUSS_MARKOV", "CONSTANT", "DRYDEN", "draw_source", "draw_sources", "ExogenousSource",
-    "ExogenousBatch", "exogenous_sequences",
+    "ExogenousBatch", "exogenous_sequences", "EXOGENOUS_SLOTS", "N_EXOGENOUS", "WIND_COLUMNS",
+    "ACC_NOISE_COLUMNS", "GYRO_NOISE_COLUMNS",
 ]
 
 WIND_STREAM, ACC_STREAM, GYRO_STREAM, DRYDEN_START_STREAM = 0, 1, 2, 3
+
+#: one sample of a step's exogenous inputs, ``(name, size)`` in order: wind velocity,
+#: external wrench, accelerometer and gyro noise (the fast engine's ``EXOGENOUS`` table)
+EXOGENOUS_SLOTS: tuple[tuple[str, int], ...] = (("v_wind", 3), ("d_ext", 6), ("n_acc", 3),
+                                                ("n_gyro", 3))
+
+
+def _slot_slices(slots) -> dict[str, slice]:
+    out, offset = {}, 0
+    for name, size in slots:
+        out[name], offset = slice(offset, offset + size), offset + size
+    return out
+
+
+_EXO = _slot_slices(EXOGENOUS_SLOTS)
+#: the columns of a sample that a source draws into
+WIND_COLUMNS, ACC_NOISE_COLUMNS, GYRO_NOISE_COLUMNS = _EXO["v_wind"], _EXO["n_acc"], _EXO["n_gyro"]
+#: columns of one sample
+N_EXOGENOUS = sum(size for _, size in EXOGENOUS_SLOTS)
 
 
 def realisation_key(seed, case_index, rep) -> list[int]:
@@ -155,12 +175,12 @@ def draw_source(kind, states, mean, chol, phi, last, started, sd_acc, sd_gyro, x
 @kernel
 def draw_sources(kinds, states, means, chols, phis, lasts, started, sds, xi, exo, n):
     """``draw_source`` for every realisation but the Dryden ones, into ``exo[s, :n]``
-    (wind at columns 0-2, accelerometer noise 9-11, gyro noise 12-14)."""
+    (wind, accelerometer and gyro noise at their ``EXOGENOUS_SLOTS`` columns)."""
     for s in range(kinds.shape[0]):
         if kinds[s] != DRYDEN:
             draw_source(kinds[s], states[s], means[s], chols[s], phis[s], lasts[s],
-                        started[s:s + 1], sds[s, 0], sds[s, 1], xi, exo[s, :n, 0:3],
-                        exo[s, :n, 9:12], exo[s, :n, 12:15])
+                        started[s:s + 1], sds[s, 0], sds[s, 1], xi, exo[s, :n, WIND_COLUMNS],
+                        exo[s, :n, ACC_NOISE_COLUMNS], exo[s, :n, GYRO_NOISE_COLUMNS])
 
 
 def _draw_constants(wind: WindModel, sensor: SensorQuality, sample_time: float) -> tuple:
@@ -312,7 +332,7 @@ class ExogenousBatch:
         return self._kinds.size
 
     def take_into(self, exo: np.ndarray, n: int, sources: slice = slice(None)) -> None:
-        """The next ``n`` samples of every source into ``exo[:, :n]`` (m, >= n, >= 15), or
+        """The next ``n`` samples of every source into ``exo[:, :n]`` (m, >= n, >= N_EXOGENOUS), or
         of the sources ``sources`` (a slice) into their rows: the sources are independent,
         so the slices of a batch can be drawn at the same time."""
         a, b, step = sources.indices(len(self))
@@ -325,7 +345,8 @@ class ExogenousBatch:
                      np.empty((n, 3)), exo[a:b], n)
         for s, src in self._dryden.items():
             if a <= s < b:
-                src.take_into(exo[s, :n, 0:3], exo[s, :n, 9:12], exo[s, :n, 12:15])
+                src.take_into(exo[s, :n, WIND_COLUMNS], exo[s, :n, ACC_NOISE_COLUMNS],
+                              exo[s, :n, GYRO_NOISE_COLUMNS])
 
 
 def exogenous_sequences(wind: WindModel, sensor: SensorQuality, sample_time: float,
