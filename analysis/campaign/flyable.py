@@ -1,0 +1,201 @@
+"""The flyable case set: the paper's six cases made flyable by a real vehicle (MODEL.md S22).
+
+The paper's cases ask more than a vehicle with rotor limits can give: its Lissajous starts
+with a velocity step and sits at the edge of the lateral-force envelope, and its extreme
+wind drags with several times the weight. The flyable set keeps each case's mass and
+inertia mismatch and its sensors and changes two things, both computed from the vehicle's
+rotor box with the closed-form demand of ``blocks.paths.demanded_inputs`` (level attitude,
+mean drag):
+
+- each case's wind is scaled, mean by ``s`` and covariance by ``s^2`` (``s <= 1``, the
+  largest for which hovering in the mean wind uses at most ``wind_fraction`` of the
+  rotor-input headroom the windless hover leaves): ``wind_scale``;
+- one reference for every case: the paper's Lissajous flown ``k`` times slower, ``k`` the
+  largest speed factor (at most ``max_speed_factor``) whose demand stays within
+  ``reference_fraction`` of ``u_max`` in every scaled case's mean wind
+  (``blocks.paths.largest_speed_factor``); the vehicle starts on the reference's position
+  at ``t = 0``.
+
+``flyable_set`` gives the cases, the settings and the numbers the choice rests on.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Sequence
+
+import numpy as np
+
+from indindo.blocks import paths
+from indindo.blocks.parameters import PAPER_CASES, Case, Settings, WindModel
+from indindo.blocks.validators import finite, instance_of, positive, show
+from indindo.blocks.vehicle import REALISTIC_VEHICLE, VehicleOptions
+
+from .cases import CampaignCase
+
+__all__ = ["FlyableDesign", "FlyableSet", "DEFAULT_WIND_FRACTION", "DEFAULT_REFERENCE_FRACTION",
+           "FLYABLE_SUFFIX", "wind_scale", "scaled_wind", "flyable_set"]
+
+#: hovering in a case's mean wind may use this fraction of the rotor-input headroom the
+#: windless hover leaves: the rest is left for the reference, the gusts and the tracking
+DEFAULT_WIND_FRACTION = 0.5
+#: the reference's peak demand in the scaled mean wind may reach this fraction of ``u_max``
+DEFAULT_REFERENCE_FRACTION = paths.DEFAULT_FRACTION
+#: appended to a case's and a wind's name in the flyable set
+FLYABLE_SUFFIX = "_flyable"
+
+
+@dataclass(frozen=True)
+class FlyableDesign:
+    """How the flyable set is made from the paper's cases (MODEL.md S22).
+
+    Bounds: ``0 < wind_fraction < reference_fraction <= 1``; ``max_speed_factor > 0``
+    finite; ``vehicle`` a ``VehicleOptions`` with rotor limits (the box the fractions
+    refer to).
+    """
+
+    wind_fraction: float = DEFAULT_WIND_FRACTION
+    reference_fraction: float = DEFAULT_REFERENCE_FRACTION
+    max_speed_factor: float = 1.0        # never faster than the paper's Lissajous
+    vehicle: VehicleOptions = field(default_factory=lambda: REALISTIC_VEHICLE)
+
+    def __post_init__(self):
+        w = "FlyableDesign"
+        wf = float(finite(w, "wind_fraction", self.wind_fraction))
+        rf = float(finite(w, "reference_fraction", self.reference_fraction))
+        if not 0.0 < rf <= 1.0:
+            raise ValueError(f"{w}.reference_fraction must be in (0, 1], "
+                             f"got {show(self.reference_fraction)}")
+        if not 0.0 < wf < rf:
+            raise ValueError(f"{w}.wind_fraction must be in (0, reference_fraction = {rf!r}), "
+                             f"got {show(self.wind_fraction)}")
+        positive(w, "max_speed_factor", self.max_speed_factor)
+        instance_of(w, "vehicle", self.vehicle, VehicleOptions)
+        if self.vehicle.rotor_limits is None:
+            raise ValueError(f"{w}.vehicle must have rotor limits (the box the fractions "
+                             f"refer to), got rotor_limits=None")
+
+
+@dataclass(frozen=True)
+class FlyableSet:
+    """The flyable cases and what they rest on.
+
+    ``cases`` the flyable cases (stream indices as the paper's rows); ``settings`` the
+    vehicle, the slowed reference and the start on it; ``speed_factor`` ``k``;
+    ``wind_scales`` ``s`` per paper case; ``limiting_case`` the case whose demand sets
+    ``k`` (None when ``max_speed_factor`` does); ``peak_demand`` per flyable case the
+    largest demanded rotor input over ``u_max`` along the reference in its mean wind.
+    """
+
+    cases: tuple[CampaignCase, ...]
+    settings: Settings
+    design: FlyableDesign
+    speed_factor: float
+    wind_scales: dict[str, float]
+    limiting_case: str | None
+    peak_demand: dict[str, float]
+
+
+def _hover_inputs(platform, case: Case, options, position, scale: float) -> np.ndarray:
+    conditions = paths.FlightConditions.from_case(platform, replace(
+        case, wind=scaled_wind(case.wind, scale)), options)
+    _, u = paths.demanded_inputs(paths.Hover(position=position), platform, conditions)
+    return u[0]
+
+
+def wind_scale(case: Case, settings: Settings, fraction: float = DEFAULT_WIND_FRACTION,
+               position=(0.0, 0.0, 0.0),
+               reference_fraction: float = DEFAULT_REFERENCE_FRACTION) -> float:
+    """The largest ``s`` in ``[0, 1]`` for which hovering in ``s`` times the case's mean wind
+    uses at most ``fraction`` of the headroom the windless hover leaves (MODEL.md S22,
+    eq. F1).
+
+    The headroom is taken on the rotor inputs ``u = F^-1 w`` at level attitude: from the
+    windless hover's largest input ``max u(0)`` up to ``reference_fraction u_max`` (the
+    bound the reference is held to), and from its smallest ``min u(0)`` down to the idle
+    input ``u_min`` (``-reference_fraction u_max`` for reversible rotors). The demanded
+    input is affine in ``s`` (the drag is linear in the mean wind), so ``s`` is the first
+    bound crossing, in closed form.
+
+    Raises
+    ------
+    ValueError
+        When the windless hover is itself outside that box.
+    """
+    limits = settings.vehicle.rotor_limits
+    platform = settings.platform
+    u_max = limits.upper(platform)
+    floor = -reference_fraction * u_max if limits.reversible else float(limits.u_min)
+    u0 = _hover_inputs(platform, case, settings.options, position, 0.0)
+    u1 = _hover_inputs(platform, case, settings.options, position, 1.0)
+    top = reference_fraction * u_max
+    if u0.max() > top or u0.min() < floor:
+        raise ValueError(f"wind_scale: hovering without wind in case {case.name!r} demands "
+                         f"{float(u0.max() / u_max)!r} of u_max, above the reference_fraction "
+                         f"{reference_fraction!r}")
+    high = u0.max() + fraction * (top - u0.max())
+    low = u0.min() - fraction * (u0.min() - floor)
+    s, du = 1.0, u1 - u0
+    for u, d in zip(u0, du):
+        if d > 0.0 and u + d > high:
+            s = min(s, (high - u) / d)
+        elif d < 0.0 and u + d < low:
+            s = min(s, (low - u) / d)
+    return float(s)
+
+
+def scaled_wind(wind: WindModel, scale: float) -> WindModel:
+    """``wind`` with its mean times ``scale`` and its covariance times ``scale^2`` (a Dryden
+    wind's turbulence is kept; a scale of 1 returns ``wind`` itself)."""
+    if scale == 1.0:
+        return wind
+    mean = tuple(float(scale * m) for m in wind.mean)
+    cov = tuple(tuple(float(scale * scale * c) for c in row) for row in wind.covariance)
+    return replace(wind, name=wind.name + FLYABLE_SUFFIX, mean=mean, covariance=cov)
+
+
+def _slowed(reference, k: float):
+    """The Lissajous ``reference`` flown ``k`` times faster, as a ``Lissajous`` (its
+    frequencies times ``k``: bitwise ``blocks.paths.ScaledLissajous``)."""
+    return replace(reference, frequency_x=reference.frequency_x * k,
+                   frequency_y=reference.frequency_y * k)
+
+
+def flyable_set(settings: Settings, design: FlyableDesign | None = None,
+                cases: Sequence[Case] = PAPER_CASES) -> FlyableSet:
+    """The flyable version of ``cases`` on ``design.vehicle`` (MODEL.md S22).
+
+    ``settings`` gives the platform, the paper's reference and everything else; its
+    vehicle is replaced by ``design.vehicle``, its reference by the slowed Lissajous, its
+    initial position by the reference's position at ``t = 0``.
+    """
+    design = FlyableDesign() if design is None else design
+    base = replace(settings, vehicle=design.vehicle)
+    path = paths.ScaledLissajous(settings.reference)
+    start = tuple(float(v) for v in paths.evaluate(path, 0.0)[:3])
+    scales, flyable = {}, []
+    for i, case in enumerate(cases):
+        s = wind_scale(case, base, design.wind_fraction, start, design.reference_fraction)
+        scales[case.name] = s
+        flyable.append(CampaignCase(replace(case, name=case.name + FLYABLE_SUFFIX,
+                                            wind=scaled_wind(case.wind, s)), i))
+    k, limiting = float(design.max_speed_factor), None
+    limits = design.vehicle.rotor_limits
+    for c in flyable:
+        conditions = paths.FlightConditions.from_case(base.platform, c.case, base.options)
+        k_case = paths.largest_speed_factor(path, base.platform, limits, conditions,
+                                            fraction=design.reference_fraction)
+        if k_case < k:
+            k, limiting = k_case, c.case.name
+    if not math.isfinite(k):
+        raise ValueError(f"flyable_set: the speed factor is not finite ({k!r})")
+    slowed = paths.ScaledLissajous(settings.reference, k)
+    peak = {}
+    for c in flyable:
+        conditions = paths.FlightConditions.from_case(base.platform, c.case, base.options)
+        _, u = paths.demanded_inputs(slowed, base.platform, conditions)
+        peak[c.case.name] = float(u.max() / limits.upper(base.platform))
+    fly_settings = replace(base, reference=_slowed(settings.reference, k),
+                           initial_position=start)
+    return FlyableSet(tuple(flyable), fly_settings, design, k, scales, limiting, peak)
