@@ -117,6 +117,6 @@ def test_model_md_quotes_the_computed_speed_factor(flyable):
     from pathlib import Path
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "MODEL.md").read_text()
-    quoted = re.search(r"`k = ([0-9.]+)`, set by `(\w+)`", text.split("## S22")[1])
+    quoted = re.search(r"`k = ([0-9.]+)`, set by `(\w+)`", text.partition("\n## S22 ")[2])
     assert (float(quoted.group(1)), quoted.group(2) + FLYABLE_SUFFIX) == (
         round(flyable.speed_factor, 4), flyable.limiting_case)
