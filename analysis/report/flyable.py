@@ -1,0 +1,165 @@
+"""The section "On a vehicle that could fly": every law on the flyable case set (MODEL.md S22).
+
+The writer runs its own campaign: every compared law on the realistic vehicle with the
+flyable cases (``campaign.flyable.flyable_set``), ``FLYABLE_REPS`` realisations per
+stochastic case, the report's seed. It writes that campaign's tables under
+``data/flyable/`` (``metrics.csv``, ``summary.csv``, ``manifest.json``, ``claims.csv``) and
+reads the paper's claims there beside the base campaign's verdicts. Every sentence is
+computed from the two campaigns: how many runs diverged, how often a rotor sat at a limit
+against ``AT_LIMIT_GOAL``, which claims keep their verdict, and which laws read the true
+velocity or rate (the flyable set changes the vehicle, not what each law reads).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+from indindo.diagrams import registry
+
+from ..campaign.flyable import FLYABLE_SUFFIX, FlyableSet, flyable_set
+from ..campaign.run import CampaignResult, campaign_manifest, run_campaign, write_tables
+from ..claims import ClaimResult, evaluate_claims
+from ..format import measured
+from ..outputs import write_csv
+from .context import ReportContext, SectionOutput, count_word, section
+
+__all__ = ["AT_LIMIT_GOAL", "FLYABLE_REPS", "FLYABLE_FOLDER", "FlyableOutcome", "run_flyable",
+           "paper_named", "verdict_changes", "limit_rows", "flyable_lines", "write_flyable"]
+
+#: realisations per stochastic flyable case (the realistic vehicle steps more slowly than
+#: the paper's model; the section says how many it read)
+FLYABLE_REPS = 10
+#: a rotor may sit at a limit in at most this fraction of a run's steps
+AT_LIMIT_GOAL = 0.05
+#: the section's tables, under the report's ``data/``
+FLYABLE_FOLDER = "flyable"
+#: the true-state entry of ``registry.READS``
+_TRUE_STATE = "true velocity or rate"
+
+
+@dataclass(frozen=True)
+class FlyableOutcome:
+    """The flyable set, its campaign and the paper's claims read on it."""
+
+    flyable: FlyableSet
+    result: CampaignResult
+    claims: tuple[ClaimResult, ...]
+
+
+def paper_named(rows: Sequence[dict]) -> list[dict]:
+    """``rows`` with each flyable case named as the paper case it comes from (the claims
+    name the paper's cases)."""
+    return [dict(r, case=str(r["case"]).removesuffix(FLYABLE_SUFFIX)) for r in rows]
+
+
+def run_flyable(ctx: ReportContext, reps: int = FLYABLE_REPS) -> FlyableOutcome:
+    """Every compared law (the paper's and ``ctx.laws``) on the flyable set of the report's
+    settings, with the report's seed; the claims read on its rows."""
+    fly = flyable_set(ctx.settings)
+    laws = tuple(dict.fromkeys((*ctx.controllers, *ctx.laws)))
+    result = run_campaign(list(fly.cases), fly.settings, controllers=laws,
+                          reference=ctx.reference, reps=reps, seed=ctx.seed, engine=ctx.engine,
+                          progress=ctx.bar("flyable"), **ctx.limits)
+    claims = evaluate_claims(paper_named(result.rows), duration=fly.settings.duration)
+    return FlyableOutcome(fly, result, tuple(claims))
+
+
+def verdict_changes(paper: Sequence[ClaimResult],
+                    flyable: Sequence[ClaimResult]) -> list[tuple[str, str, str]]:
+    """``(key, paper verdict, flyable verdict)`` of every claim, in the claims' order."""
+    on_fly = {c.key: c.verdict for c in flyable}
+    return [(c.key, c.verdict, on_fly.get(c.key, "not evaluated")) for c in paper]
+
+
+def limit_rows(summary: Sequence[dict], goal: float = AT_LIMIT_GOAL) -> list[dict]:
+    """Per case and law: runs, diverged runs and the mean fraction of steps a rotor sat at
+    a limit (``frac_at_limit``), and whether that meets ``goal``."""
+    out = []
+    for r in summary:
+        at_limit = float(r.get("frac_at_limit", math.nan))
+        out.append({"case": r["case"], "controller": r["controller"],
+                    "n_reps": int(r["n_reps"]), "n_diverged": int(r["n_diverged"]),
+                    "frac_at_limit": at_limit,
+                    "meets_goal": bool(math.isfinite(at_limit) and at_limit < goal)})
+    return out
+
+
+def _percent(x: float) -> str:
+    return measured(100.0 * x, 3) + " %" if math.isfinite(x) else "n/a"
+
+
+def flyable_lines(outcome: FlyableOutcome, paper_claims: Sequence[ClaimResult],
+                  links: Mapping[str, str] | None = None,
+                  goal: float = AT_LIMIT_GOAL) -> list[str]:
+    """The section's Markdown lines (links: file name -> relative link)."""
+    fly, res = outcome.flyable, outcome.result
+    links = dict(links or {})
+    rows = limit_rows(res.summary, goal)
+    laws = list(dict.fromkeys(r["controller"] for r in rows))
+    n_runs = sum(r["n_reps"] for r in rows)
+    n_div = sum(r["n_diverged"] for r in rows)
+    missed = [r for r in rows if not r["meets_goal"]]
+    changes = verdict_changes(paper_claims, outcome.claims)
+    kept = [k for k, a, b in changes if a == b]
+    true_state = [registry.get(k).label for k in laws if _TRUE_STATE in registry.get(k).reads]
+    labels = ", ".join(registry.get(k).label for k in laws)
+    L = ["## On a vehicle that could fly\n",
+         f"The paper's cases ask more than a vehicle with rotor limits can give (see the "
+         f"section above). Here every compared law ({labels}) "
+         f"flies the flyable set of MODEL.md S22 on the realistic vehicle (S16): each case "
+         f"keeps its mismatch, its sensors and its draws; its mean wind is scaled into the "
+         f"rotor headroom and one reference serves every case, the paper's Lissajous "
+         f"{measured(1.0 / fly.speed_factor, 4)} times slower (speed factor "
+         f"{measured(fly.speed_factor, 4)}, set by `{fly.limiting_case or 'the cap'}`), "
+         f"started on its position. {res.n_lanes} runs, "
+         f"{count_word(max(res.case_reps.values(), default=0))} realisations per stochastic "
+         f"case, seed {res.seed}.\n",
+         "| case | wind scale | mean wind [m/s] | peak demand / u_max |",
+         "|---|---|---|---|"]
+    for cc in fly.cases:
+        paper = cc.case.name.removesuffix(FLYABLE_SUFFIX)
+        mean = ", ".join(measured(v, 3) for v in cc.case.wind.mean)
+        L.append(f"| {cc.case.name} | {measured(fly.wind_scales[paper], 4)} | ({mean}) | "
+                 f"{measured(fly.peak_demand[cc.case.name], 3)} |")
+    L += ["",
+          f"Of the {n_runs} runs {count_word(n_div)} diverged. A rotor sat at a limit in "
+          + (f"fewer than {_percent(goal)} of the steps in every case and law."
+             if not missed else
+             f"at least {_percent(goal)} of the steps in {len(missed)} of {len(rows)} case "
+             f"and law pairs: " + "; ".join(
+                 f"{r['case']} {registry.get(r['controller']).label} {_percent(r['frac_at_limit'])}"
+                 for r in missed) + ". The box allocation clips those steps; the cases "
+                 "with mismatch or wind fly close to the idle input of the rotors that hold "
+                 "the lateral force (MODEL.md S22.2)."),
+          "",
+          f"{len(kept)} of {len(changes)} claims keep their verdict on the flyable vehicle"
+          + ("." if len(kept) == len(changes) else
+             "; it changes for " + ", ".join(f"`{k}` ({a} -> {b})" for k, a, b in changes
+                                            if a != b) + "."),
+          ""]
+    if true_state:
+        L.append(f"{', '.join(true_state)} read the true velocity or rate here as in the "
+                 "paper setting: they meet no accelerometer bias, so a win of theirs in a "
+                 "case with bad sensors speaks of their sensors, not of their estimators.\n")
+    L += ["| # | claim | paper setting | flyable |", "|---|---|---|---|"]
+    L += [f"| {i} | `{k}` | {a} | {b} |" for i, (k, a, b) in enumerate(changes, 1)]
+    files = ", ".join(f"[{name}]({link})" for name, link in links.items())
+    if files:
+        L.append(f"\nFiles: {files}.")
+    return L
+
+
+def write_flyable(ctx: ReportContext) -> SectionOutput:
+    """Run the flyable campaign and write ``data/flyable/`` and the section."""
+    outcome = run_flyable(ctx)
+    folder = ctx.data / FLYABLE_FOLDER
+    metrics, summary = write_tables(outcome.result, folder,
+                                    manifest=campaign_manifest(outcome.result))
+    claims_csv = write_csv(folder / "claims.csv",
+                           [{"claim": k, "paper": a, "flyable": b}
+                            for k, a, b in verdict_changes(ctx.claims, outcome.claims)],
+                           ("claim", "paper", "flyable"))
+    links = {p.name: ctx.rel(p) for p in (metrics, summary, claims_csv)}
+    return section(flyable_lines(outcome, ctx.claims, links), [metrics, summary, claims_csv])
