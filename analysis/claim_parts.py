@@ -205,8 +205,12 @@ def stat_text(label: str, name_a: str, name_b: str, st: Difference, effect: floa
 
 
 def ratio_text(a: float, b: float) -> str:
+    """``a / b`` as ``x1.23``; ``n/a`` when ``b`` is rounding (below ``ABSOLUTE_FLOOR``): no
+    ratio to a near-zero denominator."""
     if abs(a) < ABSOLUTE_FLOOR and abs(b) < ABSOLUTE_FLOOR:
         return f"n/a (both {below_floor(ABSOLUTE_FLOOR)}, rounding)"
+    if abs(b) < ABSOLUTE_FLOOR:
+        return f"n/a (reference {below_floor(ABSOLUTE_FLOOR)}, rounding)"
     r = ratio(a, b)
     return "n/a" if math.isnan(r) else f"x{number(r, 3)}"
 

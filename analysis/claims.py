@@ -38,7 +38,6 @@ claim the part with the smallest effect); a part it needs that the rows lack mak
 from __future__ import annotations
 
 import math
-import dataclasses
 from dataclasses import dataclass, field, replace
 from typing import Callable, Sequence
 
@@ -52,10 +51,15 @@ from .claim_parts import (DEFAULT_THRESHOLDS, EQUIVALENCE_RELATIVE_TOLERANCE,  #
 from .claim_parts import (STRENGTH as _STRENGTH, Part as _Part, bound_part as _bound_part,
                           comparable_part as _comparable_part,
                           difference_part as _difference_part, law_label as _label,
-                          n_text as _n_text, not_below_part as _not_below_part,
-                          ratio_text as _ratio_text, record as _record,
+                          n_text as _n_text, ratio_text as _ratio_text, record as _record,
                           signed_text as _signed, stat_text as _stat_text, t_text as _t_text,
                           unit_of as _unit)
+from .claim_checks import (DEGRADED_CASES, GAIN_CASES, energy_moderate as _energy_moderate,
+                           inertia_gain_mechanism as _inertia_gain_mechanism,
+                           inversion_gain as _inversion_gain,
+                           largest_advantage as _largest_advantage,
+                           matches_or_outperforms as _matches_or_outperforms,
+                           moderate_discrepancy as _moderate_discrepancy)
 from .claim_rows import Missing, Realisations, flag
 from .format import general, measured, measured_relative, number, percent, scientific
 from .statistics import (paired_difference, ratio,
@@ -63,7 +67,7 @@ from .statistics import (paired_difference, ratio,
 
 __all__ = ["CLAIMS", "CLAIM_KEYS", "ClaimResult", "ClaimThresholds", "DEFAULT_THRESHOLDS",
            "DEGRADED_CASES", "EQUIVALENCE_RELATIVE_TOLERANCE", "EQUIVALENCE_TOLERANCE",
-           "FAILS", "HOLDS", "MISMATCH_CASES", "NEAR_NOMINAL_CASES", "NEGLIGIBLE",
+           "FAILS", "GAIN_CASES", "HOLDS", "MISMATCH_CASES", "NEAR_NOMINAL_CASES", "NEGLIGIBLE",
            "NOT_EVALUATED", "NO_MISMATCH_CASES", "REVERSED", "ROW_KEYS", "UNITS", "VERDICTS",
            "VERDICT_CODES", "evaluate_claims"]
 
@@ -406,104 +410,6 @@ def _wrench_vs_tracking(case: str = "extreme_wind") -> _Check:
     return check
 
 
-def _matches_or_outperforms(metrics: Sequence[str]) -> _Check:
-    """In every case and metric NDI+NDO not better than INDI by the threshold (paired)."""
-    def check(s, th, values, _duration):
-        parts = []
-        for case in s.cases():
-            for metric in metrics:
-                st = s.paired(case, metric)
-                part = _not_below_part(st, st.mean_b, th, lambda e, c=case, m=metric, st=st:
-                                       _stat_text(f"{c} {m}", _label(NDO), _label(INDI), st, e,
-                                                  "relative difference"), UNITS[metric])
-                _record(values, f"{case}.{metric}", st, part.effect)
-                parts.append(part)
-        return parts
-    return check
-
-
-#: the cases of the paper's "mismatch and sensing degradation"
-DEGRADED_CASES = ("light_model", "heavy_model", "bad_sensors", "combined_stress")
-
-
-def _largest_advantage(metrics: Sequence[str]) -> _Check:
-    """INDI's advantage, the per-realisation mean over ``metrics`` of log(NDI+NDO / INDI)
-    (metrics at the zero floor left out), largest in a mismatch or sensing case: the top
-    such case against the top other case (unpaired)."""
-    def check(s, th, values, _duration):
-        samples = {}
-        for case in s.cases():
-            logs = []
-            for metric in metrics:
-                ndo, indi, _ = s.pairs(case, metric)
-                if min(ndo.min(), indi.min()) > th.zero_floor:
-                    logs.append(np.log(ndo / indi))
-            if logs:
-                samples[case] = np.mean(logs, axis=0)
-        inside = {c: v for c, v in samples.items() if c in DEGRADED_CASES}
-        outside = {c: v for c, v in samples.items() if c not in DEGRADED_CASES}
-        if not inside or not outside:
-            raise Missing("no mismatch or sensing case, or no other case, to compare")
-        top = max(inside, key=lambda c: float(inside[c].mean()))
-        other = max(outside, key=lambda c: float(outside[c].mean()))
-        values.update({f"{c}.mean_log_ratio": float(v.mean()) for c, v in samples.items()})
-        st = unpaired_difference(inside[top], outside[other])
-        part = _difference_part(st, 1.0, th, lambda e: (
-            f"mean log(NDI+NDO / INDI) over {', '.join(metrics)}: largest of the mismatch and "
-            f"sensing cases {top} {measured(st.mean_a, exact_zero=False)} "
-            f"(x{number(math.exp(st.mean_a), 3)}) "
-            f"vs largest other {other} {measured(st.mean_b, exact_zero=False)} "
-            f"(x{number(math.exp(st.mean_b), 3)}), "
-            f"difference {_signed(st.diff)}, {_t_text(st)}, {_n_text(st)}"))
-        _record(values, f"{top}_vs_{other}.mean_log_ratio", st, part.effect)
-        return [dataclasses.replace(part, ratio=math.exp(st.diff), difference=st.diff,
-                                    unit="log ratio")]
-    return check
-
-
-def _energy_moderate(s, th, values, _duration):
-    """In every case INDI's E_w at most the threshold above NDI+NDO's (paired)."""
-    parts = []
-    nominal = float(s.finite("nominal", INDI, "energy")[0].mean()) \
-        if ("nominal", INDI) in s.rows else math.nan
-    for case in s.cases():
-        st = s.paired(case, "energy", a=NDO, b=INDI)  # NDO - INDI >= -threshold x INDI
-        growth = ratio(st.mean_b, nominal, th.zero_floor)
-        values[f"{case}.{INDI}.energy_over_nominal"] = growth
-        part = _not_below_part(st, st.mean_b, th, lambda e, c=case, st=st, g=growth: (
-            _stat_text(f"{c} E_w", _label(NDO), _label(INDI), st, e, "relative difference")
-            + (f"; INDI's E_w x{number(g, 3)} its nominal" if math.isfinite(g) else "")),
-            UNITS["energy"])
-        _record(values, f"{case}.energy", st, part.effect)
-        parts.append(part)
-    return parts
-
-
-def _moderate_discrepancy(cases: Sequence[str]) -> _Check:
-    """In each case INDI's RMS_dw / sqrt(E_w / T) below the substantial fraction."""
-    def check(s, th, values, duration):
-        if duration is None:
-            raise Missing("the horizon T (duration) is needed for the RMS commanded wrench")
-        parts = []
-        frac = th.substantial_fraction
-        for case in cases:
-            dw, energy = s.series(case, INDI, "rms_dw"), s.series(case, INDI, "energy")
-            ok = [r for r in dw if math.isfinite(dw[r])
-                  and math.isfinite(energy.get(r, math.nan)) and energy[r] > 0]
-            if not ok:
-                raise Missing(f"no finite RMS_dw and E_w in case {case!r}")
-            share = np.array([dw[r] / math.sqrt(energy[r] / duration) for r in ok])
-            st = paired_difference(np.full(share.size, frac), share, len(dw) - len(ok))
-            margin = st.diff / frac
-            values[f"{case}.rms_dw_over_rms_w"] = float(share.mean())
-            parts.append(_bound_part(st, margin, margin, th, (
-                f"{case}: RMS_dw / sqrt(E_w / T) of {_label(INDI)} {percent(float(share.mean()))}"
-                f" (bound {percent(frac)}), {_t_text(st)} against the bound, {_n_text(st)}"),
-                ratio=float(share.mean()) / frac, difference=float(share.mean()) - frac))
-        return parts
-    return check
-
-
 def _all_stable(s, th, values, _duration):
     runs = [r for reps in s.rows.values() for r in reps.values()]
     if not runs:
@@ -679,6 +585,20 @@ CLAIMS: tuple[tuple[str, str, str, str, _Check], ...] = (
      "low: as the near-zero reading, on the full-horizon RMS_R: below sin(near_zero_degrees) "
      "in every case (one-sample t against the bound; the bound decides, the ratio to "
      "NDI+NDO is shown)", _indi_near_zero("rms_R")),
+    ("underestimated_inertia_mechanism",
+     "An underestimated inertia (the light model) raises the inversion gain, which amplifies "
+     "the rotational channel's estimation errors: NDI+NDO's orientation error grows more "
+     "than with the heavy model.", "Sec. V-B, Fig. 4",
+     "the paper's underestimated inertia is its light model; in its own definition the "
+     "vehicle's inertia is J = J_n (1 + dJ) while both laws invert J_n, so there the laws' "
+     "J_n lies above the vehicle's and the rotational inversion gain J_n / J is "
+     f"x{number(_inversion_gain(GAIN_CASES[0]), 3)} (heavy: "
+     f"x{number(_inversion_gain(GAIN_CASES[1]), 3)}); the reading follows that gain: "
+     "NDI+NDO's RMS_R in the raised-gain case above its deterministic nominal value "
+     "(one-sample), above the lowered-gain case's (Welch, relative to it; the gain ratio "
+     "shown) and amplified beyond INDI's, which inverts the same J_n (the per-realisation "
+     f"paired log(NDI+NDO / INDI) larger with the raised gain, {_WELCH}; effect: the "
+     "difference of log ratios); the weakest part decides", _inertia_gain_mechanism("rms_R")),
 )
 CLAIM_KEYS = tuple(c[0] for c in CLAIMS)
 #: the per-realisation columns every row must carry

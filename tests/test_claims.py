@@ -24,13 +24,14 @@ NEW_KEYS = CLAIM_KEYS[11:]
 
 # Means per case: (INDI, NDI+NDO) per metric, then RMS_dw. Built so that every claim of the
 # paper holds with margin: e.g. NDO's RMS_p moves off nominal by +0.01 m with the light and
-# -0.01 m with the heavy model (mirror) while NDO's light RMS_R is 8.7 % above heavy's;
+# -0.01 m with the heavy model (mirror) while NDO's light RMS_R is 8.7 % above heavy's and
+# INDI's is the same in both (the raised inversion gain amplifies NDO's alone);
 # INDI's light and heavy RMS_p_ss stay at nominal while NDO's combined-stress bar is 24 %
 # above the tallest other one.
 MEANS = {
     "nominal": {"rms_p": (0.15, 0.15), "rms_R": (1e-14, 1e-14), "rms_p_ss": (0.0100, 0.0100),
                 "rms_R_ss": (1e-14, 1e-14), "energy": (900.0, 900.0), "rms_dw": 5e-15},
-    "light_model": {"rms_p": (0.15, 0.16), "rms_R": (0.010, 0.050),
+    "light_model": {"rms_p": (0.15, 0.16), "rms_R": (0.006, 0.050),
                     "rms_p_ss": (0.0100, 0.0110), "rms_R_ss": (0.008, 0.048),
                     "energy": (650.0, 655.0), "rms_dw": 0.3},
     "heavy_model": {"rms_p": (0.13, 0.14), "rms_R": (0.006, 0.046),
@@ -295,6 +296,7 @@ FAILING = {
     "indi_energy_moderate": lambda r: _scale(r, "heavy_model", "indi", "energy", 1.2),
     "moderate_wrench_discrepancy": lambda r: _scale(r, "light_model", "indi", "rms_dw", 5.0),
     "indi_orientation_low": lambda r: _scale(r, "extreme_wind", "indi", "rms_R", 3.0),
+    "underestimated_inertia_mechanism": _peak_heavy,
     "wrench_differs_tracking_comparable":
         lambda r: _scale(_scale(r, "extreme_wind", "indi", "rms_dw", 0.1),
                          "extreme_wind", "ndi_ndo", "rms_dw", 0.1),
@@ -509,3 +511,48 @@ def test_every_claim_gets_a_verdict_on_a_tiny_campaign():
     result = run_campaign(paper_cases(), settings, reps=2)
     verdicts = [r.verdict for r in evaluate_claims(result.rows, duration=settings.duration)]
     assert len(verdicts) == len(CLAIM_KEYS) and set(verdicts) <= set(VERDICTS)
+
+
+# ------------------------------------------------------------ the inertia mechanism
+MECHANISM = "underestimated_inertia_mechanism"
+
+
+def test_the_light_model_is_the_case_whose_inversion_gain_is_raised():
+    from indindo.analysis.claim_checks import inversion_gain
+    # the vehicle's J = J_n (1 - 0.2), the laws invert J_n: J_n / J = 1 / 0.8
+    assert (inversion_gain("light_model"), inversion_gain("heavy_model")) == \
+        pytest.approx((1.25, 1 / 1.2), rel=1e-15)
+
+
+def test_mechanism_holds_when_ndo_alone_degrades_more_with_the_raised_gain():
+    assert _verdicts(paper_like_rows())[MECHANISM] == HOLDS
+
+
+def test_mechanism_does_not_hold_when_the_light_and_heavy_errors_are_equal():
+    rows = paper_like_rows()
+    heavy = _series(rows, "heavy_model", "ndi_ndo", "rms_R")
+    light = _set_series(rows, "light_model", "ndi_ndo", "rms_R", heavy)
+    assert _verdicts(light)[MECHANISM] == FAILS
+
+
+def test_mechanism_fails_when_indi_grows_by_the_same_factor():
+    # NDI+NDO still 8.7 % worse with the light model, but so is INDI: not NDI+NDO's own
+    rows = _scale(paper_like_rows(), "light_model", "indi", "rms_R", 0.050 / 0.046)
+    result = _results(rows)[MECHANISM]
+    assert result.verdict in (FAILS, NEGLIGIBLE) and \
+        result.values["light_model_vs_heavy_model.ndi_ndo.rms_R.effect"] > 0.05
+
+
+def test_mechanism_reads_the_ndo_ratio_against_the_gain_ratio():
+    values = _results(paper_like_rows())[MECHANISM].values
+    assert (values["light_model_over_heavy_model.ndi_ndo.rms_R"],
+            values["inversion_gain_ratio"]) == pytest.approx((0.050 / 0.046, 1.5), rel=0.02)
+
+
+def test_mechanism_is_reversed_when_the_lowered_gain_degrades_more():
+    assert _verdicts(_peak_heavy(paper_like_rows()))[MECHANISM] == REVERSED
+
+
+def test_no_ratio_is_printed_against_a_reference_at_rounding():
+    from indindo.analysis.claim_parts import ratio_text
+    assert ratio_text(0.0373, 1.4e-14) == "n/a (reference < 1e-10, rounding)"
