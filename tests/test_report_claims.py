@@ -8,8 +8,11 @@ import pytest
 
 from indindo.analysis.claims import (FAILS, HOLDS, NEGLIGIBLE, NOT_EVALUATED, REVERSED, VERDICTS,
                                      ClaimResult)
-from indindo.analysis.report.claims import (claim_count_sentence, claims_csv_rows, claims_grid,
-                                            claims_markdown, claims_rows, realisations_markdown,
+from indindo.analysis.report.claims import (CLAIM_COLUMNS, REALISATION_COUNTS,
+                                            claim_count_sentence, claims_csv_rows, claims_grid,
+                                            claims_markdown, claims_rows, compare_rows,
+                                            realisations_csv_rows, realisations_markdown,
+                                            realisations_sentence, run_more_realisations,
                                             t_cell, verdicts_by_realisations)
 
 
@@ -103,3 +106,97 @@ def test_verdicts_by_realisations_read_the_first_n_realisations():
 def test_realisations_sentence_names_a_claim_whose_verdict_changes():
     _, text = realisations_markdown(verdicts_by_realisations(_rows(10, gap_from=5), (5, 10)))
     assert "`position_worse_mismatch`" in text
+
+
+def test_the_changed_verdicts_are_marked_against_the_base_number():
+    by_n = verdicts_by_realisations(_rows(10, gap_from=5), (5, 10))
+    table, _ = realisations_markdown(by_n, base_n=10)
+    row = next(line for line in table.splitlines() if "`position_worse_mismatch`" in line)
+    assert row.split("|")[3].strip().endswith("(changed)") and \
+        "(changed)" not in row.split("|")[4]
+
+
+def test_the_realisations_sentence_gives_each_verdict_of_a_changing_claim():
+    by_n = verdicts_by_realisations(_rows(10, gap_from=5), (5, 10))
+    _, text = realisations_markdown(by_n)
+    verdicts = [next(r for r in by_n[n] if r.key == "position_worse_mismatch").verdict
+                for n in (5, 10)]
+    assert f"`position_worse_mismatch` ({verdicts[0]} at 5, {verdicts[1]} at 10)" in text
+
+
+def test_realisations_csv_has_one_row_per_number_and_claim():
+    by_n = verdicts_by_realisations(_rows(10), (5, 10))
+    rows = realisations_csv_rows(by_n)
+    assert [(r["realisations"], r["key"]) for r in rows] == \
+        [(n, c.key) for n in (5, 10) for c in by_n[n]]
+
+
+def test_the_counts_reach_fifty_realisations():
+    assert REALISATION_COUNTS == (5, 10, 20, 50)
+
+
+# ------------------------------------------------------------ more realisations
+def _row(case: str, ctrl: str, rep: int, value: float) -> dict:
+    return {"case": case, "controller": ctrl, "rep": rep, "diverged": False,
+            **{c: value for c in CLAIM_COLUMNS if c != "diverged"}}
+
+
+def test_compare_rows_counts_a_value_one_bit_away():
+    base = [_row("light_model", "indi", 0, 0.1), _row("light_model", "ndi_ndo", 0, 0.2)]
+    other = [dict(r) for r in base]
+    other[1]["rms_R"] = float(np.nextafter(0.2, 1.0))
+    assert compare_rows(base, other) == (2 * len(CLAIM_COLUMNS), 1)
+
+
+def test_compare_rows_reads_only_the_paper_pair():
+    base = [_row("light_model", "ndi", 0, 0.1)]
+    assert compare_rows(base, []) == (0, 0)
+
+
+def test_a_row_the_longer_campaign_lacks_counts_as_differing():
+    base = [_row("light_model", "indi", 0, 0.1)]
+    assert compare_rows(base, []) == (len(CLAIM_COLUMNS), len(CLAIM_COLUMNS))
+
+
+@pytest.fixture(scope="module")
+def short_campaigns():
+    """A base like the report's (the pair and one more law, 4 realisations) and the pair
+    at 9 realisations from it, on a 0.05 s horizon."""
+    from indindo.analysis.campaign.cases import paper_cases
+    from indindo.analysis.campaign.run import run_campaign
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+    settings = dataclasses.replace(DEFAULT_SETTINGS, duration=0.05, steady_state_start=0.02)
+    cases = paper_cases()
+    base = run_campaign(cases, settings, controllers=("indi", "ndi_ndo", "ndi"), reps=4)
+    return base, run_more_realisations(cases, base, counts=(2, 9))
+
+
+def test_the_longer_campaign_gives_the_bases_realisations_bit_for_bit(short_campaigns):
+    base, more = short_campaigns
+    # 1 nominal + 5 stochastic cases x 4 realisations, two controllers
+    assert (more.checked, more.differing) == (2 * (1 + 5 * 4) * len(CLAIM_COLUMNS), 0)
+
+
+def test_the_longer_campaign_runs_the_pair_at_the_largest_count(short_campaigns):
+    _, more = short_campaigns
+    assert (set(more.campaign.controllers), max(more.campaign.case_reps.values())) == \
+        ({"indi", "ndi_ndo"}, 9)
+
+
+def test_the_rows_join_the_bases_and_the_further_realisations(short_campaigns):
+    base, more = short_campaigns
+    reps = sorted({int(r["rep"]) for r in more.rows(base.rows) if r["case"] == "light_model"})
+    assert reps == list(range(9)) and all(r["controller"] != "ndi" for r in more.rows(base.rows))
+
+
+def test_no_further_campaign_when_the_base_reaches_every_count(short_campaigns):
+    base, _ = short_campaigns
+    assert run_more_realisations([], base, counts=(2, 4)) is None
+
+
+def test_the_sentence_says_where_each_realisation_comes_from(short_campaigns):
+    _, more = short_campaigns
+    text = realisations_sentence(more, (2, 9))
+    assert "realisations 0 to 3 are the base campaign's, 4 to 8 come from a campaign of the " \
+        "paper's pair at 9 realisations" in text and "bit for bit" in text

@@ -4,15 +4,18 @@
 (six cases x realisations) with the paper's controllers (``--controllers``, default the
 paper's pair) and every law compared (``--laws``, default every registered controller) on
 the same wind and noise, the campaign once per ablation (one modelling choice changed at
-a time, the paper's controllers only), the three sweep studies (``analysis.studies``,
-MODEL.md S17: the robustness-bandwidth trade-off, what decides each verdict, the mass x
-inertia mismatch map; ``--studies`` picks their sizes, on one Dask client), the analyses
+a time, the paper's controllers only), the paper's pair at 50 realisations (the claims'
+verdicts at 5, 10, 20 and 50 realisations, ``report.claims.run_more_realisations``), the
+three sweep studies (``analysis.studies``, MODEL.md S17: the robustness-bandwidth
+trade-off, what decides each verdict, the mass x inertia mismatch map; ``--studies``
+picks their sizes, on one Dask client), the analyses
 (``analysis.symbolic``, ``analysis.frequency``, ``analysis.linear``), and writes a
 self-contained Markdown report::
 
     OUT/report.md            links everything below
     OUT/data/                metrics.csv, summary.csv (S14), summary.md, claims.csv,
-                             ablations.csv, ablation_<variant>/ (each variant's tables),
+                             claims_by_realisations.csv, ablations.csv,
+                             ablation_<variant>/ (each variant's tables),
                              study_*.csv (the studies' tables)
     OUT/figures/             fig1 ... fig7 (the paper's numbers), the time histories,
                              laws_* (every law compared) and study_* (PNG, some SVG)
@@ -67,7 +70,7 @@ from ..progress import Progress
 from ..studies.designs import PRESETS as STUDY_PRESETS
 from .ablations import VARIANTS, run_ablations, write_ablations, write_realistic_vehicle
 from .analyses import SECTIONS, write_analyses, write_sections
-from .claims import write_claims
+from .claims import run_more_realisations, write_claims
 from .context import ReportContext, ReportSection, SectionOutput
 from .files import write_files
 from .findings import write_findings
@@ -308,6 +311,9 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
     variants, skipped = ({}, {}) if not ablations else run_ablations(
         cases, settings, controllers=controllers, laws=laws, reference=ablation_reference,
         reps=reps, seed=seed, engine=engine, progress=bar, limits=limits)
+    # the paper's pair at more realisations, for the claims' verdicts by their number
+    more = run_more_realisations(cases, base, progress=bar("report: more realisations"),
+                                 limits=limits)
     study_results, study_seconds = ({}, {}) if study_preset is None else run_report_studies(
         study_preset, scheduler=scheduler, workers=workers, sweep_dir=sweep_dir,
         progress=progress)
@@ -321,12 +327,14 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         variant_claims={k: tuple(evaluate_claims(r.rows, duration=r.settings.duration))
                         for k, r in variants.items()},
         analyses=tuple(analyses), progress=progress, limits=limits, studies=study_results,
-        studies_preset=study_preset, execution=execution)
+        studies_preset=study_preset, execution=execution, more_realisations=more)
     outputs, seconds = run_writers(ctx, WRITERS)
 
     # the run information is written before the file list, so that the list names it
     wall = {"base campaign": base.wall_time}
     wall.update({f"ablation `{k}`": r.wall_time for k, r in variants.items()})
+    if more is not None:
+        wall["claims: the pair at more realisations"] = more.campaign.wall_time
     wall.update(study_seconds)
     wall.update({f"section `{s['module']}`": s["seconds"] for s in analyses})
     wall.update({f"report section `{k}`": t for k, t in seconds.items()})

@@ -1,21 +1,34 @@
-"""The paper's claims in the report: their table, ``data/claims.csv`` and the verdict grid."""
+"""The paper's claims in the report: their table, ``data/claims.csv``, the verdict grid and
+the verdicts at 5, 10, 20 and 50 realisations (``data/claims_by_realisations.csv``; the
+realisations beyond the base campaign's come from a campaign of the paper's pair,
+``run_more_realisations``)."""
 
 from __future__ import annotations
 
 import math
 from typing import Mapping, Sequence
 
+import numpy as np
+
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
+from indindo.diagrams.metrics import METRICS
+
 from ..claims import (DEFAULT_THRESHOLDS, HOLDS, NOT_EVALUATED, VERDICT_CODES, VERDICTS,
                       ClaimResult, ClaimThresholds, evaluate_claims)
+from ..campaign.cases import CampaignCase
+from ..campaign.run import CampaignResult, run_campaign
 from ..format import fixed, measured, measured_percent, number, scientific
 from ..outputs import write_csv
-from .context import ReportContext, SectionOutput, section
+from ..progress import Progress
+from .context import RealisationRows, ReportContext, SectionOutput, section
 
-__all__ = ["CLAIMS_COLUMNS", "CLAIMS_ROW_COLUMNS", "claim_count_sentence", "claim_counts",
-           "REALISATION_COUNTS", "difference_text", "ratio_text", "realisations_markdown",
-           "verdicts_by_realisations",
-           "claims_csv_rows", "claims_grid", "claims_markdown", "claims_rows", "effect_text",
-           "reading_sentence", "t_cell", "verdict_cell", "write_claims"]
+__all__ = ["CLAIMS_COLUMNS", "CLAIMS_ROW_COLUMNS", "CLAIM_COLUMNS", "REALISATION_COLUMNS",
+           "REALISATION_COUNTS", "RealisationRows", "claim_count_sentence", "claim_counts",
+           "compare_rows", "difference_text", "ratio_text", "realisations_csv_rows",
+           "realisations_markdown", "realisations_sentence", "run_more_realisations",
+           "stochastic_reps", "verdicts_by_realisations", "claims_csv_rows", "claims_grid",
+           "claims_markdown", "claims_rows", "effect_text", "reading_sentence", "t_cell",
+           "verdict_cell", "write_claims"]
 
 #: columns of ``claims_rows``
 CLAIMS_ROW_COLUMNS = ("key", "statement", "source", "reading", "verdict", "verdict_code",
@@ -146,8 +159,68 @@ def reading_sentence(thresholds: ClaimThresholds = DEFAULT_THRESHOLDS) -> str:
 
 
 # ------------------------------------------------------------------ realisations
-#: the numbers of realisations the claims are re-read at (the first n of the base's)
-REALISATION_COUNTS = (5, 10, 20)
+#: the numbers of realisations per stochastic case the claims are re-read at
+REALISATION_COUNTS = (5, 10, 20, 50)
+#: the values of a row the claims read: a campaign of more realisations must give the
+#: base's realisations these values bit for bit
+CLAIM_COLUMNS = ("diverged", *METRICS, "rms_dw")
+#: ``data/claims_by_realisations.csv``
+REALISATION_COLUMNS = ("realisations", "key", "verdict", "verdict_code", "effect", "ratio",
+                       "difference", "unit", "t")
+
+
+def _bits(x) -> bytes:
+    return np.float64(float(x)).tobytes()
+
+
+def compare_rows(base_rows: Sequence[dict], rows: Sequence[dict],
+                 columns: Sequence[str] = CLAIM_COLUMNS) -> tuple[int, int]:
+    """How many values of ``columns`` of the paper pair's ``base_rows`` were compared with
+    the row of the same (case, controller, rep) in ``rows``, and how many differ bit for
+    bit (a row ``rows`` lacks counts all its values as differing)."""
+    ident = {(r["case"], r["controller"], int(float(r["rep"]))): r for r in rows}
+    checked = differing = 0
+    for r in base_rows:
+        if r["controller"] not in PAPER_CONTROLLERS:
+            continue
+        other = ident.get((r["case"], r["controller"], int(float(r["rep"]))))
+        for c in columns:
+            if c not in r:
+                continue
+            checked += 1
+            differing += other is None or c not in other or _bits(r[c]) != _bits(other[c])
+    return checked, differing
+
+
+def stochastic_reps(result: CampaignResult) -> int:
+    """The smallest number of realisations of a stochastic case in ``result`` (0: none)."""
+    reps = [result.case_reps.get(c.name, 0) for c in result.cases if not c.is_deterministic]
+    return min(reps, default=0)
+
+
+def run_more_realisations(cases: Sequence[CampaignCase], base: CampaignResult, *,
+                          counts: Sequence[int] = REALISATION_COUNTS,
+                          progress: Progress | None = None,
+                          limits: Mapping | None = None) -> RealisationRows | None:
+    """The paper pair at ``max(counts)`` realisations per stochastic case, on the base's
+    cases, settings, seed and engine (None when the base reaches that number or has no
+    stochastic case), checked against the base's realisations.
+
+    With common random numbers (MODEL.md S11: realisation r of a case is seeded by the
+    seed, the case's stream index and r) the base's realisations come out again bit for
+    bit; the verdicts beyond the base read the base's rows and this campaign's further
+    realisations (``RealisationRows.rows``).
+    """
+    base_reps = stochastic_reps(base)
+    most = max(counts, default=0)
+    if base_reps == 0 or most <= base_reps:
+        return None
+    pair = tuple(PAPER_CONTROLLERS)
+    campaign = run_campaign(cases, base.settings, controllers=pair, reference=pair[0],
+                            reps=most, seed=base.seed, engine=base.engine, progress=progress,
+                            **dict(limits or {}))
+    checked, differing = compare_rows(base.rows, campaign.rows)
+    return RealisationRows(campaign, base_reps, checked, differing)
 
 
 def verdicts_by_realisations(rows: Sequence[dict], counts: Sequence[int] = REALISATION_COUNTS,
@@ -165,27 +238,58 @@ def verdicts_by_realisations(rows: Sequence[dict], counts: Sequence[int] = REALI
     return out
 
 
-def realisations_markdown(by_n: Mapping[int, Sequence[ClaimResult]]) -> tuple[str, str]:
-    """The verdict of every claim at each number of realisations, and the sentence that
-    counts the claims whose verdict does not change."""
+def realisations_markdown(by_n: Mapping[int, Sequence[ClaimResult]], base_n: int | None = None
+                          ) -> tuple[str, str]:
+    """The verdict (and deciding ratio) of every claim at each number of realisations, a
+    verdict other than at ``base_n`` (default the smallest number) marked ``(changed)``,
+    and the sentence that counts the claims whose verdict does not change and names the
+    others with their verdicts."""
     ns = sorted(by_n)
     if not ns:
         return "", "No number of realisations to compare."
-    first = by_n[ns[0]]
+    ref = base_n if base_n in by_n else ns[0]
     lines = ["| # | claim | " + " | ".join(f"n = {n}" for n in ns) + " |",
              "|---|---|" + "---|" * len(ns)]
-    steady = 0
-    for i, r in enumerate(first):
-        verdicts = [by_n[n][i].verdict for n in ns]
-        steady += len(set(verdicts)) == 1
-        lines.append(f"| {i + 1} | `{r.key}` | " + " | ".join(verdicts) + " |")
-    changed = [f"`{r.key}`" for i, r in enumerate(first)
-               if len({by_n[n][i].verdict for n in ns}) > 1]
-    text = (f"{steady} of {len(first)} claims keep their verdict at "
+    steady, changed = 0, []
+    for i, r in enumerate(by_n[ref]):
+        cells = [verdict_cell(by_n[n][i]) + (" (changed)" if by_n[n][i].verdict != r.verdict
+                                             else "") for n in ns]
+        lines.append(f"| {i + 1} | `{r.key}` | " + " | ".join(cells) + " |")
+        if len({by_n[n][i].verdict for n in ns}) == 1:
+            steady += 1
+        else:
+            changed.append(f"`{r.key}` (" + ", ".join(f"{by_n[n][i].verdict} at {n}"
+                                                      for n in ns) + ")")
+    text = (f"{steady} of {len(by_n[ref])} claims keep their verdict at "
             + ", ".join(str(n) for n in ns) + " realisations per stochastic case"
-            + (f"; the verdict changes with the number for {', '.join(changed)}." if changed
+            + (f"; the verdict changes with the number for {'; '.join(changed)}." if changed
                else "."))
     return "\n".join(lines), text
+
+
+def realisations_csv_rows(by_n: Mapping[int, Sequence[ClaimResult]]) -> list[dict]:
+    """One row per (number of realisations, claim) in ``REALISATION_COLUMNS``."""
+    return [{"realisations": n, **{k: row[k] for k in REALISATION_COLUMNS[1:]}}
+            for n in sorted(by_n) for row in claims_rows(by_n[n])]
+
+
+def realisations_sentence(more: RealisationRows | None, ns: Sequence[int]) -> str:
+    """Where the realisations come from: the base campaign's, and those of the pair's
+    campaign at more realisations with the result of its bitwise check."""
+    head = ("The claims re-read on the first n realisations of every stochastic case, n = "
+            + ", ".join(str(n) for n in ns) + " (realisation r sees the same wind and noise "
+            "whatever the number run)")
+    if more is None:
+        return head + ": every one from the base campaign."
+    last = more.campaign.case_reps and max(more.campaign.case_reps.values())
+    check = (f"its first {more.base_reps} equal the base's bit for bit ({more.checked} values "
+             "of the pair's rows compared)" if more.differing == 0 else
+             f"its first {more.base_reps} differ from the base's in {more.differing} of "
+             f"{more.checked} values of the pair's rows, so the columns above "
+             f"{more.base_reps} join two campaigns that do not agree")
+    return (head + f": realisations 0 to {more.base_reps - 1} are the base campaign's, "
+            f"{more.base_reps} to {last - 1} come from a campaign of the paper's pair at "
+            f"{last} realisations on the same cases, settings and seed; {check}.")
 
 
 # ------------------------------------------------------------------ the section
@@ -205,12 +309,19 @@ def write_claims(ctx: ReportContext) -> SectionOutput:
             "(see the claim's reading). " if own else "")
          + f"File: [claims.csv]({ctx.rel(claims_csv)}).\n",
          claims_markdown(ctx.claims), ""]
-    by_n = verdicts_by_realisations(ctx.base.rows, duration=ctx.settings.duration)
+    more = ctx.more_realisations
+    rows = ctx.base.rows if more is None else more.rows(ctx.base.rows)
+    by_n = verdicts_by_realisations(rows, duration=ctx.settings.duration)
+    files = [claims_csv]
     if len(by_n) > 1:
-        table, sentence = realisations_markdown(by_n)
+        base_n = stochastic_reps(ctx.base)
+        table, sentence = realisations_markdown(by_n, base_n)
+        by_n_csv = write_csv(ctx.data / "claims_by_realisations.csv",
+                             realisations_csv_rows(by_n), REALISATION_COLUMNS)
+        files.append(by_n_csv)
         L += ["### Verdicts by number of realisations\n",
-              "The claims re-read on the first n realisations of every case of the base "
-              "campaign (realisation r sees the same wind and noise whatever the number run): "
-              + sentence + " A number of realisations above the base's needs a campaign of "
-              "its own (`--reps`).\n", table, ""]
-    return section(L, [claims_csv])
+              realisations_sentence(more, sorted(by_n)) + " " + sentence
+              + f" A verdict other than at the base's {base_n} realisations is marked "
+              f"(changed). File: [claims_by_realisations.csv]({ctx.rel(by_n_csv)}).\n",
+              table, ""]
+    return section(L, files)

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from indindo.blocks.parameters import Settings
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 from ..campaign.cases import CampaignCase
 from ..campaign.run import CampaignResult
@@ -26,8 +27,9 @@ from ..claims import ClaimResult
 from ..outputs import atomic_savefig
 from ..progress import Progress
 
-__all__ = ["DPI", "METRIC_NAMES", "MODEL_REFERENCE", "RUN_INFO", "ReportContext", "ReportSection",
-           "SectionOutput", "SectionWriter", "count_word", "img", "save_figure", "section"]
+__all__ = ["DPI", "METRIC_NAMES", "MODEL_REFERENCE", "RUN_INFO", "RealisationRows",
+           "ReportContext", "ReportSection", "SectionOutput", "SectionWriter", "count_word",
+           "img", "save_figure", "section"]
 
 DPI = 120            # keeps the committed report small (figures ~50-300 kB each)
 RUN_INFO = "run_info.md"  # the one file with what varies between runs (wall times, commit)
@@ -35,6 +37,32 @@ MODEL_REFERENCE = "docs/MODEL.md"
 METRIC_NAMES = {"rms_p": "RMS_p [m]", "rms_R": "RMS_R", "rms_p_ss": "RMS_p_ss [m]",
                 "rms_R_ss": "RMS_R_ss", "energy": "E_w [N^2 s]", "rms_dw": "RMS_dw"}
 _COUNT_WORDS = ("no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine")
+
+
+@dataclass(frozen=True)
+class RealisationRows:
+    """The paper pair's rows at more realisations than the base campaign ran.
+
+    Attributes
+    ----------
+    campaign : the pair's campaign at the largest of ``report.claims.REALISATION_COUNTS``
+        realisations per stochastic case (the base's cases, settings, seed and engine).
+    base_reps : the base's realisations per stochastic case (the smallest over them).
+    checked : the values of ``report.claims.CLAIM_COLUMNS`` of the base's rows of the pair
+        compared with this campaign's.
+    differing : how many of them differ from the base's, bit for bit (0: with common
+        random numbers realisation r is the same whatever the number run).
+    """
+
+    campaign: CampaignResult
+    base_reps: int
+    checked: int
+    differing: int
+
+    def rows(self, base_rows: Sequence[dict]) -> list[dict]:
+        """The base's rows of the pair, then this campaign's realisations beyond the base's."""
+        pair = [r for r in base_rows if r["controller"] in PAPER_CONTROLLERS]
+        return pair + [r for r in self.campaign.rows if int(float(r["rep"])) >= self.base_reps]
 
 
 @dataclass(frozen=True)
@@ -68,6 +96,8 @@ class ReportContext:
     studies_preset : the studies' preset (``report``, ``cluster``, ``quick``), None: none.
     execution : the options that say where and how the run ran but change no number
         (``--scheduler``, ``--workers``, ``--sweep-dir``), for ``run_info.md`` only.
+    more_realisations : the paper pair at more realisations than the base ran, for the
+        claims' verdicts by number of realisations (None: not run; the base's only).
     """
 
     out: Path
@@ -93,6 +123,7 @@ class ReportContext:
     studies: Mapping[str, Any] = field(default_factory=dict)
     studies_preset: str | None = None
     execution: str = ""
+    more_realisations: RealisationRows | None = None
 
     @property
     def case_names(self) -> list[str]:
