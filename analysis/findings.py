@@ -28,11 +28,13 @@ import numpy as np
 from indindo.blocks.parameters import Case, Settings
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
+from .claim_checks import GAIN_CASES, inversion_gain
 from .claims import (DEFAULT_THRESHOLDS, EQUIVALENCE_RELATIVE_TOLERANCE, EQUIVALENCE_TOLERANCE,
-                     MISMATCH_CASES, ClaimResult, ClaimThresholds)
+                     MISMATCH_CASES, NOT_EVALUATED, ClaimResult, ClaimThresholds)
 from .format import measured, measured_relative, number, scientific
 
-__all__ = ["FINDING_KEYS", "RULES", "Evidence", "Finding", "FindingInputs", "StudyPoints",
+__all__ = ["FINDING_KEYS", "MECHANISM", "RULES", "Evidence", "Finding", "FindingInputs",
+           "StudyPoints",
            "accelerometer_bias_error", "bad_sensor_finding", "compute_findings",
            "degrees", "feasibility_finding", "laws_finding", "linear_orientation_ratio",
            "mismatch_finding", "nominal_finding", "orientation_finding", "ratio_text"]
@@ -362,6 +364,29 @@ def orientation_finding(inputs: FindingInputs) -> Finding:
 
 
 # ------------------------------------------------------------------ rule 3
+#: the claim that reads the paper's mechanism for an underestimated inertia
+MECHANISM = "underestimated_inertia_mechanism"
+
+
+def _gain_mechanism(inputs: FindingInputs, values: dict) -> str:
+    """The sentence on the paper's mechanism for an underestimated inertia (claim
+    ``MECHANISM``): the inversion gains of the two cases, NDI+NDO's and INDI's orientation
+    ratio raised-gain / lowered-gain case and the claim's verdict ("" without the claim)."""
+    claim = _claim(inputs, MECHANISM)
+    if claim is None or claim.verdict == NOT_EVALUATED:
+        return ""
+    raised, lowered = sorted(GAIN_CASES, key=inversion_gain, reverse=True)
+    v = claim.values
+    ratios = {k: v.get(f"{raised}_over_{lowered}.{k}.rms_R", math.nan) for k in PAPER_CONTROLLERS}
+    values.update({f"mechanism.{k}.rms_R.raised_over_lowered": r for k, r in ratios.items()})
+    g_up, g_down = inversion_gain(raised), inversion_gain(lowered)
+    return (f"The paper's mechanism for an underestimated inertia ({raised}: the inversion gain "
+            f"J_n / J {ratio_text(g_up)} against {ratio_text(g_down)} in {lowered}, which "
+            f"would amplify one torque error {ratio_text(g_up / g_down)}) {claim.verdict}: "
+            f"NDI+NDO's RMS_R {raised} / {lowered} {ratio_text(ratios[NDO])}, INDI's "
+            f"{ratio_text(ratios[INDI])}.")
+
+
 def mismatch_finding(inputs: FindingInputs) -> Finding:
     """How much mass and inertia mismatch matters: light against heavy (the same breeze and
     sensors, the mismatch's sign flipped) per metric and law, and the mismatch map."""
@@ -397,6 +422,10 @@ def mismatch_finding(inputs: FindingInputs) -> Finding:
                f"no metric moves by the practical threshold {number(100 * tol)} %")
             + (f"; for both laws {_join(still)} do not." if still else "; every metric moves."))
     evidence = [Evidence("base campaign, light_model and heavy_model", "summary")]
+    mechanism = _gain_mechanism(inputs, values)
+    if mechanism:
+        text += " " + mechanism
+        evidence.append(Evidence(f"claim `{MECHANISM}`", "claims"))
     if inputs.mismatch:
         parts = []
         for m, (worst, n) in inputs.mismatch.items():
@@ -408,8 +437,8 @@ def mismatch_finding(inputs: FindingInputs) -> Finding:
                  f"relative difference INDI - NDI+NDO of " + ", ".join(parts) + ".")
         evidence.append(Evidence("mass x inertia mismatch map", "study_mismatch"))
     return Finding(key, title, text, tuple(evidence),
-                   _changes(inputs, ["position_worse_mismatch_ss", "light_heavy_mirror"]),
-                   values)
+                   _changes(inputs, ["position_worse_mismatch_ss", "light_heavy_mirror",
+                                     MECHANISM]), values)
 
 
 # ------------------------------------------------------------------ rule 4

@@ -10,7 +10,7 @@ import math
 import pytest
 
 from indindo.analysis.claims import FAILS, HOLDS, ClaimResult
-from indindo.analysis.findings import (FINDING_KEYS, Finding, FindingInputs, StudyPoints,
+from indindo.analysis.findings import (FINDING_KEYS, MECHANISM, Finding, FindingInputs, StudyPoints,
                                        accelerometer_bias_error, bad_sensor_finding,
                                        compute_findings, degrees, feasibility_finding,
                                        laws_finding, linear_orientation_ratio, mismatch_finding,
@@ -185,6 +185,33 @@ def test_mismatch_with_a_diverged_case_has_no_ratio_for_it():
 def test_mismatch_quotes_the_map_when_it_ran():
     f = mismatch_finding(inputs(mismatch={"rms_p": (0.017, 121)}))
     assert "121 points" in f.text and "RMS_p 1.7 %" in f.text
+
+
+def _mechanism(verdict: str, ndo: float, indi: float) -> ClaimResult:
+    return ClaimResult(MECHANISM, "", "", verdict, "", {
+        "light_model_over_heavy_model.ndi_ndo.rms_R": ndo,
+        "light_model_over_heavy_model.indi.rms_R": indi})
+
+
+def test_mismatch_reads_the_inertia_mechanism_with_the_gains_of_the_cases():
+    f = mismatch_finding(inputs(claims=(_mechanism(FAILS, 0.995, 1.0),)))
+    assert ("J_n / J x1.25 against x0.833 in heavy_model, which would amplify one torque error "
+            "x1.5) does not hold: NDI+NDO's RMS_R light_model / heavy_model x0.995, INDI's x1."
+            in f.text)
+
+
+def test_mismatch_follows_the_mechanism_claim_when_it_holds():
+    f = mismatch_finding(inputs(claims=(_mechanism(HOLDS, 1.4, 1.0),)))
+    assert ") holds: NDI+NDO's RMS_R light_model / heavy_model x1.4" in f.text
+
+
+def test_mismatch_without_the_mechanism_claim_says_nothing_of_it():
+    assert "mechanism" not in mismatch_finding(inputs()).text
+
+
+def test_mismatch_names_the_mechanism_claim_among_what_would_change_it():
+    f = mismatch_finding(inputs(claims=(_mechanism(FAILS, 0.995, 1.0),)))
+    assert f.changes.startswith(f"`{MECHANISM}`")
 
 
 # ------------------------------------------------------------------ 4 law-independent
