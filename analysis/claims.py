@@ -4,7 +4,9 @@ Each claim is a pure function of the rows of ``metrics.csv`` (``CampaignResult.r
 row per case, controller and realisation ``rep``), so a test can feed rows in which a
 claim is false. The claims are the paper's, about the paper's pair (``PAPER_CONTROLLERS``:
 INDI, NDI+NDO): only the rows of those two controllers are read, whatever other laws the
-campaign ran, so adding a law changes no verdict.
+campaign ran, so adding a law changes no verdict. The checks of the claims the paper draws
+in its conclusions and its discussion of inertia live in ``analysis.claim_checks``, the
+parts' readings in ``analysis.claim_parts``.
 
 Statistics. Both controllers of a realisation see the same wind and noise (common random
 numbers), so a comparison of the two controllers in one case is paired: the differences
@@ -586,9 +588,10 @@ CLAIMS: tuple[tuple[str, str, str, str, _Check], ...] = (
      "in every case (one-sample t against the bound; the bound decides, the ratio to "
      "NDI+NDO is shown)", _indi_near_zero("rms_R")),
     ("underestimated_inertia_mechanism",
-     "An underestimated inertia (the light model) raises the inversion gain, which amplifies "
-     "the rotational channel's estimation errors: NDI+NDO's orientation error grows more "
-     "than with the heavy model.", "Sec. V-B, Fig. 4",
+     "With the light model the inertia error raises the inversion's gain, and the larger "
+     "gain magnifies the errors of the rotational disturbance estimate, so NDI+NDO's "
+     "orientation error grows more than with the heavy model (the paper's explanation for "
+     "an underestimated inertia).", "Sec. V-B, Fig. 4",
      "the paper's underestimated inertia is its light model; in its own definition the "
      "vehicle's inertia is J = J_n (1 + dJ) while both laws invert J_n, so there the laws' "
      "J_n lies above the vehicle's and the rotational inversion gain J_n / J is "
