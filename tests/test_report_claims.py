@@ -200,3 +200,8 @@ def test_the_sentence_says_where_each_realisation_comes_from(short_campaigns):
     text = realisations_sentence(more, (2, 9))
     assert "realisations 0 to 3 are the base campaign's, 4 to 8 come from a campaign of the " \
         "paper's pair at 9 realisations" in text and "bit for bit" in text
+
+
+def test_no_further_campaign_on_the_control_engine(short_campaigns):
+    base, _ = short_campaigns
+    assert run_more_realisations([], dataclasses.replace(base, engine="control")) is None

@@ -203,8 +203,9 @@ def run_more_realisations(cases: Sequence[CampaignCase], base: CampaignResult, *
                           progress: Progress | None = None,
                           limits: Mapping | None = None) -> RealisationRows | None:
     """The paper pair at ``max(counts)`` realisations per stochastic case, on the base's
-    cases, settings, seed and engine (None when the base reaches that number or has no
-    stochastic case), checked against the base's realisations.
+    cases, settings, seed and engine (None when the base reaches that number, has no
+    stochastic case or ran on the slow control engine, where 50 realisations would take
+    hours), checked against the base's realisations.
 
     With common random numbers (MODEL.md S11: realisation r of a case is seeded by the
     seed, the case's stream index and r) the base's realisations come out again bit for
@@ -213,7 +214,7 @@ def run_more_realisations(cases: Sequence[CampaignCase], base: CampaignResult, *
     """
     base_reps = stochastic_reps(base)
     most = max(counts, default=0)
-    if base_reps == 0 or most <= base_reps:
+    if base_reps == 0 or most <= base_reps or base.engine != "fast":
         return None
     pair = tuple(PAPER_CONTROLLERS)
     campaign = run_campaign(cases, base.settings, controllers=pair, reference=pair[0],
@@ -322,6 +323,9 @@ def write_claims(ctx: ReportContext) -> SectionOutput:
         L += ["### Verdicts by number of realisations\n",
               realisations_sentence(more, sorted(by_n)) + " " + sentence
               + f" A verdict other than at the base's {base_n} realisations is marked "
-              f"(changed). File: [claims_by_realisations.csv]({ctx.rel(by_n_csv)}).\n",
+              "(changed)." + ("" if more is not None or ctx.base.engine == "fast" else
+                              " The numbers above the base's are not read: the report runs "
+                              "further realisations on the fast engine only.")
+              + f" File: [claims_by_realisations.csv]({ctx.rel(by_n_csv)}).\n",
               table, ""]
     return section(L, files)
