@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import types
 
 import numpy as np
 import pytest
@@ -205,3 +206,15 @@ def test_the_sentence_says_where_each_realisation_comes_from(short_campaigns):
 def test_no_further_campaign_on_the_control_engine(short_campaigns):
     base, _ = short_campaigns
     assert run_more_realisations([], dataclasses.replace(base, engine="control")) is None
+
+
+def test_a_case_with_more_realisations_in_the_base_keeps_its_own():
+    from indindo.analysis.report.context import RealisationRows
+    base = [_row("light_model", c, r, 0.1) for c in ("indi", "ndi_ndo") for r in range(6)] + \
+        [_row("heavy_model", c, r, 0.1) for c in ("indi", "ndi_ndo") for r in range(3)]
+    longer = [_row(case, c, r, 0.2) for case in ("light_model", "heavy_model")
+              for c in ("indi", "ndi_ndo") for r in range(8)]
+    # only the campaign's rows are read: a stand-in with its rows suffices
+    rows = RealisationRows(types.SimpleNamespace(rows=longer), 3, 0, 0).rows(base)
+    idents = [(r["case"], r["controller"], r["rep"]) for r in rows]
+    assert len(idents) == len(set(idents)) == 2 * 2 * 8

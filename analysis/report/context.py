@@ -60,9 +60,14 @@ class RealisationRows:
     differing: int
 
     def rows(self, base_rows: Sequence[dict]) -> list[dict]:
-        """The base's rows of the pair, then this campaign's realisations beyond the base's."""
+        """The base's rows of the pair, then this campaign's realisations beyond the base's
+        (case by case: a case of the base with more realisations keeps its own)."""
         pair = [r for r in base_rows if r["controller"] in PAPER_CONTROLLERS]
-        return pair + [r for r in self.campaign.rows if int(float(r["rep"])) >= self.base_reps]
+        reps: dict[str, int] = {}
+        for r in pair:
+            reps[r["case"]] = max(reps.get(r["case"], 0), int(float(r["rep"])) + 1)
+        return pair + [r for r in self.campaign.rows
+                       if int(float(r["rep"])) >= reps.get(r["case"], 0)]
 
 
 @dataclass(frozen=True)
