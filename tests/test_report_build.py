@@ -117,10 +117,22 @@ def test_claims_csv_has_a_verdict_per_claim(quick):
 def test_claims_table_in_report_has_a_verdict_per_claim(quick):
     md = (quick / "report.md").read_text()
     section = md.split("## Claims", 1)[1].split("## Ablations", 1)[0]
+    section = section.split("### Verdicts by number of realisations", 1)[0]
     rows = [line for line in section.splitlines() if re.match(r"\| \d+ \|", line)]
     assert len(rows) == len(CLAIM_KEYS) and \
         all(sum(f"| **{v}** |" in r for v in VERDICTS) + (f"| {NOT_EVALUATED} |" in r) == 1
             for r in rows)
+
+
+def test_claims_by_realisations_reach_fifty_in_the_quick_report(quick):
+    rows = _csv(quick / "data" / "claims_by_realisations.csv")
+    assert sorted({int(r["realisations"]) for r in rows}) == [5, 10, 20, 50] and \
+        len(rows) == 4 * len(CLAIM_KEYS)
+
+
+def test_the_quick_report_checks_the_further_realisations_bit_for_bit(quick):
+    md = (quick / "report.md").read_text()
+    assert f"its first {QUICK_REPS} equal the base's bit for bit" in md
 
 
 def test_ablations_cover_each_variant_and_claim(quick):
