@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -140,15 +140,19 @@ def moderate_discrepancy(cases: Sequence[str]) -> Check:
 GAIN_CASES = ("light_model", "heavy_model")
 
 
-def inversion_gain(case: str) -> float:
-    """The rotational inversion gain ``J_n / J = 1 / (1 + dJ)`` of a paper case (``CASES``).
+def inversion_gain(case: str, inertia_variations: Mapping[str, float] | None = None
+                   ) -> float:
+    """The rotational inversion gain ``J_n / J = 1 / (1 + dJ)`` of a case, its ``dJ`` from
+    ``inertia_variations`` (default: the paper's cases, ``CASES``).
 
     Both laws invert the nominal inertia ``J_n`` while the vehicle's is ``J = J_n (1 + dJ)``
     (MODEL.md S3, S11): a torque error ``e`` (what the inversion or the observer gets
     wrong) turns into the angular acceleration error ``J^-1 e``, ``J_n / J`` times that of
     the nominal vehicle. Above one when the vehicle's inertia is below the nominal one.
     """
-    return 1.0 / (1.0 + CASES[case].inertia_variation)
+    variations = {c: k.inertia_variation for c, k in CASES.items()} \
+        if inertia_variations is None else inertia_variations
+    return 1.0 / (1.0 + variations[case])
 
 
 def _deg(x: float) -> str:
@@ -164,8 +168,14 @@ def inertia_gain_mechanism(metric: str = "rms_R") -> Check:
     inverts the same ``J_n``: the per-realisation paired ``log(NDI+NDO / INDI)`` larger in
     the raised-gain case (Welch; effect: the difference of the log ratios)."""
     def check(s, th, values, _duration):
-        raised, lowered = sorted(GAIN_CASES, key=inversion_gain, reverse=True)
-        g_up, g_down = inversion_gain(raised), inversion_gain(lowered)
+        missing = [c for c in GAIN_CASES if c not in s.inertia_variations]
+        if missing:
+            raise Missing(f"no inertia variation for case {missing[0]!r}")
+        gain = {c: inversion_gain(c, s.inertia_variations) for c in GAIN_CASES}
+        raised, lowered = sorted(GAIN_CASES, key=gain.__getitem__, reverse=True)
+        g_up, g_down = gain[raised], gain[lowered]
+        if g_up == g_down:
+            raise Missing(f"{raised} and {lowered} have the same inertia: no gain to compare")
         values.update({f"{raised}.inversion_gain": g_up, f"{lowered}.inversion_gain": g_down,
                        "inversion_gain_ratio": g_up / g_down})
         unit, ndo = UNITS.get(metric, ""), law_label(NDO)

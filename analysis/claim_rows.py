@@ -8,10 +8,11 @@ case, controller or metric a claim needs is not in the rows.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
+from indindo.blocks.parameters import CASES
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 from .statistics import Difference, paired_difference
@@ -32,9 +33,13 @@ def flag(value) -> bool:
 
 
 class Realisations:
-    """The paper pair's per-realisation rows by (case, controller) and ``rep``."""
+    """The paper pair's per-realisation rows by (case, controller) and ``rep``, and the
+    inertia variation ``dJ`` of each case run (default: the paper's, ``CASES``)."""
 
-    def __init__(self, rows: Sequence[dict]):
+    def __init__(self, rows: Sequence[dict],
+                 inertia_variations: Mapping[str, float] | None = None):
+        self.inertia_variations = {name: c.inertia_variation for name, c in CASES.items()}
+        self.inertia_variations.update(inertia_variations or {})
         self.rows: dict[tuple[str, str], dict[int, dict]] = {}
         for row in rows:
             if row["controller"] in PAPER_CONTROLLERS:

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -619,7 +619,9 @@ def _thresholds(thresholds: ClaimThresholds, practical_threshold, confidence) ->
 def evaluate_claims(rows: Sequence[dict], *, practical_threshold: float | None = None,
                     confidence: float | None = None,
                     thresholds: ClaimThresholds = DEFAULT_THRESHOLDS,
-                    duration: float | None = None) -> list[ClaimResult]:
+                    duration: float | None = None,
+                    inertia_variations: Mapping[str, float] | None = None
+                    ) -> list[ClaimResult]:
     """Check every claim of ``CLAIMS`` against per-realisation rows.
 
     Parameters
@@ -632,6 +634,9 @@ def evaluate_claims(rows: Sequence[dict], *, practical_threshold: float | None =
     thresholds : every number the verdicts are read with (``ClaimThresholds``).
     duration : the campaign horizon T [s]; the RMS commanded wrench ``sqrt(E_w / T)`` of
         ``wrench_differs_tracking_comparable`` needs it (None: that claim is not evaluated).
+    inertia_variations : the inertia variation ``dJ`` of each case run, by name (a
+        scenario's or an override's; default and for a case not named: the paper's,
+        ``CASES``); ``underestimated_inertia_mechanism`` reads its inversion gains from it.
 
     Returns
     -------
@@ -658,7 +663,7 @@ def evaluate_claims(rows: Sequence[dict], *, practical_threshold: float | None =
         if ident in seen:
             raise ValueError(f"rows[{i}]: (case, controller, rep) {ident!r} appears twice")
         seen.add(ident)
-    s = Realisations(rows)
+    s = Realisations(rows, inertia_variations)
     out = []
     for key, statement, source, reading, check in CLAIMS:
         values: dict[str, float] = {}

@@ -375,11 +375,15 @@ def _gain_mechanism(inputs: FindingInputs, values: dict) -> str:
     claim = _claim(inputs, MECHANISM)
     if claim is None or claim.verdict == NOT_EVALUATED:
         return ""
-    raised, lowered = sorted(GAIN_CASES, key=inversion_gain, reverse=True)
     v = claim.values
+    # the gains the claim read (the cases' own inertia), else the paper's cases'
+    gain = {c: v.get(f"{c}.inversion_gain", math.nan) for c in GAIN_CASES}
+    if not all(math.isfinite(g) for g in gain.values()):
+        gain = {c: inversion_gain(c) for c in GAIN_CASES}
+    raised, lowered = sorted(GAIN_CASES, key=gain.__getitem__, reverse=True)
     ratios = {k: v.get(f"{raised}_over_{lowered}.{k}.rms_R", math.nan) for k in PAPER_CONTROLLERS}
     values.update({f"mechanism.{k}.rms_R.raised_over_lowered": r for k, r in ratios.items()})
-    g_up, g_down = inversion_gain(raised), inversion_gain(lowered)
+    g_up, g_down = gain[raised], gain[lowered]
     return (f"The paper's mechanism for an underestimated inertia ({raised}: the inversion gain "
             f"J_n / J {ratio_text(g_up)} against {ratio_text(g_down)} in {lowered}, which "
             f"would amplify one torque error {ratio_text(g_up / g_down)}) {claim.verdict}: "

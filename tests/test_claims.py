@@ -556,3 +556,14 @@ def test_mechanism_is_reversed_when_the_lowered_gain_degrades_more():
 def test_no_ratio_is_printed_against_a_reference_at_rounding():
     from indindo.analysis.claim_parts import ratio_text
     assert ratio_text(0.0373, 1.4e-14) == "n/a (reference < 1e-10, rounding)"
+
+
+def test_mechanism_reads_the_gains_of_the_inertia_the_cases_ran_with():
+    # an override that swaps the mismatch: heavy_model now has the raised gain
+    swapped = {"light_model": 0.2, "heavy_model": -0.2}
+    assert _verdicts(paper_like_rows(), inertia_variations=swapped)[MECHANISM] == REVERSED
+
+
+def test_mechanism_is_not_evaluated_when_both_cases_have_the_same_inertia():
+    same = {"light_model": 0.05, "heavy_model": 0.05}
+    assert _verdicts(paper_like_rows(), inertia_variations=same)[MECHANISM] == NOT_EVALUATED

@@ -70,7 +70,7 @@ from ..progress import Progress
 from ..studies.designs import PRESETS as STUDY_PRESETS
 from .ablations import VARIANTS, run_ablations, write_ablations, write_realistic_vehicle
 from .analyses import SECTIONS, write_analyses, write_sections
-from .claims import run_more_realisations, write_claims
+from .claims import inertia_variations, run_more_realisations, write_claims
 from .context import ReportContext, ReportSection, SectionOutput
 from .files import write_files
 from .findings import write_findings
@@ -318,13 +318,16 @@ def build_report(cases: Sequence[CampaignCase], settings: Settings, out: Path, *
         study_preset, scheduler=scheduler, workers=workers, sweep_dir=sweep_dir,
         progress=progress)
     analyses = write_sections(out, settings, sections)
+    inertia = inertia_variations(cases)
     ctx = ReportContext(
         out=out, cases=tuple(cases), settings=settings, controllers=controllers, laws=laws,
         reference=reference, reps=reps, seed=seed, engine=engine, history_case=history_case,
         command=command, base=base, variants=variants, skipped=skipped,
         labels={v.key: v.label for v in VARIANTS},
-        claims=tuple(evaluate_claims(base.rows, duration=settings.duration)),
-        variant_claims={k: tuple(evaluate_claims(r.rows, duration=r.settings.duration))
+        claims=tuple(evaluate_claims(base.rows, duration=settings.duration,
+                                     inertia_variations=inertia)),
+        variant_claims={k: tuple(evaluate_claims(r.rows, duration=r.settings.duration,
+                                                 inertia_variations=inertia))
                         for k, r in variants.items()},
         analyses=tuple(analyses), progress=progress, limits=limits, studies=study_results,
         studies_preset=study_preset, execution=execution, more_realisations=more)

@@ -24,8 +24,9 @@ from .context import RealisationRows, ReportContext, SectionOutput, section
 
 __all__ = ["CLAIMS_COLUMNS", "CLAIMS_ROW_COLUMNS", "CLAIM_COLUMNS", "REALISATION_COLUMNS",
            "REALISATION_COUNTS", "RealisationRows", "claim_count_sentence", "claim_counts",
-           "compare_rows", "difference_text", "ratio_text", "realisations_csv_rows",
-           "realisations_markdown", "realisations_sentence", "run_more_realisations",
+           "compare_rows", "difference_text", "inertia_variations", "ratio_text",
+           "realisations_csv_rows", "realisations_markdown", "realisations_sentence",
+           "run_more_realisations",
            "stochastic_reps", "verdicts_by_realisations", "claims_csv_rows", "claims_grid",
            "claims_markdown", "claims_rows", "effect_text", "reading_sentence", "t_cell",
            "verdict_cell", "write_claims"]
@@ -224,18 +225,26 @@ def run_more_realisations(cases: Sequence[CampaignCase], base: CampaignResult, *
     return RealisationRows(campaign, base_reps, checked, differing)
 
 
+def inertia_variations(cases: Sequence[CampaignCase]) -> dict[str, float]:
+    """The inertia variation ``dJ`` of each case run, by name (``evaluate_claims``)."""
+    return {cc.case.name: cc.case.inertia_variation for cc in cases}
+
+
 def verdicts_by_realisations(rows: Sequence[dict], counts: Sequence[int] = REALISATION_COUNTS,
-                             duration: float | None = None) -> dict[int, list[ClaimResult]]:
+                             duration: float | None = None,
+                             inertia: Mapping[str, float] | None = None
+                             ) -> dict[int, list[ClaimResult]]:
     """The claims on the first ``n`` realisations of every case, for each ``n`` of ``counts``
     the rows reach (with common random numbers realisation r sees the same wind and noise
-    whatever the number run, so these are the campaigns of n realisations)."""
+    whatever the number run, so these are the campaigns of n realisations); ``inertia``:
+    each case's inertia variation (``evaluate_claims``' ``inertia_variations``)."""
     reps = [int(float(r["rep"])) for r in rows]
     most = max(reps, default=-1) + 1
     out = {}
     for n in counts:
         if n <= most:
             out[n] = evaluate_claims([r for r, k in zip(rows, reps) if k < n],
-                                     duration=duration)
+                                     duration=duration, inertia_variations=inertia)
     return out
 
 
@@ -312,7 +321,8 @@ def write_claims(ctx: ReportContext) -> SectionOutput:
          claims_markdown(ctx.claims), ""]
     more = ctx.more_realisations
     rows = ctx.base.rows if more is None else more.rows(ctx.base.rows)
-    by_n = verdicts_by_realisations(rows, duration=ctx.settings.duration)
+    by_n = verdicts_by_realisations(rows, duration=ctx.settings.duration,
+                                    inertia=inertia_variations(ctx.cases))
     files = [claims_csv]
     if len(by_n) > 1:
         base_n = stochastic_reps(ctx.base)
