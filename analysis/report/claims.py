@@ -326,16 +326,19 @@ def write_claims(ctx: ReportContext) -> SectionOutput:
     files = [claims_csv]
     if len(by_n) > 1:
         base_n = stochastic_reps(ctx.base)
+        ref = base_n if base_n in by_n else min(by_n)  # as realisations_markdown marks
         table, sentence = realisations_markdown(by_n, base_n)
         by_n_csv = write_csv(ctx.data / "claims_by_realisations.csv",
                              realisations_csv_rows(by_n), REALISATION_COLUMNS)
         files.append(by_n_csv)
+        marked = (f"the base's {base_n} realisations" if ref == base_n else
+                  f"{ref} realisations")
+        fast_only = ("" if more is not None or ctx.base.engine == "fast" else
+                     " The numbers above the base's are not read: the report runs further "
+                     "realisations on the fast engine only.")
         L += ["### Verdicts by number of realisations\n",
               realisations_sentence(more, sorted(by_n)) + " " + sentence
-              + f" A verdict other than at the base's {base_n} realisations is marked "
-              "(changed)." + ("" if more is not None or ctx.base.engine == "fast" else
-                              " The numbers above the base's are not read: the report runs "
-                              "further realisations on the fast engine only.")
+              + f" A verdict other than at {marked} is marked (changed)." + fast_only
               + f" File: [claims_by_realisations.csv]({ctx.rel(by_n_csv)}).\n",
               table, ""]
     return section(L, files)
