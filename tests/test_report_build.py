@@ -72,7 +72,8 @@ STUDY_TABLES = ["data/study_tradeoff.csv", "data/study_tradeoff_front.csv",
 
 
 #: every table a report with ablations writes
-TABLES = ["data/metrics.csv", "data/summary.csv", "data/claims.csv", "data/ablations.csv"] + [
+TABLES = ["data/metrics.csv", "data/summary.csv", "data/claims.csv", "data/ablations.csv",
+          "data/claims_by_realisations.csv"] + [
     f"data/ablation_{v.key}/{name}.csv" for v in VARIANTS
     for name in ("metrics", "summary")] + STUDY_TABLES
 
