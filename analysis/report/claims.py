@@ -13,10 +13,10 @@ import numpy as np
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.metrics import METRICS
 
-from ..claims import (DEFAULT_THRESHOLDS, HOLDS, NOT_EVALUATED, VERDICT_CODES, VERDICTS,
-                      ClaimResult, ClaimThresholds, evaluate_claims)
 from ..campaign.cases import CampaignCase
 from ..campaign.run import CampaignResult, run_campaign
+from ..claims import (DEFAULT_THRESHOLDS, HOLDS, NOT_EVALUATED, VERDICT_CODES, VERDICTS,
+                      ClaimResult, ClaimThresholds, evaluate_claims)
 from ..format import fixed, measured, measured_percent, number, scientific
 from ..outputs import write_csv
 from ..progress import Progress
@@ -26,8 +26,8 @@ __all__ = ["CLAIMS_COLUMNS", "CLAIMS_ROW_COLUMNS", "CLAIM_COLUMNS", "REALISATION
            "REALISATION_COUNTS", "RealisationRows", "claim_count_sentence", "claim_counts",
            "compare_rows", "difference_text", "inertia_variations", "ratio_text",
            "realisations_csv_rows", "realisations_markdown", "realisations_sentence",
-           "run_more_realisations",
-           "stochastic_reps", "verdicts_by_realisations", "claims_csv_rows", "claims_grid",
+           "run_more_realisations", "stochastic_reps", "verdicts_by_realisations",
+           "claims_csv_rows", "claims_grid",
            "claims_markdown", "claims_rows", "effect_text", "reading_sentence", "t_cell",
            "verdict_cell", "write_claims"]
 
