@@ -153,9 +153,14 @@ def rms_wrench_difference(w_indi: np.ndarray, w_ndo: np.ndarray) -> float:
 (VSUM_NEGATIVE, VSUM_BEYOND, VSUM_AT_LIMIT, VMAX_U, VMAX_FORCE, VMAX_TORQUE, VSUM_FORCE_SS,
  VSUM_TORQUE_SS) = range(8)
 N_VEHICLE_SUMS = 8
-VEHICLE_METRICS = ("frac_negative_thrust", "frac_beyond_limits", "frac_at_limit",
-                   "u_peak_over_max", "asked_beyond_limits", "force_peak", "torque_peak",
-                   "force_ss", "torque_ss")
+#: the rotor-input columns: the demand against the rotor box (the rotor limits' columns,
+#: ``diagrams.vehicle_options``)
+ROTOR_INPUT_METRICS = ("frac_negative_thrust", "frac_beyond_limits", "frac_at_limit",
+                       "u_peak_over_max", "asked_beyond_limits")
+#: the wrench columns: peaks and steady-state means of the commanded force and torque
+WRENCH_METRICS = ("force_peak", "torque_peak", "force_ss", "torque_ss")
+#: every column of ``vehicle_metrics_from_sums``, in the tables' order
+VEHICLE_METRICS = ROTOR_INPUT_METRICS + WRENCH_METRICS
 #: an applied input within this fraction of u_max of a bound sits on it
 AT_LIMIT_TOLERANCE = 1e-9
 

@@ -117,49 +117,40 @@ VEHICLE_CHOICES = ("paper", "realistic")
 
 
 def add_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--vehicle`` and the options that change one part of it (MODEL.md S16).
+    """``--vehicle`` and the flags of every registered vehicle option (MODEL.md S16,
+    ``diagrams.vehicle_options``).
 
-    Each part option enables its part on top of the preset (``--rotor-tau 0.05`` turns the
-    rotor dynamics on, with the default feedback unless ``--rotor-feedback`` says).
+    Each option's flag enables its option on top of the preset (``--rotor-tau 0.05`` turns
+    the rotor dynamics on, with the default feedback unless ``--rotor-feedback`` says).
     """
-    from indindo.blocks.vehicle import ROTOR_FEEDBACKS
+    from indindo.diagrams import vehicle_options
 
     group = parser.add_argument_group("vehicle (MODEL.md S16)")
     group.add_argument("--vehicle", choices=VEHICLE_CHOICES, default=None,
                        help="paper: every option off, the paper's model (default); realistic: "
                             "rotor limits at thrust-to-weight 2.5, rotor lag with measured "
                             "speed, specific-force IMU, one sample of latency on both paths")
-    group.add_argument("--thrust-to-weight", type=float, default=None, metavar="TW",
-                       help="rotor limits on, u_max from this thrust-to-weight ratio (> 1)")
-    group.add_argument("--rotor-tau", type=float, default=None, metavar="S",
-                       help="rotor dynamics on, with this time constant tau_m [s]")
-    group.add_argument("--rotor-feedback", choices=ROTOR_FEEDBACKS, default=None,
-                       help="rotor dynamics on, the laws' rotor-speed feedback")
-    group.add_argument("--imu-latency", type=int, default=None, metavar="N",
-                       help="delay of the IMU path [samples]")
-    group.add_argument("--command-latency", type=int, default=None, metavar="N",
-                       help="delay of the command path [samples]")
-    group.add_argument("--specific-force", action="store_true", default=None,
-                       help="the accelerometer reads the body-frame specific force")
+    for _, flag in vehicle_options.flags():
+        flag.add_to(group)
 
 
 def vehicle_from_args(args: argparse.Namespace, settings: Settings) -> Settings:
-    """``settings`` with the vehicle of ``--vehicle`` and the part options.
+    """``settings`` with the vehicle of ``--vehicle`` and the options' flags.
 
-    Options absent from ``args`` (a command without them) leave ``settings`` as it is.
+    Flags absent from ``args`` (a command without them) leave ``settings`` as it is; each
+    flag given builds on its option's value in the preset (or its defaults when off).
 
     Raises
     ------
     ValueError
         One line naming the option and its value, e.g. ``--thrust-to-weight: ...``.
     """
-    from indindo.blocks.vehicle import RotorDynamics, RotorLimits
+    from indindo.diagrams import vehicle_options
 
     preset = getattr(args, "vehicle", None)
     if preset is not None:
         settings = settings.with_vehicle(preset)
     vehicle = settings.vehicle
-    changes: dict = {}
 
     def part(option: str, build):
         try:
@@ -167,32 +158,25 @@ def vehicle_from_args(args: argparse.Namespace, settings: Settings) -> Settings:
         except ValueError as exc:
             raise ValueError(f"{option}: {exc}") from None
 
-    tw = getattr(args, "thrust_to_weight", None)
-    if tw is not None:
-        changes["rotor_limits"] = part("--thrust-to-weight", lambda: replace(
-            vehicle.rotor_limits or RotorLimits(), thrust_to_weight=tw, u_max=None))
-    tau = getattr(args, "rotor_tau", None)
-    feedback = getattr(args, "rotor_feedback", None)
-    if tau is not None or feedback is not None:
-        dynamics = vehicle.rotor_dynamics or RotorDynamics()
-        if tau is not None:
-            dynamics = part("--rotor-tau", lambda: replace(dynamics, time_constant=tau))
-        if feedback is not None:
-            dynamics = part("--rotor-feedback", lambda: replace(dynamics, feedback=feedback))
-        changes["rotor_dynamics"] = dynamics
-    latency = vehicle.latency
-    for option, name, field_name in (("--imu-latency", "imu_latency", "imu_samples"),
-                                     ("--command-latency", "command_latency",
-                                      "command_samples")):
-        value = getattr(args, name, None)
-        if value is not None:
-            latency = part(option, lambda: replace(latency, **{field_name: value}))
-            changes["latency"] = latency
-    if getattr(args, "specific_force", None):
-        changes["specific_force"] = True
+    changes: dict = {}
+    for entry, flag in vehicle_options.flags():
+        given = getattr(args, flag.dest, None)
+        if given is None or (flag.type is None and not given):
+            continue  # not given (a switch: not set)
+        value = changes.get(entry.key, entry.read(vehicle))
+        if value is None:
+            value = entry.defaults()
+        changes[entry.key] = part(flag.name, lambda: flag.build(value, given))
     if not changes:
         return settings
-    return part("--vehicle", lambda: settings.with_vehicle(replace(vehicle, **changes)))
+
+    def changed() -> Settings:
+        out = vehicle
+        for key, value in changes.items():
+            out = vehicle_options.with_option(out, key, value)
+        return settings.with_vehicle(out)
+
+    return part("--vehicle", changed)
 
 
 def add_campaign_arguments(parser: argparse.ArgumentParser) -> None:

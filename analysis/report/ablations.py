@@ -11,7 +11,8 @@ from dataclasses import dataclass, replace
 from typing import Callable, Mapping, Sequence
 
 from indindo.blocks.parameters import ObserverGains, Settings
-from indindo.diagrams import registry
+from indindo.blocks.vehicle import REALISTIC_VEHICLE
+from indindo.diagrams import registry, vehicle_options
 
 from ..campaign.cases import CampaignCase
 from ..campaign.run import CampaignResult, run_campaign, write_tables
@@ -56,10 +57,9 @@ VARIANTS: tuple[Variant, ...] = (
             "noisy_state_feedback = true (gyro in MODEL.md S7 and the model terms, S5)",
             lambda s: s.with_options(noisy_state_feedback=True)),
     Variant(REALISTIC_VARIANT,
-            "realistic vehicle: rotor limits at thrust-to-weight 2.5, rotor lag with measured "
-            "speed, specific-force accelerometer, one sample of IMU and command latency "
-            "(MODEL.md S16)",
-            lambda s: s.with_vehicle("realistic"), every_law=True),
+            f"realistic vehicle: {vehicle_options.describe_vehicle(REALISTIC_VEHICLE)} "
+            f"(MODEL.md S16)",
+            lambda s: s.with_vehicle(REALISTIC_VEHICLE), every_law=True),
 )
 
 

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
@@ -41,6 +41,7 @@ import numpy as np
 from indindo.blocks.parameters import (CASES, FILTERS, OBSERVER, PAPER_CASES, Settings,
                                        is_integer, is_real)
 from indindo.diagrams import registry
+from indindo.diagrams import vehicle_options as vehicle_registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 __all__ = ["BANDWIDTH", "CENTER_OF_PRESSURE", "CP_SCALE", "CUTOFF", "DEFAULT_BANDWIDTH_FACTOR",
@@ -60,14 +61,11 @@ OBSERVER_LAWS = registry.observer_laws()
 #: the torque channel has the same ratio (60 rad/s against 60 Hz)
 DEFAULT_BANDWIDTH_FACTOR = (OBSERVER.force_bandwidth
                             / (2 * math.pi * FILTERS.translational_cutoff_hz))
-#: the realistic-vehicle options of study 2, each switched on alone: sweep path and level
-VEHICLE_OPTIONS = {
-    "rotor_limits": ("vehicle.rotor_limits", True),
-    "rotor_dynamics": ("vehicle.rotor_dynamics", True),
-    "specific_force": ("vehicle.specific_force", True),
-    "imu_latency": ("vehicle.latency.imu_samples", 1),
-    "command_latency": ("vehicle.latency.command_samples", 1),
-}
+#: the realistic-vehicle options of study 2 when the module was imported, each switched on
+#: alone: factor name -> (sweep path, level) (``diagrams.vehicle_options``; a size reads the
+#: registry when it is made, so an option registered later joins it)
+VEHICLE_OPTIONS = {name: (f.path, f.level)
+                   for name, f in vehicle_registry.study_factors().items()}
 #: factor names (coordinates along ``point``) of the studies
 BANDWIDTH, CUTOFF = "bandwidth_factor", "cutoff_scale"
 MASS, INERTIA = "mass_variation", "inertia_variation"
@@ -293,7 +291,8 @@ class VerdictSize:
     tau_scales : wind correlation time ``tau_w`` as multiples of the paper winds' 0.5 s.
     noisy_state_feedback : a point with noisy state feedback on.
     no_synchronisation : a point with INDI's synchronisation off.
-    vehicle_options : keys of ``VEHICLE_OPTIONS``, each switched on alone.
+    vehicle_options : names of the registered vehicle options' study factors
+        (``diagrams.vehicle_options.study_factors``), each switched on alone (default: all).
     cases : paper cases (default all six: every claim needs some of them).
     reps : realisations per stochastic case.
     duration : horizon T [s].
@@ -306,7 +305,8 @@ class VerdictSize:
     tau_scales: tuple[float, ...] = (0.5, 2.0)
     noisy_state_feedback: bool = True
     no_synchronisation: bool = True
-    vehicle_options: tuple[str, ...] = tuple(VEHICLE_OPTIONS)
+    vehicle_options: tuple[str, ...] = field(
+        default_factory=lambda: tuple(vehicle_registry.study_factors()))
     cases: tuple[str, ...] = tuple(c.name for c in PAPER_CASES)
     reps: int = 4
     duration: float = 10.0
@@ -322,10 +322,11 @@ class VerdictSize:
                 raise ValueError(f"VerdictSize.{name} must be True or False, "
                                  f"got {getattr(self, name)!r}")
         opts = self.vehicle_options
+        known = vehicle_registry.study_factors()
         if not isinstance(opts, tuple) or len(set(opts)) != len(opts) or any(
-                o not in VEHICLE_OPTIONS for o in opts):
+                o not in known for o in opts):
             raise ValueError(f"VerdictSize.vehicle_options must be distinct keys of "
-                             f"{', '.join(VEHICLE_OPTIONS)}, got {opts!r}")
+                             f"{', '.join(known)}, got {opts!r}")
         if self.n_factors == 0:
             raise ValueError("VerdictSize: give at least one factor (bandwidth_scales, "
                              "matched, cp_scales, tau_scales, noisy_state_feedback, "
@@ -406,9 +407,9 @@ def verdict_sweep_text(size: VerdictSize) -> str:
         factor("options.noisy_state_feedback", "noisy_state_feedback", "true")
     if size.no_synchronisation:
         factor("options.synchronize", "synchronize", "false")
+    factors = vehicle_registry.study_factors()
     for key in size.vehicle_options:
-        path, level = VEHICLE_OPTIONS[key]
-        factor(path, key, "true" if level is True else str(level))
+        factor(factors[key].path, key, factors[key].toml_level)
     return "\n".join(lines)
 
 

@@ -26,9 +26,10 @@ A factor's ``path`` is
   ``filters.translational_cutoff_hz``, ``options.center_of_pressure``,
   ``options.synchronize``, ``duration``, ``vehicle.latency.imu_samples``, ...); its levels
   have the field's type (a real number, an integer, a boolean, a string, or an array of
-  as many real numbers as the field holds). ``vehicle.rotor_limits`` and
-  ``vehicle.rotor_dynamics`` take booleans (the option with its defaults, or off); a
-  field below them (``vehicle.rotor_limits.thrust_to_weight``) turns the option on;
+  as many real numbers as the field holds). ``vehicle.<key>`` is a registered vehicle
+  option (``diagrams.vehicle_options``): one that may be off (``vehicle.rotor_limits``,
+  ``vehicle.rotor_dynamics``) takes booleans (the option with its defaults, or off), and a
+  field below it (``vehicle.rotor_limits.thrust_to_weight``) turns it on;
 - ``vehicle``: the preset ``"paper"`` or ``"realistic"``;
 - ``observer.bandwidth_factor``: ``lambda_F = k 2 pi f_c,t`` and ``lambda_tau = k 2 pi
   f_c,r`` from the point's filter cut-offs (``ObserverGains.matched_to`` is ``k = 1``);
@@ -67,7 +68,7 @@ from indindo.blocks.parameters import (CASES, DEFAULT_SETTINGS, MAX_REPS, MAX_VA
                                        PAPER_CASES, SEED_LIMIT, VEHICLE_PRESETS, Case, Settings,
                                        is_integer, is_real)
 from indindo.diagrams import controllers as _builtin  # noqa: F401  (registers the laws)
-from indindo.diagrams import registry
+from indindo.diagrams import registry, vehicle_options
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 from ..campaign.cases import DEFAULT_REFERENCE, CampaignCase, paper_cases
@@ -89,6 +90,8 @@ BANDWIDTH_FACTOR = "observer.bandwidth_factor"
 #: case-field factors: (check of a level, bound as text)
 CASE_FACTORS = ("case.mass_variation", "case.inertia_variation", "case.wind_scale",
                 "case.wind_correlation_time", "case.sensor_scale")
+#: the path of the vehicle preset; ``vehicle.<key>`` are the registered vehicle options
+VEHICLE = "vehicle"
 #: names the Dataset uses itself: no factor may be called so
 RESERVED_NAMES = ("point", "case", "controller", "rep", "claim", "task")
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_.-]*")
@@ -161,11 +164,24 @@ def _option_class(owner, name: str):
 
 
 def _settings_field(where: str, path: str, base: Settings) -> _Field:
-    """The Settings field at ``path``: how its levels are read and how it is set."""
+    """The Settings field at ``path``: how its levels are read and how it is set.
+
+    ``vehicle.<key>`` and the fields below it are the registered vehicle options
+    (``diagrams.vehicle_options``); every other path is read from the dataclasses."""
     parts = path.split(".")
-    obj: Any = base
-    off = False  # the path runs through an option that is off in the base
-    for depth, part in enumerate(parts):
+    if parts[0] == VEHICLE and len(parts) > 1:
+        return _vehicle_field(where, parts, base)
+    kind, size, default = _walk(where, parts, 0, base, False)
+    return _Field(kind, size, default, _setter(parts))
+
+
+def _walk(where: str, parts: list[str], start: int, obj: Any,
+          off: bool) -> tuple[str, int, Any]:
+    """(kind, size, default) of the field at ``parts[start:]`` below ``obj``; ``off``: the
+    path runs through an option that is off in the base."""
+    path = ".".join(parts)
+    for depth in range(start, len(parts)):
+        part = parts[depth]
         names = [f.name for f in dataclasses.fields(obj)]
         if part not in names:
             at = ".".join(parts[:depth]) or "Settings"
@@ -176,23 +192,61 @@ def _settings_field(where: str, path: str, base: Settings) -> _Field:
         last = depth == len(parts) - 1
         if option is not None:
             if last:
-                return _Field("switch", 0, None if off else value is not None, _setter(parts))
+                return "switch", 0, None if off else value is not None
             off = off or value is None
             obj = option() if value is None else value
             continue
         if dataclasses.is_dataclass(value):
             if last:
-                fields = ", ".join(f.name for f in dataclasses.fields(value))
-                raise _error(where, "path", f"expected a field, not the table {path} "
-                                            f"(fields: {fields})", path)
+                _table_error(where, path, value)
             obj = value
             continue
         if not last:
             raise _error(where, "path", f"{'.'.join(parts[:depth + 1])} is a value, not a "
                                         f"table", path)
         kind, size = _value_kind(value, obj, part)
-        return _Field(kind, size, None if off else _normal(kind, value), _setter(parts))
+        return kind, size, None if off else _normal(kind, value)
     raise AssertionError(path)  # pragma: no cover
+
+
+def _table_error(where: str, path: str, value) -> None:
+    fields = ", ".join(f.name for f in dataclasses.fields(value))
+    raise _error(where, "path", f"expected a field, not the table {path} (fields: {fields})",
+                 path)
+
+
+def _vehicle_field(where: str, parts: list[str], base: Settings) -> _Field:
+    """The field at ``vehicle.<key>[.<field>...]``: a registered vehicle option (on / off
+    when it may be off, else its value) or a field of its parameters."""
+    path = ".".join(parts)
+    known = vehicle_options.keys()
+    if parts[1] not in known:
+        raise _error(where, "path", f"unknown field {parts[1]!r} of {VEHICLE} (fields: "
+                                    f"{', '.join(known)})", path)
+    option = vehicle_options.get(parts[1])
+    value = option.read(base.vehicle)
+
+    def apply(settings: Settings, level) -> Settings:
+        current = option.read(settings.vehicle)
+        if len(parts) == 2:
+            new = ((current or option.defaults()) if level else None) if option.optional \
+                else level
+        else:
+            new = _put(option.defaults() if current is None else current, parts, 2, level)
+        return settings.with_vehicle(option.write(settings.vehicle, new))
+
+    if len(parts) == 2:
+        if option.optional:
+            return _Field("switch", 0, value is not None, apply)
+        if dataclasses.is_dataclass(value):
+            _table_error(where, path, value)
+        kind, size = _value_kind(value, base.vehicle, parts[1])
+        return _Field(kind, size, _normal(kind, value), apply)
+    if option.parameters is None:
+        raise _error(where, "path", f"{VEHICLE}.{parts[1]} is a value, not a table", path)
+    obj = option.defaults() if value is None else value
+    kind, size, default = _walk(where, parts, 2, obj, value is None)
+    return _Field(kind, size, default, apply)
 
 
 def _value_kind(value, owner, name: str) -> tuple[str, int]:
@@ -200,7 +254,7 @@ def _value_kind(value, owner, name: str) -> tuple[str, int]:
         return "bool", 0
     if is_integer(value):
         return "integer", 0
-    hint = str({f.name: f.type for f in dataclasses.fields(owner)}[name])
+    hint = str({f.name: f.type for f in dataclasses.fields(owner)}.get(name, ""))
     if is_real(value) or (value is None and "float" in hint):
         return "real", 0
     if isinstance(value, str):
@@ -211,22 +265,23 @@ def _value_kind(value, owner, name: str) -> tuple[str, int]:
                      f"(value {toml_value(value)})")  # pragma: no cover (no such field today)
 
 
+def _put(obj, parts: list[str], i: int, value):
+    """``obj`` with the field at ``parts[i:]`` set to ``value`` (an option: on / off)."""
+    name = parts[i]
+    child = getattr(obj, name)
+    option = _option_class(obj, name)
+    if i == len(parts) - 1:
+        if option is not None:  # on keeps the option as it is (or its defaults)
+            return replace(obj, **{name: (child or option()) if value else None})
+        return replace(obj, **{name: value})
+    if child is None:
+        child = option()
+    return replace(obj, **{name: _put(child, parts, i + 1, value)})
+
+
 def _setter(parts: list[str]) -> Callable[[Settings, Any], Settings]:
     """``settings`` with the field at ``parts`` set to a level (an option: on / off)."""
-
-    def put(obj, i: int, value):
-        name = parts[i]
-        child = getattr(obj, name)
-        option = _option_class(obj, name)
-        if i == len(parts) - 1:
-            if option is not None:  # on keeps the option as it is (or its defaults)
-                return replace(obj, **{name: (child or option()) if value else None})
-            return replace(obj, **{name: value})
-        if child is None:
-            child = option()
-        return replace(obj, **{name: put(child, i + 1, value)})
-
-    return lambda settings, value: put(settings, 0, value)
+    return lambda settings, value: _put(settings, parts, 0, value)
 
 
 def _normal(kind: str, value):
@@ -387,7 +442,7 @@ def _kind_of(where: str, path: str, base: Settings, sweep: dict) -> tuple[str, i
     """(kind, size, default) of the factor at ``path``."""
     if path == "controllers":
         return "controllers", 0, sweep["controllers"]
-    if path == "vehicle":
+    if path == VEHICLE:
         return "preset", 0, sweep["vehicle"]
     if path == BANDWIDTH_FACTOR:
         return "real", 0, None
@@ -670,10 +725,10 @@ def _apply_settings(settings: Settings, items) -> Settings:
     """Settings with the (path, value) items set: the preset first, the bandwidth last."""
     items = [(p, v) for p, v in items if v is not None]
     for path, value in items:
-        if path == "vehicle":
+        if path == VEHICLE:
             settings = settings.with_vehicle(value)
     for path, value in items:
-        if path not in ("vehicle", "controllers", BANDWIDTH_FACTOR) and \
+        if path not in (VEHICLE, "controllers", BANDWIDTH_FACTOR) and \
                 not path.startswith("case."):
             settings = _settings_field("factor", path, settings).apply(settings, value)
     for path, value in items:
