@@ -235,10 +235,6 @@ class VehicleOption:
             raise ValueError(f"metric_columns of {where} must be among "
                              f"diagrams.metrics.VEHICLE_METRICS (a column needs its running "
                              f"sums in the engines), got {unknown[0]!r}")
-        if self.place is None and self.key not in {f.name for f in
-                                                   dataclasses.fields(VehicleOptions)}:
-            raise ValueError(f"key of {where} must be a field of VehicleOptions "
-                             f"(or give place), got {self.key!r}")
 
     @property
     def optional(self) -> bool:
@@ -275,13 +271,17 @@ _REGISTRY: dict[str, VehicleOption] = {}
 def register(entry: VehicleOption, *, replace: bool = False) -> VehicleOption:
     """Add a vehicle option (``replace=True`` swaps an entry of the same key).
 
-    Its flags' names, its flags' destinations and its study factors' names must not be
-    another option's.
+    Its key must be a field of ``VehicleOptions`` (unless the entry gives ``place``); its
+    flags' destinations and its study factors' names must not be another option's.
     """
     if not isinstance(entry, VehicleOption):
         raise ValueError(f"register takes a VehicleOption, got {entry!r}")
     if entry.key in _REGISTRY and not replace:
         raise ValueError(f"vehicle option {entry.key!r} is already registered")
+    if entry.place is None and entry.key not in {f.name for f in
+                                                 dataclasses.fields(VehicleOptions)}:
+        raise ValueError(f"key of vehicle option {entry.key!r} must be a field of "
+                         f"VehicleOptions (or the entry gives place), got {entry.key!r}")
     others = [e for k, e in _REGISTRY.items() if k != entry.key]
     taken_flags = {f.dest for e in others for f in e.flags}
     taken_factors = {s.name for e in others for s in e.study_factors}

@@ -111,3 +111,12 @@ def test_a_horizon_shorter_than_one_sample_names_duration():
     importlib.import_module(cli.COMMANDS["campaign"][0]).configure(parser)
     with pytest.raises(ValueError, match=r"^--duration: 1e-09 s is shorter than one sample"):
         cases_and_settings(parser.parse_args(["--duration", "1e-9"]))
+
+
+def test_every_registered_vehicle_flag_is_an_option_of_the_commands():
+    from indindo.diagrams import vehicle_options
+
+    parser = argparse.ArgumentParser()
+    importlib.import_module(cli.COMMANDS["campaign"][0]).configure(parser)
+    known = {a for action in parser._actions for a in action.option_strings}
+    assert {flag.name for _, flag in vehicle_options.flags()} <= known

@@ -1,26 +1,123 @@
-"""docs/EXTENDING.md's recipes for a report section and a study, followed as written.
+"""docs/EXTENDING.md's recipes for a vehicle option, a report section and a study, followed
+as written.
 
 (The law recipe is followed by tests/test_registry.py and tests/test_registry_analyses.py.)
-The study's sweep file is read from the page itself, so the page stays true.
+The vehicle option's code and the study's sweep file are read from the page itself, so the
+page stays true.
 """
 
+import argparse
+import dataclasses
+import importlib
 import re
+from dataclasses import dataclass, replace
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 import xarray as xr
 
 from indindo.analysis.report.build import WRITERS, run_writers
 from indindo.analysis.report.context import ReportSection, SectionOutput, section
 from indindo.analysis.studies.reductions import paired_ratio
-from indindo.analysis.studies.sweep_file import design_points, parse_sweep
+from indindo.analysis.studies.sweep_file import design_points, parse_sweep, point_settings
 
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "EXTENDING.md"
 
 
-def _page_blocks(language: str) -> list[str]:
-    return re.findall(rf"```{language}\n(.*?)```", PAGE.read_text(), flags=re.S)
+def _page_blocks(language: str, recipe: str | None = None) -> list[str]:
+    """The page's code blocks in ``language`` (only those of the recipe titled ``recipe``)."""
+    text = PAGE.read_text()
+    if recipe is not None:  # from its title to the next title outside a code block
+        lines, fenced = [], False
+        for line in text.split(f"\n# {recipe}\n", 1)[1].splitlines():
+            fenced ^= line.startswith("```")
+            if line.startswith("# ") and not fenced:
+                break
+            lines.append(line)
+        text = "\n".join(lines)
+    return re.findall(rf"```{language}\n(.*?)```", text, flags=re.S)
+
+
+# ------------------------------------------------------------------ a vehicle option
+def _page_option():
+    """The recipe's parameters and entry, run as written. The ``VehicleOptions`` field of
+    step 1 is a stand-in subclass here (the test cannot edit blocks/vehicle.py), placed
+    through the entry's ``place``; ``register`` is caught to register it so."""
+    from indindo.blocks.validators import finite, show
+    from indindo.blocks.vehicle import VehicleOptions
+    from indindo.diagrams import vehicle_options
+
+    parameters, entry = _page_blocks("python", "A vehicle option")
+    scope = {"dataclass": dataclass, "replace": replace, "finite": finite, "show": show}
+    exec(parameters, scope)
+    kind = scope["ThrustLoss"]
+    stand_in = dataclasses.make_dataclass(
+        "StandInVehicle", [("thrust_loss", kind | None, dataclasses.field(default=None))],
+        bases=(VehicleOptions,), frozen=True)
+
+    def place(vehicle, value):
+        return stand_in(**{f.name: getattr(vehicle, f.name)
+                           for f in dataclasses.fields(VehicleOptions)}, thrust_loss=value)
+
+    caught = []
+    scope.update({name: getattr(vehicle_options, name)
+                  for name in ("Flag", "StudyFactor", "VehicleOption")},
+                 register=caught.append)
+    exec(entry, scope)
+    return kind, replace(caught[0], place=place)
+
+
+@pytest.fixture
+def page_option():
+    from indindo.diagrams import vehicle_options
+
+    kind, entry = _page_option()
+    vehicle_options.register(entry)
+    try:
+        yield kind
+    finally:
+        vehicle_options.unregister(entry.key)
+
+
+def _campaign_settings(options):
+    from indindo.analysis import cli
+    from indindo.analysis.campaign.options import cases_and_settings
+
+    parser = argparse.ArgumentParser()
+    importlib.import_module(cli.COMMANDS["campaign"][0]).configure(parser)
+    return cases_and_settings(parser.parse_args(options))[1]
+
+
+def test_the_pages_option_flag_sets_its_field(page_option):
+    assert _campaign_settings(["--thrust-loss", "0.2"]).vehicle.thrust_loss == \
+        page_option(0.2)
+
+
+def test_the_pages_option_flag_error_is_the_pages(page_option):
+    with pytest.raises(ValueError) as info:
+        _campaign_settings(["--thrust-loss", "1.5"])
+    assert f"`{info.value}`" in PAGE.read_text()
+
+
+def test_the_pages_option_field_is_a_sweep_path(page_option):
+    spec = parse_sweep('[sweep]\ncases = ["nominal"]\n[[factor]]\n'
+                       'path = "vehicle.thrust_loss.fraction"\nlevels = [0.3]\n')
+    assert point_settings(spec, design_points(spec)[0])[0].vehicle.thrust_loss == \
+        page_option(0.3)
+
+
+def test_the_verdict_study_switches_the_pages_option_on_alone(page_option):
+    from indindo.analysis.studies.designs import VerdictSize
+
+    assert VerdictSize().vehicle_options[-1] == "thrust_loss"
+
+
+def test_the_bench_times_the_pages_option_alone(page_option):
+    from indindo.diagrams import vehicle_options
+
+    assert vehicle_options.alone_variants()["thrust loss"].thrust_loss == page_option()
 
 
 # ------------------------------------------------------------------ a section of the report

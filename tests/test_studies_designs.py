@@ -117,3 +117,9 @@ def test_an_interaction_law_without_an_observer_is_a_one_line_error():
     with pytest.raises(ValueError, match="must read the observer bandwidth") as info:
         InteractionSize(bandwidth_factors=(1.0,), laws=("ndi",))
     assert "\n" not in str(info.value)
+
+
+def test_the_verdict_studys_vehicle_factors_are_the_registrys():
+    from indindo.diagrams import vehicle_options
+
+    assert VerdictSize().vehicle_options == tuple(vehicle_options.study_factors())

@@ -140,7 +140,6 @@ def _entry(**changes) -> VehicleOption:
 
 @pytest.mark.parametrize("changes, match", [
     ({"key": "Bad-Key"}, "^key must be lower case"),
-    ({"key": "wings"}, "^key of vehicle option 'wings' must be a field of VehicleOptions"),
     ({"parameters": dict}, "^parameters of vehicle option 'latency' must be a dataclass"),
     ({"parameters": None}, "^off of vehicle option 'latency' must be False for a switch"),
     ({"off": 0}, "^off of vehicle option 'latency' must be None or a Latency"),
@@ -165,6 +164,12 @@ def test_a_bad_entry_is_one_line_naming_the_field(changes, match):
 def test_a_bad_flag_is_one_line_naming_the_field(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Flag(**{"help": "", "build": lambda v, g: v, **kwargs})
+
+
+def test_an_option_that_is_no_field_of_vehicle_options_is_refused():
+    with pytest.raises(ValueError, match="^key of vehicle option 'wings' must be a field of "
+                                         "VehicleOptions"):
+        vehicle_options.register(_entry(key="wings"))
 
 
 def test_a_flag_taken_by_another_option_is_refused():
@@ -324,3 +329,23 @@ def test_without_the_toy_its_sweep_path_is_unknown():
                                          "rotor_limits, rotor_dynamics, specific_force, "
                                          "latency\\)"):
         _toy_sweep("vehicle.toy_gain", "[true]")
+
+
+_LEVELS = st.one_of(st.floats(allow_nan=False, allow_infinity=False, width=64),
+                    st.integers(-3, 3), st.booleans(), st.text(max_size=3))
+
+
+@given(level=_LEVELS)
+def test_a_toy_field_level_is_valid_exactly_when_its_dataclass_takes_it(level):
+    from indindo.analysis.campaign.scenarios import toml_value
+
+    ok = not isinstance(level, (bool, str)) and level > 0
+    vehicle_options.register(TOY)
+    try:
+        spec = _toy_sweep("vehicle.toy_gain.gain", f"[{toml_value(level)}]")
+        assert ok and point_settings(spec, design_points(spec)[0])[0].vehicle.toy_gain == \
+            ToyGain(float(level))
+    except SweepError as exc:
+        assert not ok and str(exc).startswith("factor 'vehicle.toy_gain.gain' key 'levels': ")
+    finally:
+        vehicle_options.unregister(TOY.key)
