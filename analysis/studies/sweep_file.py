@@ -142,25 +142,15 @@ class _Field:
     apply: Callable[[Settings, Any], Settings]
 
 
-def _field_class(owner, name: str):
-    """The dataclass a field named ``name`` of ``owner`` holds (for an option that is off)."""
-    hint = {f.name: f.type for f in dataclasses.fields(owner)}[name]
+def _option_class(owner, name: str):
+    """The dataclass of an option that may be off (a field ``Kind | None``), else None."""
+    hint = str({f.name: f.type for f in dataclasses.fields(owner)}[name])
     module = vars(sys.modules[type(owner).__module__])
-    for word in re.findall(r"[A-Za-z_]\w*", str(hint)):
+    for word in re.findall(r"[A-Za-z_]\w*", hint) if "None" in hint else ():
         kind = module.get(word)
         if isinstance(kind, type) and dataclasses.is_dataclass(kind):
             return kind
     return None
-
-
-def _optional(owner, name: str) -> bool:
-    hint = {f.name: f.type for f in dataclasses.fields(owner)}[name]
-    return "None" in str(hint)
-
-
-def _option_class(owner, name: str):
-    """The dataclass of an option that may be off (a field ``Kind | None``), else None."""
-    return _field_class(owner, name) if _optional(owner, name) else None
 
 
 def _settings_field(where: str, path: str, base: Settings) -> _Field:
