@@ -14,7 +14,8 @@ matplotlib.use("Agg")
 
 from indindo.analysis import linear as lin  # noqa: E402
 from indindo.blocks.parameters import DEFAULT_SETTINGS  # noqa: E402
-from indindo.diagrams import registry  # noqa: E402
+from indindo.diagrams import fast, registry  # noqa: E402
+from indindo.diagrams.loops import make_loop  # noqa: E402
 
 
 HS = lin.hover_settings(DEFAULT_SETTINGS)
@@ -131,7 +132,7 @@ def test_observers_settle_at_the_mass_error(controller):
     # loop's recorded estimate at the equilibrium
     case = lin.hover_case(0.2, 0.2)
     x = lin.hover_equilibrium(controller, HS, case)
-    loop = lin.make_loop(controller, HS, case)
+    loop = make_loop(controller, HS, case)
     y = loop.output(0.0, x, np.zeros(lin.N_EXO))
     d_hat = y[[list(loop.output_labels).index(f"d_hat[{i}]") for i in range(6)]]
     m_n, g = HS.platform.mass, HS.platform.gravity
@@ -296,7 +297,7 @@ def test_fast_stepper_equals_fast_step(controller):
     x = x + 1e-3 * rng.normal(size=x.size)
     exo = 1e-2 * rng.normal(size=lin.N_EXO)
     np.testing.assert_array_equal(lin.fast_stepper(controller, HS, case)(x, exo),
-                                  lin.fast.fast_step(controller, HS, case, x, exo))
+                                  fast.fast_step(controller, HS, case, x, exo))
 
 
 # ------------------------------------------------------------ inner-loop spectral radius
