@@ -32,10 +32,41 @@ def test_first_order_margins_match_closed_form(k):
     loop = _integrator(k, ts)
     w = mg.frequency_grid(ts, 3000)
     got = mg.siso_margins(loop.loop_response(w)[:, 0, 0], w, ts,
-                          complex(loop.loop_response(np.array([math.pi / ts]))[0, 0, 0]))
+                          complex(loop.loop_response(np.array([math.pi / ts]))[0, 0, 0]),
+                          lambda x: loop.loop_response(x)[:, 0, 0])
     want = mg.first_order_margins(k, ts)
     for key in ("gain_margin", "phase_margin_deg", "crossover_rad_s", "delay_margin_samples"):
         assert got[key] == pytest.approx(want[key], rel=1e-6), key
+
+
+def _second_order() -> mg.BrokenLoop:
+    # L = k (z - 0.5) / ((z - 1)(z - 0.2)(z + 0.3)): two phase and one gain crossover
+    ts = 0.01
+    L = ct.tf([0.25, -0.125], np.poly([1.0, 0.2, -0.3]), ts)
+    s = ct.ss(L)
+    return mg.BrokenLoop(np.asarray(s.A), np.asarray(s.B), -np.asarray(s.C), ts), L
+
+
+@pytest.mark.parametrize("key, index", [("gain_margin", 0), ("phase_margin_deg", 1),
+                                        ("crossover_rad_s", 4)])
+def test_margins_match_ct_stability_margins_of_the_transfer_function(key, index):
+    # python-control's polynomial method on the transfer function, independently
+    loop, L = _second_order()
+    w = mg.frequency_grid(loop.sample_time, 300)
+    got = mg.siso_margins(loop.loop_response(w)[:, 0, 0], w, loop.sample_time,
+                          complex(loop.loop_response(np.array([math.pi / loop.sample_time]))
+                                  [0, 0, 0]), lambda x: loop.loop_response(x)[:, 0, 0])
+    want = ct.stability_margins(L)
+    assert got[key] == pytest.approx(float(want[index]), rel=1e-8)
+
+
+def test_margins_without_the_exact_response_interpolate_the_grid():
+    # 3000 log-spaced points: the interpolated crossover is within 1e-4 of the exact one
+    loop, L = _second_order()
+    w = mg.frequency_grid(loop.sample_time, 3000)
+    got = mg.siso_margins(loop.loop_response(w)[:, 0, 0], w, loop.sample_time)
+    assert got["crossover_rad_s"] == pytest.approx(float(ct.stability_margins(L)[4]),
+                                                   rel=1e-4)
 
 
 def test_first_order_disk_margin_matches_ct_disk_margins():
@@ -82,12 +113,69 @@ def test_broken_loop_closes_to_the_loop(indi_engines):
     assert np.max(np.abs(loop.A + loop.B @ loop.C - A)) < 1e-12
 
 
+DELAY_STEPS = 2000  # 2 s at the coarse sample time: a dozen periods at the crossover
+
+
 def test_simulated_first_unstable_delay_within_one_sample_of_linear(indi_engines):
-    dms = [c["delay_margin_samples"]
-           for c in indi_engines["fast", "actuator"]["channels"].values()]
-    linear = min(dms)
-    sim = mg.simulated_delay_limit("indi", COARSE, hover_case(), int(2 * linear), 20000)
+    linear = indi_engines["fast", "actuator"]["uniform_delay_margin_samples"]
+    sim = mg.simulated_delay_limit("indi", COARSE, hover_case(), linear, DELAY_STEPS)
     assert abs(sim["limit"] - linear) <= 1.0
+
+
+def test_delay_search_walks_to_the_limit_from_a_wrong_prediction(indi_engines):
+    # predicted two samples short: the walk up finds the same first unstable delay
+    linear = indi_engines["fast", "actuator"]["uniform_delay_margin_samples"]
+    right = mg.simulated_delay_limit("indi", COARSE, hover_case(), linear, DELAY_STEPS)
+    short = mg.simulated_delay_limit("indi", COARSE, hover_case(), linear - 2, DELAY_STEPS)
+    assert (short["limit"], short["stable_at"]) == (right["limit"], right["limit"] - 1)
+
+
+def test_delay_search_gives_up_beyond_its_reach(indi_engines):
+    linear = indi_engines["fast", "actuator"]["uniform_delay_margin_samples"]
+    far = mg.simulated_delay_limit("indi", COARSE, hover_case(), linear - 6, DELAY_STEPS,
+                                   reach=2)
+    assert far["limit"] is None and far["runs"] == 3
+
+
+def test_uniform_coefficient_error_tracks_like_the_equivalent_mass_and_inertia():
+    # c_f, c_t x k: the plant's wrench k w_cmd is that of a vehicle of mass m/k and inertia
+    # J/k (no drag in the deterministic case): the run of the mismatch dm = dJ = 1/k - 1
+    # from the same state; plain NDI (no IMU, no filter memory of the start) makes it exact
+    import dataclasses
+    from indindo.analysis.linear import fast_stepper
+    from indindo.blocks.parameters import Case
+    from indindo.diagrams import fast
+    k, law, n = 2.0, "ndi", 300
+    run = mg.tracking_run(law, COARSE, (k - 1.0) * np.eye(6), n * COARSE.sample_time)
+    case = Case("equivalent", mass_variation=1 / k - 1, inertia_variation=1 / k - 1, reps=1)
+    assert dataclasses.asdict(case.wind)["drag"] == 0.0
+    f = fast_stepper(law, COARSE, case)
+    # the same start (the held wrench is the nominal hover command, as in the error run)
+    x = fast.initial_loop_state(law, COARSE, Case("effectiveness_error", reps=1), np.zeros(15))
+    for i in range(n):
+        x = f(x, np.zeros(15), i * COARSE.sample_time)
+    p_r = run["e_p"][-1]  # the error of the last step, from the reference at the same time
+    from indindo.blocks.reference import lissajous, reference_arrays
+    out = np.zeros(24)
+    lissajous(n * COARSE.sample_time, *reference_arrays(COARSE.reference), out)
+    np.testing.assert_allclose(x[0:3] - out[0:3], p_r, rtol=0, atol=1e-9)
+
+
+def test_tracking_map_marks_nothing_added_without_error():
+    m = mg.tracking_errors_map(COARSE, controllers=["ndi"],
+                               errors=(("nominal", 1.0, 1.0, 0.0), ("same", 1.0, 1.0, 0.0)),
+                               duration_s=0.15)
+    assert m["laws"]["ndi"]["same"]["extra_rms_position_m"] == 0.0
+
+
+def test_tracking_names_a_settle_time_beyond_the_run():
+    with pytest.raises(ValueError, match="settle_s"):
+        mg.allocation_error_tracking("ndi", COARSE, duration_s=0.05, settle_s=0.1)
+
+
+def test_tracking_map_needs_the_nominal_entry_first():
+    with pytest.raises(ValueError, match="errors"):
+        mg.tracking_errors_map(COARSE, controllers=["ndi"], errors=(("x", 2.0, 1.0, 0.0),))
 
 
 def test_simulated_effectiveness_limit_brackets_linear_gain_margin(indi_engines):

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 
-from ..margins import N_FREQUENCIES, summary
+from ..margins import DELAY_HORIZON_S, N_FREQUENCIES, NOISE_DURATION_S, summary
 from ..outputs import write_json
 from ..progress import Progress
 from ..report.margins import write_section
@@ -36,12 +36,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="skip the simulated delay, gain and noise checks")
     parser.add_argument("--sample-time", type=_positive, default=None,
                         help="control sample time [s] (default: the paper's 1e-4)")
-    parser.add_argument("--delay-horizon", type=_positive, default=10.0,
-                        help="length of each command-latency run [s] (default 10)")
+    parser.add_argument("--delay-horizon", type=_positive, default=DELAY_HORIZON_S,
+                        help=f"length of each command-latency run [s] (default "
+                             f"{DELAY_HORIZON_S:g})")
     parser.add_argument("--frequencies", type=int, default=N_FREQUENCIES,
                         help=f"points of the frequency grid (default {N_FREQUENCIES})")
-    parser.add_argument("--noise-duration", type=_positive, default=5.0,
-                        help="length of each rotor-noise run [s] (default 5)")
+    parser.add_argument("--noise-duration", type=_positive, default=NOISE_DURATION_S,
+                        help=f"length of each rotor-noise run [s] (default "
+                             f"{NOISE_DURATION_S:g})")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -128,18 +128,27 @@ def _packed(controller: str, settings: Settings) -> tuple:
             S_OWN + entry.n_out + entry.n_scratch)
 
 
-def fast_stepper(controller: str, settings: Settings,
-                 case: Case) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
-    """``f(x, exo, t=0) -> x_next``: ``fast.fast_step`` (t enters the reference only) with
-    its parameters packed once.
-
-    The Jacobians call it thousands of times, and ``fast_step`` packs the settings on
-    every call. The compiled step is called with the arguments ``fast_step`` passes; it
-    is checked once against ``fast_step`` (bitwise, at the hover start under a test
-    input, at two times), and ``fast_step`` itself is used when the two differ in any way.
-    """
+@functools.lru_cache(maxsize=64)
+def _lanes_and_check(controller: str, settings: Settings, case: Case) -> tuple:
+    """The case's lane parameters and whether the packed step equals ``fast_step`` (the
+    check of ``fast_stepper``, once per law, settings and case)."""
     step, layout, shared, pack, n_y = _packed(controller, settings)
     lanes = fast.lane_parameters([controller], [case], settings)
+    packed = _packed_step(controller, settings, lanes)
+    x0 = np.zeros(layout.n_states)
+    x0[2], x0[6:15:4] = 1.0, 1.0  # R = I, above ground
+    e0 = np.linspace(-1e-2, 1e-2, N_EXO)
+    try:
+        same = all(np.array_equal(packed(x0, e0, t),
+                                  fast.fast_step(controller, settings, case, x0, e0, t),
+                                  equal_nan=True) for t in (0.0, 0.37))
+    except Exception:  # noqa: BLE001  (another signature of the engine's step)
+        same = False
+    return lanes, same
+
+
+def _packed_step(controller: str, settings: Settings, lanes) -> Callable:
+    step, layout, shared, pack, n_y = _packed(controller, settings)
     work = np.zeros((5, 18))
     box = (np.zeros((getattr(fast, "BOX_WORK", 0), 6)),
            np.zeros(getattr(fast, "BOX_STATUS", 0), dtype=np.int64))
@@ -156,18 +165,28 @@ def fast_stepper(controller: str, settings: Settings,
              lanes.bias_acc[0], lanes.bias_gyro[0], shared, pack, work, *box, xn, np.zeros(n_y))
         return xn
 
+    return packed
+
+
+def fast_stepper(controller: str, settings: Settings,
+                 case: Case) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """``f(x, exo, t=0) -> x_next``: ``fast.fast_step`` (t enters the reference only) with
+    its parameters packed once.
+
+    The Jacobians call it thousands of times, and ``fast_step`` packs the settings on
+    every call. The compiled step is called with the arguments ``fast_step`` passes; it
+    is checked against ``fast_step`` once per law, settings and case (bitwise, at the
+    hover start under a test input, at two times), and ``fast_step`` itself is used when
+    the two differ in any way. Each stepper has its own work buffers.
+    """
+    lanes, same = _lanes_and_check(controller, settings, case)
+    if same:
+        return _packed_step(controller, settings, lanes)
+
     def plain(x: np.ndarray, exo: np.ndarray, t: float = 0.0) -> np.ndarray:
         return fast.fast_step(controller, settings, case, x, exo, t)
 
-    x0 = np.zeros(layout.n_states)
-    x0[2], x0[6:15:4] = 1.0, 1.0  # R = I, above ground
-    e0 = np.linspace(-1e-2, 1e-2, N_EXO)
-    try:
-        same = all(np.array_equal(packed(x0, e0, t), plain(x0, e0, t), equal_nan=True)
-                   for t in (0.0, 0.37))
-    except Exception:  # noqa: BLE001  (another signature of the engine's step)
-        same = False
-    return packed if same else plain
+    return plain
 
 
 def fast_jacobian(controller: str, settings: Settings, case: Case,

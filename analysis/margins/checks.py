@@ -17,7 +17,8 @@ from ..linear import (D_EXT, N_EXO, fast_stepper, hover_case, hover_equilibrium,
                       hover_settings)
 from .loops import (GROWTH_SIZE, _jacobian, equilibrium)
 
-__all__ = ["ACC_NOISE", "GYRO_NOISE", "delay_settings", "delayed_equilibrium", "deviation_growth",
+__all__ = ["ACC_NOISE", "DELAY_REACH", "GYRO_NOISE", "delay_settings", "delayed_equilibrium",
+           "deviation_growth",
            "effectiveness_growth", "predicted_rotor_noise", "simulated_delay_limit",
            "simulated_gain_limit", "simulated_rotor_noise"]
 
@@ -55,17 +56,20 @@ def _growth(dev: np.ndarray) -> float:
     return float(late / before) if before > 0 else math.inf
 
 
-def _deviation(states: np.ndarray, x_eq: np.ndarray) -> np.ndarray:
+def _change(states: np.ndarray) -> np.ndarray:
+    """Step-to-step change of position, velocity and rate: the outer loop's slow transient
+    from the start (|z| near 1) does not hide a slowly growing mode of the loop."""
     body = np.r_[0:6, 15:18]
-    return np.linalg.norm(states[:, body] - x_eq[body], axis=1)
+    return np.linalg.norm(np.diff(states[:, body], axis=0), axis=1)
 
 
 def deviation_growth(controller: str, settings: Settings, case: Case, n_steps: int, *,
                      delay: int = 0, d_ext: np.ndarray | None = None,
                      size: float = GROWTH_SIZE, x_eq: np.ndarray | None = None) -> float:
-    """Growth (``_growth``: > 1 grows) of a deterministic fast-engine run from the
-    equilibrium moved by ``size`` in position, velocity and rate, with ``delay`` samples
-    of command latency and the constant external wrench ``d_ext``."""
+    """Growth (``_growth``: > 1 grows) of the step-to-step change of position, velocity
+    and rate in a deterministic fast-engine run from the equilibrium moved by ``size`` in
+    position, velocity and rate, with ``delay`` samples of command latency and the
+    constant external wrench ``d_ext``."""
     hs = hover_settings(settings)
     x_eq = equilibrium(controller, hs, case, d_ext) if x_eq is None else x_eq
     ds = delay_settings(hs, delay)
@@ -75,26 +79,51 @@ def deviation_growth(controller: str, settings: Settings, case: Case, n_steps: i
     d = np.tile(np.zeros(6) if d_ext is None else np.asarray(d_ext, float), (int(n_steps), 1))
     with np.errstate(all="ignore"):
         states = fast.simulate_from(controller, ds, case, x0, d)
-        return _growth(_deviation(states, x_eq))
+        return _growth(_change(states))
 
 
-def simulated_delay_limit(controller: str, settings: Settings, case: Case, upper: int,
-                          n_steps: int, *, d_ext: np.ndarray | None = None) -> dict:
-    """Smallest command latency [samples] in ``[1, upper]`` whose run grows (bisection;
-    stability taken as monotone in the delay). ``limit`` None: stable up to ``upper``."""
+#: samples the delay search walks from the linear prediction before it gives up
+DELAY_REACH = 3
+
+
+def simulated_delay_limit(controller: str, settings: Settings, case: Case, predicted: float,
+                          n_steps: int, *, d_ext: np.ndarray | None = None,
+                          reach: int = DELAY_REACH) -> dict:
+    """Smallest command latency [samples] whose run grows, searched from the linear delay
+    margin ``predicted``: its first unstable whole delay ``floor(predicted) + 1`` and the
+    one before are run; where a run disagrees, the search walks on by one sample, at most
+    ``reach`` samples from the prediction (stability taken as monotone in the delay).
+
+    Returns ``limit`` (the smallest delay that grows, None when not found within reach),
+    ``stable_at`` (the largest delay run that does not grow, None if none), ``predicted``,
+    ``runs`` and ``steps``.
+    """
+    if not (math.isfinite(predicted) and predicted >= 0):
+        raise ValueError(f"predicted must be finite and >= 0, got {predicted!r}")
     hs = hover_settings(settings)
     x_eq = equilibrium(controller, hs, case, d_ext)
-    grows = lambda d: deviation_growth(controller, settings, case, n_steps, delay=d,  # noqa
+    runs: dict[int, bool] = {}
+
+    def grows(d: int) -> bool:
+        if d not in runs:
+            runs[d] = deviation_growth(controller, settings, case, n_steps, delay=d,
                                        d_ext=d_ext, x_eq=x_eq) > 1.0
-    lo, hi = 0, int(upper)
-    if grows(0):
-        return {"limit": 0, "stable_at": None, "upper": hi, "steps": int(n_steps)}
-    if not grows(hi):
-        return {"limit": None, "stable_at": hi, "upper": hi, "steps": int(n_steps)}
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        lo, hi = (lo, mid) if grows(mid) else (mid, hi)
-    return {"limit": hi, "stable_at": lo, "upper": int(upper), "steps": int(n_steps)}
+        return runs[d]
+
+    first = int(math.floor(predicted)) + 1
+    lo_end, hi_end = max(0, first - 1 - int(reach)), first + int(reach)
+    d = first
+    if grows(d):  # walk down while the delay before also grows
+        while d - 1 >= lo_end and grows(d - 1):
+            d -= 1
+        limit = d if (d == 0 or runs.get(d - 1) is False) else None
+    else:         # walk up until one grows
+        while d + 1 <= hi_end and not grows(d + 1):
+            d += 1
+        limit = d + 1 if d + 1 <= hi_end else None
+    stable = [k for k, g in runs.items() if not g]
+    return {"limit": limit, "stable_at": max(stable) if stable else None,
+            "predicted": float(predicted), "runs": len(runs), "steps": int(n_steps)}
 
 
 def effectiveness_growth(controller: str, settings: Settings, case: Case, channel: int,

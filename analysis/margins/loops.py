@@ -4,7 +4,7 @@ docstring)."""
 from __future__ import annotations
 
 import math
-import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +26,7 @@ __all__ = ["BREAKS", "BrokenLoop", "CHANNELS", "ENGINES", "GROWTH_SIZE", "LOWEST
 CHANNELS = ("F_x", "F_y", "F_z", "tau_x", "tau_y", "tau_z")
 BREAKS = ("effectiveness", "actuator")
 ENGINES = ("fast", "control")
-N_FREQUENCIES = 4000            # points of the frequency grid
+N_FREQUENCIES = 400             # points of the frequency grid (crossings placed exactly)
 LOWEST_FREQUENCY = 1e-2         # [rad/s] its lowest point
 GROWTH_SIZE = 1e-4              # the step off the equilibrium of a growth run
 WINDY_MODEL = "strong_gusty"    # the wind model whose mean and drag make the windy case
@@ -201,24 +201,53 @@ def channel_loop_response(L: np.ndarray, channel: int) -> np.ndarray:
     return L[:, channel, channel] - (L[:, [channel]][:, :, J] @ inner)[:, 0, 0]
 
 
+def _crossings(g: np.ndarray) -> np.ndarray:
+    """Indices ``i`` where ``g > 0`` differs between ``g[i]`` and ``g[i + 1]``."""
+    pos = np.asarray(g) > 0
+    return np.flatnonzero(pos[:-1] != pos[1:])
+
+
+def _crossing(fun: Callable[[float], float], omega: np.ndarray, values: np.ndarray, i: int,
+              exact: bool) -> float:
+    """The frequency in ``[omega[i], omega[i + 1]]`` where ``fun`` changes sign: Brent's
+    method on the exact response when ``exact``, else interpolated on the grid (log omega)."""
+    a, b = float(omega[i]), float(omega[i + 1])
+    if exact:
+        from scipy.optimize import brentq
+        return float(brentq(fun, a, b, xtol=1e-13 * b, rtol=4 * np.finfo(float).eps))
+    t = values[i] / (values[i] - values[i + 1])
+    return float(a * (b / a) ** t)
+
+
 def siso_margins(L: np.ndarray, omega: np.ndarray, sample_time: float,
-                 nyquist_value: complex | None = None) -> dict:
+                 nyquist_value: complex | None = None,
+                 response: Callable[[np.ndarray], np.ndarray] | None = None) -> dict:
     """Margins of a SISO loop from its response ``L`` on ``omega`` (JSON-ready).
 
-    ``ct.stability_margins`` on ``(|L|, arg L, omega)`` finds every crossing;
-    ``nyquist_value`` (``L(-1)``), when real and negative, adds the phase crossover at
-    Nyquist. Keys: ``gain_margin`` (smallest factor > 1, inf if none),
-    ``lower_gain_margin`` (largest factor < 1, 0 if none), ``phase_margin_deg`` and
-    ``crossover_rad_s`` (the crossover of the smallest delay margin),
-    ``delay_margin_s``, ``delay_margin_samples``, ``disk_margin`` (skew 0),
-    ``peak_sensitivity``, ``peak_complementary``.
+    The grid brackets every crossing: gain crossovers (``|L| = 1``) and phase crossovers
+    (``Im L = 0`` with ``Re L < 0``, where the phase is -180 deg); each is placed by Brent's
+    method on ``response`` (``response(omega) -> L``, exact to rounding), or, without it,
+    by interpolation on the grid. ``nyquist_value`` (``L(-1)``), when real and negative,
+    adds the phase crossover at Nyquist. Keys: ``gain_margin`` (smallest factor > 1, inf
+    if none), ``lower_gain_margin`` (largest factor < 1, 0 if none), ``phase_margin_deg``
+    (``180 + arg L`` in (-180, 180]) and ``crossover_rad_s`` (the crossover of the smallest
+    delay margin), ``delay_margin_s`` (``((pi + arg L) mod 2 pi) / omega_c``),
+    ``delay_margin_samples``, ``disk_margin`` (skew 0), ``peak_sensitivity``,
+    ``peak_complementary`` (on the grid).
     """
     L = np.asarray(L, dtype=complex)
-    mag, phase = np.abs(L), np.degrees(np.unwrap(np.angle(L)))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        gm, pm, _, wpc, wgc, _ = ct.stability_margins((mag, phase, omega), returnall=True)
-    gms = [float(g) for g in np.atleast_1d(gm) if np.isfinite(g) and g > 0]
+    omega = np.asarray(omega, dtype=float)
+    exact = response is not None
+    at = (lambda w: complex(np.asarray(response(np.array([w]))).reshape(-1)[0])) if exact \
+        else None
+    mag = np.abs(L) - 1.0
+    gms = []
+    for i in _crossings(L.imag):
+        w = _crossing(lambda x: at(x).imag, omega, L.imag, i, exact)
+        v = at(w) if exact else L[i] + (L[i + 1] - L[i]) * (w - omega[i]) / (omega[i + 1]
+                                                                            - omega[i])
+        if v.real < 0 and abs(v.real) > 0:
+            gms.append(1.0 / abs(v.real))
     if nyquist_value is not None:
         v = complex(nyquist_value)
         if abs(v.imag) <= 1e-9 * max(1.0, abs(v)) and v.real < 0:
@@ -226,10 +255,13 @@ def siso_margins(L: np.ndarray, omega: np.ndarray, sample_time: float,
     above = [g for g in gms if g > 1.0]
     below = [g for g in gms if g < 1.0]
     delays = []
-    for p, w in zip(np.atleast_1d(pm), np.atleast_1d(wgc)):
-        if np.isfinite(p) and w > 0:
-            p_rad = math.radians(float(p)) % (2 * math.pi)
-            delays.append((p_rad / float(w), float(p), float(w)))
+    for i in _crossings(mag):
+        w = _crossing(lambda x: abs(at(x)) - 1.0, omega, mag, i, exact)
+        v = at(w) if exact else L[i] + (L[i + 1] - L[i]) * (w - omega[i]) / (omega[i + 1]
+                                                                            - omega[i])
+        lag = (math.pi + math.atan2(v.imag, v.real)) % (2 * math.pi)  # phase to reach -180
+        pm = math.degrees(lag if lag <= math.pi else lag - 2 * math.pi)
+        delays.append((lag / w, pm, w))
     S = 1.0 / (1.0 + L)
     if delays:
         dm, pm_c, w_c = min(delays)
@@ -271,6 +303,10 @@ def _nyquist_channel(loop: BrokenLoop, channel: int) -> complex:
                                          channel)[0])
 
 
+def _channel_response(loop: BrokenLoop, channel: int) -> Callable[[np.ndarray], np.ndarray]:
+    return lambda w: channel_loop_response(loop.loop_response(np.atleast_1d(w)), channel)
+
+
 def law_margins(controller: str, settings: Settings = DEFAULT_SETTINGS, *,
                 engine: str = "fast", break_point: str = "effectiveness",
                 case: Case | None = None, d_ext: np.ndarray | None = None,
@@ -282,7 +318,7 @@ def law_margins(controller: str, settings: Settings = DEFAULT_SETTINGS, *,
     omega = frequency_grid(loop.sample_time, n_frequencies)
     L = loop.loop_response(omega)
     channels = {name: siso_margins(channel_loop_response(L, i), omega, loop.sample_time,
-                                   _nyquist_channel(loop, i))
+                                   _nyquist_channel(loop, i), _channel_response(loop, i))
                 for i, name in enumerate(CHANNELS)}
     return {"controller": controller, "break_point": break_point, "engine": engine,
             "sample_time_s": loop.sample_time, "channels": channels,

@@ -15,6 +15,7 @@ from .checks import (predicted_rotor_noise, simulated_delay_limit, simulated_gai
 from .loops import (BREAKS, CHANNELS, N_FREQUENCIES, WINDY_MODEL, law_margins, windy_case,
                     windy_wrench)
 from .maps import allocation_error_map, rotor_lag_map
+from .tracking import TRACKING_DURATION_S, tracking_errors_map
 
 __all__ = ["DELAY_HORIZON_S", "GAIN_BRACKET", "GAIN_RTOL", "GAIN_STEPS", "NOISE_DURATION_S",
            "NOISE_SENSOR", "NOISE_TOL", "smallest_delay_margin",
@@ -22,10 +23,10 @@ __all__ = ["DELAY_HORIZON_S", "GAIN_BRACKET", "GAIN_RTOL", "GAIN_STEPS", "NOISE_
 
 # ------------------------------------------------------------------ summary
 NOISE_SENSOR = "high_quality"    # the sensor quality of the rotor-noise runs
-DELAY_HORIZON_S = 10.0           # [s] of each delay run
-GAIN_STEPS = 2000                # steps of each effectiveness run
-GAIN_BRACKET = (0.9, 1.1)        # the simulated gain limit is searched in this x linear GM
-GAIN_RTOL = 2e-3                 # relative bisection tolerance of the gain limit
+DELAY_HORIZON_S = 2.0            # [s] of each delay run (a dozen periods at the crossover)
+GAIN_STEPS = 500                 # steps of each effectiveness run (the limit is at Nyquist)
+GAIN_BRACKET = (0.98, 1.02)      # the simulated gain limit is searched in this x linear GM
+GAIN_RTOL = 0.05                 # relative bisection tolerance: the bracket's ends only
 NOISE_DURATION_S = 5.0           # [s] of each rotor-noise run
 NOISE_TOL = 0.1                  # simulated and predicted rotor noise agree within 10 %
 
@@ -40,13 +41,15 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
             simulate: bool = True, n_frequencies: int = N_FREQUENCIES,
             delay_horizon_s: float = DELAY_HORIZON_S, gain_steps: int = GAIN_STEPS,
             noise_duration_s: float = NOISE_DURATION_S,
+            tracking_duration_s: float = TRACKING_DURATION_S,
             progress: Callable[[int, int], None] | None = None) -> dict:
     """Every number of the margins section (JSON-ready).
 
     Per law of ``controllers`` (default: every registered law): the margins of both break
     points at hover (fast engine) and of the actuator break in the windy case; with
     ``simulate``, the simulated command-latency limit (nominal and windy), the simulated
-    effectiveness limit per channel and the rotor noise, beside the linear predictions.
+    effectiveness limit per channel and the rotor noise, beside the linear predictions,
+    and the tracking of the reference under allocation errors (``tracking``).
     """
     laws = list(registry.keys() if controllers is None else controllers)
     for c in laws:
@@ -54,8 +57,9 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
     for name, v in (("n_frequencies", n_frequencies), ("gain_steps", gain_steps)):
         if int(v) != v or v < 100:
             raise ValueError(f"{name} must be an integer >= 100, got {v!r}")
-    for name, v in (("delay_horizon_s", delay_horizon_s), ("noise_duration_s",
-                                                           noise_duration_s)):
+    for name, v in (("delay_horizon_s", delay_horizon_s),
+                    ("noise_duration_s", noise_duration_s),
+                    ("tracking_duration_s", tracking_duration_s)):
         if not (math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be positive and finite, got {v!r}")
     from indindo.blocks.parameters import SENSOR_QUALITIES
@@ -63,7 +67,7 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
     hs = hover_settings(settings)
     Ts = hs.sample_time
     wind_case, wind_wrench = windy_case(), windy_wrench(hs)
-    total = len(laws) * (3 + (2 + len(CHANNELS) + 1 if simulate else 0))
+    total = len(laws) * (3 + (2 + len(CHANNELS) + 2 if simulate else 0))
     done = [0]
 
     def tick():
@@ -81,9 +85,10 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
                  "settings": {"delay_horizon_s": float(delay_horizon_s),
                               "gain_steps": int(gain_steps), "gain_bracket": list(GAIN_BRACKET),
                               "gain_rtol": GAIN_RTOL, "noise_duration_s": float(noise_duration_s),
-                              "noise_tol": NOISE_TOL, "n_frequencies": int(n_frequencies)},
+                              "noise_tol": NOISE_TOL, "n_frequencies": int(n_frequencies),
+                              "tracking_duration_s": float(tracking_duration_s)},
                  "margins": {}, "windy_margins": {}, "delay": {}, "gain": {}, "noise": {},
-                 "allocation_errors": {}, "rotor_lag": {}}
+                 "allocation_errors": {}, "rotor_lag": {}, "tracking": {}}
     for c in laws:
         out["margins"][c] = {}
         for b in BREAKS:
@@ -113,8 +118,8 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
             entry = {"linear_channel": ch, "channel_samples": dm_channel,
                      "linear_samples": dm, "linear_ms": 1e3 * dm * Ts}
             if simulate and math.isfinite(dm):
-                sim = simulated_delay_limit(c, hs, case, int(math.ceil(2 * dm)) + 1,
-                                            int(round(delay_horizon_s / Ts)), d_ext=d_ext)
+                sim = simulated_delay_limit(c, hs, case, dm, int(round(delay_horizon_s / Ts)),
+                                            d_ext=d_ext)
                 entry["simulated"] = sim
                 if sim["limit"] is not None:
                     entry["simulated_ms"] = 1e3 * sim["limit"] * Ts
@@ -144,5 +149,8 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
             ratio = [a / b if b > 0 else None for a, b in
                      zip(sim.get("rotor_std", []), pred["rotor_std"])]
             out["noise"][c] = {"predicted": pred, "simulated": sim, "ratio": ratio}
+            tick()
+            tr = tracking_errors_map(settings, controllers=[c], duration_s=tracking_duration_s)
+            out["tracking"] = {**tr, "laws": {**out["tracking"].get("laws", {}), **tr["laws"]}}
             tick()
     return out

@@ -207,6 +207,35 @@ def _rotor_lag_lines(s: dict) -> list[str]:
     return L
 
 
+def _tracking_lines(s: dict) -> list[str]:
+    tr = s.get("tracking") or {}
+    if not tr.get("laws"):
+        return []
+    labels = [e[0] for e in tr["errors"]][1:]
+    L = ["### Tracking under allocation errors, simulated\n",
+         f"Deterministic {_f(tr['duration_s'])} s runs of the reference with the plant's "
+         "rotors off the allocation the laws invert (coefficients scaled, both tilt angles "
+         "off). Per law and error: the RMS of what the error adds to the position error "
+         "[mm] / to the attitude error [mrad], against the law's run without error; "
+         "diverged runs marked.\n",
+         "| law | " + " | ".join(labels) + " |", "|---" * (len(labels) + 1) + "|"]
+    for law, rows in tr["laws"].items():
+        cells = []
+        for label in labels:
+            r = rows[label]
+            if r["status"] != "completed":
+                cells.append(r["status"])
+            else:
+                pos, att = r.get("extra_rms_position_m"), r.get("extra_rms_attitude")
+                cells.append(f"{_f(None if pos is None else 1e3 * pos)} / "
+                             f"{_f(None if att is None else 1e3 * att)}")
+        L.append(f"| {_label(s, law)} | " + " | ".join(cells) + " |")
+    stable = [law for law, rows in tr["laws"].items()
+              if all(r["status"] == "completed" for r in rows.values())]
+    L += ["", f"Bounded under every error: {len(stable)} of {len(tr['laws'])} laws.\n"]
+    return L
+
+
 def section_lines(s: dict, csv_link: str | None = None) -> list[str]:
     """The section's Markdown lines from ``analysis.margins.summary``."""
     L = [f"## {TITLE}\n",
@@ -237,9 +266,17 @@ def section_lines(s: dict, csv_link: str | None = None) -> list[str]:
         L.append(f"MIMO effectiveness loop: peak sigma_max(S) {_f(m['peak_sensitivity'])}, "
                  f"peak sigma_max(T) {_f(m['peak_complementary'])}, disk margin "
                  f"{_f(m['disk_margin'])} ({m['disk_margin_method']}).\n")
+    methods = {s["margins"][law]["effectiveness"]["mimo"]["disk_margin_method"]
+               for law in s["controllers"]}
+    if "unstructured bound" in methods:
+        L.append("python-control's MIMO disk margin (`disk_margins` of a loop with more than "
+                 "one channel) needs slycot (its `ab13md`, the structured singular value), "
+                 "which is not installed: the MIMO disk margins above are the unstructured "
+                 "bound 1 / max sigma_max(S - I/2), a lower bound of the structured one. The "
+                 "channels' margins need no slycot.\n")
     L += _allocation_lines(s) + _rotor_lag_lines(s)
     if s.get("simulated"):
-        L += _delay_lines(s) + _gain_lines(s) + _noise_lines(s)
+        L += _delay_lines(s) + _gain_lines(s) + _noise_lines(s) + _tracking_lines(s)
     return L
 
 
