@@ -70,3 +70,33 @@ def test_delay_sentence_counts_agreement_within_one_sample(linear_summary):
 def test_section_has_its_title_and_a_table_per_law(linear_summary):
     text = "\n".join(rm.section_lines(_with_simulation(linear_summary, 1)))
     assert text.startswith(f"## {rm.TITLE}") and "### NDI\n" in text
+
+
+def test_gain_sentence_counts_the_bracketed_channels(linear_summary):
+    s = _with_simulation(linear_summary, 1)
+    s["gain"]["ndi"]["F_x"]["simulated"] = {"limit": None, "stable_at": 2.04}
+    for c in mg.CHANNELS[1:]:
+        s["gain"]["ndi"][c]["simulated"] = {"limit": 2.04, "stable_at": 1.96}
+    assert "grows in 5 of 6 channels" in "\n".join(rm.section_lines(s))
+
+
+def _with_tracking(s: dict, status: str) -> dict:
+    rows = {"nominal": {"status": "completed", "extra_rms_position_m": 0.0,
+                        "extra_rms_attitude": 0.0},
+            "c_f x2": {"status": status, "extra_rms_position_m": 2e-3,
+                       "extra_rms_attitude": 1e-3}}
+    return dict(s, tracking={"duration_s": 0.4, "errors": [["nominal", 1, 1, 0],
+                                                           ["c_f x2", 2, 1, 0]],
+                             "laws": {"ndi": rows}})
+
+
+def test_tracking_table_gives_the_added_error_in_mm(linear_summary):
+    text = "\n".join(rm.section_lines(_with_tracking(_with_simulation(linear_summary, 1),
+                                                     "completed")))
+    assert "| NDI | 2 / 1 |" in text and "Bounded under every error: 1 of 1" in text
+
+
+def test_tracking_table_marks_a_diverged_run(linear_summary):
+    text = "\n".join(rm.section_lines(_with_tracking(_with_simulation(linear_summary, 1),
+                                                     "diverged at t=0.2 s")))
+    assert "diverged at t=0.2 s" in text and "Bounded under every error: 0 of 1" in text

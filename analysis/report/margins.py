@@ -105,28 +105,33 @@ def _delay_lines(s: dict) -> list[str]:
 
 
 def _gain_lines(s: dict) -> list[str]:
+    lo, hi = s["settings"]["gain_bracket"]
     L = ["### Control effectiveness: linear gain margin and simulation\n",
          "The plant applies K times the commanded wrench in one channel (the laws keep "
          "their nominal effectiveness); the upper gain margin of the effectiveness loop "
-         "against the smallest K whose run grows (bisection within "
-         f"{_f(s['settings']['gain_bracket'][0])}-{_f(s['settings']['gain_bracket'][1])} "
-         "times the linear margin).\n",
+         f"against runs at {_f(lo)} and {_f(hi)} times it (bisected to a relative "
+         f"{_f(s['settings']['gain_rtol'])} when both ends hold): the simulated limit is "
+         "the smallest K run that grows.\n",
          "| law | " + " | ".join(CHANNELS) + " |", "|---" * (len(CHANNELS) + 1) + "|"]
-    ratios = []
+    ratios, bracketed, runs = [], 0, 0
     for law in s["controllers"]:
         cells = []
         for ch in CHANNELS:
             g = s["gain"][law][ch]
-            sim = (g.get("simulated") or {}).get("limit")
+            sim = g.get("simulated") or {}
             if g.get("ratio") is not None:
                 ratios.append(g["ratio"])
-            cells.append(f"{_f(g['linear'])} / {_f(sim)}")
+            if sim:
+                runs += 1
+                bracketed += sim.get("limit") is not None and sim.get("stable_at") is not None
+            cells.append(f"{_f(g['linear'])} / {_f(sim.get('limit'))}")
         L.append(f"| {_label(s, law)} (linear / simulated) | " + " | ".join(cells) + " |")
     L.append("")
-    if ratios:
-        worst = max(abs(r - 1.0) for r in ratios)
-        L.append(f"Simulated over linear limit: within {_f(100 * worst, 2)} % in all "
-                 f"{len(ratios)} channels simulated.\n")
+    if runs:
+        L.append(f"The run at {_f(lo)} times the linear gain margin stays bounded and a run "
+                 f"at most {_f(hi)} times it grows in {bracketed} of {runs} channels "
+                 "simulated" + (f"; simulated over linear limit at most "
+                                f"{_f(max(ratios))}" if ratios else "") + ".\n")
     return L
 
 
