@@ -17,10 +17,10 @@ from ..linear import (D_EXT, N_EXO, fast_stepper, hover_case, hover_equilibrium,
                       hover_settings)
 from .loops import (GROWTH_SIZE, _jacobian, equilibrium)
 
-__all__ = ["ACC_NOISE", "DELAY_REACH", "GYRO_NOISE", "delay_settings", "delayed_equilibrium",
-           "deviation_growth",
-           "effectiveness_growth", "predicted_rotor_noise", "simulated_delay_limit",
-           "simulated_gain_limit", "simulated_rotor_noise"]
+__all__ = ["ACC_NOISE", "DELAY_REACH", "DELAY_RECORD_EVERY", "GYRO_NOISE", "delay_settings",
+           "delayed_equilibrium", "deviation_growth", "effectiveness_growth",
+           "predicted_rotor_noise", "simulated_delay_limit", "simulated_gain_limit",
+           "simulated_rotor_noise"]
 
 # ------------------------------------------------------------------ simulation
 def delay_settings(settings: Settings, samples: int) -> Settings:
@@ -56,9 +56,14 @@ def _growth(dev: np.ndarray) -> float:
     return float(late / before) if before > 0 else math.inf
 
 
+#: a delay run records every this many steps (its state holds the whole delay line)
+DELAY_RECORD_EVERY = 10
+
+
 def _change(states: np.ndarray) -> np.ndarray:
-    """Step-to-step change of position, velocity and rate: the outer loop's slow transient
-    from the start (|z| near 1) does not hide a slowly growing mode of the loop."""
+    """Change of position, velocity and rate between records: the outer loop's slow
+    transient from the start (|z| near 1) does not hide a slowly growing mode of the
+    loop."""
     body = np.r_[0:6, 15:18]
     return np.linalg.norm(np.diff(states[:, body], axis=0), axis=1)
 
@@ -66,10 +71,10 @@ def _change(states: np.ndarray) -> np.ndarray:
 def deviation_growth(controller: str, settings: Settings, case: Case, n_steps: int, *,
                      delay: int = 0, d_ext: np.ndarray | None = None,
                      size: float = GROWTH_SIZE, x_eq: np.ndarray | None = None) -> float:
-    """Growth (``_growth``: > 1 grows) of the step-to-step change of position, velocity
-    and rate in a deterministic fast-engine run from the equilibrium moved by ``size`` in
-    position, velocity and rate, with ``delay`` samples of command latency and the
-    constant external wrench ``d_ext``."""
+    """Growth (``_growth``: > 1 grows) of the change of position, velocity and rate over
+    ``DELAY_RECORD_EVERY`` steps in a deterministic fast-engine run from the equilibrium
+    moved by ``size`` in position, velocity and rate, with ``delay`` samples of command
+    latency and the constant external wrench ``d_ext``."""
     hs = hover_settings(settings)
     x_eq = equilibrium(controller, hs, case, d_ext) if x_eq is None else x_eq
     ds = delay_settings(hs, delay)
@@ -78,7 +83,8 @@ def deviation_growth(controller: str, settings: Settings, case: Case, n_steps: i
     x0[15:18] += size
     d = np.tile(np.zeros(6) if d_ext is None else np.asarray(d_ext, float), (int(n_steps), 1))
     with np.errstate(all="ignore"):
-        states = fast.simulate_from(controller, ds, case, x0, d)
+        states = fast.simulate_from(controller, ds, case, x0, d,
+                                    record_every=DELAY_RECORD_EVERY)
         return _growth(_change(states))
 
 

@@ -79,23 +79,25 @@ def allocation_error_map(controller: str, settings: Settings = DEFAULT_SETTINGS,
 ROTOR_MODEL_RATIOS = (0.5, 1.0, 2.0)
 
 
-def rotor_variants(time_constant: float,
-                   ratios: Sequence[float] = ROTOR_MODEL_RATIOS) -> dict[str, object]:
+def rotor_variants(time_constant: float, ratios: Sequence[float] = ROTOR_MODEL_RATIOS, *,
+                   measured: bool = True) -> dict[str, object]:
     """``{name: RotorDynamics}``: the modelled feedback with the laws' time constant at
-    each ratio of the true one, the commanded and the measured feedback."""
+    each ratio of the true one, the commanded and (``measured``) the measured feedback
+    (which equals the modelled one at ratio 1 in a deterministic, noise-free loop)."""
     from indindo.blocks.vehicle import RotorDynamics
     out: dict[str, object] = {f"modelled x{r:g}": RotorDynamics(time_constant, "modelled",
                                                                 time_constant * r)
                               for r in ratios}
     out["commanded"] = RotorDynamics(time_constant, "commanded")
-    out["measured"] = RotorDynamics(time_constant, "measured")
+    if measured:
+        out["measured"] = RotorDynamics(time_constant, "measured")
     return out
 
 
 def rotor_lag_map(controller: str, settings: Settings = DEFAULT_SETTINGS, *,
                   time_constant: float | None = None,
                   ratios: Sequence[float] = ROTOR_MODEL_RATIOS,
-                  n_frequencies: int = N_FREQUENCIES) -> dict:
+                  n_frequencies: int = N_FREQUENCIES, measured: bool = True) -> dict:
     """The effectiveness loop's smallest margins over the channels for each rotor-speed
     feedback of ``rotor_variants`` (first-order rotors of ``time_constant``, default
     ``blocks.vehicle.DEFAULT_ROTOR_TIME_CONSTANT``), the plant input being the rotors'
@@ -104,7 +106,7 @@ def rotor_lag_map(controller: str, settings: Settings = DEFAULT_SETTINGS, *,
     tau = DEFAULT_ROTOR_TIME_CONSTANT if time_constant is None else float(time_constant)
     hs = hover_settings(settings)
     out = {"time_constant_s": tau, "ratios": list(map(float, ratios)), "variants": {}}
-    for name, dyn in rotor_variants(tau, ratios).items():
+    for name, dyn in rotor_variants(tau, ratios, measured=measured).items():
         vs = hs.with_vehicle(replace(hs.vehicle, rotor_dynamics=dyn))
         m = law_margins(controller, vs, break_point="effectiveness",
                         n_frequencies=n_frequencies)

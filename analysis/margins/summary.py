@@ -96,7 +96,9 @@ def summary(settings: Settings = DEFAULT_SETTINGS, *, controllers: Sequence[str]
                                                n_frequencies=n_frequencies)
             tick()
         out["allocation_errors"][c] = allocation_error_map(c, hs)
-        out["rotor_lag"][c] = rotor_lag_map(c, hs, n_frequencies=n_frequencies)
+        # the measured feedback is the modelled one at ratio 1 here (deterministic)
+        out["rotor_lag"][c] = rotor_lag_map(c, hs, n_frequencies=n_frequencies,
+                                            measured=False)
         try:
             out["windy_margins"][c] = law_margins(c, hs, break_point="actuator",
                                                   case=wind_case, d_ext=wind_wrench,

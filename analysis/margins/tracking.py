@@ -31,7 +31,7 @@ __all__ = ["DIVERGED_POSITION_M", "TRACKING_DURATION_S", "TRACKING_ERRORS",
 #: the errors of the map: (label, thrust ratio, torque ratio, tilt error [deg])
 TRACKING_ERRORS = (("nominal", 1.0, 1.0, 0.0), ("c_f, c_t x0.5", 0.5, 0.5, 0.0),
                    ("c_f, c_t x2", 2.0, 2.0, 0.0), ("c_t x0.5, tilt +5 deg", 1.0, 0.5, 5.0))
-TRACKING_DURATION_S = 0.4   # [s] of each run
+TRACKING_DURATION_S = 0.3   # [s] of each run
 TRACKING_SETTLE_S = 0.1     # [s] left out of the RMS (the start from rest)
 DIVERGED_POSITION_M = 1e2   # a run this far from the reference has diverged
 

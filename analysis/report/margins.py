@@ -10,15 +10,17 @@ from typing import Callable
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 
-from ..format import number
+from ..format import measured, number
 from ..margins import CHANNELS, summary
 from ..outputs import write_csv, write_markdown
 from .context import ReportContext, SectionOutput, section
 
-__all__ = ["CSV_COLUMNS", "TITLE", "margin_rows", "section_lines", "write_margins",
-           "write_section"]
+__all__ = ["CSV_COLUMNS", "TITLE", "TRACKING_FLOOR", "margin_rows", "section_lines",
+           "write_margins", "write_section"]
 
 TITLE = "Margins and robustness"
+#: [mm, mrad] an added tracking error below this is the rounding of two runs' difference
+TRACKING_FLOOR = 1e-6
 CSV_COLUMNS = ("law", "channel", "gain_margin", "lower_gain_margin", "phase_margin_deg",
                "crossover_rad_s", "delay_margin_samples", "delay_margin_ms", "disk_margin",
                "peak_sensitivity", "peak_complementary", "actuator_phase_margin_deg",
@@ -77,7 +79,8 @@ def _delay_lines(s: dict) -> list[str]:
          f"loci; the smallest loop-at-a-time margin and its channel in brackets) against "
          f"the first command latency, in whole samples of {_f(1e3 * Ts)} ms, whose "
          f"deterministic run from hover grows ({_f(s['settings']['delay_horizon_s'])} s "
-         f"runs, bisection); the windy case holds the mean wind of "
+         f"runs from the linear margin's first unstable whole delay and the one before, "
+         f"on by one sample where a run disagrees); the windy case holds the mean wind of "
          f"`{s['windy']['model']}` with its drag.\n",
          "| law | case | linear margin [samples] | [ms] | simulated limit [samples] | [ms] | "
          "simulated - linear [samples] |", "|---|---|---|---|---|---|---|"]
@@ -196,9 +199,12 @@ def _rotor_lag_lines(s: dict) -> list[str]:
     L = ["### Rotor lag and the laws' rotor-speed feedback\n",
          f"First-order rotors of {_f(1e3 * first['time_constant_s'])} ms between the "
          "allocation and the plant; the laws' applied wrench from a rotor model with the "
-         "time constant scaled (modelled), from the last command (commanded) or from the "
-         "rotor state (measured). Smallest phase margin [deg] / delay margin [samples] of "
-         "the effectiveness loop over the channels; unstable loops marked.\n",
+         "time constant scaled (modelled), from the last command (commanded)"
+         + (" or from the rotor state (measured)" if "measured" in names else
+            "; with the true time constant the modelled feedback is the rotor state's "
+            "(measured) in these deterministic loops")
+         + ". Smallest phase margin [deg] / delay margin [samples] of the effectiveness "
+         "loop over the channels; unstable loops marked.\n",
          "| law | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
     for law in s["controllers"]:
         cells = []
@@ -231,9 +237,10 @@ def _tracking_lines(s: dict) -> list[str]:
             if r["status"] != "completed":
                 cells.append(r["status"])
             else:
-                pos, att = r.get("extra_rms_position_m"), r.get("extra_rms_attitude")
-                cells.append(f"{_f(None if pos is None else 1e3 * pos)} / "
-                             f"{_f(None if att is None else 1e3 * att)}")
+                cells.append(" / ".join(
+                    "-" if r.get(k) is None else
+                    measured(1e3 * r[k], 3, floor=TRACKING_FLOOR, exact_zero=False)
+                    for k in ("extra_rms_position_m", "extra_rms_attitude")))
         L.append(f"| {_label(s, law)} | " + " | ".join(cells) + " |")
     stable = [law for law, rows in tr["laws"].items()
               if all(r["status"] == "completed" for r in rows.values())]
