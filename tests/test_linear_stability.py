@@ -71,5 +71,5 @@ def test_stability_boundary_names_bad_input(kwargs, name):
 
 
 def test_search_steps_bound_the_scan_and_bisection():
-    # 21 points 0.05 apart, bisected to 1e-6: 21 + ceil(log2(5e4)) = 37
-    assert lin.boundary_search_steps(1e-6) == 37
+    # 11 points 0.09999 apart, bisected to 1e-6: 11 + ceil(log2(99990)) = 28
+    assert lin.boundary_search_steps(1e-6) == 28

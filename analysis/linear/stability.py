@@ -22,7 +22,7 @@ MISMATCH_RANGE = (-0.6, 1.5)    # dm, dJ range of the stability map
 #: variations searched for a boundary: every one where the closed form can put it (a true
 #: mass or inertia between 1e-4 of the nominal and the nominal, ``discrete_boundary_closed_form``)
 BOUNDARY_SEARCH = (-0.9999, 0.0)
-BOUNDARY_SCAN = 21              # evenly spaced points of the search, both ends included
+BOUNDARY_SCAN = 11              # evenly spaced points of the search, both ends included
 DIRECTIONS = ("mass", "inertia", "both")  # dJ = 0, dm = 0, dm = dJ
 
 
