@@ -10,15 +10,17 @@ from typing import Callable
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Settings
 
-from ..format import number
+from ..format import measured, number
 from ..margins import CHANNELS, summary
 from ..outputs import write_csv, write_markdown
 from .context import ReportContext, SectionOutput, section
 
-__all__ = ["CSV_COLUMNS", "TITLE", "margin_rows", "section_lines", "write_margins",
-           "write_section"]
+__all__ = ["CSV_COLUMNS", "TITLE", "TRACKING_FLOOR", "margin_rows", "section_lines",
+           "write_margins", "write_section"]
 
 TITLE = "Margins and robustness"
+#: [mm, mrad] an added tracking error below this is the rounding of two runs' difference
+TRACKING_FLOOR = 1e-6
 CSV_COLUMNS = ("law", "channel", "gain_margin", "lower_gain_margin", "phase_margin_deg",
                "crossover_rad_s", "delay_margin_samples", "delay_margin_ms", "disk_margin",
                "peak_sensitivity", "peak_complementary", "actuator_phase_margin_deg",
@@ -77,7 +79,8 @@ def _delay_lines(s: dict) -> list[str]:
          f"loci; the smallest loop-at-a-time margin and its channel in brackets) against "
          f"the first command latency, in whole samples of {_f(1e3 * Ts)} ms, whose "
          f"deterministic run from hover grows ({_f(s['settings']['delay_horizon_s'])} s "
-         f"runs, bisection); the windy case holds the mean wind of "
+         f"runs from the linear margin's first unstable whole delay and the one before, "
+         f"on by one sample where a run disagrees); the windy case holds the mean wind of "
          f"`{s['windy']['model']}` with its drag.\n",
          "| law | case | linear margin [samples] | [ms] | simulated limit [samples] | [ms] | "
          "simulated - linear [samples] |", "|---|---|---|---|---|---|---|"]
@@ -105,28 +108,33 @@ def _delay_lines(s: dict) -> list[str]:
 
 
 def _gain_lines(s: dict) -> list[str]:
+    lo, hi = s["settings"]["gain_bracket"]
     L = ["### Control effectiveness: linear gain margin and simulation\n",
          "The plant applies K times the commanded wrench in one channel (the laws keep "
          "their nominal effectiveness); the upper gain margin of the effectiveness loop "
-         "against the smallest K whose run grows (bisection within "
-         f"{_f(s['settings']['gain_bracket'][0])}-{_f(s['settings']['gain_bracket'][1])} "
-         "times the linear margin).\n",
+         f"against runs at {_f(lo)} and {_f(hi)} times it (bisected to a relative "
+         f"{_f(s['settings']['gain_rtol'])} when both ends hold): the simulated limit is "
+         "the smallest K run that grows.\n",
          "| law | " + " | ".join(CHANNELS) + " |", "|---" * (len(CHANNELS) + 1) + "|"]
-    ratios = []
+    ratios, bracketed, runs = [], 0, 0
     for law in s["controllers"]:
         cells = []
         for ch in CHANNELS:
             g = s["gain"][law][ch]
-            sim = (g.get("simulated") or {}).get("limit")
+            sim = g.get("simulated") or {}
             if g.get("ratio") is not None:
                 ratios.append(g["ratio"])
-            cells.append(f"{_f(g['linear'])} / {_f(sim)}")
+            if sim:
+                runs += 1
+                bracketed += sim.get("limit") is not None and sim.get("stable_at") is not None
+            cells.append(f"{_f(g['linear'])} / {_f(sim.get('limit'))}")
         L.append(f"| {_label(s, law)} (linear / simulated) | " + " | ".join(cells) + " |")
     L.append("")
-    if ratios:
-        worst = max(abs(r - 1.0) for r in ratios)
-        L.append(f"Simulated over linear limit: within {_f(100 * worst, 2)} % in all "
-                 f"{len(ratios)} channels simulated.\n")
+    if runs:
+        L.append(f"The run at {_f(lo)} times the linear gain margin stays bounded and a run "
+                 f"at most {_f(hi)} times it grows in {bracketed} of {runs} channels "
+                 "simulated" + (f"; simulated over linear limit at most "
+                                f"{_f(max(ratios))}" if ratios else "") + ".\n")
     return L
 
 
@@ -191,9 +199,12 @@ def _rotor_lag_lines(s: dict) -> list[str]:
     L = ["### Rotor lag and the laws' rotor-speed feedback\n",
          f"First-order rotors of {_f(1e3 * first['time_constant_s'])} ms between the "
          "allocation and the plant; the laws' applied wrench from a rotor model with the "
-         "time constant scaled (modelled), from the last command (commanded) or from the "
-         "rotor state (measured). Smallest phase margin [deg] / delay margin [samples] of "
-         "the effectiveness loop over the channels; unstable loops marked.\n",
+         "time constant scaled (modelled), from the last command (commanded)"
+         + (" or from the rotor state (measured)" if "measured" in names else
+            "; with the true time constant the modelled feedback is the rotor state's "
+            "(measured) in these deterministic loops")
+         + ". Smallest phase margin [deg] / delay margin [samples] of the effectiveness "
+         "loop over the channels; unstable loops marked.\n",
          "| law | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
     for law in s["controllers"]:
         cells = []
@@ -204,6 +215,36 @@ def _rotor_lag_lines(s: dict) -> list[str]:
                          f"{_f(v['min_delay_margin_samples'])}{mark}")
         L.append(f"| {_label(s, law)} | " + " | ".join(cells) + " |")
     L.append("")
+    return L
+
+
+def _tracking_lines(s: dict) -> list[str]:
+    tr = s.get("tracking") or {}
+    if not tr.get("laws"):
+        return []
+    labels = [e[0] for e in tr["errors"]][1:]
+    L = ["### Tracking under allocation errors, simulated\n",
+         f"Deterministic {_f(tr['duration_s'])} s runs of the reference with the plant's "
+         "rotors off the allocation the laws invert (coefficients scaled, both tilt angles "
+         "off). Per law and error: the RMS of what the error adds to the position error "
+         "[mm] / to the attitude error [mrad], against the law's run without error; "
+         "diverged runs marked.\n",
+         "| law | " + " | ".join(labels) + " |", "|---" * (len(labels) + 1) + "|"]
+    for law, rows in tr["laws"].items():
+        cells = []
+        for label in labels:
+            r = rows[label]
+            if r["status"] != "completed":
+                cells.append(r["status"])
+            else:
+                cells.append(" / ".join(
+                    "-" if r.get(k) is None else
+                    measured(1e3 * r[k], 3, floor=TRACKING_FLOOR, exact_zero=False)
+                    for k in ("extra_rms_position_m", "extra_rms_attitude")))
+        L.append(f"| {_label(s, law)} | " + " | ".join(cells) + " |")
+    stable = [law for law, rows in tr["laws"].items()
+              if all(r["status"] == "completed" for r in rows.values())]
+    L += ["", f"Bounded under every error: {len(stable)} of {len(tr['laws'])} laws.\n"]
     return L
 
 
@@ -237,9 +278,17 @@ def section_lines(s: dict, csv_link: str | None = None) -> list[str]:
         L.append(f"MIMO effectiveness loop: peak sigma_max(S) {_f(m['peak_sensitivity'])}, "
                  f"peak sigma_max(T) {_f(m['peak_complementary'])}, disk margin "
                  f"{_f(m['disk_margin'])} ({m['disk_margin_method']}).\n")
+    methods = {s["margins"][law]["effectiveness"]["mimo"]["disk_margin_method"]
+               for law in s["controllers"]}
+    if "unstructured bound" in methods:
+        L.append("python-control's MIMO disk margin (`disk_margins` of a loop with more than "
+                 "one channel) needs slycot (its `ab13md`, the structured singular value), "
+                 "which is not installed: the MIMO disk margins above are the unstructured "
+                 "bound 1 / max sigma_max(S - I/2), a lower bound of the structured one. The "
+                 "channels' margins need no slycot.\n")
     L += _allocation_lines(s) + _rotor_lag_lines(s)
     if s.get("simulated"):
-        L += _delay_lines(s) + _gain_lines(s) + _noise_lines(s)
+        L += _delay_lines(s) + _gain_lines(s) + _noise_lines(s) + _tracking_lines(s)
     return L
 
 
