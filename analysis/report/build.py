@@ -74,7 +74,9 @@ from .claims import inertia_variations, run_more_realisations, write_claims
 from .context import ReportContext, ReportSection, SectionOutput
 from .files import write_files
 from .findings import write_findings
+from .flyable import write_flyable
 from .laws import write_laws
+from .margins import write_margins
 from .paper import write_figures_section, write_summary
 from .setup import write_setup
 from .studies import (study_wall_times, write_study_mismatch, write_study_tradeoff,
@@ -104,11 +106,13 @@ WRITERS: tuple[ReportSection, ...] = (
     ReportSection("vehicle", write_vehicle),
     ReportSection("ablations", write_ablations),
     ReportSection("realistic_vehicle", write_realistic_vehicle),
+    ReportSection("flyable", write_flyable),
     ReportSection("laws", write_laws),
     ReportSection("study_tradeoff", write_study_tradeoff),
     ReportSection("study_verdicts", write_study_verdicts),
     ReportSection("study_mismatch", write_study_mismatch),
     ReportSection("analyses", write_analyses),
+    ReportSection("margins", write_margins),
 )
 
 

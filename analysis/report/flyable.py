@@ -1,13 +1,14 @@
 """The section "On a vehicle that could fly": every law on the flyable case set (MODEL.md S22).
 
 The writer runs its own campaign: every compared law on the realistic vehicle with the
-flyable cases (``campaign.flyable.flyable_set``), ``FLYABLE_REPS`` realisations per
-stochastic case, the report's seed. It writes that campaign's tables under
-``data/flyable/`` (``metrics.csv``, ``summary.csv``, ``manifest.json``, ``claims.csv``) and
-reads the paper's claims there beside the base campaign's verdicts. Every sentence is
-computed from the two campaigns: how many runs diverged, how often a rotor sat at a limit
-against ``AT_LIMIT_GOAL``, which claims keep their verdict, and which laws read the true
-velocity or rate (the flyable set changes the vehicle, not what each law reads).
+flyable cases (``campaign.flyable.flyable_set``), the report's ``--reps`` or else
+``FLYABLE_REPS`` realisations per stochastic case, the report's seed. It writes that
+campaign's tables under ``data/flyable/`` (``metrics.csv``, ``summary.csv``,
+``claims.csv``) and reads the paper's claims there beside the base campaign's verdicts.
+Every sentence is computed from the two campaigns: how many runs diverged, how often a
+rotor sat at a limit against ``AT_LIMIT_GOAL``, which claims keep their verdict, and which
+laws read the true velocity or rate (the flyable set changes the vehicle, not what each
+law reads).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from typing import Mapping, Sequence
 from indindo.diagrams import registry
 
 from ..campaign.flyable import FLYABLE_SUFFIX, FlyableSet, flyable_set
-from ..campaign.run import CampaignResult, campaign_manifest, run_campaign, write_tables
+from ..campaign.run import CampaignResult, run_campaign, write_tables
 from ..claims import ClaimResult, evaluate_claims
 from ..format import measured
 from ..outputs import write_csv
@@ -54,9 +55,13 @@ def paper_named(rows: Sequence[dict]) -> list[dict]:
     return [dict(r, case=str(r["case"]).removesuffix(FLYABLE_SUFFIX)) for r in rows]
 
 
-def run_flyable(ctx: ReportContext, reps: int = FLYABLE_REPS) -> FlyableOutcome:
+def run_flyable(ctx: ReportContext, reps: int | None = None) -> FlyableOutcome:
     """Every compared law (the paper's and ``ctx.laws``) on the flyable set of the report's
-    settings, with the report's seed; the claims read on its rows."""
+    settings, with the report's seed; the claims read on its rows. ``reps``: realisations
+    per stochastic case (default the report's ``--reps`` when given, else
+    ``FLYABLE_REPS``)."""
+    if reps is None:
+        reps = ctx.reps if ctx.reps is not None else FLYABLE_REPS
     fly = flyable_set(ctx.settings)
     laws = tuple(dict.fromkeys((*ctx.controllers, *ctx.laws)))
     result = run_campaign(list(fly.cases), fly.settings, controllers=laws,
@@ -155,8 +160,7 @@ def write_flyable(ctx: ReportContext) -> SectionOutput:
     """Run the flyable campaign and write ``data/flyable/`` and the section."""
     outcome = run_flyable(ctx)
     folder = ctx.data / FLYABLE_FOLDER
-    metrics, summary = write_tables(outcome.result, folder,
-                                    manifest=campaign_manifest(outcome.result))
+    metrics, summary = write_tables(outcome.result, folder)
     claims_csv = write_csv(folder / "claims.csv",
                            [{"claim": k, "paper": a, "flyable": b}
                             for k, a, b in verdict_changes(ctx.claims, outcome.claims)],
