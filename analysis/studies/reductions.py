@@ -470,8 +470,8 @@ def linear_stability(settings: Settings, dm: np.ndarray, dJ: np.ndarray,
     the full radius (the outer attitude loop's slowest root, ``outer_slowest``, wherever
     the loop is stable), ``rho_inner`` the inner loop's with the outer-loop roots removed
     (``linear.inner_spectral_radius``; the same Jacobians). The boundaries
-    (``linear.stability_boundary`` along the mass, the inertia and both) are searched below
-    the grid, where the closed form puts them.
+    (``linear.stability_boundary`` along the mass, the inertia and both) are searched from
+    the nominal down to a true mass or inertia of 1e-4 of the nominal, the grid's range included.
     """
     from ..linear import hover_settings, outer_loop_roots, stability_boundary, stability_map
 
