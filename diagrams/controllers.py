@@ -23,7 +23,9 @@ Each entry also says what the analyses need: its estimator's linear model
 
 Each entry is the python-control chain (blocks of ``indindo.blocks``) and the compiled
 law step that calls the same block kernels in the same order, so both engines compute
-the same numbers.
+the same numbers. Every block of a chain is a ``registry.Block``: its name and number of
+states declared, the system built only when a python-control loop is (the fast engine
+lays out its lanes from the declarations, without python-control).
 
 The vehicle options (MODEL.md S16) need no change here: the laws read ``acc_meas`` and
 ``w_applied`` from the shared path, which turns a specific-force accelerometer into the
@@ -37,11 +39,13 @@ from __future__ import annotations
 import numpy as np
 
 from indindo.blocks._lazy import control as ct
+from indindo.blocks.eso import N_STATE as ESO_STATES
 from indindo.blocks.eso import (eso_bandwidths, eso_initial_state, eso_matrices, eso_step,
                                 extended_state_observer)
 from indindo.blocks.filters import (backward_difference, differentiator, filter_pole, low_pass,
                                     low_pass_step)
 from indindo.blocks.indi import indi, indi_law
+from indindo.blocks.mbo import N_STATE as MBO_STATES
 from indindo.blocks.mbo import (momentum_observer, momentum_observer_initial_state,
                                 momentum_observer_step)
 from indindo.blocks.ndo import (disturbance_observer, ndi, ndi_law, ndo_residual,
@@ -51,7 +55,8 @@ from indindo.blocks.signals import vec
 
 from . import estimators
 from .registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_OMEGA_MEAS, S_R, S_V, S_W_APPLIED,
-                       Chain, ConstantState, Controller, FirstSample, Part, law, register)
+                       Block, Chain, ConstantState, Controller, FirstSample, Part, law,
+                       register)
 
 
 # ------------------------------------------------------------------ INDI (S8)
@@ -60,15 +65,16 @@ def indi_chain(settings: Settings, case: Case) -> Chain:
     Ts, f = settings.sample_time, settings.filters
     sync = settings.options.synchronize
     parts = [
-        Part(low_pass(f.translational_cutoff_hz, Ts, 3, name="acc_filter", input="acc_meas",
-                      output="acc_f"),
+        Part(Block("acc_filter", 3, low_pass, f.translational_cutoff_hz, Ts, 3,
+                   input="acc_meas", output="acc_f"),
              {"acc_meas": "acc_meas"}, FirstSample("acc_meas0")),
-        Part(low_pass(f.rotational_cutoff_hz, Ts, 3, name="gyro_filter", input="Omega_meas",
-                      output="Omega_f"),
+        Part(Block("gyro_filter", 3, low_pass, f.rotational_cutoff_hz, Ts, 3,
+                   input="Omega_meas", output="Omega_f"),
              {"Omega_meas": "Omega_meas"}, FirstSample("omega_meas0")),
-        Part(differentiator(Ts, 3, name="gyro_diff", input="Omega_f", output="Omega_dot_f"),
+        Part(Block("gyro_diff", 3, differentiator, Ts, 3, input="Omega_f",
+                   output="Omega_dot_f"),
              {"Omega_f": "gyro_filter.Omega_f"}, FirstSample("omega_f0")),
-        Part(indi(settings.platform, Ts),
+        Part(Block("indi", 0, indi, settings.platform, Ts),
              {"nu": "nu", "R": "R", "acc_f": "acc_filter.acc_f",
               "Omega_dot_f": "gyro_diff.Omega_dot_f",
               **({"w_f[0:3]": "force_filter.F_f", "w_f[3:6]": "torque_filter.tau_f"} if sync
@@ -76,11 +82,11 @@ def indi_chain(settings: Settings, case: Case) -> Chain:
     ]
     if sync:
         parts += [
-            Part(low_pass(f.translational_cutoff_hz, Ts, 3, name="force_filter",
-                          input="F_applied", output="F_f"),
+            Part(Block("force_filter", 3, low_pass, f.translational_cutoff_hz, Ts, 3,
+                       input="F_applied", output="F_f"),
                  {"F_applied": "w_applied[0:3]"}, FirstSample("w_hover", 0, 3)),
-            Part(low_pass(f.rotational_cutoff_hz, Ts, 3, name="torque_filter",
-                          input="tau_applied", output="tau_f"),
+            Part(Block("torque_filter", 3, low_pass, f.rotational_cutoff_hz, Ts, 3,
+                       input="tau_applied", output="tau_f"),
                  {"tau_applied": "w_applied[3:6]"}, FirstSample("w_hover", 3, 6)),
         ]
     w_f = ["force_filter.F_f", "torque_filter.tau_f"] if sync else "w_applied"
@@ -129,14 +135,14 @@ def ndi_ndo_chain(settings: Settings, case: Case) -> Chain:
     """gyro_diff (raw gyro), ndo, ndi."""
     Ts = settings.sample_time
     parts = (
-        Part(differentiator(Ts, 3, name="gyro_diff", input="Omega_meas",
-                            output="Omega_dot_meas"),
+        Part(Block("gyro_diff", 3, differentiator, Ts, 3, input="Omega_meas",
+                   output="Omega_dot_meas"),
              {"Omega_meas": "Omega_meas"}, FirstSample("omega_meas0")),
-        Part(disturbance_observer(settings.platform, settings.observer, Ts),
+        Part(Block("ndo", 6, disturbance_observer, settings.platform, settings.observer, Ts),
              {"acc_meas": "acc_meas", "Omega_meas": "Omega_meas",
               "Omega_dot_meas": "gyro_diff.Omega_dot_meas", "R": "R", "w_applied": "w_applied"},
              ConstantState((0.0,) * 6)),
-        Part(ndi(settings.platform, Ts),
+        Part(Block("ndi", 0, ndi, settings.platform, Ts),
              {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "ndo.d_hat"}),
     )
     return Chain(parts, wrench="ndi.w",
@@ -185,8 +191,8 @@ def ndi_chain(settings: Settings, case: Case) -> Chain:
     """no_observer (d_hat = 0), ndi."""
     Ts = settings.sample_time
     parts = (
-        Part(zero_source(6, Ts, name="no_observer", output="d_hat"), {}),
-        Part(ndi(settings.platform, Ts),
+        Part(Block("no_observer", 0, zero_source, 6, Ts, output="d_hat"), {}),
+        Part(Block("ndi", 0, ndi, settings.platform, Ts),
              {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "no_observer.d_hat"}),
     )
     return Chain(parts, wrench="ndi.w")
@@ -218,11 +224,12 @@ def ndi_mbo_chain(settings: Settings, case: Case) -> Chain:
     """mbo (momentum observer on v, Omega_fb, R, w_applied), ndi."""
     Ts = settings.sample_time
     parts = (
-        Part(momentum_observer(settings.platform, settings.observer, Ts),
+        Part(Block("mbo", MBO_STATES, momentum_observer, settings.platform, settings.observer,
+                   Ts),
              {"v": "v", "Omega": "Omega_fb", "R": "R", "w_applied": "w_applied"},
              lambda s, st: momentum_observer_initial_state(s["x0"][3:6], _first_rate(s, st),
                                                            s["x0"][6:15])),
-        Part(ndi(settings.platform, Ts),
+        Part(Block("ndi", 0, ndi, settings.platform, Ts),
              {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "mbo.d_hat"}),
     )
     return Chain(parts, wrench="ndi.w", outputs={"d_hat": "mbo.d_hat"})
@@ -245,10 +252,11 @@ def ndi_eso_chain(settings: Settings, case: Case) -> Chain:
     """eso (extended-state observer on v, Omega_fb, R, w_applied), ndi."""
     Ts = settings.sample_time
     parts = (
-        Part(extended_state_observer(settings.platform, settings.observer, Ts),
+        Part(Block("eso", ESO_STATES, extended_state_observer, settings.platform,
+                   settings.observer, Ts),
              {"v": "v", "Omega": "Omega_fb", "R": "R", "w_applied": "w_applied"},
              lambda s, st: eso_initial_state(s["x0"][3:6], _first_rate(s, st), s["x0"][6:15])),
-        Part(ndi(settings.platform, Ts),
+        Part(Block("ndi", 0, ndi, settings.platform, Ts),
              {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "eso.d_hat"}),
     )
     return Chain(parts, wrench="ndi.w", outputs={"d_hat": "eso.d_hat"})

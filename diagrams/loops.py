@@ -55,8 +55,8 @@ from indindo.blocks.allocation import allocation, allocation_inverse, allocation
 from indindo.blocks._jit import kernel
 from indindo.blocks.filters import filter_pole, low_pass_step
 from indindo.blocks.parameters import Case, Settings
-from indindo.blocks.plant import (RigidBody, initial_state, plant, plant_initial_state,
-                                  translational_acceleration)
+from indindo.blocks.plant import (PLANT_STATES, RigidBody, initial_state, plant,
+                                  plant_initial_state, translational_acceleration)
 from indindo.blocks.reference import reference
 from indindo.blocks.rotors import BoxAllocator, limited_allocation, rotor_speed, rotors
 from indindo.blocks.sensors import (imu, specific_force_imu, specific_force_measure,
@@ -70,7 +70,7 @@ from .controllers import PAPER_CONTROLLERS  # importing it registers the built-i
 from .fast.layout import (EXO_D_EXT, EXO_D_EXT_END, EXO_N_ACC, EXO_N_ACC_END, EXO_N_GYRO,
                           EXO_N_GYRO_END, EXO_V_WIND, EXO_V_WIND_END, EXOGENOUS, N_EXO, X_OMEGA,
                           X_OMEGA_END, X_R, X_R_END)
-from .registry import COMMON_OUTPUTS, SHARED_SIGNALS, Controller
+from .registry import COMMON_OUTPUTS, SHARED_SIGNALS, Block, Controller
 
 #: the paper's pair (``registry.keys()`` lists every registered law)
 CONTROLLERS = PAPER_CONTROLLERS
@@ -86,18 +86,22 @@ INDI_OUTPUTS = loop_outputs("indi")
 NDO_OUTPUTS = loop_outputs("ndi_ndo")
 
 
-def _shared_blocks(settings: Settings, case: Case) -> list[ct.NonlinearIOSystem]:
+def _shared_blocks(settings: Settings, case: Case) -> list[Block]:
+    """The shared part of every loop, declared (``registry.Block``): the plant (its states
+    ``PLANT_STATES``), reference, IMU, outer loop and allocation (static)."""
     Ts = settings.sample_time
     body = RigidBody.from_case(settings.platform, case, settings.options)
     vehicle = settings.vehicle
     return [
-        plant(settings.platform, body, Ts),
-        reference(settings.reference, Ts),
-        specific_force_imu(case.sensor, settings.platform.gravity, Ts)
-        if vehicle.specific_force else imu(case.sensor, Ts),
-        tracking(settings.gains, Ts),
-        allocation(settings.platform, Ts) if vehicle.rotor_limits is None
-        else limited_allocation(settings.platform, vehicle.rotor_limits, Ts),
+        Block("plant", len(PLANT_STATES), plant, settings.platform, body, Ts),
+        Block("reference", 0, reference, settings.reference, Ts),
+        Block("imu", 0, specific_force_imu, case.sensor, settings.platform.gravity, Ts)
+        if vehicle.specific_force else Block("imu", 0, imu, case.sensor, Ts),
+        Block("tracking", 0, tracking, settings.gains, Ts),
+        Block("allocation", 0, allocation, settings.platform, Ts)
+        if vehicle.rotor_limits is None
+        else Block("allocation", 0, limited_allocation, settings.platform,
+                   vehicle.rotor_limits, Ts),
     ]
 
 
@@ -138,7 +142,8 @@ def _shared_connections(settings: Settings) -> list[list[str]]:
 
 
 # ---------------------------------------------------------------- vehicle blocks (S16)
-def _acc_world(gravity: float, sample_time: float) -> ct.NonlinearIOSystem:
+def _acc_world(gravity: float, sample_time: float, *,
+               name: str = "acc_world") -> ct.NonlinearIOSystem:
     """Static block ``acc_meas = R f_meas - g e3`` (``sensors.world_acceleration``)."""
     g = float(gravity)
 
@@ -146,11 +151,12 @@ def _acc_world(gravity: float, sample_time: float) -> ct.NonlinearIOSystem:
         return np.array(world_acceleration(np.asarray(u[3:12], dtype=float), u[0], u[1], u[2],
                                            g), dtype=float)
 
-    return ct.nlsys(None, output, name="acc_world", dt=sample_time,
+    return ct.nlsys(None, output, name=name, dt=sample_time,
                     inputs=signals(("f_meas", 3), ("R", 9)), outputs=vec("acc_meas", 3))
 
 
-def _applied_wrench(platform, sample_time: float) -> ct.NonlinearIOSystem:
+def _applied_wrench(platform, sample_time: float, *,
+                    name: str = "applied_wrench") -> ct.NonlinearIOSystem:
     """Static block ``w = F u``: the laws' applied wrench from the rotor-speed feedback."""
     F = allocation_matrix(platform)
 
@@ -159,7 +165,7 @@ def _applied_wrench(platform, sample_time: float) -> ct.NonlinearIOSystem:
         matvec(F, np.asarray(u, dtype=float), w)
         return w
 
-    return ct.nlsys(None, output, name="applied_wrench", dt=sample_time,
+    return ct.nlsys(None, output, name=name, dt=sample_time,
                     inputs=vec("u", F.shape[1]), outputs=vec("w", 6))
 
 
@@ -178,8 +184,10 @@ def vehicle_blocks(settings: Settings):
 
     Returns
     -------
-    blocks : list of ``(system, init)``, ``init(samples, settings)`` the block's initial
-        state from ``first_samples`` (None for a static block); in loop-state order.
+    blocks : list of ``(block, init)``, ``block`` a ``registry.Block`` (declared: its name
+        and number of states; ``block.build()`` the python-control system),
+        ``init(samples, settings)`` the block's initial state from ``first_samples``
+        (None for a static block); in loop-state order.
     connections : ``[input, source]`` pairs, the plant's input ``u`` included.
     ignored : outputs nothing reads (the rotor model's mean input, say).
     """
@@ -189,17 +197,18 @@ def vehicle_blocks(settings: Settings):
     blocks, connections, ignored = [], [], []
     raw_acc = "imu.f_meas" if vehicle.specific_force else "imu.acc_meas"
     if d_imu:
-        blocks += [(delay_line(d_imu, 3, Ts, name="imu_acc_delay"), _tile("imu_acc0", d_imu)),
-                   (delay_line(d_imu, 3, Ts, name="imu_gyro_delay"),
+        blocks += [(Block("imu_acc_delay", 3 * d_imu, delay_line, d_imu, 3, Ts),
+                    _tile("imu_acc0", d_imu)),
+                   (Block("imu_gyro_delay", 3 * d_imu, delay_line, d_imu, 3, Ts),
                     _tile("omega_meas0", d_imu))]
         connections += [["imu_acc_delay.x", raw_acc], ["imu_gyro_delay.x", "imu.Omega_meas"]]
         raw_acc = "imu_acc_delay.y"
     if vehicle.specific_force:
-        blocks.append((_acc_world(settings.platform.gravity, Ts), None))
+        blocks.append((Block("acc_world", 0, _acc_world, settings.platform.gravity, Ts), None))
         connections += [["acc_world.f_meas", raw_acc], ["acc_world.R", "plant.R"]]
     command = "allocation.u"
     if d_cmd:
-        blocks.append((delay_line(d_cmd, n_u, Ts, name="command_delay"),
+        blocks.append((Block("command_delay", n_u * d_cmd, delay_line, d_cmd, n_u, Ts),
                        _tile("u_hover", d_cmd)))
         connections.append(["command_delay.x", command])
         command = "command_delay.y"
@@ -207,7 +216,7 @@ def vehicle_blocks(settings: Settings):
     if dynamics is None:
         connections.append(["plant.u", command])
         return blocks, connections, ignored
-    blocks.append((rotors(dynamics, n_u, Ts), _rotor_speeds))
+    blocks.append((Block("rotors", n_u, rotors, dynamics, n_u, Ts), _rotor_speeds))
     connections += [["rotors.u_cmd", command], ["plant.u", "rotors.u"]]
     ignored.append("plant.w_applied")  # the laws read the rotor-speed feedback's F u
     if dynamics.feedback == "measured":
@@ -216,15 +225,16 @@ def vehicle_blocks(settings: Settings):
         ignored.append("rotors.u_rotor")
     if dynamics.feedback == "modelled":
         model = RotorDynamics(time_constant=dynamics.model_time_constant)
-        blocks.append((rotors(model, n_u, Ts, name="rotor_model"), _rotor_speeds))
+        blocks.append((Block("rotor_model", n_u, rotors, model, n_u, Ts), _rotor_speeds))
         connections.append(["rotor_model.u_cmd", command])
         ignored.append("rotor_model.u")
         feedback = "rotor_model.u_rotor"
     elif dynamics.feedback == "commanded":
-        blocks.append((delay_line(1, n_u, Ts, name="command_memory"), _tile("u_hover", 1)))
+        blocks.append((Block("command_memory", n_u, delay_line, 1, n_u, Ts),
+                       _tile("u_hover", 1)))
         connections.append(["command_memory.x", "allocation.u"])
         feedback = "command_memory.y"
-    blocks.append((_applied_wrench(settings.platform, Ts), None))
+    blocks.append((Block("applied_wrench", 0, _applied_wrench, settings.platform, Ts), None))
     connections.append(["applied_wrench.u", feedback])
     return blocks, connections, ignored
 
@@ -267,10 +277,8 @@ def build_chain(entry: Controller, settings: Settings, case: Case,
     sources : ``{output: source(s)}`` of the controller's outputs and of ``"w"``.
     inits : ``{block name: init}`` of the blocks with states.
     """
-    chain = entry.chain(settings, case)
-    names = {part.system.name for part in chain.parts}
-    if len(names) != len(chain.parts):
-        raise ValueError(f"block names of controller {entry.key!r} must be unique")
+    chain = _checked_chain(entry, settings, case)
+    names = {part.name for part in chain.parts}
     known = {n for n, _ in SHARED_SIGNALS}
     omega_fb = _fed_back_rate(settings)
 
@@ -290,20 +298,54 @@ def build_chain(entry: Controller, settings: Settings, case: Case,
 
     blocks, connections, inits = [], [], {}
     for part in chain.parts:
-        system = part.system if not prefix else part.system.copy(name=prefix + part.system.name)
+        system = part.build()
+        system = system if not prefix else system.copy(name=prefix + system.name)
         blocks.append(system)
         for inp, src in part.inputs.items():
             connections.append([f"{system.name}.{inp}", source(src)])
-        if system.nstates:
-            if part.init is None:
-                raise ValueError(f"block {system.name!r} of controller {entry.key!r} has "
-                                 f"states but no init")
+        if part.nstates:
             inits[system.name] = part.init
     sources = {"w": source(chain.wrench)}
     for base, _ in entry.outputs:
         src = chain.outputs[base]
         sources[base] = [source(s) for s in src] if isinstance(src, list) else source(src)
     return blocks, connections, sources, inits
+
+
+def _checked_chain(entry: Controller, settings: Settings, case: Case):
+    """``entry.chain(settings, case)``, its block names unique and every block with states
+    initialised (nothing built)."""
+    chain = entry.chain(settings, case)
+    if len({part.name for part in chain.parts}) != len(chain.parts):
+        raise ValueError(f"block names of controller {entry.key!r} must be unique")
+    for part in chain.parts:
+        if part.nstates and part.init is None:
+            raise ValueError(f"block {part.name!r} of controller {entry.key!r} has states "
+                             f"but no init")
+    return chain
+
+
+def chain_initialisers(entry: Controller, settings: Settings, case: Case) -> dict:
+    """``{block name: init}`` of the blocks with states of ``entry``'s chain, in order,
+    from the chain's declarations (no python-control system is built)."""
+    return {part.name: part.init for part in _checked_chain(entry, settings, case).parts
+            if part.nstates}
+
+
+def loop_blocks(entry: Controller, settings: Settings, case: Case) -> tuple:
+    """The blocks of ``make_loop(entry.key, settings, case)`` as declared, in the order of
+    the loop's ``syslist``: the shared blocks, the vehicle blocks (``vehicle_blocks``),
+    then the controller's chain.
+
+    Each has the ``name`` and ``nstates`` of its python-control system (a
+    ``registry.Block``, or a chain's system built already); nothing is built, so the
+    loop's state layout, which python-control lays out block after block in this order,
+    is read off without python-control (``diagrams.fast.state``).
+    """
+    chain = _checked_chain(entry, settings, case)
+    vehicle = tuple(block for block, _ in vehicle_blocks(settings)[0])
+    return (tuple(_shared_blocks(settings, case)) + vehicle
+            + tuple(part.system for part in chain.parts))
 
 
 def make_loop(controller: str, settings: Settings, case: Case, *,
@@ -330,7 +372,8 @@ def make_loop(controller: str, settings: Settings, case: Case, *,
     connections = (_shared_connections(settings) + vehicle_connections + connections
                    + [["allocation.w", sources["w"]]])
     outlist, names = _outlist(dict(shared, **sources), loop_outputs(controller))
-    return ct.interconnect(_shared_blocks(settings, case) + [b for b, _ in vehicle] + blocks,
+    systems = [b.build() for b in _shared_blocks(settings, case)] + [b.build() for b, _ in vehicle]
+    return ct.interconnect(systems + blocks,
                            connections=connections, inplist=_SHARED_INPUTS, outlist=outlist,
                            inputs=EXOGENOUS_INPUTS, outputs=names, dt=settings.sample_time,
                            name=name or f"{controller}_loop", check_unused=True,
@@ -474,7 +517,7 @@ def _controller_of(loop: ct.InterconnectedSystem, settings: Settings, case: Case
         return key
     blocks = {b.name for b in loop.syslist} - _SHARED_BLOCKS - set(VEHICLE_BLOCKS)
     for entry in registry.entries():
-        if {p.system.name for p in entry.chain(settings, case).parts} == blocks:
+        if {p.name for p in entry.chain(settings, case).parts} == blocks:
             return entry.key
     raise ValueError(f"loop {loop.name!r} is not the loop of a registered controller; "
                      f"known: {', '.join(registry.keys())}")
@@ -491,8 +534,7 @@ def loop_initial_state(loop: ct.InterconnectedSystem, settings: Settings, case: 
     """
     key = controller or _controller_of(loop, settings, case)
     s = first_samples(settings, case, v_wind_0, n_acc_0, n_gyro_0, d_ext_0)
-    _, _, _, inits = build_chain(registry.get(key), settings, case,
-                                 shared_sources(settings).__getitem__)
+    inits = chain_initialisers(registry.get(key), settings, case)
     inits = dict(inits, **{b.name: init for b, init in vehicle_blocks(settings)[0]
                            if b.nstates})
     parts = []

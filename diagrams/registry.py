@@ -38,6 +38,7 @@ built-in laws; docs/EXTENDING.md walks through adding one.
 
 from __future__ import annotations
 
+import numbers
 import re
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence, Union
@@ -152,13 +153,70 @@ class ConstantState:
         return np.array(self.value, dtype=float)
 
 
+class Block:
+    """A python-control block declared by what a loop's layout reads of it (its name and
+    its number of states) and built on demand.
+
+    ``Block("acc_filter", 3, low_pass, cutoff_hz, Ts, 3, input="acc_meas", output="acc_f")``
+    declares the block ``low_pass(cutoff_hz, Ts, 3, name="acc_filter", input="acc_meas",
+    output="acc_f")`` with 3 states. ``build()`` calls the factory and checks that the
+    system has the declared name and number of states. The fast engine lays out a lane's
+    state from the declarations (``diagrams.fast.state``) and never builds a system, so
+    it never imports python-control; ``diagrams.loops.make_loop`` builds them all.
+
+    Parameters
+    ----------
+    name : the block's name in the loop (passed to the factory as ``name=``).
+    nstates : its number of states (python-control's ``nstates`` of the built system).
+    factory : ``factory(*args, name=name, **kwargs)`` -> the python-control system.
+    """
+
+    __slots__ = ("name", "nstates", "factory", "args", "kwargs")
+
+    def __init__(self, name: str, nstates: int, factory: Callable[..., ct.NonlinearIOSystem],
+                 /, *args, **kwargs):
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"name of a block must be a non-empty string, got {name!r}")
+        if (not isinstance(nstates, numbers.Integral) or isinstance(nstates, bool)
+                or nstates < 0):
+            raise ValueError(f"nstates of block {name!r} must be an integer >= 0, "
+                             f"got {nstates!r}")
+        if not callable(factory):
+            raise ValueError(f"factory of block {name!r} must be callable, got {factory!r}")
+        self.name, self.nstates, self.factory = name, int(nstates), factory
+        self.args, self.kwargs = args, kwargs
+
+    def build(self) -> ct.NonlinearIOSystem:
+        """The python-control system, checked against the declaration."""
+        system = self.factory(*self.args, name=self.name, **self.kwargs)
+        if system.name != self.name:
+            raise ValueError(f"block {self.name!r}: its factory named the system "
+                             f"{system.name!r}")
+        if system.nstates != self.nstates:
+            raise ValueError(f"block {self.name!r} declares {self.nstates} states, its "
+                             f"system has {system.nstates}")
+        return system
+
+    def __repr__(self) -> str:
+        factory = getattr(self.factory, "__qualname__", repr(self.factory))
+        return f"Block({self.name!r}, {self.nstates}, {factory})"
+
+
+def build(block) -> ct.NonlinearIOSystem:
+    """The python-control system of ``block``: a ``Block`` built, a system as it is."""
+    return block.build() if isinstance(block, Block) else block
+
+
 @dataclass(frozen=True)
 class Part:
     """One python-control block a controller adds to the loop.
 
     Attributes
     ----------
-    system : the block (its ``name`` must be unique in the loop).
+    system : the block (its ``name`` must be unique in the loop): a ``Block`` that
+        declares its name and number of states and builds the system on demand (the
+        built-in laws: the fast engine then never imports python-control), or a
+        python-control system already built.
     inputs : ``{input: source}``; ``input`` is one of the block's vector inputs, possibly
         sliced (``"w_f[0:3]"``); ``source`` is another part's output (``"block.signal"``)
         or a shared signal by name (``"acc_meas"``, ``"w_applied[3:6]"``, see
@@ -169,9 +227,23 @@ class Part:
         engine then sets up many lanes at once).
     """
 
-    system: ct.NonlinearIOSystem
+    system: Block | ct.NonlinearIOSystem
     inputs: Mapping[str, str]
     init: Callable[[dict, Settings], np.ndarray] | None = None
+
+    @property
+    def name(self) -> str:
+        """The block's name (declared, or the built system's)."""
+        return self.system.name
+
+    @property
+    def nstates(self) -> int:
+        """The block's number of states (declared, or the built system's)."""
+        return self.system.nstates
+
+    def build(self) -> ct.NonlinearIOSystem:
+        """The python-control system (``build(self.system)``)."""
+        return build(self.system)
 
 
 @dataclass(frozen=True)

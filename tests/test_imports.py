@@ -257,3 +257,70 @@ def test_importing_the_blocks_loads_no_heavy_package():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     assert json.loads(done.stdout) == {}
+
+
+# ------------------------------------------------------------------ the fast engine alone
+#: what the fast engine must never load: python-control and what it pulls in
+PYTHON_CONTROL = ("control", "matplotlib", "scipy.signal", "scipy.stats")
+
+_CAMPAIGN = """
+import json, sys
+from indindo.analysis.cli import main
+code = main(["campaign", "--vehicle", {vehicle!r}, "--cases", "nominal,combined_stress",
+             "--controllers", {controllers!r}, "--reps", "1", "--duration", "0.002",
+             "--out", {out!r}])
+print(json.dumps([code, [m for m in {heavy!r} if m in sys.modules]]))
+"""
+
+
+@pytest.mark.parametrize("vehicle", ["paper", "realistic"])
+def test_a_fast_engine_campaign_loads_no_python_control(tmp_path, vehicle):
+    # the whole command in a fresh interpreter, every registered law, to its written files
+    from indindo.diagrams import registry
+
+    code = _CAMPAIGN.format(vehicle=vehicle, controllers=",".join(registry.keys()),
+                            out=str(tmp_path), heavy=PYTHON_CONTROL)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True, timeout=900)
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == [0, []]
+
+
+_WORKER = """
+import json, pickle, sys
+from indindo.analysis.studies.tasks import worker_task
+with open({arguments!r}, "rb") as f:
+    arguments = pickle.load(f)
+worker_task(*arguments)
+print(json.dumps([m for m in {heavy!r} if m in sys.modules]))
+"""
+
+
+@pytest.mark.parametrize("vehicle", ["paper", "realistic"])
+def test_a_sweep_workers_first_task_loads_no_python_control(tmp_path, vehicle):
+    # as a Dask worker runs it: a fresh process unpickles the task's arguments (a sweep's
+    # plan, ``plan.task_arguments``) and calls ``tasks.worker_task`` once
+    import pickle
+
+    from indindo.analysis.studies.plan import plan_sweep, task_arguments
+    from indindo.analysis.studies.sweep_file import parse_sweep
+    from indindo.diagrams import registry
+
+    spec = parse_sweep(f"""
+[sweep]
+cases = ["nominal", "bad_sensors"]
+controllers = "{','.join(registry.keys())}"
+reps = 1
+duration = 0.002
+vehicle = "{vehicle}"
+
+[[factor]]
+path = "observer.bandwidth_factor"
+levels = [1.0]
+""")
+    plan = plan_sweep(spec)
+    arguments = tmp_path / "task.pickle"
+    arguments.write_bytes(pickle.dumps(task_arguments(plan, plan.tasks[0])))
+    code = _WORKER.format(arguments=str(arguments), heavy=PYTHON_CONTROL)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True, timeout=900)
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == []

@@ -1,6 +1,11 @@
-"""The lane state of the fast engine: where a law's loop keeps its states (``LaneLayout``,
-read off the python-control loop, never kept by hand) and the lanes' initial states
-(MODEL.md S6, S10)."""
+"""The lane state of the fast engine: where a law's loop keeps its states (``LaneLayout``)
+and the lanes' initial states (MODEL.md S6, S10).
+
+The layout is derived from the loop's declared blocks (``loops.loop_blocks``: each block's
+name and number of states, ``registry.Block``), in the order python-control lays out the
+loop's state, never counted by hand; no python-control system is built, so the fast
+engine never imports python-control. ``make_loop`` builds the same declarations and
+checks every system against its own (tests compare the two layouts)."""
 from __future__ import annotations
 
 import functools
@@ -12,8 +17,8 @@ from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import N_STATE
 
 from .. import registry
-from ..loops import (REALISATION_SAMPLES, VEHICLE_BLOCKS, build_chain, first_sample_rows,
-                     make_loop, shared_sources, vehicle_blocks)
+from ..loops import (REALISATION_SAMPLES, VEHICLE_BLOCKS, chain_initialisers,
+                     first_sample_rows, loop_blocks, vehicle_blocks)
 from ..registry import ConstantState, Controller, FirstSample
 from .layout import HELD, N_EXO, N_PLANT, W_HELD, W_HELD_END
 from .params import vehicle_offsets
@@ -23,7 +28,8 @@ __all__ = ["LaneLayout", "lane_layout", "initial_loop_state"]
 
 @dataclass(frozen=True)
 class LaneLayout:
-    """Where a controller's loop keeps its states (``loop.syslist`` and ``nstates``).
+    """Where a controller's loop keeps its states (the loop's blocks in ``syslist`` order,
+    each its ``nstates``, from their declarations ``loops.loop_blocks``).
 
     ``blocks`` maps every block with states to its slice of the lane state; the plant
     comes first, the controller's blocks fill ``law`` = ``[c0, c1)``.
@@ -45,9 +51,9 @@ class LaneLayout:
 
 @functools.lru_cache(maxsize=None)
 def _layout(entry: Controller, settings: Settings) -> LaneLayout:
-    loop = make_loop(entry.key, settings, Case("layout"))
+    declared = loop_blocks(entry, settings, Case("layout"))
     blocks, offset = {}, 0
-    for block in loop.syslist:
+    for block in declared:
         if block.nstates:
             blocks[block.name] = slice(offset, offset + block.nstates)
             offset += block.nstates
@@ -55,7 +61,7 @@ def _layout(entry: Controller, settings: Settings) -> LaneLayout:
         raise ValueError(f"loop of {entry.key!r}: the plant must hold the first {N_PLANT} "
                          f"states, got {blocks.get('plant')}")
     shared = {"plant", "reference", "imu", "tracking", "allocation"}
-    other = [b.name for b in loop.syslist if b.nstates and b.name in shared - {"plant"}]
+    other = [b.name for b in declared if b.nstates and b.name in shared - {"plant"}]
     if other:
         raise ValueError(f"loop of {entry.key!r}: shared block {other[0]!r} has states")
     # the vehicle blocks (S16) follow the plant, where shared_parameters expects them
@@ -69,13 +75,14 @@ def _layout(entry: Controller, settings: Settings) -> LaneLayout:
 
 
 def lane_layout(controller: str, settings: Settings) -> LaneLayout:
-    """The lane-state layout of ``controller`` under ``settings`` (from its loop)."""
+    """The lane-state layout of ``controller`` under ``settings`` (from its loop's
+    declared blocks)."""
     return _layout(registry.get(controller), settings)
 
 
 @functools.lru_cache(maxsize=None)
 def _initialisers(entry: Controller, settings: Settings, case: Case) -> tuple:
-    _, _, _, inits = build_chain(entry, settings, case, shared_sources(settings).__getitem__)
+    inits = chain_initialisers(entry, settings, case)
     layout = _layout(entry, settings)
     if set(inits) != set(layout.blocks) - {"plant"} - set(VEHICLE_BLOCKS):
         raise ValueError(f"controller {entry.key!r}: blocks with states {sorted(inits)} do "
