@@ -19,6 +19,9 @@ are that count over the measured time, against the machine's peak: a large numpy
 product (the practical peak) and cores x clock x double-precision flops per cycle from the
 CPU flags (``machine_peak``). The same 64 lanes stepped in lane blocks and lane by lane,
 alternated, show what the vector loop buys (``blocks_against_lanes``).
+
+The start-up figures (commands in fresh processes, a Dask worker's first task, where a warm
+start and a cold compile spend their time) come from ``analysis.bench_startup``.
 """
 
 from __future__ import annotations
@@ -591,7 +594,7 @@ def sweep_overhead(n_points: int = SWEEP_BENCH_POINTS,
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     parser.add_argument("--skip-cold", action="store_true",
-                        help="skip the cold-start (empty JIT cache) campaign")
+                        help="skip the cold compile (an empty JIT cache: where its time goes)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -613,15 +616,7 @@ def run(args: argparse.Namespace) -> int:
           f"{every['lanes']} runs in {fixed(every['campaign_s'], 2)} s; peak memory "
           f"{fixed(every['max_rss_kib'] / 1024, 0)} MiB")
     if not args.skip_cold:
-        # compilation alone: a tiny campaign with an empty cache minus the same warm
-        warm_tiny = _child_campaign(tiny=True)
-        with tempfile.TemporaryDirectory() as cache:
-            cold_tiny = _child_campaign({"NUMBA_CACHE_DIR": cache}, tiny=True)
-        compile_s = (cold_tiny["import_s"] + cold_tiny["campaign_s"]
-                     - warm_tiny["import_s"] - warm_tiny["campaign_s"])
-        info["cold_start_compile_s"] = compile_s
-        print(f"   cold start (empty numba cache): {fixed(compile_s, 1)} s of JIT compilation "
-              f"before the first step of the paper's pair, paid once per machine (cache=True)")
+        print("   cold start (empty numba cache): where its JIT compile time goes, section 7")
 
     ratio = speed_ratio()
     info["speed_ratio"] = ratio
@@ -744,6 +739,9 @@ def run(args: argparse.Namespace) -> int:
     for ph in sweep["phases"]:
         print(f"     {ph['side']:<10} {fixed(ph['wall_s'], 2):>7} s wall, "
               f"{fixed(ph['cpu_s'], 2):>7} s CPU")
+    from .bench_startup import report as startup_report
+
+    startup_report(info, cold=not args.skip_cold)
     info["bench_process_max_rss_kib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     if args.json:
         atomic_write(args.json, json.dumps(info, indent=2))
