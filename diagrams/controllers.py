@@ -58,6 +58,11 @@ from .registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_OMEGA_MEAS, S_R, S_V, S_W
                        Block, Chain, ConstantState, Controller, FirstSample, Part, law,
                        register)
 
+__all__ = ["INDI", "NDI_NDO", "NDI", "NDI_MBO", "NDI_ESO", "PAPER_CONTROLLERS", "indi_chain",
+           "indi_pack", "indi_step", "ndi_ndo_chain", "ndi_ndo_pack", "ndi_ndo_step",
+           "zero_source", "ndi_chain", "ndi_pack", "ndi_step", "ndi_mbo_chain", "ndi_mbo_step",
+           "ndi_eso_chain", "ndi_eso_pack", "ndi_eso_step"]
+
 
 # ------------------------------------------------------------------ INDI (S8)
 def indi_chain(settings: Settings, case: Case) -> Chain:

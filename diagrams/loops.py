@@ -72,6 +72,13 @@ from .fast.layout import (EXO_D_EXT, EXO_D_EXT_END, EXO_N_ACC, EXO_N_ACC_END, EX
                           X_OMEGA_END, X_R, X_R_END)
 from .registry import COMMON_OUTPUTS, SHARED_SIGNALS, Block, Controller
 
+__all__ = ["CONTROLLERS", "EXOGENOUS_INPUTS", "INDI_OUTPUTS", "NDO_OUTPUTS",
+           "REALISATION_SAMPLES", "VEHICLE_BLOCKS", "build_chain", "chain_initialisers",
+           "first_sample_constants", "first_sample_rows", "first_sample_signals",
+           "first_samples", "loop_blocks", "loop_initial_state", "loop_outputs",
+           "make_indi_loop", "make_loop", "make_ndi_ndo_loop", "shared_sources",
+           "vehicle_blocks"]
+
 #: the paper's pair (``registry.keys()`` lists every registered law)
 CONTROLLERS = PAPER_CONTROLLERS
 EXOGENOUS_INPUTS = signals(*EXOGENOUS.slots)

@@ -49,6 +49,14 @@ from indindo.blocks._lazy import control as ct
 from indindo.blocks._jit import small_kernel
 from indindo.blocks.parameters import Case, Settings
 
+__all__ = ["READS", "NOISE_SIGNALS", "CHANNELS", "SHARED_SIGNALS", "COMMON_OUTPUTS",
+           "ENGINE_SIGNALS", "FIRST_VEHICLE_SIGNAL", "N_COMMON", "S_P", "S_V", "S_R", "S_OMEGA",
+           "S_EP", "S_ER", "S_NU", "S_W", "S_U", "S_W_APPLIED", "S_ACC_MEAS", "S_OMEGA_MEAS",
+           "S_OMEGA_FB", "S_ACC", "S_REF", "S_VEHICLE", "S_OWN", "law", "Source", "FirstSample",
+           "ConstantState", "Block", "build", "Part", "Chain", "Estimator", "Controller",
+           "register", "unregister", "get", "keys", "entries", "estimators", "observer_laws",
+           "shadow_pairs", "parse_controllers"]
+
 #: what a law may read, as the report states it
 READS = ("accelerometer", "gyro", "differentiated gyro", "true velocity or rate",
          "applied wrench")

@@ -37,6 +37,9 @@ from .loops import (EXOGENOUS_INPUTS, build_chain, first_samples, loop_initial_s
                     loop_outputs, make_loop)
 from .simulate import Run, simulate_diagram
 
+__all__ = ["PREFIX", "GapTerms", "ShadowRun", "gap_terms", "make_shadow_loop",
+           "shadow_initial_state", "shadow_outputs", "shadow_run"]
+
 PREFIX = "shadow_"
 
 
