@@ -252,23 +252,24 @@ for law in laws:
     prepare_lane_blocks([law], DEFAULT_SETTINGS)
     blocks[law] = time.perf_counter() - t
 settings = replace(DEFAULT_SETTINGS, duration=0.002, steady_state_start=0.001)
-phases = {}
-with event.install_recorder("numba:compile") as recorder:
-    for vehicle in ("paper", "realistic"):
-        t = time.perf_counter()
+phases, groups, counts = {}, {}, {}
+for vehicle in ("paper", "realistic"):
+    t = time.perf_counter()
+    with event.install_recorder("numba:compile") as recorder:
         run_campaign(paper_cases(["bad_sensors"]), settings.with_vehicle(vehicle),
                      controllers=laws, reference=laws[0], reps=1)
-        phases[vehicle] = time.perf_counter() - t
-events, names = [], {}
-for t, ev in recorder.buffer:
-    f = ev.data["dispatcher"].py_func
-    name = f"{f.__module__}.{f.__qualname__}"
-    names[name] = kernel_group(f.__module__, f.__qualname__, law_steps)
-    events.append((t, name, ev.is_start))
-groups, counts = {}, {}
-for name, seconds in exclusive_times(events).items():
-    groups[names[name]] = groups.get(names[name], 0.0) + seconds
-    counts[names[name]] = counts.get(names[name], 0) + 1
+    phases[vehicle] = time.perf_counter() - t
+    events, names = [], {}
+    for t, ev in recorder.buffer:
+        f = ev.data["dispatcher"].py_func
+        name = f"{f.__module__}.{f.__qualname__}"
+        names[name] = kernel_group(f.__module__, f.__qualname__, law_steps)
+        events.append((t, name, ev.is_start))
+    groups[vehicle], counts[vehicle] = {}, {}
+    for name, seconds in exclusive_times(events).items():
+        g = names[name]
+        groups[vehicle][g] = groups[vehicle].get(g, 0.0) + seconds
+        counts[vehicle][g] = counts[vehicle].get(g, 0) + 1
 print(json.dumps({"block_kernels_s": blocks, "campaign_s": phases, "groups_s": groups,
                   "kernels": counts}))
 """
@@ -281,11 +282,11 @@ def cold_compile(laws: Sequence[str] | None = None, *, cold: bool = True) -> dic
 
     The child first compiles each law's lane-block kernels alone (``block_kernels_s``:
     the wall time of the engine's compile child, its start included), then runs a tiny
-    campaign of ``laws`` (default every registered) on the paper's and on the realistic
-    vehicle (``campaign_s``), recording numba's compile events: ``groups_s`` the compile
-    seconds per ``kernel_group`` (each kernel's own time, the compiles nested in it
-    counted where they belong), ``kernels`` how many kernels each group compiled.
-    ``total_s`` is the child's wall time.
+    campaign of ``laws`` (default every registered) on the paper's and then on the
+    realistic vehicle (``campaign_s``, per vehicle), recording numba's compile events:
+    ``groups_s[vehicle]`` the compile seconds per ``kernel_group`` (each kernel's own
+    time, the compiles nested in it counted where they belong), ``kernels[vehicle]`` how
+    many kernels each group compiled. ``total_s`` is the child's wall time.
     """
     from indindo.diagrams import registry
 
@@ -419,10 +420,10 @@ def report(info: dict, *, cold: bool = True, rounds: int = 3) -> None:
           f"{fixed(compile_['total_s'], 1)} s in all")
     print("     lane-block kernels (the compile child of each law, its start included): "
           + ", ".join(f"{k} {fixed(v, 1)} s" for k, v in blocks.items()))
-    print(f"     tiny campaigns that compile the rest: paper "
-          f"{fixed(compile_['campaign_s']['paper'], 1)} s, realistic "
-          f"{fixed(compile_['campaign_s']['realistic'], 1)} s; numba's compile time by "
-          f"group:")
-    for group, seconds in sorted(compile_["groups_s"].items(), key=lambda kv: -kv[1]):
-        print(f"       {group:<44} {fixed(seconds, 1):>7} s  "
-              f"({compile_['kernels'][group]} kernels)")
+    for vehicle, seconds in compile_["campaign_s"].items():
+        groups = compile_["groups_s"][vehicle]
+        print(f"     a tiny campaign on the {vehicle} vehicle then: {fixed(seconds, 1)} s, "
+              f"of which numba compiled {fixed(sum(groups.values()), 1)} s, by group:")
+        for group, own in sorted(groups.items(), key=lambda kv: -kv[1]):
+            print(f"       {group:<44} {fixed(own, 1):>7} s  "
+                  f"({compile_['kernels'][vehicle][group]} kernels)")

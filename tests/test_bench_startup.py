@@ -125,5 +125,6 @@ def test_the_compile_child_times_each_laws_block_kernels_and_both_vehicles():
     # compiling only what the cache misses
     figures = bench_startup.cold_compile(("ndi",), cold=False)
     assert ((list(figures["block_kernels_s"]), sorted(figures["campaign_s"]),
-             set(figures["groups_s"])) == (["ndi"], ["paper", "realistic"],
-                                           set(figures["kernels"])))
+             sorted(figures["groups_s"]), sorted(figures["kernels"]))
+            == (["ndi"], ["paper", "realistic"], ["paper", "realistic"],
+                ["paper", "realistic"]))
