@@ -425,5 +425,6 @@ def report(info: dict, *, cold: bool = True, rounds: int = 3) -> None:
         print(f"     a tiny campaign on the {vehicle} vehicle then: {fixed(seconds, 1)} s, "
               f"of which numba compiled {fixed(sum(groups.values()), 1)} s, by group:")
         for group, own in sorted(groups.items(), key=lambda kv: -kv[1]):
+            n = compile_["kernels"][vehicle][group]
             print(f"       {group:<44} {fixed(own, 1):>7} s  "
-                  f"({compile_['kernels'][vehicle][group]} kernels)")
+                  f"({n} kernel{'' if n == 1 else 's'})")
