@@ -16,6 +16,8 @@ all: test
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --no-compile --disable-pip-version-check -e ".[test]"
+	# keep the bytecode of what the commands import (a shell may forbid writing it)
+	$(PY) -c "import indindo.analysis.commands.campaign, indindo.diagrams.fast.batch; from numba.core.registry import cpu_target; cpu_target.target_context.refresh()"
 	touch $(STAMP)
 
 # the test modules run in parallel, one module per worker process (pytest-xdist, loadfile:

@@ -13,7 +13,7 @@
 4. ``report/``: the report's orchestration, its sections, figures and context, and the
    analyses' prose and figures;
 5. ``commands/`` (one module per sub-command of ``indindo``), ``cli`` (the entry point),
-   ``bench`` (``indindo bench``).
+   ``bench`` (``indindo bench``) and ``bench_startup`` (its start-up figures).
 
 A room imports its own floor and those below, never one above. Heavy packages are
 imported where they are used: matplotlib in the figure modules, python-control

@@ -63,7 +63,7 @@ def engine_cache_is_cold() -> bool:
     """Whether numba's on-disk cache holds none of the fast engine's compiled code (a
     first run after installing or after ``make clean``)."""
     for folder in _cache_folders():
-        if folder.is_dir() and next(folder.rglob("fast*.nbi"), None) is not None:
+        if folder.is_dir() and next(folder.rglob("law_*.nbi"), None) is not None:
             return False
     return True
 

@@ -6,7 +6,8 @@ loop, then allocation and plant) calls the very same block kernels as the python
 blocks, and between them the controller's compiled law step (``registry.Controller``)
 turns ``nu`` into the wrench. The lane state is laid out exactly like the python-control
 loop's (``loop.syslist`` order, each block's states), so the two engines can be compared
-state for state; the layout is read off the loop, never kept by hand.
+state for state; the layout is derived from the loop's declared blocks
+(``loops.loop_blocks``), never kept by hand.
 
 Lanes are grouped by controller and each group is stepped by a kernel specialised for
 its law: a small module generated from ``templates.ENGINE_TEMPLATE`` that imports the law step
