@@ -478,18 +478,14 @@ def machine_peak(matmul_size: int = 2048, repeats: int = 3) -> dict:
 
 def vehicle_variants() -> dict[str, Settings]:
     """The settings whose cost ``vehicle_cost`` measures: every option off, every option on
-    (the realistic preset), and each option of the preset alone."""
-    from indindo.blocks.vehicle import REALISTIC_VEHICLE, VehicleOptions
+    (the realistic preset), and each registered vehicle option alone
+    (``diagrams.vehicle_options.alone_variants``)."""
+    from indindo.diagrams import vehicle_options
 
-    v = REALISTIC_VEHICLE
     return {"all off (paper)": DEFAULT_SETTINGS.with_vehicle("paper"),
             "all on (realistic)": DEFAULT_SETTINGS.with_vehicle("realistic"),
-            "rotor limits": DEFAULT_SETTINGS.with_vehicle(
-                VehicleOptions(rotor_limits=v.rotor_limits)),
-            "rotor dynamics": DEFAULT_SETTINGS.with_vehicle(
-                VehicleOptions(rotor_dynamics=v.rotor_dynamics)),
-            "specific force": DEFAULT_SETTINGS.with_vehicle(VehicleOptions(specific_force=True)),
-            "latency": DEFAULT_SETTINGS.with_vehicle(VehicleOptions(latency=v.latency))}
+            **{label: DEFAULT_SETTINGS.with_vehicle(vehicle)
+               for label, vehicle in vehicle_options.alone_variants().items()}}
 
 
 def vehicle_cost(controllers: Sequence[str] = PAPER_CONTROLLERS, n_lanes: int = 40,
