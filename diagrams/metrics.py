@@ -8,6 +8,9 @@ the metrics. ``run_metrics`` feeds a recorded trajectory through the same kernel
     RMS_*_ss = the same over k >= round(t_ss / Ts)
     E_w      = Ts * sum_k |w_k|^2
     RMS_dw   = sqrt(mean_k |w_INDI,k - w_NDO,k|^2)
+    T_off    = Ts * the longest run of consecutive steps with |e_p,k| > OFF_TRACK_DISTANCE
+
+(``off_track_time``: a run whose ``T_off`` reaches a stated time is *lost*, S12.)
 
 What the rotors were asked for (MODEL.md S16), one kernel too: ``accumulate_vehicle_step``
 (the fast engine calls it while stepping, ``vehicle_run_metrics`` feeds it a recorded
@@ -38,15 +41,21 @@ import numpy as np
 
 from indindo.blocks._jit import kernel
 
-#: running sums: |e_p|^2, |e_R|^2, the same from k_ss on, |w|^2
-SUM_EP, SUM_ER, SUM_EP_SS, SUM_ER_SS, SUM_W = range(5)
-N_SUMS = 5
+#: running sums: |e_p|^2, |e_R|^2, the same from k_ss on, |w|^2, then the steps of the
+#: current run of steps off the track and the longest such run so far
+SUM_EP, SUM_ER, SUM_EP_SS, SUM_ER_SS, SUM_W, SUM_OFF_TRACK, SUM_OFF_TRACK_LONGEST = range(7)
+N_SUMS = 7
 METRICS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy")
+#: the metric of tracking loss: the longest time the position error stays off the track
+LOSS_METRICS = ("off_track_time",)
+#: a position error above this distance [m] is off the track (S12)
+OFF_TRACK_DISTANCE = 1.0
 
 
 @kernel
 def accumulate_step(sums, k, k_ss, e_p, e_R, w):
-    """Add step k's squared errors and squared wrench to ``sums`` (5,)."""
+    """Add step k's squared errors and squared wrench to ``sums`` (``N_SUMS``,), and count
+    it in the run of steps off the track (``|e_p| > OFF_TRACK_DISTANCE``)."""
     ep2 = e_p[0] * e_p[0] + e_p[1] * e_p[1] + e_p[2] * e_p[2]
     eR2 = e_R[0] * e_R[0] + e_R[1] * e_R[1] + e_R[2] * e_R[2]
     w2 = 0.0
@@ -58,6 +67,12 @@ def accumulate_step(sums, k, k_ss, e_p, e_R, w):
         sums[SUM_EP_SS] += ep2
         sums[SUM_ER_SS] += eR2
     sums[SUM_W] += w2
+    # a choice of values, no branch around the stores (the lane blocks' vector loop)
+    off = ep2 > OFF_TRACK_DISTANCE * OFF_TRACK_DISTANCE
+    streak = sums[SUM_OFF_TRACK] + 1.0 if off else 0.0
+    sums[SUM_OFF_TRACK] = streak
+    longest = sums[SUM_OFF_TRACK_LONGEST]
+    sums[SUM_OFF_TRACK_LONGEST] = streak if streak > longest else longest
 
 
 @kernel
@@ -90,6 +105,7 @@ def metrics_of_runs(sums: np.ndarray, n_steps: int, k_ss: int,
         "rms_p_ss": np.sqrt(sums[:, SUM_EP_SS] / n_ss) if n_ss > 0 else none,
         "rms_R_ss": np.sqrt(sums[:, SUM_ER_SS] / n_ss) if n_ss > 0 else none,
         "energy": sample_time * sums[:, SUM_W],
+        "off_track_time": sample_time * sums[:, SUM_OFF_TRACK_LONGEST],
     })
 
 

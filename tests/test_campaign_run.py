@@ -79,13 +79,14 @@ def test_summary_counts_diverged_runs():
 S14_VALUES = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")
 
 
-def test_metrics_csv_has_the_s14_reference_rotor_and_divergence_columns(small_campaign,
-                                                                         tmp_path):
+def test_metrics_csv_has_the_s14_reference_rotor_loss_and_divergence_columns(small_campaign,
+                                                                              tmp_path):
     metrics_path, _ = write_tables(small_campaign, tmp_path)
     with metrics_path.open() as fh:
         assert tuple(next(csv.reader(fh))) == (
             ("case", "controller", "rep") + S14_VALUES + ("rms_dw_vs_indi",)
-            + VEHICLE_METRICS + ("diverged", "diverged_at")) == METRIC_COLUMNS
+            + VEHICLE_METRICS + ("off_track_time", "diverged", "diverged_at", "lost")
+        ) == METRIC_COLUMNS
 
 
 def test_energy_is_written_as_a_plain_number_at_full_precision(small_campaign, tmp_path):
@@ -408,3 +409,29 @@ def test_summary_of_rows_without_rotor_input_columns_keeps_the_s14_ones():
     rows = [dict(case="c", controller="indi", rep=0, rms_p=1.0, rms_R=1.0, rms_p_ss=1.0,
                  rms_R_ss=1.0, energy=1.0, rms_dw=1.0, rms_dw_vs_indi=0.0, diverged=False)]
     assert "force_peak" not in summarise(rows)[0]
+
+
+def test_a_run_off_the_track_for_the_stated_time_is_lost():
+    from indindo.analysis.campaign.run import is_lost
+
+    assert is_lost({"off_track_time": 1.0, "diverged": False}, lost_after=1.0)
+
+
+def test_a_diverged_run_is_not_counted_as_lost():
+    from indindo.analysis.campaign.run import is_lost
+
+    assert not is_lost({"off_track_time": 5.0, "diverged": True}, lost_after=1.0)
+
+
+def test_lost_reads_the_flag_of_a_table_read_back():
+    from indindo.analysis.campaign.run import is_lost
+
+    assert is_lost({"off_track_time": "2.0", "diverged": "False"}, lost_after=1.0)
+
+
+def test_a_bad_lost_after_is_refused_before_any_work():
+    from indindo.analysis.campaign.cases import paper_cases
+    from indindo.analysis.campaign.run import run_campaign
+
+    with pytest.raises(ValueError, match=r"lost_after must be .* got -1"):
+        run_campaign(paper_cases(["nominal"]), lost_after=-1)

@@ -207,3 +207,28 @@ def test_the_demanded_input_is_the_allocation_to_the_last_bit():
     demanded_input(F_inv, w, u_dem)
     matvec(F_inv, w, u)
     assert np.array_equal(u_dem, u) and np.allclose(u_dem, F_inv @ w, rtol=1e-12, atol=0)
+
+
+def _off_track_time(e_x, sample_time=0.01):
+    from indindo.diagrams.metrics import run_metrics
+
+    e_p = np.zeros((len(e_x), 3))
+    e_p[:, 0] = e_x
+    return run_metrics(e_p, np.zeros_like(e_p), np.zeros((len(e_x), 6)),
+                       sample_time=sample_time, steady_state_start=0.0)["off_track_time"]
+
+
+def test_off_track_time_is_the_longest_run_of_steps_beyond_the_distance():
+    # 30 steps off, 10 on, 50 off, 5 on: the longest run is 50 steps of 0.01 s
+    e = [2.0] * 30 + [0.0] * 10 + [1.5] * 50 + [0.0] * 5
+    assert _off_track_time(e) == pytest.approx(0.5, abs=1e-12)
+
+
+def test_an_error_of_exactly_the_distance_is_on_the_track():
+    from indindo.diagrams.metrics import OFF_TRACK_DISTANCE
+
+    assert _off_track_time([OFF_TRACK_DISTANCE] * 20) == 0.0
+
+
+def test_a_run_never_off_the_track_has_no_off_track_time():
+    assert _off_track_time([0.3] * 40) == 0.0

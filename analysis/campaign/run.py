@@ -19,6 +19,11 @@ off), the fraction with an applied input on a bound (NaN without limits), the pe
 over ``u_max``, whether the run ever asked beyond the box, and the peak and steady-state
 force and torque of the commanded wrench. Saturation is not divergence.
 
+A run that neither diverges nor tracks is *lost*: its position error stays above
+``metrics.OFF_TRACK_DISTANCE`` (1 m) for at least ``lost_after`` seconds in a row
+(``off_track_time``, MODEL.md S12); ``lost`` beside ``diverged`` in ``metrics.csv``, and
+``n_lost`` beside ``n_diverged`` in ``summary.csv``.
+
 The fast engine runs the lanes (numba, imported when a campaign runs); the control
 engine (python-control, the slow reference) only when asked for.
 """
@@ -35,8 +40,9 @@ import numpy as np
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, Settings
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
-from indindo.diagrams.metrics import (METRICS, VEHICLE_METRICS, rms_wrench_difference, rotor_box,
-                                      run_metrics, vehicle_run_metrics)
+from indindo.diagrams.metrics import (LOSS_METRICS, METRICS, VEHICLE_METRICS,
+                                      rms_wrench_difference, rotor_box, run_metrics,
+                                      vehicle_run_metrics)
 
 from ..outputs import (git_commit, git_tree_clean, json_safe, machine_kind, package_versions,
                        utc_now, write_tables_with_manifest)
@@ -47,10 +53,28 @@ from .limits import campaign_memory, check_limits
 if TYPE_CHECKING:  # the recorded runs' type; the control engine is imported when it runs
     from indindo.diagrams.simulate import Run
 
-__all__ = ["METRIC_COLUMNS", "PAPER_VALUE_COLUMNS", "SUMMARY_COLUMNS", "TEXT_COLUMNS",
+__all__ = ["LOST_AFTER", "METRIC_COLUMNS", "PAPER_VALUE_COLUMNS", "SUMMARY_COLUMNS", "TEXT_COLUMNS",
            "VALUE_COLUMNS", "CampaignResult", "campaign_manifest", "metric_columns",
            "reference_column", "row_reference", "run_campaign", "summarise", "summary_columns",
-           "value_columns", "write_tables"]
+           "value_columns", "write_tables", "is_lost"]
+
+#: a run off the track (``metrics.OFF_TRACK_DISTANCE``) this long in a row is lost [s]
+LOST_AFTER = 1.0
+
+
+def is_lost(row: dict, lost_after: float = LOST_AFTER) -> bool:
+    """Whether a run that did not diverge stayed off the track for ``lost_after`` seconds
+    in a row (its ``off_track_time``, S12)."""
+    t = float(row.get("off_track_time", math.nan))
+    return bool(not _flag(row.get("diverged", False)) and math.isfinite(t) and t >= lost_after)
+
+
+def _flag(value) -> bool:
+    """A row's boolean as a campaign holds it or as ``metrics.csv`` reads back."""
+    if isinstance(value, str):
+        return value.strip().lower() in ("true", "1")
+    return bool(value)
+
 
 #: the S14 value columns (before the one against the reference)
 PAPER_VALUE_COLUMNS = ("rms_p", "rms_R", "rms_p_ss", "rms_R_ss", "energy", "rms_dw")
@@ -63,21 +87,22 @@ def reference_column(reference: str = DEFAULT_REFERENCE) -> str:
 
 def value_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
     """The numeric columns summarised per (case, controller): the S14 ones, the
-    reference's, then the rotor-input ones (``VEHICLE_METRICS``)."""
-    return PAPER_VALUE_COLUMNS + (reference_column(reference),) + VEHICLE_METRICS
+    reference's, the rotor-input ones (``VEHICLE_METRICS``), then the time off the track."""
+    return (PAPER_VALUE_COLUMNS + (reference_column(reference),) + VEHICLE_METRICS
+            + LOSS_METRICS)
 
 
 def metric_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
     """Columns of ``metrics.csv``: the S14 ones, the reference's, the rotor-input ones,
     the divergence time."""
     return ("case", "controller", "rep") + value_columns(reference) + ("diverged",
-                                                                       "diverged_at")
+                                                                       "diverged_at", "lost")
 
 
 def summary_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
     """Columns of ``summary.csv``: means, counts, then the standard deviations."""
     values = value_columns(reference)
-    return (("case", "controller") + values + ("n_reps", "n_diverged")
+    return (("case", "controller") + values + ("n_reps", "n_diverged", "n_lost")
             + tuple(f"{c}_std" for c in values))
 
 
@@ -134,7 +159,8 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
                  record: Sequence[str] | bool = False, record_every: int = 10,
                  progress: Callable[[int, int], None] | None = None,
                  max_memory: float | None = None,
-                 max_lane_steps: float | None = None) -> CampaignResult:
+                 max_lane_steps: float | None = None,
+                 lost_after: float = LOST_AFTER) -> CampaignResult:
     """Run every realisation of every case with every chosen controller.
 
     Parameters
@@ -154,6 +180,8 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
         (default ``default_memory_limit()``, half the physical memory).
     max_lane_steps : refuse to start above this many lane-steps (default
         ``MAX_LANE_STEPS[engine]``).
+    lost_after : a run whose position error stays above ``OFF_TRACK_DISTANCE`` this long
+        in a row [s] is lost (``LOST_AFTER``, 1 s).
 
     Raises
     ------
@@ -165,6 +193,9 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
     controllers = check_controllers(controllers, reference)
     if isinstance(seed, bool) or int(seed) != seed or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    if isinstance(lost_after, bool) or not isinstance(lost_after, (int, float)) or not (
+            math.isfinite(lost_after) and lost_after > 0):
+        raise ValueError(f"lost_after must be a finite number of seconds > 0, got {lost_after!r}")
     if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
         raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
     names = [cc.case.name for cc in cases]
@@ -263,6 +294,8 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
         row.update({k: float(m[k]) for k in VEHICLE_METRICS})
         row["diverged"] = t_div is not None
         row["diverged_at"] = math.nan if t_div is None else float(t_div)
+        row.update({k: float(m[k]) for k in LOSS_METRICS})
+        row["lost"] = is_lost(row, lost_after)
         rows.append(row)
     return CampaignResult(rows, summarise(rows, reference), runs, settings, seed, engine,
                           time.perf_counter() - t0, len(plan), case_seeds, case_reps,
@@ -290,9 +323,10 @@ def summarise(rows: Sequence[dict], reference: str | None = None) -> list[dict]:
     """
     reference = row_reference(rows) if reference is None else reference
     columns = PAPER_VALUE_COLUMNS if reference is None else value_columns(reference)
-    if rows and not all(c in rows[0] for c in VEHICLE_METRICS):
-        # rows of a table written before the rotor-input columns existed
-        columns = tuple(c for c in columns if c not in VEHICLE_METRICS)
+    for newer in (VEHICLE_METRICS, LOSS_METRICS):
+        if rows and not all(c in rows[0] for c in newer):
+            # rows of a table written before these columns existed
+            columns = tuple(c for c in columns if c not in newer)
     groups: dict[tuple[str, str], list[dict]] = {}
     for row in rows:
         groups.setdefault((row["case"], row["controller"]), []).append(row)
@@ -306,6 +340,7 @@ def summarise(rows: Sequence[dict], reference: str | None = None) -> list[dict]:
             s[f"{col}_std"] = float(ok.std(ddof=1)) if ok.size > 1 else 0.0 if ok.size else math.nan
         s["n_reps"] = len(group)
         s["n_diverged"] = sum(1 for g in group if g["diverged"])
+        s["n_lost"] = sum(1 for g in group if _flag(g.get("lost", False)))
         out.append(s)
     return out
 

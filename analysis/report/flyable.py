@@ -5,10 +5,10 @@ flyable cases (``campaign.flyable.flyable_set``), the report's ``--reps`` or els
 ``FLYABLE_REPS`` realisations per stochastic case, the report's seed. It writes that
 campaign's tables under ``data/flyable/`` (``metrics.csv``, ``summary.csv``,
 ``claims.csv``) and reads the paper's claims there beside the base campaign's verdicts.
-Every sentence is computed from the two campaigns: how many runs diverged, how often a
-rotor sat at a limit against ``AT_LIMIT_GOAL``, which claims keep their verdict, and which
-laws read the true velocity or rate (the flyable set changes the vehicle, not what each
-law reads).
+Every sentence is computed from the two campaigns: how many runs diverged or were lost,
+how often a rotor sat at a limit against ``AT_LIMIT_GOAL``, which claims keep their
+verdict, and which laws read the true velocity or rate (the flyable set changes the
+vehicle, not what each law reads).
 """
 
 from __future__ import annotations
@@ -20,7 +20,9 @@ from typing import Mapping, Sequence
 from indindo.diagrams import registry
 
 from ..campaign.flyable import FLYABLE_SUFFIX, FlyableSet, flyable_set
-from ..campaign.run import CampaignResult, run_campaign, write_tables
+from indindo.diagrams.metrics import OFF_TRACK_DISTANCE
+
+from ..campaign.run import LOST_AFTER, CampaignResult, run_campaign, write_tables
 from ..claims import ClaimResult, evaluate_claims
 from ..format import measured
 from ..outputs import write_csv
@@ -79,13 +81,14 @@ def verdict_changes(paper: Sequence[ClaimResult],
 
 
 def limit_rows(summary: Sequence[dict], goal: float = AT_LIMIT_GOAL) -> list[dict]:
-    """Per case and law: runs, diverged runs and the mean fraction of steps a rotor sat at
-    a limit (``frac_at_limit``), and whether that meets ``goal``."""
+    """Per case and law: runs, diverged and lost runs and the mean fraction of steps a rotor
+    sat at a limit (``frac_at_limit``), and whether that meets ``goal``."""
     out = []
     for r in summary:
         at_limit = float(r.get("frac_at_limit", math.nan))
         out.append({"case": r["case"], "controller": r["controller"],
                     "n_reps": int(r["n_reps"]), "n_diverged": int(r["n_diverged"]),
+                    "n_lost": int(r.get("n_lost", 0)),
                     "frac_at_limit": at_limit,
                     "meets_goal": bool(math.isfinite(at_limit) and at_limit < goal)})
     return out
@@ -105,6 +108,9 @@ def flyable_lines(outcome: FlyableOutcome, paper_claims: Sequence[ClaimResult],
     laws = list(dict.fromkeys(r["controller"] for r in rows))
     n_runs = sum(r["n_reps"] for r in rows)
     n_div = sum(r["n_diverged"] for r in rows)
+    n_lost = sum(r["n_lost"] for r in rows)
+    lost = [f"{r['case']} {registry.get(r['controller']).label} ({r['n_lost']})"
+            for r in rows if r["n_lost"]]
     missed = [r for r in rows if not r["meets_goal"]]
     changes = verdict_changes(paper_claims, outcome.claims)
     kept = [k for k, a, b in changes if a == b]
@@ -129,7 +135,10 @@ def flyable_lines(outcome: FlyableOutcome, paper_claims: Sequence[ClaimResult],
         L.append(f"| {cc.case.name} | {measured(fly.wind_scales[paper], 4)} | ({mean}) | "
                  f"{measured(fly.peak_demand[cc.case.name], 3)} |")
     L += ["",
-          f"Of the {n_runs} runs {count_word(n_div)} diverged. A rotor sat at a limit in "
+          f"Of the {n_runs} runs {count_word(n_div)} diverged and {count_word(n_lost)} "
+          f"were lost (the position error above {measured(OFF_TRACK_DISTANCE, 3)} m for "
+          f"{measured(LOST_AFTER, 3)} s in a row, MODEL.md S12)"
+          + (f": {', '.join(lost)}" if lost else "") + ". A rotor sat at a limit in "
           + (f"fewer than {_percent(goal)} of the steps in every case and law."
              if not missed else
              f"at least {_percent(goal)} of the steps in {len(missed)} of {len(rows)} case "
