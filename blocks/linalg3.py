@@ -13,6 +13,9 @@ results bitwise equal to the element-by-element formulas they replace.
 
 from ._jit import small_kernel
 
+__all__ = ["mat3_vec", "add_mat3_vec", "rot_vec", "rot_t_vec", "add_rot_t_vec", "cross",
+           "gyroscopic"]
+
 #: ``_jit.small_kernel``: IEEE-exact, cached, inlined at numba-IR level into the caller
 inline = small_kernel
 

@@ -30,6 +30,10 @@ from numba.np.random._constants import (fi_double, ki_double, wi_double, ziggura
 
 from ._jit import driver, kernel, small_kernel
 
+__all__ = ["PCG64_MULTIPLIER", "MASK64", "POOL_SIZE", "next_uint64", "next_double",
+           "standard_normal", "normals", "seeded_state", "entropy_words", "stream_state",
+           "stream_states", "many_stream_states", "generator_state"]
+
 #: ``kernel`` with numba's runtime (``driver``): seeding keeps its pool in arrays of its own
 _seeding = driver
 

@@ -41,6 +41,15 @@ import numpy as np
 
 from indindo.blocks._jit import kernel
 
+__all__ = ["SUM_EP", "SUM_ER", "SUM_EP_SS", "SUM_ER_SS", "SUM_W", "SUM_OFF_TRACK",
+           "SUM_OFF_TRACK_LONGEST", "N_SUMS", "METRICS", "LOSS_METRICS", "OFF_TRACK_DISTANCE",
+           "accumulate_step", "accumulate_run", "steady_state_index", "metrics_from_sums",
+           "metrics_of_runs", "run_metrics", "wrench_difference_sq", "rms_wrench_difference",
+           "N_VEHICLE_SUMS", "ROTOR_INPUT_METRICS", "WRENCH_METRICS", "VEHICLE_METRICS",
+           "AT_LIMIT_TOLERANCE", "RotorBox", "rotor_box", "demanded_input",
+           "accumulate_vehicle_step", "accumulate_vehicle_run", "vehicle_metrics_from_sums",
+           "vehicle_metrics_of_runs", "vehicle_run_metrics"]
+
 #: running sums: |e_p|^2, |e_R|^2, the same from k_ss on, |w|^2, then the steps of the
 #: current run of steps off the track and the longest such run so far
 SUM_EP, SUM_ER, SUM_EP_SS, SUM_ER_SS, SUM_W, SUM_OFF_TRACK, SUM_OFF_TRACK_LONGEST = range(7)

@@ -22,6 +22,9 @@ from indindo.blocks.parameters import Case, Settings
 
 from .loops import make_loop, loop_initial_state
 
+__all__ = ["DIVERGENCE_RADIUS", "Run", "split_signals", "divergence_time", "simulate_control",
+           "simulate_diagram", "response_until_divergence", "respond_until_divergence"]
+
 DIVERGENCE_RADIUS = 100.0  # |p| beyond this [m] marks a run as diverged (S12)
 
 
