@@ -8,11 +8,12 @@ Box-constrained allocation. With the rotor limits on, the allocation solves
 torque before force). ``A = W F`` is square and invertible (N = 6 rotors), so the
 problem is strictly convex and its solution unique. ``box_allocate`` first forms the
 unconstrained ``u = F^-1 w`` with ``allocation.matvec``, exactly as the allocation block
-does; when it lies in the box it is returned as is (bitwise the unconstrained path).
-Otherwise a primal active-set method (Lawson-Hanson generalised to two bounds) starts
-from the clipped ``u``, solves the least-squares problem on the free rotors by
-Householder QR, steps to the nearest bound when that solution leaves the box, and frees
-the bound rotor whose multiplier has the wrong sign, until the KKT conditions hold.
+does; when it lies in the box (``in_box``) it is returned as is (bitwise the unconstrained
+path). Otherwise ``box_solve``, a primal active-set method (Lawson-Hanson generalised
+to two bounds), starts from the clipped ``u``, solves the least-squares problem on the
+free rotors by Householder QR, steps to the nearest bound when that solution leaves the
+box, and frees the bound rotor whose multiplier has the wrong sign, until the KKT
+conditions hold.
 Every iterate lies in the box, so even a capped solve returns admissible inputs.
 
 Rotor dynamics. The lag acts on the signed rotor speed ``omega = sign(u) sqrt(|u|)``
@@ -42,9 +43,9 @@ from .signals import vec
 from .validators import positive_argument
 from .vehicle import RotorDynamics, RotorLimits
 
-__all__ = ["MAX_ACTIVE_SET_ITERATIONS", "KKT_TOLERANCE", "box_allocate", "BoxAllocator",
-           "limited_allocation", "rotor_constants", "rotor_speed", "rotor_input", "rotor_step",
-           "rotor_model_step", "rotors"]
+__all__ = ["MAX_ACTIVE_SET_ITERATIONS", "KKT_TOLERANCE", "in_box", "box_allocate", "box_solve",
+           "BoxAllocator", "limited_allocation", "rotor_constants", "rotor_speed", "rotor_input",
+           "rotor_step", "rotor_model_step", "rotors"]
 
 #: Iteration cap of the active-set solve: each iteration binds or frees one rotor.
 MAX_ACTIVE_SET_ITERATIONS = 60
@@ -102,6 +103,16 @@ def _free_least_squares(A, free, n_free, rhs, qr, z):
 
 
 @kernel
+def in_box(u, lower, upper):
+    """True when every ``u[j]`` lies in ``[lower[j], upper[j]]`` (a NaN counts as inside:
+    no bound is crossed). Written without branches, so lanes of a block vectorise it."""
+    outside = False
+    for j in range(u.shape[0]):
+        outside = outside | (u[j] < lower[j]) | (u[j] > upper[j])
+    return not outside
+
+
+@kernel
 def box_allocate(F_inv, A, weights, lower, upper, w, u, work, status):
     """Rotor inputs ``u`` minimising ``||W (F u - w)||`` over ``lower <= u <= upper`` (S16).
 
@@ -121,14 +132,20 @@ def box_allocate(F_inv, A, weights, lower, upper, w, u, work, status):
         the cap ``MAX_ACTIVE_SET_ITERATIONS`` stopped the solve (``u`` is then feasible
         but not optimal).
     """
-    m, n = A.shape
     matvec(F_inv, w, u)
-    inside = True
-    for j in range(n):
-        if u[j] < lower[j] or u[j] > upper[j]:
-            inside = False
-    if inside:
+    if in_box(u, lower, upper):
         return 0
+    return box_solve(A, weights, lower, upper, w, u, work, status)
+
+
+@kernel
+def box_solve(A, weights, lower, upper, w, u, work, status):
+    """The active-set solve of ``box_allocate`` from its unconstrained ``u = F^-1 w``
+    outside the box (``u`` is overwritten with the solution); its return value.
+
+    The scratch ``work`` and ``status`` carry nothing from one call to the next.
+    """
+    m, n = A.shape
     qr = work[0:6]
     b = work[6]
     rhs = work[7]

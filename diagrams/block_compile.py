@@ -10,13 +10,13 @@ import importlib
 from pathlib import Path
 
 import numpy as np
+from numba.core.dispatcher import Dispatcher
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 
 from . import registry
 from .block_engine import BlockLayout, compiled_mark, import_generated
-from .fast import kernels
-from .fast.layout import N_EXO, N_REF
+from .fast.layout import BOX_STATUS_SHAPE, BOX_WORK_SHAPE, N_EXO, N_REF
 from .fast.params import shared_parameters
 from .lanes import LANE_BLOCK
 
@@ -56,11 +56,13 @@ def compile_here(jobs: list[dict]) -> int:
         layout = BlockLayout(**job["layout"])
         path = Path(job["path"])
         mod = import_generated(job["name"], path)
-        seen = {id(mod.advance), id(mod.block_step)}
-        for name in ("accumulate_metrics", "divergence_sum", "is_diverged", "keep_wrench",
-                     "record_step", "paper_sense_and_track", "paper_allocate_and_fly"):
-            _uncache(getattr(kernels, name), seen)
-        _uncache(entry.law_step, seen)
+        # afresh: every kernel the generated module calls (the law step among them), and
+        # what they call; the module's own kernels go to the cache
+        seen = {id(value) for value in vars(mod).values()
+                if isinstance(value, Dispatcher) and value.py_func.__module__ == mod.__name__}
+        for value in list(vars(mod).values()):
+            if isinstance(value, Dispatcher):
+                _uncache(value, seen)
         c = shared_parameters(DEFAULT_SETTINGS)
         p = entry.pack(DEFAULT_SETTINGS)
         i64 = np.int64
@@ -68,6 +70,7 @@ def compile_here(jobs: list[dict]) -> int:
                     np.full((1, LANE_BLOCK), -1, i64), 0, 0, 0, np.zeros((1, 1, N_EXO)),
                     np.zeros(1, i64), np.zeros((1, N_REF)), c, p, np.zeros(1, np.bool_),
                     np.zeros(1, i64), 0, np.zeros(1, i64), np.zeros((1, 1, 6)),
-                    np.zeros(1, i64), 1, np.zeros((1, 1, 1)))
+                    np.zeros(1, i64), 1, np.zeros((1, 1, 1)), np.zeros((1, *BOX_WORK_SHAPE)),
+                    np.zeros((1, *BOX_STATUS_SHAPE), i64))
         compiled_mark(path).write_text(job["key"])
     return 0

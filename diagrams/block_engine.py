@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import subprocess
 import sys
 import warnings
@@ -44,6 +45,7 @@ from indindo.blocks.plant import N_STATE
 
 from .codegen import exec_generated, source_digest, write_generated
 from .fast.layout import N_EXO, PLANT_WORK_ROWS
+from .fast.params import STRUCTURE_FIELDS, UNIFORM_FIELDS, Shared
 from .fast.templates import BLOCK_TEMPLATE
 from .lanes import LANE_BLOCK
 from .metrics import N_SUMS, N_VEHICLE_SUMS
@@ -69,12 +71,15 @@ AVX512_VECTOR_WIDTH = 8
 
 @dataclass(frozen=True)
 class BlockLayout:
-    """The regions of a block array of one law's lanes.
+    """The regions of a block array of one law's lanes, and the structure of its step.
 
     A block array holds the ``lane`` regions, ``LANE_BLOCK`` copies of each component
     (component-major); the uniform array of the law's blocks holds the ``uniform``
     regions, one copy each (an array of its own: LLVM vectorises the lane loop only if
-    what the lanes read alike is not in the array they write). ``offsets`` gives the first
+    what the lanes read alike is not in the array they write): the arrays of
+    ``fast.params.UNIFORM_FIELDS``, of the shapes ``uniform_shapes``. ``structure`` holds
+    the values of ``fast.params.STRUCTURE_FIELDS`` (the vehicle options' switches and
+    state offsets), constants of the generated kernels. ``offsets`` gives the first
     element of each region in its array, ``size`` and ``uniform_size`` the two lengths.
     """
 
@@ -83,17 +88,25 @@ class BlockLayout:
     c1: int
     n_y: int
     n_u: int
+    structure: tuple[tuple[str, int], ...]
+    uniform_shapes: tuple[tuple[str, tuple[int, ...]], ...]
+
+    def __post_init__(self) -> None:
+        # as a job's JSON gives them back (lists): tuples, so the layout stays hashable
+        object.__setattr__(self, "structure", tuple((str(k), v) for k, v in self.structure))
+        object.__setattr__(self, "uniform_shapes", tuple(
+            (str(k), tuple(int(n) for n in shape)) for k, shape in self.uniform_shapes))
 
     @property
     def lane_regions(self) -> tuple[tuple[str, int], ...]:
         return (("x", self.n_x), ("x_next", self.n_x), ("y", self.n_y), ("exo", N_EXO),
                 ("mass", 1), ("drag", 1), ("bias_acc", 1), ("bias_gyro", 1), ("inertia", 9),
                 ("inertia_inv", 9), ("work", PLANT_WORK_ROWS * N_STATE),
-                ("sums", N_SUMS + N_VEHICLE_SUMS), ("check", 1))
+                ("sums", N_SUMS + N_VEHICLE_SUMS), ("check", 1), ("outside", 1))
 
     @property
     def uniform_regions(self) -> tuple[tuple[str, int], ...]:
-        return (("gains", 12), ("r_cp", 3), ("F", 6 * self.n_u), ("F_inv", 6 * self.n_u))
+        return tuple((name, math.prod(shape)) for name, shape in self.uniform_shapes)
 
     @property
     def offsets(self) -> dict[str, int]:
@@ -123,6 +136,35 @@ class BlockLayout:
         o = self.offsets[region]
         return uniform[o:o + dict(self.uniform_regions)[region]]
 
+    def fill_uniform(self, c: Shared) -> np.ndarray:
+        """The uniform array of the shared parameters ``c``."""
+        uniform = np.zeros(self.uniform_size)
+        for name, shape in self.uniform_shapes:
+            value = np.asarray(getattr(c, name), dtype=float)
+            if value.shape != shape:
+                raise ValueError(f"Shared.{name} has shape {value.shape}, the block layout "
+                                 f"{shape}")
+            self.uniform(uniform, name)[:] = value.ravel()
+        return uniform
+
+
+def step_arguments(layout: BlockLayout) -> str:
+    """The arguments of ``Shared`` in a block's step, in its field order: a structure
+    field's constant, a view of a uniform region, else ``c``'s own field."""
+    shapes = dict(layout.uniform_shapes)
+    out = []
+    for name in Shared._fields:
+        if name in STRUCTURE_FIELDS:
+            out.append(f"K_{name.upper()}")
+        elif name in shapes and len(shapes[name]) == 1:
+            out.append(f"uniform_vector(uniform, O_{name.upper()}, {shapes[name][0]})")
+        elif name in shapes:
+            rows, cols = shapes[name]
+            out.append(f"uniform_matrix(uniform, O_{name.upper()}, {rows}, {cols})")
+        else:
+            out.append(f"c.{name}")
+    return ", ".join(out)
+
 
 # the compile child: LLVM options first, then the block kernels of the given jobs
 _CHILD = """
@@ -139,13 +181,15 @@ def block_text(entry: Controller, layout: BlockLayout) -> tuple[str, str]:
     """The generated module's text and file name for ``entry`` under ``layout``."""
     py_func = entry.law_step.py_func
     offsets = "\n".join(f"O_{name.upper()} = {o}" for name, o in layout.offsets.items())
+    constants = "\n".join(f"K_{name.upper()} = {value!r}" for name, value in layout.structure)
     # the digest of what the text compiles and how: the sources, the layout, the options
     digest = hashlib.sha256((source_digest(entry.law_step) + repr(layout)
                              + repr(llvm_options()) + BLOCK_TEMPLATE).encode()).hexdigest()[:16]
     text = BLOCK_TEMPLATE.format(key=entry.key, module=py_func.__module__,
                                  name=py_func.__qualname__, digest=digest, n_x=layout.n_x,
                                  c0=layout.c0, c1=layout.c1, n_y=layout.n_y, n_u=layout.n_u,
-                                 n_exo=N_EXO, n_sums=N_SUMS + N_VEHICLE_SUMS, offsets=offsets)
+                                 n_exo=N_EXO, n_sums=N_SUMS + N_VEHICLE_SUMS, offsets=offsets,
+                                 constants=constants, step_arguments=step_arguments(layout))
     return text, f"blocks_{entry.key}_{digest}"
 
 
@@ -228,9 +272,18 @@ def compile_blocks(jobs: list[dict]) -> str:
     return lines[-1] if lines else f"compile child exited with {done.returncode}"
 
 
-def block_layout(entry: Controller, lanes, n_u: int) -> BlockLayout:
+def block_layout(entry: Controller, lanes, c: Shared) -> BlockLayout:
     """The block layout of a law whose lane state is laid out as ``lanes``
-    (``fast.state.LaneLayout``: its states, its own at ``[c0, c1)``) on a vehicle of ``n_u``
-    rotors."""
+    (``fast.state.LaneLayout``: its states, its own at ``[c0, c1)``) under the shared
+    parameters ``c`` (``fast.params.shared_parameters``)."""
     return BlockLayout(n_x=lanes.n_states, c0=lanes.c0, c1=lanes.c1,
-                       n_y=S_OWN + entry.n_out + entry.n_scratch, n_u=n_u)
+                       n_y=S_OWN + entry.n_out + entry.n_scratch, n_u=c.F.shape[1],
+                       structure=tuple((name, _constant(getattr(c, name)))
+                                       for name in STRUCTURE_FIELDS),
+                       uniform_shapes=tuple((name, np.shape(getattr(c, name)))
+                                            for name in UNIFORM_FIELDS))
+
+
+def _constant(value) -> bool | int:
+    """A structure field as a Python constant (a flag stays a flag)."""
+    return bool(value) if isinstance(value, (bool, np.bool_)) else int(value)

@@ -33,7 +33,6 @@ from typing import Callable, Sequence
 import numba
 import numpy as np
 
-from indindo.blocks.allocation import allocation_matrix
 from indindo.blocks.parameters import Case, Settings
 
 from .. import block_engine, registry
@@ -59,7 +58,8 @@ class BlockGroup:
 
     ``blocks`` (n_blocks, layout.size) holds the lanes' regions, ``uniform`` what they
     read alike; ``block_lanes[b, l]`` is the batch lane in slot ``l`` of block ``b`` (-1: a
-    filler, which copies the block's first lane so that it computes ordinary numbers).
+    filler, which copies the block's first lane so that it computes ordinary numbers);
+    ``box_work[b]``, ``box_status[b]`` block ``b``'s scratch of the box allocation.
     """
 
     kernels: object
@@ -67,6 +67,8 @@ class BlockGroup:
     uniform: np.ndarray
     block_lanes: np.ndarray
     layout: block_engine.BlockLayout
+    box_work: np.ndarray
+    box_status: np.ndarray
 
 
 @dataclass
@@ -157,8 +159,8 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
     progress : called as ``progress(steps_done, n_steps)`` after each chunk.
     reference : the controller every other one of a realisation is compared with
         (``RMS_dw``).
-    lane_blocks : step a law's lanes in blocks of ``LANE_BLOCK`` (``diagrams.block_engine``,
-        the paper's vehicle only) or lane by lane (False); the default (None) uses blocks
+    lane_blocks : step a law's lanes in blocks of ``LANE_BLOCK`` (``diagrams.block_engine``)
+        or lane by lane (False); the default (None) uses blocks
         for every law with at least ``MIN_BLOCK_LANES`` lanes. The results do not depend
         on it, bit for bit.
     """
@@ -209,9 +211,6 @@ def _check_arguments(lanes, settings, n_steps, record_every, chunk, d_ext, refer
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     if lane_blocks not in (None, True, False):
         raise ValueError(f"lane_blocks must be None, True or False, got {lane_blocks!r}")
-    if lane_blocks and not settings.vehicle.is_paper_model:
-        raise ValueError("lane_blocks=True needs the paper's vehicle, got settings.vehicle="
-                         f"{settings.vehicle!r}")
 
 
 def _plan(lanes: list[Lane], settings: Settings, n_steps, record_every, chunk, d_ext,
@@ -276,19 +275,21 @@ def _allocate(plan: BatchPlan) -> LaneArrays:
                             for i in plan.recorded), default=0)
     x = np.zeros((n_lanes, n_x))
 
-    def work(name):
-        shape, dtype = WORK_ARRAYS[name]
-        return np.zeros((n_lanes, *shape), dtype=dtype)
-
     return LaneArrays(
-        x=x, x_next=np.zeros_like(x), y=np.zeros((n_lanes, n_y)), works=work("work"),
-        box_works=work("box_work"), box_status=work("box_status"),
+        x=x, x_next=np.zeros_like(x), y=np.zeros((n_lanes, n_y)), works=work("work", n_lanes),
+        box_works=work("box_work", n_lanes), box_status=work("box_status", n_lanes),
         active=np.ones(n_lanes, dtype=np.bool_), diverged_step=np.full(n_lanes, -1, np.int64),
         sums=np.zeros((n_lanes, N_SUMS + N_VEHICLE_SUMS)), pair_sums=np.zeros(len(plan.pairs)),
         records=np.zeros((len(plan.recorded), n_records, n_rec)),
         exo=[np.zeros((len(plan.streams), plan.chunk, N_EXO)) for _ in range(2)],
         w_chunk=np.zeros((plan.n_wrench_lanes, plan.chunk, 6)),  # reference lanes first
         ref=np.zeros((plan.chunk, N_REF)), starts=list(range(0, plan.n_total, plan.chunk)))
+
+
+def work(name: str, n: int) -> np.ndarray:
+    """``n`` zeroed scratch arrays ``name`` of ``layout.WORK_ARRAYS``."""
+    shape, dtype = WORK_ARRAYS[name]
+    return np.zeros((n, *shape), dtype=dtype)
 
 
 class _Streams:
@@ -337,7 +338,8 @@ def _step_blocks(plan: BatchPlan, arrays: LaneArrays, key: str, b0: int, b1: int
     bg.kernels.advance(bg.blocks, b0, b1, bg.uniform, bg.block_lanes, group.entry.n_out, k0, n,
                        exo_chunk, plan.exo_index, arrays.ref, plan.shared, group.params,
                        arrays.active, arrays.diverged_step, plan.k_ss, plan.w_slot,
-                       arrays.w_chunk, plan.record_slot, plan.record_every, arrays.records)
+                       arrays.w_chunk, plan.record_slot, plan.record_every, arrays.records,
+                       bg.box_work, bg.box_status)
 
 
 def _step_chunk(plan: BatchPlan, arrays: LaneArrays, streams: _Streams, tasks: list,
@@ -432,10 +434,8 @@ def prepare_lane_blocks(controllers: Sequence[str], settings: Settings) -> dict[
     compilation (once per machine) out of the first run.
     """
     entries = [registry.get(name) for name in controllers]
-    if not settings.vehicle.is_paper_model:
-        return {entry.key: False for entry in entries}
-    n_u = allocation_matrix(settings.platform).shape[1]
-    layouts = [block_engine.block_layout(entry, _layout(entry, settings), n_u)
+    c = shared_parameters(settings)
+    layouts = [block_engine.block_layout(entry, _layout(entry, settings), c)
                for entry in entries]
     kernels = block_engine.block_engines(entries, layouts)
     return {entry.key: kernel is not None for entry, kernel in zip(entries, kernels)}
@@ -479,12 +479,11 @@ def _block_groups(groups: dict[str, LawGroup], lane_blocks: bool | None, c: Shar
     when they are fewer than ``MIN_BLOCK_LANES`` (a block of them would cost more);
     ``lane_blocks=True`` puts every lane in a block.
     """
-    if c.vehicle or lane_blocks is False:
+    if lane_blocks is False:
         return {}
     keys = [key for key, group in groups.items()
             if lane_blocks or group.lanes.size >= block_engine.MIN_BLOCK_LANES]
-    layouts = [block_engine.block_layout(groups[k].entry, groups[k].layout, c.F.shape[1])
-               for k in keys]
+    layouts = [block_engine.block_layout(groups[k].entry, groups[k].layout, c) for k in keys]
     kernels = block_engine.block_engines([groups[k].entry for k in keys], layouts)
     out = {}
     B = LANE_BLOCK
@@ -513,11 +512,8 @@ def _block_groups(groups: dict[str, LawGroup], lane_blocks: bool | None, c: Shar
         put("bias_gyro", params.bias_gyro[source][..., None])
         put("inertia", params.inertia[source].reshape(n_blocks, B, 9))
         put("inertia_inv", params.inertia_inv[source].reshape(n_blocks, B, 9))
-        uniform = np.zeros(layout.uniform_size)
-        for region, value in (("gains", c.gains), ("r_cp", c.r_cp), ("F", c.F),
-                              ("F_inv", c.F_inv)):
-            layout.uniform(uniform, region)[:] = np.asarray(value).ravel()
-        out[key] = (BlockGroup(kernel, blocks, uniform, block_lanes, layout), rest)
+        out[key] = (BlockGroup(kernel, blocks, layout.fill_uniform(c), block_lanes, layout,
+                               work("box_work", n_blocks), work("box_status", n_blocks)), rest)
     return out
 
 

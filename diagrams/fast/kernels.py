@@ -16,7 +16,7 @@ from indindo.blocks._jit import driver, kernel, small_kernel
 from indindo.blocks.allocation import matvec
 from indindo.blocks.plant import N_STATE, plant_step, translational_acceleration
 from indindo.blocks.reference import lissajous
-from indindo.blocks.rotors import box_allocate, rotor_input, rotor_model_step, rotor_step
+from indindo.blocks.rotors import box_solve, in_box, rotor_input, rotor_model_step, rotor_step
 from indindo.blocks.sensors import imu_measure, specific_force_measure, world_acceleration
 from indindo.blocks.tracking import tracking_law
 
@@ -35,7 +35,8 @@ from .layout import (DEXT_HELD, DEXT_HELD_END, EXO_D_EXT, EXO_D_EXT_END, EXO_N_A
                      WIND_HELD, WIND_HELD_END, X_OMEGA, X_OMEGA_END, X_R, X_R_END)
 
 __all__ = ["delay_shift", "vehicle_sense", "track", "paper_sense_and_track", "sense_and_track",
-           "vehicle_actuate", "fly", "paper_allocate_and_fly", "allocate_and_fly",
+           "allocate", "allocate_in_box", "vehicle_drive", "vehicle_actuate", "fly",
+           "paper_allocate_and_fly", "drive_and_fly", "allocate_and_fly",
            "accumulate_metrics", "accumulate_lane", "divergence_sum", "keep_wrench",
            "record_step", "pair_and_record", "chunk_pair_sums", "is_diverged", "finish_step",
            "reference_chunk"]
@@ -157,16 +158,26 @@ def sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
 
 
 @small_kernel
-def vehicle_actuate(x, c, box_work, box_status, x_next, y):
-    """Allocation, command delay and rotors under the vehicle options (S16); writes the
-    wrench the plant holds over the step into ``x_next``."""
-    w = y[S_W:S_W + 6]
+def allocate(c, y):
+    """S10 step 4, first part: ``u = F^-1 w``; True when the box allocation must correct
+    it (rotor limits on and ``u`` outside the box: ``allocate_in_box``)."""
+    matvec(c.F_inv, y[S_W:S_W + 6], y[S_U:S_U + 6])
+    return c.limits and not in_box(y[S_U:S_U + 6], c.box_lower, c.box_upper)
+
+
+@small_kernel
+def allocate_in_box(c, box_work, box_status, y):
+    """The box allocation of ``u`` (S16) from the unconstrained ``u`` outside the box that
+    ``allocate`` left (together: ``blocks.rotors.box_allocate``)."""
+    box_solve(c.box_A, c.box_weights, c.box_lower, c.box_upper, y[S_W:S_W + 6],
+              y[S_U:S_U + 6], box_work, box_status)
+
+
+@small_kernel
+def vehicle_drive(x, c, x_next, y):
+    """Command delay and rotors under the vehicle options (S16), from the allocation's
+    ``u``; writes the wrench the plant holds over the step into ``x_next``."""
     u = y[S_U:S_U + 6]
-    if c.limits:
-        box_allocate(c.F_inv, c.box_A, c.box_weights, c.box_lower, c.box_upper, w, u,
-                     box_work, box_status)
-    else:
-        matvec(c.F_inv, w, u)
     command = y[S_COMMAND:S_COMMAND_END]
     if c.d_cmd > 0:
         delay_shift(x, x_next, c.o_cmd, 6, c.d_cmd, u, command)
@@ -193,6 +204,15 @@ def vehicle_actuate(x, c, box_work, box_status, x_next, y):
 
 
 @small_kernel
+def vehicle_actuate(x, c, box_work, box_status, x_next, y):
+    """Allocation (``allocate``, then ``allocate_in_box`` where the limits bind), command
+    delay and rotors (``vehicle_drive``) under the vehicle options (S16)."""
+    if allocate(c, y):
+        allocate_in_box(c, box_work, box_status, y)
+    vehicle_drive(x, c, x_next, y)
+
+
+@small_kernel
 def fly(x, exo, mass, inertia, inertia_inv, drag, r_cp, gravity, sample_time, work, x_next):
     """S10 step 5: the plant step under the wrench ``x_next[W_HELD:]``, and the wind and
     external wrench it held."""
@@ -216,10 +236,20 @@ def paper_allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, F_inv, F, r
 
 
 @small_kernel
+def drive_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, x_next, y):
+    """S10 steps 4-5 after the allocation under the vehicle options: ``vehicle_drive``,
+    then the plant step (``fly``), as ``allocate_and_fly`` runs them (the lane blocks
+    allocate first, for all their lanes)."""
+    vehicle_drive(x, c, x_next, y)
+    fly(x, exo, mass, inertia, inertia_inv, drag, c.r_cp, c.gravity, c.sample_time, work,
+        x_next)
+
+
+@small_kernel
 def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
                      x_next, y):
     """S10 steps 4-5: ``u = F^-1 w``, applied wrench ``F u``, plant step, held inputs
-    (with the vehicle options: ``vehicle_actuate``)."""
+    (with the vehicle options: ``vehicle_actuate``, then ``fly``)."""
     if c.vehicle:
         vehicle_actuate(x, c, box_work, box_status, x_next, y)
         fly(x, exo, mass, inertia, inertia_inv, drag, c.r_cp, c.gravity, c.sample_time, work,

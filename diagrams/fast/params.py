@@ -21,7 +21,8 @@ from ..loops import vehicle_blocks
 from ..metrics import rotor_box
 from .layout import FEEDBACK_MEASURED, N_PLANT
 
-__all__ = ["Shared", "Lanes", "shared_parameters", "vehicle_offsets", "lane_parameters"]
+__all__ = ["Shared", "Lanes", "STRUCTURE_FIELDS", "UNIFORM_FIELDS", "SCALAR_FIELDS",
+           "shared_parameters", "vehicle_offsets", "lane_parameters"]
 
 #: Parameters shared by every lane of a batch (one ``Settings``); after ``F_inv`` the
 #: vehicle options (S16): flags, box-allocation constants, delays in samples, rotor
@@ -34,6 +35,22 @@ Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains referenc
                               "specific_force d_imu d_cmd dynamics feedback rotor "
                               "o_acc_delay o_gyro_delay o_cmd o_rotors o_model o_memory "
                               "metric_lower metric_upper metric_u_max")
+#: The fields of ``Shared`` that decide a step's structure: which branches of the step
+#: functions run and where the vehicle blocks keep their states. The lane blocks
+#: (``diagrams.block_engine``) compile them in as constants, so a block's step has no
+#: branch on them.
+STRUCTURE_FIELDS = ("vehicle", "limits", "specific_force", "d_imu", "d_cmd", "dynamics",
+                    "feedback", "o_acc_delay", "o_gyro_delay", "o_cmd", "o_rotors", "o_model",
+                    "o_memory")
+#: The arrays of ``Shared`` that every lane of a step reads alike: the uniform regions of
+#: the lane blocks (the reference is computed once per step, outside them).
+UNIFORM_FIELDS = ("gains", "r_cp", "F", "F_inv", "box_A", "box_weights", "box_lower",
+                  "box_upper", "rotor", "metric_lower", "metric_upper")
+#: The fields of ``Shared`` the lane blocks read as they are (scalars, and the reference).
+SCALAR_FIELDS = ("noisy_feedback", "sample_time", "gravity", "reference", "metric_u_max")
+if sorted(STRUCTURE_FIELDS + UNIFORM_FIELDS + SCALAR_FIELDS) != sorted(Shared._fields):
+    raise ImportError("STRUCTURE_FIELDS, UNIFORM_FIELDS and SCALAR_FIELDS must split the "
+                      "fields of Shared")
 #: Per-lane arrays: controller index (registry order), true plant, sensor biases.
 Lanes = namedtuple("Lanes", "controller mass inertia inertia_inv drag bias_acc bias_gyro")
 
