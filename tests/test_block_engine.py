@@ -6,8 +6,11 @@ import numpy as np
 import pytest
 
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
+from indindo.blocks.vehicle import REALISTIC_VEHICLE, VehicleOptions
 from indindo.diagrams import registry
-from indindo.diagrams.block_engine import MIN_BLOCK_LANES, BlockLayout
+from indindo.diagrams.block_engine import MIN_BLOCK_LANES, BlockLayout, block_layout
+from indindo.diagrams.fast.params import UNIFORM_FIELDS, shared_parameters
+from indindo.diagrams.fast.state import lane_layout
 from indindo.diagrams.fast import Lane, prepare_lane_blocks, run_lanes
 from indindo.diagrams.lanes import LANE_BLOCK
 
@@ -58,6 +61,81 @@ def test_the_blocks_give_the_lane_by_lane_rms_dw_bit_for_bit(both_ways):
     assert a.pair_rms_dw == b.pair_rms_dw
 
 
+REALISTIC = DEFAULT_SETTINGS.with_vehicle("realistic")
+#: each option of the realistic vehicle alone (S16)
+OPTIONS_ALONE = {
+    "rotor limits": VehicleOptions(rotor_limits=REALISTIC_VEHICLE.rotor_limits),
+    "rotor dynamics": VehicleOptions(rotor_dynamics=REALISTIC_VEHICLE.rotor_dynamics),
+    "specific force": VehicleOptions(specific_force=True),
+    "latency": VehicleOptions(latency=REALISTIC_VEHICLE.latency),
+}
+
+
+@pytest.fixture(scope="module")
+def realistic_both_ways():
+    """Every registered law on the realistic vehicle, a block and a half of lanes each."""
+    lanes = _lanes(list(registry.keys()), LANE_BLOCK + LANE_BLOCK // 2)
+    return {blocks: run_lanes(lanes, REALISTIC, n_steps=N_STEPS, chunk=120, lane_blocks=blocks)
+            for blocks in (True, False)}
+
+
+@pytest.mark.parametrize("law", registry.keys())
+def test_the_realistic_blocks_give_the_lane_by_lane_metrics_bit_for_bit(realistic_both_ways,
+                                                                        law):
+    a, b = realistic_both_ways[True], realistic_both_ways[False]
+    for i in _by_law(a, law):
+        np.testing.assert_array_equal(list(a.metrics[i].values()),
+                                      list(b.metrics[i].values()))  # atol = rtol = 0
+
+
+@pytest.mark.parametrize("law", registry.keys())
+def test_the_realistic_blocks_record_the_lane_by_lane_signals_bit_for_bit(realistic_both_ways,
+                                                                          law):
+    a, b = realistic_both_ways[True], realistic_both_ways[False]
+    for i in _by_law(a, law):
+        if i in a.runs:
+            for name, signal in a.runs[i].signals.items():
+                np.testing.assert_array_equal(signal, b.runs[i].signals[name])
+
+
+def test_the_realistic_blocks_give_the_lane_by_lane_rms_dw_bit_for_bit(realistic_both_ways):
+    a, b = realistic_both_ways[True], realistic_both_ways[False]
+    assert a.pair_rms_dw == b.pair_rms_dw
+
+
+def test_the_realistic_blocks_run_the_box_solve(realistic_both_ways):
+    """The case asks for inputs beyond the limits: the lanes outside the box take the
+    box solve of the blocks' second loop (else the comparisons above would not cover it)."""
+    a = realistic_both_ways[True]
+    assert all(m["asked_beyond_limits"] == 1.0 for m in a.metrics)
+
+
+@pytest.fixture(scope="module", params=list(OPTIONS_ALONE))
+def option_both_ways(request):
+    """The paper pair under one vehicle option alone, stepped both ways."""
+    settings = DEFAULT_SETTINGS.with_vehicle(OPTIONS_ALONE[request.param])
+    lanes = _lanes(["indi", "ndi_ndo"], LANE_BLOCK + LANE_BLOCK // 2)
+    return {blocks: run_lanes(lanes, settings, n_steps=N_STEPS, chunk=120, lane_blocks=blocks)
+            for blocks in (True, False)}
+
+
+def test_one_option_alone_gives_the_lane_by_lane_metrics_bit_for_bit(option_both_ways):
+    a, b = option_both_ways[True], option_both_ways[False]
+    np.testing.assert_array_equal([list(m.values()) for m in a.metrics],
+                                  [list(m.values()) for m in b.metrics])  # atol = rtol = 0
+
+
+def test_one_option_alone_records_the_lane_by_lane_signals_bit_for_bit(option_both_ways):
+    a, b = option_both_ways[True], option_both_ways[False]
+    for i, run in a.runs.items():
+        for name, signal in run.signals.items():
+            np.testing.assert_array_equal(signal, b.runs[i].signals[name])
+
+
+def test_one_option_alone_gives_the_lane_by_lane_rms_dw_bit_for_bit(option_both_ways):
+    assert option_both_ways[True].pair_rms_dw == option_both_ways[False].pair_rms_dw
+
+
 @pytest.fixture(scope="module")
 def with_a_remainder():
     """The paper pair, a full block and a remainder each: by default too few lanes for
@@ -100,15 +178,8 @@ def test_prepare_lane_blocks_has_the_block_kernels_of_the_registered_laws():
     assert all(prepare_lane_blocks(list(registry.keys()), DEFAULT_SETTINGS).values())
 
 
-def test_prepare_lane_blocks_has_none_for_the_realistic_vehicle():
-    realistic = DEFAULT_SETTINGS.with_vehicle("realistic")
-    assert not any(prepare_lane_blocks(["indi"], realistic).values())
-
-
-def test_lane_blocks_on_the_realistic_vehicle_is_refused_naming_the_setting():
-    with pytest.raises(ValueError, match="lane_blocks=True needs the paper's vehicle"):
-        run_lanes(_lanes(["indi"], 1), DEFAULT_SETTINGS.with_vehicle("realistic"), n_steps=2,
-                  lane_blocks=True)
+def test_prepare_lane_blocks_has_the_block_kernels_on_the_realistic_vehicle():
+    assert all(prepare_lane_blocks(["indi"], REALISTIC).values())
 
 
 def test_lane_blocks_must_be_none_true_or_false():
@@ -116,11 +187,47 @@ def test_lane_blocks_must_be_none_true_or_false():
         run_lanes(_lanes(["indi"], 1), DEFAULT_SETTINGS, n_steps=2, lane_blocks="yes")
 
 
+def _realistic_layout(law="indi"):
+    return block_layout(registry.get(law), lane_layout(law, REALISTIC),
+                        shared_parameters(REALISTIC))
+
+
 def test_a_block_layout_packs_its_regions_without_overlap():
-    layout = BlockLayout(n_x=40, c0=33, c1=40, n_y=150, n_u=6)
+    layout = BlockLayout(n_x=40, c0=33, c1=40, n_y=150, n_u=6, structure=(),
+                         uniform_shapes=(("F", (6, 6)),))
     spans = sorted((layout.offsets[name], layout.offsets[name] + n * LANE_BLOCK)
                    for name, n in layout.lane_regions)
     assert all(a[1] == b[0] for a, b in zip(spans, spans[1:])) and spans[-1][1] == layout.size
+
+
+def test_a_block_layout_packs_its_uniform_regions_without_overlap():
+    layout = _realistic_layout()
+    spans = sorted((layout.offsets[name], layout.offsets[name] + n)
+                   for name, n in layout.uniform_regions)
+    assert (all(a[1] == b[0] for a, b in zip(spans, spans[1:])) and spans[0][0] == 0
+            and spans[-1][1] == layout.uniform_size)
+
+
+def test_the_uniform_array_holds_every_uniform_field_of_the_shared_parameters():
+    layout, c = _realistic_layout(), shared_parameters(REALISTIC)
+    uniform = layout.fill_uniform(c)
+    for name in UNIFORM_FIELDS:
+        np.testing.assert_array_equal(layout.uniform(uniform, name),
+                                      np.ravel(getattr(c, name)))  # a copy: exact
+
+
+def test_a_block_layout_survives_its_compile_job_as_json():
+    import json
+
+    layout = _realistic_layout()
+    assert BlockLayout(**json.loads(json.dumps(layout.__dict__))) == layout
+
+
+def test_the_vehicle_options_give_their_own_block_layouts():
+    paper = block_layout(registry.get("indi"), lane_layout("indi", DEFAULT_SETTINGS),
+                         shared_parameters(DEFAULT_SETTINGS))
+    assert dict(paper.structure)["vehicle"] is False
+    assert dict(_realistic_layout().structure)["limits"] is True
 
 
 def test_a_short_horizon_steps_the_same_in_blocks_and_lane_by_lane():

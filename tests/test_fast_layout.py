@@ -95,7 +95,8 @@ def test_the_box_scratch_has_the_box_allocators_shapes():
 
 
 def test_a_block_lane_holds_the_layouts_widths():
-    regions = dict(BlockLayout(n_x=40, c0=33, c1=40, n_y=120, n_u=6).lane_regions)
+    regions = dict(BlockLayout(n_x=40, c0=33, c1=40, n_y=120, n_u=6, structure=(),
+                               uniform_shapes=()).lane_regions)
     assert regions["exo"] == layout.N_EXO
     assert regions["work"] == int(np.prod(layout.PLANT_WORK_SHAPE))
 

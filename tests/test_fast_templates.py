@@ -12,16 +12,22 @@ from indindo.blocks.parameters import DEFAULT_SETTINGS
 from indindo.diagrams import block_engine, registry
 from indindo.diagrams.codegen import exec_generated, source_digest
 from indindo.diagrams.fast import templates
+from indindo.diagrams.fast.params import shared_parameters
 from indindo.diagrams.fast.state import lane_layout
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+REALISTIC = DEFAULT_SETTINGS.with_vehicle("realistic")
+
+
 def _texts(key: str) -> dict[str, str]:
     entry = registry.get(key)
-    layout = block_engine.block_layout(entry, lane_layout(key, DEFAULT_SETTINGS), 6)
+    layouts = {name: block_engine.block_layout(entry, lane_layout(key, s), shared_parameters(s))
+               for name, s in (("paper", DEFAULT_SETTINGS), ("realistic", REALISTIC))}
     return {"engine": templates.engine_text(entry),
-            "blocks": block_engine.block_text(entry, layout)[0]}
+            **{f"blocks_{name}": block_engine.block_text(entry, layout)[0]
+               for name, layout in layouts.items()}}
 
 
 @pytest.fixture(scope="module", params=registry.keys())
@@ -57,3 +63,11 @@ def test_every_rendered_module_imports_what_it_names(rendered, tmp_path):
 def test_the_engine_text_carries_the_digest_of_its_sources():
     entry = registry.get("indi")
     assert f"digest {source_digest(entry.law_step)}" in templates.engine_text(entry)
+
+
+def test_the_block_text_holds_the_vehicle_structure_as_constants():
+    entry = registry.get("indi")
+    layout = block_engine.block_layout(entry, lane_layout("indi", REALISTIC),
+                                       shared_parameters(REALISTIC))
+    text = block_engine.block_text(entry, layout)[0]
+    assert "K_LIMITS = True" in text and "K_D_IMU = 1" in text

@@ -9,9 +9,9 @@ from scipy.optimize import lsq_linear
 
 from indindo.blocks.allocation import allocation, allocation_matrix, matvec
 from indindo.blocks.parameters import PLATFORM, Platform
-from indindo.blocks.rotors import (BoxAllocator, limited_allocation, rotor_constants,
-                                   rotor_input, rotor_model_step, rotor_speed, rotor_step,
-                                   rotors)
+from indindo.blocks.rotors import (BoxAllocator, box_solve, in_box, limited_allocation,
+                                   rotor_constants, rotor_input, rotor_model_step, rotor_speed,
+                                   rotor_step, rotors)
 from indindo.blocks.vehicle import RotorDynamics, RotorLimits
 
 TS = 1e-4
@@ -229,3 +229,38 @@ def test_rotor_block_holds_a_steady_command():
     y = sys.output(0.0, x, u_cmd)
     np.testing.assert_allclose(np.concatenate([sys.dynamics(0.0, x, u_cmd), y]),
                                np.concatenate([x, u_cmd, u_cmd]), rtol=1e-15, atol=0)
+
+
+def test_in_box_is_true_inside_false_beyond_either_bound():
+    lower, upper = np.zeros(6), np.ones(6)
+    inside = np.full(6, 0.5)
+    below, above = inside.copy(), inside.copy()
+    below[2], above[4] = -1e-300, 1.0 + 1e-15
+    assert in_box(inside, lower, upper) and in_box(upper.copy(), lower, upper)
+    assert not in_box(below, lower, upper) and not in_box(above, lower, upper)
+
+
+def test_in_box_counts_a_nan_as_inside_like_the_allocations_bound_tests():
+    """No bound test of the active-set solve fires on a NaN, so nothing is clipped."""
+    u = np.full(6, 0.5)
+    u[0] = math.nan
+    assert in_box(u, np.zeros(6), np.ones(6))
+
+
+def test_box_solve_from_the_unconstrained_input_is_box_allocate_bit_for_bit():
+    """``box_allocate`` = ``F^-1 w``, ``in_box``, ``box_solve``: the lane blocks call the
+    last two apart, on the lanes outside the box."""
+    solver = BoxAllocator(PLATFORM, RotorLimits())
+    checked = 0
+    for w in _wrenches(11, 200):
+        u_whole, u_parts = np.empty(6), np.empty(6)
+        n_whole = solver.allocate(w, u_whole)
+        matvec(solver.F_inv, w, u_parts)
+        if in_box(u_parts, solver.lower, solver.upper):
+            continue
+        n_parts = box_solve(solver.A, solver.weights, solver.lower, solver.upper, w, u_parts,
+                            np.zeros((10, 6)), np.zeros(12, np.int64))
+        np.testing.assert_array_equal(u_parts, u_whole)  # atol = rtol = 0
+        assert n_parts == n_whole
+        checked += 1
+    assert checked > 50
