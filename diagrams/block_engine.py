@@ -1,14 +1,19 @@
 """The fast engine's lane blocks: ``LANE_BLOCK`` lanes of one law per vector loop (MODEL.md S10).
 
-On the paper's vehicle a law's lanes step in blocks. A block is one flat array
-(``BlockLayout``) of lane regions: each lane's state, next state, signals, wind and noise
-of the step, body, plant scratch and metric sums, component ``i`` of lane ``l`` at
-``offset + i * LANE_BLOCK + l``. What every lane reads alike (the gains, ``r_cp``, ``F``,
-``F^-1``; the reference of the step) sits in arrays of its own. ``block_step`` runs the
-step functions of ``diagrams.fast.kernels`` (``paper_sense_and_track``, the law step,
-``paper_allocate_and_fly``, ``accumulate_metrics``, ``divergence_sum``: the very functions
-the lane-by-lane step calls) on lane views (``diagrams.lanes``) in one loop over the
-block's lanes, which LLVM vectorises once every kernel is inlined into it. ``advance``
+A law's lanes step in blocks, on the paper's vehicle and under the vehicle options (S16).
+A block is one flat array (``BlockLayout``) of lane regions: each lane's state, next
+state, signals, wind and noise of the step, body, plant scratch and metric sums,
+component ``i`` of lane ``l`` at ``offset + i * LANE_BLOCK + l``. What every lane reads
+alike (the arrays of ``fast.params.UNIFORM_FIELDS``: gains, ``r_cp``, ``F``, ``F^-1``, the
+box allocation's constants, ...; the reference of the step) sits in arrays of its own.
+``block_step`` runs the step functions of ``diagrams.fast.kernels`` (``sense_and_track``,
+the law step, ``allocate_and_fly`` or its parts, ``accumulate_lane``, ``divergence_sum``:
+the very functions the lane-by-lane step calls) on lane views (``diagrams.lanes``) in a
+loop over the block's lanes, which LLVM vectorises once every kernel is inlined into it:
+the fields of ``Shared`` that fix the step's structure (``fast.params.STRUCTURE_FIELDS``:
+which options are on, where their states sit) are constants of the block kernels, so the
+loop has no branch on them. Under rotor limits the lanes whose unconstrained input leaves
+the box take the active-set solve one by one between two vector loops. ``advance``
 steps a range of a group's blocks through a chunk: after each block step, lane by lane,
 the wrench kept for ``RMS_dw``, the records and the divergence decision. It holds no
 lock and reads no other law's lanes (the ``RMS_dw`` sums of the chunk follow it,
@@ -17,8 +22,8 @@ on its threads. The results are bitwise those of the lane-by-lane step: the same
 operations in the same order on every lane.
 
 The block kernels are generated per law and layout from ``fast.templates.BLOCK_TEMPLATE``
-(``block_text``: the region offsets are constants of the generated module, so every
-address is a constant plus the lane) and compiled in a
+(``block_text``: the region offsets and the structure fields are constants of the
+generated module, so every address is a constant plus the lane) and compiled in a
 child process (``compile_blocks``) with LLVM options that let it inline the kernels, unroll
 their small loops, pay for a few run-time overlap checks and use the widest vectors. The
 options are process-wide, so they stay in the child; the caller loads the compiled block
@@ -149,8 +154,8 @@ class BlockLayout:
 
 
 def step_arguments(layout: BlockLayout) -> str:
-    """The arguments of ``Shared`` in a block's step, in its field order: a structure
-    field's constant, a view of a uniform region, else ``c``'s own field."""
+    """The arguments of ``Shared`` in a block's step, in its field order, one a line: a
+    structure field's constant, a view of a uniform region, else ``c``'s own field."""
     shapes = dict(layout.uniform_shapes)
     out = []
     for name in Shared._fields:
@@ -163,7 +168,8 @@ def step_arguments(layout: BlockLayout) -> str:
             out.append(f"uniform_matrix(uniform, O_{name.upper()}, {rows}, {cols})")
         else:
             out.append(f"c.{name}")
-    return ", ".join(out)
+    # one per line, each with its field's name (positional: numba builds it so)
+    return "\n".join(f"        {arg},  # {name}" for arg, name in zip(out, Shared._fields))
 
 
 # the compile child: LLVM options first, then the block kernels of the given jobs

@@ -12,7 +12,7 @@
   one;
 * step (``_set_up``, ``_step_chunk``): the lanes' initial states, then each chunk: the
   reference of the chunk once (``reference_chunk``), every law's lane blocks at once
-  (``BlockGroup``, the paper's vehicle), then the lanes stepped one by one (the reference
+  (``BlockGroup``), then the lanes stepped one by one (the reference
   law's first: the other lanes of a realisation add their ``RMS_dw`` terms while they
   step), then the ``RMS_dw`` sums of the block lanes; the S12 metric sums and the
   rotor-input sums are accumulated while stepping;

@@ -5,8 +5,11 @@ One control step of a lane is ``sense_and_track`` (IMU, outer loop), the law's s
 actuation, plant) and ``finish_step`` (metric sums, ``RMS_dw`` sums, records, divergence).
 They call the very block kernels the python-control blocks call; every offset they read
 is a name of ``diagrams.fast.layout`` (or ``registry.S_*``). The ``paper_*`` functions are
-the paper's vehicle's path, which the lane blocks (``diagrams.block_engine``) call on lane
-views. All are compiled with the flag sets of ``blocks._jit``.
+the paper's vehicle's path. The lane blocks (``diagrams.block_engine``) call the same
+functions on lane views, under rotor limits in three parts (``allocate``,
+``allocate_in_box`` for the lanes outside the box, ``drive_and_fly``), the parts
+``allocate_and_fly`` calls in that order. All are compiled with the flag sets of
+``blocks._jit``.
 """
 from __future__ import annotations
 

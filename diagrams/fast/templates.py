@@ -138,9 +138,11 @@ N_METRIC_SUMS = {n_sums}
 
 @small_kernel
 def step_parameters(uniform, c):
-    """``c`` as the block's lanes read it: the structure fields constants of this module
-    (the step has no branch on them), the arrays views of the uniform regions."""
-    return Shared({step_arguments})
+    """``c`` as the block's lanes read it: the structure fields as constants of this
+    module (the step has no branch on them), the arrays as views of the uniform regions."""
+    return Shared(
+{step_arguments}
+    )
 
 
 @kernel
