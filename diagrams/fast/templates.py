@@ -118,15 +118,16 @@ Do not edit: rewritten whenever the sources it compiles change (digest {digest})
 """
 from indindo.blocks._jit import kernel, small_kernel
 from indindo.blocks.plant import N_STATE
-from indindo.diagrams.fast.kernels import (accumulate_lane, allocate, allocate_and_fly,
+from indindo.diagrams.fast.kernels import (accumulate_lane, accumulate_metrics, allocate,
                                            allocate_in_box, divergence_sum, drive_and_fly,
-                                           is_diverged, keep_wrench, record_step,
+                                           is_diverged, keep_wrench, paper_allocate_and_fly,
+                                           paper_sense_and_track, record_step,
                                            sense_and_track)
 from indindo.diagrams.fast.layout import PLANT_WORK_ROWS
 from indindo.diagrams.fast.params import Shared
 from indindo.diagrams.lanes import (LANE_BLOCK, lane_matrix, lane_vector, uniform_matrix,
                                     uniform_vector)
-from indindo.diagrams.registry import S_OWN, S_W
+from indindo.diagrams.registry import S_OWN, S_U, S_W
 from {module} import {name} as law_step
 
 B = LANE_BLOCK
@@ -159,14 +160,24 @@ def block_step(blk, uniform, ref, k, k_ss, c, p, box_work, box_status):
     for lane in range(B):
         x, xn, y, exo = lane_signals(blk, lane)
         mass, inertia, inertia_inv, drag, work = lane_body(blk, lane)
-        sense_and_track(ref, x, exo, mass, drag, blk[O_BIAS_ACC + lane],
-                        blk[O_BIAS_GYRO + lane], s, xn, y)
+        bias_acc, bias_gyro = blk[O_BIAS_ACC + lane], blk[O_BIAS_GYRO + lane]
+        # on the paper's vehicle the paper's path itself (what sense_and_track and
+        # allocate_and_fly run there): numba compiles no branch of the options
+        if K_VEHICLE:
+            sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, s, xn, y)
+        else:
+            paper_sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, s.gravity,
+                                  s.noisy_feedback, s.gains, y)
         law_step(x[C0:C1], xn[C0:C1], y, p, y[S_W:S_W + 6], y[S_OWN:])
         if K_LIMITS:
             blk[O_OUTSIDE + lane] = 1.0 if allocate(s, y) else 0.0
+        elif K_VEHICLE:
+            allocate(s, y)  # u = F^-1 w; without limits nothing to correct
+            drive_and_fly(x, exo, mass, inertia, inertia_inv, drag, s, work, xn, y)
+            finish_lane(blk, lane, k, k_ss, s)
         else:
-            allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, s, work, box_work,
-                             box_status, xn, y)
+            paper_allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, s.F_inv, s.F,
+                                   s.r_cp, s.gravity, s.sample_time, work, xn, y)
             finish_lane(blk, lane, k, k_ss, s)
     if K_LIMITS:
         for lane in range(B):
@@ -203,8 +214,12 @@ def finish_lane(blk, lane, k, k_ss, s):
     x = lane_vector(blk, O_X + lane, N_X)
     xn = lane_vector(blk, O_X_NEXT + lane, N_X)
     y = lane_vector(blk, O_Y + lane, N_Y)
-    accumulate_lane(k, k_ss, s, y, lane_matrix(blk, O_WORK + lane, PLANT_WORK_ROWS, N_STATE),
-                    lane_vector(blk, O_SUMS + lane, N_METRIC_SUMS))
+    sums = lane_vector(blk, O_SUMS + lane, N_METRIC_SUMS)
+    if K_LIMITS:
+        accumulate_lane(k, k_ss, s, y, lane_matrix(blk, O_WORK + lane, PLANT_WORK_ROWS, N_STATE),
+                        sums)
+    else:  # what accumulate_lane runs without limits: the demand is the allocation's u
+        accumulate_metrics(k, k_ss, s, y, y[S_U:S_U + 6], sums)
     blk[O_CHECK + lane] = divergence_sum(xn, C1, y)
     for i in range(C1):
         x[i] = xn[i]
