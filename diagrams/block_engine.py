@@ -107,7 +107,8 @@ class BlockLayout:
         return (("x", self.n_x), ("x_next", self.n_x), ("y", self.n_y), ("exo", N_EXO),
                 ("mass", 1), ("drag", 1), ("bias_acc", 1), ("bias_gyro", 1), ("inertia", 9),
                 ("inertia_inv", 9), ("work", PLANT_WORK_ROWS * N_STATE),
-                ("sums", N_SUMS + N_VEHICLE_SUMS), ("check", 1), ("outside", 1))
+                ("sums", N_SUMS + N_VEHICLE_SUMS), ("check", 1), ("outside", 1),
+                ("live", 1))
 
     @property
     def uniform_regions(self) -> tuple[tuple[str, int], ...]:

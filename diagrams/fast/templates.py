@@ -153,8 +153,10 @@ def block_step(blk, uniform, ref, k, k_ss, c, p, box_work, box_status):
     each lane's next state becomes its state; ``ref`` (24,) is the reference of the step.
 
     Under rotor limits the lanes go through the step in three loops: to the unconstrained
-    allocation (``allocate``), the box solve of the lanes outside the box, one by one (its
-    data-dependent branches would stop the vector loop), the rest (``drive_and_fly``).
+    allocation (``allocate``), the box solve of the live lanes outside the box, one by one
+    (its data-dependent branches would stop the vector loop; a filler or a diverged lane,
+    ``blk[O_LIVE + lane] == 0``, keeps its unconstrained input: it is never reported),
+    the rest (``drive_and_fly``).
     """
     s = step_parameters(uniform, c)
     for lane in range(B):
@@ -181,7 +183,7 @@ def block_step(blk, uniform, ref, k, k_ss, c, p, box_work, box_status):
             finish_lane(blk, lane, k, k_ss, s)
     if K_LIMITS:
         for lane in range(B):
-            if blk[O_OUTSIDE + lane] != 0.0:
+            if blk[O_OUTSIDE + lane] != 0.0 and blk[O_LIVE + lane] != 0.0:
                 allocate_in_box(s, box_work, box_status, lane_vector(blk, O_Y + lane, N_Y))
         for lane in range(B):
             x, xn, y, exo = lane_signals(blk, lane)
@@ -244,9 +246,12 @@ def advance(blocks, b0, b1, uniform, block_lanes, n_own, k0, n, exo, exo_index, 
                 lane = lanes[s]
                 if lane >= 0 and active[lane]:
                     live = True
+                    blk[O_LIVE + s] = 1.0
                     e = exo_index[lane]
                     for i in range(N_EXO):
                         blk[O_EXO + i * B + s] = exo[e, j, i]
+                else:  # a filler or a diverged lane: no box solve
+                    blk[O_LIVE + s] = 0.0
             if not live:
                 break
             block_step(blk, uniform, ref[j], k, k_ss, c, p, box_work[b], box_status[b])
