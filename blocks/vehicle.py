@@ -17,7 +17,7 @@ Bad values raise a one-line ``ValueError`` naming the field and the value.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields
 
 import numpy as np
 
@@ -214,9 +214,10 @@ class VehicleOptions:
 
     @property
     def is_paper_model(self) -> bool:
-        """True when every option is off (the paper's model, bit for bit)."""
-        return (self.rotor_limits is None and self.rotor_dynamics is None
-                and not self.specific_force and self.latency == Latency())
+        """True when every option is off (the paper's model, bit for bit): every field at
+        its default, so a new option is off unless it is set."""
+        return all(getattr(self, f.name) == (f.default if f.default_factory is MISSING
+                                             else f.default_factory()) for f in fields(self))
 
 
 #: The "realistic vehicle" of the ablation: limits at TW 2.5, rotor lag with measured

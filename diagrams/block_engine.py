@@ -56,6 +56,10 @@ from .lanes import LANE_BLOCK
 from .metrics import N_SUMS, N_VEHICLE_SUMS
 from .registry import S_OWN, Controller
 
+__all__ = ["MIN_BLOCK_LANES", "LLVM_OPTIONS", "AVX512_VECTOR_WIDTH", "BlockLayout",
+           "step_arguments", "block_text", "import_generated", "compiled_mark", "llvm_options",
+           "block_engines", "compile_blocks", "block_layout"]
+
 #: a group of fewer lanes steps lane by lane, and so do fewer lanes beyond a group's last
 #: full block: a block computes all its LANE_BLOCK lanes, each about a quarter of a lane
 #: stepped alone, so a block costs about as much as this many lanes one by one (and it

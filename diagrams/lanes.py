@@ -25,6 +25,9 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic, models, overload, overload_attribute, register_model
 
+__all__ = ["vector_doubles", "LANE_BLOCK", "LaneViewType", "lane_vector", "lane_matrix",
+           "uniform_vector", "uniform_matrix"]
+
 
 
 def vector_doubles() -> int:

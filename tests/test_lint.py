@@ -25,3 +25,19 @@ def test_ruff_check_passes_on_the_repository():
     done = subprocess.run([*_ruff(), "check", "--no-cache", "--output-format", "concise", "."],
                           cwd=ROOT, capture_output=True, text=True)
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_every_public_module_declares_its_public_names():
+    # a module whose name does not start with "_" says what it exports (__all__)
+    import ast
+
+    missing = []
+    for folder in ("blocks", "diagrams", "analysis"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            if path.name.startswith("_") or "__pycache__" in path.parts:
+                continue
+            tree = ast.parse(path.read_text())
+            if not any(isinstance(n, ast.Assign) and any(getattr(t, "id", "") == "__all__"
+                                                         for t in n.targets) for n in tree.body):
+                missing.append(str(path.relative_to(ROOT)))
+    assert missing == []

@@ -2,10 +2,10 @@
 parallel test workers start (``make test``): otherwise each worker compiles them again.
 
 The laws are split between two processes that compile at the same time (one core each);
-each compiles its laws' lane-block kernels (``fast.prepare_lane_blocks``, the fast engine's
-batches on the paper's vehicle), runs a few steps of a tiny campaign per law on the paper's
-and the realistic vehicle, and the second also runs the python-control engine, which
-compiles the python-control blocks' kernels.
+each compiles its laws' lane-block kernels (``fast.prepare_lane_blocks``, the fast
+engine's batches on the paper's and the realistic vehicle), runs a few steps of a tiny
+campaign per law on both vehicles, and the second also runs the python-control engine,
+which compiles the python-control blocks' kernels.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from indindo.blocks.parameters import DEFAULT_SETTINGS
 from indindo.diagrams.fast import prepare_lane_blocks
 laws, control = sys.argv[1].split(","), sys.argv[2] == "control"
 prepare_lane_blocks(laws, DEFAULT_SETTINGS)
+prepare_lane_blocks(laws, DEFAULT_SETTINGS.with_vehicle("realistic"))
 if "indi" in laws:  # the ablation's unsynchronised INDI has a lane layout of its own
     prepare_lane_blocks(["indi"], DEFAULT_SETTINGS.with_options(synchronize=False))
 settings = replace(DEFAULT_SETTINGS, duration=0.002, steady_state_start=0.001)

@@ -32,11 +32,11 @@ steps, shorter when its buffers would exceed ``CHUNK_BYTES`` (``chunk_steps``), 
 does not grow with lanes x steps. A lane whose state turns
 non-finite or leaves the 100 m box is stopped and marked diverged; the others go on.
 
-On the paper's vehicle a law's lanes step in blocks of ``lanes.LANE_BLOCK``, one vector
-loop over the block's lanes (``diagrams.block_engine``) that calls the step functions
-of ``kernels`` on lane views (``paper_sense_and_track``, ``paper_allocate_and_fly``,
-``accumulate_metrics``, ``divergence_sum``): the same numbers, bit for bit, several lanes
-per instruction. ``run_lanes(..., lane_blocks=False)`` steps lane by lane.
+A law's lanes step in blocks of ``lanes.LANE_BLOCK`` on every vehicle, one vector loop
+over the block's lanes (``diagrams.block_engine``) that calls the step functions of
+``kernels`` on lane views, the vehicle options compiled in as constants; under rotor
+limits the box solve runs lane by lane between two vector loops: the same numbers, bit
+for bit. ``run_lanes(..., lane_blocks=False)`` steps lane by lane.
 
 The realistic-vehicle options (``Settings.vehicle``, MODEL.md S16) live in the shared
 step, as in ``diagrams.loops``: the IMU (paper or specific force, then its delay line and

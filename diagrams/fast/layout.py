@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from indindo.blocks.exogenous import EXOGENOUS_SLOTS
 from indindo.blocks.plant import N_HELD, N_STATE
 from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 
@@ -94,7 +95,7 @@ class SlotTable:
 
 
 #: one sample of the exogenous inputs of a step (S11)
-EXOGENOUS = SlotTable("exo", (("v_wind", 3), ("d_ext", 6), ("n_acc", 3), ("n_gyro", 3)))
+EXOGENOUS = SlotTable("exo", EXOGENOUS_SLOTS)
 #: the rigid body's state (``blocks.plant``): position, velocity, attitude, body rate
 BODY = SlotTable("body", (("p", 3), ("v", 3), ("R", 9), ("Omega", 3)))
 #: what the plant block holds over a step, after the body: the applied wrench (force,
