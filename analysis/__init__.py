@@ -7,7 +7,8 @@
    the options of the commands that run them);
 2. the analyses, which compute results (plain data, dataclasses, arrays) and write no
    prose: ``symbolic`` (sympy), ``frequency``, ``linear``, ``claims`` (with its parts
-   ``claim_parts`` and ``claim_rows``), ``findings`` (rules over the report's results);
+   ``claim_parts``, ``claim_checks`` and ``claim_rows``), ``findings`` (rules over the
+   report's results);
 3. ``studies/``: sweep files, the Dask sweep runner and its Zarr store, the three studies'
    designs, reductions and runs;
 4. ``report/``: the report's orchestration, its sections, figures and context, and the

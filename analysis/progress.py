@@ -63,7 +63,9 @@ def engine_cache_is_cold() -> bool:
     """Whether numba's on-disk cache holds none of the fast engine's compiled code (a
     first run after installing or after ``make clean``)."""
     for folder in _cache_folders():
-        if folder.is_dir() and next(folder.rglob("law_*.nbi"), None) is not None:
+        # the generated engine modules' cache: a law's lane kernels or its lane blocks
+        if folder.is_dir() and any(next(folder.rglob(pattern), None) is not None
+                                   for pattern in ("law_*.nbi", "blocks_*.nbi")):
             return False
     return True
 

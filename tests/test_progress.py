@@ -56,7 +56,7 @@ def test_a_warm_cache_says_nothing(tmp_path, monkeypatch):
     from indindo.analysis.progress import say_if_compiling
 
     (tmp_path / "diagrams").mkdir()
-    (tmp_path / "diagrams" / "fast.run_lanes-1.py311.nbi").write_bytes(b"")
+    (tmp_path / "diagrams" / "blocks_indi_0123456789abcdef.advance-1.py311.nbi").write_bytes(b"")
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     stream = io.StringIO()
     assert (say_if_compiling("fast", stream), stream.getvalue()) == (False, "")

@@ -65,6 +65,7 @@ def dataset_rows(dataset, point: int) -> list[dict]:
                 row = {"case": case, "controller": ctrl, "rep": r}
                 row.update({n: float(values[n][c, k, r]) for n in names})
                 row["diverged"] = bool(row["diverged"] == 1.0)
+                row["lost"] = bool(row.get("lost", 0.0) == 1.0)
                 rows.append(row)
     return rows
 

@@ -79,6 +79,7 @@ def point_rows(plan: Plan, data: np.ndarray, p: int) -> list[dict]:
                 row = {"case": name, "controller": ctrl, "rep": r}
                 row.update({k: float(v) for k, v in zip(names, values)})
                 row["diverged"] = bool(row["diverged"] == 1.0)
+                row["lost"] = bool(row.get("lost", 0.0) == 1.0)
                 rows.append(row)
     return rows
 

@@ -16,10 +16,10 @@ from typing import Sequence
 import numpy as np
 
 from indindo.blocks.parameters import Case, Settings
-from indindo.diagrams.metrics import METRICS, VEHICLE_METRICS
+from indindo.diagrams.metrics import LOSS_METRICS, METRICS, VEHICLE_METRICS
 
 from ..campaign.cases import PAPER_PAIR
-from ..campaign.run import value_columns
+from ..campaign.run import is_lost, value_columns
 
 __all__ = ["run_task", "variables", "worker_task"]
 
@@ -27,7 +27,7 @@ __all__ = ["run_task", "variables", "worker_task"]
 def variables(reference: str) -> tuple[str, ...]:
     """The data variables over (point, case, controller, rep): the campaign's metric
     columns (``metric_columns(reference)`` without case, controller, rep)."""
-    return value_columns(reference) + ("diverged", "diverged_at")
+    return value_columns(reference) + ("diverged", "diverged_at", "lost")
 
 
 def run_task(settings: Settings, lanes: Sequence[tuple[Case, int, int, int]],
@@ -44,7 +44,7 @@ def run_task(settings: Settings, lanes: Sequence[tuple[Case, int, int, int]],
     Returns
     -------
     (n_realisations, n_controllers, n_variables) array, variables in ``variables(reference)``
-    order (``diverged`` as 1.0 / 0.0).
+    order (``diverged`` and ``lost`` as 1.0 / 0.0).
     """
     from indindo.diagrams.fast import Lane, run_lanes
 
@@ -77,7 +77,10 @@ def run_task(settings: Settings, lanes: Sequence[tuple[Case, int, int, int]],
         else:
             row.append(float(vs_reference.get(i, math.nan)))
         row += [float(m[k]) for k in VEHICLE_METRICS]
+        row += [float(m[k]) for k in LOSS_METRICS]
         row += [1.0 if t_div is not None else 0.0, math.nan if t_div is None else float(t_div)]
+        row.append(1.0 if is_lost({"off_track_time": m["off_track_time"],
+                                   "diverged": t_div is not None}) else 0.0)
         out[i // nc, i % nc] = row
     return out
 
