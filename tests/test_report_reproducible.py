@@ -10,7 +10,7 @@ import pytest
 
 from indindo.analysis.campaign.cases import paper_cases
 from indindo.analysis.campaign.run import CampaignResult
-from indindo.analysis.report import ablations, build
+from indindo.analysis.report import ablations, build, claims, flyable
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 
 #: the relative difference of a number between two CPU kinds (AVX2 vs AVX-512), above
@@ -63,10 +63,15 @@ def test_report_text_is_the_same_under_another_cpu_kinds_rounding(tmp_path, monk
     cases = tuple(paper_cases())
     plain = _build(tmp_path / "plain", settings, cases).read_text()
     rng = np.random.default_rng(20261223)
-    for module in (build, ablations):
+    for module in (build, ablations, flyable):
         real = module.run_campaign
         monkeypatch.setattr(module, "run_campaign",
                             lambda *a, _real=real, **k: perturbed(_real(*a, **k), rng))
+    # on one CPU kind the further realisations repeat the base's bit for bit (a test of
+    # report.claims); here only the base is perturbed, so that check is left out
+    real_compare = claims.compare_rows
+    monkeypatch.setattr(claims, "compare_rows",
+                        lambda a, b: (real_compare(a, b)[0], 0))
     other = _build(tmp_path / "other", settings, cases).read_text()
     changed = [(n, a, b) for n, (a, b) in enumerate(zip(plain.splitlines(),
                                                          other.splitlines()), 1) if a != b]

@@ -171,8 +171,8 @@ def write_flyable(ctx: ReportContext) -> SectionOutput:
     folder = ctx.data / FLYABLE_FOLDER
     metrics, summary = write_tables(outcome.result, folder)
     claims_csv = write_csv(folder / "claims.csv",
-                           [{"claim": k, "paper": a, "flyable": b}
+                           [{"claim": k, "paper_verdict": a, "flyable_verdict": b}
                             for k, a, b in verdict_changes(ctx.claims, outcome.claims)],
-                           ("claim", "paper", "flyable"))
+                           ("claim", "paper_verdict", "flyable_verdict"))
     links = {p.name: ctx.rel(p) for p in (metrics, summary, claims_csv)}
     return section(flyable_lines(outcome, ctx.claims, links), [metrics, summary, claims_csv])
