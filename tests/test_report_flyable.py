@@ -63,4 +63,5 @@ def test_section_counts_the_claims_that_keep_their_verdict(outcome):
 
 
 def test_section_names_the_laws_that_read_the_true_state(outcome):
-    assert "NDI read the true velocity or rate" in "\n".join(flyable_lines(outcome, outcome.claims))
+    assert "NDI read the true velocity or rate and no accelerometer" in "\n".join(
+        flyable_lines(outcome, outcome.claims))

@@ -38,8 +38,8 @@ FLYABLE_REPS = 10
 AT_LIMIT_GOAL = 0.05
 #: the section's tables, under the report's ``data/``
 FLYABLE_FOLDER = "flyable"
-#: the true-state entry of ``registry.READS``
-_TRUE_STATE = "true velocity or rate"
+#: the true-state and the accelerometer entries of ``registry.READS``
+_TRUE_STATE, _ACCELEROMETER = "true velocity or rate", "accelerometer"
 
 
 @dataclass(frozen=True)
@@ -114,7 +114,8 @@ def flyable_lines(outcome: FlyableOutcome, paper_claims: Sequence[ClaimResult],
     missed = [r for r in rows if not r["meets_goal"]]
     changes = verdict_changes(paper_claims, outcome.claims)
     kept = [k for k, a, b in changes if a == b]
-    true_state = [registry.get(k).label for k in laws if _TRUE_STATE in registry.get(k).reads]
+    true_state = [registry.get(k).label for k in laws if _TRUE_STATE in registry.get(k).reads
+                  and _ACCELEROMETER not in registry.get(k).reads]
     labels = ", ".join(registry.get(k).label for k in laws)
     L = ["## On a vehicle that could fly\n",
          f"The paper's cases ask more than a vehicle with rotor limits can give (see the "
@@ -154,9 +155,10 @@ def flyable_lines(outcome: FlyableOutcome, paper_claims: Sequence[ClaimResult],
                                             if a != b) + "."),
           ""]
     if true_state:
-        L.append(f"{', '.join(true_state)} read the true velocity or rate here as in the "
-                 "paper setting: they meet no accelerometer bias, so a win of theirs in a "
-                 "case with bad sensors speaks of their sensors, not of their estimators.\n")
+        L.append(f"{', '.join(true_state)} read the true velocity or rate and no "
+                 "accelerometer, here as in the paper setting: they meet no accelerometer "
+                 "bias, so a win of theirs in a case with bad sensors speaks of their "
+                 "sensors, not of their estimators.\n")
     L += ["| # | claim | paper setting | flyable |", "|---|---|---|---|"]
     L += [f"| {i} | `{k}` | {a} | {b} |" for i, (k, a, b) in enumerate(changes, 1)]
     files = ", ".join(f"[{name}]({link})" for name, link in links.items())
