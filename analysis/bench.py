@@ -21,7 +21,8 @@ CPU flags (``machine_peak``). The same 64 lanes stepped in lane blocks and lane 
 alternated, show what the vector loop buys (``blocks_against_lanes``).
 
 The start-up figures (commands in fresh processes, a Dask worker's first task, where a warm
-start and a cold compile spend their time) come from ``analysis.bench_startup``.
+start and a cold compile spend their time) come from ``analysis.bench_startup``; the cost
+per lane-step of the flyable campaign beside the paper's from ``analysis.bench_flyable``.
 """
 
 from __future__ import annotations
@@ -738,6 +739,9 @@ def run(args: argparse.Namespace) -> int:
     from .bench_startup import report as startup_report
 
     startup_report(info, cold=not args.skip_cold)
+    from .bench_flyable import report as flyable_report
+
+    flyable_report(info)
     info["bench_process_max_rss_kib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     if args.json:
         atomic_write(args.json, json.dumps(info, indent=2))
