@@ -4,24 +4,7 @@ import pytest
 import xarray as xr
 
 from indindo.analysis.studies.store import STORE_NAME
-
-
-# two cases (one deterministic), 2 reps, a 0.01 s horizon: 4 points of 3 realisations
-SPEC_TEXT = """
-[sweep]
-cases = ["nominal", "light_model"]
-reps = 2
-seed = 3
-duration = 0.01
-
-[[factor]]
-path = "observer.bandwidth_factor"
-levels = [0.5, 1.0]
-
-[[factor]]
-path = "controllers"
-levels = ["indi,ndi_ndo", "indi,ndi,ndi_ndo"]
-"""
+from sweep_text import SPEC_TEXT
 
 
 def test_command_writes_a_complete_store(tmp_path, capsys):

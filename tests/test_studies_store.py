@@ -10,24 +10,7 @@ from indindo.analysis.studies.store import dataset_rows
 from indindo.analysis.studies.sweep import run_sweep
 from indindo.analysis.studies.sweep_file import (design_points, parse_sweep, point_controllers,
                                                  point_settings)
-
-
-# two cases (one deterministic), 2 reps, a 0.01 s horizon: 4 points of 3 realisations
-SPEC_TEXT = """
-[sweep]
-cases = ["nominal", "light_model"]
-reps = 2
-seed = 3
-duration = 0.01
-
-[[factor]]
-path = "observer.bandwidth_factor"
-levels = [0.5, 1.0]
-
-[[factor]]
-path = "controllers"
-levels = ["indi,ndi_ndo", "indi,ndi,ndi_ndo"]
-"""
+from sweep_text import SPEC_TEXT
 
 
 SPEC = parse_sweep(SPEC_TEXT)
