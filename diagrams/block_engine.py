@@ -236,14 +236,18 @@ _MODULES: dict[tuple, object] = {}
 _FAILED: set[str] = set()
 
 
-def block_engines(entries: list[Controller], layouts: list[BlockLayout]) -> list:
+def block_engines(entries: list[Controller], layouts: list[BlockLayout],
+                  compile_missing: list[bool] | None = None) -> list:
     """The compiled block kernels of each (law, layout), or None where there are none.
 
-    Compiles the missing ones first, all in one child process (``compile_blocks``).
+    Compiles the missing ones first, all in one child process (``compile_blocks``), where
+    ``compile_missing`` says so (default: everywhere); elsewhere a missing one is None.
     """
     out: list = [None] * len(entries)
     if numba.config.DISABLE_JIT:
         return out
+    if compile_missing is None:
+        compile_missing = [True] * len(entries)
     jobs, pending = [], {}
     for i, (entry, layout) in enumerate(zip(entries, layouts)):
         ident = (entry.key, id(entry.law_step), layout)
@@ -254,10 +258,12 @@ def block_engines(entries: list[Controller], layouts: list[BlockLayout]) -> list
             path = _write(text, name)
             if name in _FAILED:
                 continue
-            pending[i] = (ident, name, path)
             if not compiled_mark(path).exists():
+                if not compile_missing[i]:
+                    continue
                 jobs.append({"key": entry.key, "module": entry.law_step.py_func.__module__,
                              "name": name, "path": str(path), "layout": layout.__dict__})
+            pending[i] = (ident, name, path)
     if jobs:
         problem = compile_blocks(jobs)
         if problem:

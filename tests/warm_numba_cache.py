@@ -23,8 +23,6 @@ from indindo.diagrams.fast import prepare_lane_blocks
 laws, control = sys.argv[1].split(","), sys.argv[2] == "control"
 prepare_lane_blocks(laws, DEFAULT_SETTINGS)
 prepare_lane_blocks(laws, DEFAULT_SETTINGS.with_vehicle("realistic"))
-if "indi" in laws:  # the ablation's unsynchronised INDI has a lane layout of its own
-    prepare_lane_blocks(["indi"], DEFAULT_SETTINGS.with_options(synchronize=False))
 settings = replace(DEFAULT_SETTINGS, duration=0.002, steady_state_start=0.001)
 for vehicle in ("paper", "realistic"):
     s = settings.with_vehicle(vehicle)

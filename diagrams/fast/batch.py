@@ -49,7 +49,16 @@ from .streams import (BatchResult, Lane, _draw_chunk, _pairs, _realisations, _so
                       chunk_steps)
 from .templates import engine
 
-__all__ = ["LawGroup", "BlockGroup", "run_lanes", "prepare_lane_blocks"]
+__all__ = ["LawGroup", "BlockGroup", "BLOCK_COMPILE_LANE_STEPS", "run_lanes",
+           "prepare_lane_blocks", "preset_block_layouts"]
+
+#: by default (``lane_blocks`` None) a law's block kernels not yet in numba's cache are
+#: compiled (a minute or two per law and layout, once per machine) for the layouts of the
+#: vehicle presets (``preset_block_layouts``), and for any other layout only when its
+#: group steps at least this many lane-steps: a block saves about 0.7 us per lane-step
+#: (``indindo bench``, section 4), so a compile pays for itself near 1e8 lane-steps.
+#: Compiled kernels are always used; lanes and blocks give the same bits.
+BLOCK_COMPILE_LANE_STEPS = 1.0e8
 
 
 @dataclass
@@ -319,7 +328,8 @@ def _set_up(plan: BatchPlan, arrays: LaneArrays, n_threads: int) -> tuple[list, 
     tasks (``_block_tasks``) and the block lanes of ``RMS_dw`` pairs."""
     _initial_states(plan.lanes, plan.settings, plan.groups, arrays.exo[0][:, 0],
                     plan.exo_index, arrays.x)
-    blocked = _block_groups(plan.groups, plan.lane_blocks, plan.shared, arrays.x, plan.params)
+    blocked = _block_groups(plan.groups, plan.lane_blocks, plan.shared, arrays.x, plan.params,
+                            plan.n_total)
     for key, group in plan.groups.items():
         group.blocks, group.one_by_one = blocked.get(key, (None, group.lanes))
     tasks = _block_tasks({key: g.blocks.blocks.shape[0] for key, g in plan.groups.items()
@@ -470,21 +480,48 @@ def _initial_states(lanes: Sequence[Lane], settings: Settings, groups: dict[str,
                                       in_case[mine])
 
 
+def preset_block_layouts(entry: Controller) -> tuple:
+    """The block layouts of ``entry`` on the vehicle presets (``VEHICLE_PRESETS``, the
+    paper's model options): the ones whose kernels ``run_lanes`` compiles by default."""
+    from indindo.blocks.parameters import DEFAULT_SETTINGS, VEHICLE_PRESETS
+
+    ident = (entry.key, id(entry.law_step))
+    if ident not in _PRESET_LAYOUTS:
+        layouts = []
+        for preset in VEHICLE_PRESETS:
+            s = DEFAULT_SETTINGS.with_vehicle(preset)
+            layouts.append(block_engine.block_layout(entry, _layout(entry, s),
+                                                     shared_parameters(s)))
+        _PRESET_LAYOUTS[ident] = tuple(layouts)
+    return _PRESET_LAYOUTS[ident]
+
+
+_PRESET_LAYOUTS: dict = {}
+
+
 def _block_groups(groups: dict[str, LawGroup], lane_blocks: bool | None, c: Shared,
-                  x: np.ndarray, params: Lanes) -> dict[str, tuple[BlockGroup, np.ndarray]]:
+                  x: np.ndarray, params: Lanes,
+                  n_steps: int) -> dict[str, tuple[BlockGroup, np.ndarray]]:
     """The groups that step in blocks: key -> (their ``BlockGroup``, the group's lanes
     that step one by one).
 
     By default (``lane_blocks`` None) the lanes beyond the last full block step one by one
-    when they are fewer than ``MIN_BLOCK_LANES`` (a block of them would cost more);
-    ``lane_blocks=True`` puts every lane in a block.
+    when they are fewer than ``MIN_BLOCK_LANES`` (a block of them would cost more), and a
+    group whose block kernels are not compiled yet steps lane by lane unless its layout is
+    a preset's or it steps ``BLOCK_COMPILE_LANE_STEPS``; ``lane_blocks=True`` compiles
+    what is missing and puts every lane in a block.
     """
     if lane_blocks is False:
         return {}
     keys = [key for key, group in groups.items()
             if lane_blocks or group.lanes.size >= block_engine.MIN_BLOCK_LANES]
     layouts = [block_engine.block_layout(groups[k].entry, groups[k].layout, c) for k in keys]
-    kernels = block_engine.block_engines([groups[k].entry for k in keys], layouts)
+    compile_missing = [bool(lane_blocks) or groups[k].lanes.size * n_steps
+                       >= BLOCK_COMPILE_LANE_STEPS
+                       or layout in preset_block_layouts(groups[k].entry)
+                       for k, layout in zip(keys, layouts)]
+    kernels = block_engine.block_engines([groups[k].entry for k in keys], layouts,
+                                         compile_missing)
     out = {}
     B = LANE_BLOCK
     for key, layout, kernel in zip(keys, layouts, kernels):
