@@ -21,10 +21,11 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # the test modules run in parallel, one module per worker process (pytest-xdist, loadfile:
-# a module's fixtures are built once), after the shared kernels are compiled once
+# a module's fixtures are built once), after the shared kernels are compiled once; the
+# 25 slowest tests are listed at the end
 test: $(STAMP)
 	$(PY) tests/warm_numba_cache.py
-	MPLBACKEND=Agg $(PY) -m pytest -n auto --dist loadfile
+	MPLBACKEND=Agg $(PY) -m pytest -n auto --dist loadfile --durations=25
 
 report: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/indindo report --out reports
