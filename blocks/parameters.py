@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -47,6 +48,7 @@ __all__ = [
     "SENSOR_QUALITIES", "PAPER_CASES", "CASES", "DEFAULT_SETTINGS", "REALISTIC_SETTINGS",
     # bounds and choices
     "MAX_VARIATION", "MAX_REPS", "SEED_LIMIT", "WIND_PROCESSES", "VEHICLE_PRESETS",
+    "START_OPTIONS",
     # the checks the layers above share (from blocks.validators)
     "is_real", "is_integer", "is_psd", "as_vec3", "as_mat3",
 ]
@@ -77,6 +79,9 @@ class TrackingGains:
 @dataclass(frozen=True)
 class Lissajous:
     """Planar Lissajous reference (paper Sec. IV-A, MODEL.md S7); R_r = I, Omega_r = 0."""
+
+    #: its key in the reference registry (``blocks.references``)
+    reference_key: ClassVar[str] = "lissajous"
 
     amplitude_x: float = 1.0           # A_x [m]
     amplitude_y: float = 0.7           # A_y [m]
@@ -327,6 +332,27 @@ class ModelOptions:
 
 #: Named vehicle presets of ``Settings.with_vehicle`` (MODEL.md S16).
 VEHICLE_PRESETS = ("paper", "realistic")
+#: How a run starts (``Settings.start``, MODEL.md S18): the paper's start, on the
+#: reference at t = 0, or a ramp-in of the reference from the paper's start.
+START_OPTIONS = ("paper", "on_path", "ramp_in")
+
+
+def _check_reference(value) -> None:
+    """A ``Lissajous`` or a reference path: a frozen, hashable dataclass with the class
+    attribute ``reference_key`` and ``pack()`` (``blocks.paths``, registered in
+    ``blocks.references``)."""
+    key = getattr(type(value), "reference_key", None)
+    ok = isinstance(value, Lissajous) or (isinstance(key, str)
+                                          and callable(getattr(value, "pack", None)))
+    if ok:
+        try:
+            hash(value)
+        except TypeError:
+            ok = False
+    if not ok:
+        raise ValueError(f"Settings.reference must be a Lissajous or a reference path of "
+                         f"blocks.paths (a registered path of blocks.references), "
+                         f"got {show(value)}")
 
 
 @dataclass(frozen=True)
@@ -345,7 +371,7 @@ class Settings:
 
     platform: Platform = field(default_factory=Platform)
     gains: TrackingGains = field(default_factory=TrackingGains)
-    reference: Lissajous = field(default_factory=Lissajous)
+    reference: Any = field(default_factory=Lissajous)   # a registered path (S7, S18)
     filters: FilterSettings = field(default_factory=FilterSettings)
     observer: ObserverGains = field(default_factory=ObserverGains)
     options: ModelOptions = field(default_factory=ModelOptions)
@@ -354,13 +380,18 @@ class Settings:
     steady_state_start: float = 2.5               # t_ss [s] (S12)
     initial_position: Vec3 = (1.0, 0.2, 0.1)      # p0 [m] (S3); v0 = 0, R0 = I, Omega0 = 0
     vehicle: VehicleOptions = field(default_factory=VehicleOptions)  # S16
+    start: str = "paper"                          # S18: "paper" | "on_path" | "ramp_in"
+    ramp_time: float = 2.0                        # T_r [s] of the "ramp_in" start (S18)
 
     def __post_init__(self):
         w = "Settings"
         for name, kind in (("platform", Platform), ("gains", TrackingGains),
-                           ("reference", Lissajous), ("filters", FilterSettings),
+                           ("filters", FilterSettings),
                            ("observer", ObserverGains), ("options", ModelOptions)):
             instance_of(w, name, getattr(self, name), kind)
+        _check_reference(self.reference)
+        one_of(w, "start", self.start, START_OPTIONS)
+        positive(w, "ramp_time", self.ramp_time)
         ts = float(positive(w, "sample_time", self.sample_time))
         duration = float(positive(w, "duration", self.duration))
         steps = duration / ts

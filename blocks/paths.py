@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 from fractions import Fraction
 from itertools import accumulate
 
@@ -97,6 +98,8 @@ class ScaledLissajous:
     Lissajous of ``shape``. Bounds: ``shape`` a ``Lissajous``, ``speed_factor > 0`` finite.
     """
 
+    reference_key: ClassVar[str] = "lissajous_scaled"
+
     shape: Lissajous = field(default_factory=Lissajous)
     speed_factor: float = 1.0          # k [-]
 
@@ -156,6 +159,8 @@ def lissajous_scaled(t, p, out):
 @dataclass(frozen=True)
 class Hover:
     """Hold ``position`` [m] at level attitude (eq. P2). Bounds: 3 finite numbers."""
+
+    reference_key: ClassVar[str] = "hover"
 
     position: Vec3 = (0.0, 0.0, 0.8)   # [m]
 
@@ -259,6 +264,8 @@ class MinJerkSteps:
     ``move_time > 0`` finite.
     """
 
+    reference_key: ClassVar[str] = "min_jerk_steps"
+
     waypoints: tuple[Vec3, ...] = ((0.0, 0.0, 0.8), (1.0, 0.0, 0.8), (1.0, 1.0, 0.8),
                                    (0.0, 1.0, 0.8), (0.0, 0.0, 0.8))   # [m]
     dwell_time: float = 0.5    # T_d [s]
@@ -350,6 +357,8 @@ class FigureEight:
     Bounds: ``half_length``, ``half_width`` and ``peak_speed`` positive finite; ``center``
     2 finite numbers; ``altitude`` finite.
     """
+
+    reference_key: ClassVar[str] = "figure8"
 
     half_length: float = 1.0             # A [m]
     half_width: float = 0.5              # B [m]

@@ -69,10 +69,12 @@ def _rigid_body(cls, platform: Platform, case: Case, options: ModelOptions) -> R
                gravity=platform.gravity)
 
 
-def initial_state(position=(1.0, 0.2, 0.1)) -> np.ndarray:
-    """``x0 = (p0, 0, I, 0)`` (S3)."""
+def initial_state(position=(1.0, 0.2, 0.1), velocity=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """``x0 = (p0, v0, I, 0)``: level and at rest by default (S3); ``v0`` from the start
+    options (S18)."""
     x = np.zeros(N_STATE)
     x[P] = position
+    x[V] = velocity
     x[R] = np.eye(3).ravel()
     return x
 

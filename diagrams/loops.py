@@ -57,7 +57,7 @@ from indindo.blocks.filters import filter_pole, low_pass_step
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import (PLANT_STATES, RigidBody, initial_state, plant,
                                   plant_initial_state, translational_acceleration)
-from indindo.blocks.reference import reference
+from indindo.blocks.references import initial_motion, reference_block
 from indindo.blocks.rotors import BoxAllocator, limited_allocation, rotor_speed, rotors
 from indindo.blocks.sensors import (imu, specific_force_imu, specific_force_measure,
                                     world_acceleration)
@@ -101,7 +101,7 @@ def _shared_blocks(settings: Settings, case: Case) -> list[Block]:
     vehicle = settings.vehicle
     return [
         Block("plant", len(PLANT_STATES), plant, settings.platform, body, Ts),
-        Block("reference", 0, reference, settings.reference, Ts),
+        Block("reference", 0, reference_block, settings, Ts),
         Block("imu", 0, specific_force_imu, case.sensor, settings.platform.gravity, Ts)
         if vehicle.specific_force else Block("imu", 0, imu, case.sensor, Ts),
         Block("tracking", 0, tracking, settings.gains, Ts),
@@ -490,7 +490,7 @@ def first_sample_constants(settings: Settings, case: Case) -> dict:
     filter's pole."""
     body = RigidBody.from_case(settings.platform, case, settings.options)
     return dict(mass=float(body.mass), drag=float(body.drag), gravity=float(body.gravity),
-                x0=initial_state(settings.initial_position),
+                x0=initial_state(*initial_motion(settings)),
                 w_hover=settings.platform.hover_wrench,
                 u_hover=_hover_input(settings.platform, settings.vehicle.rotor_limits),
                 phi_rot=filter_pole(settings.filters.rotational_cutoff_hz,

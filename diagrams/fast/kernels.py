@@ -18,7 +18,7 @@ import math
 from indindo.blocks._jit import driver, kernel, small_kernel
 from indindo.blocks.allocation import matvec
 from indindo.blocks.plant import N_STATE, plant_step, translational_acceleration
-from indindo.blocks.reference import lissajous
+from indindo.blocks.references import fill_reference
 from indindo.blocks.rotors import box_solve, in_box, rotor_input, rotor_model_step, rotor_step
 from indindo.blocks.sensors import imu_measure, specific_force_measure, world_acceleration
 from indindo.blocks.tracking import tracking_law
@@ -366,11 +366,9 @@ def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, work, sums, ref_slot,
     return is_diverged(divergence_sum(x_next, n_states, y), y)
 
 
-@driver
 def reference_chunk(k0, n, c, out):
-    """The reference (S7) of steps ``k0 .. k0 + n - 1`` into ``out[:n]`` (n, 24): the
-    kernel every lane would call, at the same ``t_k = k Ts``, so the same numbers."""
-    rp = c.reference
-    for j in range(n):
-        k = k0 + j
-        lissajous(k * c.sample_time, rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], out[j])
+    """The reference (S7, S18) of steps ``k0 .. k0 + n - 1`` into ``out[:n]`` (n, 24): the
+    kernel every lane would call, at the same ``t_k = k Ts``, so the same numbers
+    (``blocks.references.fill_reference`` on the packed path ``c.reference``; the paper's
+    Lissajous is ``blocks.reference.lissajous`` as before)."""
+    fill_reference(k0, n, c.sample_time, c.reference, out)

@@ -11,7 +11,7 @@ import numpy as np
 from indindo.blocks.allocation import allocation_inverse, allocation_matrix
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import RigidBody
-from indindo.blocks.reference import reference_arrays
+from indindo.blocks.references import pack_reference
 from indindo.blocks.rotors import BoxAllocator, rotor_constants
 from indindo.blocks.tracking import gain_arrays
 from indindo.blocks.vehicle import ROTOR_FEEDBACKS
@@ -78,7 +78,7 @@ def shared_parameters(settings: Settings) -> Shared:
         noisy_feedback=bool(settings.options.noisy_state_feedback),
         sample_time=float(Ts), gravity=float(settings.platform.gravity),
         gains=np.array(gain_arrays(settings.gains)),
-        reference=np.array(reference_arrays(settings.reference)),
+        reference=pack_reference(settings),
         r_cp=np.asarray(settings.options.center_of_pressure, dtype=float),
         F=F, F_inv=allocation_inverse(F),
         vehicle=not vehicle.is_paper_model, limits=vehicle.rotor_limits is not None,
