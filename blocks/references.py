@@ -48,7 +48,8 @@ from .validators import show
 
 __all__ = ["ReferenceEntry", "register", "get", "keys", "entries", "entry_of",
            "paper_lissajous", "path_output", "reference_chunk_compiled", "fill_reference",
-           "pack_reference", "evaluate_packed", "ramp_of", "reference_block", "initial_motion", "path_label",
+           "pack_reference", "evaluate_packed", "ramp_of", "reference_block", "initial_motion",
+           "path_label",
            "REFERENCE_TAIL", "BUILTIN_CODES", "DEFAULT_REFERENCE"]
 
 #: Numbers after a path's parameters in ``pack_reference``: ``[T_r, p0 (3), ramp, code]``.

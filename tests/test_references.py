@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from indindo.blocks import paths, references
-from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES, Lissajous, Settings
+from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES, Lissajous
 from indindo.blocks.reference import lissajous, reference_arrays
 
 N_AGREE = 300   # 0.03 s per run

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from indindo.blocks._jit import driver, kernel, small_kernel
+from indindo.blocks._jit import kernel, small_kernel
 from indindo.blocks.allocation import matvec
 from indindo.blocks.plant import N_STATE, plant_step, translational_acceleration
 from indindo.blocks.references import fill_reference
