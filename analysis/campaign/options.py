@@ -13,14 +13,17 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
-from indindo.blocks.parameters import DEFAULT_SETTINGS, MAX_REPS, SEED_LIMIT, Settings
+from indindo.blocks import references
+from indindo.blocks.parameters import (DEFAULT_SETTINGS, MAX_REPS, SEED_LIMIT, START_OPTIONS,
+                                       Settings)
 from indindo.diagrams import registry
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 
 from .cases import DEFAULT_REFERENCE, CampaignCase, check_horizon, paper_cases
 
 __all__ = ["VEHICLE_CHOICES", "add_campaign_arguments", "add_controller_arguments",
-           "add_limit_arguments", "add_vehicle_arguments", "cases_and_settings",
+           "add_limit_arguments", "add_reference_arguments", "add_vehicle_arguments",
+           "cases_and_settings", "reference_from_args",
            "check_duration_option", "check_reps_option", "check_seed_option",
            "controllers_from_args", "limits_from_args", "settings_with_duration",
            "vehicle_from_args"]
@@ -179,11 +182,64 @@ def vehicle_from_args(args: argparse.Namespace, settings: Settings) -> Settings:
     return part("--vehicle", changed)
 
 
+def add_reference_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--reference-path``, ``--start`` and ``--ramp-time`` (MODEL.md S18)."""
+    group = parser.add_argument_group("reference path and start (MODEL.md S18)")
+    group.add_argument("--reference-path", default=None, metavar="KEY",
+                       help=f"registered reference path ({', '.join(references.keys())}; "
+                            f"default {references.DEFAULT_REFERENCE}, the paper's), with its "
+                            "default parameters (a scenario file's [reference] table sets them)")
+    group.add_argument("--start", default=None, metavar="|".join(START_OPTIONS),
+                       help="paper: the paper's start at rest (default); on_path: p0, v0 of "
+                            "the reference at t = 0; ramp_in: the reference blended in from "
+                            "the paper's start over --ramp-time")
+    group.add_argument("--ramp-time", type=float, default=None, metavar="SECONDS",
+                       help="duration of the ramp-in [s] (default 2; with --start ramp_in)")
+
+
+def reference_from_args(args: argparse.Namespace, settings: Settings,
+                        file_changes: dict | None = None) -> Settings:
+    """``settings`` with the reference and start of ``--reference-path`` / ``--start`` /
+    ``--ramp-time`` over a scenario file's ``[reference]`` changes ``file_changes``
+    (``scenarios.load_reference``); options absent from ``args`` change nothing.
+
+    Raises
+    ------
+    ValueError
+        One line naming the option and its value (``--start must be one of ...``), or
+        ``--reference-path`` given with a file's ``[reference]`` table.
+    """
+    changes = dict(file_changes or {})
+    key = getattr(args, "reference_path", None)
+    if key is not None:
+        if "reference" in changes:
+            raise ValueError(f"--reference-path {key!r}: the scenario file has a [reference] "
+                             f"table; give the path in one of them")
+        if key not in references.keys():
+            raise ValueError(f"--reference-path must be one of {', '.join(references.keys())}, "
+                             f"got {key!r}")
+        changes["reference"] = references.get(key).kind()
+    start = getattr(args, "start", None)
+    if start is not None:
+        if start not in START_OPTIONS:
+            raise ValueError(f"--start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
+        changes["start"] = start
+    ramp = getattr(args, "ramp_time", None)
+    if ramp is not None:
+        if not (math.isfinite(ramp) and ramp > 0):
+            raise ValueError(f"--ramp-time must be a finite number of seconds > 0, got {ramp!r}")
+        if changes.get("start", settings.start) != "ramp_in":
+            raise ValueError(f"--ramp-time {ramp!r} needs --start ramp_in")
+        changes["ramp_time"] = float(ramp)
+    return replace(settings, **changes) if changes else settings
+
+
 def add_campaign_arguments(parser: argparse.ArgumentParser) -> None:
     """Options shared by ``campaign`` and ``report`` (``--controllers`` and the vehicle's
     among them)."""
     add_controller_arguments(parser)
     add_vehicle_arguments(parser)
+    add_reference_arguments(parser)
     parser.add_argument("--cases", help="comma-separated paper case names (default: all six)")
     parser.add_argument("--scenarios", type=Path, help="a TOML scenario file (MODEL.md S13)")
     parser.add_argument("--reps", type=int, help="realisations per stochastic case (default 20)")
@@ -198,8 +254,10 @@ def add_campaign_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Settings]:
-    """Resolve ``--cases`` / ``--scenarios`` / ``--duration`` / ``--no-sync`` and the
-    vehicle options (``vehicle_from_args``); ``--reps`` and ``--seed`` are checked too,
+    """Resolve ``--cases`` / ``--scenarios`` / ``--duration`` / ``--no-sync``, the
+    vehicle options (``vehicle_from_args``) and the reference and start
+    (``reference_from_args``, over the scenario file's ``[reference]`` table); ``--reps``
+    and ``--seed`` are checked too,
     so that every bad option is refused before any note or work.
 
     Raises
@@ -212,10 +270,12 @@ def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Se
     check_duration_option(args.duration)
     if args.scenarios and args.cases:
         raise ValueError("give either --cases or --scenarios, not both")
+    file_reference: dict = {}
     if args.scenarios:
-        from .scenarios import load_scenarios
+        from .scenarios import load_reference, load_scenarios
 
         cases = [CampaignCase(c, i) for i, c in enumerate(load_scenarios(args.scenarios))]
+        file_reference = load_reference(args.scenarios)
     else:
         names = [n.strip() for n in args.cases.split(",") if n.strip()] if args.cases else None
         cases = paper_cases(names)
@@ -223,6 +283,7 @@ def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Se
     if args.no_sync:
         settings = settings.with_options(synchronize=False)
     settings = vehicle_from_args(args, settings)
+    settings = reference_from_args(args, settings, file_reference)
     check_horizon(settings, "--duration")
     return cases, settings
 

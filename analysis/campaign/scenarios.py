@@ -43,6 +43,21 @@ float range is not):
 - ``reps``: an integer (not a float, not a boolean) from 1 to 100000 (default 20);
 - ``seed``: an integer from 0 to ``2**63 - 1`` (default: the campaign's seed).
 
+A file may also hold one ``[reference]`` table (MODEL.md S18): the reference path every
+case flies and how the runs start::
+
+    [reference]
+    path = "figure8"              # a registered path (blocks.references), default lissajous
+    peak_speed = 1.0              # the path's parameters, by their field names
+    start = "on_path"             # "paper" (default), "on_path" or "ramp_in"
+    ramp_time = 2.0               # [s], with start = "ramp_in" (default 2)
+
+The keys of a path are its dataclass's fields (``blocks.paths``; ``lissajous_scaled``
+takes those of ``Lissajous`` beside ``speed_factor``): a real number where the field
+is a number, an array of n real numbers where it is an n-vector, an array of 3-vectors
+for ``waypoints``; omitted keys keep the path's defaults. The command line's
+``--reference-path`` cannot be given with a file's ``[reference]`` table.
+
 Every bad input raises a one-line :class:`ScenarioError` (a ``ValueError``) naming the
 case (by name, or by position ``#n`` while it has no valid name), the key and the value
 as TOML writes it, before any work starts, e.g.
@@ -51,6 +66,7 @@ as TOML writes it, before any work starts, e.g.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import math
 import re
@@ -60,13 +76,16 @@ from pathlib import Path
 import numpy as np
 
 from indindo.blocks.dryden import FOOT, INTENSITY_W20_KT, MAX_ALTITUDE_FT, DrydenTurbulence
+from indindo.blocks import references
 from indindo.blocks.parameters import (MAX_REPS, MAX_VARIATION, SEED_LIMIT, SENSOR_QUALITIES,
-                                       WIND_MODELS, WIND_PROCESSES, Case, SensorQuality,
-                                       WindModel, as_mat3, as_vec3, is_integer, is_psd, is_real)
+                                       START_OPTIONS, WIND_MODELS, WIND_PROCESSES, Case,
+                                       Lissajous, SensorQuality, WindModel, as_mat3, as_vec3,
+                                       is_integer, is_psd, is_real)
 
 __all__ = ["CASE_KEYS", "DRYDEN_WIND_KEYS", "SENSOR_KEYS", "WIND_KEYS", "ScenarioError",
-           "load_scenarios", "parse_case", "parse_document", "parse_dryden_wind", "parse_scenarios",
-           "parse_sensor", "parse_wind", "toml_value"]
+           "REFERENCE_KEYS", "load_reference", "load_scenarios", "parse_case", "parse_document",
+           "parse_dryden_wind", "parse_reference", "parse_scenarios", "parse_sensor",
+           "parse_wind", "path_keys", "toml_value"]
 
 CASE_KEYS = ("name", "mass_variation", "inertia_variation", "wind", "sensor", "reps", "seed")
 WIND_KEYS = ("mean", "cov", "drag", "process", "tau")
@@ -74,6 +93,8 @@ WIND_KEYS = ("mean", "cov", "drag", "process", "tau")
 DRYDEN_WIND_KEYS = ("mean", "drag", "process", "altitude", "intensity", "wind_speed_20ft",
                     "airspeed", "airspeed_floor", "direction_deg", "add_mean_wind")
 SENSOR_KEYS = ("bias_acc", "var_acc", "bias_gyro", "var_gyro")
+#: keys of the ``[reference]`` table beside the path's own (``path_keys``)
+REFERENCE_KEYS = ("path", "start", "ramp_time")
 
 _NOT_GIVEN = object()
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
@@ -339,14 +360,86 @@ def parse_case(table: dict, position: int) -> Case:
     return _build(where, Case, **kwargs)
 
 
+# ----------------------------------------------------------------- the reference (S18)
+def path_keys(kind: type) -> dict[str, tuple[str | None, str, object]]:
+    """The ``[reference]`` keys of a path kind: ``key -> (nested field or None, field,
+    default)``; a ``Lissajous`` field (``ScaledLissajous.shape``) gives its own fields."""
+    out: dict[str, tuple[str | None, str, object]] = {}
+    default = kind()
+    for f in dataclasses.fields(kind):
+        value = getattr(default, f.name)
+        if isinstance(value, Lissajous):
+            for g in dataclasses.fields(Lissajous):
+                out[g.name] = (f.name, g.name, getattr(value, g.name))
+        else:
+            out[f.name] = (None, f.name, value)
+    return out
+
+
+def _path_value(where: str, key: str, value, default):
+    """``value`` shaped as the field's ``default``: a real number, an n-vector, or a
+    non-empty array of 3-vectors."""
+    if is_real(default):
+        return _real(where, key, value)
+    if default and all(isinstance(v, (tuple, list)) for v in default):
+        if not isinstance(value, list) or not value:
+            raise _error(where, key, "expected a non-empty array of 3-vectors", value)
+        points = [_finite_reals(v, 3) for v in value]
+        if any(p is None for p in points):
+            raise _error(where, key, "expected an array of 3 finite real numbers each", value)
+        return tuple(tuple(p) for p in points)
+    reals = _finite_reals(value, len(default))
+    if reals is None:
+        raise _error(where, key, f"expected {len(default)} finite real numbers", value)
+    return tuple(reals)
+
+
+def parse_reference(table, *, source: str = "<string>") -> dict:
+    """The ``[reference]`` table as ``Settings`` changes: ``reference`` (the path), and
+    ``start`` / ``ramp_time`` when given."""
+    where = f"{source} [reference]"
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where}: expected a table, got {toml_value(table)}")
+    key = _choice(where, "reference.path", table.get("path", references.DEFAULT_REFERENCE),
+                  references.keys())
+    kind = references.get(key).kind
+    keys = path_keys(kind)
+    _unknown(where, table, REFERENCE_KEYS + tuple(keys), "reference.")
+    fields: dict = {}
+    nested: dict[str, dict] = {}
+    for name, (outer, inner, default) in keys.items():
+        if name not in table:
+            continue
+        value = _path_value(where, f"reference.{name}", table[name], default)
+        if outer is None:
+            fields[inner] = value
+        else:
+            nested.setdefault(outer, {})[inner] = value
+    for outer, inner in nested.items():
+        fields[outer] = _build(where, Lissajous, **inner)
+    changes: dict = {"reference": _build(where, kind, **fields)}
+    if "start" in table:
+        changes["start"] = _choice(where, "reference.start", table["start"], START_OPTIONS)
+    if "ramp_time" in table:
+        changes["ramp_time"] = _real(where, "reference.ramp_time", table["ramp_time"],
+                                     low=0.0, low_open=True)
+    return changes
+
+
+def _document_reference(data: dict, source: str) -> dict:
+    return parse_reference(data["reference"], source=source) if "reference" in data else {}
+
+
 def parse_document(data: dict, *, source: str = "<string>") -> list[Case]:
-    """Cases from a parsed scenario document (the dict ``tomllib`` returns)."""
+    """Cases from a parsed scenario document (the dict ``tomllib`` returns); its
+    ``[reference]`` table is checked too (``parse_reference``)."""
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: expected a TOML document, got {toml_value(data)}")
     for key, value in data.items():
-        if key != "case":
+        if key not in ("case", "reference"):
             raise _error(source, key, "unknown top-level key (expected only [[case]] tables)",
                          value)
+    _document_reference(data, source)
     if "case" not in data:
         raise _error(source, "case", "expected an array of [[case]] tables (at least one)")
     tables = data["case"]
@@ -376,6 +469,19 @@ def parse_scenarios(text: str, *, source: str = "<string>") -> list[Case]:
 
 def load_scenarios(path: str | Path) -> list[Case]:
     """Cases from a scenario file (S13). The case index of each is its position."""
+    return parse_scenarios(_read(path), source=str(path))
+
+
+def load_reference(path: str | Path) -> dict:
+    """The ``Settings`` changes of a scenario file's ``[reference]`` table ({} without
+    one; ``parse_reference``), the file checked whole as ``load_scenarios`` does."""
+    text = _read(path)
+    parse_scenarios(text, source=str(path))
+    return _document_reference(tomllib.loads(text), str(path))
+
+
+def _read(path: str | Path) -> str:
+    """The text of a scenario file; one line naming it when it cannot be read."""
     path = Path(path)
     if not path.exists():
         raise ScenarioError(f"scenario file {str(path)!r} does not exist")
@@ -389,4 +495,4 @@ def load_scenarios(path: str | Path) -> list[Case]:
     except UnicodeDecodeError as exc:
         raise ScenarioError(f"scenario file {str(path)!r} is not UTF-8 text "
                             f"(byte {exc.start}: {exc.reason})") from None
-    return parse_scenarios(text, source=str(path))
+    return text

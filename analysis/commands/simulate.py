@@ -16,10 +16,10 @@ from indindo.diagrams.metrics import (rms_wrench_difference, rotor_box, run_metr
 
 from ..campaign.cases import check_horizon, steady_state_note
 from ..campaign.limits import check_limits, control_memory, fast_memory, signal_floats
-from ..campaign.options import (add_controller_arguments, add_vehicle_arguments,
-                                check_duration_option, check_seed_option,
-                                controllers_from_args, limits_from_args, settings_with_duration,
-                                vehicle_from_args)
+from ..campaign.options import (add_controller_arguments, add_reference_arguments,
+                                add_vehicle_arguments, check_duration_option, check_seed_option,
+                                controllers_from_args, limits_from_args, reference_from_args,
+                                settings_with_duration, vehicle_from_args)
 from ..format import general
 from ..outputs import atomic_file
 from ..progress import say_if_compiling
@@ -51,6 +51,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="paper case (default nominal)")
     add_controller_arguments(parser)
     add_vehicle_arguments(parser)
+    add_reference_arguments(parser)
     parser.add_argument("--engine", choices=("fast", "control"), default="fast",
                         help="fast: numba lanes (default); control: python-control's "
                              "input_output_response, the slow reference")
@@ -78,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
     settings = settings.with_options(synchronize=not args.no_sync,
                                      noisy_state_feedback=args.noisy_feedback)
     settings = vehicle_from_args(args, settings)
+    settings = reference_from_args(args, settings)
     n_steps = check_horizon(settings, "--duration")
     check_limits(simulate_memory(n_steps, args.engine, controllers, settings), len(controllers),
                  n_steps,
