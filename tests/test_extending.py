@@ -1,5 +1,5 @@
-"""docs/EXTENDING.md's recipes for a vehicle option, a report section and a study, followed
-as written.
+"""docs/EXTENDING.md's recipes for a vehicle option, a reference path, a report section and
+a study, followed as written.
 
 (The law recipe is followed by tests/test_registry.py and tests/test_registry_analyses.py.)
 The vehicle option's code and the study's sweep file are read from the page itself, so the
@@ -118,6 +118,83 @@ def test_the_bench_times_the_pages_option_alone(page_option):
     from indindo.diagrams import vehicle_options
 
     assert vehicle_options.alone_variants()["thrust loss"].thrust_loss == page_option()
+
+
+# ------------------------------------------------------------------ a reference path
+#: what the recipe's code takes as given (a module of blocks/ would import the same)
+_PATH_HEADER = """\
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from indindo.blocks._jit import kernel
+from indindo.blocks.references import register
+from indindo.blocks.validators import finite, positive
+"""
+
+
+@pytest.fixture
+def page_path(tmp_path, monkeypatch):
+    """The recipe's two steps written as a module (numba caches a kernel next to its
+    source) and imported; the registry is restored afterwards."""
+    import sys
+
+    from indindo.blocks import references
+
+    monkeypatch.setattr(references, "_REGISTRY", dict(references._REGISTRY))
+    parameters, registration = _page_blocks("python", "A reference path")
+    (tmp_path / "page_circle.py").write_text(_PATH_HEADER + parameters + "\n" + registration)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module = importlib.import_module("page_circle")
+    yield module
+    sys.modules.pop("page_circle", None)
+
+
+def test_the_pages_path_is_registered_under_its_key(page_path):
+    from indindo.blocks import references
+
+    assert references.get("circle").kind is page_path.Circle
+
+
+def test_the_pages_path_is_its_kernel_in_the_packed_form(page_path):
+    from indindo.blocks import references
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+    settings = replace(DEFAULT_SETTINGS, reference=page_path.Circle())
+    packed = references.pack_reference(settings)
+    expected = np.empty(24)
+    page_path.circle(0.7, page_path.Circle().pack(), expected)
+    assert np.array_equal(references.evaluate_packed(0.7, packed), expected)
+
+
+def test_the_pages_velocity_is_the_derivative_of_its_position(page_path):
+    """Central difference over 1e-6 s: error of order r w^3 1e-12, rounding 1e-10."""
+    p, out = page_path.Circle().pack(), np.empty((3, 24))
+    for i, t in enumerate((0.3 - 1e-6, 0.3, 0.3 + 1e-6)):
+        page_path.circle(t, p, out[i])
+    np.testing.assert_allclose((out[2, 0:6] - out[0, 0:6]) / 2e-6, out[1, 3:9], atol=1e-8)
+
+
+@pytest.mark.parametrize("start", ["paper", "on_path", "ramp_in"])
+def test_the_pages_path_flies_alike_in_both_engines(page_path, start):
+    from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES
+    from indindo.diagrams.fast import simulate_fast
+    from indindo.diagrams.simulate import simulate_control
+
+    settings = replace(DEFAULT_SETTINGS, reference=page_path.Circle(), start=start,
+                       ramp_time=0.01)
+    a = simulate_control("indi", PAPER_CASES[1], settings, case_index=1, n_steps=200)
+    b = simulate_fast("indi", PAPER_CASES[1], settings, case_index=1, n_steps=200)
+    assert all(np.array_equal(a[k], b[k]) for k in a.signals)
+
+
+def test_the_pages_path_is_a_scenario_files_choice(page_path):
+    from indindo.analysis.campaign.scenarios import parse_reference
+
+    assert parse_reference({"path": "circle", "radius": 1.0}) == {
+        "reference": page_path.Circle(radius=1.0)}
 
 
 # ------------------------------------------------------------------ a section of the report

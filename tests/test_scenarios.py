@@ -30,7 +30,7 @@ def _table(text: str) -> dict:
 def test_a_figure8_table_round_trips(half_length, half_width, peak_speed, altitude, center,
                                      start, ramp_time):
     path = paths.FigureEight(half_length, half_width, peak_speed, altitude, center)
-    text = "\n".join([f'path = "figure8"', f"half_length = {toml_value(half_length)}",
+    text = "\n".join(['path = "figure8"', f"half_length = {toml_value(half_length)}",
                       f"half_width = {toml_value(half_width)}",
                       f"peak_speed = {toml_value(peak_speed)}",
                       f"altitude = {toml_value(altitude)}", f"center = {toml_value(center)}",
