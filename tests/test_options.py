@@ -10,9 +10,12 @@ from indindo.blocks import paths, references
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Lissajous
 
 
-def _args(*argv, campaign=False):
+def _args(*argv, campaign=False, reference=True):
     parser = argparse.ArgumentParser()
-    (add_campaign_arguments if campaign else add_reference_arguments)(parser)
+    if campaign:
+        add_campaign_arguments(parser)
+    if reference:
+        add_reference_arguments(parser)
     return parser.parse_args(list(argv))
 
 
@@ -77,3 +80,18 @@ def test_the_campaign_command_refuses_a_bad_start_before_any_work(capsys):
     assert main(["campaign", "--start", "nowhere", "--duration", "0.01"]) != 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--start must be one of" in err[0] and "'nowhere'" in err[0]
+
+
+def test_a_command_without_the_reference_options_refuses_a_files_reference(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[[case]]\nname = "c"\n[reference]\npath = "hover"\n')
+    with pytest.raises(ValueError, match=r"^--scenarios .*: this command flies the paper's"):
+        cases_and_settings(_args("--scenarios", str(f), campaign=True, reference=False))
+
+
+def test_a_command_without_the_reference_options_reads_a_file_without_one(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[[case]]\nname = "c"\n')
+    _, settings = cases_and_settings(_args("--scenarios", str(f), campaign=True,
+                                           reference=False))
+    assert settings.reference == DEFAULT_SETTINGS.reference

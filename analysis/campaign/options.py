@@ -183,7 +183,8 @@ def vehicle_from_args(args: argparse.Namespace, settings: Settings) -> Settings:
 
 
 def add_reference_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--reference-path``, ``--start`` and ``--ramp-time`` (MODEL.md S18)."""
+    """``--reference-path``, ``--start`` and ``--ramp-time`` (MODEL.md S18): ``campaign``
+    and ``simulate`` (the report's analyses read the paper's Lissajous)."""
     group = parser.add_argument_group("reference path and start (MODEL.md S18)")
     group.add_argument("--reference-path", default=None, metavar="KEY",
                        help=f"registered reference path ({', '.join(references.keys())}; "
@@ -239,7 +240,6 @@ def add_campaign_arguments(parser: argparse.ArgumentParser) -> None:
     among them)."""
     add_controller_arguments(parser)
     add_vehicle_arguments(parser)
-    add_reference_arguments(parser)
     parser.add_argument("--cases", help="comma-separated paper case names (default: all six)")
     parser.add_argument("--scenarios", type=Path, help="a TOML scenario file (MODEL.md S13)")
     parser.add_argument("--reps", type=int, help="realisations per stochastic case (default 20)")
@@ -276,6 +276,10 @@ def cases_and_settings(args: argparse.Namespace) -> tuple[list[CampaignCase], Se
 
         cases = [CampaignCase(c, i) for i, c in enumerate(load_scenarios(args.scenarios))]
         file_reference = load_reference(args.scenarios)
+        if file_reference and not hasattr(args, "reference_path"):
+            raise ValueError(f"--scenarios {str(args.scenarios)!r}: this command flies the "
+                             f"paper's reference; its [reference] table is read by "
+                             f"`indindo campaign` only")
     else:
         names = [n.strip() for n in args.cases.split(",") if n.strip()] if args.cases else None
         cases = paper_cases(names)

@@ -10,7 +10,8 @@ from typing import Sequence
 
 from ..campaign.cases import steady_state_note
 from ..campaign.options import (add_campaign_arguments, add_limit_arguments,
-                                cases_and_settings, controllers_from_args, limits_from_args)
+                                add_reference_arguments, cases_and_settings,
+                                controllers_from_args, limits_from_args)
 from ..campaign.run import (campaign_manifest, reference_column, row_reference, run_campaign,
                             write_tables)
 from ..format import fixed, general, scientific
@@ -55,6 +56,7 @@ def seeds_line(case_seeds: dict[str, int]) -> str:
 
 def configure(parser: argparse.ArgumentParser) -> None:
     add_campaign_arguments(parser)
+    add_reference_arguments(parser)
     add_limit_arguments(parser)
     parser.add_argument("--out", type=Path, default=Path("out/campaign"),
                         help="folder for metrics.csv, summary.csv and manifest.json "
