@@ -40,8 +40,8 @@ from ._jit import driver, kernel
 from ._lazy import control as ct
 from .parameters import START_OPTIONS, Lissajous, Settings
 from .paths import (REFERENCE_LAYOUT, REFERENCE_OFFSETS, REFERENCE_SIZE, FigureEight, Hover,
-                    MinJerkSteps, RampIn, ScaledLissajous, figure8, hover, lissajous_scaled,
-                    min_jerk_steps, ramp_in)
+                    MinJerkSteps, RampIn, ScaledLissajous, WrenchSteps, figure8, hover,
+                    lissajous_scaled, min_jerk_steps, ramp_in, wrench_steps)
 from .reference import lissajous, reference
 from .signals import signals
 from .validators import show
@@ -49,7 +49,7 @@ from .validators import show
 __all__ = ["ReferenceEntry", "register", "get", "keys", "entries", "entry_of",
            "paper_lissajous", "path_output", "reference_chunk_compiled", "fill_reference",
            "pack_reference", "evaluate_packed", "ramp_of", "reference_block", "initial_motion",
-           "path_label",
+           "path_label", "wrench_profile",
            "REFERENCE_TAIL", "BUILTIN_CODES", "DEFAULT_REFERENCE"]
 
 #: Numbers after a path's parameters in ``pack_reference``: ``[T_r, p0 (3), ramp, code]``.
@@ -293,3 +293,18 @@ def initial_motion(settings: Settings) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"Settings.start must be one of {START_OPTIONS}, "
                          f"got {show(settings.start)}")
     return np.asarray(settings.initial_position, dtype=float), np.zeros(3)
+
+
+def wrench_profile(steps: WrenchSteps, n_steps: int, sample_time: float) -> np.ndarray:
+    """The external wrench ``d_ext(t_k)`` (eq. P3) at ``t_k = k Ts``, ``k < n_steps``: the
+    (n_steps, 6) profile the fast engine takes (``run_lanes(d_ext=...)``, ``simulate_fast``)
+    to fly a ``Hover`` against ``steps``."""
+    if not isinstance(steps, WrenchSteps):
+        raise ValueError(f"steps must be a WrenchSteps, got {show(steps)}")
+    n = int(n_steps)
+    if n != n_steps or n < 1:
+        raise ValueError(f"n_steps must be an integer >= 1, got {show(n_steps)}")
+    p, out = steps.pack(), np.empty((n, 6))
+    for k in range(n):
+        wrench_steps(k * float(sample_time), p, out[k])
+    return out

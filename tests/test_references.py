@@ -220,3 +220,26 @@ def test_a_ramp_in_start_has_no_initial_tracking_error(engine_pair):
         pytest.skip("only the ramp-in starts on its own reference")
     for run in (control_run, fast_run):
         assert not run["e_p"][0].any() and not run["v"][0].any()
+
+
+# ------------------------------------------------------------- hover and wrench steps
+def test_the_wrench_profile_is_the_sum_of_the_steps_so_far():
+    steps = paths.WrenchSteps(((0.001, (1.0, 0, 0, 0, 0, 0)), (0.002, (0, 0, 0, 0, 0, 0.5))))
+    d = references.wrench_profile(steps, 30, 1e-4)
+    k = np.arange(30)
+    assert np.array_equal(d[:, 0], np.where(k * 1e-4 >= 0.001, 1.0, 0.0))
+    assert np.array_equal(d[:, 5], np.where(k * 1e-4 >= 0.002, 0.5, 0.0))
+
+
+def test_the_fast_engine_flies_a_hover_against_the_wrench_steps():
+    """Identical up to the first step's sample, different after it."""
+    from indindo.diagrams.fast import simulate_fast
+
+    settings = _settings("hover", start="on_path")
+    steps = paths.WrenchSteps(((0.005, (1.0, 0.0, 0.0, 0.0, 0.0, 0.0)),))
+    d_ext = references.wrench_profile(steps, 200, settings.sample_time)
+    calm = simulate_fast("indi", PAPER_CASES[0], settings, n_steps=200)
+    pushed = simulate_fast("indi", PAPER_CASES[0], settings, n_steps=200, d_ext=d_ext)
+    first = int(np.flatnonzero(d_ext[:, 0])[0])
+    assert np.array_equal(calm["p"][:first + 1], pushed["p"][:first + 1])
+    assert not np.array_equal(calm["p"][first + 2:], pushed["p"][first + 2:])
