@@ -366,7 +366,9 @@ class Settings:
     at least one sample (``n_steps = round(duration / sample_time) >= 1``);
     ``steady_state_start >= 0`` finite; the filter cut-offs below the Nyquist frequency;
     with rotor limits, a platform of 6 rotors (the box-constrained allocation needs a
-    square ``F``) whose ``u_max`` is above ``u_min``.
+    square ``F``) whose ``u_max`` is above ``u_min``; ``reference`` a ``Lissajous`` or a
+    registered reference path (``blocks.references``, MODEL.md S18); ``start`` one of
+    ``START_OPTIONS``; ``ramp_time > 0`` finite.
     """
 
     platform: Platform = field(default_factory=Platform)

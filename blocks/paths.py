@@ -10,7 +10,9 @@ time over which it shows every demand it makes) and a compiled kernel
 ``blocks.reference.lissajous`` writes it, ``[p_r, v_r, a_r, R_r (row-major), Omega_r,
 Omega_r_dot]`` (``REFERENCE_LAYOUT``). Derivatives are analytic; every path flies at level
 attitude (``R_r = I``, ``Omega_r = Omega_r_dot = 0``). ``kernel_of(path)`` gives a path's
-kernel and ``path_reference`` its python-control source block.
+kernel and ``path_reference`` its python-control source block. Each class names its key in
+the reference registry (``blocks.references``, which the engines and ``Settings.reference``
+read) in the class attribute ``reference_key``.
 
 Paths (each equation in docs/MODEL.md S18, numbered P1-P13 there):
 
