@@ -10,7 +10,9 @@ time over which it shows every demand it makes) and a compiled kernel
 ``blocks.reference.lissajous`` writes it, ``[p_r, v_r, a_r, R_r (row-major), Omega_r,
 Omega_r_dot]`` (``REFERENCE_LAYOUT``). Derivatives are analytic; every path flies at level
 attitude (``R_r = I``, ``Omega_r = Omega_r_dot = 0``). ``kernel_of(path)`` gives a path's
-kernel and ``path_reference`` its python-control source block.
+kernel and ``path_reference`` its python-control source block. Each class names its key in
+the reference registry (``blocks.references``, which the engines and ``Settings.reference``
+read) in the class attribute ``reference_key``.
 
 Paths (each equation in docs/MODEL.md S18, numbered P1-P13 there):
 
@@ -32,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 from fractions import Fraction
 from itertools import accumulate
 
@@ -97,6 +100,8 @@ class ScaledLissajous:
     Lissajous of ``shape``. Bounds: ``shape`` a ``Lissajous``, ``speed_factor > 0`` finite.
     """
 
+    reference_key: ClassVar[str] = "lissajous_scaled"
+
     shape: Lissajous = field(default_factory=Lissajous)
     speed_factor: float = 1.0          # k [-]
 
@@ -156,6 +161,8 @@ def lissajous_scaled(t, p, out):
 @dataclass(frozen=True)
 class Hover:
     """Hold ``position`` [m] at level attitude (eq. P2). Bounds: 3 finite numbers."""
+
+    reference_key: ClassVar[str] = "hover"
 
     position: Vec3 = (0.0, 0.0, 0.8)   # [m]
 
@@ -259,6 +266,8 @@ class MinJerkSteps:
     ``move_time > 0`` finite.
     """
 
+    reference_key: ClassVar[str] = "min_jerk_steps"
+
     waypoints: tuple[Vec3, ...] = ((0.0, 0.0, 0.8), (1.0, 0.0, 0.8), (1.0, 1.0, 0.8),
                                    (0.0, 1.0, 0.8), (0.0, 0.0, 0.8))   # [m]
     dwell_time: float = 0.5    # T_d [s]
@@ -350,6 +359,8 @@ class FigureEight:
     Bounds: ``half_length``, ``half_width`` and ``peak_speed`` positive finite; ``center``
     2 finite numbers; ``altitude`` finite.
     """
+
+    reference_key: ClassVar[str] = "figure8"
 
     half_length: float = 1.0             # A [m]
     half_width: float = 0.5              # B [m]
