@@ -115,7 +115,7 @@ def divergence_time(t: np.ndarray, position: np.ndarray, *other: np.ndarray) -> 
 
 def simulate_control(controller: str, case: Case, settings: Settings, *, seed: int = 0,
                      case_index: int = 0, rep: int = 0,
-                     n_steps: int | None = None) -> Run:
+                     n_steps: int | None = None, d_ext: np.ndarray | None = None) -> Run:
     """Simulate one realisation of a case with python-control (the reference engine).
 
     Parameters
@@ -125,20 +125,24 @@ def simulate_control(controller: str, case: Case, settings: Settings, *, seed: i
     settings : the shared model settings.
     seed, case_index, rep : identify the realisation's random streams (S11).
     n_steps : number of control steps (default ``settings.n_steps``).
+    d_ext : (n_steps, 6) external wrench ``[F; tau]`` held over each step (MODEL.md S3),
+        default zero (``references.wrench_profile`` gives a hover's wrench steps).
     """
     loop = make_loop(controller, settings, case)
     return simulate_diagram(loop, loop_initial_state, controller, case, settings, seed=seed,
-                            case_index=case_index, rep=rep, n_steps=n_steps)
+                            case_index=case_index, rep=rep, n_steps=n_steps, d_ext=d_ext)
 
 
 def simulate_diagram(diagram: ct.InterconnectedSystem, initial_state: Callable, controller: str,
                      case: Case, settings: Settings, *, seed: int = 0, case_index: int = 0,
-                     rep: int = 0, n_steps: int | None = None) -> Run:
+                     rep: int = 0, n_steps: int | None = None,
+                     d_ext: np.ndarray | None = None) -> Run:
     """Run any diagram with the loops' exogenous inputs through ``ct.input_output_response``.
 
     ``initial_state(diagram, settings, case, v_wind_0, n_acc_0, n_gyro_0)`` gives X0
-    (e.g. ``loop_initial_state``); the outputs are grouped by base name into a ``Run``,
-    whose ``response`` is python-control's (see ``response_until_divergence``).
+    (e.g. ``loop_initial_state``; with ``d_ext`` its first row is passed on as
+    ``d_ext_0``); the outputs are grouped by base name into a ``Run``, whose ``response``
+    is python-control's (see ``response_until_divergence``).
     """
     n = settings.n_steps if n_steps is None else int(n_steps)
     if n < 1:
@@ -146,9 +150,16 @@ def simulate_diagram(diagram: ct.InterconnectedSystem, initial_state: Callable, 
     Ts = settings.sample_time
     v_wind, n_acc, n_gyro = exogenous_sequences(case.wind, case.sensor, Ts, n, seed=seed,
                                                 case_index=case_index, rep=rep)
-    x0 = initial_state(diagram, settings, case, v_wind[0], n_acc[0], n_gyro[0])
+    if d_ext is None:
+        d = np.zeros((n, 6))
+        x0 = initial_state(diagram, settings, case, v_wind[0], n_acc[0], n_gyro[0])
+    else:
+        d = np.asarray(d_ext, dtype=float)
+        if d.shape != (n, 6):
+            raise ValueError(f"d_ext must have shape ({n}, 6), got {d.shape}")
+        x0 = initial_state(diagram, settings, case, v_wind[0], n_acc[0], n_gyro[0], d[0])
     t = np.arange(n) * Ts
-    U = np.hstack([v_wind, np.zeros((n, 6)), n_acc, n_gyro]).T
+    U = np.hstack([v_wind, d, n_acc, n_gyro]).T
     response, t_div = response_until_divergence(diagram, t, U, x0)
     outputs = np.asarray(response.y, dtype=float)
     sig = split_signals(list(diagram.output_labels), outputs)

@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
+from indindo.blocks import references
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, Settings
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.metrics import (LOSS_METRICS, METRICS, VEHICLE_METRICS,
@@ -367,6 +368,8 @@ def campaign_manifest(result: CampaignResult) -> dict:
         "engine": result.engine,
         "controllers": list(result.controllers),
         "reference": result.reference,
+        "reference_path": references.entry_of(result.settings.reference).key,
+        "start": result.settings.start,
         "seed": result.seed,
         "case_seeds": dict(result.case_seeds),
         "reps_per_case": dict(result.case_reps),
