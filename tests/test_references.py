@@ -243,3 +243,27 @@ def test_the_fast_engine_flies_a_hover_against_the_wrench_steps():
     first = int(np.flatnonzero(d_ext[:, 0])[0])
     assert np.array_equal(calm["p"][:first + 1], pushed["p"][:first + 1])
     assert not np.array_equal(calm["p"][first + 2:], pushed["p"][first + 2:])
+
+
+@pytest.mark.parametrize("controller", ["indi", "ndi_ndo", "ndi_mbo"])
+def test_both_engines_agree_on_a_hover_against_wrench_steps(controller):
+    from indindo.diagrams.fast import simulate_fast
+    from indindo.diagrams.simulate import simulate_control
+
+    settings = _settings("hover", start="on_path")
+    steps = paths.WrenchSteps(((0.0, (0.5, 0.0, 0.0, 0.0, 0.0, 0.0)),
+                               (0.005, (0.0, -1.0, 0.0, 0.0, 0.0, 0.02))))
+    d_ext = references.wrench_profile(steps, N_AGREE, settings.sample_time)
+    control_run = simulate_control(controller, PAPER_CASES[1], settings, case_index=1,
+                                   n_steps=N_AGREE, d_ext=d_ext)
+    fast_run = simulate_fast(controller, PAPER_CASES[1], settings, case_index=1,
+                             n_steps=N_AGREE, d_ext=d_ext)
+    assert max(_rel_err(control_run[k], fast_run[k]) for k in control_run.signals) <= RTOL
+
+
+def test_a_wrench_profile_of_the_wrong_shape_is_refused_by_python_control():
+    from indindo.diagrams.simulate import simulate_control
+
+    with pytest.raises(ValueError, match=r"d_ext must have shape \(10, 6\), got \(9, 6\)"):
+        simulate_control("indi", PAPER_CASES[0], DEFAULT_SETTINGS, n_steps=10,
+                         d_ext=np.zeros((9, 6)))
