@@ -32,8 +32,8 @@ from .validators import (finite, flag, instance_of, integer, one_of, positive, p
 __all__ = [
     "RotorLimits", "RotorDynamics", "Latency", "VehicleOptions", "REALISTIC_VEHICLE",
     "DEFAULT_THRUST_TO_WEIGHT", "DEFAULT_ALLOCATION_WEIGHTS", "DEFAULT_ROTOR_TIME_CONSTANT",
-    "ROTOR_FEEDBACKS", "MAX_DELAY_SAMPLES", "delay_line_step", "delay_line_fill",
-    "delay_line",
+    "ROTOR_FEEDBACKS", "WRENCH_FEEDBACKS", "MAX_DELAY_SAMPLES", "delay_line_step",
+    "delay_line_fill", "delay_line",
 ]
 
 #: Thrust-to-weight ratio used when the limits are enabled without a ``u_max`` (S16).
@@ -48,6 +48,11 @@ DEFAULT_ROTOR_TIME_CONSTANT = 0.03
 #: Rotor-speed feedback of the laws (S16): the true rotor state (ESC telemetry), a
 #: nominal first-order model run in the controller, or the command (the paper's model).
 ROTOR_FEEDBACKS = ("measured", "modelled", "commanded")
+#: The applied-wrench feedback of the laws that read the IMU, under IMU latency (S16.4):
+#: delayed by the IMU's samples, so the increment ``IMU - wrench`` compares samples of
+#: one instant (``"matched"``, the INDI literature's rule), or not delayed
+#: (``"unmatched"``).
+WRENCH_FEEDBACKS = ("matched", "unmatched")
 #: Largest latency of a path, in samples.
 MAX_DELAY_SAMPLES = 10_000
 
@@ -178,17 +183,32 @@ class Latency:
     """Whole samples of delay (S16): 0 is today's model.
 
     ``imu_samples`` delays the IMU outputs (accelerometer and gyro) before the laws;
-    ``command_samples`` delays the rotor commands before the rotors.
+    ``command_samples`` delays the rotor commands before the rotors;
+    ``wrench_feedback`` (one of ``WRENCH_FEEDBACKS``) says whether the laws that read the
+    IMU read the applied wrench delayed by ``imu_samples`` too (``"matched"``, default)
+    or as it is (``"unmatched"``); the laws that read the true velocity and rate always
+    read it as it is. Without IMU latency there is nothing to match: the field is stored
+    as ``"matched"`` (so ``Latency(wrench_feedback="unmatched") == Latency()``).
 
     Bounds: integers from 0 to ``MAX_DELAY_SAMPLES``.
     """
 
     imu_samples: int = 0
     command_samples: int = 0
+    wrench_feedback: str = "matched"
 
     def __post_init__(self):
         integer("Latency", "imu_samples", self.imu_samples, 0, MAX_DELAY_SAMPLES)
         integer("Latency", "command_samples", self.command_samples, 0, MAX_DELAY_SAMPLES)
+        one_of("Latency", "wrench_feedback", self.wrench_feedback, WRENCH_FEEDBACKS)
+        if self.imu_samples == 0:
+            object.__setattr__(self, "wrench_feedback", "matched")
+
+    @property
+    def wrench_samples(self) -> int:
+        """Samples of delay on the applied-wrench feedback of the laws that read the IMU:
+        ``imu_samples`` when matched, else 0."""
+        return int(self.imu_samples) if self.wrench_feedback == "matched" else 0
 
 
 # -------------------------------------------------------------------- all of them

@@ -22,6 +22,7 @@ part only, so no law is edited; with every option off the diagram is the paper's
     w -> allocation (F^-1 w, or box_allocate under limits) -> u -> [command_delay]
       -> [rotors] -> plant (which holds F u_mean over the step)
     w_applied = [applied_wrench] F u_rotor | F u_model | F u_k-1   (else the plant's F u_k-1)
+      -> [wrench_delay] (matched IMU latency, the laws that read the IMU)
 
 - rotor limits: ``blocks.rotors.limited_allocation`` replaces ``allocation``;
 - rotor dynamics: the ``rotors`` block between the (delayed) command and the plant; the
@@ -37,7 +38,11 @@ part only, so no law is edited; with every option off the diagram is the paper's
   one conversion;
 - latency: whole-sample delay lines on the IMU outputs (before the conversion, so the
   delayed ``f`` is converted with the current attitude) and on the rotor commands
-  (between the allocation and the rotors); 0 samples adds no block.
+  (between the allocation and the rotors); 0 samples adds no block. Under IMU latency
+  with ``Latency.wrench_feedback == "matched"`` (the default) the applied wrench passes
+  a delay line of the same samples (``wrench_delay``, last of the vehicle blocks): the
+  laws that read the IMU read its output as ``w_applied``, so their increment compares
+  samples of one instant; the laws that read the true state read the undelayed one.
 
 Their blocks sit after the shared blocks and before the controller's, so their states
 follow the plant's in the loop state.
@@ -117,8 +122,12 @@ def _fed_back_rate(settings: Settings) -> str:
     return "Omega_meas" if settings.options.noisy_state_feedback else "Omega"
 
 
-def shared_sources(settings: Settings) -> dict[str, str]:
-    """Where each shared signal comes from in a loop under ``settings`` (S16 options)."""
+def shared_sources(settings: Settings, entry: Controller | None = None) -> dict[str, str]:
+    """Where each shared signal comes from in a loop under ``settings`` (S16 options), for
+    the law ``entry``: under matched IMU latency a law that reads the IMU
+    (``Controller.reads_imu``) reads the delayed applied wrench (``wrench_delay``);
+    ``entry`` None gives the shared signals every law reads alike (the applied wrench
+    undelayed)."""
     sources = dict(_SHARED_SOURCES)
     vehicle = settings.vehicle
     delayed = vehicle.latency.imu_samples > 0
@@ -130,7 +139,15 @@ def shared_sources(settings: Settings) -> dict[str, str]:
         sources["Omega_meas"] = "imu_gyro_delay.y"
     if vehicle.rotor_dynamics is not None:
         sources["w_applied"] = "applied_wrench.w"
+    if _reads_delayed_wrench(settings, entry):
+        sources["w_applied"] = "wrench_delay.y"
     return sources
+
+
+def _reads_delayed_wrench(settings: Settings, entry: Controller | None) -> bool:
+    """True when ``entry`` reads the applied wrench through ``wrench_delay`` (S16.4)."""
+    return (entry is not None and entry.reads_imu
+            and settings.vehicle.latency.wrench_samples > 0)
 
 
 def _shared_connections(settings: Settings) -> list[list[str]]:
@@ -222,7 +239,24 @@ def vehicle_blocks(settings: Settings):
     dynamics = vehicle.rotor_dynamics
     if dynamics is None:
         connections.append(["plant.u", command])
-        return blocks, connections, ignored
+    else:
+        _rotor_blocks(settings, dynamics, command, blocks, connections, ignored)
+    d_wrench = vehicle.latency.wrench_samples
+    if d_wrench:
+        # matched IMU latency: the applied wrench through a delay line like the IMU's; the
+        # laws that read the IMU read its output (shared_sources), the others ignore it
+        blocks.append((Block("wrench_delay", 6 * d_wrench, delay_line, d_wrench, 6, Ts),
+                       _tile("w_hover", d_wrench)))
+        connections.append(["wrench_delay.x", _SHARED_SOURCES["w_applied"]
+                            if dynamics is None else "applied_wrench.w"])
+    return blocks, connections, ignored
+
+
+def _rotor_blocks(settings: Settings, dynamics: RotorDynamics, command: str, blocks: list,
+                  connections: list, ignored: list) -> None:
+    """The rotor-dynamics part of ``vehicle_blocks``: the rotors, the rotor-speed feedback
+    and the applied wrench ``F u`` the laws read."""
+    Ts, n_u = settings.sample_time, int(settings.platform.n_rotors)
     blocks.append((Block("rotors", n_u, rotors, dynamics, n_u, Ts), _rotor_speeds))
     connections += [["rotors.u_cmd", command], ["plant.u", "rotors.u"]]
     ignored.append("plant.w_applied")  # the laws read the rotor-speed feedback's F u
@@ -243,7 +277,6 @@ def vehicle_blocks(settings: Settings):
         feedback = "command_memory.y"
     blocks.append((Block("applied_wrench", 0, _applied_wrench, settings.platform, Ts), None))
     connections.append(["applied_wrench.u", feedback])
-    return blocks, connections, ignored
 
 
 _SHARED_INPUTS = ["plant.v_wind", "plant.d_ext", "imu.n_acc", "imu.n_gyro"]
@@ -373,9 +406,11 @@ def make_loop(controller: str, settings: Settings, case: Case, *,
         (``vehicle_blocks``), then the controller's blocks in order.
     """
     entry = registry.get(controller)
-    shared = shared_sources(settings)
+    shared = shared_sources(settings, entry)
     blocks, connections, sources, _ = build_chain(entry, settings, case, shared.__getitem__)
     vehicle, vehicle_connections, ignored = vehicle_blocks(settings)
+    if settings.vehicle.latency.wrench_samples and not entry.reads_imu:
+        ignored = ignored + ["wrench_delay.y"]  # the law reads the true state, undelayed
     connections = (_shared_connections(settings) + vehicle_connections + connections
                    + [["allocation.w", sources["w"]]])
     outlist, names = _outlist(dict(shared, **sources), loop_outputs(controller))
@@ -514,7 +549,7 @@ def _hover_input(platform, rotor_limits) -> np.ndarray:
 _SHARED_BLOCKS = {"plant", "reference", "imu", "tracking", "allocation"}
 #: blocks the vehicle options may add (``vehicle_blocks``)
 VEHICLE_BLOCKS = ("imu_acc_delay", "imu_gyro_delay", "acc_world", "command_delay", "rotors",
-                  "rotor_model", "command_memory", "applied_wrench")
+                  "rotor_model", "command_memory", "applied_wrench", "wrench_delay")
 
 
 def _controller_of(loop: ct.InterconnectedSystem, settings: Settings, case: Case) -> str:

@@ -26,6 +26,13 @@ allocation's ``u`` itself), ``vehicle_metrics_from_sums`` turns its sums into
     asked_beyond_limits  = 1 if frac_beyond_limits > 0 else 0
     force_peak, torque_peak = max_k |F_b,k|, max_k |tau_b,k|
     force_ss, torque_ss     = the same means over k >= k_ss
+    energy_applied          = Ts * sum_k |w_held,k|^2
+
+``energy_applied`` is ``E_w`` on the wrench the rotors produce, ``w_held,k`` the wrench the
+plant holds over step k (``F u`` of the rotor inputs it receives: after the box
+allocation, the command delay and the rotor lag); on the paper's vehicle ``w_held = F F^-1
+w``, so it equals ``energy`` to rounding. It is a column of its own
+(``APPLIED_WRENCH_METRICS``), beside ``VEHICLE_METRICS``.
 
 The box is that of the rotor limits in force, or the reference ``RotorLimits()``
 (thrust-to-weight 2.5, ``u_min = 0``) when they are off (``rotor_box``).
@@ -46,6 +53,7 @@ __all__ = ["SUM_EP", "SUM_ER", "SUM_EP_SS", "SUM_ER_SS", "SUM_W", "SUM_OFF_TRACK
            "accumulate_step", "accumulate_run", "steady_state_index", "metrics_from_sums",
            "metrics_of_runs", "run_metrics", "wrench_difference_sq", "rms_wrench_difference",
            "N_VEHICLE_SUMS", "ROTOR_INPUT_METRICS", "WRENCH_METRICS", "VEHICLE_METRICS",
+           "APPLIED_WRENCH_METRICS",
            "AT_LIMIT_TOLERANCE", "RotorBox", "rotor_box", "demanded_input",
            "accumulate_vehicle_step", "accumulate_vehicle_run", "vehicle_metrics_from_sums",
            "vehicle_metrics_of_runs", "vehicle_run_metrics"]
@@ -174,10 +182,10 @@ def rms_wrench_difference(w_indi: np.ndarray, w_ndo: np.ndarray) -> float:
 #: running sums of the rotor-input and wrench metrics (after the S12 ones in the fast
 #: engine's sums): steps with a negative demanded input, steps with the demand outside
 #: the box, steps with an applied input on a bound, peak |u_dem,i| / u_max, peak |F_b|,
-#: peak |tau_b|, and the sums of |F_b|, |tau_b| from k_ss on
+#: peak |tau_b|, the sums of |F_b|, |tau_b| from k_ss on, and the sum of |w_held|^2
 (VSUM_NEGATIVE, VSUM_BEYOND, VSUM_AT_LIMIT, VMAX_U, VMAX_FORCE, VMAX_TORQUE, VSUM_FORCE_SS,
- VSUM_TORQUE_SS) = range(8)
-N_VEHICLE_SUMS = 8
+ VSUM_TORQUE_SS, VSUM_W_HELD) = range(9)
+N_VEHICLE_SUMS = 9
 #: the rotor-input columns: the demand against the rotor box (the rotor limits' columns,
 #: ``diagrams.vehicle_options``)
 ROTOR_INPUT_METRICS = ("frac_negative_thrust", "frac_beyond_limits", "frac_at_limit",
@@ -186,6 +194,8 @@ ROTOR_INPUT_METRICS = ("frac_negative_thrust", "frac_beyond_limits", "frac_at_li
 WRENCH_METRICS = ("force_peak", "torque_peak", "force_ss", "torque_ss")
 #: every column of ``vehicle_metrics_from_sums``, in the tables' order
 VEHICLE_METRICS = ROTOR_INPUT_METRICS + WRENCH_METRICS
+#: the energy on the wrench the rotors produce (``E_w`` of ``w_held``), a column of its own
+APPLIED_WRENCH_METRICS = ("energy_applied",)
 #: an applied input within this fraction of u_max of a bound sits on it
 AT_LIMIT_TOLERANCE = 1e-9
 
@@ -196,7 +206,8 @@ class RotorBox(NamedTuple):
     ``F_inv`` (6, 6) gives the demanded input ``u_dem = F^-1 w``; ``lower``, ``upper`` (6,)
     and ``u_max`` are those of the rotor limits in force, or of the reference box
     ``RotorLimits()`` (thrust-to-weight 2.5, ``u_min = 0``) when the limits are off
-    (``limits`` False: no applied input is ever on a bound).
+    (``limits`` False: no applied input is ever on a bound); ``F`` (6, 6) the allocation
+    matrix (the wrench ``F u`` of rotor inputs ``u``).
     """
 
     F_inv: np.ndarray
@@ -204,6 +215,7 @@ class RotorBox(NamedTuple):
     upper: np.ndarray
     u_max: float
     limits: bool
+    F: np.ndarray | None = None
 
 
 def rotor_box(settings) -> RotorBox:
@@ -214,10 +226,12 @@ def rotor_box(settings) -> RotorBox:
     limits = settings.vehicle.rotor_limits
     box = RotorLimits() if limits is None else limits
     lower, upper = box.bounds(settings.platform)
-    return RotorBox(np.ascontiguousarray(allocation_inverse(allocation_matrix(settings.platform))),
+    F = allocation_matrix(settings.platform)
+    return RotorBox(np.ascontiguousarray(allocation_inverse(F)),
                     np.ascontiguousarray(lower, dtype=float),
                     np.ascontiguousarray(upper, dtype=float),
-                    float(box.upper(settings.platform)), limits is not None)
+                    float(box.upper(settings.platform)), limits is not None,
+                    np.ascontiguousarray(F, dtype=float))
 
 
 @kernel
@@ -232,12 +246,13 @@ def demanded_input(F_inv, w, u_dem):
 
 
 @kernel
-def accumulate_vehicle_step(vsums, k, k_ss, w, u_dem, u, lower, upper, u_max, limits):
-    """Add step k's rotor-input and wrench terms to ``vsums`` (8,).
+def accumulate_vehicle_step(vsums, k, k_ss, w, u_dem, u, w_held, lower, upper, u_max, limits):
+    """Add step k's rotor-input and wrench terms to ``vsums`` (``N_VEHICLE_SUMS``,).
 
     ``w`` (6,) the commanded wrench, ``u_dem`` (6,) the demand ``F^-1 w``
     (``demanded_input``; without limits it is the allocation's ``u``), ``u`` (6,) the rotor
-    inputs applied (the limited allocation's output).
+    inputs applied (the limited allocation's output), ``w_held`` (6,) the wrench the plant
+    holds over the step (the rotors' ``F u``).
     """
     # written without branches around loads and stores (choices of values only), so that
     # the fast engine's blocks of lanes run it as one vector loop (diagrams.block_engine);
@@ -269,29 +284,37 @@ def accumulate_vehicle_step(vsums, k, k_ss, w, u_dem, u, lower, upper, u_max, li
     if k >= k_ss:
         vsums[VSUM_FORCE_SS] += force
         vsums[VSUM_TORQUE_SS] += torque
+    held2 = 0.0
+    for i in range(6):
+        held2 += w_held[i] * w_held[i]
+    vsums[VSUM_W_HELD] += held2
 
 
 @kernel
-def accumulate_vehicle_run(w, u, k_ss, F_inv, lower, upper, u_max, limits, vsums, u_dem):
-    """``accumulate_vehicle_step`` over a whole (n, 6), (n, 6) trajectory (``u_dem``: a
-    scratch row of ``F_inv.shape[0]``)."""
+def accumulate_vehicle_run(w, u, w_held, k_ss, F_inv, lower, upper, u_max, limits, vsums,
+                           u_dem):
+    """``accumulate_vehicle_step`` over a whole (n, 6), (n, 6), (n, 6) trajectory
+    (``u_dem``: a scratch row of ``F_inv.shape[0]``)."""
     for k in range(w.shape[0]):
         demanded_input(F_inv, w[k], u_dem)
-        accumulate_vehicle_step(vsums, k, k_ss, w[k], u_dem, u[k], lower, upper, u_max, limits)
+        accumulate_vehicle_step(vsums, k, k_ss, w[k], u_dem, u[k], w_held[k], lower, upper,
+                                u_max, limits)
 
 
-def vehicle_metrics_from_sums(vsums: np.ndarray, n_steps: int, k_ss: int,
-                              limits: bool) -> dict[str, float]:
-    """The rotor-input and wrench metrics (``VEHICLE_METRICS``) of one run from its sums.
+def vehicle_metrics_from_sums(vsums: np.ndarray, n_steps: int, k_ss: int, limits: bool, *,
+                              sample_time: float = math.nan) -> dict[str, float]:
+    """The rotor-input and wrench metrics (``VEHICLE_METRICS``, then
+    ``APPLIED_WRENCH_METRICS``) of one run from its sums.
 
     ``frac_at_limit`` is NaN when the limits are off, ``force_ss`` / ``torque_ss`` when the
-    steady-state window is empty.
+    steady-state window is empty, ``energy_applied`` when ``sample_time`` is not given.
     """
-    return vehicle_metrics_of_runs(np.asarray(vsums)[None], n_steps, k_ss, limits)[0]
+    return vehicle_metrics_of_runs(np.asarray(vsums)[None], n_steps, k_ss, limits,
+                                   sample_time=sample_time)[0]
 
 
-def vehicle_metrics_of_runs(vsums: np.ndarray, n_steps: int, k_ss: int,
-                            limits: bool) -> list[dict[str, float]]:
+def vehicle_metrics_of_runs(vsums: np.ndarray, n_steps: int, k_ss: int, limits: bool, *,
+                            sample_time: float = math.nan) -> list[dict[str, float]]:
     """``vehicle_metrics_from_sums`` of many runs at once: row r of ``vsums``
     (m, >= N_VEHICLE_SUMS) the sums of run r."""
     n_ss = n_steps - k_ss
@@ -307,23 +330,45 @@ def vehicle_metrics_of_runs(vsums: np.ndarray, n_steps: int, k_ss: int,
         "torque_peak": vsums[:, VMAX_TORQUE],
         "force_ss": vsums[:, VSUM_FORCE_SS] / n_ss if n_ss > 0 else none,
         "torque_ss": vsums[:, VSUM_TORQUE_SS] / n_ss if n_ss > 0 else none,
+        "energy_applied": sample_time * vsums[:, VSUM_W_HELD],
     })
 
 
 def vehicle_run_metrics(w: np.ndarray, u: np.ndarray, box: RotorBox, *, sample_time: float,
-                        steady_state_start: float = 2.5) -> dict[str, float]:
-    """Rotor-input and wrench metrics (``VEHICLE_METRICS``) of a recorded run.
+                        steady_state_start: float = 2.5,
+                        w_held: np.ndarray | None = None) -> dict[str, float]:
+    """Rotor-input and wrench metrics (``VEHICLE_METRICS``, ``APPLIED_WRENCH_METRICS``) of a
+    recorded run.
 
     Parameters
     ----------
     w : (n, 6) commanded wrench [N, N m].   u : (n, 6) applied rotor inputs [(rad/s)^2].
     box : ``rotor_box(settings)``.   sample_time : Ts [s].   steady_state_start : t_ss [s].
+    w_held : (n, 6) the wrench the plant held over each step; default ``F u`` (the held
+        wrench when the rotors have no lag and the commands no delay).
     """
     w, u = (np.ascontiguousarray(a, dtype=float) for a in (w, u))
     if w.ndim != 2 or w.shape[1] != 6 or u.shape != w.shape:
         raise ValueError(f"w and u must both be (n, 6), got {w.shape}, {u.shape}")
+    if w_held is None:
+        w_held = _wrench_of(box, u)
+    w_held = np.ascontiguousarray(w_held, dtype=float)
+    if w_held.shape != w.shape:
+        raise ValueError(f"w_held must be (n, 6) like w, got {w_held.shape}")
     k_ss = steady_state_index(steady_state_start, sample_time)
     vsums = np.zeros(N_VEHICLE_SUMS)
-    accumulate_vehicle_run(w, u, k_ss, box.F_inv, box.lower, box.upper, box.u_max, box.limits,
-                           vsums, np.empty(box.F_inv.shape[0]))
-    return vehicle_metrics_from_sums(vsums, w.shape[0], k_ss, box.limits)
+    accumulate_vehicle_run(w, u, w_held, k_ss, box.F_inv, box.lower, box.upper, box.u_max,
+                           box.limits, vsums, np.empty(box.F_inv.shape[0]))
+    return vehicle_metrics_from_sums(vsums, w.shape[0], k_ss, box.limits,
+                                     sample_time=sample_time)
+
+
+def _wrench_of(box: RotorBox, u: np.ndarray) -> np.ndarray:
+    """``F u_k`` of every row (``allocation.matvec``'s order of sums)."""
+    from indindo.blocks.allocation import matvec
+
+    F = box.F if box.F is not None else np.linalg.inv(box.F_inv)
+    out = np.empty_like(u)
+    for k in range(u.shape[0]):
+        matvec(F, u[k], out[k])
+    return out

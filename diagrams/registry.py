@@ -49,7 +49,7 @@ from indindo.blocks._lazy import control as ct
 from indindo.blocks._jit import small_kernel
 from indindo.blocks.parameters import Case, Settings
 
-__all__ = ["READS", "NOISE_SIGNALS", "CHANNELS", "SHARED_SIGNALS", "COMMON_OUTPUTS",
+__all__ = ["READS", "IMU_READS", "NOISE_SIGNALS", "CHANNELS", "SHARED_SIGNALS", "COMMON_OUTPUTS",
            "ENGINE_SIGNALS", "FIRST_VEHICLE_SIGNAL", "N_COMMON", "S_P", "S_V", "S_R", "S_OMEGA",
            "S_EP", "S_ER", "S_NU", "S_W", "S_U", "S_W_APPLIED", "S_ACC_MEAS", "S_OMEGA_MEAS",
            "S_OMEGA_FB", "S_ACC", "S_REF", "S_VEHICLE", "S_OWN", "law", "Source", "FirstSample",
@@ -60,6 +60,11 @@ __all__ = ["READS", "NOISE_SIGNALS", "CHANNELS", "SHARED_SIGNALS", "COMMON_OUTPU
 #: what a law may read, as the report states it
 READS = ("accelerometer", "gyro", "differentiated gyro", "true velocity or rate",
          "applied wrench")
+
+#: the entries of ``READS`` that are the IMU: a law that reads one of them reads the
+#: applied wrench delayed like the IMU under matched latency (``Controller.reads_imu``,
+#: MODEL.md S16.4)
+IMU_READS = ("accelerometer", "gyro", "differentiated gyro")
 
 #: the signals whose white noise may reach an estimate (``Estimator.noise_signals``), and
 #: the entries of ``READS`` that expose a law to each (one of them must be in its ``reads``)
@@ -94,10 +99,11 @@ COMMON_OUTPUTS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("e_p", 3), ("e_R"
 #: the engine's slots after the common outputs, in order (name, size): the body rate the
 #: outer loop and the laws feed back, then scratch: the true acceleration, the reference,
 #: and the vehicle options' signals (S16, from ``imu_raw_acc`` on): the raw IMU, the IMU
-#: after its delay line, the command after its delay line, the rotor input fed back
+#: after its delay line, the command after its delay line, the rotor input fed back, the
+#: applied wrench after its delay line (matched IMU latency)
 ENGINE_SIGNALS = (("Omega_fb", 3), ("acc", 3), ("ref", 24),
                   ("imu_raw_acc", 3), ("imu_raw_gyro", 3), ("imu_acc", 3), ("imu_gyro", 3),
-                  ("command", 6), ("rotor_input", 6))
+                  ("command", 6), ("rotor_input", 6), ("wrench_delayed", 6))
 #: the first of the vehicle options' slots of ``ENGINE_SIGNALS``
 FIRST_VEHICLE_SIGNAL = "imu_raw_acc"
 
@@ -385,6 +391,12 @@ class Controller:
     def n_out(self) -> int:
         """Size of the recorded part of ``out``."""
         return sum(n for _, n in self.outputs)
+
+    @property
+    def reads_imu(self) -> bool:
+        """True when the law reads the IMU (one of ``IMU_READS``): under IMU latency with
+        ``Latency.wrench_feedback == "matched"`` its ``w_applied`` is delayed alike."""
+        return bool(set(self.reads) & set(IMU_READS))
 
 
 _REGISTRY: dict[str, Controller] = {}

@@ -42,8 +42,8 @@ from typing import Any, Callable
 
 from indindo.blocks.rotors import box_solve, in_box, rotor_input, rotor_model_step, rotor_step
 from indindo.blocks.sensors import specific_force_measure, world_acceleration
-from indindo.blocks.vehicle import (REALISTIC_VEHICLE, ROTOR_FEEDBACKS, Latency, RotorDynamics,
-                                    RotorLimits, VehicleOptions)
+from indindo.blocks.vehicle import (REALISTIC_VEHICLE, ROTOR_FEEDBACKS, WRENCH_FEEDBACKS, Latency,
+                                    RotorDynamics, RotorLimits, VehicleOptions)
 
 from .fast.kernels import delay_shift
 from .metrics import ROTOR_INPUT_METRICS, VEHICLE_METRICS
@@ -373,9 +373,11 @@ def _samples(n: int) -> str:
 def _describe_latency(latency: Latency) -> str:
     imu, command = latency.imu_samples, latency.command_samples
     if imu == command:
-        return f"{_samples(imu)} of IMU and command latency"
-    return " and ".join(f"{_samples(n)} of {path} latency"
-                        for n, path in ((imu, "IMU"), (command, "command")) if n)
+        text = f"{_samples(imu)} of IMU and command latency"
+    else:
+        text = " and ".join(f"{_samples(n)} of {path} latency"
+                            for n, path in ((imu, "IMU"), (command, "command")) if n)
+    return text + (f" with {latency.wrench_feedback} wrench feedback" if imu else "")
 
 
 def _latency_flag(name: str, field_name: str, help: str) -> Flag:
@@ -424,11 +426,18 @@ register(VehicleOption(
 
 register(VehicleOption(
     key="latency", label="latency", parameters=Latency, off=Latency(),
-    description="whole samples of delay on the IMU path and on the command path",
-    describe=_describe_latency, blocks=("imu_acc_delay", "imu_gyro_delay", "command_delay"),
+    description="whole samples of delay on the IMU path and on the command path, the "
+                "applied-wrench feedback of the laws that read the IMU delayed alike "
+                "(matched) or not",
+    describe=_describe_latency,
+    blocks=("imu_acc_delay", "imu_gyro_delay", "command_delay", "wrench_delay"),
     kernels=(delay_shift,),
     flags=(_latency_flag("--imu-latency", "imu_samples", "delay of the IMU path [samples]"),
            _latency_flag("--command-latency", "command_samples",
-                         "delay of the command path [samples]")),
+                         "delay of the command path [samples]"),
+           Flag("--wrench-latency", "the applied-wrench feedback of the laws that read the "
+                "IMU: delayed like the IMU (matched) or not (unmatched)",
+                lambda latency, given: replace(latency, wrench_feedback=given), type=str,
+                choices=WRENCH_FEEDBACKS)),
     study_factors=(_latency_factor("imu_latency", "imu_samples"),
                    _latency_factor("command_latency", "command_samples"))))

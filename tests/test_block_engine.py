@@ -68,6 +68,8 @@ OPTIONS_ALONE = {
     "rotor dynamics": VehicleOptions(rotor_dynamics=REALISTIC_VEHICLE.rotor_dynamics),
     "specific force": VehicleOptions(specific_force=True),
     "latency": VehicleOptions(latency=REALISTIC_VEHICLE.latency),
+    "latency, unmatched wrench feedback": VehicleOptions(
+        latency=replace(REALISTIC_VEHICLE.latency, wrench_feedback="unmatched")),
 }
 
 

@@ -421,3 +421,63 @@ def test_pairs_are_the_reference_and_each_other_law_of_a_realisation():
               for c, i in d.items() if c != "indi"]
     key_code = _realisations(lanes, DEFAULT_SETTINGS.sample_time)[2]
     assert _pairs(lanes, "indi", key_code).tolist() == expect
+
+
+# ------------------------------------------------------------------ matched latency (S16.4)
+#: the two laws' wrenches agree to rounding: relative to the largest wrench component
+EQUIVALENCE_RTOL = 1e-9
+N_LATENCY = 3000  # 0.3 s
+
+
+def _latency(d, feedback="matched"):
+    from indindo.blocks.vehicle import Latency, VehicleOptions
+
+    return DEFAULT_SETTINGS.with_vehicle(
+        VehicleOptions(latency=Latency(imu_samples=d, wrench_feedback=feedback)))
+
+
+def _nominal_lanes(laws):
+    nominal = PAPER_CASES[0]
+    return [Lane(law, nominal, 0, 0, 0, record=True) for law in laws]
+
+
+@pytest.fixture(scope="module")
+def latency_batches():
+    laws = ("indi", "ndi_ndo", "ndi_mbo", "ndi_eso")
+    return {(d, fb): run_lanes(_nominal_lanes(laws), _latency(d, fb), n_steps=N_LATENCY)
+            for d in (1, 2, 3) for fb in ("matched", "unmatched")}
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_matched_imu_latency_keeps_the_nominal_equivalence_in_the_fast_engine(latency_batches,
+                                                                             d):
+    runs = latency_batches[d, "matched"].runs
+    a, b = runs[0]["w"], runs[1]["w"]
+    assert np.abs(a - b).max() <= EQUIVALENCE_RTOL * np.abs(a).max()
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_the_laws_that_read_the_true_state_ignore_the_wrench_matching(latency_batches, d):
+    # ndi_mbo and ndi_eso read the undelayed wrench either way: the same run bit for bit
+    matched, unmatched = latency_batches[d, "matched"], latency_batches[d, "unmatched"]
+    for lane in (2, 3):
+        for name, signal in matched.runs[lane].signals.items():
+            np.testing.assert_array_equal(signal, unmatched.runs[lane].signals[name])
+
+
+def test_the_matched_wrench_delay_is_stepped_in_the_lane_state():
+    from indindo.diagrams.fast import vehicle_offsets
+
+    offsets = vehicle_offsets(_latency(2))
+    assert list(offsets) == ["imu_acc_delay", "imu_gyro_delay", "wrench_delay"]
+    assert "wrench_delay" not in vehicle_offsets(_latency(2, "unmatched"))
+
+
+@pytest.mark.parametrize("controller, delayed", [("indi", True), ("ndi_ndo", True),
+                                                 ("ndi", False), ("ndi_mbo", False),
+                                                 ("ndi_eso", False)])
+def test_only_the_laws_that_read_the_imu_read_the_delayed_wrench_in_the_fast_engine(
+        controller, delayed):
+    from indindo.diagrams.fast import shared_parameters
+
+    assert shared_parameters(_latency(2), controller).delayed_wrench is delayed

@@ -79,7 +79,7 @@ def test_the_signal_vector_is_the_common_outputs_then_the_engine_slots_then_the_
 def test_the_vehicle_signals_are_the_tail_of_the_signal_vector():
     assert layout.VEHICLE_SIGNALS.start == registry.S_VEHICLE
     assert layout.VEHICLE_SIGNALS.end == registry.S_OWN
-    assert layout.VEHICLE_SIGNALS.width == 24
+    assert layout.VEHICLE_SIGNALS.width == 30  # 3 + 3 + 3 + 3 + 6 + 6 + 6
 
 
 def test_the_reference_slot_holds_one_reference_sample():

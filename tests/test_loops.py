@@ -263,3 +263,62 @@ def test_first_samples_from_the_case_constants_equal_the_first_samples_alone():
     alone = first_samples(*args)
     shared = first_samples(*args, constants=first_sample_constants(DEFAULT_SETTINGS, case))
     assert all(np.array_equal(alone[k], shared[k]) for k in alone)  # atol = rtol = 0
+
+
+# ------------------------------------------------------------------ matched latency (S16.4)
+#: the two laws' wrenches agree to rounding: relative to the largest wrench component
+EQUIVALENCE_RTOL = 1e-9
+N_LATENCY = 150
+
+
+def _latency_settings(d, feedback="matched"):
+    from indindo.blocks.vehicle import Latency, VehicleOptions
+
+    return S.with_vehicle(VehicleOptions(latency=Latency(imu_samples=d, wrench_feedback=feedback)))
+
+
+@pytest.fixture(scope="module")
+def latency_runs():
+    return {(d, fb, c): simulate_control(c, NOMINAL, _latency_settings(d, fb), n_steps=N_LATENCY)
+            for d in (1, 3) for fb in ("matched", "unmatched") for c in ("indi", "ndi_ndo")}
+
+
+@pytest.mark.parametrize("d", [1, 3])
+def test_matched_imu_latency_keeps_the_nominal_equivalence(latency_runs, d):
+    a, b = latency_runs[d, "matched", "indi"]["w"], latency_runs[d, "matched", "ndi_ndo"]["w"]
+    assert np.abs(a - b).max() <= EQUIVALENCE_RTOL * np.abs(a).max()
+
+
+@pytest.mark.parametrize("d", [1, 3])
+def test_unmatched_imu_latency_breaks_the_nominal_equivalence(latency_runs, d):
+    a, b = latency_runs[d, "unmatched", "indi"]["w"], latency_runs[d, "unmatched", "ndi_ndo"]["w"]
+    assert np.abs(a - b).max() > 1e-3 * np.abs(a).max()
+
+
+@pytest.mark.parametrize("controller, source", [("indi", "wrench_delay.y"),
+                                                ("ndi_ndo", "wrench_delay.y"),
+                                                ("ndi_mbo", "plant.w_applied"),
+                                                ("ndi_eso", "plant.w_applied")])
+def test_only_the_laws_that_read_the_imu_read_the_delayed_wrench(controller, source):
+    from indindo.diagrams import registry
+    from indindo.diagrams.loops import shared_sources
+
+    sources = shared_sources(_latency_settings(2), registry.get(controller))
+    assert sources["w_applied"] == source
+
+
+def test_unmatched_latency_adds_no_wrench_delay():
+    from indindo.diagrams import registry
+    from indindo.diagrams.loops import loop_blocks
+
+    names = [b.name for b in loop_blocks(registry.get("indi"), _latency_settings(2, "unmatched"),
+                                         NOMINAL)]
+    assert "wrench_delay" not in names and "imu_acc_delay" in names
+
+
+def test_the_delayed_wrench_is_the_applied_wrench_d_samples_late(latency_runs):
+    # the recorded w_applied of INDI under matched latency is the wrench its delay line
+    # gives: F u of the command d + 1 steps before (the hover wrench before the first)
+    d, run = 3, latency_runs[3, "matched", "indi"]
+    expected = np.vstack([np.tile(W_HOVER, (d + 1, 1)), run["u"][:-(d + 1)] @ F.T])
+    np.testing.assert_allclose(run["w_applied"], expected, rtol=0, atol=1e-10)

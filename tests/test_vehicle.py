@@ -113,3 +113,18 @@ def test_delay_block_equals_kernel(d):
 def test_delay_block_rejects_negative_samples():
     with pytest.raises(ValueError, match="delay_line.samples must be an integer"):
         delay_line(-2, 3, TS, name="delay")
+
+
+def test_latency_wrench_feedback_must_be_matched_or_unmatched():
+    with pytest.raises(ValueError, match=r"^Latency\.wrench_feedback must be one of "
+                                         r"\('matched', 'unmatched'\), got 'late'$"):
+        Latency(imu_samples=1, wrench_feedback="late")
+
+
+def test_latency_without_imu_samples_has_nothing_to_match():
+    assert Latency(command_samples=2, wrench_feedback="unmatched") == Latency(command_samples=2)
+
+
+@pytest.mark.parametrize("feedback, samples", [("matched", 3), ("unmatched", 0)])
+def test_the_wrench_feedback_is_delayed_by_the_imu_samples_when_matched(feedback, samples):
+    assert Latency(imu_samples=3, wrench_feedback=feedback).wrench_samples == samples

@@ -46,6 +46,8 @@ ALONE = {
         rotor_dynamics=RotorDynamics(feedback="commanded")),
     "specific_force": VehicleOptions(specific_force=True),
     "imu_latency": VehicleOptions(latency=Latency(imu_samples=3)),
+    "imu_latency_unmatched": VehicleOptions(
+        latency=Latency(imu_samples=3, wrench_feedback="unmatched")),
     "command_latency": VehicleOptions(latency=Latency(command_samples=3)),
 }
 DRYDEN_CASE = Case("dryden", wind=WindModel(

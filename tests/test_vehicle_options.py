@@ -102,11 +102,24 @@ def test_the_realistic_vehicles_description_holds_each_options(entry):
 
 
 @pytest.mark.parametrize("imu, command, text", [
-    (1, 1, "one sample of IMU and command latency"), (2, 0, "2 samples of IMU latency"),
+    (1, 1, "one sample of IMU and command latency with matched wrench feedback"),
+    (2, 0, "2 samples of IMU latency with matched wrench feedback"),
     (0, 1, "one sample of command latency"),
-    (1, 3, "one sample of IMU latency and 3 samples of command latency")])
+    (1, 3, "one sample of IMU latency and 3 samples of command latency with matched wrench "
+           "feedback")])
 def test_latency_is_described_by_its_samples(imu, command, text):
     assert vehicle_options.get("latency").describe(Latency(imu, command)) == text
+
+
+def test_unmatched_wrench_feedback_is_described():
+    text = vehicle_options.get("latency").describe(Latency(2, 0, "unmatched"))
+    assert text == "2 samples of IMU latency with unmatched wrench feedback"
+
+
+def test_the_wrench_latency_flag_sets_the_wrench_feedback():
+    flag = {f.name: f for _, f in vehicle_options.flags()}["--wrench-latency"]
+    assert flag.build(Latency(imu_samples=1), "unmatched") == Latency(1, 0, "unmatched")
+    assert flag.choices == ("matched", "unmatched")
 
 
 def test_the_bench_patch_gives_todays_variants():

@@ -43,7 +43,7 @@ from ..registry import N_COMMON, S_OWN, Controller
 from ..simulate import Run
 from .kernels import chunk_pair_sums, reference_chunk
 from .layout import N_EXO, N_PLANT, N_REF, WORK_ARRAYS
-from .params import Lanes, Shared, lane_parameters, shared_parameters
+from .params import Lanes, Shared, for_law, lane_parameters, shared_parameters
 from .state import LaneLayout, _initialisers, _layout, _write_initial_states
 from .streams import (BatchResult, Lane, _draw_chunk, _pairs, _realisations, _source_slices,
                       chunk_steps)
@@ -74,7 +74,8 @@ class BlockGroup:
 @dataclass
 class LawGroup:
     """One law's lanes of a batch: its registry entry, its lanes (batch indices), their
-    state layout, the law's packed parameters and its generated kernels; after set-up the
+    state layout, the law's packed parameters, its generated kernels and the shared
+    parameters its lanes read (``params.for_law``); after set-up the
     lanes it steps in blocks (``blocks``) and those it steps one by one (``one_by_one``)."""
 
     entry: Controller
@@ -82,6 +83,7 @@ class LawGroup:
     layout: LaneLayout
     params: tuple
     kernels: object
+    shared: Shared
     blocks: BlockGroup | None = None
     one_by_one: np.ndarray | None = None
 
@@ -234,7 +236,7 @@ def _plan(lanes: list[Lane], settings: Settings, n_steps, record_every, chunk, d
     for key, rows in members.items():
         entry = registry.get(key)
         groups[key] = LawGroup(entry, np.array(rows, dtype=np.int64), _layout(entry, settings),
-                               entry.pack(settings), engine(entry))
+                               entry.pack(settings), engine(entry), for_law(c, key))
 
     # one exogenous stream per distinct realisation (common random numbers)
     streams, exo_index, key_code = _realisations(lanes, Ts)
@@ -319,7 +321,7 @@ def _set_up(plan: BatchPlan, arrays: LaneArrays, n_threads: int) -> tuple[list, 
     tasks (``_block_tasks``) and the block lanes of ``RMS_dw`` pairs."""
     _initial_states(plan.lanes, plan.settings, plan.groups, arrays.exo[0][:, 0],
                     plan.exo_index, arrays.x)
-    blocked = _block_groups(plan.groups, plan.lane_blocks, plan.shared, arrays.x, plan.params)
+    blocked = _block_groups(plan.groups, plan.lane_blocks, arrays.x, plan.params)
     for key, group in plan.groups.items():
         group.blocks, group.one_by_one = blocked.get(key, (None, group.lanes))
     tasks = _block_tasks({key: g.blocks.blocks.shape[0] for key, g in plan.groups.items()
@@ -336,7 +338,7 @@ def _step_blocks(plan: BatchPlan, arrays: LaneArrays, key: str, b0: int, b1: int
     group = plan.groups[key]
     bg = group.blocks
     bg.kernels.advance(bg.blocks, b0, b1, bg.uniform, bg.block_lanes, group.entry.n_out, k0, n,
-                       exo_chunk, plan.exo_index, arrays.ref, plan.shared, group.params,
+                       exo_chunk, plan.exo_index, arrays.ref, group.shared, group.params,
                        arrays.active, arrays.diverged_step, plan.k_ss, plan.w_slot,
                        arrays.w_chunk, plan.record_slot, plan.record_every, arrays.records,
                        bg.box_work, bg.box_status)
@@ -371,7 +373,7 @@ def _step_chunk(plan: BatchPlan, arrays: LaneArrays, streams: _Streams, tasks: l
         numba.set_num_threads(max(1, min(n_threads, group.one_by_one.size)))
         group.kernels.advance(group.one_by_one, group.layout.c0, group.layout.c1,
                               group.entry.n_out, done, n, a.x, a.x_next, a.y, buf,
-                              plan.exo_index, a.ref, plan.params, plan.shared, group.params,
+                              plan.exo_index, a.ref, plan.params, group.shared, group.params,
                               a.active, a.diverged_step, a.sums, plan.k_ss, plan.ref_slot,
                               plan.pair_index, a.w_chunk, a.pair_sums, plan.record_slot,
                               plan.record_every, a.records, a.works, a.box_works, a.box_status)
@@ -397,7 +399,7 @@ def _collect(plan: BatchPlan, arrays: LaneArrays, wall_time: float,
     diverged_at = [None if d < 0 else float(d * Ts) for d in arrays.diverged_step]
     metrics = metrics_of_runs(sums, n_total, plan.k_ss, Ts)
     for i, (m, v) in enumerate(zip(metrics, vehicle_metrics_of_runs(
-            sums[:, N_SUMS:], n_total, plan.k_ss, plan.shared.limits))):
+            sums[:, N_SUMS:], n_total, plan.k_ss, plan.shared.limits, sample_time=Ts))):
         m.update(v)
         if diverged_at[i] is not None:
             metrics[i] = {k: math.nan for k in m}
@@ -435,7 +437,7 @@ def prepare_lane_blocks(controllers: Sequence[str], settings: Settings) -> dict[
     """
     entries = [registry.get(name) for name in controllers]
     c = shared_parameters(settings)
-    layouts = [block_engine.block_layout(entry, _layout(entry, settings), c)
+    layouts = [block_engine.block_layout(entry, _layout(entry, settings), for_law(c, entry.key))
                for entry in entries]
     kernels = block_engine.block_engines(entries, layouts)
     return {entry.key: kernel is not None for entry, kernel in zip(entries, kernels)}
@@ -470,8 +472,8 @@ def _initial_states(lanes: Sequence[Lane], settings: Settings, groups: dict[str,
                                       in_case[mine])
 
 
-def _block_groups(groups: dict[str, LawGroup], lane_blocks: bool | None, c: Shared,
-                  x: np.ndarray, params: Lanes) -> dict[str, tuple[BlockGroup, np.ndarray]]:
+def _block_groups(groups: dict[str, LawGroup], lane_blocks: bool | None, x: np.ndarray,
+                  params: Lanes) -> dict[str, tuple[BlockGroup, np.ndarray]]:
     """The groups that step in blocks: key -> (their ``BlockGroup``, the group's lanes
     that step one by one).
 
@@ -483,7 +485,8 @@ def _block_groups(groups: dict[str, LawGroup], lane_blocks: bool | None, c: Shar
         return {}
     keys = [key for key, group in groups.items()
             if lane_blocks or group.lanes.size >= block_engine.MIN_BLOCK_LANES]
-    layouts = [block_engine.block_layout(groups[k].entry, groups[k].layout, c) for k in keys]
+    layouts = [block_engine.block_layout(groups[k].entry, groups[k].layout, groups[k].shared)
+               for k in keys]
     kernels = block_engine.block_engines([groups[k].entry for k in keys], layouts)
     out = {}
     B = LANE_BLOCK
@@ -512,7 +515,8 @@ def _block_groups(groups: dict[str, LawGroup], lane_blocks: bool | None, c: Shar
         put("bias_gyro", params.bias_gyro[source][..., None])
         put("inertia", params.inertia[source].reshape(n_blocks, B, 9))
         put("inertia_inv", params.inertia_inv[source].reshape(n_blocks, B, 9))
-        out[key] = (BlockGroup(kernel, blocks, layout.fill_uniform(c), block_lanes, layout,
+        out[key] = (BlockGroup(kernel, blocks, layout.fill_uniform(groups[key].shared),
+                               block_lanes, layout,
                                work("box_work", n_blocks), work("box_status", n_blocks)), rest)
     return out
 

@@ -33,8 +33,8 @@ from .layout import (DEXT_HELD, DEXT_HELD_END, EXO_D_EXT, EXO_D_EXT_END, EXO_N_A
                      FEEDBACK_COMMANDED, FEEDBACK_MEASURED, FEEDBACK_MODELLED, N_IMU_ACC,
                      N_IMU_GYRO, S_COMMAND, S_COMMAND_END, S_IMU_ACC, S_IMU_END, S_IMU_GYRO,
                      S_IMU_RAW_ACC, S_IMU_RAW_END, S_IMU_RAW_GYRO, S_MODEL_INPUT,
-                     S_MODEL_INPUT_END, S_ROTOR_INPUT, S_ROTOR_INPUT_END, W_HELD, W_HELD_END,
-                     W_HELD_FORCE_END,
+                     S_MODEL_INPUT_END, S_ROTOR_INPUT, S_ROTOR_INPUT_END, S_WRENCH_DELAYED,
+                     S_WRENCH_DELAYED_END, W_HELD, W_HELD_END, W_HELD_FORCE_END,
                      WIND_HELD, WIND_HELD_END, X_OMEGA, X_OMEGA_END, X_R, X_R_END)
 
 __all__ = ["delay_shift", "vehicle_sense", "track", "paper_sense_and_track", "sense_and_track",
@@ -62,7 +62,9 @@ def delay_shift(x, x_next, offset, n, d, new, out):
 def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
     """The IMU under the vehicle options (S16): raw measurement (paper or specific force),
     its delay line, then ``a = R f - g e3`` with the attitude of step k; the laws' applied
-    wrench from the rotor-speed feedback."""
+    wrench from the rotor-speed feedback, under matched IMU latency through its delay line
+    (``c.o_wrench_delay``, ``c.d_imu`` samples, stepped for every law), whose output the
+    laws that read the IMU read (``c.delayed_wrench``)."""
     body = x[0:N_STATE]
     raw_acc, raw_gyro = y[S_IMU_RAW_ACC:S_IMU_RAW_GYRO], y[S_IMU_RAW_GYRO:S_IMU_RAW_END]
     n_acc, n_gyro = exo[EXO_N_ACC:EXO_N_ACC_END], exo[EXO_N_GYRO:EXO_N_GYRO_END]
@@ -104,6 +106,12 @@ def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
     else:
         for i in range(W_HELD_END - W_HELD):
             w_applied[i] = x[W_HELD + i]
+    if c.o_wrench_delay >= 0:
+        delayed = y[S_WRENCH_DELAYED:S_WRENCH_DELAYED_END]
+        delay_shift(x, x_next, c.o_wrench_delay, 6, c.d_imu, w_applied, delayed)
+        if c.delayed_wrench:
+            for i in range(6):
+                w_applied[i] = delayed[i]
 
 
 @small_kernel
@@ -263,26 +271,28 @@ def allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work
 
 
 @small_kernel
-def accumulate_metrics(k, k_ss, c, y, u_dem, sums):
+def accumulate_metrics(k, k_ss, c, y, u_dem, x_next, sums):
     """Add step k to the lane's metric sums ``sums``: the S12 sums, then the rotor-input
-    sums (``metrics``) of the demand ``u_dem`` and the applied input ``y[S_U:]``."""
+    sums (``metrics``) of the demand ``u_dem``, the applied input ``y[S_U:]`` and the
+    wrench the plant holds over the step (``x_next[W_HELD:]``)."""
     w = y[S_W:S_W + 6]
     accumulate_step(sums, k, k_ss, y[S_EP:S_EP + 3], y[S_ER:S_ER + 3], w)
-    accumulate_vehicle_step(sums[N_SUMS:], k, k_ss, w, u_dem, y[S_U:S_U + 6], c.metric_lower,
-                            c.metric_upper, c.metric_u_max, c.limits)
+    accumulate_vehicle_step(sums[N_SUMS:], k, k_ss, w, u_dem, y[S_U:S_U + 6],
+                            x_next[W_HELD:W_HELD_END], c.metric_lower, c.metric_upper,
+                            c.metric_u_max, c.limits)
 
 
 @small_kernel
-def accumulate_lane(k, k_ss, c, y, work, sums):
+def accumulate_lane(k, k_ss, c, y, x_next, work, sums):
     """``accumulate_metrics`` with the demand ``F^-1 w``: the allocation's own ``u`` when
     the limits are off (the same numbers), else computed into ``work`` (scratch: the
     plant's, free again after its step)."""
     if c.limits:
         u_dem = work[0, 0:6]
         demanded_input(c.F_inv, y[S_W:S_W + 6], u_dem)
-        accumulate_metrics(k, k_ss, c, y, u_dem, sums)
+        accumulate_metrics(k, k_ss, c, y, u_dem, x_next, sums)
     else:
-        accumulate_metrics(k, k_ss, c, y, y[S_U:S_U + 6], sums)
+        accumulate_metrics(k, k_ss, c, y, y[S_U:S_U + 6], x_next, sums)
 
 
 @small_kernel
@@ -360,7 +370,7 @@ def finish_step(k, k_ss, j, n_states, n_own, c, x_next, y, work, sums, ref_slot,
     """Metric sums (``accumulate_lane``), ``RMS_dw`` sums and recording
     (``pair_and_record``); True when the lane diverged at step k (``is_diverged``,
     checked every step: cheap)."""
-    accumulate_lane(k, k_ss, c, y, work, sums)
+    accumulate_lane(k, k_ss, c, y, x_next, work, sums)
     pair_and_record(k, j, n_own, y, ref_slot, pair, w_ref, pair_sums, slot, record_every,
                     records)
     return is_diverged(divergence_sum(x_next, n_states, y), y)

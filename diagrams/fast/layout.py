@@ -38,7 +38,8 @@ __all__ = ["SlotTable", "EXOGENOUS", "BODY", "HELD", "SIGNALS", "VEHICLE_SIGNALS
            "WIND_HELD", "WIND_HELD_END", "DEXT_HELD", "DEXT_HELD_END", "S_IMU_RAW_ACC",
            "S_IMU_RAW_GYRO", "S_IMU_RAW_END", "S_IMU_ACC", "S_IMU_GYRO", "S_IMU_END", "N_IMU_ACC",
            "N_IMU_GYRO", "S_COMMAND", "S_COMMAND_END", "S_ROTOR_INPUT", "S_ROTOR_INPUT_END",
-           "S_MODEL_INPUT", "S_MODEL_INPUT_END", "S_REF_END"]
+           "S_MODEL_INPUT", "S_MODEL_INPUT_END", "S_WRENCH_DELAYED", "S_WRENCH_DELAYED_END",
+           "S_REF_END"]
 
 
 @dataclass(frozen=True)
@@ -144,6 +145,8 @@ N_IMU_ACC, N_IMU_GYRO = VEHICLE_SIGNALS.size("imu_acc"), VEHICLE_SIGNALS.size("i
 S_COMMAND, S_COMMAND_END = VEHICLE_SIGNALS.offset("command"), VEHICLE_SIGNALS.stop("command")
 S_ROTOR_INPUT, S_ROTOR_INPUT_END = (VEHICLE_SIGNALS.offset("rotor_input"),
                                     VEHICLE_SIGNALS.stop("rotor_input"))
+S_WRENCH_DELAYED, S_WRENCH_DELAYED_END = (VEHICLE_SIGNALS.offset("wrench_delayed"),
+                                          VEHICLE_SIGNALS.stop("wrench_delayed"))
 #: the modelled rotors' mean input: scratch in the raw IMU's slots, free once the IMU is
 #: read (sensing comes before the actuation of a step)
 S_MODEL_INPUT, S_MODEL_INPUT_END = S_IMU_RAW_ACC, S_IMU_RAW_END

@@ -22,18 +22,22 @@ from ..metrics import rotor_box
 from .layout import FEEDBACK_MEASURED, N_PLANT
 
 __all__ = ["Shared", "Lanes", "STRUCTURE_FIELDS", "UNIFORM_FIELDS", "SCALAR_FIELDS",
-           "shared_parameters", "vehicle_offsets", "lane_parameters"]
+           "shared_parameters", "for_law", "vehicle_offsets", "lane_parameters"]
 
 #: Parameters shared by every lane of a batch (one ``Settings``); after ``F_inv`` the
 #: vehicle options (S16): flags, box-allocation constants, delays in samples, rotor
 #: constants ``(phi, m1, m2, tau/Ts)`` of the true (row 0) and the modelled (row 1)
 #: rotors, the feedback code (``layout.FEEDBACK_*``), the lane-state offsets of the
-#: vehicle blocks (-1 when absent), and the box of the rotor-input metrics
+#: vehicle blocks (-1 when absent; ``o_wrench_delay`` the applied wrench's delay line of
+#: matched IMU latency, ``d_imu`` samples), whether the law reads the delayed applied
+#: wrench (``delayed_wrench``: a law that reads the IMU, under matched IMU latency; the
+#: one field that depends on the law), and the box of the rotor-input metrics
 #: (``metrics.rotor_box``: the limits in force, else the reference box).
 Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains reference r_cp F F_inv "
                               "vehicle limits box_A box_weights box_lower box_upper "
                               "specific_force d_imu d_cmd dynamics feedback rotor "
                               "o_acc_delay o_gyro_delay o_cmd o_rotors o_model o_memory "
+                              "o_wrench_delay delayed_wrench "
                               "metric_lower metric_upper metric_u_max")
 #: The fields of ``Shared`` that decide a step's structure: which branches of the step
 #: functions run and where the vehicle blocks keep their states. The lane blocks
@@ -41,7 +45,7 @@ Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains referenc
 #: branch on them.
 STRUCTURE_FIELDS = ("vehicle", "limits", "specific_force", "d_imu", "d_cmd", "dynamics",
                     "feedback", "o_acc_delay", "o_gyro_delay", "o_cmd", "o_rotors", "o_model",
-                    "o_memory")
+                    "o_memory", "o_wrench_delay", "delayed_wrench")
 #: The arrays of ``Shared`` that every lane of a step reads alike: the uniform regions of
 #: the lane blocks (the reference is computed once per step, outside them).
 UNIFORM_FIELDS = ("gains", "r_cp", "F", "F_inv", "box_A", "box_weights", "box_lower",
@@ -55,8 +59,25 @@ if sorted(STRUCTURE_FIELDS + UNIFORM_FIELDS + SCALAR_FIELDS) != sorted(Shared._f
 Lanes = namedtuple("Lanes", "controller mass inertia inertia_inv drag bias_acc bias_gyro")
 
 
-def shared_parameters(settings: Settings) -> Shared:
-    """Pack the settings into the compiled step's shared parameters."""
+def shared_parameters(settings: Settings, controller: str | None = None) -> Shared:
+    """Pack the settings into the compiled step's shared parameters, for the lanes of
+    ``controller`` (a registered key): under matched IMU latency (S16.4) a law that reads
+    the IMU reads the delayed applied wrench (``delayed_wrench``). ``controller`` None:
+    the parameters of such a law (on the paper's vehicle, and without matched latency,
+    every law's)."""
+    c = _settings_parameters(settings)
+    return c if controller is None else for_law(c, controller)
+
+
+def for_law(c: Shared, controller: str) -> Shared:
+    """The shared parameters ``c`` (``shared_parameters(settings)``) for the lanes of
+    ``controller``: ``delayed_wrench`` only if the law reads the IMU."""
+    if not c.delayed_wrench:
+        return c
+    return c._replace(delayed_wrench=registry.get(controller).reads_imu)
+
+
+def _settings_parameters(settings: Settings) -> Shared:
     Ts = settings.sample_time
     F = allocation_matrix(settings.platform)
     vehicle = settings.vehicle
@@ -91,6 +112,8 @@ def shared_parameters(settings: Settings) -> Shared:
         o_gyro_delay=offsets.get("imu_gyro_delay", -1),
         o_cmd=offsets.get("command_delay", -1), o_rotors=offsets.get("rotors", -1),
         o_model=offsets.get("rotor_model", -1), o_memory=offsets.get("command_memory", -1),
+        o_wrench_delay=offsets.get("wrench_delay", -1),
+        delayed_wrench="wrench_delay" in offsets,
         metric_lower=metric_box.lower, metric_upper=metric_box.upper,
         metric_u_max=metric_box.u_max)
 

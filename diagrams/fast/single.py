@@ -59,7 +59,8 @@ def fast_step(controller: str, settings: Settings, case: Case, x: np.ndarray,
     y = np.zeros(S_OWN + entry.n_out + entry.n_scratch)
     engine(entry).step(layout.c0, layout.c1, float(t), np.asarray(x, dtype=float).copy(), exo,
                        p.mass[0], p.inertia[0], p.inertia_inv[0], p.drag[0], p.bias_acc[0],
-                       p.bias_gyro[0], shared_parameters(settings), entry.pack(settings),
+                       p.bias_gyro[0], shared_parameters(settings, controller),
+                       entry.pack(settings),
                        *(np.zeros(shape, dtype) for shape, dtype in WORK_ARRAYS.values()), xn,
                        y)
     return xn
@@ -82,6 +83,7 @@ def simulate_from(controller: str, settings: Settings, case: Case, x0: np.ndarra
     y = np.zeros(S_OWN + entry.n_out + entry.n_scratch)
     engine(entry).run_from(layout.c0, layout.c1, np.asarray(x0, dtype=float), d_ext,
                            p.mass[0], p.inertia[0], p.inertia_inv[0], p.drag[0],
-                           shared_parameters(settings), entry.pack(settings), int(record_every),
+                           shared_parameters(settings, controller), entry.pack(settings),
+                           int(record_every),
                            states, y)
     return states

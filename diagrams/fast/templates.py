@@ -218,10 +218,10 @@ def finish_lane(blk, lane, k, k_ss, s):
     y = lane_vector(blk, O_Y + lane, N_Y)
     sums = lane_vector(blk, O_SUMS + lane, N_METRIC_SUMS)
     if K_LIMITS:
-        accumulate_lane(k, k_ss, s, y, lane_matrix(blk, O_WORK + lane, PLANT_WORK_ROWS, N_STATE),
-                        sums)
+        accumulate_lane(k, k_ss, s, y, xn,
+                        lane_matrix(blk, O_WORK + lane, PLANT_WORK_ROWS, N_STATE), sums)
     else:  # what accumulate_lane runs without limits: the demand is the allocation's u
-        accumulate_metrics(k, k_ss, s, y, y[S_U:S_U + 6], sums)
+        accumulate_metrics(k, k_ss, s, y, y[S_U:S_U + 6], xn, sums)
     blk[O_CHECK + lane] = divergence_sum(xn, C1, y)
     for i in range(C1):
         x[i] = xn[i]
