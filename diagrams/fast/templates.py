@@ -32,7 +32,7 @@ import numpy as np
 from numba import prange
 
 from indindo.blocks._jit import driver, parallel_kernel
-from indindo.blocks.reference import lissajous
+from indindo.blocks.references import path_output
 from indindo.diagrams.fast.kernels import allocate_and_fly, finish_step, sense_and_track
 from indindo.diagrams.fast.layout import (BOX_STATUS_SHAPE, BOX_WORK_SHAPE, EXO_D_EXT, N_EXO,
                                           PLANT_WORK_SHAPE, S_REF_END)
@@ -78,9 +78,8 @@ def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, ref, la
 def step(c0, c1, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyro, c, p, work,
          box_work, box_status, x_next, y):
     """One control step of one lane from x to x_next (y: the signals of the step)."""
-    rp = c.reference
     ref = y[S_REF:S_REF_END]
-    lissajous(t, rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], ref)
+    path_output(t, c.reference, ref)
     sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y)
     law_step(x[c0:c1], x_next[c0:c1], y, p, y[S_W:S_W + 6], y[S_OWN:])
     allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
@@ -218,10 +217,10 @@ def finish_lane(blk, lane, k, k_ss, s):
     y = lane_vector(blk, O_Y + lane, N_Y)
     sums = lane_vector(blk, O_SUMS + lane, N_METRIC_SUMS)
     if K_LIMITS:
-        accumulate_lane(k, k_ss, s, y, lane_matrix(blk, O_WORK + lane, PLANT_WORK_ROWS, N_STATE),
-                        sums)
+        accumulate_lane(k, k_ss, s, y, xn,
+                        lane_matrix(blk, O_WORK + lane, PLANT_WORK_ROWS, N_STATE), sums)
     else:  # what accumulate_lane runs without limits: the demand is the allocation's u
-        accumulate_metrics(k, k_ss, s, y, y[S_U:S_U + 6], sums)
+        accumulate_metrics(k, k_ss, s, y, y[S_U:S_U + 6], xn, sums)
     blk[O_CHECK + lane] = divergence_sum(xn, C1, y)
     for i in range(C1):
         x[i] = xn[i]
