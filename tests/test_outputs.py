@@ -260,7 +260,7 @@ REPO = Path(__file__).resolve().parents[1]
 #: the columns of the output tables that hold text; every other column holds numbers
 TEXT_COLUMNS = {"case", "controller", "variant", "metric", "key", "verdict", "statement",
                 "source", "evidence", "reading", "claim", "label", "unit", "law", "channel",
-                "paper_verdict", "flyable_verdict"}
+                "paper_verdict", "flyable_verdict", "cause", "option"}
 
 
 COMMITTED = sorted((REPO / "reports" / "data").rglob("*.csv"))

@@ -63,7 +63,8 @@ QUICK_ARGS = ["report", "--quick", "--no-sections", "--case", "extreme_wind"]
 TEXT_COLUMNS = set(CAMPAIGN_TEXT_COLUMNS) | {"variant", "key", "verdict", "statement",
                                              "source", "evidence", "metric", "reading",
                                              "claim", "label", "unit", "law", "channel",
-                                             "paper_verdict", "flyable_verdict"}
+                                             "paper_verdict", "flyable_verdict", "cause",
+                                             "option"}
 
 
 #: the tables of the three studies
@@ -75,7 +76,8 @@ STUDY_TABLES = ["data/study_tradeoff.csv", "data/study_tradeoff_front.csv",
 #: every table a report with ablations writes
 TABLES = ["data/metrics.csv", "data/summary.csv", "data/claims.csv", "data/ablations.csv",
           "data/claims_by_realisations.csv", "data/margins.csv"] + [
-    f"data/flyable/{name}.csv" for name in ("metrics", "summary", "claims")] + [
+    f"data/flyable/{name}.csv" for name in ("metrics", "summary", "claims", "causes",
+                                            "equivalence")] + [
     f"data/ablation_{v.key}/{name}.csv" for v in VARIANTS
     for name in ("metrics", "summary")] + STUDY_TABLES
 

@@ -23,13 +23,16 @@ from ..campaign.flyable import FLYABLE_SUFFIX, FlyableSet, flyable_set
 from indindo.diagrams.metrics import OFF_TRACK_DISTANCE
 
 from ..campaign.run import LOST_AFTER, CampaignResult, run_campaign, write_tables
-from ..claims import ClaimResult, evaluate_claims
+from ..claims import DEFAULT_THRESHOLDS, ClaimResult, evaluate_claims
 from ..format import measured
 from ..outputs import write_csv
 from .context import ReportContext, SectionOutput, count_word, section
+from .flyable_causes import (CAUSE_REPS, CAUSES, cause_campaign, cause_lines, cause_rows,
+                             equivalence_by_option, equivalence_lines)
 
 __all__ = ["AT_LIMIT_GOAL", "FLYABLE_REPS", "FLYABLE_FOLDER", "FlyableOutcome", "run_flyable",
-           "paper_named", "verdict_changes", "limit_rows", "flyable_lines", "write_flyable"]
+           "paper_named", "verdict_changes", "limit_rows", "missing_pairs", "flyable_lines",
+           "write_flyable"]
 
 #: realisations per stochastic flyable case (the realistic vehicle steps more slowly than
 #: the paper's model; the section says how many it read)
@@ -49,6 +52,11 @@ class FlyableOutcome:
     flyable: FlyableSet
     result: CampaignResult
     claims: tuple[ClaimResult, ...]
+    #: the missing pairs with each cause removed (``flyable_causes.cause_rows``)
+    causes: tuple[dict, ...] = ()
+    cause_reps: int = CAUSE_REPS
+    #: the paper pair's nominal RMS_dw per vehicle option (``equivalence_by_option``)
+    equivalence: tuple[dict, ...] = ()
 
 
 def paper_named(rows: Sequence[dict]) -> list[dict]:
@@ -70,7 +78,24 @@ def run_flyable(ctx: ReportContext, reps: int | None = None) -> FlyableOutcome:
                           reference=ctx.reference, reps=reps, seed=ctx.seed, engine=ctx.engine,
                           progress=ctx.bar("flyable"), **ctx.limits)
     claims = evaluate_claims(paper_named(result.rows), duration=fly.settings.duration)
-    return FlyableOutcome(fly, result, tuple(claims))
+    # why pairs miss a goal, and what keeps the paper's pair apart (flyable_causes)
+    pairs = missing_pairs(limit_rows(result.summary))
+    cause_reps = min(reps, CAUSE_REPS)
+    variants = cause_campaign(fly, sorted({case for case, _ in pairs}), laws, ctx.reference,
+                              reps=cause_reps, seed=ctx.seed, engine=ctx.engine,
+                              progress=ctx.bar("flyable, causes"), limits=ctx.limits)
+    equivalence = equivalence_by_option(fly, ctx.controllers, seed=ctx.seed, engine=ctx.engine,
+                                        limits=ctx.limits) if len(ctx.controllers) > 1 else []
+    return FlyableOutcome(fly, result, tuple(claims),
+                          tuple(cause_rows(result.summary, variants, pairs)), cause_reps,
+                          tuple(equivalence))
+
+
+def missing_pairs(rows: Sequence[dict]) -> list[tuple[str, str]]:
+    """``(case, law)`` of the ``limit_rows`` that miss a goal: a rotor at a limit too often,
+    or a lost or diverged run."""
+    return [(r["case"], r["controller"]) for r in rows
+            if not r["meets_goal"] or r["n_lost"] or r["n_diverged"]]
 
 
 def verdict_changes(paper: Sequence[ClaimResult],
@@ -145,11 +170,15 @@ def flyable_lines(outcome: FlyableOutcome, paper_claims: Sequence[ClaimResult],
              f"at least {_percent(goal)} of the steps in {len(missed)} of {len(rows)} case "
              f"and law pairs: " + "; ".join(
                  f"{r['case']} {registry.get(r['controller']).label} {_percent(r['frac_at_limit'])}"
-                 for r in missed) + ". The box allocation clips those steps; the cases "
-                 "with mismatch or wind fly close to the idle input of the rotors that hold "
-                 "the lateral force (MODEL.md S22.2)."),
-          "",
-          f"{len(kept)} of {len(changes)} claims keep their verdict on the flyable vehicle"
+                 for r in missed) + "."),
+          ""]
+    causes = cause_lines(outcome.causes, goal, outcome.cause_reps)
+    if causes:
+        L += causes + [""]
+    if outcome.equivalence:
+        L += equivalence_lines(outcome.equivalence, laws,
+                               DEFAULT_THRESHOLDS.equivalence_tolerance) + [""]
+    L += [f"{len(kept)} of {len(changes)} claims keep their verdict on the flyable vehicle"
           + ("." if len(kept) == len(changes) else
              "; it changes for " + ", ".join(f"`{k}` ({a} -> {b})" for k, a, b in changes
                                             if a != b) + "."),
@@ -176,5 +205,16 @@ def write_flyable(ctx: ReportContext) -> SectionOutput:
                            [{"claim": k, "paper_verdict": a, "flyable_verdict": b}
                             for k, a, b in verdict_changes(ctx.claims, outcome.claims)],
                            ("claim", "paper_verdict", "flyable_verdict"))
-    links = {p.name: ctx.rel(p) for p in (metrics, summary, claims_csv)}
-    return section(flyable_lines(outcome, ctx.claims, links), [metrics, summary, claims_csv])
+    causes_csv = write_csv(folder / "causes.csv", [
+        {"case": r["case"], "controller": r["controller"], "cause": cause,
+         "frac_at_limit": fig["frac_at_limit"], "lost_share": fig["lost"]}
+        for r in outcome.causes
+        for cause, fig in (("none", r), *((c.key, r["without"][c.key]) for c in CAUSES
+                                          if c.key in r["without"]))],
+        ("case", "controller", "cause", "frac_at_limit", "lost_share"))
+    equivalence_csv = write_csv(folder / "equivalence.csv", [
+        {"option": r["option"], "rms_dw": r["rms_dw"], "diverged": int(r["diverged"])}
+        for r in outcome.equivalence], ("option", "rms_dw", "diverged"))
+    files = [metrics, summary, claims_csv, causes_csv, equivalence_csv]
+    links = {p.name: ctx.rel(p) for p in files}
+    return section(flyable_lines(outcome, ctx.claims, links), files)
