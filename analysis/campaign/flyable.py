@@ -167,8 +167,9 @@ def flyable_set(settings: Settings, design: FlyableDesign | None = None,
     """The flyable version of ``cases`` on ``design.vehicle`` (MODEL.md S22).
 
     ``settings`` gives the platform, the paper's reference and everything else; its
-    vehicle is replaced by ``design.vehicle``, its reference by the slowed Lissajous, its
-    initial position by the reference's position at ``t = 0``.
+    vehicle is replaced by ``design.vehicle``, its reference by the slowed Lissajous, and
+    it starts on that reference (``start = "on_path"``: its position and velocity at
+    ``t = 0``).
     """
     design = FlyableDesign() if design is None else design
     base = replace(settings, vehicle=design.vehicle)
@@ -196,6 +197,7 @@ def flyable_set(settings: Settings, design: FlyableDesign | None = None,
         conditions = paths.FlightConditions.from_case(base.platform, c.case, base.options)
         _, u = paths.demanded_inputs(slowed, base.platform, conditions)
         peak[c.case.name] = float(u.max() / limits.upper(base.platform))
+    # on the reference at t = 0, its velocity included: no velocity step to clip
     fly_settings = replace(base, reference=_slowed(settings.reference, k),
-                           initial_position=start)
+                           initial_position=start, start="on_path")
     return FlyableSet(tuple(flyable), fly_settings, design, k, scales, limiting, peak)

@@ -150,7 +150,7 @@ def flyable_lines(outcome: FlyableOutcome, paper_claims: Sequence[ClaimResult],
          f"rotor headroom and one reference serves every case, the paper's Lissajous "
          f"{measured(1.0 / fly.speed_factor, 4)} times slower (speed factor "
          f"{measured(fly.speed_factor, 4)}, set by `{fly.limiting_case or 'the cap'}`), "
-         f"started on its position. {res.n_lanes} runs, "
+         f"started on it (its position and velocity at t = 0). {res.n_lanes} runs, "
          f"{count_word(max(res.case_reps.values(), default=0))} realisations per stochastic "
          f"case, seed {res.seed}.\n",
          "| case | wind scale | mean wind [m/s] | peak demand / u_max |",
