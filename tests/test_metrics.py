@@ -232,3 +232,74 @@ def test_an_error_of_exactly_the_distance_is_on_the_track():
 
 def test_a_run_never_off_the_track_has_no_off_track_time():
     assert _off_track_time([0.3] * 40) == 0.0
+
+
+# ------------------------------------------------ energy on the applied wrench (S16.7)
+#: the applied wrench F F^-1 w of the paper's allocation is w to rounding: the two energies
+#: agree to this relative gap (sums over up to 1e5 steps)
+ENERGY_RTOL = 1e-12
+
+
+def test_applied_energy_at_hover_is_the_commanded_energy():
+    w, u, box = _hover(10)
+    m = vehicle_run_metrics(w, u, box, sample_time=TS, steady_state_start=0.0)
+    weight = DEFAULT_SETTINGS.platform.mass * DEFAULT_SETTINGS.platform.gravity
+    assert m["energy_applied"] == pytest.approx(10 * TS * weight ** 2, rel=ENERGY_RTOL)
+
+
+def test_applied_energy_sums_the_given_held_wrench():
+    w, u, box = _hover(4)
+    held = np.zeros_like(w)
+    held[1, 2], held[3, 0] = 3.0, 4.0
+    m = vehicle_run_metrics(w, u, box, sample_time=TS, steady_state_start=0.0, w_held=held)
+    assert m["energy_applied"] == TS * (9.0 + 16.0)
+
+
+def test_vehicle_run_metrics_rejects_a_held_wrench_of_another_shape():
+    w, u, box = _hover(4)
+    with pytest.raises(ValueError, match=r"^w_held must be \(n, 6\) like w, got \(3, 6\)$"):
+        vehicle_run_metrics(w, u, box, sample_time=TS, w_held=np.zeros((3, 6)))
+
+
+def test_the_paper_models_applied_energy_is_its_commanded_energy(full_runs):
+    _, metrics, _ = full_runs["paper"]
+    assert metrics["energy_applied"] == pytest.approx(metrics["energy"], rel=ENERGY_RTOL)
+
+
+@pytest.fixture(scope="module")
+def short_vehicle_runs():
+    from indindo.blocks.vehicle import Latency
+    from indindo.diagrams.fast import Lane, run_lanes
+
+    out = {}
+    for name, vehicle in (("limits", VehicleOptions(rotor_limits=RotorLimits())),
+                          ("command_latency", VehicleOptions(latency=Latency(command_samples=2)))):
+        settings = DEFAULT_SETTINGS.with_vehicle(vehicle)
+        res = run_lanes([Lane("indi", PAPER_CASES[0], 0, record=True)], settings, n_steps=3000)
+        out[name] = (settings, res.metrics[0], res.runs[0])
+    return out
+
+
+def test_under_limits_the_applied_energy_is_that_of_the_box_inputs(short_vehicle_runs):
+    settings, metrics, run = short_vehicle_runs["limits"]
+    m = vehicle_run_metrics(run["w"], run["u"], rotor_box(settings),
+                            sample_time=settings.sample_time,
+                            steady_state_start=settings.steady_state_start)
+    assert metrics["energy_applied"] == pytest.approx(m["energy_applied"], rel=ENERGY_RTOL)
+
+
+def test_under_limits_the_rotors_produce_less_than_the_demand(short_vehicle_runs):
+    # the paper's start asks for more force than the box gives (MODEL.md S16.7)
+    _, metrics, _ = short_vehicle_runs["limits"]
+    assert metrics["frac_at_limit"] > 0.0 and metrics["energy_applied"] < metrics["energy"]
+
+
+def test_under_command_latency_the_held_wrench_is_the_command_d_steps_before(short_vehicle_runs):
+    from indindo.blocks.allocation import allocation_matrix
+
+    settings, metrics, run = short_vehicle_runs["command_latency"]
+    F = allocation_matrix(settings.platform)
+    u = np.vstack([np.tile(np.linalg.solve(F, settings.platform.hover_wrench),
+                           (2, 1)), run["u"][:-2]])
+    expected = settings.sample_time * float(np.sum((u @ F.T) ** 2))
+    assert metrics["energy_applied"] == pytest.approx(expected, rel=ENERGY_RTOL)
