@@ -249,6 +249,17 @@ def test_command_latency_is_taken_exactly_when_within_its_bounds(n):
         assert got.startswith("--command-latency: Latency.command_samples must be")
 
 
+@pytest.mark.parametrize("feedback", ["matched", "unmatched"])
+def test_wrench_latency_sets_the_wrench_feedback_of_the_realistic_vehicle(feedback):
+    got = _flag_result(["--vehicle", "realistic", "--wrench-latency", feedback])
+    assert got.latency == Latency(imu_samples=1, command_samples=1, wrench_feedback=feedback)
+
+
+def test_wrench_latency_refuses_another_value():
+    with pytest.raises(SystemExit):
+        _parse(["--wrench-latency", "late"])
+
+
 # ------------------------------------------------------------------ a toy option
 @dataclass(frozen=True)
 class ToyGain:
