@@ -259,11 +259,22 @@ def vehicle_metric_pairs():
 
 
 def test_both_engines_give_the_same_rotor_input_metrics(vehicle_metric_pairs):
-    control = np.array([[c[k] for k in sorted(c)] for c, _ in vehicle_metric_pairs.values()])
-    fast = np.array([[f[k] for k in sorted(c)] for c, f in vehicle_metric_pairs.values()])
+    from indindo.diagrams.metrics import VEHICLE_METRICS
+
+    control = np.array([[c[k] for k in VEHICLE_METRICS] for c, _ in vehicle_metric_pairs.values()])
+    fast = np.array([[f[k] for k in VEHICLE_METRICS] for c, f in vehicle_metric_pairs.values()])
     same_nan = np.array_equal(np.isnan(control), np.isnan(fast))
     finite = np.isfinite(control)
     assert same_nan and _rel_err(control[finite], fast[finite]) <= RTOL
+
+
+def test_both_engines_give_the_same_applied_energy_on_the_paper_vehicle(vehicle_metric_pairs):
+    # the recorded run's default held wrench F u is the plant's without rotor lag and
+    # command delay (on the realistic vehicle the fast engine's own sum is the reference)
+    pairs = [(c["energy_applied"], f["energy_applied"])
+             for (vehicle, _, _), (c, f) in vehicle_metric_pairs.items() if vehicle == "paper"]
+    control, fast = np.array(pairs).T
+    assert _rel_err(control, fast) <= RTOL
 
 
 def test_the_realistic_vehicle_reaches_a_limit_within_the_agreement_runs(vehicle_metric_pairs):

@@ -83,7 +83,7 @@ class LawGroup:
     layout: LaneLayout
     params: tuple
     kernels: object
-    shared: Shared
+    shared: Shared | None = None
     blocks: BlockGroup | None = None
     one_by_one: np.ndarray | None = None
 
