@@ -18,7 +18,7 @@ from indindo.analysis.outputs import csv_text
 from indindo.blocks.dryden import DrydenTurbulence
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES, Case, WindModel
 from indindo.diagrams.fast import simulate_fast
-from indindo.diagrams.metrics import VEHICLE_METRICS
+from indindo.diagrams.metrics import APPLIED_WRENCH_METRICS, VEHICLE_METRICS
 
 
 SHORT = replace(DEFAULT_SETTINGS, duration=0.03)
@@ -85,7 +85,8 @@ def test_metrics_csv_has_the_s14_reference_rotor_loss_and_divergence_columns(sma
     with metrics_path.open() as fh:
         assert tuple(next(csv.reader(fh))) == (
             ("case", "controller", "rep") + S14_VALUES + ("rms_dw_vs_indi",)
-            + VEHICLE_METRICS + ("off_track_time", "diverged", "diverged_at", "lost")
+            + VEHICLE_METRICS + APPLIED_WRENCH_METRICS
+            + ("off_track_time", "diverged", "diverged_at", "lost")
         ) == METRIC_COLUMNS
 
 
@@ -385,7 +386,8 @@ def test_manifest_holds_the_vehicle_options(realistic_pair):
     vehicle = campaign_manifest(realistic_pair[1])["settings"]["vehicle"]
     assert (vehicle["rotor_limits"]["thrust_to_weight"], vehicle["rotor_dynamics"]["feedback"],
             vehicle["specific_force"], vehicle["latency"]) == (
-        2.5, "measured", True, {"imu_samples": 1, "command_samples": 1})
+        2.5, "measured", True,
+        {"imu_samples": 1, "command_samples": 1, "wrench_feedback": "matched"})
 
 
 def test_manifest_holds_the_paper_model_as_options_off(small_campaign):

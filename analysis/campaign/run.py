@@ -17,7 +17,9 @@ the fractions of steps whose demanded input ``F^-1 w`` has a negative component 
 the box of the rotor limits in force (the reference box ``RotorLimits()`` when they are
 off), the fraction with an applied input on a bound (NaN without limits), the peak demand
 over ``u_max``, whether the run ever asked beyond the box, and the peak and steady-state
-force and torque of the commanded wrench. Saturation is not divergence.
+force and torque of the commanded wrench; then ``energy_applied``, ``E_w`` on the wrench the
+plant holds over each step (``APPLIED_WRENCH_METRICS``: after the box allocation, the command
+delay and the rotor lag). Saturation is not divergence.
 
 A run that neither diverges nor tracks is *lost*: its position error stays above
 ``metrics.OFF_TRACK_DISTANCE`` (1 m) for at least ``lost_after`` seconds in a row
@@ -41,9 +43,9 @@ import numpy as np
 from indindo.blocks import references
 from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, Settings
 from indindo.diagrams.controllers import PAPER_CONTROLLERS
-from indindo.diagrams.metrics import (LOSS_METRICS, METRICS, VEHICLE_METRICS,
-                                      rms_wrench_difference, rotor_box, run_metrics,
-                                      vehicle_run_metrics)
+from indindo.diagrams.metrics import (APPLIED_WRENCH_METRICS, LOSS_METRICS, METRICS,
+                                      VEHICLE_METRICS, rms_wrench_difference, rotor_box,
+                                      run_metrics, vehicle_run_metrics)
 
 from ..outputs import (git_commit, git_tree_clean, json_safe, machine_kind, package_versions,
                        utc_now, write_tables_with_manifest)
@@ -88,9 +90,10 @@ def reference_column(reference: str = DEFAULT_REFERENCE) -> str:
 
 def value_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
     """The numeric columns summarised per (case, controller): the S14 ones, the
-    reference's, the rotor-input ones (``VEHICLE_METRICS``), then the time off the track."""
+    reference's, the rotor-input ones (``VEHICLE_METRICS``), the applied wrench's energy
+    (``APPLIED_WRENCH_METRICS``), then the time off the track."""
     return (PAPER_VALUE_COLUMNS + (reference_column(reference),) + VEHICLE_METRICS
-            + LOSS_METRICS)
+            + APPLIED_WRENCH_METRICS + LOSS_METRICS)
 
 
 def metric_columns(reference: str = DEFAULT_REFERENCE) -> tuple[str, ...]:
@@ -292,7 +295,7 @@ def run_campaign(cases: Sequence[CampaignCase], settings: Settings = DEFAULT_SET
                          if ctrl in PAPER_PAIR else math.nan)
         row[ref_col] = (_reference_row(t_div is not None) if ctrl == reference
                         else float(vs_reference.get((cc.case.name, r, ctrl), math.nan)))
-        row.update({k: float(m[k]) for k in VEHICLE_METRICS})
+        row.update({k: float(m[k]) for k in VEHICLE_METRICS + APPLIED_WRENCH_METRICS})
         row["diverged"] = t_div is not None
         row["diverged_at"] = math.nan if t_div is None else float(t_div)
         row.update({k: float(m[k]) for k in LOSS_METRICS})
@@ -324,7 +327,7 @@ def summarise(rows: Sequence[dict], reference: str | None = None) -> list[dict]:
     """
     reference = row_reference(rows) if reference is None else reference
     columns = PAPER_VALUE_COLUMNS if reference is None else value_columns(reference)
-    for newer in (VEHICLE_METRICS, LOSS_METRICS):
+    for newer in (VEHICLE_METRICS, APPLIED_WRENCH_METRICS, LOSS_METRICS):
         if rows and not all(c in rows[0] for c in newer):
             # rows of a table written before these columns existed
             columns = tuple(c for c in columns if c not in newer)

@@ -124,7 +124,7 @@ def linearize_loop(controller: str, settings: Settings, case: Case, *,
 def _packed(controller: str, settings: Settings) -> tuple:
     entry = registry.get(controller)
     return (fast.engine(entry).step, fast.lane_layout(controller, settings),
-            fast.shared_parameters(settings), entry.pack(settings),
+            fast.shared_parameters(settings, controller), entry.pack(settings),
             S_OWN + entry.n_out + entry.n_scratch)
 
 

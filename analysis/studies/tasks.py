@@ -16,7 +16,8 @@ from typing import Sequence
 import numpy as np
 
 from indindo.blocks.parameters import Case, Settings
-from indindo.diagrams.metrics import LOSS_METRICS, METRICS, VEHICLE_METRICS
+from indindo.diagrams.metrics import (APPLIED_WRENCH_METRICS, LOSS_METRICS, METRICS,
+                                      VEHICLE_METRICS)
 
 from ..campaign.cases import PAPER_PAIR
 from ..campaign.run import is_lost, value_columns
@@ -76,7 +77,7 @@ def run_task(settings: Settings, lanes: Sequence[tuple[Case, int, int, int]],
             row.append(math.nan if t_div is not None else 0.0)
         else:
             row.append(float(vs_reference.get(i, math.nan)))
-        row += [float(m[k]) for k in VEHICLE_METRICS]
+        row += [float(m[k]) for k in VEHICLE_METRICS + APPLIED_WRENCH_METRICS]
         row += [float(m[k]) for k in LOSS_METRICS]
         row += [1.0 if t_div is not None else 0.0, math.nan if t_div is None else float(t_div)]
         row.append(1.0 if is_lost({"off_track_time": m["off_track_time"],
