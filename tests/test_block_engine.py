@@ -63,13 +63,17 @@ def test_the_blocks_give_the_lane_by_lane_rms_dw_bit_for_bit(both_ways):
 
 REALISTIC = DEFAULT_SETTINGS.with_vehicle("realistic")
 #: each option of the realistic vehicle alone (S16)
+#: each vehicle option alone, with the law it is stepped with: every law meets every option
+#: on the realistic vehicle above; here one law each (a layout's block kernels take a
+#: minute or two to compile), the one the option reaches through what it reads
 OPTIONS_ALONE = {
-    "rotor limits": VehicleOptions(rotor_limits=REALISTIC_VEHICLE.rotor_limits),
-    "rotor dynamics": VehicleOptions(rotor_dynamics=REALISTIC_VEHICLE.rotor_dynamics),
-    "specific force": VehicleOptions(specific_force=True),
-    "latency": VehicleOptions(latency=REALISTIC_VEHICLE.latency),
-    "latency, unmatched wrench feedback": VehicleOptions(
-        latency=replace(REALISTIC_VEHICLE.latency, wrench_feedback="unmatched")),
+    "rotor limits": ("ndi_eso", VehicleOptions(rotor_limits=REALISTIC_VEHICLE.rotor_limits)),
+    "rotor dynamics": ("ndi_mbo",
+                       VehicleOptions(rotor_dynamics=REALISTIC_VEHICLE.rotor_dynamics)),
+    "specific force": ("ndi_ndo", VehicleOptions(specific_force=True)),
+    "latency": ("indi", VehicleOptions(latency=REALISTIC_VEHICLE.latency)),
+    "latency, unmatched wrench feedback": ("ndi_ndo", VehicleOptions(
+        latency=replace(REALISTIC_VEHICLE.latency, wrench_feedback="unmatched"))),
 }
 
 
@@ -114,10 +118,13 @@ def test_the_realistic_blocks_run_the_box_solve(realistic_both_ways):
 
 @pytest.fixture(scope="module", params=list(OPTIONS_ALONE))
 def option_both_ways(request):
-    """The paper pair under one vehicle option alone, stepped both ways."""
-    settings = DEFAULT_SETTINGS.with_vehicle(OPTIONS_ALONE[request.param])
-    lanes = _lanes(["indi", "ndi_ndo"], LANE_BLOCK + LANE_BLOCK // 2)
-    return {blocks: run_lanes(lanes, settings, n_steps=N_STEPS, chunk=120, lane_blocks=blocks)
+    """One law under one vehicle option alone (``OPTIONS_ALONE``), stepped both ways (the
+    blocks' RMS_dw pairs are checked on the paper's and the realistic vehicle above)."""
+    law, vehicle = OPTIONS_ALONE[request.param]
+    settings = DEFAULT_SETTINGS.with_vehicle(vehicle)
+    lanes = _lanes([law], LANE_BLOCK + LANE_BLOCK // 2)
+    return {blocks: run_lanes(lanes, settings, n_steps=N_STEPS, chunk=120, lane_blocks=blocks,
+                              reference=law)
             for blocks in (True, False)}
 
 
@@ -132,10 +139,6 @@ def test_one_option_alone_records_the_lane_by_lane_signals_bit_for_bit(option_bo
     for i, run in a.runs.items():
         for name, signal in run.signals.items():
             np.testing.assert_array_equal(signal, b.runs[i].signals[name])
-
-
-def test_one_option_alone_gives_the_lane_by_lane_rms_dw_bit_for_bit(option_both_ways):
-    assert option_both_ways[True].pair_rms_dw == option_both_ways[False].pair_rms_dw
 
 
 @pytest.fixture(scope="module")
