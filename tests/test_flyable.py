@@ -120,3 +120,52 @@ def test_model_md_quotes_the_computed_speed_factor(flyable):
     quoted = re.search(r"`k = ([0-9.]+)`, set by `(\w+)`", text.partition("\n## S22 ")[2])
     assert (float(quoted.group(1)), quoted.group(2) + FLYABLE_SUFFIX) == (
         round(flyable.speed_factor, 4), flyable.limiting_case)
+
+
+def test_the_gust_spread_is_the_inputs_std_under_the_wind_covariance():
+    # independent: the sample std of the hover inputs over draws of the wind (1e-2 relative
+    # for 2e5 draws)
+    from indindo.analysis.campaign.flyable import _hover_inputs, gust_spread
+
+    case = CASES["combined_stress"]
+    rng = np.random.default_rng(5)
+    winds = rng.multivariate_normal(np.zeros(3), np.asarray(case.wind.covariance), 200_000)
+    calm = replace(case.wind, mean=(0.0, 0.0, 0.0))
+    base = _hover_inputs(REALISTIC.platform, replace(case, wind=calm), REALISTIC.options,
+                         (0, 0, 0), 1.0)
+    g = np.column_stack([_hover_inputs(REALISTIC.platform, replace(
+        case, wind=replace(calm, mean=tuple(e))), REALISTIC.options, (0, 0, 0), 1.0) - base
+        for e in np.eye(3)])
+    np.testing.assert_allclose(gust_spread(case, REALISTIC), (winds @ g.T).std(axis=0),
+                               rtol=1e-2)
+
+
+def test_a_windless_case_has_no_gust_spread():
+    from indindo.analysis.campaign.flyable import gust_spread
+
+    assert not gust_spread(CASES["nominal"], REALISTIC).any()
+
+
+def test_gusts_put_a_rotor_on_the_headroom_bound():
+    # at s, one input plus or minus g of its gust spread sits on a bound (1e-9 u_max)
+    from indindo.analysis.campaign.flyable import gust_spread
+
+    case, f, rf, g = CASES["light_model"], 0.5, 0.7, 3.0
+    s = wind_scale(case, REALISTIC, f, reference_fraction=rf, gust_sigmas=g)
+    u_max = REALISTIC.vehicle.rotor_limits.upper(REALISTIC.platform)
+    u0, u = _hover_demand(case, 0.0, (0, 0, 0)), _hover_demand(case, s, (0, 0, 0))
+    b = s * g * gust_spread(case, REALISTIC)
+    high = u0.max() + f * (rf * u_max - u0.max())
+    low = u0.min() - f * u0.min()
+    assert min(abs((u + b).max() - high), abs((u - b).min() - low)) < 1e-9 * u_max
+
+
+def test_gusts_lower_the_wind_scale():
+    case = CASES["combined_stress"]
+    assert wind_scale(case, REALISTIC, gust_sigmas=3.0) < wind_scale(case, REALISTIC)
+
+
+@pytest.mark.parametrize("bad", [-1.0, float("nan")])
+def test_a_bad_gust_sigmas_is_a_one_line_error_naming_it(bad):
+    with pytest.raises(ValueError, match=r"FlyableDesign\.gust_sigmas"):
+        FlyableDesign(gust_sigmas=bad)

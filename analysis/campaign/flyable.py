@@ -8,13 +8,14 @@ rotor box with the closed-form demand of ``blocks.paths.demanded_inputs`` (level
 mean drag):
 
 - each case's wind is scaled, mean by ``s`` and covariance by ``s^2`` (``s <= 1``, the
-  largest for which hovering in the mean wind uses at most ``wind_fraction`` of the
-  rotor-input headroom the windless hover leaves): ``wind_scale``;
+  largest for which hovering in the mean wind, with ``gust_sigmas`` standard deviations of
+  its gusts on every rotor, uses at most ``wind_fraction`` of the rotor-input headroom the
+  windless hover leaves): ``wind_scale``, ``gust_spread``;
 - one reference for every case: the paper's Lissajous flown ``k`` times slower, ``k`` the
   largest speed factor (at most ``max_speed_factor``) whose demand stays within
   ``reference_fraction`` of ``u_max`` in every scaled case's mean wind
-  (``blocks.paths.largest_speed_factor``); the vehicle starts on the reference's position
-  at ``t = 0``.
+  (``blocks.paths.largest_speed_factor``); the vehicle starts on the reference at
+  ``t = 0`` (its position and velocity).
 
 ``flyable_set`` gives the cases, the settings and the numbers the choice rests on.
 """
@@ -35,13 +36,17 @@ from indindo.blocks.vehicle import REALISTIC_VEHICLE, VehicleOptions
 from .cases import CampaignCase
 
 __all__ = ["FlyableDesign", "FlyableSet", "DEFAULT_WIND_FRACTION", "DEFAULT_REFERENCE_FRACTION",
-           "FLYABLE_SUFFIX", "wind_scale", "scaled_wind", "flyable_set"]
+           "DEFAULT_GUST_SIGMAS", "FLYABLE_SUFFIX", "wind_scale", "gust_spread", "scaled_wind",
+           "flyable_set"]
 
 #: hovering in a case's mean wind may use this fraction of the rotor-input headroom the
 #: windless hover leaves: the rest is left for the reference, the gusts and the tracking
 DEFAULT_WIND_FRACTION = 0.5
 #: the reference's peak demand in the scaled mean wind may reach this fraction of ``u_max``
 DEFAULT_REFERENCE_FRACTION = paths.DEFAULT_FRACTION
+#: the gusts a hover must also hold within that share: this many standard deviations of
+#: the wind's stationary law (its covariance), on each rotor's input
+DEFAULT_GUST_SIGMAS = 3.0
 #: appended to a case's and a wind's name in the flyable set
 FLYABLE_SUFFIX = "_flyable"
 
@@ -50,13 +55,14 @@ FLYABLE_SUFFIX = "_flyable"
 class FlyableDesign:
     """How the flyable set is made from the paper's cases (MODEL.md S22).
 
-    Bounds: ``0 < wind_fraction < reference_fraction <= 1``; ``max_speed_factor > 0``
-    finite; ``vehicle`` a ``VehicleOptions`` with rotor limits (the box the fractions
-    refer to).
+    Bounds: ``0 < wind_fraction < reference_fraction <= 1``; ``gust_sigmas >= 0`` finite
+    (0: the mean wind alone); ``max_speed_factor > 0`` finite; ``vehicle`` a
+    ``VehicleOptions`` with rotor limits (the box the fractions refer to).
     """
 
     wind_fraction: float = DEFAULT_WIND_FRACTION
     reference_fraction: float = DEFAULT_REFERENCE_FRACTION
+    gust_sigmas: float = DEFAULT_GUST_SIGMAS
     max_speed_factor: float = 1.0        # never faster than the paper's Lissajous
     vehicle: VehicleOptions = field(default_factory=lambda: REALISTIC_VEHICLE)
 
@@ -70,6 +76,8 @@ class FlyableDesign:
         if not 0.0 < wf < rf:
             raise ValueError(f"{w}.wind_fraction must be in (0, reference_fraction = {rf!r}), "
                              f"got {show(self.wind_fraction)}")
+        if not float(finite(w, "gust_sigmas", self.gust_sigmas)) >= 0.0:
+            raise ValueError(f"{w}.gust_sigmas must be >= 0, got {show(self.gust_sigmas)}")
         positive(w, "max_speed_factor", self.max_speed_factor)
         instance_of(w, "vehicle", self.vehicle, VehicleOptions)
         if self.vehicle.rotor_limits is None:
@@ -104,9 +112,28 @@ def _hover_inputs(platform, case: Case, options, position, scale: float) -> np.n
     return u[0]
 
 
+def gust_spread(case: Case, settings: Settings, position=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """Per rotor, the standard deviation of its hover input under the case's wind
+    covariance ``Sigma``: ``b_i = sqrt(g_i Sigma g_i^T)``, ``g_i`` the row of ``du_i /
+    dv_wind`` (the demand is affine in the wind velocity, so ``g`` is exact: the inputs at a
+    unit wind along each axis less those without wind). A Dryden wind's turbulence, which
+    ``scaled_wind`` keeps, is not counted (its covariance is zero)."""
+    platform, options = settings.platform, settings.options
+    sigma = np.asarray(case.wind.covariance, dtype=float)
+    if case.wind.drag == 0.0 or not sigma.any():
+        return np.zeros(platform.n_rotors)
+    calm = replace(case.wind, mean=(0.0, 0.0, 0.0))
+    base = _hover_inputs(platform, replace(case, wind=calm), options, position, 1.0)
+    g = np.column_stack([
+        _hover_inputs(platform, replace(case, wind=replace(calm, mean=tuple(e))), options,
+                      position, 1.0) - base for e in np.eye(3)])
+    return np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", g, sigma, g), 0.0))
+
+
 def wind_scale(case: Case, settings: Settings, fraction: float = DEFAULT_WIND_FRACTION,
                position=(0.0, 0.0, 0.0),
-               reference_fraction: float = DEFAULT_REFERENCE_FRACTION) -> float:
+               reference_fraction: float = DEFAULT_REFERENCE_FRACTION,
+               gust_sigmas: float = 0.0) -> float:
     """The largest ``s`` in ``[0, 1]`` for which hovering in ``s`` times the case's mean wind
     uses at most ``fraction`` of the headroom the windless hover leaves (MODEL.md S22,
     eq. F1).
@@ -116,7 +143,10 @@ def wind_scale(case: Case, settings: Settings, fraction: float = DEFAULT_WIND_FR
     bound the reference is held to), and from its smallest ``min u(0)`` down to the idle
     input ``u_min`` (``-reference_fraction u_max`` for reversible rotors). The demanded
     input is affine in ``s`` (the drag is linear in the mean wind), so ``s`` is the first
-    bound crossing, in closed form.
+    bound crossing, in closed form. With ``gust_sigmas`` ``g > 0`` each input also holds
+    ``g`` standard deviations of the gusts (``gust_spread``: ``b`` at ``s = 1``, ``s b`` at
+    ``s``, the covariance scaling by ``s^2``): ``u_i(s) = u_i(0) + s (du_i +- g b_i)``
+    (MODEL.md S22.1, F1).
 
     Raises
     ------
@@ -137,11 +167,13 @@ def wind_scale(case: Case, settings: Settings, fraction: float = DEFAULT_WIND_FR
     high = u0.max() + fraction * (top - u0.max())
     low = u0.min() - fraction * (u0.min() - floor)
     s, du = 1.0, u1 - u0
-    for u, d in zip(u0, du):
-        if d > 0.0 and u + d > high:
-            s = min(s, (high - u) / d)
-        elif d < 0.0 and u + d < low:
-            s = min(s, (low - u) / d)
+    spread = gust_sigmas * gust_spread(case, settings, position) if gust_sigmas else 0.0 * du
+    for u, d, b in zip(u0, du, spread):
+        up, down = d + b, d - b
+        if up > 0.0 and u + up > high:
+            s = min(s, (high - u) / up)
+        if down < 0.0 and u + down < low:
+            s = min(s, (low - u) / down)
     return float(s)
 
 
@@ -177,7 +209,8 @@ def flyable_set(settings: Settings, design: FlyableDesign | None = None,
     start = tuple(float(v) for v in paths.evaluate(path, 0.0)[:3])
     scales, flyable = {}, []
     for i, case in enumerate(cases):
-        s = wind_scale(case, base, design.wind_fraction, start, design.reference_fraction)
+        s = wind_scale(case, base, design.wind_fraction, start, design.reference_fraction,
+                       design.gust_sigmas)
         scales[case.name] = s
         flyable.append(CampaignCase(replace(case, name=case.name + FLYABLE_SUFFIX,
                                             wind=scaled_wind(case.wind, s)), i))
