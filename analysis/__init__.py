@@ -14,7 +14,8 @@
 4. ``report/``: the report's orchestration, its sections, figures and context, and the
    analyses' prose and figures;
 5. ``commands/`` (one module per sub-command of ``indindo``), ``cli`` (the entry point),
-   ``bench`` (``indindo bench``) and ``bench_startup`` (its start-up figures).
+   ``bench`` (``indindo bench``), ``bench_startup`` (its start-up figures) and
+   ``bench_flyable`` (its flyable-campaign figures).
 
 A room imports its own floor and those below, never one above. Heavy packages are
 imported where they are used: matplotlib in the figure modules, python-control

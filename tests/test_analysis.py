@@ -14,7 +14,7 @@ FLOORS = {"outputs": 0, "format": 0, "progress": 0, "statistics": 0, "campaign":
           "symbolic": 2, "frequency": 2, "linear": 2, "claims": 2, "claim_parts": 2,
           "claim_rows": 2, "claim_checks": 2, "findings": 2, "margins": 2, "studies": 3,
           "report": 4,
-          "commands": 5, "cli": 5, "bench": 5, "bench_startup": 5}
+          "commands": 5, "cli": 5, "bench": 5, "bench_startup": 5, "bench_flyable": 5}
 #: the modules that draw: the only ones importing matplotlib when they are imported
 FIGURE_MODULES = {"report/figures.py", "report/diagram_figure.py", "report/study_figures.py",
                   "report/frequency_figures.py", "report/linear_figures.py"}

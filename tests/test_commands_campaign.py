@@ -194,9 +194,9 @@ def test_pandas_reads_every_value_column_of_a_campaign_table_as_numbers(campaign
 def test_the_campaign_tables_have_value_cells(campaign_dir):
     # (1 realisation of nominal + 2 of bad_sensors) x controllers rows, 10 value columns
     # (rep, the S14 ones, the reference's, diverged, diverged_at) + the 9 rotor-input ones
-    # + off_track_time and lost
+    # + energy_applied + off_track_time and lost
     n_controllers = len(CONTROLLER_SETS[campaign_dir.name.rstrip("0123456789")].split(","))
-    assert len(_value_cells(campaign_dir / "metrics.csv")) == 3 * n_controllers * (10 + 9 + 2)
+    assert len(_value_cells(campaign_dir / "metrics.csv")) == 3 * n_controllers * (10 + 9 + 3)
 
 
 # ---------------------------------------------------------------- imports on demand
