@@ -349,15 +349,16 @@ def draw_cost(n_steps: int = 100_000, rounds: int = 3, case_name: str = SPEED_CA
     process), alternated ``rounds`` times; the fastest of each."""
     import numpy as np
 
-    from indindo.blocks.exogenous import ExogenousSource
+    from indindo.blocks.exogenous import (ACC_NOISE_COLUMNS, GYRO_NOISE_COLUMNS, N_EXOGENOUS,
+                                          WIND_COLUMNS, ExogenousSource)
 
     case, index = _speed_case(case_name)
-    exo = np.zeros((n_steps, 15))
+    exo = np.zeros((n_steps, N_EXOGENOUS))
     times: dict[str, list[float]] = {"compiled": [], "numpy": []}
     for r in range(rounds + 1):  # the first round compiles and warms up
         src = ExogenousSource(case.wind, case.sensor, DEFAULT_SETTINGS.sample_time, 0, index, r)
         t = time.perf_counter()
-        src.take_into(exo[:, 0:3], exo[:, 9:12], exo[:, 12:15])
+        src.take_into(exo[:, WIND_COLUMNS], exo[:, ACC_NOISE_COLUMNS], exo[:, GYRO_NOISE_COLUMNS])
         compiled = time.perf_counter() - t
         rngs = [np.random.default_rng([0, index, r, j]) for j in range(3)]
         t = time.perf_counter()
@@ -422,9 +423,10 @@ from indindo.analysis.bench import ir_flops
 from indindo.blocks.parameters import Case, DEFAULT_SETTINGS
 from indindo.diagrams import registry
 from indindo.diagrams.fast import engine, fast_step, lane_layout
+from indindo.diagrams.fast.layout import N_EXO
 controller = sys.argv[1]
 n = lane_layout(controller, DEFAULT_SETTINGS).n_states
-fast_step(controller, DEFAULT_SETTINGS, Case("ir"), np.ones(n), np.zeros(15))
+fast_step(controller, DEFAULT_SETTINGS, Case("ir"), np.ones(n), np.zeros(N_EXO))
 ir = "\\n".join(engine(registry.get(controller)).step.inspect_llvm().values())
 print(json.dumps(ir_flops(ir)))
 """

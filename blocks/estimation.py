@@ -32,22 +32,18 @@ import numpy as np
 
 from ._jit import kernel
 from ._lazy import control as ct
-from .linalg3 import inline
-from .plant import R as PLANT_R
-from .plant import project_to_so3
+from .linalg3 import PROJECTED_R, inline, project_to_so3
 from .signals import signals
-from .validators import integer, nonnegative, positive, show
-from .vehicle import MAX_DELAY_SAMPLES
+from .validators import MAX_DELAY_SAMPLES, integer, nonnegative, positive, show
 
-__all__ = [
-    "layout_offsets", "layout_size", "POSE_LAYOUT", "POSE_SENSOR_INPUTS", "POSE_SENSOR_OUTPUTS",
-    "ESTIMATOR_STATES", "ESTIMATOR_INPUTS", "ESTIMATOR_OUTPUTS", "PoseSensor",
-    "PositionFilter", "AttitudeFilter", "StateEstimation", "pose_sensor_states",
-    "pose_slots", "pose_noise", "so3_exp", "pose_sample", "pose_sensor_step",
-    "kalman_predict", "kalman_update", "attitude_propagate", "attitude_correct",
-    "estimator_step", "pose_sensor_initial_state", "estimator_initial_state",
-    "estimator_constants", "pose_sensor", "state_estimator",
-]
+__all__ = ["layout_offsets", "layout_size", "POSE_LAYOUT", "POSE_SENSOR_INPUTS",
+           "POSE_SENSOR_OUTPUTS", "ESTIMATOR_STATES", "ESTIMATOR_INPUTS", "ESTIMATOR_OUTPUTS",
+           "PoseSensor", "PositionFilter", "AttitudeFilter", "StateEstimation",
+           "pose_sensor_states", "pose_slots", "pose_noise", "so3_exp", "pose_sample",
+           "pose_sensor_step", "kalman_predict", "kalman_update", "attitude_propagate",
+           "attitude_correct", "attitude_estimate_step", "position_estimate_step",
+           "estimator_outputs", "estimator_step", "pose_sensor_initial_state",
+           "estimator_initial_state", "estimator_constants", "pose_sensor", "state_estimator"]
 
 
 def layout_offsets(layout: tuple[tuple[str, int], ...]) -> dict[str, int]:
@@ -76,7 +72,7 @@ _FRESH = layout_offsets(POSE_SENSOR_OUTPUTS)["pose_fresh"]
 #: State of the estimator (27): the position filter's ``[p, v]`` and covariance
 #: ``[[P_pp, P_pv], [P_pv, P_vv]]`` per world axis, the attitude estimate, and the gyro
 #: reading of the last step. ``R_hat`` sits where the plant keeps ``R`` (MODEL.md S3), so
-#: the plant's Newton step ``project_to_so3`` keeps it on SO(3).
+#: the plant's Newton step ``linalg3.project_to_so3`` keeps it on SO(3).
 ESTIMATOR_STATES: tuple[tuple[str, int], ...] = (
     ("p_hat", 3), ("v_hat", 3), ("R_hat", 9), ("P_pp", 3), ("P_pv", 3), ("P_vv", 3),
     ("Omega_prev", 3))
@@ -84,7 +80,7 @@ _N_EST = layout_size(ESTIMATOR_STATES)
 _S = layout_offsets(ESTIMATOR_STATES)
 _PH, _VH, _RH = _S["p_hat"], _S["v_hat"], _S["R_hat"]
 _PP, _PV, _VV, _OP = _S["P_pp"], _S["P_pv"], _S["P_vv"], _S["Omega_prev"]
-if _RH != PLANT_R.start:  # project_to_so3 works on the plant's R offset
+if _RH != PROJECTED_R.start:  # where project_to_so3 works
     raise ImportError("ESTIMATOR_STATES must put R_hat at the plant's R offset")
 #: Inputs of the estimator block.
 ESTIMATOR_INPUTS: tuple[tuple[str, int], ...] = (
@@ -430,9 +426,56 @@ def attitude_correct(state, R_meas, correction_step, state_next):
 
 # ------------------------------------------------------------------------------ estimator
 @kernel
+def attitude_estimate_step(k, state, omega_meas, pose, fresh, sample_time, correction_step,
+                           state_next):
+    """The attitude part of step ``k`` of the estimator (eq. E10): for ``k >= 1`` propagate
+    ``R_hat`` with the gyro (E7), at step 0 keep ``Omega_prev = omega_meas``; when
+    ``fresh > 0.5`` correct towards ``pose[3:12]`` (E8). Only ``R_hat`` and ``Omega_prev``
+    change, so it runs before the position part (``position_estimate_step``), whose
+    world-frame acceleration may need the attitude estimate of the step (S19.5).
+    ``state_next`` may be ``state``."""
+    if k > 0:
+        attitude_propagate(state, omega_meas, sample_time, state_next)
+    else:
+        for i in range(_N_EST):
+            state_next[i] = state[i]
+        for i in range(3):
+            state_next[_OP + i] = omega_meas[i]
+    if fresh > 0.5:
+        attitude_correct(state_next, pose[_RM:], correction_step, state_next)
+
+
+@kernel
+def position_estimate_step(k, state, acc_meas, pose, fresh, sample_time, acc_variance,
+                           position_variance, state_next):
+    """The position part of step ``k`` of the estimator (eq. E10): for ``k >= 1`` predict
+    with ``acc_meas`` (E3-E4); when ``fresh > 0.5`` update with ``pose[0:3]`` (E5). Only
+    ``p_hat``, ``v_hat`` and the covariance change. ``state_next`` may be ``state``."""
+    if k > 0:
+        kalman_predict(state, acc_meas, sample_time, acc_variance, state_next)
+    else:
+        for i in range(_N_EST):
+            state_next[i] = state[i]
+    if fresh > 0.5:
+        for i in range(3):
+            _update_axis(state_next, i, pose[_PM + i], position_variance, state_next)
+
+
+@kernel
+def estimator_outputs(state, omega_meas, out):
+    """``out`` (18,) ``ESTIMATOR_OUTPUTS`` = ``[p_hat, v_hat, R_hat, Omega_hat = omega_meas]``
+    of the estimator's state after a step."""
+    for i in range(_OH):
+        out[i] = state[i]
+    for i in range(3):
+        out[_OH + i] = omega_meas[i]
+
+
+@kernel
 def estimator_step(k, state, acc_meas, omega_meas, pose, fresh, sample_time, acc_variance,
                    position_variance, correction_step, state_next, out):
-    """Step ``k`` of the estimator (eq. E10).
+    """Step ``k`` of the estimator (eq. E10): ``attitude_estimate_step`` then
+    ``position_estimate_step`` (the two touch separate states), then the outputs.
 
     For ``k >= 1`` predict the position filter with ``acc_meas`` and propagate the
     attitude with the gyro; when ``fresh > 0.5`` update the position filter with
@@ -448,22 +491,11 @@ def estimator_step(k, state, acc_meas, omega_meas, pose, fresh, sample_time, acc
     ``r = sigma_p^2``, ``kappa`` (``estimator_constants``).
     out : (18,) ``ESTIMATOR_OUTPUTS`` = ``[p_hat, v_hat, R_hat, Omega_hat = omega_meas]``.
     """
-    for i in range(_N_EST):
-        state_next[i] = state[i]
-    if k > 0:
-        kalman_predict(state_next, acc_meas, sample_time, acc_variance, state_next)
-        attitude_propagate(state_next, omega_meas, sample_time, state_next)
-    else:
-        for i in range(3):
-            state_next[_OP + i] = omega_meas[i]
-    if fresh > 0.5:
-        for i in range(3):
-            _update_axis(state_next, i, pose[_PM + i], position_variance, state_next)
-        attitude_correct(state_next, pose[_RM:], correction_step, state_next)
-    for i in range(_OH):
-        out[i] = state_next[i]
-    for i in range(3):
-        out[_OH + i] = omega_meas[i]
+    attitude_estimate_step(k, state, omega_meas, pose, fresh, sample_time, correction_step,
+                           state_next)
+    position_estimate_step(k, state_next, acc_meas, pose, fresh, sample_time, acc_variance,
+                           position_variance, state_next)
+    estimator_outputs(state_next, omega_meas, out)
 
 
 def estimator_constants(estimation: StateEstimation,

@@ -33,24 +33,31 @@ import numpy as np
 
 from ._jit import kernel
 from .dryden import DrydenProcess, dryden_wind
+from .estimation import StateEstimation, pose_noise
 from .parameters import SensorQuality, WindModel
 from .pcg64 import many_stream_states, normals, stream_states
 from .validators import nonnegative_integer
 
 __all__ = [
-    "WIND_STREAM", "ACC_STREAM", "GYRO_STREAM", "DRYDEN_START_STREAM", "realisation_key",
+    "WIND_STREAM", "ACC_STREAM", "GYRO_STREAM", "DRYDEN_START_STREAM", "POSE_STREAM",
+    "realisation_key",
     "stream", "wind_cholesky", "wind_pole", "gauss_markov", "WIND_PROCESS_CODES",
     "GAUSS_MARKOV", "CONSTANT", "DRYDEN", "draw_source", "draw_sources", "ExogenousSource",
     "ExogenousBatch", "exogenous_sequences", "EXOGENOUS_SLOTS", "N_EXOGENOUS", "WIND_COLUMNS",
-    "ACC_NOISE_COLUMNS", "GYRO_NOISE_COLUMNS",
+    "ACC_NOISE_COLUMNS", "GYRO_NOISE_COLUMNS", "POSE_NOISE_COLUMNS", "pose_noise_stream",
+    "pose_noise_sequence",
 ]
 
 WIND_STREAM, ACC_STREAM, GYRO_STREAM, DRYDEN_START_STREAM = 0, 1, 2, 3
+#: the stream of the pose sensor's noise (state estimation, MODEL.md S19), drawn by numpy
+#: (``blocks.estimation.pose_noise``) only when the option is on
+POSE_STREAM = 4
 
 #: one sample of a step's exogenous inputs, ``(name, size)`` in order: wind velocity,
-#: external wrench, accelerometer and gyro noise (the fast engine's ``EXOGENOUS`` table)
+#: external wrench, accelerometer and gyro noise, the pose sensor's noise (the fast
+#: engine's ``EXOGENOUS`` table)
 EXOGENOUS_SLOTS: tuple[tuple[str, int], ...] = (("v_wind", 3), ("d_ext", 6), ("n_acc", 3),
-                                                ("n_gyro", 3))
+                                                ("n_gyro", 3), ("n_pose", 6))
 
 
 def _slot_slices(slots) -> dict[str, slice]:
@@ -63,6 +70,7 @@ def _slot_slices(slots) -> dict[str, slice]:
 _EXO = _slot_slices(EXOGENOUS_SLOTS)
 #: the columns of a sample that a source draws into
 WIND_COLUMNS, ACC_NOISE_COLUMNS, GYRO_NOISE_COLUMNS = _EXO["v_wind"], _EXO["n_acc"], _EXO["n_gyro"]
+POSE_NOISE_COLUMNS = _EXO["n_pose"]
 #: columns of one sample
 N_EXOGENOUS = sum(size for _, size in EXOGENOUS_SLOTS)
 
@@ -354,3 +362,19 @@ def exogenous_sequences(wind: WindModel, sensor: SensorQuality, sample_time: flo
                         rep: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The whole horizon of ``(v_wind, n_acc, n_gyro)``, each (n_steps, 3)."""
     return ExogenousSource(wind, sensor, sample_time, seed, case_index, rep).take(n_steps)
+
+
+def pose_noise_stream(seed: int, case_index: int, rep: int) -> np.random.Generator:
+    """The generator of the pose sensor's noise of a realisation (``POSE_STREAM``, S11,
+    S19): ``estimation.pose_noise`` draws it six normals a step, in step order, so draws
+    in chunks continue the same numbers."""
+    return stream(seed, case_index, rep, POSE_STREAM)
+
+
+def pose_noise_sequence(estimation: StateEstimation | None, n_steps: int, *, seed: int = 0,
+                        case_index: int = 0, rep: int = 0) -> np.ndarray:
+    """The whole horizon of the pose sensor's scaled noise (n_steps, 6): zeros when state
+    estimation is off (``estimation`` None)."""
+    if estimation is None:
+        return np.zeros((int(n_steps), 6))
+    return pose_noise(estimation.sensor, n_steps, pose_noise_stream(seed, case_index, rep))

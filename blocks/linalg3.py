@@ -1,4 +1,5 @@
-"""Inline 3-vector algebra for the kernels: ``M x``, ``R v``, ``R^T v``, ``a x b``, ``w x J w``.
+"""Inline 3-vector algebra for the kernels: ``M x``, ``R v``, ``R^T v``, ``a x b``, ``w x J w``,
+and the Newton step back onto SO(3) (``project_to_so3``).
 
 Every helper takes scalars (vector components) and whole arrays (a (3, 3) matrix or a
 row-major (9,) rotation, possibly at an offset inside a state vector), never slices, and
@@ -11,10 +12,10 @@ run left to right, ``(a + b) + c``. A kernel rewritten with them therefore gives
 results bitwise equal to the element-by-element formulas they replace.
 """
 
-from ._jit import small_kernel
+from ._jit import kernel, small_kernel
 
 __all__ = ["mat3_vec", "add_mat3_vec", "rot_vec", "rot_t_vec", "add_rot_t_vec", "cross",
-           "gyroscopic"]
+           "gyroscopic", "PROJECTED_R", "project_to_so3"]
 
 #: ``_jit.small_kernel``: IEEE-exact, cached, inlined at numba-IR level into the caller
 inline = small_kernel
@@ -80,3 +81,25 @@ def gyroscopic(J, w0, w1, w2):
     """``Omega x (J Omega)`` for a (3, 3) inertia ``J``: ``cross(Omega, mat3_vec(J, Omega))``."""
     h0, h1, h2 = mat3_vec(J, w0, w1, w2)
     return cross(w0, w1, w2, h0, h1, h2)
+
+
+#: the row-major rotation ``project_to_so3`` works on: ``x[6:15]``
+PROJECTED_R = slice(6, 15)
+
+
+@kernel
+def project_to_so3(x):
+    """One Newton step back onto SO(3): ``R <- 1.5 R - 0.5 R R^T R`` (MODEL.md S3), in place on
+    ``x[PROJECTED_R]``, where the plant keeps its attitude and the estimator its estimate."""
+    # M = R R^T (symmetric), then R <- 1.5 R - 0.5 M R
+    m00 = x[6] * x[6] + x[7] * x[7] + x[8] * x[8]
+    m11 = x[9] * x[9] + x[10] * x[10] + x[11] * x[11]
+    m22 = x[12] * x[12] + x[13] * x[13] + x[14] * x[14]
+    m01 = x[6] * x[9] + x[7] * x[10] + x[8] * x[11]
+    m02 = x[6] * x[12] + x[7] * x[13] + x[8] * x[14]
+    m12 = x[9] * x[12] + x[10] * x[13] + x[11] * x[14]
+    for j in range(3):
+        a, b, c = x[6 + j], x[9 + j], x[12 + j]
+        x[6 + j] = 1.5 * a - 0.5 * (m00 * a + m01 * b + m02 * c)
+        x[9 + j] = 1.5 * b - 0.5 * (m01 * a + m11 * b + m12 * c)
+        x[12 + j] = 1.5 * c - 0.5 * (m02 * a + m12 * b + m22 * c)

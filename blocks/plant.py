@@ -12,7 +12,8 @@ import numpy as np
 
 from ._jit import kernel, small_kernel
 from ._lazy import control as ct
-from .linalg3 import cross, gyroscopic, mat3_vec, rot_t_vec, rot_vec
+from .linalg3 import (PROJECTED_R, cross, gyroscopic, mat3_vec, project_to_so3, rot_t_vec,
+                      rot_vec)
 from .allocation import allocation_matrix, matvec
 from .parameters import Case, ModelOptions, Platform
 from .signals import signals, vec
@@ -26,6 +27,8 @@ __all__ = [
 
 N_STATE = 18
 P, V, R, OMEGA = slice(0, 3), slice(3, 6), slice(6, 15), slice(15, 18)
+if R != PROJECTED_R:
+    raise ImportError("the plant's attitude must sit where linalg3.project_to_so3 works")
 
 
 @dataclass(frozen=True)
@@ -123,23 +126,6 @@ def rigid_body_derivative(x, force_b, torque_b, v_wind, d_ext, mass, inertia, in
     t1 = -g1 + torque_b[1] + c1 + d_ext[4]
     t2 = -g2 + torque_b[2] + c2 + d_ext[5]
     dx[15], dx[16], dx[17] = mat3_vec(inertia_inv, t0, t1, t2)
-
-
-@kernel
-def project_to_so3(x):
-    """One Newton step back onto SO(3): ``R <- 1.5 R - 0.5 R R^T R`` (S3), in place on x[6:15]."""
-    # M = R R^T (symmetric), then R <- 1.5 R - 0.5 M R
-    m00 = x[6] * x[6] + x[7] * x[7] + x[8] * x[8]
-    m11 = x[9] * x[9] + x[10] * x[10] + x[11] * x[11]
-    m22 = x[12] * x[12] + x[13] * x[13] + x[14] * x[14]
-    m01 = x[6] * x[9] + x[7] * x[10] + x[8] * x[11]
-    m02 = x[6] * x[12] + x[7] * x[13] + x[8] * x[14]
-    m12 = x[9] * x[12] + x[10] * x[13] + x[11] * x[14]
-    for j in range(3):
-        a, b, c = x[6 + j], x[9 + j], x[12 + j]
-        x[6 + j] = 1.5 * a - 0.5 * (m00 * a + m01 * b + m02 * c)
-        x[9 + j] = 1.5 * b - 0.5 * (m01 * a + m11 * b + m12 * c)
-        x[12 + j] = 1.5 * c - 0.5 * (m02 * a + m12 * b + m22 * c)
 
 
 @kernel

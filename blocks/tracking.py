@@ -11,7 +11,8 @@ from .parameters import TrackingGains
 from .reference import REFERENCE_OUTPUTS
 from .signals import signals
 
-__all__ = ["attitude_error", "tracking_law", "gain_arrays", "tracking"]
+__all__ = ["attitude_error", "tracking_errors", "tracking_law", "gain_arrays", "tracking",
+           "tracking_error"]
 
 
 @kernel
@@ -27,6 +28,15 @@ def attitude_error(R, R_r, e_R):
     e_R[0] = 0.5 * (e21 - e12)
     e_R[1] = 0.5 * (e02 - e20)
     e_R[2] = 0.5 * (e10 - e01)
+
+
+@kernel
+def tracking_errors(p, R, ref, e_p, e_R):
+    """The tracking errors of ``tracking_law``, ``e_p = p - p_r`` and ``e_R`` (S7), alone:
+    what the metrics read of the true state when the laws feed back an estimate (S19.5)."""
+    attitude_error(R, ref[9:18], e_R)
+    for i in range(3):
+        e_p[i] = p[i] - ref[i]
 
 
 @kernel
@@ -74,3 +84,19 @@ def tracking(gains: TrackingGains, sample_time: float, *,
     return ct.nlsys(None, output, name=name, dt=sample_time,
                     inputs=signals(("p", 3), ("v", 3), ("R", 9), ("Omega", 3)) + REFERENCE_OUTPUTS,
                     outputs=signals(("nu", 6), ("e_p", 3), ("e_R", 3)))
+
+
+def tracking_error(sample_time: float, *, name: str = "tracking_error") -> ct.NonlinearIOSystem:
+    """Static block of the true tracking errors (``tracking_errors``, S7, S19.5).
+
+    Inputs: ``p``, ``R`` (the true state) and the reference signals.
+    Outputs: ``e_p`` [m], ``e_R`` [-].
+    """
+    def output(t, x, u, params):
+        y = np.empty(6)
+        tracking_errors(u[0:3], u[3:12], u[12:36], y[0:3], y[3:6])
+        return y
+
+    return ct.nlsys(None, output, name=name, dt=sample_time,
+                    inputs=signals(("p", 3), ("R", 9)) + REFERENCE_OUTPUTS,
+                    outputs=signals(("e_p", 3), ("e_R", 3)))

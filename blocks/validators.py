@@ -17,14 +17,16 @@ import numbers
 
 import numpy as np
 
-__all__ = [
-    "Vec3", "Mat3", "show", "is_real", "is_integer", "is_psd", "finite", "positive",
-    "nonnegative", "integer", "flag", "one_of", "instance_of", "positive_argument",
-    "nonnegative_integer", "signal_name", "as_vec3", "as_mat3",
-]
+__all__ = ["MAX_DELAY_SAMPLES", "Vec3", "Mat3", "show", "is_real", "is_integer", "is_psd",
+           "finite", "positive", "nonnegative", "integer", "flag", "one_of", "instance_of",
+           "positive_argument", "nonnegative_integer", "signal_name", "as_vec3", "as_mat3"]
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
+
+
+#: Largest delay of a latency field, in loop samples (the vehicle's paths, the pose sensor).
+MAX_DELAY_SAMPLES = 10_000
 
 
 def show(value) -> str:

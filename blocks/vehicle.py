@@ -10,7 +10,9 @@ paper's model (every option off). The options are
 - ``specific_force``: the accelerometer reads the body-frame specific force
   (``blocks.sensors.specific_force_measure``);
 - ``Latency``: whole samples of delay on the IMU path and on the command path
-  (``delay_line_step`` below).
+  (``delay_line_step`` below);
+- ``state_estimation``: every law reads the state estimated from a pose sensor and the
+  IMU (``blocks.estimation.StateEstimation``) instead of the true one.
 
 Bad values raise a one-line ``ValueError`` naming the field and the value.
 """
@@ -26,8 +28,9 @@ from ._lazy import control as ct
 from .airframe import Platform
 from .allocation import rotor_geometry
 from .signals import vec
-from .validators import (finite, flag, instance_of, integer, one_of, positive, positive_argument,
-                         show)
+from .estimation import StateEstimation
+from .validators import (MAX_DELAY_SAMPLES, finite, flag, instance_of, integer, one_of, positive,
+                         positive_argument, show)
 
 __all__ = [
     "RotorLimits", "RotorDynamics", "Latency", "VehicleOptions", "REALISTIC_VEHICLE",
@@ -53,8 +56,6 @@ ROTOR_FEEDBACKS = ("measured", "modelled", "commanded")
 #: one instant (``"matched"``, the INDI literature's rule), or not delayed
 #: (``"unmatched"``).
 WRENCH_FEEDBACKS = ("matched", "unmatched")
-#: Largest latency of a path, in samples.
-MAX_DELAY_SAMPLES = 10_000
 
 
 # ------------------------------------------------------------------ rotor limits
@@ -216,14 +217,16 @@ class Latency:
 class VehicleOptions:
     """The realistic-vehicle options (S16); the default is the paper's model.
 
-    ``rotor_limits`` / ``rotor_dynamics``: None is off. ``specific_force``: the
-    accelerometer reads ``R^T (p_ddot + g e3)`` instead of ``p_ddot``.
+    ``rotor_limits`` / ``rotor_dynamics`` / ``state_estimation``: None is off.
+    ``specific_force``: the accelerometer reads ``R^T (p_ddot + g e3)`` instead of
+    ``p_ddot``.
     """
 
     rotor_limits: RotorLimits | None = None
     rotor_dynamics: RotorDynamics | None = None
     specific_force: bool = False
     latency: Latency = field(default_factory=Latency)
+    state_estimation: StateEstimation | None = None
 
     def __post_init__(self):
         w = "VehicleOptions"
@@ -231,6 +234,8 @@ class VehicleOptions:
         instance_of(w, "rotor_dynamics", self.rotor_dynamics, RotorDynamics, optional=True)
         flag(w, "specific_force", self.specific_force)
         instance_of(w, "latency", self.latency, Latency)
+        instance_of(w, "state_estimation", self.state_estimation, StateEstimation,
+                    optional=True)
 
     @property
     def is_paper_model(self) -> bool:

@@ -54,7 +54,7 @@ from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.signals import vec
 
 from . import estimators
-from .registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_OMEGA_MEAS, S_R, S_V, S_W_APPLIED,
+from .registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_OMEGA_MEAS, S_R_FB, S_V_FB, S_W_APPLIED,
                        Block, Chain, ConstantState, Controller, FirstSample, Part, law,
                        register)
 
@@ -80,7 +80,7 @@ def indi_chain(settings: Settings, case: Case) -> Chain:
                    output="Omega_dot_f"),
              {"Omega_f": "gyro_filter.Omega_f"}, FirstSample("omega_f0")),
         Part(Block("indi", 0, indi, settings.platform, Ts),
-             {"nu": "nu", "R": "R", "acc_f": "acc_filter.acc_f",
+             {"nu": "nu", "R": "R_fb", "acc_f": "acc_filter.acc_f",
               "Omega_dot_f": "gyro_diff.Omega_dot_f",
               **({"w_f[0:3]": "force_filter.F_f", "w_f[3:6]": "torque_filter.tau_f"} if sync
                  else {"w_f": "w_applied"})}),
@@ -129,7 +129,7 @@ def indi_step(xc, xc_next, s, p, w, out):
     else:
         for i in range(6):
             w_f[i] = w_held[i]
-    indi_law(s[S_NU:S_NU + 6], s[S_R:S_R + 9], acc_f, omega_dot_f, w_f, mass_n, inertia_n, w)
+    indi_law(s[S_NU:S_NU + 6], s[S_R_FB:S_R_FB + 9], acc_f, omega_dot_f, w_f, mass_n, inertia_n, w)
     for i in range(3):
         xc_next[i] = acc_f[i]
         xc_next[6 + i] = omega_f[i]
@@ -145,10 +145,10 @@ def ndi_ndo_chain(settings: Settings, case: Case) -> Chain:
              {"Omega_meas": "Omega_meas"}, FirstSample("omega_meas0")),
         Part(Block("ndo", 6, disturbance_observer, settings.platform, settings.observer, Ts),
              {"acc_meas": "acc_meas", "Omega_meas": "Omega_meas",
-              "Omega_dot_meas": "gyro_diff.Omega_dot_meas", "R": "R", "w_applied": "w_applied"},
+              "Omega_dot_meas": "gyro_diff.Omega_dot_meas", "R": "R_fb", "w_applied": "w_applied"},
              ConstantState((0.0,) * 6)),
         Part(Block("ndi", 0, ndi, settings.platform, Ts),
-             {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "ndo.d_hat"}),
+             {"nu": "nu", "R": "R_fb", "Omega": "Omega_fb", "d_hat": "ndo.d_hat"}),
     )
     return Chain(parts, wrench="ndi.w",
                  outputs={"d_hat": "ndo.d_hat", "Omega_dot_meas": "gyro_diff.Omega_dot_meas"})
@@ -167,7 +167,7 @@ def ndi_ndo_step(xc, xc_next, s, p, w, out):
     """NDI + NDO law step. ``xc``: Omega_meas (diff), d_hat_k-1;
     ``out``: d_hat, Omega_dot_meas, then the raw residual (scratch, 6)."""
     Ts, mass_n, inertia_n, gravity, decay = p
-    R = s[S_R:S_R + 9]
+    R = s[S_R_FB:S_R_FB + 9]
     omega_meas = s[S_OMEGA_MEAS:S_OMEGA_MEAS + 3]
     omega_dot_meas = out[6:9]
     backward_difference(xc[0:3], omega_meas, Ts, omega_dot_meas)
@@ -198,7 +198,7 @@ def ndi_chain(settings: Settings, case: Case) -> Chain:
     parts = (
         Part(Block("no_observer", 0, zero_source, 6, Ts, output="d_hat"), {}),
         Part(Block("ndi", 0, ndi, settings.platform, Ts),
-             {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "no_observer.d_hat"}),
+             {"nu": "nu", "R": "R_fb", "Omega": "Omega_fb", "d_hat": "no_observer.d_hat"}),
     )
     return Chain(parts, wrench="ndi.w")
 
@@ -213,15 +213,17 @@ def ndi_pack(settings: Settings) -> tuple:
 def ndi_step(xc, xc_next, s, p, w, out):
     """NDI law step without disturbance compensation (no state, no outputs)."""
     mass_n, inertia_n, gravity, zero = p
-    ndi_law(s[S_NU:S_NU + 6], s[S_R:S_R + 9], s[S_OMEGA_FB:S_OMEGA_FB + 3], zero, mass_n,
+    ndi_law(s[S_NU:S_NU + 6], s[S_R_FB:S_R_FB + 9], s[S_OMEGA_FB:S_OMEGA_FB + 3], zero, mass_n,
             inertia_n, gravity, w)
 
 
 # ------------------------------------------------------------------ observers on the fed-back state
 def _first_rate(samples: dict, settings: Settings) -> np.ndarray:
-    """The first sample of ``Omega_fb``: the gyro with ``noisy_state_feedback``, else true."""
-    return (samples["omega_meas0"] if settings.options.noisy_state_feedback
-            else samples["x0"][15:18])
+    """The first sample of ``Omega_fb``: the gyro with ``noisy_state_feedback`` or state
+    estimation (S19.5), else true."""
+    gyro = (settings.options.noisy_state_feedback
+            or settings.vehicle.state_estimation is not None)
+    return samples["omega_meas0"] if gyro else samples["x0"][15:18]
 
 
 # ------------------------------------------------------------------ NDI + MBO (S15)
@@ -231,11 +233,11 @@ def ndi_mbo_chain(settings: Settings, case: Case) -> Chain:
     parts = (
         Part(Block("mbo", MBO_STATES, momentum_observer, settings.platform, settings.observer,
                    Ts),
-             {"v": "v", "Omega": "Omega_fb", "R": "R", "w_applied": "w_applied"},
+             {"v": "v_fb", "Omega": "Omega_fb", "R": "R_fb", "w_applied": "w_applied"},
              lambda s, st: momentum_observer_initial_state(s["x0"][3:6], _first_rate(s, st),
                                                            s["x0"][6:15])),
         Part(Block("ndi", 0, ndi, settings.platform, Ts),
-             {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "mbo.d_hat"}),
+             {"nu": "nu", "R": "R_fb", "Omega": "Omega_fb", "d_hat": "mbo.d_hat"}),
     )
     return Chain(parts, wrench="ndi.w", outputs={"d_hat": "mbo.d_hat"})
 
@@ -244,10 +246,10 @@ def ndi_mbo_chain(settings: Settings, case: Case) -> Chain:
 def ndi_mbo_step(xc, xc_next, s, p, w, out):
     """NDI + momentum observer. ``xc``: v, Omega, R of k-1 and d_hat_k-1 (21); ``out``: d_hat."""
     Ts, mass_n, inertia_n, gravity, decay = p
-    R = s[S_R:S_R + 9]
+    R = s[S_R_FB:S_R_FB + 9]
     omega = s[S_OMEGA_FB:S_OMEGA_FB + 3]
     d_hat = out[0:6]
-    momentum_observer_step(s[S_V:S_V + 3], omega, R, s[S_W_APPLIED:S_W_APPLIED + 6], xc,
+    momentum_observer_step(s[S_V_FB:S_V_FB + 3], omega, R, s[S_W_APPLIED:S_W_APPLIED + 6], xc,
                            mass_n, inertia_n, gravity, Ts, decay, d_hat, xc_next)
     ndi_law(s[S_NU:S_NU + 6], R, omega, d_hat, mass_n, inertia_n, gravity, w)
 
@@ -259,10 +261,10 @@ def ndi_eso_chain(settings: Settings, case: Case) -> Chain:
     parts = (
         Part(Block("eso", ESO_STATES, extended_state_observer, settings.platform,
                    settings.observer, Ts),
-             {"v": "v", "Omega": "Omega_fb", "R": "R", "w_applied": "w_applied"},
+             {"v": "v_fb", "Omega": "Omega_fb", "R": "R_fb", "w_applied": "w_applied"},
              lambda s, st: eso_initial_state(s["x0"][3:6], _first_rate(s, st), s["x0"][6:15])),
         Part(Block("ndi", 0, ndi, settings.platform, Ts),
-             {"nu": "nu", "R": "R", "Omega": "Omega_fb", "d_hat": "eso.d_hat"}),
+             {"nu": "nu", "R": "R_fb", "Omega": "Omega_fb", "d_hat": "eso.d_hat"}),
     )
     return Chain(parts, wrench="ndi.w", outputs={"d_hat": "eso.d_hat"})
 
@@ -279,10 +281,10 @@ def ndi_eso_pack(settings: Settings) -> tuple:
 def ndi_eso_step(xc, xc_next, s, p, w, out):
     """NDI + ESO. ``xc``: z (18), v and Omega of k-1 (6), R_k-1 (9); ``out``: d_hat."""
     mass_n, inertia_n, inertia_n_inv, gravity, phi, gamma = p
-    R = s[S_R:S_R + 9]
+    R = s[S_R_FB:S_R_FB + 9]
     omega = s[S_OMEGA_FB:S_OMEGA_FB + 3]
     d_hat = out[0:6]
-    eso_step(s[S_V:S_V + 3], omega, R, s[S_W_APPLIED:S_W_APPLIED + 6], xc, mass_n, inertia_n,
+    eso_step(s[S_V_FB:S_V_FB + 3], omega, R, s[S_W_APPLIED:S_W_APPLIED + 6], xc, mass_n, inertia_n,
              inertia_n_inv, gravity, phi, gamma, d_hat, xc_next)
     ndi_law(s[S_NU:S_NU + 6], R, omega, d_hat, mass_n, inertia_n, gravity, w)
 

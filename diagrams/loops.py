@@ -57,6 +57,10 @@ from indindo.blocks._lazy import control as ct
 import numpy as np
 
 from indindo.blocks.allocation import allocation, allocation_inverse, allocation_matrix, matvec
+from indindo.blocks.estimation import (ESTIMATOR_STATES, StateEstimation,
+                                       estimator_initial_state, layout_size, pose_sensor,
+                                       pose_sensor_initial_state, pose_sensor_states,
+                                       state_estimator)
 from indindo.blocks._jit import kernel
 from indindo.blocks.filters import filter_pole, low_pass_step
 from indindo.blocks.parameters import Case, Settings
@@ -67,7 +71,7 @@ from indindo.blocks.rotors import BoxAllocator, limited_allocation, rotor_speed,
 from indindo.blocks.sensors import (imu, specific_force_imu, specific_force_measure,
                                     world_acceleration)
 from indindo.blocks.signals import signals, vec
-from indindo.blocks.tracking import tracking
+from indindo.blocks.tracking import tracking, tracking_error
 from indindo.blocks.vehicle import RotorDynamics, delay_line
 
 from . import registry
@@ -77,7 +81,7 @@ from .fast.layout import (EXO_D_EXT, EXO_D_EXT_END, EXO_N_ACC, EXO_N_ACC_END, EX
                           X_OMEGA_END, X_R, X_R_END)
 from .registry import COMMON_OUTPUTS, SHARED_SIGNALS, Block, Controller
 
-__all__ = ["CONTROLLERS", "EXOGENOUS_INPUTS", "INDI_OUTPUTS", "NDO_OUTPUTS",
+__all__ = ["CONTROLLERS", "EXOGENOUS_INPUTS", "fed_back_names", "INDI_OUTPUTS", "NDO_OUTPUTS",
            "REALISATION_SAMPLES", "VEHICLE_BLOCKS", "build_chain", "chain_initialisers",
            "first_sample_constants", "first_sample_rows", "first_sample_signals",
            "first_samples", "loop_blocks", "loop_initial_state", "loop_outputs",
@@ -122,6 +126,19 @@ def _fed_back_rate(settings: Settings) -> str:
     return "Omega_meas" if settings.options.noisy_state_feedback else "Omega"
 
 
+#: the estimator's outputs that stand for the fed-back state under state estimation
+_ESTIMATES = {"p_fb": "p_hat", "v_fb": "v_hat", "R_fb": "R_hat", "Omega_fb": "Omega_hat"}
+
+
+def fed_back_names(settings: Settings) -> dict[str, str]:
+    """The signal of ``shared_sources`` each fed-back signal (``registry.FED_BACK_SIGNALS``)
+    is under ``settings``: the true state, the rate the gyro with ``noisy_state_feedback``
+    (S5); under state estimation the estimator's outputs (S19.5)."""
+    if settings.vehicle.state_estimation is not None:
+        return dict(_ESTIMATES)
+    return {"p_fb": "p", "v_fb": "v", "R_fb": "R", "Omega_fb": _fed_back_rate(settings)}
+
+
 def shared_sources(settings: Settings, entry: Controller | None = None) -> dict[str, str]:
     """Where each shared signal comes from in a loop under ``settings`` (S16 options), for
     the law ``entry``: under matched IMU latency a law that reads the IMU
@@ -141,6 +158,9 @@ def shared_sources(settings: Settings, entry: Controller | None = None) -> dict[
         sources["w_applied"] = "applied_wrench.w"
     if _reads_delayed_wrench(settings, entry):
         sources["w_applied"] = "wrench_delay.y"
+    if vehicle.state_estimation is not None:
+        sources.update({name: f"estimator.{name}" for name in _ESTIMATES.values()})
+        sources.update(e_p="tracking_error.e_p", e_R="tracking_error.e_R")
     return sources
 
 
@@ -150,16 +170,17 @@ def _reads_delayed_wrench(settings: Settings, entry: Controller | None) -> bool:
             and settings.vehicle.latency.wrench_samples > 0)
 
 
+def _reference_connections(block: str) -> list[list[str]]:
+    return [[f"{block}.{name}", f"reference.{name}"]
+            for name in ("p_r", "v_r", "a_r", "R_r", "Omega_r", "Omega_r_dot")]
+
+
 def _shared_connections(settings: Settings) -> list[list[str]]:
-    connections = [
-        ["imu.acc", "plant.acc"], ["imu.Omega", "plant.Omega"],
-        ["tracking.p", "plant.p"], ["tracking.v", "plant.v"], ["tracking.R", "plant.R"],
-        ["tracking.Omega", shared_sources(settings)[_fed_back_rate(settings)]],
-        ["tracking.p_r", "reference.p_r"], ["tracking.v_r", "reference.v_r"],
-        ["tracking.a_r", "reference.a_r"], ["tracking.R_r", "reference.R_r"],
-        ["tracking.Omega_r", "reference.Omega_r"],
-        ["tracking.Omega_r_dot", "reference.Omega_r_dot"],
-    ]
+    sources, fed_back = shared_sources(settings), fed_back_names(settings)
+    connections = [["imu.acc", "plant.acc"], ["imu.Omega", "plant.Omega"]]
+    connections += [[f"tracking.{name}", sources[fed_back[f"{name}_fb"]]]
+                    for name in ("p", "v", "R", "Omega")]
+    connections += _reference_connections("tracking")
     if settings.vehicle.specific_force:
         connections.append(["imu.R", "plant.R"])
     return connections
@@ -227,9 +248,13 @@ def vehicle_blocks(settings: Settings):
                     _tile("omega_meas0", d_imu))]
         connections += [["imu_acc_delay.x", raw_acc], ["imu_gyro_delay.x", "imu.Omega_meas"]]
         raw_acc = "imu_acc_delay.y"
+    estimation = vehicle.state_estimation
     if vehicle.specific_force:
+        # the conversion with the attitude the laws feed back: under state estimation the
+        # estimate of step k (the estimator's attitude part does not read acc_meas)
         blocks.append((Block("acc_world", 0, _acc_world, settings.platform.gravity, Ts), None))
-        connections += [["acc_world.f_meas", raw_acc], ["acc_world.R", "plant.R"]]
+        connections += [["acc_world.f_meas", raw_acc],
+                        ["acc_world.R", "plant.R" if estimation is None else "estimator.R_hat"]]
     command = "allocation.u"
     if d_cmd:
         blocks.append((Block("command_delay", n_u * d_cmd, delay_line, d_cmd, n_u, Ts),
@@ -249,7 +274,38 @@ def vehicle_blocks(settings: Settings):
                        _tile("w_hover", d_wrench)))
         connections.append(["wrench_delay.x", _SHARED_SOURCES["w_applied"]
                             if dynamics is None else "applied_wrench.w"])
+    if estimation is not None:
+        acc = "acc_world.acc_meas" if vehicle.specific_force else raw_acc
+        gyro = "imu_gyro_delay.y" if d_imu else "imu.Omega_meas"
+        _estimation_blocks(settings, estimation, acc, gyro, blocks, connections, ignored)
     return blocks, connections, ignored
+
+
+def _estimation_blocks(settings: Settings, estimation: StateEstimation, acc: str, gyro: str,
+                       blocks: list, connections: list, ignored: list) -> None:
+    """The state-estimation part of ``vehicle_blocks`` (S19.5): the pose sensor on the true
+    pose, the estimator on the IMU the laws read (``acc``, ``gyro``) and the pose samples,
+    and the true tracking errors of the loop's outputs (``tracking_error``); the outer loop
+    and the laws read the estimate (``fed_back_names``)."""
+    Ts = settings.sample_time
+    blocks += [
+        (Block("pose_sensor", layout_size(pose_sensor_states(estimation.sensor, Ts)),
+               pose_sensor, estimation.sensor, Ts),
+         lambda s, _: pose_sensor_initial_state(estimation.sensor, Ts, s["x0"][0:3],
+                                                s["x0"][6:15])),
+        (Block("estimator", layout_size(ESTIMATOR_STATES), state_estimator, estimation, Ts),
+         lambda s, _: estimator_initial_state(s["x0"][0:3], s["x0"][3:6], s["x0"][6:15],
+                                              s["omega_meas0"], estimation.position)),
+        (Block("tracking_error", 0, tracking_error, Ts), None),
+    ]
+    connections += [["pose_sensor.p", "plant.p"], ["pose_sensor.R", "plant.R"],
+                    ["estimator.acc_meas", acc], ["estimator.Omega_meas", gyro],
+                    ["estimator.p_meas", "pose_sensor.p_meas"],
+                    ["estimator.R_meas", "pose_sensor.R_meas"],
+                    ["estimator.pose_fresh", "pose_sensor.pose_fresh"],
+                    ["tracking_error.p", "plant.p"], ["tracking_error.R", "plant.R"]]
+    connections += _reference_connections("tracking_error")
+    ignored += ["tracking.e_p", "tracking.e_R"]  # the estimate's errors: the loop's are true
 
 
 def _rotor_blocks(settings: Settings, dynamics: RotorDynamics, command: str, blocks: list,
@@ -279,7 +335,14 @@ def _rotor_blocks(settings: Settings, dynamics: RotorDynamics, command: str, blo
     connections.append(["applied_wrench.u", feedback])
 
 
-_SHARED_INPUTS = ["plant.v_wind", "plant.d_ext", "imu.n_acc", "imu.n_gyro"]
+def _shared_inputs(settings: Settings) -> list:
+    """Where the loop's exogenous inputs go (``EXOGENOUS_INPUTS``): the pose noise to the pose
+    sensor under state estimation, else nowhere (its six inputs are unused)."""
+    pose = ("pose_sensor.n_pose" if settings.vehicle.state_estimation is not None
+            else [[]] * EXOGENOUS.size("n_pose"))
+    return (["plant.v_wind", "plant.d_ext", "imu.n_acc", "imu.n_gyro"]
+            + ([pose] if isinstance(pose, str) else pose))
+
 
 #: where each shared signal comes from inside a loop
 _SHARED_SOURCES = {
@@ -307,8 +370,9 @@ def build_chain(entry: Controller, settings: Settings, case: Case,
     ----------
     entry : the registered controller.
     settings, case : as for ``make_loop``.
-    shared : maps a shared signal's name (``SHARED_SIGNALS``, ``"Omega_fb"`` already
-        resolved to ``"Omega"`` or ``"Omega_meas"``) to its source in the diagram.
+    shared : maps a shared signal's name (``SHARED_SIGNALS``, the fed-back ones already
+        resolved by ``fed_back_names``: ``"Omega_fb"`` to ``"Omega"`` or ``"Omega_meas"``,
+        say) to its source in the diagram.
     prefix : prepended to every block name (shadow chains).
 
     Returns
@@ -320,7 +384,7 @@ def build_chain(entry: Controller, settings: Settings, case: Case,
     chain = _checked_chain(entry, settings, case)
     names = {part.name for part in chain.parts}
     known = {n for n, _ in SHARED_SIGNALS}
-    omega_fb = _fed_back_rate(settings)
+    fed_back = fed_back_names(settings)
 
     def source(spec: str) -> str:
         block, dot, _ = spec.partition(".")
@@ -333,8 +397,7 @@ def build_chain(entry: Controller, settings: Settings, case: Case,
         if base not in known:
             raise ValueError(f"controller {entry.key!r}: {spec!r} is not a shared signal; "
                              f"known: {', '.join(sorted(known))}")
-        base = omega_fb if base == "Omega_fb" else base
-        return shared(base) + bracket + rest
+        return shared(fed_back.get(base, base)) + bracket + rest
 
     blocks, connections, inits = [], [], {}
     for part in chain.parts:
@@ -416,7 +479,8 @@ def make_loop(controller: str, settings: Settings, case: Case, *,
     outlist, names = _outlist(dict(shared, **sources), loop_outputs(controller))
     systems = [b.build() for b in _shared_blocks(settings, case)] + [b.build() for b, _ in vehicle]
     return ct.interconnect(systems + blocks,
-                           connections=connections, inplist=_SHARED_INPUTS, outlist=outlist,
+                           connections=connections, inplist=_shared_inputs(settings),
+                           outlist=outlist,
                            inputs=EXOGENOUS_INPUTS, outputs=names, dt=settings.sample_time,
                            name=name or f"{controller}_loop", check_unused=True,
                            ignore_outputs=ignored or None)
@@ -470,9 +534,10 @@ REALISATION_SAMPLES = ("v_wind0", "d_ext0", "acc_meas0", "omega_meas0", "omega_f
 def first_sample_rows(settings: Settings, case: Case, exo_0: np.ndarray,
                       constants: dict | None = None) -> dict:
     """``first_samples`` of m realisations of ``case`` at once, from their first exogenous
-    samples ``exo_0`` (m, 15: wind 0-2, external wrench 3-8, noise 9-14, the fast engine's
-    layout): each of ``REALISATION_SAMPLES`` an (m, n) array, row r that of realisation r;
-    ``x0``, ``w_hover`` and ``u_hover`` the case's, one (n,) array each (shared, not copied).
+    samples ``exo_0`` (m, N_EXO: wind 0-2, external wrench 3-8, noise 9-14 and 15-20, the
+    fast engine's layout): each of ``REALISATION_SAMPLES`` an (m, n) array, row r that of
+    realisation r; ``x0``, ``w_hover`` and ``u_hover`` the case's, one (n,) array each
+    (shared, not copied).
     """
     k = first_sample_constants(settings, case) if constants is None else constants
     m = exo_0.shape[0]
@@ -549,7 +614,8 @@ def _hover_input(platform, rotor_limits) -> np.ndarray:
 _SHARED_BLOCKS = {"plant", "reference", "imu", "tracking", "allocation"}
 #: blocks the vehicle options may add (``vehicle_blocks``)
 VEHICLE_BLOCKS = ("imu_acc_delay", "imu_gyro_delay", "acc_world", "command_delay", "rotors",
-                  "rotor_model", "command_memory", "applied_wrench", "wrench_delay")
+                  "rotor_model", "command_memory", "applied_wrench", "wrench_delay",
+                  "pose_sensor", "estimator", "tracking_error")
 
 
 def _controller_of(loop: ct.InterconnectedSystem, settings: Settings, case: Case) -> str:

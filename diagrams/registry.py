@@ -49,13 +49,15 @@ from indindo.blocks._lazy import control as ct
 from indindo.blocks._jit import small_kernel
 from indindo.blocks.parameters import Case, Settings
 
-__all__ = ["READS", "IMU_READS", "NOISE_SIGNALS", "CHANNELS", "SHARED_SIGNALS", "COMMON_OUTPUTS",
-           "ENGINE_SIGNALS", "FIRST_VEHICLE_SIGNAL", "N_COMMON", "S_P", "S_V", "S_R", "S_OMEGA",
-           "S_EP", "S_ER", "S_NU", "S_W", "S_U", "S_W_APPLIED", "S_ACC_MEAS", "S_OMEGA_MEAS",
-           "S_OMEGA_FB", "S_ACC", "S_REF", "S_VEHICLE", "S_OWN", "law", "Source", "FirstSample",
-           "ConstantState", "Block", "build", "Part", "Chain", "Estimator", "Controller",
-           "register", "unregister", "get", "keys", "entries", "estimators", "observer_laws",
-           "shadow_pairs", "parse_controllers"]
+__all__ = ["READS", "IMU_READS", "NOISE_SIGNALS", "CHANNELS", "SHARED_SIGNALS",
+           "FED_BACK_SIGNALS", "COMMON_OUTPUTS", "ENGINE_SIGNALS",
+           "FIRST_VEHICLE_SIGNAL", "N_COMMON", "S_P", "S_V", "S_R", "S_OMEGA", "S_EP",
+           "S_ER", "S_NU", "S_W", "S_U", "S_W_APPLIED", "S_ACC_MEAS", "S_OMEGA_MEAS",
+           "S_P_FB", "S_V_FB", "S_R_FB", "S_OMEGA_FB", "S_ACC", "S_REF", "S_VEHICLE",
+           "S_OWN", "law", "Source", "FirstSample", "ConstantState", "Block", "build",
+           "Part", "Chain", "Estimator", "Controller", "register", "unregister", "get",
+           "keys", "entries", "estimators", "observer_laws", "shadow_pairs",
+           "parse_controllers"]
 
 #: what a law may read, as the report states it
 READS = ("accelerometer", "gyro", "differentiated gyro", "true velocity or rate",
@@ -76,17 +78,22 @@ NOISE_SIGNALS = {"accelerometer": ("accelerometer",),
 #: the channels of a disturbance estimate, in the order of ``d_hat = [force; torque]``
 CHANNELS = ("force", "torque")
 
-#: signals of the shared loop a controller's blocks may read, by name (size): the
-#: outer loop's virtual accelerations, the true state, the fed-back body rate (true
-#: Omega, or the gyro with ``noisy_state_feedback``), the IMU and the wrench applied
-#: over the last step ``F u_k-1``. Under the vehicle options (``Settings.vehicle``,
-#: MODEL.md S16) the shared path supplies them, so no law changes: ``acc_meas`` is
-#: always a world-frame acceleration (with the specific-force IMU, ``R f - g e3`` of
-#: the possibly delayed ``f``), ``Omega_meas`` the possibly delayed gyro, and
-#: ``w_applied`` ``F u`` of the rotor-speed feedback (measured, modelled or commanded)
-#: when the rotors have dynamics.
-SHARED_SIGNALS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("Omega_fb", 3), ("nu", 6),
-                  ("acc_meas", 3), ("Omega_meas", 3), ("w_applied", 6))
+#: signals of the shared loop a controller's blocks may read, by name (size): the outer
+#: loop's virtual accelerations, the true state, the fed-back state (``p_fb``, ``v_fb``,
+#: ``R_fb``: the true state, or its estimate with the state-estimation option, MODEL.md
+#: S19.5; ``Omega_fb``: true Omega, or the gyro with ``noisy_state_feedback`` or state
+#: estimation), the IMU and the wrench applied over the last step ``F u_k-1``. A law reads
+#: the state it feeds back from the ``_fb`` signals, so state estimation reaches it with no
+#: edit. Under the vehicle options (``Settings.vehicle``, MODEL.md S16) the shared path
+#: supplies them, so no law changes: ``acc_meas`` is always a world-frame acceleration (with
+#: the specific-force IMU, ``R f - g e3`` of the possibly delayed ``f``), ``Omega_meas`` the
+#: possibly delayed gyro, and ``w_applied`` ``F u`` of the rotor-speed feedback (measured,
+#: modelled or commanded) when the rotors have dynamics.
+SHARED_SIGNALS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("p_fb", 3), ("v_fb", 3),
+                  ("R_fb", 9), ("Omega_fb", 3), ("nu", 6), ("acc_meas", 3), ("Omega_meas", 3),
+                  ("w_applied", 6))
+#: the fed-back state of ``SHARED_SIGNALS``, in the order of the estimator's outputs
+FED_BACK_SIGNALS = (("p_fb", 3), ("v_fb", 3), ("R_fb", 9), ("Omega_fb", 3))
 
 #: outputs of every loop, in this order (then the controller's own ``outputs``)
 COMMON_OUTPUTS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("e_p", 3), ("e_R", 3),
@@ -96,14 +103,16 @@ COMMON_OUTPUTS = (("p", 3), ("v", 3), ("R", 9), ("Omega", 3), ("e_p", 3), ("e_R"
 # ---- the fast engine's signal vector of one step: the common outputs (recorded), the
 # engine's own slots of ``ENGINE_SIGNALS``, then a law's own signals from S_OWN. Every
 # offset is derived from the two tables (``diagrams.fast.layout`` checks them).
-#: the engine's slots after the common outputs, in order (name, size): the body rate the
-#: outer loop and the laws feed back, then scratch: the true acceleration, the reference,
-#: and the vehicle options' signals (S16, from ``imu_raw_acc`` on): the raw IMU, the IMU
-#: after its delay line, the command after its delay line, the rotor input fed back, the
-#: applied wrench after its delay line (matched IMU latency)
-ENGINE_SIGNALS = (("Omega_fb", 3), ("acc", 3), ("ref", 24),
-                  ("imu_raw_acc", 3), ("imu_raw_gyro", 3), ("imu_acc", 3), ("imu_gyro", 3),
-                  ("command", 6), ("rotor_input", 6), ("wrench_delayed", 6))
+#: the engine's slots after the common outputs, in order (name, size): the state the
+#: outer loop and the laws feed back (``FED_BACK_SIGNALS``), then scratch: the true
+#: acceleration, the reference, and the vehicle options' signals (S16, from
+#: ``imu_raw_acc`` on): the raw IMU, the IMU after its delay line, the command after its
+#: delay line, the rotor input fed back, the applied wrench after its delay line (matched
+#: IMU latency), the pose sensor's last sample and its arrival flag (S19)
+ENGINE_SIGNALS = FED_BACK_SIGNALS + (
+    ("acc", 3), ("ref", 24),
+    ("imu_raw_acc", 3), ("imu_raw_gyro", 3), ("imu_acc", 3), ("imu_gyro", 3),
+    ("command", 6), ("rotor_input", 6), ("wrench_delayed", 6), ("pose", 13))
 #: the first of the vehicle options' slots of ``ENGINE_SIGNALS``
 FIRST_VEHICLE_SIGNAL = "imu_raw_acc"
 
@@ -122,6 +131,7 @@ S_W_APPLIED, S_ACC_MEAS, S_OMEGA_MEAS = (_common["w_applied"], _common["acc_meas
                                          _common["Omega_meas"])
 N_COMMON = sum(n for _, n in COMMON_OUTPUTS)
 _engine = _slot_offsets(ENGINE_SIGNALS, N_COMMON)
+S_P_FB, S_V_FB, S_R_FB = _engine["p_fb"], _engine["v_fb"], _engine["R_fb"]  # fed-back state
 S_OMEGA_FB = _engine["Omega_fb"]     # the body rate the outer loop and the laws feed back
 S_ACC = _engine["acc"]               # engine scratch: true acceleration
 S_REF = _engine["ref"]               # engine scratch: reference

@@ -85,6 +85,10 @@ def make_shadow_loop(controller: str, settings: Settings, case: Case, *,
                          f"{', '.join(pairs)}")
     shadow = pairs[controller]
     registry.get(shadow)
+    if settings.vehicle.state_estimation is not None:
+        raise ValueError("state_estimation must be off for a shadow loop: the shadow law "
+                         "reads the primary loop's outputs, whose state is the true one, "
+                         "got Settings.vehicle.state_estimation on")
     loop = make_loop(controller, settings, case)
     blocks, connections, sources, _ = _shadow_chain(shadow, settings, case, loop.name)
     outlist, names = [], []
@@ -95,7 +99,8 @@ def make_shadow_loop(controller: str, settings: Settings, case: Case, *,
         source = sources[base]
         outlist += source if isinstance(source, list) else [source]
         names += vec(PREFIX + base, n)
-    inplist = [f"{loop.name}.{base}" for base in ("v_wind", "d_ext", "n_acc", "n_gyro")]
+    inplist = [f"{loop.name}.{base}" for base in ("v_wind", "d_ext", "n_acc", "n_gyro",
+                                                    "n_pose")]
     return ct.interconnect([loop] + blocks, connections=connections, inplist=inplist,
                            outlist=outlist, inputs=EXOGENOUS_INPUTS, outputs=names,
                            dt=settings.sample_time, name=name or f"{controller}_shadow",

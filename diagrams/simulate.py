@@ -17,7 +17,7 @@ from typing import Callable
 from indindo.blocks._lazy import control as ct
 import numpy as np
 
-from indindo.blocks.exogenous import exogenous_sequences
+from indindo.blocks.exogenous import exogenous_sequences, pose_noise_sequence
 from indindo.blocks.parameters import Case, Settings
 
 from .loops import make_loop, loop_initial_state
@@ -159,7 +159,9 @@ def simulate_diagram(diagram: ct.InterconnectedSystem, initial_state: Callable, 
             raise ValueError(f"d_ext must have shape ({n}, 6), got {d.shape}")
         x0 = initial_state(diagram, settings, case, v_wind[0], n_acc[0], n_gyro[0], d[0])
     t = np.arange(n) * Ts
-    U = np.hstack([v_wind, d, n_acc, n_gyro]).T
+    pose = pose_noise_sequence(settings.vehicle.state_estimation, n, seed=seed,
+                               case_index=case_index, rep=rep)
+    U = np.hstack([v_wind, d, n_acc, n_gyro, pose]).T
     response, t_div = response_until_divergence(diagram, t, U, x0)
     outputs = np.asarray(response.y, dtype=float)
     sig = split_signals(list(diagram.output_labels), outputs)

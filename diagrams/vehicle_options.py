@@ -40,6 +40,8 @@ import re
 from dataclasses import dataclass, replace
 from typing import Any, Callable
 
+from indindo.blocks.estimation import (StateEstimation, attitude_estimate_step,
+                                       pose_sensor_step, position_estimate_step)
 from indindo.blocks.rotors import box_solve, in_box, rotor_input, rotor_model_step, rotor_step
 from indindo.blocks.sensors import specific_force_measure, world_acceleration
 from indindo.blocks.vehicle import (REALISTIC_VEHICLE, ROTOR_FEEDBACKS, WRENCH_FEEDBACKS, Latency,
@@ -441,3 +443,34 @@ register(VehicleOption(
                 choices=WRENCH_FEEDBACKS)),
     study_factors=(_latency_factor("imu_latency", "imu_samples"),
                    _latency_factor("command_latency", "command_samples"))))
+
+
+def _describe_estimation(estimation: StateEstimation) -> str:
+    sensor = estimation.sensor
+    text = f"state estimation from a {_number(sensor.rate_hz)} Hz pose sensor"
+    return text + (f" with {_samples(sensor.latency_samples)} of latency"
+                   if sensor.latency_samples else "")
+
+
+def _pose_flag(name: str, field_name: str, help: str, kind, metavar: str) -> Flag:
+    def build(estimation: StateEstimation, given) -> StateEstimation:
+        return replace(estimation, sensor=replace(estimation.sensor, **{field_name: given}))
+    return Flag(name, help, build, type=kind, metavar=metavar)
+
+
+register(VehicleOption(
+    key="state_estimation", label="state estimation", parameters=StateEstimation, off=None,
+    description="every law and the outer loop read the state estimated from a "
+                "motion-capture-like pose sensor and the IMU (Kalman filter, complementary "
+                "attitude filter); the metrics read the true state",
+    describe=_describe_estimation, section="S19",
+    blocks=("pose_sensor", "estimator", "tracking_error"),
+    kernels=(pose_sensor_step, attitude_estimate_step, position_estimate_step),
+    flags=(Flag("--state-estimation", "every law reads the state estimated from a pose "
+                "sensor and the IMU", lambda estimation, given: estimation),
+           _pose_flag("--pose-rate", "rate_hz", "state estimation on, the pose sensor's "
+                      "rate [Hz] (a divisor of the loop rate)", float, "HZ"),
+           _pose_flag("--pose-noise", "position_noise_std", "state estimation on, the pose "
+                      "sensor's position noise standard deviation [m]", float, "M"),
+           _pose_flag("--pose-latency", "latency_samples", "state estimation on, the pose "
+                      "sensor's latency [loop samples]", int, "N"))))

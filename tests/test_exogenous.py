@@ -6,8 +6,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from indindo.blocks.exogenous import (ExogenousBatch, ExogenousSource, exogenous_sequences,
-                                      stream, wind_cholesky, wind_pole)
+from indindo.blocks.exogenous import (N_EXOGENOUS, ExogenousBatch, ExogenousSource,
+                                      exogenous_sequences, stream, wind_cholesky, wind_pole)
 from indindo.blocks.parameters import CASES, SENSOR_QUALITIES, WIND_MODELS, Case, WindModel
 
 TS = 1e-4
@@ -291,10 +291,10 @@ def _batch_sources():
 
 def _batch_draw(chunks):
     batch = ExogenousBatch(_batch_sources())
-    exo = np.zeros((len(batch), sum(chunks), 15))
+    exo = np.zeros((len(batch), sum(chunks), N_EXOGENOUS))
     k = 0
     for n in chunks:
-        part = np.zeros((len(batch), n, 15))
+        part = np.zeros((len(batch), n, N_EXOGENOUS))
         batch.take_into(part, n)
         exo[:, k:k + n] = part
         k += n
@@ -314,7 +314,7 @@ def test_a_batch_leaves_the_external_wrench_columns_alone():
 
 def test_a_source_continues_its_streams_after_a_batch_drew_from_it():
     sources = _batch_sources()
-    ExogenousBatch(sources).take_into(np.zeros((len(sources), 40, 15)), 40)
+    ExogenousBatch(sources).take_into(np.zeros((len(sources), 40, N_EXOGENOUS)), 40)
     after = [src.take(10) for src in sources]
     fresh = [src.take(50) for src in _batch_sources()]
     for a, f in zip(after, fresh):
@@ -324,9 +324,9 @@ def test_a_source_continues_its_streams_after_a_batch_drew_from_it():
 def test_a_batch_drawn_in_slices_draws_what_it_draws_whole():
     """Slices of a batch (a Dryden wind among them) drawn in any order: the same numbers."""
     batch = ExogenousBatch(_batch_sources())
-    exo = np.zeros((len(batch), 90, 15))
+    exo = np.zeros((len(batch), 90, N_EXOGENOUS))
     for n, k in ((50, 0), (40, 50)):
-        part = np.zeros((len(batch), n, 15))
+        part = np.zeros((len(batch), n, N_EXOGENOUS))
         for sl in (slice(4, 6), slice(0, 1), slice(1, 4)):
             batch.take_into(part, n, sl)
         exo[:, k:k + n] = part
@@ -335,7 +335,7 @@ def test_a_batch_drawn_in_slices_draws_what_it_draws_whole():
 
 def test_a_batch_slice_leaves_the_other_rows_alone():
     batch = ExogenousBatch(_batch_sources())
-    exo = np.zeros((len(batch), 30, 15))
+    exo = np.zeros((len(batch), 30, N_EXOGENOUS))
     batch.take_into(exo, 30, slice(2, 4))
     assert not exo[[0, 1, 4, 5]].any() and exo[2:4].any()
 
@@ -344,7 +344,7 @@ def test_a_batch_slice_with_a_step_is_refused_naming_it():
     batch = ExogenousBatch(_batch_sources())
     message = r"sources must be a slice of step 1, got slice\(0, 6, 2\)"
     with pytest.raises(ValueError, match=message):
-        batch.take_into(np.zeros((6, 5, 15)), 5, slice(0, 6, 2))
+        batch.take_into(np.zeros((6, 5, N_EXOGENOUS)), 5, slice(0, 6, 2))
 
 
 def _realisation_batch():
@@ -358,9 +358,9 @@ def _realisation_batch():
 
 def test_a_batch_of_realisations_draws_what_a_batch_of_sources_draws():
     batch = _realisation_batch()
-    exo = np.zeros((len(batch), 120, 15))
+    exo = np.zeros((len(batch), 120, N_EXOGENOUS))
     for n, k in ((70, 0), (50, 70)):
-        part = np.zeros((len(batch), n, 15))
+        part = np.zeros((len(batch), n, N_EXOGENOUS))
         batch.take_into(part, n)
         exo[:, k:k + n] = part
     np.testing.assert_array_equal(exo, _batch_draw([120]))  # atol = rtol = 0
@@ -370,7 +370,7 @@ def test_a_batch_of_realisations_shares_a_model_between_rows():
     low = SENSOR_QUALITIES["low_quality"]
     batch = ExogenousBatch.of_realisations([(GUSTY, low)], TS, np.zeros(2, np.int64),
                                            np.array([[3, 0, 1], [3, 0, 2]]))
-    exo = np.zeros((2, 40, 15))
+    exo = np.zeros((2, 40, N_EXOGENOUS))
     batch.take_into(exo, 40)
     alone = np.hstack(ExogenousSource(GUSTY, low, TS, 3, 0, 2).take(40))
     np.testing.assert_array_equal(exo[1][:, [0, 1, 2, 9, 10, 11, 12, 13, 14]], alone)

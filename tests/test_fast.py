@@ -10,7 +10,7 @@ import sys
 
 from indindo.blocks.parameters import DEFAULT_SETTINGS, PAPER_CASES, Case
 from indindo.diagrams import registry
-from indindo.diagrams.fast import Lane, fast_step, lane_layout, run_lanes, simulate_fast
+from indindo.diagrams.fast import N_EXO, Lane, fast_step, lane_layout, run_lanes, simulate_fast
 from indindo.diagrams.loops import loop_initial_state, make_loop
 from indindo.diagrams.simulate import simulate_control
 
@@ -123,7 +123,8 @@ def test_fast_step_equals_python_control_update_for_unsynchronised_indi():
     case = PAPER_CASES[5]
     loop = make_loop("indi", settings, case)
     rng = np.random.default_rng(3)
-    exo = np.concatenate([[3.0, 2.0, 0.5], rng.normal(size=6), rng.normal(size=6) * 0.05])
+    exo = np.concatenate([[3.0, 2.0, 0.5], rng.normal(size=6), rng.normal(size=6) * 0.05,
+                          np.zeros(N_EXO - 15)])  # no pose noise: the option is off
     x = loop_initial_state(loop, settings, case, exo[0:3], exo[9:12], exo[12:15])
     x[3:6] = [0.3, -0.2, 0.1]
     x[15:18] = [0.2, -0.1, 0.05]
@@ -224,7 +225,8 @@ def test_initial_lane_state_is_the_python_control_initial_state(controller, sync
 
     settings = DEFAULT_SETTINGS.with_options(synchronize=sync)
     case = PAPER_CASES[5]
-    exo0 = np.concatenate([[3.0, 2.0, 0.5], np.zeros(6), [0.01, -0.02, 0.03], [0.1, 0.2, 0.3]])
+    exo0 = np.concatenate([[3.0, 2.0, 0.5], np.zeros(6), [0.01, -0.02, 0.03], [0.1, 0.2, 0.3],
+                           np.zeros(N_EXO - 15)])
     loop = make_loop(controller, settings, case)
     expected = loop_initial_state(loop, settings, case, exo0[0:3], exo0[9:12], exo0[12:15])
     lane_state = initial_loop_state(controller, settings, case, exo0)
@@ -343,7 +345,7 @@ def test_source_slices_cover_every_realisation_once_about_two_per_thread():
 
 # ------------------------------------------------------------------ the batch set-up
 def _first_exogenous(streams):
-    exo = np.zeros((len(streams), 1, 15))
+    exo = np.zeros((len(streams), 1, N_EXO))
     streams.take_into(exo, 1)
     return exo[:, 0]
 

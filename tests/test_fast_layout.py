@@ -56,7 +56,7 @@ def test_no_two_slots_of_a_table_share_an_element(table):
 
 def test_the_exogenous_sample_is_the_loops_input_vector():
     assert signals(*layout.EXOGENOUS.slots) == EXOGENOUS_INPUTS
-    assert layout.N_EXO == len(EXOGENOUS_INPUTS) == 15
+    assert layout.N_EXO == len(EXOGENOUS_INPUTS) == 21
 
 
 def test_the_plant_block_holds_body_then_wrench_wind_and_external_wrench():
@@ -79,7 +79,7 @@ def test_the_signal_vector_is_the_common_outputs_then_the_engine_slots_then_the_
 def test_the_vehicle_signals_are_the_tail_of_the_signal_vector():
     assert layout.VEHICLE_SIGNALS.start == registry.S_VEHICLE
     assert layout.VEHICLE_SIGNALS.end == registry.S_OWN
-    assert layout.VEHICLE_SIGNALS.width == 30  # 3 + 3 + 3 + 3 + 6 + 6 + 6
+    assert layout.VEHICLE_SIGNALS.width == 43  # 3 + 3 + 3 + 3 + 6 + 6 + 6 + 13
 
 
 def test_the_reference_slot_holds_one_reference_sample():

@@ -151,9 +151,10 @@ def test_uniform_coefficient_error_tracks_like_the_equivalent_mass_and_inertia()
     assert dataclasses.asdict(case.wind)["drag"] == 0.0
     f = fast_stepper(law, COARSE, case)
     # the same start (the held wrench is the nominal hover command, as in the error run)
-    x = fast.initial_loop_state(law, COARSE, Case("effectiveness_error", reps=1), np.zeros(15))
+    x = fast.initial_loop_state(law, COARSE, Case("effectiveness_error", reps=1),
+                                np.zeros(fast.N_EXO))
     for i in range(n):
-        x = f(x, np.zeros(15), i * COARSE.sample_time)
+        x = f(x, np.zeros(fast.N_EXO), i * COARSE.sample_time)
     p_r = run["e_p"][-1]  # the error of the last step, from the reference at the same time
     from indindo.blocks.reference import lissajous, reference_arrays
     out = np.zeros(24)

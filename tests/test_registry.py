@@ -17,7 +17,7 @@ from indindo.blocks.signals import signals, vec
 from indindo.diagrams import registry
 from indindo.diagrams.fast import Lane, run_lanes
 from indindo.diagrams.loops import loop_outputs, make_loop
-from indindo.diagrams.registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_R, S_W_APPLIED, Chain,
+from indindo.diagrams.registry import (S_ACC_MEAS, S_NU, S_OMEGA_FB, S_R_FB, S_W_APPLIED, Chain,
                                        Controller, Part, law)
 from indindo.diagrams.simulate import simulate_control
 
@@ -56,9 +56,9 @@ def toy_chain(settings, case):
     P, Ts = settings.platform, settings.sample_time
     parts = (
         Part(force_observer(float(P.mass), float(P.gravity), TOY_POLE, Ts),
-             {"acc_meas": "acc_meas", "R": "R", "w_applied": "w_applied"},
+             {"acc_meas": "acc_meas", "R": "R_fb", "w_applied": "w_applied"},
              lambda s, _: np.zeros(3)),
-        Part(ndi(P, Ts), {"nu": "nu", "R": "R", "Omega": "Omega_fb",
+        Part(ndi(P, Ts), {"nu": "nu", "R": "R_fb", "Omega": "Omega_fb",
                           "d_hat": "force_observer.d_hat"}),
     )
     return Chain(parts, wrench="ndi.w", outputs={"d_hat": "force_observer.d_hat"})
@@ -73,9 +73,9 @@ def toy_pack(settings):
 def toy_step(xc, xc_next, s, p, w, out):
     mass_n, inertia_n, gravity, phi = p
     d = out[0:6]
-    force_observer_step(xc[0:3], s[S_ACC_MEAS:S_ACC_MEAS + 3], s[S_R:S_R + 9],
+    force_observer_step(xc[0:3], s[S_ACC_MEAS:S_ACC_MEAS + 3], s[S_R_FB:S_R_FB + 9],
                         s[S_W_APPLIED:S_W_APPLIED + 6], mass_n, gravity, phi, d)
-    ndi_law(s[S_NU:S_NU + 6], s[S_R:S_R + 9], s[S_OMEGA_FB:S_OMEGA_FB + 3], d, mass_n,
+    ndi_law(s[S_NU:S_NU + 6], s[S_R_FB:S_R_FB + 9], s[S_OMEGA_FB:S_OMEGA_FB + 3], d, mass_n,
             inertia_n, gravity, w)
     for i in range(3):
         xc_next[i] = d[i]

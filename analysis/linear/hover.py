@@ -15,14 +15,15 @@ from indindo.blocks.parameters import DEFAULT_SETTINGS, Case, Settings
 from indindo.blocks.plant import plant_initial_state
 from indindo.diagrams import fast, registry
 from indindo.diagrams.loops import build_chain, make_loop
+from indindo.diagrams.fast.layout import EXOGENOUS
 from indindo.diagrams.registry import S_OWN
 
 __all__ = ["D_EXT", "EQUILIBRIUM_TOL", "N_EXO", "equilibrium_residual", "fast_jacobian",
            "fast_stepper", "hover_case", "hover_equilibrium", "hover_samples", "hover_settings",
            "linearize_loop", "step_jacobian"]
 
-N_EXO = 15
-D_EXT = slice(3, 9)             # d_ext in the exogenous vector [v_wind, d_ext, n_acc, n_gyro]
+N_EXO = EXOGENOUS.width
+D_EXT = EXOGENOUS.slice("d_ext")  # d_ext in the exogenous vector (``fast.layout.EXOGENOUS``)
 EQUILIBRIUM_TOL = 1e-13         # max |x_next - x| of the hover equilibrium
 
 
@@ -194,7 +195,7 @@ def fast_jacobian(controller: str, settings: Settings, case: Case,
                   inputs: bool = False):
     """Central-difference Jacobian of the fast engine's step (``fast_stepper``) at ``x``.
 
-    Returns ``A`` (n, n), or ``(A, B)`` with ``B`` (n, 15) w.r.t. the exogenous inputs when
+    Returns ``A`` (n, n), or ``(A, B)`` with ``B`` (n, N_EXO) w.r.t. the exogenous inputs when
     ``inputs``. Steps are ``eps * max(1, |x_i|)``.
     """
     x = hover_equilibrium(controller, settings, case) if x is None else np.asarray(x, float)
@@ -205,7 +206,7 @@ def fast_jacobian(controller: str, settings: Settings, case: Case,
 def step_jacobian(f: Callable, x: np.ndarray, exo: np.ndarray, *, eps: float = 1e-7,
                   inputs: bool = True):
     """Central differences of a step ``f(x, exo)``: ``A`` (n, n) in ``x`` (steps
-    ``eps * max(1, |x_i|)``) and, when ``inputs``, ``(A, B)`` with ``B`` (n, 15) in ``exo``."""
+    ``eps * max(1, |x_i|)``) and, when ``inputs``, ``(A, B)`` with ``B`` (n, N_EXO) in ``exo``."""
     n = x.size
     A = np.zeros((n, n))
     for i in range(n):

@@ -12,6 +12,7 @@ from indindo.blocks.allocation import allocation_inverse, allocation_matrix
 from indindo.blocks.parameters import (Case, Settings)
 from indindo.diagrams import fast
 from indindo.diagrams.fast import N_PLANT, W_HELD
+from indindo.diagrams.fast.layout import EXOGENOUS
 
 from ..linear import (D_EXT, N_EXO, fast_stepper, hover_case, hover_equilibrium,
                       hover_settings)
@@ -186,7 +187,7 @@ def simulated_gain_limit(controller: str, settings: Settings, case: Case, channe
 
 # ------------------------------------------------------------------ noise at the rotors
 #: the exogenous inputs of the accelerometer and the gyro noise (``linear.N_EXO`` layout)
-ACC_NOISE, GYRO_NOISE = slice(9, 12), slice(12, 15)
+ACC_NOISE, GYRO_NOISE = EXOGENOUS.slice("n_acc"), EXOGENOUS.slice("n_gyro")
 
 
 def predicted_rotor_noise(controller: str, settings: Settings, sensor) -> dict:

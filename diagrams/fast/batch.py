@@ -248,7 +248,7 @@ def _plan(lanes: list[Lane], settings: Settings, n_steps, record_every, chunk, d
                                entry.pack(settings), engine(entry), for_law(c, key))
 
     # one exogenous stream per distinct realisation (common random numbers)
-    streams, exo_index, key_code = _realisations(lanes, Ts)
+    streams, exo_index, key_code = _realisations(lanes, Ts, settings.vehicle.state_estimation)
     pairs = _pairs(lanes, reference, key_code)
 
     # the reference lane of each pair keeps its wrench of the chunk, the other lane sums

@@ -17,19 +17,24 @@ import math
 
 from indindo.blocks._jit import kernel, small_kernel
 from indindo.blocks.allocation import matvec
+from indindo.blocks.estimation import (attitude_estimate_step, estimator_outputs,
+                                       pose_sensor_step, position_estimate_step)
 from indindo.blocks.plant import N_STATE, plant_step, translational_acceleration
 from indindo.blocks.references import fill_reference
 from indindo.blocks.rotors import box_solve, in_box, rotor_input, rotor_model_step, rotor_step
 from indindo.blocks.sensors import imu_measure, specific_force_measure, world_acceleration
-from indindo.blocks.tracking import tracking_law
+from indindo.blocks.tracking import tracking_errors, tracking_law
 
 from ..metrics import (N_SUMS, accumulate_step, accumulate_vehicle_step, demanded_input,
                        wrench_difference_sq)
 from ..registry import (N_COMMON, S_ACC, S_ACC_MEAS, S_EP, S_ER, S_NU, S_OMEGA, S_OMEGA_FB,
-                        S_OMEGA_MEAS, S_OWN, S_P, S_R, S_U, S_V, S_W, S_W_APPLIED)
+                        S_OMEGA_MEAS, S_OWN, S_P, S_P_FB, S_R, S_R_FB, S_U, S_V_FB, S_W,
+                        S_W_APPLIED)
 from ..simulate import DIVERGENCE_RADIUS
-from .layout import (DEXT_HELD, DEXT_HELD_END, EXO_D_EXT, EXO_D_EXT_END, EXO_N_ACC,
-                     EXO_N_ACC_END, EXO_N_GYRO, EXO_N_GYRO_END, EXO_V_WIND, EXO_V_WIND_END,
+from .layout import (DEXT_HELD, DEXT_HELD_END, EST_R_HAT, EXO_D_EXT, EXO_D_EXT_END, EXO_N_ACC,
+                     EXO_N_ACC_END, EXO_N_GYRO, EXO_N_GYRO_END, EXO_N_POSE, EXO_N_POSE_END,
+                     EXO_V_WIND, EXO_V_WIND_END, N_ESTIMATOR, POSE_FRESH, S_FED_BACK,
+                     S_FED_BACK_END, S_POSE, S_POSE_END,
                      FEEDBACK_COMMANDED, FEEDBACK_MEASURED, FEEDBACK_MODELLED, N_IMU_ACC,
                      N_IMU_GYRO, S_COMMAND, S_COMMAND_END, S_IMU_ACC, S_IMU_END, S_IMU_GYRO,
                      S_IMU_RAW_ACC, S_IMU_RAW_END, S_IMU_RAW_GYRO, S_MODEL_INPUT,
@@ -37,12 +42,12 @@ from .layout import (DEXT_HELD, DEXT_HELD_END, EXO_D_EXT, EXO_D_EXT_END, EXO_N_A
                      S_WRENCH_DELAYED_END, W_HELD, W_HELD_END, W_HELD_FORCE_END,
                      WIND_HELD, WIND_HELD_END, X_OMEGA, X_OMEGA_END, X_R, X_R_END)
 
-__all__ = ["delay_shift", "vehicle_sense", "track", "paper_sense_and_track", "sense_and_track",
-           "allocate", "allocate_in_box", "vehicle_drive", "vehicle_actuate", "fly",
-           "paper_allocate_and_fly", "drive_and_fly", "allocate_and_fly",
-           "accumulate_metrics", "accumulate_lane", "divergence_sum", "keep_wrench",
-           "record_step", "pair_and_record", "chunk_pair_sums", "is_diverged", "finish_step",
-           "reference_chunk"]
+__all__ = ["delay_shift", "vehicle_sense", "estimate_attitude", "estimate_position", "track",
+           "paper_sense_and_track", "sense_and_track", "allocate", "allocate_in_box",
+           "vehicle_drive", "vehicle_actuate", "fly", "paper_allocate_and_fly", "drive_and_fly",
+           "allocate_and_fly", "accumulate_metrics", "accumulate_lane", "divergence_sum",
+           "keep_wrench", "record_step", "pair_and_record", "chunk_pair_sums", "is_diverged",
+           "finish_step", "reference_chunk"]
 
 
 @small_kernel
@@ -59,10 +64,11 @@ def delay_shift(x, x_next, offset, n, d, new, out):
 
 
 @small_kernel
-def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
+def vehicle_sense(k, x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
     """The IMU under the vehicle options (S16): raw measurement (paper or specific force),
-    its delay line, then ``a = R f - g e3`` with the attitude of step k; the laws' applied
-    wrench from the rotor-speed feedback, under matched IMU latency through its delay line
+    its delay line, then ``a = R f - g e3`` with the attitude of step k (under state
+    estimation the estimated one, ``estimate``); the laws' applied wrench from the
+    rotor-speed feedback, under matched IMU latency through its delay line
     (``c.o_wrench_delay``, ``c.d_imu`` samples, stepped for every law), whose output the
     laws that read the IMU read (``c.delayed_wrench``)."""
     body = x[0:N_STATE]
@@ -81,9 +87,11 @@ def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
     else:
         for i in range(S_IMU_END - S_IMU_ACC):
             y[S_IMU_ACC + i] = y[S_IMU_RAW_ACC + i]
+    if c.estimation:  # the pose sample and the attitude estimate of step k first
+        estimate_attitude(k, x, exo, meas_gyro, c, x_next, y)
     if c.specific_force:
-        a0, a1, a2 = world_acceleration(body, meas_acc[0], meas_acc[1], meas_acc[2], c.gravity,
-                                        X_R)
+        R, at = (x_next, c.o_estimator + EST_R_HAT) if c.estimation else (body, X_R)
+        a0, a1, a2 = world_acceleration(R, meas_acc[0], meas_acc[1], meas_acc[2], c.gravity, at)
         y[S_ACC_MEAS] = a0
         y[S_ACC_MEAS + 1] = a1
         y[S_ACC_MEAS + 2] = a2
@@ -92,6 +100,8 @@ def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
             y[S_ACC_MEAS + i] = meas_acc[i]
     for i in range(N_IMU_GYRO):
         y[S_OMEGA_MEAS + i] = meas_gyro[i]
+    if c.estimation:
+        estimate_position(k, y[S_ACC_MEAS:S_ACC_MEAS + 3], c, x_next, y)
     w_applied = y[S_W_APPLIED:S_W_APPLIED + 6]
     if c.dynamics:
         u_fb = y[S_ROTOR_INPUT:S_ROTOR_INPUT_END]
@@ -115,19 +125,56 @@ def vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
 
 
 @small_kernel
-def track(ref, x, noisy_feedback, gains, y):
-    """S10 step 2: the state at ``t_k`` and the fed-back rate as signals, then the outer
-    loop on the reference ``ref`` (24,) with the gains ``(K_p, K_v, K_R, K_Omega)`` (4, 3)."""
+def estimate_attitude(k, x, exo, gyro, c, x_next, y):
+    """State estimation, first part (S19.5): the pose sensor's step k (its sample of the
+    true pose, ``y[S_POSE:]``) and the estimator's attitude part (``R_hat`` of step k in
+    ``x_next``)."""
+    o, n = c.o_pose, c.n_pose
+    pose = y[S_POSE:S_POSE_END]
+    pose_sensor_step(k, x[0:3], x[X_R:X_R_END], exo[EXO_N_POSE:EXO_N_POSE_END], c.pose_period,
+                     c.pose_latency, x[o:o + n], x_next[o:o + n], pose)
+    o = c.o_estimator
+    attitude_estimate_step(k, x[o:o + N_ESTIMATOR], gyro, pose, pose[POSE_FRESH],
+                           c.sample_time, c.correction_step, x_next[o:o + N_ESTIMATOR])
+
+
+@small_kernel
+def estimate_position(k, acc_meas, c, x_next, y):
+    """State estimation, second part (S19.5): the position filter's step k with the
+    world-frame acceleration ``acc_meas``, then the estimate as the fed-back state
+    (``y[S_FED_BACK:]``: ``p_hat, v_hat, R_hat`` and the gyro)."""
+    o = c.o_estimator
+    pose = y[S_POSE:S_POSE_END]
+    est = x_next[o:o + N_ESTIMATOR]
+    position_estimate_step(k, est, acc_meas, pose, pose[POSE_FRESH], c.sample_time,
+                           c.acc_variance, c.position_variance, est)
+    estimator_outputs(est, y[S_OMEGA_MEAS:S_OMEGA_MEAS + 3], y[S_FED_BACK:S_FED_BACK_END])
+
+
+@small_kernel
+def track(ref, x, noisy_feedback, gains, estimated, y):
+    """S10 step 2: the state at ``t_k`` and the fed-back state as signals, then the outer
+    loop on the reference ``ref`` (24,) with the gains ``(K_p, K_v, K_R, K_Omega)`` (4, 3).
+
+    The fed-back state is the true one (the rate: the gyro with ``noisy_feedback``), or,
+    ``estimated``, the estimate ``vehicle_sense`` left there; then the tracking errors of
+    the signals (the metrics') are those of the true state (S19.5)."""
     for i in range(N_STATE):
         y[S_P + i] = x[i]
-    for i in range(3):
-        # both read, then a choice of value: no branch around a load, so the lanes of a
-        # block (diagrams.block_engine) stay one vector
-        measured, true = y[S_OMEGA_MEAS + i], y[S_OMEGA + i]
-        y[S_OMEGA_FB + i] = measured if noisy_feedback else true
-    tracking_law(y[S_P:S_P + 3], y[S_V:S_V + 3], y[S_R:S_R + 9],
+    if not estimated:
+        for i in range(S_OMEGA_FB - S_P_FB):
+            y[S_P_FB + i] = x[i]
+        for i in range(3):
+            # both read, then a choice of value: no branch around a load, so the lanes of a
+            # block (diagrams.block_engine) stay one vector
+            measured, true = y[S_OMEGA_MEAS + i], y[S_OMEGA + i]
+            y[S_OMEGA_FB + i] = measured if noisy_feedback else true
+    tracking_law(y[S_P_FB:S_P_FB + 3], y[S_V_FB:S_V_FB + 3], y[S_R_FB:S_R_FB + 9],
                  y[S_OMEGA_FB:S_OMEGA_FB + 3], ref, gains[0], gains[1], gains[2], gains[3],
                  y[S_NU:S_NU + 6], y[S_EP:S_EP + 3], y[S_ER:S_ER + 3])
+    if estimated:
+        tracking_errors(y[S_P:S_P + 3], y[S_R:S_R + 9], ref, y[S_EP:S_EP + 3],
+                        y[S_ER:S_ER + 3])
 
 
 @small_kernel
@@ -143,26 +190,26 @@ def paper_sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, gravity,
                 y[S_ACC_MEAS:S_ACC_MEAS + 3], y[S_OMEGA_MEAS:S_OMEGA_MEAS + 3])
     for i in range(W_HELD_END - W_HELD):
         y[S_W_APPLIED + i] = x[W_HELD + i]
-    track(ref, x, noisy_feedback, gains, y)
+    track(ref, x, noisy_feedback, gains, False, y)
 
 
 @small_kernel
-def sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
+def sense_and_track(k, ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y):
     """S10 steps 1-2: IMU from ``x_k`` and the held inputs, outer loop on the reference.
 
-    ``ref`` is the reference block's (24,) output at ``t_k`` (``reference_chunk``: the
-    same for every lane, computed once per step). Fills the shared signals of ``y``
-    (``registry.S_*``): state, applied wrench, IMU, fed-back rate, ``nu``, ``e_p``,
-    ``e_R``; with the vehicle options, also the next state of the IMU delay lines in
-    ``x_next``.
+    ``k`` is the step, ``ref`` the reference block's (24,) output at ``t_k``
+    (``reference_chunk``: the same for every lane, computed once per step). Fills the
+    shared signals of ``y`` (``registry.S_*``): state, applied wrench, IMU, fed-back
+    state, ``nu``, ``e_p``, ``e_R``; with the vehicle options, also the next state of
+    the IMU delay lines and of the state estimation in ``x_next``.
     """
     if c.vehicle:
         acc = y[S_ACC:S_ACC + 3]
         translational_acceleration(x[0:N_STATE], x[W_HELD:W_HELD_FORCE_END],
                                    x[WIND_HELD:WIND_HELD_END], x[DEXT_HELD:DEXT_HELD_END],
                                    mass, drag, c.gravity, acc)
-        vehicle_sense(x, exo, acc, bias_acc, bias_gyro, c, x_next, y)
-        track(ref, x, c.noisy_feedback, c.gains, y)
+        vehicle_sense(k, x, exo, acc, bias_acc, bias_gyro, c, x_next, y)
+        track(ref, x, c.noisy_feedback, c.gains, c.estimation, y)
     else:
         paper_sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c.gravity,
                               c.noisy_feedback, c.gains, y)

@@ -4,12 +4,12 @@ Each table lists its slots in order as ``(name, size)``; the offsets follow from
 sizes (``SlotTable``), and the names below are read off the tables, never counted:
 
 * ``EXOGENOUS``: one sample of the exogenous inputs of a step (wind, external wrench,
-  accelerometer and gyro noise, S11), ``N_EXO`` floats, the order of
+  accelerometer and gyro noise, S11, the pose sensor's noise, S19), ``N_EXO`` floats, the order of
   ``diagrams.loops.EXOGENOUS_INPUTS``;
 * ``BODY`` and ``HELD``: the plant block's states (``blocks.plant``), the rigid body
   then what it holds over a step (the applied wrench, wind and external wrench);
 * ``SIGNALS``: a lane's signal vector of one step, the common outputs then the engine's
-  slots (``registry.ENGINE_SIGNALS``: fed-back rate, true acceleration, reference, the
+  slots (``registry.ENGINE_SIGNALS``: fed-back state, true acceleration, reference, the
   vehicle options' signals); a law's own signals start at ``S_OWN``;
 * ``WORK_ARRAYS``: the scratch arrays of a lane: the plant step's and the box
   allocation's.
@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from indindo.blocks.estimation import (ESTIMATOR_STATES, POSE_SENSOR_OUTPUTS, layout_offsets,
+                                       layout_size)
 from indindo.blocks.exogenous import EXOGENOUS_SLOTS
 from indindo.blocks.plant import N_HELD, N_STATE
 from indindo.blocks.vehicle import ROTOR_FEEDBACKS
@@ -33,13 +35,14 @@ __all__ = ["SlotTable", "EXOGENOUS", "BODY", "HELD", "SIGNALS", "VEHICLE_SIGNALS
            "N_EXO", "N_PLANT", "N_REF", "BOX_WORK", "BOX_STATUS", "PLANT_WORK_ROWS",
            "PLANT_WORK_SHAPE", "BOX_WORK_SHAPE", "BOX_STATUS_SHAPE", "FEEDBACK_MEASURED",
            "FEEDBACK_MODELLED", "FEEDBACK_COMMANDED", "EXO_V_WIND", "EXO_V_WIND_END", "EXO_D_EXT",
-           "EXO_D_EXT_END", "EXO_N_ACC", "EXO_N_ACC_END", "EXO_N_GYRO", "EXO_N_GYRO_END", "X_R",
-           "X_R_END", "X_OMEGA", "X_OMEGA_END", "W_HELD", "W_HELD_FORCE_END", "W_HELD_END",
-           "WIND_HELD", "WIND_HELD_END", "DEXT_HELD", "DEXT_HELD_END", "S_IMU_RAW_ACC",
-           "S_IMU_RAW_GYRO", "S_IMU_RAW_END", "S_IMU_ACC", "S_IMU_GYRO", "S_IMU_END", "N_IMU_ACC",
-           "N_IMU_GYRO", "S_COMMAND", "S_COMMAND_END", "S_ROTOR_INPUT", "S_ROTOR_INPUT_END",
-           "S_MODEL_INPUT", "S_MODEL_INPUT_END", "S_WRENCH_DELAYED", "S_WRENCH_DELAYED_END",
-           "S_REF_END"]
+           "EXO_D_EXT_END", "EXO_N_ACC", "EXO_N_ACC_END", "EXO_N_GYRO", "EXO_N_GYRO_END",
+           "EXO_N_POSE", "EXO_N_POSE_END", "X_R", "X_R_END", "X_OMEGA", "X_OMEGA_END", "W_HELD",
+           "W_HELD_FORCE_END", "W_HELD_END", "WIND_HELD", "WIND_HELD_END", "DEXT_HELD",
+           "DEXT_HELD_END", "S_IMU_RAW_ACC", "S_IMU_RAW_GYRO", "S_IMU_RAW_END", "S_IMU_ACC",
+           "S_IMU_GYRO", "S_IMU_END", "N_IMU_ACC", "N_IMU_GYRO", "S_COMMAND", "S_COMMAND_END",
+           "S_ROTOR_INPUT", "S_ROTOR_INPUT_END", "S_MODEL_INPUT", "S_MODEL_INPUT_END",
+           "S_WRENCH_DELAYED", "S_WRENCH_DELAYED_END", "S_POSE", "S_POSE_END", "S_FED_BACK",
+           "S_FED_BACK_END", "POSE_FRESH", "ESTIMATOR", "N_ESTIMATOR", "EST_R_HAT", "S_REF_END"]
 
 
 @dataclass(frozen=True)
@@ -129,6 +132,7 @@ EXO_V_WIND, EXO_V_WIND_END = EXOGENOUS.offset("v_wind"), EXOGENOUS.stop("v_wind"
 EXO_D_EXT, EXO_D_EXT_END = EXOGENOUS.offset("d_ext"), EXOGENOUS.stop("d_ext")
 EXO_N_ACC, EXO_N_ACC_END = EXOGENOUS.offset("n_acc"), EXOGENOUS.stop("n_acc")
 EXO_N_GYRO, EXO_N_GYRO_END = EXOGENOUS.offset("n_gyro"), EXOGENOUS.stop("n_gyro")
+EXO_N_POSE, EXO_N_POSE_END = EXOGENOUS.offset("n_pose"), EXOGENOUS.stop("n_pose")
 X_R, X_R_END = BODY.offset("R"), BODY.stop("R")
 X_OMEGA, X_OMEGA_END = BODY.offset("Omega"), BODY.stop("Omega")
 W_HELD, W_HELD_FORCE_END, W_HELD_END = (HELD.offset("force"), HELD.stop("force"),
@@ -147,6 +151,14 @@ S_ROTOR_INPUT, S_ROTOR_INPUT_END = (VEHICLE_SIGNALS.offset("rotor_input"),
                                     VEHICLE_SIGNALS.stop("rotor_input"))
 S_WRENCH_DELAYED, S_WRENCH_DELAYED_END = (VEHICLE_SIGNALS.offset("wrench_delayed"),
                                           VEHICLE_SIGNALS.stop("wrench_delayed"))
+S_POSE, S_POSE_END = VEHICLE_SIGNALS.offset("pose"), VEHICLE_SIGNALS.stop("pose")
+#: the pose signal's arrival flag, within it (``estimation.POSE_SENSOR_OUTPUTS``)
+POSE_FRESH = layout_offsets(POSE_SENSOR_OUTPUTS)["pose_fresh"]
+#: the estimator's state (``estimation.ESTIMATOR_STATES``): its size and where ``R_hat`` is
+ESTIMATOR = SlotTable("estimator", ESTIMATOR_STATES)
+N_ESTIMATOR, EST_R_HAT = ESTIMATOR.width, ESTIMATOR.offset("R_hat")
+#: the fed-back state (``registry.FED_BACK_SIGNALS``), end to end: the estimator's outputs
+S_FED_BACK, S_FED_BACK_END = SIGNALS.offset("p_fb"), SIGNALS.stop("Omega_fb")
 #: the modelled rotors' mean input: scratch in the raw IMU's slots, free once the IMU is
 #: read (sensing comes before the actuation of a step)
 S_MODEL_INPUT, S_MODEL_INPUT_END = S_IMU_RAW_ACC, S_IMU_RAW_END
@@ -156,6 +168,8 @@ FEEDBACK_MEASURED = ROTOR_FEEDBACKS.index("measured")
 FEEDBACK_MODELLED = ROTOR_FEEDBACKS.index("modelled")
 FEEDBACK_COMMANDED = ROTOR_FEEDBACKS.index("commanded")
 
+if SIGNALS.size("pose") != layout_size(POSE_SENSOR_OUTPUTS):
+    raise ImportError("the pose signal does not match estimation.POSE_SENSOR_OUTPUTS")
 if HELD.width != N_HELD or BODY.width != N_STATE:
     raise ImportError(f"the plant's layout ({BODY.width} + {HELD.width} states) does not match "
                       f"blocks.plant ({N_STATE} + {N_HELD})")

@@ -9,6 +9,7 @@ from typing import Sequence
 import numpy as np
 
 from indindo.blocks.allocation import allocation_inverse, allocation_matrix
+from indindo.blocks.estimation import estimator_constants, layout_size, pose_sensor_states
 from indindo.blocks.parameters import Case, Settings
 from indindo.blocks.plant import RigidBody
 from indindo.blocks.references import pack_reference
@@ -32,26 +33,33 @@ __all__ = ["Shared", "Lanes", "STRUCTURE_FIELDS", "UNIFORM_FIELDS", "SCALAR_FIEL
 #: matched IMU latency, ``d_imu`` samples), whether the law reads the delayed applied
 #: wrench (``delayed_wrench``: a law that reads the IMU, under matched IMU latency; the
 #: one field that depends on the law), and the box of the rotor-input metrics
-#: (``metrics.rotor_box``: the limits in force, else the reference box).
+#: (``metrics.rotor_box``: the limits in force, else the reference box); then state
+#: estimation (S19): on or off, the lane-state offsets and sizes of the pose sensor and
+#: of the estimator, the sensor's period and latency [loop samples] and the estimator's
+#: constants ``q``, ``r = sigma_p^2``, ``kappa`` (``estimation.estimator_constants``).
 Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains reference r_cp F F_inv "
                               "vehicle limits box_A box_weights box_lower box_upper "
                               "specific_force d_imu d_cmd dynamics feedback rotor "
                               "o_acc_delay o_gyro_delay o_cmd o_rotors o_model o_memory "
                               "o_wrench_delay delayed_wrench "
-                              "metric_lower metric_upper metric_u_max")
+                              "metric_lower metric_upper metric_u_max "
+                              "estimation o_pose n_pose o_estimator pose_period pose_latency "
+                              "acc_variance position_variance correction_step")
 #: The fields of ``Shared`` that decide a step's structure: which branches of the step
 #: functions run and where the vehicle blocks keep their states. The lane blocks
 #: (``diagrams.block_engine``) compile them in as constants, so a block's step has no
 #: branch on them.
 STRUCTURE_FIELDS = ("vehicle", "limits", "specific_force", "d_imu", "d_cmd", "dynamics",
                     "feedback", "o_acc_delay", "o_gyro_delay", "o_cmd", "o_rotors", "o_model",
-                    "o_memory", "o_wrench_delay", "delayed_wrench")
+                    "o_memory", "o_wrench_delay", "delayed_wrench", "estimation", "o_pose",
+                    "n_pose", "o_estimator", "pose_period", "pose_latency")
 #: The arrays of ``Shared`` that every lane of a step reads alike: the uniform regions of
 #: the lane blocks (the reference is computed once per step, outside them).
 UNIFORM_FIELDS = ("gains", "r_cp", "F", "F_inv", "box_A", "box_weights", "box_lower",
                   "box_upper", "rotor", "metric_lower", "metric_upper")
 #: The fields of ``Shared`` the lane blocks read as they are (scalars, and the reference).
-SCALAR_FIELDS = ("noisy_feedback", "sample_time", "gravity", "reference", "metric_u_max")
+SCALAR_FIELDS = ("noisy_feedback", "sample_time", "gravity", "reference", "metric_u_max",
+                 "acc_variance", "position_variance", "correction_step")
 if sorted(STRUCTURE_FIELDS + UNIFORM_FIELDS + SCALAR_FIELDS) != sorted(Shared._fields):
     raise ImportError("STRUCTURE_FIELDS, UNIFORM_FIELDS and SCALAR_FIELDS must split the "
                       "fields of Shared")
@@ -115,7 +123,24 @@ def _settings_parameters(settings: Settings) -> Shared:
         o_wrench_delay=offsets.get("wrench_delay", -1),
         delayed_wrench="wrench_delay" in offsets,
         metric_lower=metric_box.lower, metric_upper=metric_box.upper,
-        metric_u_max=metric_box.u_max)
+        metric_u_max=metric_box.u_max, **_estimation_parameters(settings, offsets))
+
+
+def _estimation_parameters(settings: Settings, offsets: dict[str, int]) -> dict:
+    """The state-estimation fields of ``Shared`` (S19; zeros and -1 when it is off)."""
+    estimation = settings.vehicle.state_estimation
+    if estimation is None:
+        return dict(estimation=False, o_pose=-1, n_pose=0, o_estimator=-1, pose_period=1,
+                    pose_latency=0, acc_variance=0.0, position_variance=0.0,
+                    correction_step=0.0)
+    Ts = settings.sample_time
+    _, q, r, kappa = estimator_constants(estimation, Ts)
+    sensor = estimation.sensor
+    return dict(estimation=True, o_pose=offsets["pose_sensor"],
+                n_pose=layout_size(pose_sensor_states(sensor, Ts)),
+                o_estimator=offsets["estimator"], pose_period=sensor.period_samples(Ts),
+                pose_latency=int(sensor.latency_samples), acc_variance=q,
+                position_variance=r, correction_step=kappa)
 
 
 def vehicle_offsets(settings: Settings) -> dict[str, int]:

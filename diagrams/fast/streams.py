@@ -9,13 +9,16 @@ from typing import Sequence
 
 import numpy as np
 
-from indindo.blocks.exogenous import ExogenousBatch, realisation_key
+from indindo.blocks.estimation import PoseSensor, StateEstimation, pose_noise
+from indindo.blocks.exogenous import (POSE_NOISE_COLUMNS, ExogenousBatch, pose_noise_stream,
+                                      realisation_key)
 from indindo.blocks.parameters import Case
 
 from ..simulate import Run
 from .layout import EXOGENOUS, N_EXO, N_REF
 
-__all__ = ["DEFAULT_CHUNK", "CHUNK_BYTES", "DRAW_FLOATS", "Lane", "BatchResult", "chunk_steps"]
+__all__ = ["DEFAULT_CHUNK", "CHUNK_BYTES", "DRAW_FLOATS", "Lane", "BatchResult", "PoseNoiseBatch",
+           "chunk_steps"]
 
 #: steps per chunk of streamed wind and noise, unless the buffers would exceed CHUNK_BYTES
 DEFAULT_CHUNK = 2000
@@ -72,11 +75,32 @@ class BatchResult:
         return out
 
 
-def _realisations(lanes: Sequence[Lane], sample_time: float) -> tuple[
-        ExogenousBatch, np.ndarray, np.ndarray]:
+class PoseNoiseBatch:
+    """The streams of ``batch`` (an ``ExogenousBatch``) with the pose sensor's noise of each
+    realisation (state estimation, MODEL.md S19): one numpy generator per realisation
+    (``exogenous.pose_noise_stream`` of its key), drawn chunk by chunk into the ``n_pose``
+    columns after the wind and the IMU noise; ``take_into`` and ``len`` as the batch's."""
+
+    def __init__(self, batch: ExogenousBatch, sensor: PoseSensor, keys) -> None:
+        self.batch, self.sensor = batch, sensor
+        self.generators = [pose_noise_stream(*(int(v) for v in key)) for key in keys]
+
+    def __len__(self) -> int:
+        return len(self.batch)
+
+    def take_into(self, exo: np.ndarray, n: int, sources: slice = slice(None)) -> None:
+        self.batch.take_into(exo, n, sources)
+        for s in range(*sources.indices(len(self))):
+            exo[s, :n, POSE_NOISE_COLUMNS] = pose_noise(self.sensor, n, self.generators[s])
+
+
+def _realisations(lanes: Sequence[Lane], sample_time: float,
+                  estimation: StateEstimation | None = None) -> tuple[
+        ExogenousBatch | PoseNoiseBatch, np.ndarray, np.ndarray]:
     """The streams of the lanes' distinct realisations, in the order they first appear, the
     realisation of each lane (n_lanes,), and a code of each lane's (seed, case index, rep)
-    (n_lanes,: equal codes, equal keys).
+    (n_lanes,: equal codes, equal keys). Under state estimation (``estimation``) the
+    streams draw the pose sensor's noise too (``PoseNoiseBatch``).
 
     Lanes share a realisation when their (seed, case index, rep) and their case's wind and
     sensor are equal (S11: the same numbers). Keys are checked once per lane.
@@ -92,9 +116,11 @@ def _realisations(lanes: Sequence[Lane], sample_time: float) -> tuple[
     lane_model = np.array([cases[id(ln.case)] for ln in lanes], np.int64)
     first, exo_index = _first_appearance(np.column_stack([lane_model, key_code]))
     own = key_code[first]  # the key of each realisation
-    batch = ExogenousBatch.of_realisations(
-        list(models), sample_time, lane_model[first],
-        keys[own] if isinstance(keys, np.ndarray) else [keys[k] for k in own])
+    own_keys = keys[own] if isinstance(keys, np.ndarray) else [keys[k] for k in own]
+    batch = ExogenousBatch.of_realisations(list(models), sample_time, lane_model[first],
+                                           own_keys)
+    if estimation is not None:
+        batch = PoseNoiseBatch(batch, estimation.sensor, own_keys)
     return batch, exo_index, key_code
 
 

@@ -60,7 +60,7 @@ def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, ref, la
             xn = x_next[lane]
             yl = y[lane]
             ex = exo[e, j]
-            sense_and_track(ref[j], xl, ex, mass, drag, lanes.bias_acc[lane],
+            sense_and_track(k, ref[j], xl, ex, mass, drag, lanes.bias_acc[lane],
                             lanes.bias_gyro[lane], c, xn, yl)
             law_step(xl[c0:c1], xn[c0:c1], yl, p, yl[S_W:S_W + 6], yl[S_OWN:])
             allocate_and_fly(xl, ex, mass, lanes.inertia[lane], lanes.inertia_inv[lane], drag,
@@ -80,7 +80,8 @@ def step(c0, c1, t, x, exo, mass, inertia, inertia_inv, drag, bias_acc, bias_gyr
     """One control step of one lane from x to x_next (y: the signals of the step)."""
     ref = y[S_REF:S_REF_END]
     path_output(t, c.reference, ref)
-    sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y)
+    k = int(round(t / c.sample_time))
+    sense_and_track(k, ref, x, exo, mass, drag, bias_acc, bias_gyro, c, x_next, y)
     law_step(x[c0:c1], x_next[c0:c1], y, p, y[S_W:S_W + 6], y[S_OWN:])
     allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work, box_status,
                      x_next, y)
@@ -165,7 +166,7 @@ def block_step(blk, uniform, ref, k, k_ss, c, p, box_work, box_status):
         # on the paper's vehicle the paper's path itself (what sense_and_track and
         # allocate_and_fly run there): numba compiles no branch of the options
         if K_VEHICLE:
-            sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, s, xn, y)
+            sense_and_track(k, ref, x, exo, mass, drag, bias_acc, bias_gyro, s, xn, y)
         else:
             paper_sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, s.gravity,
                                   s.noisy_feedback, s.gains, y)
