@@ -227,7 +227,7 @@ for k in range(n_warm + 1):
     rp = c.reference
     lissajous(k * c.sample_time, rp[0], rp[1], rp[2], rp[3], rp[4], rp[5], ref)
     mid = dict(COUNT)
-    fast.sense_and_track(ref, x, exo, mass, drag, bias_acc, bias_gyro, c, xn, y)
+    fast.sense_and_track(k, ref, x, exo, mass, drag, bias_acc, bias_gyro, c, xn, y)
     entry.law_step(x[c0:c1], xn[c0:c1], y, p, y[S_W:S_W + 6], y[S_OWN:])
     fast.allocate_and_fly(x, exo, mass, inertia, inertia_inv, drag, c, work, box_work,
                           box_status, xn, y)

@@ -9,9 +9,10 @@ Every law can read the same estimated state ``(p_hat, v_hat, R_hat, Omega_hat)``
   at every loop step with the world-frame accelerometer reading ``acc_meas`` (MODEL.md
   S5, bias included) and updated when a pose sample arrives (``kalman_predict``,
   ``kalman_update``);
-- ``AttitudeFilter``: the gyro integrated on SO(3) with a complementary correction towards
-  the pose sensor's attitude (``attitude_propagate``, ``attitude_correct``); the rate
-  estimate is the gyro, ``Omega_hat = Omega_meas``.
+- ``AttitudeFilter``: the gyro, less its bias estimate, integrated on SO(3) with a
+  complementary correction towards the pose sensor's attitude, whose integral estimates
+  the gyro's bias (``attitude_propagate``, ``attitude_correct``); the rate estimate is the
+  gyro less that estimate, ``Omega_hat = Omega_meas - b_hat``.
 
 ``estimator_step`` runs one loop step of both filters. The noise of the pose sensor enters
 as an input (already scaled, like the IMU's, MODEL.md S5), never inside a block.
@@ -69,17 +70,19 @@ POSE_SENSOR_INPUTS: tuple[tuple[str, int], ...] = (("p", 3), ("R", 9), ("n_pose"
 POSE_SENSOR_OUTPUTS: tuple[tuple[str, int], ...] = POSE_LAYOUT + (("pose_fresh", 1),)
 _FRESH = layout_offsets(POSE_SENSOR_OUTPUTS)["pose_fresh"]
 
-#: State of the estimator (27): the position filter's ``[p, v]`` and covariance
-#: ``[[P_pp, P_pv], [P_pv, P_vv]]`` per world axis, the attitude estimate, and the gyro
-#: reading of the last step. ``R_hat`` sits where the plant keeps ``R`` (MODEL.md S3), so
-#: the plant's Newton step ``linalg3.project_to_so3`` keeps it on SO(3).
+#: State of the estimator (30): the position filter's ``[p, v]`` and covariance
+#: ``[[P_pp, P_pv], [P_pv, P_vv]]`` per world axis, the attitude estimate, the gyro
+#: reading of the last step and the gyro's bias estimate. ``R_hat`` sits where the plant
+#: keeps ``R`` (MODEL.md S3), so the plant's Newton step ``linalg3.project_to_so3`` keeps it
+#: on SO(3).
 ESTIMATOR_STATES: tuple[tuple[str, int], ...] = (
     ("p_hat", 3), ("v_hat", 3), ("R_hat", 9), ("P_pp", 3), ("P_pv", 3), ("P_vv", 3),
-    ("Omega_prev", 3))
+    ("Omega_prev", 3), ("b_gyro", 3))
 _N_EST = layout_size(ESTIMATOR_STATES)
 _S = layout_offsets(ESTIMATOR_STATES)
 _PH, _VH, _RH = _S["p_hat"], _S["v_hat"], _S["R_hat"]
-_PP, _PV, _VV, _OP = _S["P_pp"], _S["P_pv"], _S["P_vv"], _S["Omega_prev"]
+_PP, _PV, _VV, _OP, _BG = (_S["P_pp"], _S["P_pv"], _S["P_vv"], _S["Omega_prev"],
+                           _S["b_gyro"])
 if _RH != PROJECTED_R.start:  # where project_to_so3 works
     raise ImportError("ESTIMATOR_STATES must put R_hat at the plant's R offset")
 #: Inputs of the estimator block.
@@ -180,21 +183,29 @@ class PositionFilter:
 
 @dataclass(frozen=True)
 class AttitudeFilter:
-    """Complementary attitude filter: gyro on SO(3), corrected towards the pose (eq. E7-E9).
+    """Complementary attitude filter with a gyro-bias estimate (eq. E7-E9, E13).
 
     At each pose sample the estimate turns by ``kappa = correction_gain N Ts`` of the
-    (small-angle) rotation to the measured attitude, a first-order pull at
-    ``correction_gain`` [rad/s]. A constant gyro bias ``b`` then leaves the error
-    ``arcsin(|b| / correction_gain)`` before each correction (about ``|b| / gain``).
+    (small-angle) rotation ``e`` to the measured attitude, a first-order pull at
+    ``correction_gain`` ``k_R`` [rad/s], and the bias estimate moves by
+    ``-bias_gain N Ts e``, its integral at ``bias_gain`` ``k_I`` [1/s^2] (the explicit
+    complementary filter). The attitude error then obeys ``theta'' + k_R theta' + k_I theta
+    = 0`` under a constant gyro bias: the bias estimate converges to the bias and the
+    attitude error to zero. The default ``k_I = k_R^2 / 4`` makes the pair critically
+    damped (a double pole at ``-k_R / 2``: 0.4 s at the defaults). ``bias_gain = 0`` leaves
+    the bias uncorrected: the error ``arcsin(|b| / correction_gain)`` before each
+    correction (about ``|b| / gain``, E9).
 
     Bounds: ``correction_gain > 0`` finite, and ``kappa <= 1`` (checked with the sensor's
-    period by ``estimator_constants``).
+    period by ``estimator_constants``); ``bias_gain >= 0`` finite.
     """
 
     correction_gain: float = 5.0    # k_R [rad/s]
+    bias_gain: float = 6.25         # k_I [1/s^2]
 
     def __post_init__(self):
         positive("AttitudeFilter", "correction_gain", self.correction_gain)
+        nonnegative("AttitudeFilter", "bias_gain", self.bias_gain)
 
 
 @dataclass(frozen=True)
@@ -333,7 +344,7 @@ def kalman_predict(state, acc, sample_time, acc_variance, state_next):
 
         x- = A x + B a_meas,   P- = A P A^T + q B B^T,   A = [[1, Ts], [0, 1]],  B = [Ts^2/2, Ts]
 
-    ``state`` / ``state_next`` (27,) in ``ESTIMATOR_STATES``; only ``p_hat``, ``v_hat`` and
+    ``state`` / ``state_next`` (30,) in ``ESTIMATOR_STATES``; only ``p_hat``, ``v_hat`` and
     ``P_*`` change; ``state_next`` may be ``state``. ``acc`` (3,) world frame [m/s^2].
     """
     ts = sample_time
@@ -384,26 +395,29 @@ def kalman_update(state, z, position_variance, state_next, gain):
 # ------------------------------------------------------------------------ attitude filter
 @kernel
 def attitude_propagate(state, omega_meas, sample_time, state_next):
-    """``R_hat <- R_hat Exp(Ts (Omega_prev + Omega_meas) / 2)`` (eq. E7), then one Newton
-    step back onto SO(3) (MODEL.md S3's ``project_to_so3``); ``Omega_prev <- Omega_meas``.
+    """``R_hat <- R_hat Exp(Ts ((Omega_prev + Omega_meas) / 2 - b_hat))`` (eq. E7), then one
+    Newton step back onto SO(3) (MODEL.md S3's ``project_to_so3``);
+    ``Omega_prev <- Omega_meas``.
 
-    ``state`` / ``state_next`` (27,); ``state_next`` may be ``state``.
+    ``state`` / ``state_next`` (30,); ``state_next`` may be ``state``.
     """
     for i in range(_N_EST):
         state_next[i] = state[i]
     h = 0.5 * sample_time
-    _turn(state, _RH, h * (state[_OP] + omega_meas[0]), h * (state[_OP + 1] + omega_meas[1]),
-          h * (state[_OP + 2] + omega_meas[2]), state_next, _RH)
+    _turn(state, _RH, h * (state[_OP] + omega_meas[0] - 2.0 * state[_BG]),
+          h * (state[_OP + 1] + omega_meas[1] - 2.0 * state[_BG + 1]),
+          h * (state[_OP + 2] + omega_meas[2] - 2.0 * state[_BG + 2]), state_next, _RH)
     project_to_so3(state_next)
     for i in range(3):
         state_next[_OP + i] = omega_meas[i]
 
 
 @kernel
-def attitude_correct(state, R_meas, correction_step, state_next):
-    """``R_hat <- R_hat Exp(kappa e)``, ``e = vee(skew(R_hat^T R_m))`` (eq. E8), then the
-    Newton step onto SO(3). ``skew(M) = (M - M^T) / 2``; ``e = sin(theta) n`` for the
-    rotation ``theta n`` from ``R_hat`` to ``R_m``. ``state_next`` may be ``state``.
+def attitude_correct(state, R_meas, correction_step, bias_step, state_next):
+    """``R_hat <- R_hat Exp(kappa e)``, ``b_hat <- b_hat - kappa_I e``,
+    ``e = vee(skew(R_hat^T R_m))`` (eq. E8, E13), then the Newton step onto SO(3).
+    ``skew(M) = (M - M^T) / 2``; ``e = sin(theta) n`` for the rotation ``theta n`` from
+    ``R_hat`` to ``R_m``; ``kappa_I = bias_gain N Ts``. ``state_next`` may be ``state``.
     """
     for i in range(_N_EST):
         state_next[i] = state[i]
@@ -419,20 +433,25 @@ def attitude_correct(state, R_meas, correction_step, state_next):
         m20 += a2 * b0
         m12 += a1 * b2
         m21 += a2 * b1
-    h = 0.5 * correction_step
-    _turn(state, _RH, h * (m21 - m12), h * (m02 - m20), h * (m10 - m01), state_next, _RH)
+    e0, e1, e2 = 0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)
+    _turn(state, _RH, correction_step * e0, correction_step * e1, correction_step * e2,
+          state_next, _RH)
     project_to_so3(state_next)
+    state_next[_BG] = state[_BG] - bias_step * e0
+    state_next[_BG + 1] = state[_BG + 1] - bias_step * e1
+    state_next[_BG + 2] = state[_BG + 2] - bias_step * e2
 
 
 # ------------------------------------------------------------------------------ estimator
 @kernel
 def attitude_estimate_step(k, state, omega_meas, pose, fresh, sample_time, correction_step,
-                           state_next):
+                           bias_step, state_next):
     """The attitude part of step ``k`` of the estimator (eq. E10): for ``k >= 1`` propagate
     ``R_hat`` with the gyro (E7), at step 0 keep ``Omega_prev = omega_meas``; when
-    ``fresh > 0.5`` correct towards ``pose[3:12]`` (E8). Only ``R_hat`` and ``Omega_prev``
-    change, so it runs before the position part (``position_estimate_step``), whose
-    world-frame acceleration may need the attitude estimate of the step (S19.5).
+    ``fresh > 0.5`` correct towards ``pose[3:12]`` and the bias estimate (E8, E13). Only
+    ``R_hat``, ``Omega_prev`` and ``b_gyro`` change, so it runs before the position part
+    (``position_estimate_step``), whose world-frame acceleration may need the attitude
+    estimate of the step (S19.5).
     ``state_next`` may be ``state``."""
     if k > 0:
         attitude_propagate(state, omega_meas, sample_time, state_next)
@@ -442,7 +461,7 @@ def attitude_estimate_step(k, state, omega_meas, pose, fresh, sample_time, corre
         for i in range(3):
             state_next[_OP + i] = omega_meas[i]
     if fresh > 0.5:
-        attitude_correct(state_next, pose[_RM:], correction_step, state_next)
+        attitude_correct(state_next, pose[_RM:], correction_step, bias_step, state_next)
 
 
 @kernel
@@ -463,45 +482,48 @@ def position_estimate_step(k, state, acc_meas, pose, fresh, sample_time, acc_var
 
 @kernel
 def estimator_outputs(state, omega_meas, out):
-    """``out`` (18,) ``ESTIMATOR_OUTPUTS`` = ``[p_hat, v_hat, R_hat, Omega_hat = omega_meas]``
-    of the estimator's state after a step."""
+    """``out`` (18,) ``ESTIMATOR_OUTPUTS`` =
+    ``[p_hat, v_hat, R_hat, Omega_hat = omega_meas - b_hat]`` of the estimator's state after
+    a step."""
     for i in range(_OH):
         out[i] = state[i]
     for i in range(3):
-        out[_OH + i] = omega_meas[i]
+        out[_OH + i] = omega_meas[i] - state[_BG + i]
 
 
 @kernel
 def estimator_step(k, state, acc_meas, omega_meas, pose, fresh, sample_time, acc_variance,
-                   position_variance, correction_step, state_next, out):
+                   position_variance, correction_step, bias_step, state_next, out):
     """Step ``k`` of the estimator (eq. E10): ``attitude_estimate_step`` then
     ``position_estimate_step`` (the two touch separate states), then the outputs.
 
     For ``k >= 1`` predict the position filter with ``acc_meas`` and propagate the
     attitude with the gyro; when ``fresh > 0.5`` update the position filter with
-    ``pose[0:3]`` and correct the attitude towards ``pose[3:12]``. Step 0 does not
-    predict: the initial state is the estimate at ``t_0`` before its measurement.
+    ``pose[0:3]`` and correct the attitude and the gyro-bias estimate towards
+    ``pose[3:12]``. Step 0 does not predict: the initial state is the estimate at ``t_0``
+    before its measurement.
 
     Parameters
     ----------
-    k : loop step.   state, state_next : (27,) ``ESTIMATOR_STATES`` (may be the same).
+    k : loop step.   state, state_next : (30,) ``ESTIMATOR_STATES`` (may be the same).
     acc_meas : (3,) world acceleration reading [m/s^2].   omega_meas : (3,) gyro [rad/s].
     pose : (12,) ``POSE_LAYOUT``.   fresh : 1.0 when ``pose`` arrived at this step.
-    sample_time, acc_variance, position_variance, correction_step : ``Ts``, ``q``,
-    ``r = sigma_p^2``, ``kappa`` (``estimator_constants``).
-    out : (18,) ``ESTIMATOR_OUTPUTS`` = ``[p_hat, v_hat, R_hat, Omega_hat = omega_meas]``.
+    sample_time, acc_variance, position_variance, correction_step, bias_step : ``Ts``,
+    ``q``, ``r = sigma_p^2``, ``kappa``, ``kappa_I`` (``estimator_constants``).
+    out : (18,) ``ESTIMATOR_OUTPUTS`` =
+    ``[p_hat, v_hat, R_hat, Omega_hat = omega_meas - b_hat]``.
     """
     attitude_estimate_step(k, state, omega_meas, pose, fresh, sample_time, correction_step,
-                           state_next)
+                           bias_step, state_next)
     position_estimate_step(k, state_next, acc_meas, pose, fresh, sample_time, acc_variance,
                            position_variance, state_next)
     estimator_outputs(state_next, omega_meas, out)
 
 
 def estimator_constants(estimation: StateEstimation,
-                        sample_time: float) -> tuple[float, float, float, float]:
-    """``(Ts, q, r, kappa)`` of ``estimator_step``: ``r = sigma_p^2``,
-    ``kappa = correction_gain N Ts``.
+                        sample_time: float) -> tuple[float, float, float, float, float]:
+    """``(Ts, q, r, kappa, kappa_I)`` of ``estimator_step``: ``r = sigma_p^2``,
+    ``kappa = correction_gain N Ts``, ``kappa_I = bias_gain N Ts``.
 
     Raises
     ------
@@ -516,7 +538,8 @@ def estimator_constants(estimation: StateEstimation,
                          f"{1.0 / (n * sample_time)!r} rad/s at the pose rate, "
                          f"got {show(estimation.attitude.correction_gain)}")
     return (float(sample_time), float(estimation.position.acc_variance),
-            float(estimation.sensor.position_noise_std) ** 2, kappa)
+            float(estimation.sensor.position_noise_std) ** 2, kappa,
+            float(estimation.attitude.bias_gain) * n * sample_time)
 
 
 def pose_sensor_initial_state(sensor: PoseSensor, sample_time: float, p0, R0) -> np.ndarray:
@@ -528,7 +551,7 @@ def pose_sensor_initial_state(sensor: PoseSensor, sample_time: float, p0, R0) ->
 
 def estimator_initial_state(p0, v0, R0, omega0, position: PositionFilter) -> np.ndarray:
     """Initial estimate ``(p0, v0, R0)``, covariance ``diag(sigma_p0^2, sigma_v0^2)`` per axis,
-    ``Omega_prev = omega0`` (27,) (eq. E12)."""
+    ``Omega_prev = omega0``, no gyro bias (30,) (eq. E12)."""
     x = np.zeros(_N_EST)
     x[_PH:_PH + 3] = np.asarray(p0, dtype=float).reshape(3)
     x[_VH:_VH + 3] = np.asarray(v0, dtype=float).reshape(3)
@@ -575,18 +598,18 @@ def state_estimator(estimation: StateEstimation, sample_time: float, *,
     """The estimator as a block (eq. E10).
 
     Inputs: ``acc_meas`` (3), ``Omega_meas`` (3), ``p_meas`` (3), ``R_meas`` (9),
-    ``pose_fresh`` (1). States: ``ESTIMATOR_STATES`` (27); initial value
+    ``pose_fresh`` (1). States: ``ESTIMATOR_STATES`` (30); initial value
     ``estimator_initial_state``. Outputs: ``p_hat``, ``v_hat``, ``R_hat`` (9),
-    ``Omega_hat`` (the gyro).
+    ``Omega_hat`` (the gyro less the bias estimate).
     """
-    ts, q, r, kappa = estimator_constants(estimation, sample_time)
+    ts, q, r, kappa, kappa_i = estimator_constants(estimation, sample_time)
     a, o, pm, fr = _IN["acc_meas"], _IN["Omega_meas"], _IN["p_meas"], _IN["pose_fresh"]
 
     def step(t, x, u):
         x_next, y = np.empty(_N_EST), np.empty(_N_OUT)
         estimator_step(_step_index(t, sample_time), np.asarray(x, dtype=float), u[a:a + 3],
                        u[o:o + 3], u[pm:pm + _POSE_SIZE], float(u[fr]), ts, q, r, kappa,
-                       x_next, y)
+                       kappa_i, x_next, y)
         return x_next, y
 
     return ct.nlsys(lambda t, x, u, params: step(t, x, u)[0],

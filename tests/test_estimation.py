@@ -18,11 +18,11 @@ PP, PV, VV = S["P_pp"], S["P_pv"], S["P_vv"]
 EYE = np.eye(3).ravel()
 
 
-def _estimation(rate_hz=100.0, latency=0, q=16.0, gain=5.0, sigma_p=1e-3):
+def _estimation(rate_hz=100.0, latency=0, q=16.0, gain=5.0, sigma_p=1e-3, bias_gain=0.0):
     return est.StateEstimation(est.PoseSensor(rate_hz=rate_hz, position_noise_std=sigma_p,
                                               latency_samples=latency),
                                est.PositionFilter(acc_variance=q),
-                               est.AttitudeFilter(correction_gain=gain))
+                               est.AttitudeFilter(correction_gain=gain, bias_gain=bias_gain))
 
 
 def _lifted(n, q):
@@ -177,14 +177,13 @@ def test_filter_tracks_a_constant_acceleration_exactly():
     p0, v0, a = np.array([1.0, -2.0, 0.5]), np.array([0.3, 0.1, -0.4]), np.array([2.0, -1.0, 3.0])
     e = _estimation()
     x = est.estimator_initial_state(p0, v0, EYE, np.zeros(3), e.position)
-    ts, q, r, kappa = est.estimator_constants(e, TS)
+    consts = est.estimator_constants(e, TS)
     out = np.empty(18)
     worst = 0.0
     for k in range(3000):
         t = k * TS
         pose = np.concatenate([p0 + v0 * t + 0.5 * a * t * t, EYE])
-        est.estimator_step(k, x, a, np.zeros(3), pose, float(k % 100 == 0), ts, q, r, kappa, x,
-                           out)
+        est.estimator_step(k, x, a, np.zeros(3), pose, float(k % 100 == 0), *consts, x, out)
         worst = max(worst, np.abs(out[0:3] - pose[:3]).max(), np.abs(out[3:6] - v0 - a * t).max())
     assert worst <= 1e-12
 
@@ -230,13 +229,15 @@ def test_correction_gain_above_the_pose_rate_is_rejected():
         est.estimator_constants(_estimation(gain=150.0), TS)
 
 
-def _run_attitude(omega_true, gyro_bias, steps, R0):
-    """Estimator on the rotation ``R0 Exp(omega t)`` with pose samples every 100 steps.
+def _run_attitude(omega_true, gyro_bias, steps, R0, bias_gain=0.0, rates=None):
+    """Estimator on the rotation ``R0 Exp(omega t)`` with pose samples every 100 steps
+    (the gyro-bias estimate off unless ``bias_gain``).
 
-    Returns the rotation vectors of ``R^T R_hat`` (steps, 3).
+    Returns the rotation vectors of ``R^T R_hat`` (steps, 3); the rate estimates into
+    ``rates`` (steps, 3) when given.
     """
-    e = _estimation()
-    ts, q, r, kappa = est.estimator_constants(e, TS)
+    e = _estimation(bias_gain=bias_gain)
+    consts = est.estimator_constants(e, TS)
     x = est.estimator_initial_state(np.zeros(3), np.zeros(3), R0, omega_true, e.position)
     out = np.empty(18)
     truth = (Rotation.from_matrix(R0)
@@ -246,8 +247,10 @@ def _run_attitude(omega_true, gyro_bias, steps, R0):
     for k in range(steps):
         pose[3:] = truth[k].ravel()
         est.estimator_step(k, x, np.zeros(3), omega_true + gyro_bias, pose,
-                           float(k % 100 == 0), ts, q, r, kappa, x, out)
+                           float(k % 100 == 0), *consts, x, out)
         estimate[k] = out[6:15].reshape(3, 3)
+        if rates is not None:
+            rates[k] = out[15:18]
     return Rotation.from_matrix(np.transpose(truth, (0, 2, 1)) @ estimate).as_rotvec()
 
 
@@ -285,16 +288,46 @@ def test_gyro_bias_attitude_error_lies_along_the_bias():
                                np.full(3, 1 / math.sqrt(3)), rtol=0, atol=1e-12)
 
 
+#: the explicit complementary filter's bias gain at its default, k_R^2 / 4 (critical damping)
+BIAS_GAIN = est.AttitudeFilter().bias_gain
+
+
+def test_the_default_bias_gain_damps_the_attitude_error_critically():
+    gain = est.AttitudeFilter()
+    assert gain.bias_gain == gain.correction_gain ** 2 / 4
+
+
+def test_with_the_bias_estimate_a_gyro_bias_leaves_no_attitude_error():
+    # theta'' + k_R theta' + k_I theta = 0: a double pole at -2.5 rad/s, e^-25 t^.. after 10 s
+    errors = _run_attitude(np.zeros(3), np.full(3, 0.05), 100001, np.eye(3),
+                           bias_gain=BIAS_GAIN)
+    assert np.linalg.norm(errors[-1]) < 1e-8  # [rad], against 17.3 mrad without it
+
+
+def test_with_the_bias_estimate_the_rate_estimate_converges_to_the_true_rate():
+    omega = np.array([0.3, -0.2, 0.1])
+    rates = np.empty((100001, 3))
+    _run_attitude(omega, np.array([0.05, -0.02, 0.03]), 100001, np.eye(3),
+                  bias_gain=BIAS_GAIN, rates=rates)
+    np.testing.assert_allclose(rates[-1], omega, rtol=0, atol=1e-8)
+
+
+def test_the_bias_gain_must_be_non_negative():
+    with pytest.raises(ValueError,
+                       match=r"^AttitudeFilter\.bias_gain must be non-negative, got -1\.0$"):
+        est.AttitudeFilter(bias_gain=-1.0)
+
+
 def test_estimated_attitude_stays_on_so3():
     rng = np.random.default_rng(3)
     e = _estimation()
-    ts, q, r, kappa = est.estimator_constants(e, TS)
+    consts = est.estimator_constants(e, TS)
     x = est.estimator_initial_state(np.zeros(3), np.zeros(3), EYE, np.zeros(3), e.position)
     out = np.empty(18)
     pose = np.concatenate([np.zeros(3), EYE])
     for k in range(20000):
         est.estimator_step(k, x, np.zeros(3), rng.normal(0.0, 3.0, 3), pose, float(k % 100 == 0),
-                           ts, q, r, kappa, x, out)
+                           *consts, x, out)
     R = out[6:15].reshape(3, 3)
     assert np.abs(R.T @ R - np.eye(3)).max() <= 1e-14
 

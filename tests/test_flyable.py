@@ -5,8 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from indindo.analysis.campaign.flyable import (FLYABLE_SUFFIX, FlyableDesign, flyable_set,
-                                               scaled_wind, wind_scale)
+from indindo.analysis.campaign.flyable import (FLYABLE_SUFFIX, FLYABLE_VEHICLE, FlyableDesign,
+                                               flyable_set, scaled_wind, wind_scale)
 from indindo.blocks import paths
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 from indindo.blocks.reference import lissajous
@@ -94,7 +94,11 @@ def test_start_is_on_the_reference(flyable):
 
 
 def test_flyable_vehicle_is_the_design_vehicle(flyable):
-    assert flyable.settings.vehicle == REALISTIC_VEHICLE
+    assert flyable.settings.vehicle == FLYABLE_VEHICLE
+
+
+def test_the_flyable_vehicle_is_the_realistic_one_on_estimated_state():
+    assert replace(FLYABLE_VEHICLE, state_estimation=None) == REALISTIC_VEHICLE
 
 
 def test_speed_factor_is_at_most_the_cap():

@@ -225,7 +225,7 @@ def test_diagram_has_no_unused_signal(controller, options):
 @pytest.mark.parametrize("make", [make_indi_loop, make_ndi_ndo_loop])
 def test_exogenous_inputs_are_named(make):
     assert list(make(S, NOMINAL).input_labels) == signals(
-        ("v_wind", 3), ("d_ext", 6), ("n_acc", 3), ("n_gyro", 3))
+        ("v_wind", 3), ("d_ext", 6), ("n_acc", 3), ("n_gyro", 3), ("n_pose", 6))
 
 
 @pytest.mark.parametrize("make, outputs", [(make_indi_loop, INDI_OUTPUTS),

@@ -62,6 +62,11 @@ def test_section_counts_the_claims_that_keep_their_verdict(outcome):
     assert f"{kept} of {len(paper)} claims keep their verdict" in text
 
 
-def test_section_names_the_laws_that_read_the_true_state(outcome):
-    assert "NDI read the true velocity or rate and no accelerometer" in "\n".join(
+def test_section_says_the_laws_that_read_the_state_read_the_estimate(outcome):
+    assert "NDI read the velocity and the rate: here the estimate and the gyro" in "\n".join(
+        flyable_lines(outcome, outcome.claims))
+
+
+def test_section_names_the_state_estimation_of_the_flyable_vehicle(outcome):
+    assert "reading the state estimated from a 100 Hz pose sensor" in "\n".join(
         flyable_lines(outcome, outcome.claims))

@@ -26,7 +26,7 @@ UNSTABLE = Case("unstable", mass_variation=-0.99, inertia_variation=-0.99)
 
 def _inputs(case, n):
     v, a, g = exogenous_sequences(case.wind, case.sensor, 1e-4, n, case_index=5)
-    return np.hstack([v, np.zeros((n, 6)), a, g]).T
+    return np.hstack([v, np.zeros((n, 6)), a, g, np.zeros((n, 6))]).T  # no pose noise (off)
 
 
 def _start(case, n):

@@ -18,8 +18,8 @@ from indindo.blocks.parameters import CASES, PAPER_CASES, Case, Lissajous, Setti
 from indindo.blocks.signals import vec
 from indindo.blocks.vehicle import Latency, RotorDynamics, RotorLimits, VehicleOptions
 from indindo.diagrams import registry
-from indindo.diagrams.fast import (N_PLANT, Lane, fast_step, initial_loop_state, lane_layout,
-                                   run_lanes, simulate_fast, vehicle_offsets)
+from indindo.diagrams.fast import (N_EXO, N_PLANT, Lane, fast_step, initial_loop_state,
+                                   lane_layout, run_lanes, simulate_fast, vehicle_offsets)
 from indindo.diagrams.lanes import vector_doubles
 from indindo.diagrams.registry import Chain, Controller, Part, law
 from indindo.diagrams.simulate import simulate_control
@@ -136,8 +136,8 @@ def test_specific_force_imu_reads_plus_g_on_body_z_at_hover():
     settings = HOVER_SETTINGS.with_vehicle(
         VehicleOptions(specific_force=True, latency=Latency(imu_samples=1)))
     case = CASES["nominal"]
-    x0 = initial_loop_state("ndi_ndo", settings, case, np.zeros(15))
-    x1 = fast_step("ndi_ndo", settings, case, x0, np.zeros(15))
+    x0 = initial_loop_state("ndi_ndo", settings, case, np.zeros(N_EXO))
+    x1 = fast_step("ndi_ndo", settings, case, x0, np.zeros(N_EXO))
     o = vehicle_offsets(settings)["imu_acc_delay"]
     g = settings.platform.gravity
     np.testing.assert_allclose(x1[o:o + 3], [0.0, 0.0, g], rtol=0, atol=1e-12)
@@ -256,9 +256,9 @@ def test_limits_leave_an_unsaturated_command_bitwise():
     case = CASES["nominal"]
     off = HOVER_SETTINGS
     on = HOVER_SETTINGS.with_vehicle(VehicleOptions(rotor_limits=RotorLimits()))
-    x0 = initial_loop_state("indi", off, case, np.zeros(15))
-    assert np.array_equal(fast_step("indi", off, case, x0, np.zeros(15)),
-                          fast_step("indi", on, case, x0, np.zeros(15)))
+    x0 = initial_loop_state("indi", off, case, np.zeros(N_EXO))
+    assert np.array_equal(fast_step("indi", off, case, x0, np.zeros(N_EXO)),
+                          fast_step("indi", on, case, x0, np.zeros(N_EXO)))
 
 
 def test_modelled_feedback_with_the_true_time_constant_is_the_measured_one():

@@ -41,7 +41,7 @@ def test_an_entrys_off_value_is_the_paper_models(entry):
 
 @pytest.mark.parametrize("entry", vehicle_options.entries(), ids=lambda e: e.key)
 def test_an_entrys_parameters_are_the_class_of_its_realistic_value(entry):
-    value = entry.read(REALISTIC_VEHICLE)
+    value = entry.realistic()
     assert (type(value) is bool) if entry.parameters is None else isinstance(value,
                                                                              entry.parameters)
 
@@ -84,18 +84,26 @@ def test_every_declared_block_is_in_the_loop_of_its_option():
     assert all(set(e.blocks) <= names[e.key] for e in vehicle_options.entries())
 
 
-def test_the_realistic_vehicle_is_every_option_at_its_realistic_value():
+def test_the_realistic_vehicle_is_every_option_it_has_on_at_its_realistic_value():
     vehicle = VehicleOptions()
     for entry in vehicle_options.entries():
-        vehicle = entry.write(vehicle, entry.realistic())
+        if entry.is_on(REALISTIC_VEHICLE):
+            vehicle = entry.write(vehicle, entry.realistic())
     assert vehicle == REALISTIC_VEHICLE
+
+
+def test_state_estimation_is_off_on_the_realistic_vehicle():
+    # the flyable vehicle adds it (campaign.flyable.FLYABLE_VEHICLE); the realistic
+    # ablation keeps the paper's state feedback
+    assert not vehicle_options.get("state_estimation").is_on(REALISTIC_VEHICLE)
 
 
 def test_the_paper_vehicle_is_described_by_no_option():
     assert vehicle_options.describe_vehicle(VehicleOptions()) == ""
 
 
-@pytest.mark.parametrize("entry", vehicle_options.entries(), ids=lambda e: e.key)
+@pytest.mark.parametrize("entry", [e for e in vehicle_options.entries()
+                                   if e.is_on(REALISTIC_VEHICLE)], ids=lambda e: e.key)
 def test_the_realistic_vehicles_description_holds_each_options(entry):
     assert entry.describe(entry.read(REALISTIC_VEHICLE)) in \
         vehicle_options.describe_vehicle(REALISTIC_VEHICLE).split(", ")
@@ -351,7 +359,7 @@ def test_without_the_toy_its_flag_is_unknown():
 def test_without_the_toy_its_sweep_path_is_unknown():
     with pytest.raises(SweepError, match="unknown field 'toy_gain' of vehicle \\(fields: "
                                          "rotor_limits, rotor_dynamics, specific_force, "
-                                         "latency\\)"):
+                                         "latency, state_estimation\\)"):
         _toy_sweep("vehicle.toy_gain", "[true]")
 
 

@@ -3,9 +3,10 @@
 The paper's cases ask more than a vehicle with rotor limits can give: its Lissajous starts
 with a velocity step and sits at the edge of the lateral-force envelope, and its extreme
 wind drags with several times the weight. The flyable set keeps each case's mass and
-inertia mismatch and its sensors and changes two things, both computed from the vehicle's
-rotor box with the closed-form demand of ``blocks.paths.demanded_inputs`` (level attitude,
-mean drag):
+inertia mismatch and its sensors, flies the realistic vehicle with every law reading the
+state estimated from a pose sensor and the IMU (``FLYABLE_VEHICLE``), and changes two
+things, both computed from the vehicle's rotor box with the closed-form demand of
+``blocks.paths.demanded_inputs`` (level attitude, mean drag):
 
 - each case's wind is scaled, mean by ``s`` and covariance by ``s^2`` (``s <= 1``, the
   largest for which hovering in the mean wind, with ``gust_sigmas`` standard deviations of
@@ -31,13 +32,14 @@ import numpy as np
 from indindo.blocks import paths
 from indindo.blocks.parameters import PAPER_CASES, Case, Settings, WindModel
 from indindo.blocks.validators import finite, instance_of, positive, show
+from indindo.blocks.estimation import StateEstimation
 from indindo.blocks.vehicle import REALISTIC_VEHICLE, VehicleOptions
 
 from .cases import CampaignCase
 
-__all__ = ["FlyableDesign", "FlyableSet", "DEFAULT_WIND_FRACTION", "DEFAULT_REFERENCE_FRACTION",
-           "DEFAULT_GUST_SIGMAS", "FLYABLE_SUFFIX", "wind_scale", "gust_spread", "scaled_wind",
-           "flyable_set"]
+__all__ = ["FLYABLE_VEHICLE", "FlyableDesign", "FlyableSet", "DEFAULT_WIND_FRACTION",
+           "DEFAULT_REFERENCE_FRACTION", "DEFAULT_GUST_SIGMAS", "FLYABLE_SUFFIX", "wind_scale",
+           "gust_spread", "scaled_wind", "flyable_set"]
 
 #: hovering in a case's mean wind may use this fraction of the rotor-input headroom the
 #: windless hover leaves: the rest is left for the reference, the gusts and the tracking
@@ -49,6 +51,9 @@ DEFAULT_REFERENCE_FRACTION = paths.DEFAULT_FRACTION
 DEFAULT_GUST_SIGMAS = 3.0
 #: appended to a case's and a wind's name in the flyable set
 FLYABLE_SUFFIX = "_flyable"
+#: the flyable set's vehicle: the realistic vehicle (S16) with every law on the same
+#: sensors, the state estimated from a pose sensor and the IMU (S19.5, the defaults)
+FLYABLE_VEHICLE = replace(REALISTIC_VEHICLE, state_estimation=StateEstimation())
 
 
 @dataclass(frozen=True)
@@ -64,7 +69,7 @@ class FlyableDesign:
     reference_fraction: float = DEFAULT_REFERENCE_FRACTION
     gust_sigmas: float = DEFAULT_GUST_SIGMAS
     max_speed_factor: float = 1.0        # never faster than the paper's Lissajous
-    vehicle: VehicleOptions = field(default_factory=lambda: REALISTIC_VEHICLE)
+    vehicle: VehicleOptions = field(default_factory=lambda: FLYABLE_VEHICLE)
 
     def __post_init__(self):
         w = "FlyableDesign"

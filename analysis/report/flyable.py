@@ -7,8 +7,8 @@ campaign's tables under ``data/flyable/`` (``metrics.csv``, ``summary.csv``,
 ``claims.csv``) and reads the paper's claims there beside the base campaign's verdicts.
 Every sentence is computed from the two campaigns: how many runs diverged or were lost,
 how often a rotor sat at a limit against ``AT_LIMIT_GOAL``, which claims keep their
-verdict, and which laws read the true velocity or rate (the flyable set changes the
-vehicle, not what each law reads).
+verdict, and what the laws that read the velocity or rate read there (the estimate, on the
+flyable vehicle's state estimation, MODEL.md S19.5).
 """
 
 from __future__ import annotations
@@ -119,6 +119,23 @@ def limit_rows(summary: Sequence[dict], goal: float = AT_LIMIT_GOAL) -> list[dic
     return out
 
 
+def _estimation_words(estimation) -> str:
+    """The state estimation of the flyable vehicle in a few words (MODEL.md S19.5)."""
+    sensor, position = estimation.sensor, estimation.position
+    noise = (f"{measured(1e3 * sensor.position_noise_std, 3)} mm, "
+             f"{measured(1e3 * sensor.attitude_noise_std, 3)} mrad")
+    latency = (f"{count_word(sensor.latency_samples)} loop samples of latency"
+               if sensor.latency_samples else "no latency")
+    return (f"every law and the outer loop reading the state estimated from a "
+            f"{measured(sensor.rate_hz, 3)} Hz pose sensor ({noise}, {latency}) and the IMU "
+            f"(S19.5: a "
+            f"Kalman filter on position and velocity driven by the accelerometer, "
+            f"acc_variance {measured(position.acc_variance, 3)} (m/s^2)^2, and the gyro "
+            f"corrected towards the pose sensor's attitude at "
+            f"{measured(estimation.attitude.correction_gain, 3)} rad/s), while the metrics "
+            f"read the true state")
+
+
 def _percent(x: float) -> str:
     return measured(100.0 * x, 3) + " %" if math.isfinite(x) else "n/a"
 
@@ -139,13 +156,17 @@ def flyable_lines(outcome: FlyableOutcome, paper_claims: Sequence[ClaimResult],
     missed = [r for r in rows if not r["meets_goal"]]
     changes = verdict_changes(paper_claims, outcome.claims)
     kept = [k for k, a, b in changes if a == b]
-    true_state = [registry.get(k).label for k in laws if _TRUE_STATE in registry.get(k).reads
-                  and _ACCELEROMETER not in registry.get(k).reads]
+    state_readers = [registry.get(k).label for k in laws
+                     if _TRUE_STATE in registry.get(k).reads
+                     and _ACCELEROMETER not in registry.get(k).reads]
     labels = ", ".join(registry.get(k).label for k in laws)
+    estimation = fly.settings.vehicle.state_estimation
     L = ["## On a vehicle that could fly\n",
          f"The paper's cases ask more than a vehicle with rotor limits can give (see the "
          f"section above). Here every compared law ({labels}) "
-         f"flies the flyable set of MODEL.md S22 on the realistic vehicle (S16): each case "
+         f"flies the flyable set of MODEL.md S22 on the realistic vehicle (S16)"
+         + (f" with {_estimation_words(estimation)}" if estimation is not None else "")
+         + ": each case "
          f"keeps its mismatch, its sensors and its draws; its wind is scaled so that hovering "
          f"in its mean with {measured(fly.design.gust_sigmas, 3)} standard deviations of its "
          f"gusts fits the rotor headroom, and one reference serves every case, the paper's "
@@ -185,11 +206,16 @@ def flyable_lines(outcome: FlyableOutcome, paper_claims: Sequence[ClaimResult],
              "; it changes for " + ", ".join(f"`{k}` ({a} -> {b})" for k, a, b in changes
                                             if a != b) + "."),
           ""]
-    if true_state:
-        L.append(f"{', '.join(true_state)} read the true velocity or rate and no "
+    if state_readers and estimation is None:
+        L.append(f"{', '.join(state_readers)} read the true velocity or rate and no "
                  "accelerometer, here as in the paper setting: they meet no accelerometer "
                  "bias, so a win of theirs in a case with bad sensors speaks of their "
                  "sensors, not of their estimators.\n")
+    elif state_readers:
+        L.append(f"{', '.join(state_readers)} read the velocity and the rate: here the "
+                 "estimate and the gyro, so the accelerometer's bias and noise reach them "
+                 "through the velocity estimate, as they reach the laws that read the IMU "
+                 "directly; in the paper setting they read the true state.\n")
     L += ["| # | claim | paper setting | flyable |", "|---|---|---|---|"]
     L += [f"| {i} | `{k}` | {a} | {b} |" for i, (k, a, b) in enumerate(changes, 1)]
     files = ", ".join(f"[{name}]({link})" for name, link in links.items())

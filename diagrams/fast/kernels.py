@@ -135,14 +135,15 @@ def estimate_attitude(k, x, exo, gyro, c, x_next, y):
                      c.pose_latency, x[o:o + n], x_next[o:o + n], pose)
     o = c.o_estimator
     attitude_estimate_step(k, x[o:o + N_ESTIMATOR], gyro, pose, pose[POSE_FRESH],
-                           c.sample_time, c.correction_step, x_next[o:o + N_ESTIMATOR])
+                           c.sample_time, c.correction_step, c.bias_step,
+                           x_next[o:o + N_ESTIMATOR])
 
 
 @small_kernel
 def estimate_position(k, acc_meas, c, x_next, y):
     """State estimation, second part (S19.5): the position filter's step k with the
     world-frame acceleration ``acc_meas``, then the estimate as the fed-back state
-    (``y[S_FED_BACK:]``: ``p_hat, v_hat, R_hat`` and the gyro)."""
+    (``y[S_FED_BACK:]``: ``p_hat, v_hat, R_hat`` and the gyro less its bias estimate)."""
     o = c.o_estimator
     pose = y[S_POSE:S_POSE_END]
     est = x_next[o:o + N_ESTIMATOR]

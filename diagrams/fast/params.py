@@ -36,7 +36,8 @@ __all__ = ["Shared", "Lanes", "STRUCTURE_FIELDS", "UNIFORM_FIELDS", "SCALAR_FIEL
 #: (``metrics.rotor_box``: the limits in force, else the reference box); then state
 #: estimation (S19): on or off, the lane-state offsets and sizes of the pose sensor and
 #: of the estimator, the sensor's period and latency [loop samples] and the estimator's
-#: constants ``q``, ``r = sigma_p^2``, ``kappa`` (``estimation.estimator_constants``).
+#: constants ``q``, ``r = sigma_p^2``, ``kappa``, ``kappa_I``
+#: (``estimation.estimator_constants``).
 Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains reference r_cp F F_inv "
                               "vehicle limits box_A box_weights box_lower box_upper "
                               "specific_force d_imu d_cmd dynamics feedback rotor "
@@ -44,7 +45,7 @@ Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains referenc
                               "o_wrench_delay delayed_wrench "
                               "metric_lower metric_upper metric_u_max "
                               "estimation o_pose n_pose o_estimator pose_period pose_latency "
-                              "acc_variance position_variance correction_step")
+                              "acc_variance position_variance correction_step bias_step")
 #: The fields of ``Shared`` that decide a step's structure: which branches of the step
 #: functions run and where the vehicle blocks keep their states. The lane blocks
 #: (``diagrams.block_engine``) compile them in as constants, so a block's step has no
@@ -59,7 +60,7 @@ UNIFORM_FIELDS = ("gains", "r_cp", "F", "F_inv", "box_A", "box_weights", "box_lo
                   "box_upper", "rotor", "metric_lower", "metric_upper")
 #: The fields of ``Shared`` the lane blocks read as they are (scalars, and the reference).
 SCALAR_FIELDS = ("noisy_feedback", "sample_time", "gravity", "reference", "metric_u_max",
-                 "acc_variance", "position_variance", "correction_step")
+                 "acc_variance", "position_variance", "correction_step", "bias_step")
 if sorted(STRUCTURE_FIELDS + UNIFORM_FIELDS + SCALAR_FIELDS) != sorted(Shared._fields):
     raise ImportError("STRUCTURE_FIELDS, UNIFORM_FIELDS and SCALAR_FIELDS must split the "
                       "fields of Shared")
@@ -132,15 +133,15 @@ def _estimation_parameters(settings: Settings, offsets: dict[str, int]) -> dict:
     if estimation is None:
         return dict(estimation=False, o_pose=-1, n_pose=0, o_estimator=-1, pose_period=1,
                     pose_latency=0, acc_variance=0.0, position_variance=0.0,
-                    correction_step=0.0)
+                    correction_step=0.0, bias_step=0.0)
     Ts = settings.sample_time
-    _, q, r, kappa = estimator_constants(estimation, Ts)
+    _, q, r, kappa, kappa_i = estimator_constants(estimation, Ts)
     sensor = estimation.sensor
     return dict(estimation=True, o_pose=offsets["pose_sensor"],
                 n_pose=layout_size(pose_sensor_states(sensor, Ts)),
                 o_estimator=offsets["estimator"], pose_period=sensor.period_samples(Ts),
                 pose_latency=int(sensor.latency_samples), acc_variance=q,
-                position_variance=r, correction_step=kappa)
+                position_variance=r, correction_step=kappa, bias_step=kappa_i)
 
 
 def vehicle_offsets(settings: Settings) -> dict[str, int]:
