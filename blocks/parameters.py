@@ -35,6 +35,7 @@ import numpy as np
 
 from .airframe import Platform
 from .dryden import DrydenTurbulence
+from .estimation import estimator_constants
 from .validators import (Mat3, Vec3, as_mat3, as_vec3, finite, instance_of, integer,
                          is_integer, is_psd, is_real, nonnegative, one_of, positive, show)
 from .vehicle import REALISTIC_VEHICLE, VehicleOptions
@@ -421,6 +422,9 @@ class Settings:
                                  f"box-constrained allocation needs a square F), "
                                  f"got {show(self.platform.n_rotors)}")
             limits.upper(self.platform)  # u_max from TW: a one-line error when unusable
+        if self.vehicle.state_estimation is not None:
+            # the pose rate divides the loop rate and the correction does not overshoot
+            estimator_constants(self.vehicle.state_estimation, self.sample_time)
 
     @property
     def n_steps(self) -> int:

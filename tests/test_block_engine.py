@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from indindo.blocks.estimation import PoseSensor, StateEstimation
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 from indindo.blocks.vehicle import REALISTIC_VEHICLE, VehicleOptions
 from indindo.diagrams import registry
@@ -74,6 +75,10 @@ OPTIONS_ALONE = {
     "latency": ("indi", VehicleOptions(latency=REALISTIC_VEHICLE.latency)),
     "latency, unmatched wrench feedback": ("ndi_ndo", VehicleOptions(
         latency=replace(REALISTIC_VEHICLE.latency, wrench_feedback="unmatched"))),
+    # with the realistic vehicle's specific force, whose conversion reads the estimate
+    "state estimation on the realistic vehicle": ("ndi_mbo", replace(
+        REALISTIC_VEHICLE, state_estimation=StateEstimation(
+            sensor=PoseSensor(rate_hz=1000.0, latency_samples=3)))),
 }
 
 

@@ -34,6 +34,7 @@ def _settings(command, options):
 def _vehicles():
     from dataclasses import replace
 
+    from indindo.blocks.estimation import PoseSensor, StateEstimation
     from indindo.blocks.vehicle import (REALISTIC_VEHICLE, Latency, RotorDynamics, RotorLimits,
                                         VehicleOptions)
 
@@ -48,6 +49,12 @@ def _vehicles():
         (["--imu-latency", "2"], VehicleOptions(latency=Latency(imu_samples=2))),
         (["--command-latency", "3"], VehicleOptions(latency=Latency(command_samples=3))),
         (["--specific-force"], VehicleOptions(specific_force=True)),
+        (["--state-estimation"], VehicleOptions(state_estimation=StateEstimation())),
+        (["--pose-rate", "200", "--pose-latency", "4"], VehicleOptions(
+            state_estimation=StateEstimation(PoseSensor(rate_hz=200.0, latency_samples=4)))),
+        (["--vehicle", "realistic", "--pose-noise", "0.002"], replace(
+            REALISTIC_VEHICLE,
+            state_estimation=StateEstimation(PoseSensor(position_noise_std=0.002)))),
         (["--vehicle", "realistic", "--rotor-feedback", "modelled", "--imu-latency", "0"],
          replace(REALISTIC_VEHICLE, rotor_dynamics=RotorDynamics(feedback="modelled"),
                  latency=Latency(imu_samples=0, command_samples=1))),

@@ -309,3 +309,13 @@ def test_dryden_wind_rejects_a_covariance():
 def test_turbulence_without_the_dryden_process_is_rejected():
     with pytest.raises(ValueError, match=r"turbulence must be None unless"):
         WindModel(**_dryden(process="ou"))
+
+
+def test_a_pose_rate_that_does_not_divide_the_loop_rate_is_one_line_naming_it():
+    from indindo.blocks.estimation import PoseSensor, StateEstimation
+    from indindo.blocks.vehicle import VehicleOptions
+
+    vehicle = VehicleOptions(state_estimation=StateEstimation(PoseSensor(rate_hz=333.0)))
+    with pytest.raises(ValueError, match=r"^PoseSensor\.rate_hz must divide the loop rate "
+                                         r"1/Ts = 10000\.0 Hz, got 333\.0$"):
+        DEFAULT_SETTINGS.with_vehicle(vehicle)

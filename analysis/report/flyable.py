@@ -132,8 +132,9 @@ def _estimation_words(estimation) -> str:
             f"Kalman filter on position and velocity driven by the accelerometer, "
             f"acc_variance {measured(position.acc_variance, 3)} (m/s^2)^2, and the gyro "
             f"corrected towards the pose sensor's attitude at "
-            f"{measured(estimation.attitude.correction_gain, 3)} rad/s), while the metrics "
-            f"read the true state")
+            f"{measured(estimation.attitude.correction_gain, 3)} rad/s, its bias estimated "
+            f"at {measured(estimation.attitude.bias_gain, 3)} 1/s^2), while the metrics read "
+            f"the true state")
 
 
 def _percent(x: float) -> str:
