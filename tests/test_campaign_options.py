@@ -127,3 +127,9 @@ def test_every_registered_vehicle_flag_is_an_option_of_the_commands():
     importlib.import_module(cli.COMMANDS["campaign"][0]).configure(parser)
     known = {a for action in parser._actions for a in action.option_strings}
     assert {flag.name for _, flag in vehicle_options.flags()} <= known
+
+
+def test_a_pose_rate_the_loop_rate_does_not_divide_is_one_line_naming_the_flag():
+    with pytest.raises(ValueError, match=r"^--pose-rate: PoseSensor\.rate_hz must divide the "
+                                         r"loop rate 1/Ts = 10000\.0 Hz, got 333\.0$"):
+        _settings("campaign", ["--pose-rate", "333"])

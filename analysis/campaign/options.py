@@ -162,6 +162,7 @@ def vehicle_from_args(args: argparse.Namespace, settings: Settings) -> Settings:
             raise ValueError(f"{option}: {exc}") from None
 
     changes: dict = {}
+    used: list[str] = []
     for entry, flag in vehicle_options.flags():
         given = getattr(args, flag.dest, None)
         if given is None or (flag.type is None and not given):
@@ -170,6 +171,7 @@ def vehicle_from_args(args: argparse.Namespace, settings: Settings) -> Settings:
         if value is None:
             value = entry.defaults()
         changes[entry.key] = part(flag.name, lambda: flag.build(value, given))
+        used.append(flag.name)
     if not changes:
         return settings
 
@@ -179,7 +181,9 @@ def vehicle_from_args(args: argparse.Namespace, settings: Settings) -> Settings:
             out = vehicle_options.with_option(out, key, value)
         return settings.with_vehicle(out)
 
-    return part("--vehicle", changed)
+    # a value each flag accepts may still not fit the settings (a pose rate that does not
+    # divide the loop rate): the error names the flags given
+    return part(", ".join(used), changed)
 
 
 def add_reference_arguments(parser: argparse.ArgumentParser) -> None:
