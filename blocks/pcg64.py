@@ -30,7 +30,7 @@ from numba.np.random._constants import (fi_double, ki_double, wi_double, ziggura
 
 from ._jit import driver, kernel, small_kernel
 
-__all__ = ["PCG64_MULTIPLIER", "MASK64", "POOL_SIZE", "next_uint64", "next_double",
+__all__ = ["PCG64_MULTIPLIER", "MASK64", "POOL_SIZE", "xsl_rr", "next_uint64", "next_double",
            "standard_normal", "normals", "seeded_state", "entropy_words", "stream_state",
            "stream_states", "many_stream_states", "generator_state"]
 
@@ -88,13 +88,19 @@ else:
 
 
 @small_kernel
+def xsl_rr(hi, lo):
+    """PCG64's output of the LCG state ``(hi, lo)``: its XSL-RR permutation, 64 bits."""
+    v = hi ^ lo
+    rot = hi >> _U(58)
+    return (v >> rot) | (v << ((_U(64) - rot) & _U(63)))
+
+
+@small_kernel
 def next_uint64(state):
     """PCG64's next 64 random bits: one LCG step, then the XSL-RR output of the new state."""
     hi, lo = lcg128(state[0], state[1], state[2], state[3])
     state[0], state[1] = hi, lo
-    v = hi ^ lo
-    rot = hi >> _U(58)
-    return (v >> rot) | (v << ((_U(64) - rot) & _U(63)))
+    return xsl_rr(hi, lo)
 
 
 @small_kernel
@@ -104,30 +110,47 @@ def next_double(state):
 
 
 @small_kernel
+def _ziggurat_rectangle(r):
+    """The ziggurat's draw from 64 random bits ``r``: 8 bits pick the layer, one the sign,
+    52 the abscissa. Returns ``(x, layer, rabs, inside)``; ``x`` is the normal when
+    ``inside`` (the layer's rectangle, about 99.3 % of the draws)."""
+    layer = np.intp(r & _U(0xFF))
+    r >>= _U(8)
+    sign = r & _U(1)
+    rabs = (r >> _U(1)) & _U(0x000FFFFFFFFFFFFF)
+    x = float(rabs) * _WI[layer]
+    if sign:
+        x = -x
+    return x, layer, rabs, rabs < _KI[layer]
+
+
+@kernel
+def _ziggurat_edge(state, layer, rabs, x):
+    """The ziggurat's rare branches after a draw ``x`` outside its layer's rectangle, which
+    draw uniforms from ``state``: the tail beyond ``ziggurat_nor_r`` (layer 0), else the
+    wedge test. Returns ``(normal, accepted)``; a rejected wedge draw is drawn again."""
+    if layer == 0:
+        while True:
+            xx = -ziggurat_nor_inv_r * math.log1p(-next_double(state))
+            yy = -math.log1p(-next_double(state))
+            if yy + yy > xx * xx:
+                if (rabs >> _U(8)) & _U(1):
+                    return -(ziggurat_nor_r + xx), True
+                return ziggurat_nor_r + xx, True
+    if (_FI[layer - 1] - _FI[layer]) * next_double(state) + _FI[layer] < math.exp(-0.5 * x * x):
+        return x, True
+    return x, False
+
+
+@small_kernel
 def standard_normal(state):
-    """One standard normal by NumPy's ziggurat (``random_standard_normal``): 8 bits pick
-    the layer, one the sign, 52 the abscissa; the rare rejections draw uniforms."""
+    """One standard normal by NumPy's ziggurat (``random_standard_normal``)."""
     while True:
-        r = next_uint64(state)
-        layer = np.intp(r & _U(0xFF))
-        r >>= _U(8)
-        sign = r & _U(1)
-        rabs = (r >> _U(1)) & _U(0x000FFFFFFFFFFFFF)
-        x = float(rabs) * _WI[layer]
-        if sign:
-            x = -x
-        if rabs < _KI[layer]:
-            return x  # inside the layer's rectangle: about 99.3 % of the draws
-        if layer == 0:  # the tail beyond ziggurat_nor_r
-            while True:
-                xx = -ziggurat_nor_inv_r * math.log1p(-next_double(state))
-                yy = -math.log1p(-next_double(state))
-                if yy + yy > xx * xx:
-                    if (rabs >> _U(8)) & _U(1):
-                        return -(ziggurat_nor_r + xx)
-                    return ziggurat_nor_r + xx
-        elif (_FI[layer - 1] - _FI[layer]) * next_double(state) + _FI[layer] < math.exp(
-                -0.5 * x * x):
+        x, layer, rabs, inside = _ziggurat_rectangle(next_uint64(state))
+        if inside:
+            return x
+        x, accepted = _ziggurat_edge(state, layer, rabs, x)
+        if accepted:
             return x
 
 
@@ -135,10 +158,27 @@ def standard_normal(state):
 def normals(state, scale, out):
     """``out[i, j] = scale * z`` with z the stream's next standard normals, row by row:
     ``scale * Generator.standard_normal(out.shape)`` of the same state, bit for bit
-    (``scale = 1.0`` gives the normals themselves)."""
+    (``scale = 1.0`` gives the normals themselves).
+
+    ``standard_normal`` draw by draw, with the LCG state held in registers between the
+    draws (written back only for the rare edge draws, which read it from ``state``): a
+    step then waits on the 128-bit multiply alone, not on a store and a load of the state.
+    """
+    hi, lo, inc_hi, inc_lo = state[0], state[1], state[2], state[3]
     for i in range(out.shape[0]):
         for j in range(out.shape[1]):
-            out[i, j] = scale * standard_normal(state)
+            while True:
+                hi, lo = lcg128(hi, lo, inc_hi, inc_lo)
+                x, layer, rabs, inside = _ziggurat_rectangle(xsl_rr(hi, lo))
+                if inside:
+                    break
+                state[0], state[1] = hi, lo
+                x, accepted = _ziggurat_edge(state, layer, rabs, x)
+                hi, lo = state[0], state[1]
+                if accepted:
+                    break
+            out[i, j] = scale * x
+    state[0], state[1] = hi, lo
 
 
 @small_kernel
