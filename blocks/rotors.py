@@ -43,15 +43,19 @@ from .signals import vec
 from .validators import positive_argument
 from .vehicle import RotorDynamics, RotorLimits
 
-__all__ = ["MAX_ACTIVE_SET_ITERATIONS", "KKT_TOLERANCE", "in_box", "box_allocate", "box_solve",
-           "BoxAllocator", "limited_allocation", "rotor_constants", "rotor_speed", "rotor_input",
-           "rotor_step", "rotor_model_step", "rotors"]
+__all__ = ["MAX_ACTIVE_SET_ITERATIONS", "KKT_TOLERANCE", "BOX_SIZE", "in_box", "box_allocate",
+           "box_solve", "BoxAllocator", "limited_allocation", "rotor_constants", "rotor_speed",
+           "rotor_input", "rotor_step", "rotor_model_step", "rotors"]
 
 #: Iteration cap of the active-set solve: each iteration binds or frees one rotor.
 MAX_ACTIVE_SET_ITERATIONS = 60
 #: Relative tolerance of the KKT test: a bound rotor's multiplier counts when
 #: ``|A_j^T r| > KKT_TOLERANCE ||A_j|| ||W w||``.
 KKT_TOLERANCE = 1e-12
+#: Rows and columns of the solve: six wrench rows, six rotors (``A`` square). A constant,
+#: not ``A.shape``, so that the compiler unrolls the solve's short loops (the same
+#: operations in the same order: the same bits).
+BOX_SIZE = 6
 
 
 # ------------------------------------------------------------ allocation under limits
@@ -61,7 +65,7 @@ def _free_least_squares(A, free, n_free, rhs, qr, z):
 
     ``qr`` : (m, n) scratch; ``free`` lists the ``n_free`` free columns.
     """
-    m = A.shape[0]
+    m = BOX_SIZE
     for c in range(n_free):
         j = free[c]
         for i in range(m):
@@ -145,7 +149,7 @@ def box_solve(A, weights, lower, upper, w, u, work, status):
 
     The scratch ``work`` and ``status`` carry nothing from one call to the next.
     """
-    m, n = A.shape
+    m = n = BOX_SIZE
     qr = work[0:6]
     b = work[6]
     rhs = work[7]
@@ -247,7 +251,7 @@ class BoxAllocator:
     """
 
     def __init__(self, platform: Platform, limits: RotorLimits):
-        if int(platform.n_rotors) != 6:
+        if int(platform.n_rotors) != BOX_SIZE:
             raise ValueError(f"Platform.n_rotors must be 6 for the box-constrained "
                              f"allocation, got {platform.n_rotors!r}")
         self.F = allocation_matrix(platform)
