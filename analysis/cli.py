@@ -10,6 +10,7 @@ is imported only when that command runs, and imports only what the command uses,
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 
@@ -108,7 +109,14 @@ def _main(argv: list[str] | None) -> int:
         check_output_paths(args)
         check_controller_arguments(args)
         check_vehicle_arguments(args)
-        return int(_command(args._module).run(args) or 0)
+        command = _command(args._module)
+        # what is imported lives to the exit: the collector's full passes need not scan it
+        # again (a tenth of a second of a campaign command), nor, once the command is
+        # done, the exit's
+        gc.freeze()
+        code = int(command.run(args) or 0)
+        gc.freeze()
+        return code
     except ValueError as exc:  # bad input: a clear message, no traceback
         print(f"indindo {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
