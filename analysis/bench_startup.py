@@ -28,7 +28,9 @@ figures with the verdicts computed from them.
 
 from __future__ import annotations
 
+import csv
 import json
+import math
 import os
 import pickle
 import statistics
@@ -39,7 +41,7 @@ import time
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from .format import fixed
+from .format import fixed, percent
 
 __all__ = ["STARTUP_TARGETS", "alternated", "campaign_commands", "cold_compile",
            "command", "controllers_against_control", "exclusive_times", "kernel_group",
@@ -105,14 +107,20 @@ def controllers_against_control(rounds: int = 5) -> dict:
 
 
 def _campaign(vehicle: str, out: Path, extra: Sequence[str] = ()) -> dict:
-    """One ``indindo campaign --vehicle <vehicle>`` run: its wall seconds and the run's
+    """One ``indindo campaign --vehicle <vehicle>`` run: its wall seconds, the run's
     seconds its manifest records (``wall_time_s``: the lanes' set-up, numba's cache loads
-    and the stepping)."""
+    and the stepping) and ``at_limit``, the mean over the runs that completed of their
+    fraction of steps with a rotor at a limit (``frac_at_limit``: the steps whose
+    allocation is the box solve's, MODEL.md S16; NaN without rotor limits)."""
     folder = out / vehicle
     wall = _wall(command("campaign", "--vehicle", vehicle, "--out", str(folder), *extra))
     manifest = json.loads((folder / "manifest.json").read_text())
+    with open(folder / "metrics.csv", newline="") as f:
+        at_limit = [float(row["frac_at_limit"]) for row in csv.DictReader(f)]
+    at_limit = [v for v in at_limit if math.isfinite(v)]
     return {"wall_s": wall, "run_s": float(manifest["wall_time_s"]),
-            "runs": int(manifest["n_runs"])}
+            "runs": int(manifest["n_runs"]),
+            "at_limit": statistics.fmean(at_limit) if at_limit else math.nan}
 
 
 def campaign_commands(rounds: int = 3, extra: Sequence[str] = ()) -> dict:
@@ -121,9 +129,10 @@ def campaign_commands(rounds: int = 3, extra: Sequence[str] = ()) -> dict:
     the page cache). ``extra``: more arguments of both (the tests shorten the horizon).
 
     Returns, per vehicle, the median wall time, the median run time of the manifests
-    (``run_s``) and the median of the rest (``outside_run_s``, wall minus run, round by
-    round: start-up and the writing of the outputs); and the ratio of the realistic
-    median wall time to the paper one.
+    (``run_s``), the median of the rest (``outside_run_s``, wall minus run, round by
+    round: start-up and the writing of the outputs) and the runs' fraction of steps at a
+    rotor limit (``at_limit``, the same every round: the same seed); and the ratio of the
+    realistic median wall time to the paper one.
     """
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
@@ -137,7 +146,7 @@ def campaign_commands(rounds: int = 3, extra: Sequence[str] = ()) -> dict:
             "wall_s": statistics.median(r["wall_s"] for r in rows),
             "run_s": statistics.median(r["run_s"] for r in rows),
             "outside_run_s": statistics.median(r["wall_s"] - r["run_s"] for r in rows),
-            "runs": rows[0]["runs"], "rounds": rows}
+            "runs": rows[0]["runs"], "at_limit": rows[0]["at_limit"], "rounds": rows}
     figures["realistic_over_paper"] = figures["realistic"]["wall_s"] / figures["paper"]["wall_s"]
     return figures
 
@@ -397,6 +406,10 @@ def report(info: dict, *, cold: bool = True, rounds: int = 3) -> None:
           f"x{fixed(runs['realistic_over_paper'], 2)} (target <= "
           f"{STARTUP_TARGETS['realistic_over_paper']}: "
           f"{_verdict(runs['realistic_over_paper'], STARTUP_TARGETS['realistic_over_paper'])})")
+    at_limit = percent(realistic["at_limit"], 1, signed=False)
+    print(f"   the realistic runs have a rotor at a limit in {at_limit} of their steps (mean "
+          f"over the runs that completed): each of those steps allocates by the box solve's "
+          f"active-set iterations (MODEL.md S16), which the paper's model never runs")
     warm = figures["warm_start"] = warm_start()
     other = warm["command_s"] - warm["run_s"]
     print(f"   where a warm start goes (a 0.01 s paper campaign in a child, "

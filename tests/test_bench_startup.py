@@ -128,3 +128,11 @@ def test_the_compile_child_times_each_laws_block_kernels_and_both_vehicles():
              sorted(figures["groups_s"]), sorted(figures["kernels"]))
             == (["ndi"], ["paper", "realistic"], ["paper", "realistic"],
                 ["paper", "realistic"]))
+
+
+def test_the_realistic_campaigns_share_of_steps_at_a_limit_is_a_fraction(campaigns):
+    assert 0.0 <= campaigns["realistic"]["at_limit"] <= 1.0
+
+
+def test_the_paper_campaign_has_no_steps_at_a_limit(campaigns):
+    assert math.isnan(campaigns["paper"]["at_limit"])
