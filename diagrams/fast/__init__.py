@@ -80,7 +80,8 @@ _NAMES = {
     ".state": ("LaneLayout", "lane_layout", "initial_loop_state", "_layout"),
     ".streams": ("DEFAULT_CHUNK", "CHUNK_BYTES", "DRAW_FLOATS", "Lane", "BatchResult",
                 "chunk_steps"),
-    ".batch": ("LawGroup", "BlockGroup", "run_lanes", "prepare_lane_blocks"),
+    ".batch": ("LawGroup", "BlockGroup", "run_lanes", "prepare_lane_blocks",
+               "prepare_block_kernels"),
     ".single": ("simulate_fast", "fast_step", "simulate_from"),
     "..metrics": ("N_SUMS", "N_VEHICLE_SUMS"),
 }

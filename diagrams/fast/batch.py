@@ -50,7 +50,7 @@ from .streams import (BatchResult, Lane, _draw_chunk, _pairs, _realisations, _so
 from .templates import engine
 
 __all__ = ["LawGroup", "BlockGroup", "BLOCK_COMPILE_LANE_STEPS", "run_lanes",
-           "prepare_lane_blocks", "preset_block_layouts"]
+           "prepare_lane_blocks", "prepare_block_kernels", "preset_block_layouts"]
 
 #: by default (``lane_blocks`` None) a law's block kernels not yet in numba's cache are
 #: compiled (a minute or two per law and layout, once per machine) for the layouts of the
@@ -437,19 +437,36 @@ def _collect(plan: BatchPlan, arrays: LaneArrays, wall_time: float,
                        plan.reference, setup_time, plan.chunk)
 
 
-def prepare_lane_blocks(controllers: Sequence[str], settings: Settings) -> dict[str, bool]:
+def prepare_lane_blocks(controllers: Sequence[str],
+                        settings: Settings | Sequence[Settings]) -> dict[str, bool]:
     """Compile the block kernels (``diagrams.block_engine``) of ``controllers`` under
-    ``settings`` into numba's cache, if they are not there yet; whether each law has them.
+    ``settings`` (one, or several: every law under each) into numba's cache, if they are
+    not there yet; whether each law has them (under every one of the settings).
 
     ``run_lanes`` does this by itself when it first needs them; calling it first moves the
-    compilation (once per machine) out of the first run.
+    compilation (once per machine) out of the first run. Several settings compile in one
+    child (``prepare_block_kernels``), which compiles the kernels they share once.
     """
-    entries = [registry.get(name) for name in controllers]
-    c = shared_parameters(settings)
-    layouts = [block_engine.block_layout(entry, _layout(entry, settings), for_law(c, entry.key))
-               for entry in entries]
-    kernels = block_engine.block_engines(entries, layouts)
-    return {entry.key: kernel is not None for entry, kernel in zip(entries, kernels)}
+    many = [settings] if isinstance(settings, Settings) else list(settings)
+    pairs = [(name, s) for s in many for name in controllers]
+    have: dict[str, bool] = {}
+    for (name, _), ok in zip(pairs, prepare_block_kernels(pairs)):
+        key = registry.get(name).key
+        have[key] = have.get(key, True) and ok
+    return have
+
+
+def prepare_block_kernels(pairs: Sequence[tuple[str, Settings]]) -> list[bool]:
+    """Compile the block kernels of each (controller, settings) pair into numba's cache if
+    they are not there yet, all in one compile child; whether each pair has them."""
+    entries, layouts = [], []
+    for name, settings in pairs:
+        entry = registry.get(name)
+        c = shared_parameters(settings)
+        entries.append(entry)
+        layouts.append(block_engine.block_layout(entry, _layout(entry, settings),
+                                                 for_law(c, entry.key)))
+    return [kernel is not None for kernel in block_engine.block_engines(entries, layouts)]
 
 
 def _initial_states(lanes: Sequence[Lane], settings: Settings, groups: dict[str, LawGroup],
