@@ -12,7 +12,7 @@ from indindo.diagrams import registry
 from indindo.diagrams.block_engine import MIN_BLOCK_LANES, BlockLayout, block_layout
 from indindo.diagrams.fast.params import UNIFORM_FIELDS, shared_parameters
 from indindo.diagrams.fast.state import lane_layout
-from indindo.diagrams.fast import Lane, prepare_lane_blocks, run_lanes
+from indindo.diagrams.fast import Lane, prepare_block_kernels, prepare_lane_blocks, run_lanes
 from indindo.diagrams.lanes import LANE_BLOCK
 
 N_STEPS = 300
@@ -121,8 +121,16 @@ def test_the_realistic_blocks_run_the_box_solve(realistic_both_ways):
     assert all(m["asked_beyond_limits"] == 1.0 for m in a.metrics)
 
 
+@pytest.fixture(scope="module")
+def options_alone_compiled():
+    """The block kernels of every ``OPTIONS_ALONE`` pair, in one compile child (the kernels
+    they share compile once); whether each pair has them."""
+    return prepare_block_kernels([(law, DEFAULT_SETTINGS.with_vehicle(vehicle))
+                                  for law, vehicle in OPTIONS_ALONE.values()])
+
+
 @pytest.fixture(scope="module", params=list(OPTIONS_ALONE))
-def option_both_ways(request):
+def option_both_ways(request, options_alone_compiled):
     """One law under one vehicle option alone (``OPTIONS_ALONE``), stepped both ways (the
     blocks' RMS_dw pairs are checked on the paper's and the realistic vehicle above)."""
     law, vehicle = OPTIONS_ALONE[request.param]
@@ -190,6 +198,15 @@ def test_prepare_lane_blocks_has_the_block_kernels_of_the_registered_laws():
 
 def test_prepare_lane_blocks_has_the_block_kernels_on_the_realistic_vehicle():
     assert all(prepare_lane_blocks(["indi"], REALISTIC).values())
+
+
+def test_prepare_lane_blocks_has_them_under_several_settings_at_once():
+    assert prepare_lane_blocks(["indi", "ndi"], [DEFAULT_SETTINGS, REALISTIC]) == {
+        "indi": True, "ndi": True}
+
+
+def test_every_option_alone_pair_has_its_block_kernels(options_alone_compiled):
+    assert options_alone_compiled == [True] * len(OPTIONS_ALONE)
 
 
 def test_lane_blocks_must_be_none_true_or_false():

@@ -28,8 +28,8 @@ from indindo.blocks.parameters import CASES
 from indindo.diagrams.fast import (N_EXO, Lane, fast_step, initial_loop_state,
                                    prepare_lane_blocks, run_lanes)
 laws, control = sys.argv[1].split(","), sys.argv[2] == "control"
-prepare_lane_blocks(laws, DEFAULT_SETTINGS)
-prepare_lane_blocks(laws, DEFAULT_SETTINGS.with_vehicle("realistic"))
+# both vehicles in one compile child: the kernels they share compile once
+prepare_lane_blocks(laws, [DEFAULT_SETTINGS, DEFAULT_SETTINGS.with_vehicle("realistic")])
 nominal, exo = CASES["nominal"], np.zeros(N_EXO)
 for law in laws:  # the lane-by-lane kernels: advance, and the one-lane step
     run_lanes([Lane(law, nominal)], DEFAULT_SETTINGS, n_steps=2, lane_blocks=False)
