@@ -15,40 +15,19 @@ import sys
 import tempfile
 from pathlib import Path
 
+from indindo.blocks._jit import kernel_sources_digest
+
 __all__ = ["source_digest", "engine_dir", "write_generated", "exec_generated"]
-
-_BUILTIN_SOURCES = None
-
 
 def source_digest(law_step) -> str:
     """Digest of the law's module and of every module the engine compiles with it (the
-    blocks and the diagrams, subpackages included)."""
-    global _BUILTIN_SOURCES
-    if _BUILTIN_SOURCES is None:
-        import indindo.blocks
-
-        files = [f for pkg in (Path(__file__), Path(indindo.blocks.__file__))
-                 for f in _package_sources(pkg.resolve().parent)]
-        h = hashlib.sha256()
-        for f in files:
-            if f.exists():
-                h.update(f.read_bytes())
-        _BUILTIN_SOURCES = h.hexdigest()
-    h = hashlib.sha256(_BUILTIN_SOURCES.encode())
+    blocks and the diagrams, subpackages included: ``blocks._jit.kernel_sources_digest``)."""
+    h = hashlib.sha256(kernel_sources_digest().encode())
     try:
         h.update(Path(inspect.getsourcefile(law_step.py_func)).read_bytes())
     except (TypeError, OSError):
         h.update(law_step.py_func.__code__.co_code)
     return h.hexdigest()[:16]
-
-
-def _package_sources(folder: Path) -> list[Path]:
-    """The ``.py`` files of the package ``folder`` and of its subpackages (folders with an
-    ``__init__.py``: the generated modules in ``__pycache__`` are not sources)."""
-    files = sorted(folder.glob("*.py"))
-    for sub in sorted(p for p in folder.iterdir() if (p / "__init__.py").is_file()):
-        files.extend(_package_sources(sub))
-    return files
 
 
 def engine_dir() -> Path:
