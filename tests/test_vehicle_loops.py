@@ -212,10 +212,12 @@ def test_rotor_speeds_after_a_commanded_step_follow_the_first_order_lag(constant
     # k = 0. Compared: the rotor speeds omega = sign(u) sqrt(|u|) recovered from the
     # measured feedback (u = F^-1 w_applied), normalised as (omega_k - c)/(omega_0 - c)
     # with c = sqrt(u_c), against exp(-t_k / tau_m). The wrench itself is F omega|omega|,
-    # not a first-order response in w.
+    # not a first-order response in w. On the python-control loop: the test law's fast
+    # engine would compile for half a minute, and the engines' agreement under rotor
+    # dynamics is tested on their own.
     tau, n = 0.03, 900
     settings = Settings().with_vehicle(VehicleOptions(rotor_dynamics=RotorDynamics(tau)))
-    run = simulate_fast(constant_law, CASES["nominal"], settings, n_steps=n)
+    run = simulate_control(constant_law, CASES["nominal"], settings, n_steps=n)
     F = allocation_matrix(settings.platform)
     u = run["w_applied"] @ allocation_inverse(F).T
     omega = np.sign(u) * np.sqrt(np.abs(u))
