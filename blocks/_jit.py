@@ -30,8 +30,8 @@ from pathlib import Path
 import numba
 from numba import njit
 
-__all__ = ["kernel", "small_kernel", "driver", "parallel_kernel", "package_sources",
-           "kernel_sources_digest", "drop_stale_caches"]
+__all__ = ["kernel", "small_kernel", "driver", "package_sources", "kernel_sources_digest",
+           "drop_stale_caches"]
 
 #: the folder holding the code folders (``blocks``, ``diagrams``, ``analysis``), as numba
 #: sees the sources' paths (absolute, no symbolic link resolved)
@@ -129,6 +129,3 @@ small_kernel = njit(cache=True, nogil=True, error_model="numpy", _nrt=False, inl
 #: ``driver(f)``: compiled code that may allocate (numba's runtime on): one-lane drivers
 #: of the engine, seeding of the random streams, analyses' simulation loops
 driver = njit(cache=True, nogil=True, error_model="numpy")
-#: ``parallel_kernel(f)``: a ``kernel`` whose ``prange`` loops run on numba's threads
-#: (the lane-by-lane step of a law's lanes)
-parallel_kernel = njit(cache=True, nogil=True, error_model="numpy", _nrt=False, parallel=True)

@@ -198,7 +198,6 @@ def run_lanes(lanes: Sequence[Lane], settings: Settings, *, n_steps: int | None 
             if progress is not None:
                 progress(done + min(plan.chunk, plan.n_total - done), plan.n_total)
     finally:
-        numba.set_num_threads(n_threads)
         streams.close()
     return _collect(plan, arrays, time.perf_counter() - t0, setup_time)
 
@@ -353,6 +352,20 @@ def _step_blocks(plan: BatchPlan, arrays: LaneArrays, key: str, b0: int, b1: int
                        bg.box_work, bg.box_status)
 
 
+def _step_lanes(plan: BatchPlan, arrays: LaneArrays, group: LawGroup, lanes: np.ndarray,
+                k0: int, n: int, exo_chunk: np.ndarray) -> None:
+    """The lanes ``lanes`` of ``group``, one by one, through the n steps of the chunk at k0
+    (a lane reads and writes its own rows only, and the wrench of its realisation's
+    reference lane, stepped before)."""
+    a = arrays
+    group.kernels.advance(lanes, group.layout.c0, group.layout.c1, group.entry.n_out, k0, n,
+                          a.x, a.x_next, a.y, exo_chunk, plan.exo_index, a.ref, plan.params,
+                          group.shared, group.params, a.active, a.diverged_step, a.sums,
+                          plan.k_ss, plan.ref_slot, plan.pair_index, a.w_chunk, a.pair_sums,
+                          plan.record_slot, plan.record_every, a.records, a.works,
+                          a.box_works, a.box_status)
+
+
 def _step_chunk(plan: BatchPlan, arrays: LaneArrays, streams: _Streams, tasks: list,
                 block_pairs: np.ndarray, i: int, n_threads: int) -> None:
     """Chunk ``i``: every law's blocks at once (they read no other lane), the next chunk
@@ -375,17 +388,17 @@ def _step_chunk(plan: BatchPlan, arrays: LaneArrays, streams: _Streams, tasks: l
             _step_blocks(plan, a, *task, done, n, buf)
     for future in stepping:
         future.result()
-    for group in plan.groups.values():
+    for group in plan.groups.values():  # the reference's group first
         if not group.one_by_one.size:
             continue
-        # no more threads than lanes: an idle thread would spin at the barrier
-        numba.set_num_threads(max(1, min(n_threads, group.one_by_one.size)))
-        group.kernels.advance(group.one_by_one, group.layout.c0, group.layout.c1,
-                              group.entry.n_out, done, n, a.x, a.x_next, a.y, buf,
-                              plan.exo_index, a.ref, plan.params, group.shared, group.params,
-                              a.active, a.diverged_step, a.sums, plan.k_ss, plan.ref_slot,
-                              plan.pair_index, a.w_chunk, a.pair_sums, plan.record_slot,
-                              plan.record_every, a.records, a.works, a.box_works, a.box_status)
+        # the group's lanes in slices on the threads, at most one slice per thread
+        slices = np.array_split(group.one_by_one, min(n_threads, group.one_by_one.size))
+        if len(slices) > 1:
+            for future in [streams.submit(_step_lanes, plan, a, group, lanes, done, n, buf)
+                           for lanes in slices]:
+                future.result()
+        else:
+            _step_lanes(plan, a, group, group.one_by_one, done, n, buf)
     if block_pairs.size:
         chunk_pair_sums(done, n, block_pairs, plan.ref_slot, plan.w_slot, plan.pair_index,
                         a.w_chunk, a.diverged_step, a.pair_sums)

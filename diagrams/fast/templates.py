@@ -29,9 +29,8 @@ ENGINE_TEMPLATE = '''\
 Do not edit: rewritten whenever the sources it compiles change (digest {digest}).
 """
 import numpy as np
-from numba import prange
 
-from indindo.blocks._jit import driver, parallel_kernel
+from indindo.blocks._jit import driver, kernel
 from indindo.blocks.references import path_output
 from indindo.diagrams.fast.kernels import allocate_and_fly, finish_step, sense_and_track
 from indindo.diagrams.fast.layout import (BOX_STATUS_SHAPE, BOX_WORK_SHAPE, EXO_D_EXT, N_EXO,
@@ -40,13 +39,14 @@ from indindo.diagrams.registry import S_OWN, S_REF, S_W
 from {module} import {name} as law_step
 
 
-@parallel_kernel
+@kernel
 def advance(members, c0, c1, n_own, k0, n, x, x_next, y, exo, exo_index, ref, lanes, c, p,
             active, diverged_step, sums, k_ss, ref_slot, pair_index, w_ref, pair_sums,
             record_slot, record_every, records, works, box_works, box_status):
-    """Step the group's active lanes through n steps from step k0 (lanes in parallel);
+    """Step the active lanes ``members`` of the group through n steps from step k0, one
+    after another (the batch steps slices of a group's lanes on its threads at once);
     ``ref`` (n, 24) is the reference of the chunk's steps."""
-    for g in prange(members.shape[0]):
+    for g in range(members.shape[0]):
         lane = members[g]
         if not active[lane]:
             continue
