@@ -6,8 +6,9 @@ its cold start (an empty numba cache) are measured on their own: once for the pa
 pair and once for every registered law. The fast engine is registry-driven, so the speed
 per lane-step is measured for the paper's pair at 40 lanes and for each law alone, and
 the cost of the realistic-vehicle options (MODEL.md S16) per lane-step: every option off
-(the paper's model) against every option on (the realistic preset), and each option alone,
-in the same process, interleaved.
+(the paper's model) against every option on (the realistic preset), each option alone, and
+the preset with each of its options off in turn, in the same process, interleaved, every
+variant in lane blocks.
 
 How the cost scales with the batch: microseconds per lane-step at 1, 64, 1000 and 10^4
 lanes (about 10^7 lane-steps each, so fewer steps for the larger batches), split into the
@@ -259,20 +260,23 @@ def _speed_case(case_name: str):
 
 def per_lane_step(controllers: Sequence[str] = PAPER_CONTROLLERS, n_lanes: int = 40,
                   n_steps: int = 10000, case_name: str = SPEED_CASE,
-                  settings: Settings = DEFAULT_SETTINGS) -> dict:
+                  settings: Settings = DEFAULT_SETTINGS,
+                  lane_blocks: bool | None = None) -> dict:
     """Fast-engine microseconds per lane-step of ``n_lanes`` lanes (the controllers in turn).
 
     The lanes are realisations of one case, every controller on each (common random
-    numbers, as in a campaign), under ``settings`` (the vehicle options among them); the
-    kernels are compiled before the clock starts. ``diverged`` counts the lanes that
-    stopped early (their remaining steps cost nothing, so the figure is then low).
+    numbers, as in a campaign), under ``settings`` (the vehicle options among them),
+    stepped as ``run_lanes``' ``lane_blocks`` says; the kernels are compiled before the
+    clock starts. ``diverged`` counts the lanes that stopped early (their remaining steps
+    cost nothing, so the figure is then low).
     """
     from indindo.diagrams.fast import run_lanes
 
     lanes = _lanes_of(controllers, n_lanes, case_name)
-    run_lanes(lanes, settings, n_steps=2)  # JIT warm-up
+    run_lanes(lanes, settings, n_steps=2, lane_blocks=lane_blocks)  # JIT warm-up
     t = time.perf_counter()
-    res = run_lanes(lanes, settings, n_steps=n_steps, reference=controllers[0])
+    res = run_lanes(lanes, settings, n_steps=n_steps, reference=controllers[0],
+                    lane_blocks=lane_blocks)
     wall = time.perf_counter() - t
     return {"controllers": list(controllers), "lanes": n_lanes, "n_steps": n_steps,
             "wall_s": wall, "us_per_lane_step": wall / (n_lanes * n_steps) * 1e6,
@@ -481,21 +485,30 @@ def machine_peak(matmul_size: int = 2048, repeats: int = 3) -> dict:
 
 def vehicle_variants() -> dict[str, Settings]:
     """The settings whose cost ``vehicle_cost`` measures: every option off, every option on
-    (the realistic preset), and each registered vehicle option alone
-    (``diagrams.vehicle_options.alone_variants``)."""
+    (the realistic preset), each registered vehicle option alone
+    (``diagrams.vehicle_options.alone_variants``), and the realistic preset with each of its
+    options off in turn (``"all on, <option> off (realistic)"``: what that option costs
+    within the realistic vehicle)."""
+    from indindo.blocks.vehicle import REALISTIC_VEHICLE
     from indindo.diagrams import vehicle_options
 
     return {"all off (paper)": DEFAULT_SETTINGS.with_vehicle("paper"),
             "all on (realistic)": DEFAULT_SETTINGS.with_vehicle("realistic"),
             **{label: DEFAULT_SETTINGS.with_vehicle(vehicle)
-               for label, vehicle in vehicle_options.alone_variants().items()}}
+               for label, vehicle in vehicle_options.alone_variants().items()},
+            **{f"all on, {e.label} off (realistic)":
+               DEFAULT_SETTINGS.with_vehicle(e.write(REALISTIC_VEHICLE, e.off))
+               for e in vehicle_options.entries() if e.is_on(REALISTIC_VEHICLE)}}
 
 
 def vehicle_cost(controllers: Sequence[str] = PAPER_CONTROLLERS, n_lanes: int = 40,
                  n_steps: int = 10000, case_name: str = SPEED_CASE,
-                 repeats: int = 3) -> dict:
+                 repeats: int = 3, lane_blocks: bool | None = None) -> dict:
     """Microseconds per lane-step under each of ``vehicle_variants``, measured in turn
     ``repeats`` times (the fastest of each kept: the least disturbed by other load).
+    ``lane_blocks=True`` steps every variant in lane blocks (compiling the block kernels
+    the cache lacks first), so that the variants compare like with like; by default a
+    variant whose layout is no preset's steps lane by lane until its kernels are compiled.
 
     Returns ``{"variants": {name: per_lane_step figures}, "on_over_off": ratio}``.
     """
@@ -503,12 +516,13 @@ def vehicle_cost(controllers: Sequence[str] = PAPER_CONTROLLERS, n_lanes: int = 
     best: dict[str, dict] = {}
     for _ in range(repeats):
         for name, settings in variants.items():
-            row = per_lane_step(controllers, n_lanes, n_steps, case_name, settings)
+            row = per_lane_step(controllers, n_lanes, n_steps, case_name, settings,
+                                lane_blocks)
             if name not in best or row["us_per_lane_step"] < best[name]["us_per_lane_step"]:
                 best[name] = row
     off = best["all off (paper)"]["us_per_lane_step"]
     return {"case": case_name, "lanes": n_lanes, "n_steps": n_steps, "repeats": repeats,
-            "variants": best,
+            "lane_blocks": lane_blocks, "variants": best,
             "on_over_off": best["all on (realistic)"]["us_per_lane_step"] / off}
 
 
@@ -635,14 +649,15 @@ def run(args: argparse.Namespace) -> int:
     for key, us in each.items():
         print(f"     {key:<10} {fixed(us, 3):>9} us")
 
-    cost = vehicle_cost()
+    cost = vehicle_cost(lane_blocks=True)
     info["vehicle_cost"] = cost
     off = cost["variants"]["all off (paper)"]["us_per_lane_step"]
     print(f"\n   vehicle options (MODEL.md S16), paper pair, {cost['lanes']} lanes, "
-          f"{cost['n_steps']} steps, fastest of {cost['repeats']}:")
+          f"{cost['n_steps']} steps, fastest of {cost['repeats']}, every variant in lane "
+          f"blocks (their kernels compiled first, once per machine):")
     for name, row in cost["variants"].items():
         note = f"  ({row['diverged']} lanes diverged)" if row["diverged"] else ""
-        print(f"     {name:<20} {fixed(row['us_per_lane_step'], 3):>9} us   "
+        print(f"     {name:<42} {fixed(row['us_per_lane_step'], 3):>9} us   "
               f"x{fixed(row['us_per_lane_step'] / off, 2):>5}{note}")
     print(f"     all on / all off: x{fixed(cost['on_over_off'], 2)}")
 

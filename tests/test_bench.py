@@ -95,6 +95,16 @@ def test_the_all_off_variant_is_the_paper_model():
     assert bench.vehicle_variants()["all off (paper)"].vehicle.is_paper_model
 
 
+def test_each_leave_one_out_variant_is_the_realistic_preset_less_that_option():
+    from indindo.blocks.vehicle import REALISTIC_VEHICLE
+    from indindo.diagrams import vehicle_options
+
+    on = [e for e in vehicle_options.entries() if e.is_on(REALISTIC_VEHICLE)]
+    variants = bench.vehicle_variants()
+    assert [variants[f"all on, {e.label} off (realistic)"].vehicle for e in on] == [
+        e.write(REALISTIC_VEHICLE, e.off) for e in on]
+
+
 def test_per_lane_step_runs_under_the_given_settings():
     from indindo.blocks.parameters import DEFAULT_SETTINGS
 
