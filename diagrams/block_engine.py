@@ -37,6 +37,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import subprocess
 import sys
 import warnings
@@ -58,7 +59,7 @@ from .registry import S_OWN, Controller
 
 __all__ = ["MIN_BLOCK_LANES", "LLVM_OPTIONS", "AVX512_VECTOR_WIDTH", "BlockLayout",
            "step_arguments", "block_text", "import_generated", "compiled_mark", "llvm_options",
-           "block_engines", "compile_blocks", "block_layout"]
+           "block_engines", "usable_cpus", "compile_blocks", "block_layout"]
 
 #: a group of fewer lanes steps lane by lane, and so do fewer lanes beyond a group's last
 #: full block: a block computes all its LANE_BLOCK lanes, each about a quarter of a lane
@@ -240,7 +241,7 @@ def block_engines(entries: list[Controller], layouts: list[BlockLayout],
                   compile_missing: list[bool] | None = None) -> list:
     """The compiled block kernels of each (law, layout), or None where there are none.
 
-    Compiles the missing ones first, all in one child process (``compile_blocks``), where
+    Compiles the missing ones first, in child processes at once (``compile_blocks``), where
     ``compile_missing`` says so (default: everywhere); elsewhere a missing one is None.
     """
     out: list = [None] * len(entries)
@@ -277,16 +278,33 @@ def block_engines(entries: list[Controller], layouts: list[BlockLayout],
     return out
 
 
-def compile_blocks(jobs: list[dict]) -> str:
-    """Compile the block kernels of ``jobs`` into numba's cache in a child process (the
-    LLVM options of ``llvm_options`` stay in it); the child's last error line if it
-    failed, else ``""``."""
-    cmd = [sys.executable, "-c", _CHILD, json.dumps(llvm_options()), json.dumps(jobs)]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    if done.returncode == 0:
-        return ""
-    lines = [line for line in done.stderr.splitlines() if line.strip()]
-    return lines[-1] if lines else f"compile child exited with {done.returncode}"
+def usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity where the system says, else all)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def compile_blocks(jobs: list[dict], children: int | None = None) -> str:
+    """Compile the block kernels of ``jobs`` into numba's cache in child processes (the
+    LLVM options of ``llvm_options`` stay in them), at the same time: ``children`` of them
+    (default ``usable_cpus()``, at most one per job), each a share of the jobs dealt in
+    turn (a child compiles the kernels its jobs share once). The last error line of the
+    first child that failed, else ``""``; the jobs of the others are compiled."""
+    n = max(1, min(len(jobs), children or usable_cpus()))
+    options = json.dumps(llvm_options())
+    running = [subprocess.Popen([sys.executable, "-c", _CHILD, options, json.dumps(jobs[i::n])],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+               for i in range(n)]
+    problems = []
+    for child in running:
+        _, err = child.communicate()
+        if child.returncode != 0:
+            lines = [line for line in err.splitlines() if line.strip()]
+            problems.append(lines[-1] if lines else
+                            f"compile child exited with {child.returncode}")
+    return problems[0] if problems else ""
 
 
 def block_layout(entry: Controller, lanes, c: Shared) -> BlockLayout:

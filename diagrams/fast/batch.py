@@ -457,8 +457,8 @@ def prepare_lane_blocks(controllers: Sequence[str],
     not there yet; whether each law has them (under every one of the settings).
 
     ``run_lanes`` does this by itself when it first needs them; calling it first moves the
-    compilation (once per machine) out of the first run. Several settings compile in one
-    child (``prepare_block_kernels``), which compiles the kernels they share once.
+    compilation (once per machine) out of the first run. Several settings compile
+    together (``prepare_block_kernels``).
     """
     many = [settings] if isinstance(settings, Settings) else list(settings)
     pairs = [(name, s) for s in many for name in controllers]
@@ -471,7 +471,8 @@ def prepare_lane_blocks(controllers: Sequence[str],
 
 def prepare_block_kernels(pairs: Sequence[tuple[str, Settings]]) -> list[bool]:
     """Compile the block kernels of each (controller, settings) pair into numba's cache if
-    they are not there yet, all in one compile child; whether each pair has them."""
+    they are not there yet, in compile children at once, one per CPU, each a share of the
+    pairs (``block_engine.compile_blocks``); whether each pair has them."""
     entries, layouts = [], []
     for name, settings in pairs:
         entry = registry.get(name)
