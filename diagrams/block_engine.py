@@ -238,8 +238,10 @@ _FAILED: set[str] = set()
 
 
 def block_engines(entries: list[Controller], layouts: list[BlockLayout],
-                  compile_missing: list[bool] | None = None) -> list:
-    """The compiled block kernels of each (law, layout), or None where there are none.
+                  compile_missing: list[bool] | None = None,
+                  children: int | None = None) -> list:
+    """The compiled block kernels of each (law, layout), or None where there are none
+    (``children``: the compile children at most, as ``compile_blocks``).
 
     Compiles the missing ones first, in child processes at once (``compile_blocks``), where
     ``compile_missing`` says so (default: everywhere); elsewhere a missing one is None.
@@ -266,7 +268,7 @@ def block_engines(entries: list[Controller], layouts: list[BlockLayout],
                              "name": name, "path": str(path), "layout": layout.__dict__})
             pending[i] = (ident, name, path)
     if jobs:
-        problem = compile_blocks(jobs)
+        problem = compile_blocks(jobs, children)
         if problem:
             warnings.warn(f"lane blocks unavailable, stepping lane by lane: {problem}",
                           RuntimeWarning, stacklevel=3)

@@ -1,5 +1,6 @@
 """The fast engine's lane blocks (MODEL.md S10): bit for bit the lane-by-lane step."""
 
+import os
 from dataclasses import replace
 
 import numpy as np
@@ -9,7 +10,8 @@ from indindo.blocks.estimation import PoseSensor, StateEstimation
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
 from indindo.blocks.vehicle import REALISTIC_VEHICLE, VehicleOptions
 from indindo.diagrams import registry
-from indindo.diagrams.block_engine import MIN_BLOCK_LANES, BlockLayout, block_layout
+from indindo.diagrams.block_engine import (MIN_BLOCK_LANES, BlockLayout, block_layout,
+                                          compile_blocks, usable_cpus)
 from indindo.diagrams.fast.params import UNIFORM_FIELDS, shared_parameters
 from indindo.diagrams.fast.state import lane_layout
 from indindo.diagrams.fast import Lane, prepare_block_kernels, prepare_lane_blocks, run_lanes
@@ -263,3 +265,14 @@ def test_a_short_horizon_steps_the_same_in_blocks_and_lane_by_lane():
     settings = replace(DEFAULT_SETTINGS, duration=0.01)
     a, b = (run_lanes(lanes, settings, n_steps=1, lane_blocks=blocks) for blocks in (True, False))
     assert [list(m.values()) for m in a.metrics] == [list(m.values()) for m in b.metrics]
+
+
+def test_the_compile_children_are_at_least_one_and_at_most_the_cpus():
+    assert 1 <= usable_cpus() <= (os.cpu_count() or 1)
+
+
+def test_a_failed_compile_child_gives_its_last_error_line():
+    # a job naming no registered law and no importable module: the child fails, one line
+    problem = compile_blocks([{"key": "no_such_law", "module": "no_such_module", "name": "x",
+                               "path": "x.py", "layout": {}}] * 2, children=2)
+    assert "no_such_module" in problem

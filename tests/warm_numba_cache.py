@@ -1,15 +1,17 @@
 """Compile the kernels every test module needs into numba's on-disk cache, once, before the
 parallel test workers start (``make test``): otherwise each worker compiles them again.
 
-First every law's lane-block kernels on the paper's and the realistic vehicle
-(``fast.prepare_lane_blocks``: compile children at once, one per CPU). Then the laws are
-split between two processes that run at the same time (one core each): each compiles its
-laws' lane-by-lane kernels (``advance``, which small batches and the vehicle options beyond
-the presets step with, and the one-lane ``step`` of ``fast_step``), runs a few steps of a
-tiny campaign per law on both vehicles, and the second also runs the python-control engine,
+The laws are split between two processes that compile at the same time (one core each);
+each compiles its laws' lane-block kernels (``fast.prepare_lane_blocks``, the fast
+engine's batches on the paper's and the realistic vehicle, in one compile child), their
+lane-by-lane kernels (``advance``, which small batches and the vehicle options beyond the
+presets step with, and the one-lane ``step`` of ``fast_step``), runs a few steps of a tiny
+campaign per law on both vehicles, and the second also runs the python-control engine,
 which compiles the python-control blocks' kernels. Without the lane-by-lane kernels here,
 the first test worker to need one compiles it (a quarter of a minute a law), and another
-worker may compile it again at the same time.
+worker may compile it again at the same time. (Every block kernel first, in compile
+children one per core, then the groups, was slower: the groups then wait for the last
+compile.)
 """
 
 from __future__ import annotations
@@ -25,8 +27,13 @@ from indindo.analysis.campaign import paper_cases, run_campaign
 from indindo.blocks.parameters import DEFAULT_SETTINGS
 import numpy as np
 from indindo.blocks.parameters import CASES
-from indindo.diagrams.fast import N_EXO, Lane, fast_step, initial_loop_state, run_lanes
+from indindo.diagrams.fast import (N_EXO, Lane, fast_step, initial_loop_state,
+                                   prepare_lane_blocks, run_lanes)
 laws, control = sys.argv[1].split(","), sys.argv[2] == "control"
+# both vehicles in one compile child (the two groups already share the cores): the
+# kernels they share compile once
+prepare_lane_blocks(laws, [DEFAULT_SETTINGS, DEFAULT_SETTINGS.with_vehicle("realistic")],
+                    children=1)
 nominal, exo = CASES["nominal"], np.zeros(N_EXO)
 for law in laws:  # the lane-by-lane kernels: advance, and the one-lane step
     run_lanes([Lane(law, nominal)], DEFAULT_SETTINGS, n_steps=2, lane_blocks=False)
@@ -42,13 +49,6 @@ for vehicle in ("paper", "realistic"):
                      controllers=laws, reference=laws[0], reps=1, engine="control")
 """
 
-_BLOCKS = """
-from indindo.blocks.parameters import DEFAULT_SETTINGS
-from indindo.diagrams import registry
-from indindo.diagrams.fast import prepare_lane_blocks
-prepare_lane_blocks(registry.keys(), [DEFAULT_SETTINGS, DEFAULT_SETTINGS.with_vehicle("realistic")])
-"""
-
 GROUPS = (("indi,ndi_ndo,ndi", "fast"), ("ndi_mbo,ndi_eso", "control"))
 
 
@@ -60,11 +60,6 @@ def main() -> int:
         print("compiling the kernels the tests need (once per install, about 4 minutes on "
               "two cores; later runs load them in seconds)", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
-    # first every law's lane-block kernels on both vehicles: the compile children share
-    # the cores (one per CPU); then the two groups at once
-    code = subprocess.Popen([sys.executable, "-c", _BLOCKS]).wait()
-    if code:
-        return code
     children = [subprocess.Popen([sys.executable, "-c", _CHILD, laws, engine])
                 for laws, engine in GROUPS]
     code = max(child.wait() for child in children)

@@ -450,29 +450,31 @@ def _collect(plan: BatchPlan, arrays: LaneArrays, wall_time: float,
                        plan.reference, setup_time, plan.chunk)
 
 
-def prepare_lane_blocks(controllers: Sequence[str],
-                        settings: Settings | Sequence[Settings]) -> dict[str, bool]:
+def prepare_lane_blocks(controllers: Sequence[str], settings: Settings | Sequence[Settings],
+                        *, children: int | None = None) -> dict[str, bool]:
     """Compile the block kernels (``diagrams.block_engine``) of ``controllers`` under
     ``settings`` (one, or several: every law under each) into numba's cache, if they are
     not there yet; whether each law has them (under every one of the settings).
 
     ``run_lanes`` does this by itself when it first needs them; calling it first moves the
     compilation (once per machine) out of the first run. Several settings compile
-    together (``prepare_block_kernels``).
+    together (``prepare_block_kernels``, in at most ``children`` compile children).
     """
     many = [settings] if isinstance(settings, Settings) else list(settings)
     pairs = [(name, s) for s in many for name in controllers]
     have: dict[str, bool] = {}
-    for (name, _), ok in zip(pairs, prepare_block_kernels(pairs)):
+    for (name, _), ok in zip(pairs, prepare_block_kernels(pairs, children=children)):
         key = registry.get(name).key
         have[key] = have.get(key, True) and ok
     return have
 
 
-def prepare_block_kernels(pairs: Sequence[tuple[str, Settings]]) -> list[bool]:
+def prepare_block_kernels(pairs: Sequence[tuple[str, Settings]], *,
+                          children: int | None = None) -> list[bool]:
     """Compile the block kernels of each (controller, settings) pair into numba's cache if
-    they are not there yet, in compile children at once, one per CPU, each a share of the
-    pairs (``block_engine.compile_blocks``); whether each pair has them."""
+    they are not there yet, in compile children at once, each a share of the pairs
+    (``block_engine.compile_blocks``: at most ``children`` of them, default one per CPU);
+    whether each pair has them."""
     entries, layouts = [], []
     for name, settings in pairs:
         entry = registry.get(name)
@@ -480,7 +482,8 @@ def prepare_block_kernels(pairs: Sequence[tuple[str, Settings]]) -> list[bool]:
         entries.append(entry)
         layouts.append(block_engine.block_layout(entry, _layout(entry, settings),
                                                  for_law(c, entry.key)))
-    return [kernel is not None for kernel in block_engine.block_engines(entries, layouts)]
+    return [kernel is not None
+            for kernel in block_engine.block_engines(entries, layouts, children=children)]
 
 
 def _initial_states(lanes: Sequence[Lane], settings: Settings, groups: dict[str, LawGroup],
