@@ -24,7 +24,7 @@ def compiles(monkeypatch, tmp_path):
     monkeypatch.setattr(block_engine, "_FAILED", set())
     monkeypatch.setattr(block_engine, "compiled_mark", lambda path: tmp_path / "absent")
     monkeypatch.setattr(block_engine, "compile_blocks",
-                        lambda jobs: asked.extend(j["key"] for j in jobs) or "")
+                        lambda jobs, children=None: asked.extend(j["key"] for j in jobs) or "")
     return asked
 
 
