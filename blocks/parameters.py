@@ -422,6 +422,8 @@ class Settings:
                                  f"box-constrained allocation needs a square F), "
                                  f"got {show(self.platform.n_rotors)}")
             limits.upper(self.platform)  # u_max from TW: a one-line error when unusable
+        if self.vehicle.changes_effectiveness:  # a bad matrix is one line, before any run
+            self.vehicle.plant_effectiveness(self.platform)
         if self.vehicle.state_estimation is not None:
             # the pose rate divides the loop rate and the correction does not overshoot
             estimator_constants(self.vehicle.state_estimation, self.sample_time)

@@ -170,6 +170,7 @@ PLANT_OUTPUTS = signals(("p", 3), ("v", 3), ("R", 9), ("Omega", 3),
 
 
 def plant(platform: Platform, body: RigidBody, sample_time: float, *,
+          effectiveness: np.ndarray | None = None,
           name: str = "plant") -> ct.NonlinearIOSystem:
     """The vehicle as a discrete-time python-control system (S3, S10 step 5).
 
@@ -184,8 +185,12 @@ def plant(platform: Platform, body: RigidBody, sample_time: float, *,
         ``p, v, R, Omega`` of the state; ``acc`` the true world-frame acceleration
         ``v_dot(x_k, w_{k-1}, v_wind,k-1)`` (what an ideal accelerometer reads, S5);
         ``w_applied`` the wrench ``F u_{k-1}`` acting over the last step.
+
+    ``effectiveness`` : the plant's true (6, N) control effectiveness, in place of ``F``
+    (``VehicleOptions.plant_effectiveness``, S16.11); None: ``F``.
     """
-    F = allocation_matrix(platform)
+    F = allocation_matrix(platform) if effectiveness is None else np.array(effectiveness,
+                                                                          dtype=float)
     n_u = F.shape[1]
     mass, J, J_inv, drag, r_cp, g = body.arrays()
 

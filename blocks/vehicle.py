@@ -12,28 +12,31 @@ paper's model (every option off). The options are
 - ``Latency``: whole samples of delay on the IMU path and on the command path
   (``delay_line_step`` below);
 - ``state_estimation``: every law reads the state estimated from a pose sensor and the
-  IMU (``blocks.estimation.StateEstimation``) instead of the true one.
+  IMU (``blocks.estimation.StateEstimation``) instead of the true one;
+- ``RotorErrors``: the true rotors' thrust, torque and tilt differ from the model the
+  allocation and the laws invert; an option whose value has ``plant_effectiveness``
+  changes the plant's control effectiveness (``VehicleOptions.plant_effectiveness``).
 
 Bad values raise a one-line ``ValueError`` naming the field and the value.
 """
 
 from __future__ import annotations
 
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields, replace
 
 import numpy as np
 
 from ._jit import kernel
 from ._lazy import control as ct
 from .airframe import Platform
-from .allocation import rotor_geometry
+from .allocation import allocation_inverse, allocation_matrix, rotor_geometry
 from .signals import vec
 from .estimation import StateEstimation
 from .validators import (MAX_DELAY_SAMPLES, finite, flag, instance_of, integer, one_of, positive,
                          positive_argument, show)
 
 __all__ = [
-    "RotorLimits", "RotorDynamics", "Latency", "VehicleOptions", "REALISTIC_VEHICLE",
+    "RotorLimits", "RotorDynamics", "Latency", "RotorErrors", "VehicleOptions", "REALISTIC_VEHICLE",
     "DEFAULT_THRUST_TO_WEIGHT", "DEFAULT_ALLOCATION_WEIGHTS", "DEFAULT_ROTOR_TIME_CONSTANT",
     "ROTOR_FEEDBACKS", "WRENCH_FEEDBACKS", "MAX_DELAY_SAMPLES", "delay_line_step",
     "delay_line_fill", "delay_line",
@@ -214,6 +217,48 @@ class Latency:
 
 # -------------------------------------------------------------------- all of them
 @dataclass(frozen=True)
+class RotorErrors:
+    """The true rotors differ from the model the allocation and the laws invert (S16.11).
+
+    The plant's thrust and torque coefficients are ``thrust_ratio`` and ``torque_ratio``
+    times the platform's, and both tilt angles of every rotor are off by
+    ``tilt_error_deg``; the laws keep the nominal ``F``. The plant feels
+    ``W F u`` for the rotor inputs ``u``, ``W = F_true F^-1`` (``wrench_map``).
+    The defaults: rotors 20 % weaker than modelled, a worn propeller or a sagging battery.
+    """
+
+    thrust_ratio: float = 0.8      # true c_f over the platform's [-]
+    torque_ratio: float = 0.8      # true c_t over the platform's [-]
+    tilt_error_deg: float = 0.0    # true tilt angles minus the platform's [deg]
+
+    def __post_init__(self):
+        for name in ("thrust_ratio", "torque_ratio"):
+            positive("RotorErrors", name, getattr(self, name))
+        value = float(finite("RotorErrors", "tilt_error_deg", self.tilt_error_deg))
+        if abs(value) >= 90.0:
+            raise ValueError(f"RotorErrors.tilt_error_deg must be in (-90, 90), "
+                             f"got {show(self.tilt_error_deg)}")
+
+    def true_platform(self, platform: Platform) -> Platform:
+        """The platform of the true rotors."""
+        return replace(platform, thrust_coefficient=platform.thrust_coefficient
+                       * self.thrust_ratio,
+                       torque_coefficient=platform.torque_coefficient * self.torque_ratio,
+                       radial_tilt_deg=platform.radial_tilt_deg + self.tilt_error_deg,
+                       tangential_tilt_deg=platform.tangential_tilt_deg + self.tilt_error_deg)
+
+    def wrench_map(self, platform: Platform) -> np.ndarray:
+        """``W = F_true F^-1`` (6, 6): the wrench the plant feels for a commanded wrench
+        the nominal allocation turns into rotor inputs."""
+        return (allocation_matrix(self.true_platform(platform))
+                @ allocation_inverse(allocation_matrix(platform)))
+
+    def plant_effectiveness(self, platform: Platform, F: np.ndarray) -> np.ndarray:
+        """``W F``: the effectiveness ``F`` so far with the true rotors' errors."""
+        return self.wrench_map(platform) @ F
+
+
+@dataclass(frozen=True)
 class VehicleOptions:
     """The realistic-vehicle options (S16); the default is the paper's model.
 
@@ -227,6 +272,7 @@ class VehicleOptions:
     specific_force: bool = False
     latency: Latency = field(default_factory=Latency)
     state_estimation: StateEstimation | None = None
+    rotor_errors: RotorErrors | None = None
 
     def __post_init__(self):
         w = "VehicleOptions"
@@ -236,6 +282,42 @@ class VehicleOptions:
         instance_of(w, "latency", self.latency, Latency)
         instance_of(w, "state_estimation", self.state_estimation, StateEstimation,
                     optional=True)
+        instance_of(w, "rotor_errors", self.rotor_errors, RotorErrors, optional=True)
+
+    @property
+    def changes_effectiveness(self) -> bool:
+        """True when an option changes the plant's control effectiveness: its value has a
+        ``plant_effectiveness`` method (S16.11)."""
+        return bool(self._effectiveness_changes())
+
+    def plant_effectiveness(self, platform: Platform) -> np.ndarray:
+        """The plant's true control effectiveness under the options (S16.11): the (6, N)
+        matrix that maps the rotor inputs the plant receives to the wrench it feels.
+
+        It starts from the nominal ``F`` of ``platform`` (which the allocation and the laws
+        keep using) and passes it through ``value.plant_effectiveness(platform, F)`` of
+        every option whose value has that method, in field order; with none it is ``F``.
+        A result that is not a finite matrix of ``F``'s shape is a one-line ``ValueError``
+        naming the option.
+        """
+        F = allocation_matrix(platform)
+        for name, change in self._effectiveness_changes():
+            out = np.asarray(change(platform, F), dtype=float)
+            if out.shape != F.shape or not np.all(np.isfinite(out)):
+                raise ValueError(f"VehicleOptions.{name}.plant_effectiveness must return a "
+                                 f"finite {F.shape} matrix, got "
+                                 + (f"shape {out.shape}" if out.shape != F.shape
+                                    else "non-finite entries"))
+            F = out
+        return F
+
+    def _effectiveness_changes(self) -> list:
+        changes = []
+        for f in fields(self):
+            change = getattr(getattr(self, f.name), "plant_effectiveness", None)
+            if callable(change):
+                changes.append((f.name, change))
+        return changes
 
     @property
     def is_paper_model(self) -> bool:

@@ -108,8 +108,11 @@ def _shared_blocks(settings: Settings, case: Case) -> list[Block]:
     Ts = settings.sample_time
     body = RigidBody.from_case(settings.platform, case, settings.options)
     vehicle = settings.vehicle
+    effectiveness = (vehicle.plant_effectiveness(settings.platform)
+                     if vehicle.changes_effectiveness else None)
     return [
-        Block("plant", len(PLANT_STATES), plant, settings.platform, body, Ts),
+        Block("plant", len(PLANT_STATES), plant, settings.platform, body, Ts,
+              effectiveness=effectiveness),
         Block("reference", 0, reference_block, settings, Ts),
         Block("imu", 0, specific_force_imu, case.sensor, settings.platform.gravity, Ts)
         if vehicle.specific_force else Block("imu", 0, imu, case.sensor, Ts),
@@ -154,7 +157,7 @@ def shared_sources(settings: Settings, entry: Controller | None = None) -> dict[
         sources["acc_meas"] = "imu_acc_delay.y"
     if delayed:
         sources["Omega_meas"] = "imu_gyro_delay.y"
-    if vehicle.rotor_dynamics is not None:
+    if vehicle.rotor_dynamics is not None or vehicle.changes_effectiveness:
         sources["w_applied"] = "applied_wrench.w"
     if _reads_delayed_wrench(settings, entry):
         sources["w_applied"] = "wrench_delay.y"
@@ -262,18 +265,19 @@ def vehicle_blocks(settings: Settings):
         connections.append(["command_delay.x", command])
         command = "command_delay.y"
     dynamics = vehicle.rotor_dynamics
-    if dynamics is None:
-        connections.append(["plant.u", command])
-    else:
+    if dynamics is not None:
         _rotor_blocks(settings, dynamics, command, blocks, connections, ignored)
+    elif vehicle.changes_effectiveness:
+        _nominal_wrench_blocks(settings, command, blocks, connections, ignored)
+    else:
+        connections.append(["plant.u", command])
     d_wrench = vehicle.latency.wrench_samples
     if d_wrench:
         # matched IMU latency: the applied wrench through a delay line like the IMU's; the
         # laws that read the IMU read its output (shared_sources), the others ignore it
         blocks.append((Block("wrench_delay", 6 * d_wrench, delay_line, d_wrench, 6, Ts),
                        _tile("w_hover", d_wrench)))
-        connections.append(["wrench_delay.x", _SHARED_SOURCES["w_applied"]
-                            if dynamics is None else "applied_wrench.w"])
+        connections.append(["wrench_delay.x", shared_sources(settings)["w_applied"]])
     if estimation is not None:
         acc = "acc_world.acc_meas" if vehicle.specific_force else raw_acc
         gyro = "imu_gyro_delay.y" if d_imu else "imu.Omega_meas"
@@ -306,6 +310,20 @@ def _estimation_blocks(settings: Settings, estimation: StateEstimation, acc: str
                     ["tracking_error.p", "plant.p"], ["tracking_error.R", "plant.R"]]
     connections += _reference_connections("tracking_error")
     ignored += ["tracking.e_p", "tracking.e_R"]  # the estimate's errors: the loop's are true
+
+
+def _nominal_wrench_blocks(settings: Settings, command: str, blocks: list,
+                           connections: list, ignored: list) -> None:
+    """The part of ``vehicle_blocks`` for an option that changes the plant's control
+    effectiveness without rotor dynamics (S16.11): the plant feels its true effectiveness
+    times the command, the laws read the nominal ``F u_k-1`` of the command it received
+    (``command_memory``, ``applied_wrench``), as without the option."""
+    Ts, n_u = settings.sample_time, int(settings.platform.n_rotors)
+    blocks += [(Block("command_memory", n_u, delay_line, 1, n_u, Ts), _tile("u_hover", 1)),
+               (Block("applied_wrench", 0, _applied_wrench, settings.platform, Ts), None)]
+    connections += [["plant.u", command], ["command_memory.x", command],
+                    ["applied_wrench.u", "command_memory.y"]]
+    ignored.append("plant.w_applied")  # the true wrench: the laws read the nominal one
 
 
 def _rotor_blocks(settings: Settings, dynamics: RotorDynamics, command: str, blocks: list,

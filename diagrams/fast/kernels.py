@@ -113,6 +113,8 @@ def vehicle_sense(k, x, exo, acc, bias_acc, bias_gyro, c, x_next, y):
             for i in range(6):
                 u_fb[i] = x[c.o_memory + i]
         matvec(c.F, u_fb, w_applied)
+    elif c.o_memory >= 0:  # the plant's effectiveness is not F (S16.11): the nominal F u_k-1
+        matvec(c.F, x[c.o_memory:c.o_memory + 6], w_applied)
     else:
         for i in range(W_HELD_END - W_HELD):
             w_applied[i] = x[W_HELD + i]
@@ -235,7 +237,9 @@ def allocate_in_box(c, box_work, box_status, y):
 @small_kernel
 def vehicle_drive(x, c, x_next, y):
     """Command delay and rotors under the vehicle options (S16), from the allocation's
-    ``u``; writes the wrench the plant holds over the step into ``x_next``."""
+    ``u``; writes the wrench the plant holds over the step into ``x_next``: its true
+    effectiveness ``c.F_plant`` (S16.11; ``F`` unless an option changes it) times the
+    rotor inputs it receives."""
     u = y[S_U:S_U + 6]
     command = y[S_COMMAND:S_COMMAND_END]
     if c.d_cmd > 0:
@@ -257,9 +261,12 @@ def vehicle_drive(x, c, x_next, y):
         elif c.feedback == FEEDBACK_COMMANDED:
             for i in range(6):
                 x_next[c.o_memory + i] = u[i]
-        matvec(c.F, u_mean, w_applied)
+        matvec(c.F_plant, u_mean, w_applied)
     else:
-        matvec(c.F, command, w_applied)
+        matvec(c.F_plant, command, w_applied)
+        if c.o_memory >= 0:  # the command the plant received, for the laws' F u_k-1
+            for i in range(6):
+                x_next[c.o_memory + i] = command[i]
 
 
 @small_kernel

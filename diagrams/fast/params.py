@@ -25,7 +25,8 @@ from .layout import FEEDBACK_MEASURED, N_PLANT
 __all__ = ["Shared", "Lanes", "STRUCTURE_FIELDS", "UNIFORM_FIELDS", "SCALAR_FIELDS",
            "shared_parameters", "for_law", "vehicle_offsets", "lane_parameters"]
 
-#: Parameters shared by every lane of a batch (one ``Settings``); after ``F_inv`` the
+#: Parameters shared by every lane of a batch (one ``Settings``); ``F_plant`` the plant's
+#: true control effectiveness (``F`` unless an option changes it, S16.11); after it the
 #: vehicle options (S16): flags, box-allocation constants, delays in samples, rotor
 #: constants ``(phi, m1, m2, tau/Ts)`` of the true (row 0) and the modelled (row 1)
 #: rotors, the feedback code (``layout.FEEDBACK_*``), the lane-state offsets of the
@@ -39,7 +40,7 @@ __all__ = ["Shared", "Lanes", "STRUCTURE_FIELDS", "UNIFORM_FIELDS", "SCALAR_FIEL
 #: constants ``q``, ``r = sigma_p^2``, ``kappa``, ``kappa_I``
 #: (``estimation.estimator_constants``).
 Shared = namedtuple("Shared", "noisy_feedback sample_time gravity gains reference r_cp F F_inv "
-                              "vehicle limits box_A box_weights box_lower box_upper "
+                              "F_plant vehicle limits box_A box_weights box_lower box_upper "
                               "specific_force d_imu d_cmd dynamics feedback rotor "
                               "o_acc_delay o_gyro_delay o_cmd o_rotors o_model o_memory "
                               "o_wrench_delay delayed_wrench "
@@ -56,8 +57,8 @@ STRUCTURE_FIELDS = ("vehicle", "limits", "specific_force", "d_imu", "d_cmd", "dy
                     "n_pose", "o_estimator", "pose_period", "pose_latency")
 #: The arrays of ``Shared`` that every lane of a step reads alike: the uniform regions of
 #: the lane blocks (the reference is computed once per step, outside them).
-UNIFORM_FIELDS = ("gains", "r_cp", "F", "F_inv", "box_A", "box_weights", "box_lower",
-                  "box_upper", "rotor", "metric_lower", "metric_upper")
+UNIFORM_FIELDS = ("gains", "r_cp", "F", "F_inv", "F_plant", "box_A", "box_weights",
+                  "box_lower", "box_upper", "rotor", "metric_lower", "metric_upper")
 #: The fields of ``Shared`` the lane blocks read as they are (scalars, and the reference).
 SCALAR_FIELDS = ("noisy_feedback", "sample_time", "gravity", "reference", "metric_u_max",
                  "acc_variance", "position_variance", "correction_step", "bias_step")
@@ -110,7 +111,7 @@ def _settings_parameters(settings: Settings) -> Shared:
         gains=np.array(gain_arrays(settings.gains)),
         reference=pack_reference(settings),
         r_cp=np.asarray(settings.options.center_of_pressure, dtype=float),
-        F=F, F_inv=allocation_inverse(F),
+        F=F, F_inv=allocation_inverse(F), F_plant=vehicle.plant_effectiveness(settings.platform),
         vehicle=not vehicle.is_paper_model, limits=vehicle.rotor_limits is not None,
         box_A=np.ascontiguousarray(box_A), box_weights=np.ascontiguousarray(box_w),
         box_lower=np.ascontiguousarray(box_lo), box_upper=np.ascontiguousarray(box_hi),
