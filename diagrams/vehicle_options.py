@@ -45,7 +45,7 @@ from indindo.blocks.estimation import (StateEstimation, attitude_estimate_step,
 from indindo.blocks.rotors import box_solve, in_box, rotor_input, rotor_model_step, rotor_step
 from indindo.blocks.sensors import specific_force_measure, world_acceleration
 from indindo.blocks.vehicle import (REALISTIC_VEHICLE, ROTOR_FEEDBACKS, WRENCH_FEEDBACKS, Latency,
-                                    RotorDynamics, RotorLimits, VehicleOptions)
+                                    RotorDynamics, RotorErrors, RotorLimits, VehicleOptions)
 
 from .fast.kernels import delay_shift
 from .metrics import ROTOR_INPUT_METRICS, VEHICLE_METRICS
@@ -474,3 +474,30 @@ register(VehicleOption(
                       "sensor's position noise standard deviation [m]", float, "M"),
            _pose_flag("--pose-latency", "latency_samples", "state estimation on, the pose "
                       "sensor's latency [loop samples]", int, "N"))))
+
+
+def _describe_errors(errors: RotorErrors) -> str:
+    parts = [f"{name} x{_number(ratio)}" for name, ratio in
+             (("thrust", errors.thrust_ratio), ("torque", errors.torque_ratio)) if ratio != 1.0]
+    if errors.tilt_error_deg:
+        parts.append(f"tilt {errors.tilt_error_deg:+g} deg")
+    return "rotor errors: " + (", ".join(parts) if parts else "none")
+
+
+def _errors_flag(name: str, field_name: str, help: str, metavar: str) -> Flag:
+    return Flag(name, help, lambda errors, given: replace(errors, **{field_name: given}),
+                type=float, metavar=metavar)
+
+
+register(VehicleOption(
+    key="rotor_errors", label="rotor errors", parameters=RotorErrors, off=None,
+    description="the true rotors' thrust, torque and tilt differ from the model the "
+                "allocation and the laws invert (the plant's control effectiveness)",
+    describe=_describe_errors, section="S16.11",
+    blocks=("command_memory", "applied_wrench"),
+    flags=(_errors_flag("--thrust-ratio", "thrust_ratio", "rotor errors on, the true thrust "
+                        "coefficient over the modelled one", "R"),
+           _errors_flag("--torque-ratio", "torque_ratio", "rotor errors on, the true torque "
+                        "coefficient over the modelled one", "R"),
+           _errors_flag("--rotor-tilt-error", "tilt_error_deg", "rotor errors on, the true "
+                        "rotor tilts minus the modelled ones [deg]", "DEG"))))

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from indindo.blocks.allocation import allocation_inverse, allocation_matrix
+from indindo.blocks.vehicle import RotorErrors
 from indindo.blocks.parameters import (DEFAULT_SETTINGS, Settings)
 
 from ..linear import (hover_settings)
@@ -28,12 +28,10 @@ def allocation_error(platform, *, thrust_ratio: float = 1.0, torque_ratio: float
                      tilt_error_deg: float = 0.0) -> np.ndarray:
     """``E = F_true F^-1 - I``: the plant's wrench is ``(I + E) w_cmd`` when the true
     rotors differ from the allocation the laws invert (thrust and torque coefficients
-    scaled, both tilt angles off by ``tilt_error_deg``)."""
-    true = replace(platform, thrust_coefficient=platform.thrust_coefficient * thrust_ratio,
-                   torque_coefficient=platform.torque_coefficient * torque_ratio,
-                   radial_tilt_deg=platform.radial_tilt_deg + tilt_error_deg,
-                   tangential_tilt_deg=platform.tangential_tilt_deg + tilt_error_deg)
-    return allocation_matrix(true) @ allocation_inverse(allocation_matrix(platform)) - np.eye(6)
+    scaled, both tilt angles off by ``tilt_error_deg``: ``blocks.vehicle.RotorErrors``)."""
+    errors = RotorErrors(thrust_ratio=thrust_ratio, torque_ratio=torque_ratio,
+                         tilt_error_deg=tilt_error_deg)
+    return errors.wrench_map(platform) - np.eye(6)
 
 
 def error_radius(loop: BrokenLoop, E: np.ndarray) -> float:
