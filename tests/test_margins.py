@@ -162,6 +162,33 @@ def test_uniform_coefficient_error_tracks_like_the_equivalent_mass_and_inertia()
     np.testing.assert_allclose(x[0:3] - out[0:3], p_r, rtol=0, atol=1e-9)
 
 
+def test_the_tracking_emulation_agrees_with_the_rotor_errors_option():
+    # the emulation (external wrench E w_cmd, the force turned with the step's attitude)
+    # against the plant that feels F_true u (blocks.vehicle.RotorErrors, S16.11)
+    from indindo.analysis.linear import fast_stepper
+    from indindo.blocks.parameters import Case
+    from indindo.blocks.reference import lissajous, reference_arrays
+    from indindo.blocks.vehicle import RotorErrors, VehicleOptions
+    from indindo.diagrams import fast
+    errors, law, n = RotorErrors(0.7, 0.9, 4.0), "indi", 300
+    E = mg.allocation_error(COARSE.platform, thrust_ratio=0.7, torque_ratio=0.9,
+                            tilt_error_deg=4.0)
+    emulated = mg.tracking_run(law, COARSE, E, n * COARSE.sample_time)["e_p"][-1]
+    settings = COARSE.with_vehicle(VehicleOptions(rotor_errors=errors))
+    case = Case("effectiveness_error", reps=1)
+    f = fast_stepper(law, settings, case)
+    x = fast.initial_loop_state(law, settings, case, np.zeros(fast.N_EXO))
+    for i in range(n):
+        x = f(x, np.zeros(fast.N_EXO), i * COARSE.sample_time)
+    out = np.zeros(24)
+    lissajous(n * COARSE.sample_time, *reference_arrays(COARSE.reference), out)
+    nominal = mg.tracking_run(law, COARSE, np.zeros((6, 6)), n * COARSE.sample_time)
+    added = emulated - nominal["e_p"][-1]
+    # the two differ by the attitude's turn within a step only (Ts = 1 ms)
+    np.testing.assert_allclose(x[0:3] - out[0:3] - nominal["e_p"][-1], added,
+                               rtol=0, atol=0.01 * np.max(np.abs(added)))
+
+
 def test_tracking_map_marks_nothing_added_without_error():
     m = mg.tracking_errors_map(COARSE, controllers=["ndi"],
                                errors=(("nominal", 1.0, 1.0, 0.0), ("same", 1.0, 1.0, 0.0)),

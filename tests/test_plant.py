@@ -237,6 +237,18 @@ def test_plant_block_holds_applied_wrench_and_wind():
                                rtol=0, atol=1e-13)
 
 
+def test_plant_block_holds_its_true_effectiveness_times_the_rotor_inputs():
+    # S16.11: the plant feels F_true u, not the F the laws invert
+    body = RigidBody(mass=MASS, inertia=tuple(np.diag(J)), drag=2.0)
+    F_true = 0.8 * allocation_matrix(PLATFORM)
+    F_true[0, 3] += 0.01  # a rotor's thrust turned a little
+    sys = plant(PLATFORM, body, TS, effectiveness=F_true)
+    u = np.linspace(2e4, 3e4, 6)
+    nxt = sys.dynamics(0.0, np.concatenate([initial_state(), np.zeros(15)]),
+                       np.concatenate([u, np.zeros(9)]))
+    np.testing.assert_allclose(nxt[N_STATE:N_STATE + 6], F_true @ u, rtol=0, atol=1e-12)
+
+
 def test_plant_block_acc_output_uses_held_inputs():
     # S5: the accelerometer reads v_dot(x_k, w_k-1, v_wind,k-1)
     body = RigidBody(mass=MASS, inertia=tuple(np.diag(J)), drag=2.0)

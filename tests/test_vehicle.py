@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from indindo.blocks.vehicle import (REALISTIC_VEHICLE, Latency, RotorDynamics, RotorLimits,
-                                    VehicleOptions, delay_line, delay_line_fill,
+from indindo.blocks.vehicle import (REALISTIC_VEHICLE, Latency, RotorDynamics, RotorErrors,
+                                    RotorLimits, VehicleOptions, delay_line, delay_line_fill,
                                     delay_line_step)
 
 TS = 1e-4
@@ -128,3 +128,62 @@ def test_latency_without_imu_samples_has_nothing_to_match():
 @pytest.mark.parametrize("feedback, samples", [("matched", 3), ("unmatched", 0)])
 def test_the_wrench_feedback_is_delayed_by_the_imu_samples_when_matched(feedback, samples):
     assert Latency(imu_samples=3, wrench_feedback=feedback).wrench_samples == samples
+
+
+# ------------------------------------------------------------ rotor errors (S16.11)
+def _platform():
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+    return DEFAULT_SETTINGS.platform
+
+
+def test_the_plant_effectiveness_is_F_when_no_option_changes_it():
+    from indindo.blocks.allocation import allocation_matrix
+
+    assert np.array_equal(REALISTIC_VEHICLE.plant_effectiveness(_platform()),
+                          allocation_matrix(_platform()))
+
+
+def test_equal_thrust_and_torque_ratios_scale_the_effectiveness():
+    from indindo.blocks.allocation import allocation_matrix
+
+    vehicle = VehicleOptions(rotor_errors=RotorErrors(0.7, 0.7, 0.0))
+    np.testing.assert_allclose(vehicle.plant_effectiveness(_platform()),
+                               0.7 * allocation_matrix(_platform()), rtol=0, atol=1e-12)
+
+
+def test_a_tilt_error_couples_the_wrench_channels():
+    # tilting every rotor turns its thrust: the map is no longer diagonal
+    W = RotorErrors(1.0, 1.0, 5.0).wrench_map(_platform())
+    assert np.max(np.abs(W - np.diag(np.diag(W)))) > 1e-3
+
+
+def test_rotor_errors_make_the_vehicle_no_paper_model():
+    assert not VehicleOptions(rotor_errors=RotorErrors()).is_paper_model
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"thrust_ratio": 0.0}, "^RotorErrors.thrust_ratio must be positive"),
+    ({"torque_ratio": -1.0}, "^RotorErrors.torque_ratio must be positive"),
+    ({"tilt_error_deg": 90.0}, r"^RotorErrors.tilt_error_deg must be in \(-90, 90\)"),
+])
+def test_rotor_errors_reject_bad_values(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        RotorErrors(**kwargs)
+
+
+def test_a_bad_effectiveness_is_one_line_naming_the_option_when_settings_are_made():
+    import dataclasses
+
+    from indindo.blocks.parameters import DEFAULT_SETTINGS
+
+    class Broken:
+        def plant_effectiveness(self, platform, F):
+            return F[:3]
+
+    stand_in = dataclasses.make_dataclass(
+        "StandIn", [("broken", object, dataclasses.field(default=None))],
+        bases=(VehicleOptions,), frozen=True)
+    with pytest.raises(ValueError, match=r"^VehicleOptions.broken.plant_effectiveness must "
+                                         r"return a finite \(6, 6\) matrix, got shape \(3, 6\)$"):
+        DEFAULT_SETTINGS.with_vehicle(stand_in(broken=Broken()))

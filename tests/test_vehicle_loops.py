@@ -16,8 +16,10 @@ from indindo.blocks.allocation import allocation_inverse, allocation_matrix
 from indindo.blocks.dryden import DrydenTurbulence
 from indindo.blocks.parameters import CASES, PAPER_CASES, Case, Lissajous, Settings, WindModel
 from indindo.blocks.signals import vec
-from indindo.blocks.vehicle import Latency, RotorDynamics, RotorLimits, VehicleOptions
+from indindo.blocks.vehicle import (Latency, RotorDynamics, RotorErrors, RotorLimits,
+                                    VehicleOptions)
 from indindo.diagrams import registry
+from indindo.diagrams.controllers import PAPER_CONTROLLERS
 from indindo.diagrams.fast import (N_EXO, N_PLANT, Lane, fast_step, initial_loop_state,
                                    lane_layout, run_lanes, simulate_fast, vehicle_offsets)
 from indindo.diagrams.lanes import vector_doubles
@@ -36,7 +38,8 @@ N_AGREE = 500            # 0.05 s at Ts = 1e-4
 N_ALONE = 200
 
 ALL_ON = VehicleOptions(rotor_limits=RotorLimits(), rotor_dynamics=RotorDynamics(),
-                        specific_force=True, latency=Latency(imu_samples=2, command_samples=1))
+                        specific_force=True, latency=Latency(imu_samples=2, command_samples=1),
+                        rotor_errors=RotorErrors(tilt_error_deg=3.0))
 ALONE = {
     "rotor_limits": VehicleOptions(rotor_limits=RotorLimits()),
     "rotor_dynamics_measured": VehicleOptions(rotor_dynamics=RotorDynamics()),
@@ -49,6 +52,9 @@ ALONE = {
     "imu_latency_unmatched": VehicleOptions(
         latency=Latency(imu_samples=3, wrench_feedback="unmatched")),
     "command_latency": VehicleOptions(latency=Latency(command_samples=3)),
+    "rotor_errors": VehicleOptions(rotor_errors=RotorErrors(tilt_error_deg=3.0)),
+    "rotor_errors_imu_latency": VehicleOptions(rotor_errors=RotorErrors(),
+                                               latency=Latency(imu_samples=2)),
 }
 DRYDEN_CASE = Case("dryden", wind=WindModel(
     "dryden", drag=2.0, process="dryden", turbulence=DrydenTurbulence(intensity="moderate")),
@@ -284,6 +290,41 @@ def test_command_memory_feedback_is_the_last_command():
     F = allocation_matrix(settings.platform)
     np.testing.assert_allclose(run["w_applied"][1:], run["u"][:-1] @ F.T, rtol=1e-13,
                                atol=1e-12)
+
+
+# ------------------------------------------------------------------ rotor errors (S16.11)
+ERRORS = RotorErrors(thrust_ratio=0.8, torque_ratio=0.8)
+
+
+@pytest.fixture(scope="module")
+def error_hover_runs():
+    settings = HOVER_SETTINGS.with_vehicle(VehicleOptions(rotor_errors=ERRORS))
+    return settings, {k: simulate_fast(k, Case("hover"), settings, n_steps=20000)
+                      for k in PAPER_CONTROLLERS}
+
+
+def test_rotor_errors_leave_the_laws_reading_the_nominal_wrench_of_the_last_command():
+    settings = Settings(duration=0.01).with_vehicle(VehicleOptions(rotor_errors=ERRORS))
+    run = simulate_fast("indi", PAPER_CASES[1], settings, case_index=1)
+    F = allocation_matrix(settings.platform)
+    np.testing.assert_allclose(run["w_applied"][1:], run["u"][:-1] @ F.T, rtol=1e-13,
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("controller", PAPER_CONTROLLERS)
+def test_under_weaker_rotors_the_papers_laws_command_the_hover_thrust_over_the_ratio(
+        error_hover_runs, controller):
+    # the plant feels r F u: the disturbance estimate makes up the missing (1 - r) m g;
+    # after 2 s the slowest (the NDO's) is within 1e-4 of it
+    settings, runs = error_hover_runs
+    weight = settings.platform.mass * settings.platform.gravity
+    assert run_thrust(runs[controller]) == pytest.approx(weight / ERRORS.thrust_ratio,
+                                                         rel=5e-4)
+
+
+def run_thrust(run) -> float:
+    """The commanded body-z force of the run's last step [N]."""
+    return float(run["w"][-1, 2])
 
 
 def test_world_acceleration_undoes_the_specific_force_with_an_ideal_sensor():

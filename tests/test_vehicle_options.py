@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import importlib
 import math
+import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -357,9 +358,9 @@ def test_without_the_toy_its_flag_is_unknown():
 
 
 def test_without_the_toy_its_sweep_path_is_unknown():
-    with pytest.raises(SweepError, match="unknown field 'toy_gain' of vehicle \\(fields: "
-                                         "rotor_limits, rotor_dynamics, specific_force, "
-                                         "latency, state_estimation\\)"):
+    fields = ", ".join(vehicle_options.keys())
+    with pytest.raises(SweepError, match=re.escape(f"unknown field 'toy_gain' of vehicle "
+                                                   f"(fields: {fields})")):
         _toy_sweep("vehicle.toy_gain", "[true]")
 
 
