@@ -120,6 +120,40 @@ def test_the_bench_times_the_pages_option_alone(page_option):
     assert vehicle_options.alone_variants()["thrust loss"].thrust_loss == page_option()
 
 
+def _gap(a, b) -> float:
+    """Largest relative gap over the recorded signals of two runs."""
+    worst = 0.0
+    for name in a.signals:
+        x, y = np.asarray(a[name]), np.asarray(b[name])
+        scale = np.maximum(np.abs(x), np.abs(y))
+        worst = max(worst, float(np.max(np.abs(x - y) / np.where(scale > 1e-12, scale, 1.0))))
+    return worst
+
+
+def test_both_engines_fly_the_pages_option_alike(page_option):
+    from indindo.blocks.parameters import PAPER_CASES
+    from indindo.diagrams.fast import simulate_fast
+    from indindo.diagrams.simulate import simulate_control
+
+    settings = _campaign_settings(["--thrust-loss", "0.2"])
+    runs = [simulate("indi", PAPER_CASES[1], settings, case_index=1, n_steps=200)
+            for simulate in (simulate_control, simulate_fast)]
+    assert _gap(*runs) <= 1e-9
+
+
+def test_under_the_pages_thrust_loss_indi_hovers_on_the_weight_over_what_is_left(page_option):
+    # the plant feels 0.8 F u: INDI's increment makes up the lost fifth of the weight
+    from indindo.blocks.parameters import Case, Lissajous
+    from indindo.diagrams.fast import simulate_fast
+
+    settings = replace(_campaign_settings(["--thrust-loss", "0.2"]),
+                       reference=Lissajous(amplitude_x=0.0, amplitude_y=0.0),
+                       initial_position=(0.0, 0.0, 0.8))
+    run = simulate_fast("indi", Case("hover"), settings, n_steps=20000)
+    weight = settings.platform.mass * settings.platform.gravity
+    assert run["w"][-1, 2] == pytest.approx(weight / 0.8, rel=1e-4)
+
+
 # ------------------------------------------------------------------ a reference path
 #: what the recipe's code takes as given (a module of blocks/ would import the same)
 _PATH_HEADER = """\
