@@ -43,9 +43,10 @@ from .signals import vec
 from .validators import positive_argument
 from .vehicle import RotorDynamics, RotorLimits
 
-__all__ = ["MAX_ACTIVE_SET_ITERATIONS", "KKT_TOLERANCE", "BOX_SIZE", "in_box", "box_allocate",
-           "box_solve", "BoxAllocator", "limited_allocation", "rotor_constants", "rotor_speed",
-           "rotor_input", "rotor_step", "rotor_model_step", "rotors"]
+__all__ = ["MAX_ACTIVE_SET_ITERATIONS", "KKT_TOLERANCE", "BOX_SIZE", "BOX_WORK_ROWS", "in_box",
+           "box_allocate", "box_solve", "warm_box_solve", "BoxAllocator", "limited_allocation",
+           "rotor_constants", "rotor_speed", "rotor_input", "rotor_step", "rotor_model_step",
+           "rotors"]
 
 #: Iteration cap of the active-set solve: each iteration binds or frees one rotor.
 MAX_ACTIVE_SET_ITERATIONS = 60
@@ -56,6 +57,9 @@ KKT_TOLERANCE = 1e-12
 #: not ``A.shape``, so that the compiler unrolls the solve's short loops (the same
 #: operations in the same order: the same bits).
 BOX_SIZE = 6
+#: Rows of the solve's float scratch ``work`` (``BOX_SIZE`` wide): the QR (6 rows), then
+#: ``W w``, the right-hand side, the least-squares solution and the gradient.
+BOX_WORK_ROWS = 10
 
 
 # ------------------------------------------------------------ allocation under limits
@@ -126,7 +130,7 @@ def box_allocate(F_inv, A, weights, lower, upper, w, u, work, status):
     A : (6, 6) ``W F``.   weights : (6,) ``diag(W)``.
     lower, upper : (6,) bounds [(rad/s)^2].   w : (6,) commanded wrench [N, N m].
     u : (6,) output [(rad/s)^2].
-    work : (10, 6) float scratch.   status : (12,) int64 scratch.
+    work : (BOX_WORK_ROWS, 6) float scratch.   status : (12,) int64 scratch.
 
     Returns
     -------
@@ -147,8 +151,68 @@ def box_solve(A, weights, lower, upper, w, u, work, status):
     """The active-set solve of ``box_allocate`` from its unconstrained ``u = F^-1 w``
     outside the box (``u`` is overwritten with the solution); its return value.
 
-    The scratch ``work`` and ``status`` carry nothing from one call to the next.
+    It starts from ``u`` clipped to the box, its rotors outside the box bound. The scratch
+    ``work`` (its first ``BOX_WORK_ROWS`` rows) and ``status`` carry nothing from one call
+    to the next.
     """
+    bound = status[0:6]    # -1 at lower, +1 at upper, 0 free
+    for j in range(BOX_SIZE):
+        if u[j] <= lower[j]:
+            u[j] = lower[j]
+            bound[j] = -1
+        elif u[j] >= upper[j]:
+            u[j] = upper[j]
+            bound[j] = 1
+        else:
+            bound[j] = 0
+    return _active_set(A, weights, lower, upper, w, u, work, status)
+
+
+@kernel
+def warm_box_solve(A, weights, lower, upper, w, u, work, status, pattern):
+    """``box_solve`` started from the bound rotors its last solve ended with (S16.1).
+
+    ``pattern`` (6,) holds that solve's bounds, -1 (lower), +1 (upper) or 0 (free); all 0:
+    none, and the solve starts as ``box_solve`` does. Otherwise those rotors start at their
+    bounds and the others at ``u`` clipped to the box. On return ``pattern`` holds the
+    bounds of the solution (all 0 when the iteration cap stopped the solve).
+
+    The solution is ``box_solve``'s to the last bit: the solve's answer is a function of
+    the bound rotors it ends with alone (their bounds, and the free rotors' least squares
+    of what they leave, computed in one order), and the optimum of the strictly convex
+    problem has one set of bound rotors, so both starts end on it (only a rotor exactly on
+    its bound with a zero multiplier could count either way). Between two control
+    steps that set seldom changes, so the solve usually ends after its first least
+    squares, against about four iterations from the clipped start.
+    """
+    bound = status[0:6]
+    warm = False
+    for j in range(BOX_SIZE):
+        warm = warm or pattern[j] != 0.0
+    if not warm:
+        it = box_solve(A, weights, lower, upper, w, u, work, status)
+    else:
+        for j in range(BOX_SIZE):
+            if pattern[j] < 0.0:
+                u[j] = lower[j]
+                bound[j] = -1
+            elif pattern[j] > 0.0:
+                u[j] = upper[j]
+                bound[j] = 1
+            else:
+                u[j] = min(max(u[j], lower[j]), upper[j])
+                bound[j] = 0
+        it = _active_set(A, weights, lower, upper, w, u, work, status)
+    for j in range(BOX_SIZE):
+        pattern[j] = float(bound[j]) if it > 0 else 0.0
+    return it
+
+
+@kernel
+def _active_set(A, weights, lower, upper, w, u, work, status):
+    """The iterations of the box solve from a feasible ``u`` whose bound rotors are
+    ``status[0:6]`` (-1 lower, +1 upper, 0 free): the number of iterations, negated at
+    the cap."""
     m = n = BOX_SIZE
     qr = work[0:6]
     b = work[6]
@@ -162,15 +226,6 @@ def box_solve(A, weights, lower, upper, w, u, work, status):
         b[i] = weights[i] * w[i]
         bnorm += b[i] * b[i]
     bnorm = math.sqrt(bnorm)
-    for j in range(n):
-        if u[j] <= lower[j]:
-            u[j] = lower[j]
-            bound[j] = -1
-        elif u[j] >= upper[j]:
-            u[j] = upper[j]
-            bound[j] = 1
-        else:
-            bound[j] = 0
     skip = -1  # a rotor just freed that bounced straight back: not freed again this round
     for it in range(1, MAX_ACTIVE_SET_ITERATIONS + 1):
         n_free = 0
@@ -259,8 +314,8 @@ class BoxAllocator:
         self.weights = limits.weights
         self.A = self.weights[:, None] * self.F
         self.lower, self.upper = limits.bounds(platform)
-        self.work = np.zeros((10, 6))
-        self.status = np.zeros(12, dtype=np.int64)
+        self.work = np.zeros((BOX_WORK_ROWS, BOX_SIZE))
+        self.status = np.zeros(2 * BOX_SIZE, dtype=np.int64)
 
     def allocate(self, w: np.ndarray, u: np.ndarray) -> int:
         """``box_allocate`` into ``u`` (6,); returns its iteration count."""
