@@ -48,6 +48,7 @@ import numba
 import numpy as np
 
 from indindo.blocks.plant import N_STATE
+from indindo.blocks.rotors import BOX_SIZE
 
 from .codegen import exec_generated, source_digest, write_generated
 from .fast.layout import N_EXO, PLANT_WORK_ROWS
@@ -113,7 +114,7 @@ class BlockLayout:
                 ("mass", 1), ("drag", 1), ("bias_acc", 1), ("bias_gyro", 1), ("inertia", 9),
                 ("inertia_inv", 9), ("work", PLANT_WORK_ROWS * N_STATE),
                 ("sums", N_SUMS + N_VEHICLE_SUMS), ("check", 1), ("outside", 1),
-                ("live", 1))
+                ("live", 1), ("box_pattern", BOX_SIZE))
 
     @property
     def uniform_regions(self) -> tuple[tuple[str, int], ...]:

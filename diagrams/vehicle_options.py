@@ -42,7 +42,8 @@ from typing import Any, Callable
 
 from indindo.blocks.estimation import (StateEstimation, attitude_estimate_step,
                                        pose_sensor_step, position_estimate_step)
-from indindo.blocks.rotors import box_solve, in_box, rotor_input, rotor_model_step, rotor_step
+from indindo.blocks.rotors import (in_box, rotor_input, rotor_model_step, rotor_step,
+                                   warm_box_solve)
 from indindo.blocks.sensors import specific_force_measure, world_acceleration
 from indindo.blocks.vehicle import (REALISTIC_VEHICLE, ROTOR_FEEDBACKS, WRENCH_FEEDBACKS, Latency,
                                     RotorDynamics, RotorErrors, RotorLimits, VehicleOptions)
@@ -395,7 +396,7 @@ def _latency_factor(name: str, field_name: str) -> StudyFactor:
 register(VehicleOption(
     key="rotor_limits", label="rotor limits", parameters=RotorLimits, off=None,
     description="box u_min <= u <= u_max on the rotor inputs, box-constrained allocation",
-    describe=_describe_limits, blocks=("allocation",), kernels=(in_box, box_solve),
+    describe=_describe_limits, blocks=("allocation",), kernels=(in_box, warm_box_solve),
     flags=(Flag("--thrust-to-weight",
                 "rotor limits on, u_max from this thrust-to-weight ratio (> 1)",
                 lambda limits, tw: replace(limits, thrust_to_weight=tw, u_max=None),

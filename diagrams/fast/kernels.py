@@ -21,7 +21,8 @@ from indindo.blocks.estimation import (attitude_estimate_step, estimator_outputs
                                        pose_sensor_step, position_estimate_step)
 from indindo.blocks.plant import N_STATE, plant_step, translational_acceleration
 from indindo.blocks.references import fill_reference
-from indindo.blocks.rotors import box_solve, in_box, rotor_input, rotor_model_step, rotor_step
+from indindo.blocks.rotors import (in_box, rotor_input, rotor_model_step, rotor_step,
+                                   warm_box_solve)
 from indindo.blocks.sensors import imu_measure, specific_force_measure, world_acceleration
 from indindo.blocks.tracking import tracking_errors, tracking_law
 
@@ -31,16 +32,15 @@ from ..registry import (N_COMMON, S_ACC, S_ACC_MEAS, S_EP, S_ER, S_NU, S_OMEGA, 
                         S_OMEGA_MEAS, S_OWN, S_P, S_P_FB, S_R, S_R_FB, S_U, S_V_FB, S_W,
                         S_W_APPLIED)
 from ..simulate import DIVERGENCE_RADIUS
-from .layout import (DEXT_HELD, DEXT_HELD_END, EST_R_HAT, EXO_D_EXT, EXO_D_EXT_END, EXO_N_ACC,
-                     EXO_N_ACC_END, EXO_N_GYRO, EXO_N_GYRO_END, EXO_N_POSE, EXO_N_POSE_END,
-                     EXO_V_WIND, EXO_V_WIND_END, N_ESTIMATOR, POSE_FRESH, S_FED_BACK,
-                     S_FED_BACK_END, S_POSE, S_POSE_END,
-                     FEEDBACK_COMMANDED, FEEDBACK_MEASURED, FEEDBACK_MODELLED, N_IMU_ACC,
-                     N_IMU_GYRO, S_COMMAND, S_COMMAND_END, S_IMU_ACC, S_IMU_END, S_IMU_GYRO,
-                     S_IMU_RAW_ACC, S_IMU_RAW_END, S_IMU_RAW_GYRO, S_MODEL_INPUT,
-                     S_MODEL_INPUT_END, S_ROTOR_INPUT, S_ROTOR_INPUT_END, S_WRENCH_DELAYED,
-                     S_WRENCH_DELAYED_END, W_HELD, W_HELD_END, W_HELD_FORCE_END,
-                     WIND_HELD, WIND_HELD_END, X_OMEGA, X_OMEGA_END, X_R, X_R_END)
+from .layout import (BOX_PATTERN_ROW, DEXT_HELD, DEXT_HELD_END, EST_R_HAT, EXO_D_EXT, EXO_D_EXT_END,
+                     EXO_N_ACC, EXO_N_ACC_END, EXO_N_GYRO, EXO_N_GYRO_END, EXO_N_POSE,
+                     EXO_N_POSE_END, EXO_V_WIND, EXO_V_WIND_END, N_ESTIMATOR, POSE_FRESH,
+                     S_FED_BACK, S_FED_BACK_END, S_POSE, S_POSE_END, FEEDBACK_COMMANDED,
+                     FEEDBACK_MEASURED, FEEDBACK_MODELLED, N_IMU_ACC, N_IMU_GYRO, S_COMMAND,
+                     S_COMMAND_END, S_IMU_ACC, S_IMU_END, S_IMU_GYRO, S_IMU_RAW_ACC, S_IMU_RAW_END,
+                     S_IMU_RAW_GYRO, S_MODEL_INPUT, S_MODEL_INPUT_END, S_ROTOR_INPUT,
+                     S_ROTOR_INPUT_END, S_WRENCH_DELAYED, S_WRENCH_DELAYED_END, W_HELD, W_HELD_END,
+                     W_HELD_FORCE_END, WIND_HELD, WIND_HELD_END, X_OMEGA, X_OMEGA_END, X_R, X_R_END)
 
 __all__ = ["delay_shift", "vehicle_sense", "estimate_attitude", "estimate_position", "track",
            "paper_sense_and_track", "sense_and_track", "allocate", "allocate_in_box",
@@ -227,11 +227,13 @@ def allocate(c, y):
 
 
 @small_kernel
-def allocate_in_box(c, box_work, box_status, y):
+def allocate_in_box(c, box_work, box_status, pattern, y):
     """The box allocation of ``u`` (S16) from the unconstrained ``u`` outside the box that
-    ``allocate`` left (together: ``blocks.rotors.box_allocate``)."""
-    box_solve(c.box_A, c.box_weights, c.box_lower, c.box_upper, y[S_W:S_W + 6],
-              y[S_U:S_U + 6], box_work, box_status)
+    ``allocate`` left (together: ``blocks.rotors.box_allocate``), started from the lane's
+    bound rotors of its last solve, ``pattern`` (``blocks.rotors.warm_box_solve``: the same
+    solution)."""
+    warm_box_solve(c.box_A, c.box_weights, c.box_lower, c.box_upper, y[S_W:S_W + 6],
+                   y[S_U:S_U + 6], box_work, box_status, pattern)
 
 
 @small_kernel
@@ -274,7 +276,7 @@ def vehicle_actuate(x, c, box_work, box_status, x_next, y):
     """Allocation (``allocate``, then ``allocate_in_box`` where the limits bind), command
     delay and rotors (``vehicle_drive``) under the vehicle options (S16)."""
     if allocate(c, y):
-        allocate_in_box(c, box_work, box_status, y)
+        allocate_in_box(c, box_work, box_status, box_work[BOX_PATTERN_ROW], y)
     vehicle_drive(x, c, x_next, y)
 
 

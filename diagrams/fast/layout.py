@@ -27,22 +27,24 @@ from indindo.blocks.estimation import (ESTIMATOR_STATES, POSE_SENSOR_OUTPUTS, la
                                        layout_size)
 from indindo.blocks.exogenous import EXOGENOUS_SLOTS
 from indindo.blocks.plant import N_HELD, N_STATE
+from indindo.blocks.rotors import BOX_SIZE, BOX_WORK_ROWS
 from indindo.blocks.vehicle import ROTOR_FEEDBACKS
 
 from ..registry import COMMON_OUTPUTS, ENGINE_SIGNALS, FIRST_VEHICLE_SIGNAL, N_COMMON, S_OWN
 
 __all__ = ["SlotTable", "EXOGENOUS", "BODY", "HELD", "SIGNALS", "VEHICLE_SIGNALS", "WORK_ARRAYS",
            "N_EXO", "N_PLANT", "N_REF", "BOX_WORK", "BOX_STATUS", "PLANT_WORK_ROWS",
-           "PLANT_WORK_SHAPE", "BOX_WORK_SHAPE", "BOX_STATUS_SHAPE", "FEEDBACK_MEASURED",
-           "FEEDBACK_MODELLED", "FEEDBACK_COMMANDED", "EXO_V_WIND", "EXO_V_WIND_END", "EXO_D_EXT",
-           "EXO_D_EXT_END", "EXO_N_ACC", "EXO_N_ACC_END", "EXO_N_GYRO", "EXO_N_GYRO_END",
-           "EXO_N_POSE", "EXO_N_POSE_END", "X_R", "X_R_END", "X_OMEGA", "X_OMEGA_END", "W_HELD",
-           "W_HELD_FORCE_END", "W_HELD_END", "WIND_HELD", "WIND_HELD_END", "DEXT_HELD",
-           "DEXT_HELD_END", "S_IMU_RAW_ACC", "S_IMU_RAW_GYRO", "S_IMU_RAW_END", "S_IMU_ACC",
-           "S_IMU_GYRO", "S_IMU_END", "N_IMU_ACC", "N_IMU_GYRO", "S_COMMAND", "S_COMMAND_END",
-           "S_ROTOR_INPUT", "S_ROTOR_INPUT_END", "S_MODEL_INPUT", "S_MODEL_INPUT_END",
-           "S_WRENCH_DELAYED", "S_WRENCH_DELAYED_END", "S_POSE", "S_POSE_END", "S_FED_BACK",
-           "S_FED_BACK_END", "POSE_FRESH", "ESTIMATOR", "N_ESTIMATOR", "EST_R_HAT", "S_REF_END"]
+           "PLANT_WORK_SHAPE", "BOX_WORK_SHAPE", "BOX_STATUS_SHAPE", "BOX_PATTERN_ROW",
+           "FEEDBACK_MEASURED", "FEEDBACK_MODELLED", "FEEDBACK_COMMANDED", "EXO_V_WIND",
+           "EXO_V_WIND_END", "EXO_D_EXT", "EXO_D_EXT_END", "EXO_N_ACC", "EXO_N_ACC_END",
+           "EXO_N_GYRO", "EXO_N_GYRO_END", "EXO_N_POSE", "EXO_N_POSE_END", "X_R", "X_R_END",
+           "X_OMEGA", "X_OMEGA_END", "W_HELD", "W_HELD_FORCE_END", "W_HELD_END", "WIND_HELD",
+           "WIND_HELD_END", "DEXT_HELD", "DEXT_HELD_END", "S_IMU_RAW_ACC", "S_IMU_RAW_GYRO",
+           "S_IMU_RAW_END", "S_IMU_ACC", "S_IMU_GYRO", "S_IMU_END", "N_IMU_ACC", "N_IMU_GYRO",
+           "S_COMMAND", "S_COMMAND_END", "S_ROTOR_INPUT", "S_ROTOR_INPUT_END", "S_MODEL_INPUT",
+           "S_MODEL_INPUT_END", "S_WRENCH_DELAYED", "S_WRENCH_DELAYED_END", "S_POSE", "S_POSE_END",
+           "S_FED_BACK", "S_FED_BACK_END", "POSE_FRESH", "ESTIMATOR", "N_ESTIMATOR", "EST_R_HAT",
+           "S_REF_END"]
 
 
 @dataclass(frozen=True)
@@ -115,11 +117,15 @@ VEHICLE_SIGNALS = SlotTable(
 #: rows of the plant step's scratch (``blocks.plant.plant_step``: k1 .. k4 and the trial
 #: state), each ``N_STATE`` long
 PLANT_WORK_ROWS = 5
+#: the row of a lane's ``box_work`` after the solve's scratch: the rotors its last box
+#: solve ended bound (``blocks.rotors.warm_box_solve``), kept from step to step
+BOX_PATTERN_ROW = BOX_WORK_ROWS
 #: the scratch arrays of a lane, by name: shape and dtype (the plant step's, and the
-#: box allocation's ``work`` rows and ``status`` entries, ``blocks.rotors.box_allocate``)
+#: box allocation's ``work`` rows, then its pattern row, and ``status`` entries,
+#: ``blocks.rotors.box_allocate``)
 WORK_ARRAYS = {"work": ((PLANT_WORK_ROWS, N_STATE), np.float64),
-               "box_work": ((10, 6), np.float64),
-               "box_status": ((12,), np.int64)}
+               "box_work": ((BOX_PATTERN_ROW + 1, BOX_SIZE), np.float64),
+               "box_status": ((2 * BOX_SIZE,), np.int64)}
 
 N_EXO = EXOGENOUS.width
 N_PLANT = HELD.end

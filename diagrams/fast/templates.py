@@ -118,6 +118,7 @@ Do not edit: rewritten whenever the sources it compiles change (digest {digest})
 """
 from indindo.blocks._jit import kernel, small_kernel
 from indindo.blocks.plant import N_STATE
+from indindo.blocks.rotors import BOX_SIZE
 from indindo.diagrams.fast.kernels import (accumulate_lane, accumulate_metrics, allocate,
                                            allocate_in_box, divergence_sum, drive_and_fly,
                                            is_diverged, keep_wrench, paper_allocate_and_fly,
@@ -155,8 +156,9 @@ def block_step(blk, uniform, ref, k, k_ss, c, p, box_work, box_status):
     Under rotor limits the lanes go through the step in three loops: to the unconstrained
     allocation (``allocate``), the box solve of the live lanes outside the box, one by one
     (its data-dependent branches would stop the vector loop; a filler or a diverged lane,
-    ``blk[O_LIVE + lane] == 0``, keeps its unconstrained input: it is never reported),
-    the rest (``drive_and_fly``).
+    ``blk[O_LIVE + lane] == 0``, keeps its unconstrained input: it is never reported;
+    each lane's solve starts from its bound rotors of the last, ``box_pattern``), the rest
+    (``drive_and_fly``).
     """
     s = step_parameters(uniform, c)
     for lane in range(B):
@@ -184,7 +186,9 @@ def block_step(blk, uniform, ref, k, k_ss, c, p, box_work, box_status):
     if K_LIMITS:
         for lane in range(B):
             if blk[O_OUTSIDE + lane] != 0.0 and blk[O_LIVE + lane] != 0.0:
-                allocate_in_box(s, box_work, box_status, lane_vector(blk, O_Y + lane, N_Y))
+                allocate_in_box(s, box_work, box_status,
+                                lane_vector(blk, O_BOX_PATTERN + lane, BOX_SIZE),
+                                lane_vector(blk, O_Y + lane, N_Y))
         for lane in range(B):
             x, xn, y, exo = lane_signals(blk, lane)
             mass, inertia, inertia_inv, drag, work = lane_body(blk, lane)
