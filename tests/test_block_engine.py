@@ -8,7 +8,7 @@ import pytest
 
 from indindo.blocks.estimation import PoseSensor, StateEstimation
 from indindo.blocks.parameters import CASES, DEFAULT_SETTINGS, PAPER_CASES
-from indindo.blocks.vehicle import REALISTIC_VEHICLE, VehicleOptions
+from indindo.blocks.vehicle import REALISTIC_VEHICLE, RotorErrors, VehicleOptions
 from indindo.diagrams import registry
 from indindo.diagrams.block_engine import (MIN_BLOCK_LANES, BlockLayout, block_layout,
                                           compile_blocks, usable_cpus)
@@ -81,6 +81,7 @@ OPTIONS_ALONE = {
     "state estimation on the realistic vehicle": ("ndi_mbo", replace(
         REALISTIC_VEHICLE, state_estimation=StateEstimation(
             sensor=PoseSensor(rate_hz=1000.0, latency_samples=3)))),
+    "rotor errors": ("ndi", VehicleOptions(rotor_errors=RotorErrors(tilt_error_deg=3.0))),
 }
 
 

@@ -88,9 +88,10 @@ def test_the_reference_slot_holds_one_reference_sample():
     assert layout.N_REF == 24 and np.isfinite(out).all()
 
 
-def test_the_box_scratch_has_the_box_allocators_shapes():
+def test_the_box_scratch_is_the_box_allocators_and_then_the_pattern_row():
     box = BoxAllocator(DEFAULT_SETTINGS.platform, RotorLimits())
-    assert layout.BOX_WORK_SHAPE == box.work.shape
+    rows, width = box.work.shape
+    assert (layout.BOX_WORK_SHAPE, layout.BOX_PATTERN_ROW) == ((rows + 1, width), rows)
     assert layout.BOX_STATUS_SHAPE == box.status.shape
 
 

@@ -9,9 +9,10 @@ from scipy.optimize import lsq_linear
 
 from indindo.blocks.allocation import allocation, allocation_matrix, matvec
 from indindo.blocks.parameters import PLATFORM, Platform
-from indindo.blocks.rotors import (BoxAllocator, box_solve, in_box, limited_allocation,
-                                   rotor_constants, rotor_input, rotor_model_step, rotor_speed,
-                                   rotor_step, rotors)
+from indindo.blocks.rotors import (BOX_WORK_ROWS, BoxAllocator, box_solve, in_box,
+                                   limited_allocation, rotor_constants, rotor_input,
+                                   rotor_model_step, rotor_speed, rotor_step, rotors,
+                                   warm_box_solve)
 from indindo.blocks.vehicle import RotorDynamics, RotorLimits
 
 TS = 1e-4
@@ -259,8 +260,68 @@ def test_box_solve_from_the_unconstrained_input_is_box_allocate_bit_for_bit():
         if in_box(u_parts, solver.lower, solver.upper):
             continue
         n_parts = box_solve(solver.A, solver.weights, solver.lower, solver.upper, w, u_parts,
-                            np.zeros((10, 6)), np.zeros(12, np.int64))
+                            np.zeros((BOX_WORK_ROWS, 6)), np.zeros(12, np.int64))
         np.testing.assert_array_equal(u_parts, u_whole)  # atol = rtol = 0
         assert n_parts == n_whole
         checked += 1
     assert checked > 50
+
+
+# ------------------------------------------------------------ the warm-started solve
+def _turning_wrenches(n: int) -> np.ndarray:
+    """A demand beyond the box turning slowly, as a control loop's does step to step."""
+    t = np.linspace(0.0, 2.0 * math.pi, n)[:, None]
+    dw = np.hstack([40.0 * np.cos(t), 40.0 * np.sin(t), 10.0 * np.sin(2 * t),
+                    0.6 * np.sin(t), 0.6 * np.cos(3 * t), 0.2 * np.sin(t)])
+    return PLATFORM.hover_wrench + dw
+
+
+def _cold_and_warm(solver, wrenches, patterns=None):
+    """Per wrench outside the box: the cold solution, the warm one, the warm iterations.
+    The warm solve starts from the last one's pattern, or from ``patterns[k]``."""
+    pattern = np.zeros(6)
+    rows = []
+    for k, w in enumerate(wrenches):
+        cold, warm = np.empty(6), np.empty(6)
+        matvec(solver.F_inv, w, warm)
+        if in_box(warm, solver.lower, solver.upper):
+            continue
+        solver.allocate(w, cold)
+        if patterns is not None:
+            pattern[:] = patterns[k]
+        n = warm_box_solve(solver.A, solver.weights, solver.lower, solver.upper, w, warm,
+                           np.zeros((BOX_WORK_ROWS, 6)), np.zeros(12, np.int64), pattern)
+        rows.append((cold, warm, n))
+    return rows
+
+
+@pytest.mark.parametrize("limits", list(LIMITS))
+def test_a_warm_solve_along_a_turning_demand_is_the_cold_solve_bit_for_bit(limits):
+    rows = _cold_and_warm(BoxAllocator(PLATFORM, LIMITS[limits]), _turning_wrenches(3000))
+    assert len(rows) > 1000 and all(np.array_equal(c, w) for c, w, _ in rows)
+
+
+def test_along_a_turning_demand_most_warm_solves_end_after_one_least_squares():
+    rows = _cold_and_warm(BoxAllocator(PLATFORM, RotorLimits()), _turning_wrenches(3000))
+    assert np.mean([n == 1 for _, _, n in rows]) > 0.9
+
+
+@pytest.mark.parametrize("limits", list(LIMITS))
+def test_a_warm_solve_from_any_pattern_is_the_cold_solve_bit_for_bit(limits):
+    # the solution is a function of the bound rotors it ends with, and the optimum has one
+    rng = np.random.default_rng(5)
+    patterns = rng.integers(-1, 2, size=(N_WRENCHES, 6)).astype(float)
+    rows = _cold_and_warm(BoxAllocator(PLATFORM, LIMITS[limits]), _wrenches(13, N_WRENCHES),
+                          patterns)
+    assert len(rows) > 500 and all(np.array_equal(c, w) for c, w, _ in rows)
+
+
+def test_a_warm_solve_leaves_the_pattern_of_its_solution():
+    solver = BoxAllocator(PLATFORM, RotorLimits())
+    w = PLATFORM.hover_wrench + np.array([60.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    u, pattern = np.empty(6), np.zeros(6)
+    matvec(solver.F_inv, w, u)
+    warm_box_solve(solver.A, solver.weights, solver.lower, solver.upper, w, u,
+                   np.zeros((BOX_WORK_ROWS, 6)), np.zeros(12, np.int64), pattern)
+    at_lower, at_upper = u <= solver.lower, u >= solver.upper
+    assert np.array_equal(pattern, at_upper.astype(float) - at_lower.astype(float))
