@@ -43,10 +43,10 @@ from .signals import vec
 from .validators import positive_argument
 from .vehicle import RotorDynamics, RotorLimits
 
-__all__ = ["MAX_ACTIVE_SET_ITERATIONS", "KKT_TOLERANCE", "BOX_SIZE", "BOX_WORK_ROWS", "in_box",
-           "box_allocate", "box_solve", "warm_box_solve", "BoxAllocator", "limited_allocation",
-           "rotor_constants", "rotor_speed", "rotor_input", "rotor_step", "rotor_model_step",
-           "rotors"]
+__all__ = ["MAX_ACTIVE_SET_ITERATIONS", "KKT_TOLERANCE", "BOX_SIZE", "BOX_WORK_ROWS",
+           "WARM_MARGIN", "in_box", "box_allocate", "box_solve", "warm_box_solve",
+           "BoxAllocator", "limited_allocation", "rotor_constants", "rotor_speed",
+           "rotor_input", "rotor_step", "rotor_model_step", "rotors"]
 
 #: Iteration cap of the active-set solve: each iteration binds or frees one rotor.
 MAX_ACTIVE_SET_ITERATIONS = 60
@@ -58,8 +58,15 @@ KKT_TOLERANCE = 1e-12
 #: operations in the same order: the same bits).
 BOX_SIZE = 6
 #: Rows of the solve's float scratch ``work`` (``BOX_SIZE`` wide): the QR (6 rows), then
-#: ``W w``, the right-hand side, the least-squares solution and the gradient.
-BOX_WORK_ROWS = 10
+#: ``W w``, the right-hand side, the least-squares solution, the gradient and the input a
+#: warm-started solve started from.
+BOX_WORK_ROWS = 11
+#: Relative margin by which a warm-started solve's answer must clear the degenerate zone
+#: to be kept (``warm_box_solve``): every free rotor inside its bounds by this fraction of
+#: the box's width, every bound rotor's multiplier of the right sign by this fraction of
+#: ``||A_j|| ||W w||``. Within it two sets of bound rotors can both pass the KKT test
+#: (``KKT_TOLERANCE``), so the answer is the cold solve's.
+WARM_MARGIN = 1e-6
 
 
 # ------------------------------------------------------------ allocation under limits
@@ -173,25 +180,28 @@ def warm_box_solve(A, weights, lower, upper, w, u, work, status, pattern):
     """``box_solve`` started from the bound rotors its last solve ended with (S16.1).
 
     ``pattern`` (6,) holds that solve's bounds, -1 (lower), +1 (upper) or 0 (free); all 0:
-    none, and the solve starts as ``box_solve`` does. Otherwise those rotors start at their
-    bounds and the others at ``u`` clipped to the box. On return ``pattern`` holds the
-    bounds of the solution (all 0 when the iteration cap stopped the solve).
+    none, and the solve is ``box_solve``. Otherwise those rotors start at their bounds and
+    the others at ``u`` clipped to the box. On return ``pattern`` holds the bounds of the
+    solution (all 0 when the iteration cap stopped the solve).
 
-    The solution is ``box_solve``'s to the last bit: the solve's answer is a function of
+    The solution is ``box_solve``'s to the last bit. The solve's answer is a function of
     the bound rotors it ends with alone (their bounds, and the free rotors' least squares
     of what they leave, computed in one order), and the optimum of the strictly convex
-    problem has one set of bound rotors, so both starts end on it (only a rotor exactly on
-    its bound with a zero multiplier could count either way). Between two control
-    steps that set seldom changes, so the solve usually ends after its first least
-    squares, against about four iterations from the clipped start.
+    problem has one set of bound rotors. Only where a rotor sits within the KKT test's
+    tolerance of the switch between bound and free could two sets pass that test; an
+    answer that does not clear that zone by ``WARM_MARGIN`` (``_clear_optimum``) is
+    replaced by the cold solve from the same ``u``. Between two control steps the set
+    seldom changes, so the solve usually ends after its first least squares, against about
+    four iterations from the clipped start.
     """
     bound = status[0:6]
+    start = work[10]
     warm = False
     for j in range(BOX_SIZE):
         warm = warm or pattern[j] != 0.0
-    if not warm:
-        it = box_solve(A, weights, lower, upper, w, u, work, status)
-    else:
+        start[j] = u[j]
+    it = 0
+    if warm:
         for j in range(BOX_SIZE):
             if pattern[j] < 0.0:
                 u[j] = lower[j]
@@ -203,9 +213,49 @@ def warm_box_solve(A, weights, lower, upper, w, u, work, status, pattern):
                 u[j] = min(max(u[j], lower[j]), upper[j])
                 bound[j] = 0
         it = _active_set(A, weights, lower, upper, w, u, work, status)
+        if it > 0 and not _clear_optimum(A, weights, lower, upper, w, u, work, status):
+            it = 0
+    if it == 0:
+        for j in range(BOX_SIZE):
+            u[j] = start[j]
+        it = box_solve(A, weights, lower, upper, w, u, work, status)
     for j in range(BOX_SIZE):
         pattern[j] = float(bound[j]) if it > 0 else 0.0
     return it
+
+
+@kernel
+def _clear_optimum(A, weights, lower, upper, w, u, work, status):
+    """True when the solve's answer ``u`` with the bound rotors ``status[0:6]`` clears the
+    degenerate zone (``WARM_MARGIN``): free rotors inside their bounds by the margin,
+    bound rotors' multipliers of the right sign by it."""
+    b = work[6]
+    r = work[7]
+    bound = status[0:6]
+    bnorm = 0.0
+    for i in range(BOX_SIZE):
+        b[i] = weights[i] * w[i]
+        bnorm += b[i] * b[i]
+    bnorm = math.sqrt(bnorm)
+    for i in range(BOX_SIZE):
+        s = -b[i]
+        for j in range(BOX_SIZE):
+            s += A[i, j] * u[j]
+        r[i] = s
+    for j in range(BOX_SIZE):
+        if bound[j] == 0:
+            margin = WARM_MARGIN * (upper[j] - lower[j])
+            if u[j] < lower[j] + margin or u[j] > upper[j] - margin:
+                return False
+        else:
+            gj = 0.0
+            cnorm = 0.0
+            for i in range(BOX_SIZE):
+                gj += A[i, j] * r[i]
+                cnorm += A[i, j] * A[i, j]
+            if bound[j] * gj > -WARM_MARGIN * math.sqrt(cnorm) * bnorm:
+                return False
+    return True
 
 
 @kernel

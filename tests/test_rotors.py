@@ -325,3 +325,13 @@ def test_a_warm_solve_leaves_the_pattern_of_its_solution():
                    np.zeros((BOX_WORK_ROWS, 6)), np.zeros(12, np.int64), pattern)
     at_lower, at_upper = u <= solver.lower, u >= solver.upper
     assert np.array_equal(pattern, at_upper.astype(float) - at_lower.astype(float))
+
+
+def test_a_warm_solve_in_the_degenerate_zone_is_the_cold_solve_bit_for_bit():
+    # a step of a realistic combined-stress run: rotor 1 ends 9e-5 above its lower bound,
+    # where binding it at 0 passes the KKT test too; the warm start found that set
+    w = np.array([-196.75644587057096, -220.16915484663025, -19.40700281330028,
+                  -0.05792035719972935, 0.009740008985590534, -0.02543190957741484])
+    solver = BoxAllocator(PLATFORM, RotorLimits())
+    rows = _cold_and_warm(solver, [w], [np.array([0.0, 0.0, -1.0, 1.0, 0.0, 0.0])])
+    assert np.array_equal(rows[0][0], rows[0][1])
