@@ -23,8 +23,10 @@ The command-line flags (``analysis.campaign.options``), the sweep files' ``vehic
 paths (``analysis.studies.sweep_file``), the verdict study's factors
 (``analysis.studies.designs``), the bench's variants (``alone_variants``) and the label of
 the realistic-vehicle ablation (``describe_vehicle``) all read this registry, so a new
-option appears in every one of them with no list edited. What the registry does not do is
-wire the option into the physics: the blocks of ``diagrams.loops.vehicle_blocks`` and the
+option appears in every one of them with no list edited. An option that changes the plant's
+control effectiveness brings its physics in its parameters (``plant_effectiveness``, read
+by both engines through ``VehicleOptions.plant_effectiveness``, MODEL.md S16.11); the
+others are wired in the engines: the blocks of ``diagrams.loops.vehicle_blocks`` and the
 fast engine's vehicle steps read the ``VehicleOptions`` fields themselves (see
 docs/EXTENDING.md, "A vehicle option").
 
