@@ -201,9 +201,22 @@ def warm_box_solve(A, weights, lower, upper, w, u, work, status, pattern):
         warm = warm or pattern[j] != 0.0
         start[j] = u[j]
     it = 0
-    if warm:
+    # one call of the iterations for both starts (the warm one, then the cold one where
+    # the warm answer does not clear the zone): the compiled step holds them once
+    for attempt in range(2):
+        cold = attempt == 1 or not warm
         for j in range(BOX_SIZE):
-            if pattern[j] < 0.0:
+            if cold:  # box_solve's start
+                u[j] = start[j]
+                if u[j] <= lower[j]:
+                    u[j] = lower[j]
+                    bound[j] = -1
+                elif u[j] >= upper[j]:
+                    u[j] = upper[j]
+                    bound[j] = 1
+                else:
+                    bound[j] = 0
+            elif pattern[j] < 0.0:
                 u[j] = lower[j]
                 bound[j] = -1
             elif pattern[j] > 0.0:
@@ -213,12 +226,8 @@ def warm_box_solve(A, weights, lower, upper, w, u, work, status, pattern):
                 u[j] = min(max(u[j], lower[j]), upper[j])
                 bound[j] = 0
         it = _active_set(A, weights, lower, upper, w, u, work, status)
-        if it > 0 and not _clear_optimum(A, weights, lower, upper, w, u, work, status):
-            it = 0
-    if it == 0:
-        for j in range(BOX_SIZE):
-            u[j] = start[j]
-        it = box_solve(A, weights, lower, upper, w, u, work, status)
+        if cold or (it > 0 and _clear_optimum(A, weights, lower, upper, w, u, work, status)):
+            break
     for j in range(BOX_SIZE):
         pattern[j] = float(bound[j]) if it > 0 else 0.0
     return it
