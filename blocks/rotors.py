@@ -67,6 +67,8 @@ BOX_WORK_ROWS = 11
 #: ``||A_j|| ||W w||``. Within it two sets of bound rotors can both pass the KKT test
 #: (``KKT_TOLERANCE``), so the answer is the cold solve's.
 WARM_MARGIN = 1e-6
+#: the row of ``work`` that keeps the input a warm-started solve started from
+_START_ROW = BOX_WORK_ROWS - 1
 
 
 # ------------------------------------------------------------ allocation under limits
@@ -162,7 +164,14 @@ def box_solve(A, weights, lower, upper, w, u, work, status):
     ``work`` (its first ``BOX_WORK_ROWS`` rows) and ``status`` carry nothing from one call
     to the next.
     """
-    bound = status[0:6]    # -1 at lower, +1 at upper, 0 free
+    _clipped_start(u, lower, upper, status[0:6])
+    return _active_set(A, weights, lower, upper, w, u, work, status)
+
+
+@kernel
+def _clipped_start(u, lower, upper, bound):
+    """The cold start: ``u`` clipped to the box, the rotors it clips bound (``bound``: -1
+    at lower, +1 at upper, 0 free)."""
     for j in range(BOX_SIZE):
         if u[j] <= lower[j]:
             u[j] = lower[j]
@@ -172,7 +181,22 @@ def box_solve(A, weights, lower, upper, w, u, work, status):
             bound[j] = 1
         else:
             bound[j] = 0
-    return _active_set(A, weights, lower, upper, w, u, work, status)
+
+
+@kernel
+def _pattern_start(u, lower, upper, pattern, bound):
+    """The warm start: the rotors of ``pattern`` at their bounds, the others at ``u``
+    clipped to the box and free."""
+    for j in range(BOX_SIZE):
+        if pattern[j] < 0.0:
+            u[j] = lower[j]
+            bound[j] = -1
+        elif pattern[j] > 0.0:
+            u[j] = upper[j]
+            bound[j] = 1
+        else:
+            u[j] = min(max(u[j], lower[j]), upper[j])
+            bound[j] = 0
 
 
 @kernel
@@ -195,7 +219,7 @@ def warm_box_solve(A, weights, lower, upper, w, u, work, status, pattern):
     four iterations from the clipped start.
     """
     bound = status[0:6]
-    start = work[10]
+    start = work[_START_ROW]
     warm = False
     for j in range(BOX_SIZE):
         warm = warm or pattern[j] != 0.0
@@ -205,28 +229,14 @@ def warm_box_solve(A, weights, lower, upper, w, u, work, status, pattern):
     # the warm answer does not clear the zone): the compiled step holds them once
     for attempt in range(2):
         cold = attempt == 1 or not warm
-        for j in range(BOX_SIZE):
-            if cold:  # box_solve's start
+        if cold:  # box_solve's start, from the same u
+            for j in range(BOX_SIZE):
                 u[j] = start[j]
-                if u[j] <= lower[j]:
-                    u[j] = lower[j]
-                    bound[j] = -1
-                elif u[j] >= upper[j]:
-                    u[j] = upper[j]
-                    bound[j] = 1
-                else:
-                    bound[j] = 0
-            elif pattern[j] < 0.0:
-                u[j] = lower[j]
-                bound[j] = -1
-            elif pattern[j] > 0.0:
-                u[j] = upper[j]
-                bound[j] = 1
-            else:
-                u[j] = min(max(u[j], lower[j]), upper[j])
-                bound[j] = 0
+            _clipped_start(u, lower, upper, bound)
+        else:
+            _pattern_start(u, lower, upper, pattern, bound)
         it = _active_set(A, weights, lower, upper, w, u, work, status)
-        if cold or (it > 0 and _clear_optimum(A, weights, lower, upper, w, u, work, status)):
+        if cold or (it > 0 and _clear_optimum(A, lower, upper, u, work, status)):
             break
     for j in range(BOX_SIZE):
         pattern[j] = float(bound[j]) if it > 0 else 0.0
@@ -234,16 +244,16 @@ def warm_box_solve(A, weights, lower, upper, w, u, work, status, pattern):
 
 
 @kernel
-def _clear_optimum(A, weights, lower, upper, w, u, work, status):
+def _clear_optimum(A, lower, upper, u, work, status):
     """True when the solve's answer ``u`` with the bound rotors ``status[0:6]`` clears the
     degenerate zone (``WARM_MARGIN``): free rotors inside their bounds by the margin,
-    bound rotors' multipliers of the right sign by it."""
+    bound rotors' multipliers of the right sign by it. ``work[6]`` holds ``W w`` as
+    ``_active_set`` left it."""
     b = work[6]
     r = work[7]
     bound = status[0:6]
     bnorm = 0.0
     for i in range(BOX_SIZE):
-        b[i] = weights[i] * w[i]
         bnorm += b[i] * b[i]
     bnorm = math.sqrt(bnorm)
     for i in range(BOX_SIZE):
