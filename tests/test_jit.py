@@ -51,6 +51,10 @@ def _twice(root: Path, guard: bool) -> int:
         print(twice())
     """)
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    # no bytecode cache: a .pyc keeps its source's mtime in whole seconds, and the edit
+    # keeps the file's size, so an edit within the second of the first run would be read
+    # from the old .pyc, whatever numba's caches hold
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True, env=env)
     return int(done.stdout.split()[-1])
